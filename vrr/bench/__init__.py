@@ -1,0 +1,1 @@
+"""Benchmarks: ``vrr bench NAME`` commands that print and save tables and plots."""

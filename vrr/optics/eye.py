@@ -1,0 +1,268 @@
+"""A person's eye for simulation: wavefront, viewing pupil, focusing, chromatic, Stiles-Crawford.
+
+Focusing
+--------
+vrr simulates an object at distance ``d`` seen while the eye focuses at distance ``f``. The
+quantity every PSF is computed from is the *effective vergence error* ``Δ_eff`` (dioptres,
+positive when the object is effectively nearer than the plane in focus), returned by
+:meth:`Eye.defocus_dpt`; :meth:`Eye.wavefront_at` then sets ``c(2,0) = -Δ_eff R^2 / (4 sqrt 3)``
+plus the chromatic shift, keeping every other coefficient as measured.
+
+``focusing="ideal"`` (the RAYS tuned lens)
+    The eye's own defocus ``c(2,0)`` is nulled at ``f`` at the reference wavelength:
+    ``Δ_eff = 1/d − 1/f``. Astigmatism and higher orders stay. Nulling ``c(2,0)`` is the
+    minimum-RMS focus.
+``focusing="natural"``
+    The eye's own refraction (Zernike refraction ``M = -4 sqrt 3 c(2,0) / R^2`` over the
+    viewing pupil) plus accommodation ``A`` clamped to ``[0, amplitude]``. The eye is sharp at
+    proximity ``A − M``; it accommodates ``A = clamp(1/f + M, 0, amplitude)``, and
+    ``Δ_eff = 1/d − (A − M)``. The amplitude is ``accommodation_amplitude_dpt`` or, from
+    ``age_years``, Hofstetter's average ``18.5 − 0.3 · age`` (never below 0). Focusing at
+    infinity with no accommodation reproduces the measured wavefront.
+
+Chromatic aberration (``chromatic=True``) adds the Thibos et al. (1992) chromatic-eye refraction
+difference relative to the wavefront's wavelength (:mod:`vrr.optics.chromatic`) to ``Δ_eff``.
+
+Stiles-Crawford: the retina accepts light through pupil radius ``r`` (mm) with relative
+efficiency ``10^(-ρ r^2)`` (intensity; ``ρ`` in mm⁻², 0 turns it off; about 0.05 in a typical
+eye). The pupil amplitude is its square root (:meth:`Eye.pupil_amplitude`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from vrr.optics.chromatic import chromatic_difference_dpt
+from vrr.optics.wavefront import Wavefront, c20_um_to_defocus, defocus_to_c20_um
+
+__all__ = ["Eye", "load_eye", "FOCUSING_MODES", "hofstetter_amplitude_dpt"]
+
+FOCUSING_MODES = ("ideal", "natural")
+
+
+def hofstetter_amplitude_dpt(age_years: float) -> float:
+    """Hofstetter's average amplitude of accommodation ``18.5 − 0.3 · age`` (D, at least 0)."""
+    return max(0.0, 18.5 - 0.3 * age_years)
+
+
+def _proximity_dpt(distance_m: float, name: str) -> float:
+    try:
+        distance = float(distance_m)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a distance in metres, got {distance_m!r}") from None
+    if math.isnan(distance) or distance <= 0.0:
+        raise ValueError(f"{name} must be > 0 metres (inf for infinity), got {distance_m!r}")
+    return 0.0 if math.isinf(distance) else 1.0 / distance
+
+
+@dataclass(frozen=True)
+class Eye:
+    """A person's eye: measured wavefront plus how it is used for viewing.
+
+    Parameters
+    ----------
+    wavefront : Wavefront
+        The measured wavefront (its wavelength is the eye's reference wavelength).
+    pupil_diameter_mm : float, optional
+        Viewing pupil, mm. Defaults to the measured pupil; may only be smaller (the wavefront
+        is rescaled exactly, :meth:`Wavefront.rescaled`).
+    focusing : {"ideal", "natural"}
+        How the eye focuses; see the module notes.
+    age_years : float, optional
+        Age, for the accommodation amplitude of ``"natural"`` focusing.
+    accommodation_amplitude_dpt : float, optional
+        Accommodation amplitude, D (overrides the age estimate).
+    stiles_crawford_rho : float, default 0
+        Stiles-Crawford coefficient ρ, mm⁻² (intensity ``10^(-ρ r^2)``); 0 disables it.
+    chromatic : bool, default True
+        Whether the eye has longitudinal chromatic aberration.
+    name : str, optional
+        A label (preset or file name).
+    """
+
+    wavefront: Wavefront
+    pupil_diameter_mm: float | None = None
+    focusing: str = "ideal"
+    age_years: float | None = None
+    accommodation_amplitude_dpt: float | None = None
+    stiles_crawford_rho: float = 0.0
+    chromatic: bool = True
+    name: str = ""
+    _viewing: Wavefront = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.wavefront, Wavefront):
+            raise ValueError(f"wavefront must be a vrr.Wavefront, got {type(self.wavefront).__name__}")
+        measured = self.wavefront.pupil_diameter_mm
+        pupil = measured if self.pupil_diameter_mm is None else self.pupil_diameter_mm
+        try:
+            pupil = float(pupil)
+        except (TypeError, ValueError):
+            raise ValueError(f"pupil_diameter_mm must be a number, got {pupil!r}") from None
+        if not math.isfinite(pupil) or pupil <= 0.0:
+            raise ValueError(f"pupil_diameter_mm must be a finite number > 0, got {pupil!r}")
+        if pupil > measured * (1.0 + 1e-12):
+            raise ValueError(
+                f"pupil_diameter_mm {pupil:g} is larger than the measured pupil {measured:g} mm; "
+                "the viewing pupil may only be smaller"
+            )
+        object.__setattr__(self, "pupil_diameter_mm", pupil)
+        if self.focusing not in FOCUSING_MODES:
+            raise ValueError(f"focusing must be one of {FOCUSING_MODES}, got {self.focusing!r}")
+        for name in ("age_years", "accommodation_amplitude_dpt"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        if self.age_years is not None and self.age_years > 130:
+            raise ValueError(f"age_years must be at most 130, got {self.age_years!r}")
+        if (
+            self.focusing == "natural"
+            and self.age_years is None
+            and self.accommodation_amplitude_dpt is None
+        ):
+            raise ValueError(
+                "focusing='natural' needs age_years or accommodation_amplitude_dpt to know how "
+                "far the eye can accommodate"
+            )
+        rho = self.stiles_crawford_rho
+        if isinstance(rho, bool) or not isinstance(rho, (int, float)) or not math.isfinite(rho) or rho < 0:
+            raise ValueError(f"stiles_crawford_rho must be a finite number >= 0 (mm^-2), got {rho!r}")
+        object.__setattr__(self, "stiles_crawford_rho", float(rho))
+        if not isinstance(self.chromatic, bool):
+            raise ValueError(f"chromatic must be true or false, got {self.chromatic!r}")
+        object.__setattr__(self, "_viewing", self.wavefront.rescaled(pupil))
+
+    # ----------------------------------------------------------------- constructors
+    @classmethod
+    def from_file(cls, path: str | Path, *, pupil_diameter_mm: float | None = None) -> Eye:
+        """Read an eye file (TOML, or aberrometer CSV); see :mod:`vrr.optics.eyefile`."""
+        from vrr.optics.eyefile import read_eye_file
+
+        return read_eye_file(path, pupil_diameter_mm=pupil_diameter_mm)
+
+    # ----------------------------------------------------------------- properties
+    @property
+    def reference_wavelength_nm(self) -> float:
+        """The wavelength the wavefront refers to; chromatic shifts are relative to it."""
+        return self.wavefront.wavelength_nm
+
+    @property
+    def viewing_wavefront(self) -> Wavefront:
+        """The measured wavefront rescaled to the viewing pupil."""
+        return self._viewing
+
+    @property
+    def amplitude_dpt(self) -> float:
+        """Accommodation amplitude, D (inf for ``"ideal"`` focusing, which has no limit)."""
+        if self.accommodation_amplitude_dpt is not None:
+            return self.accommodation_amplitude_dpt
+        if self.age_years is not None:
+            return hofstetter_amplitude_dpt(self.age_years)
+        return math.inf
+
+    @property
+    def refraction_dpt(self) -> float:
+        """Spherical equivalent ``M`` of the viewing wavefront (Zernike refraction), D."""
+        return c20_um_to_defocus(self._viewing.coefficient(2, 0), self.pupil_diameter_mm)
+
+    # ----------------------------------------------------------------- focusing
+    def accommodation_dpt(self, focus_distance_m: float) -> float:
+        """Accommodation the eye exerts when trying to focus at ``focus_distance_m``, D.
+
+        ``"ideal"``: the vergence of the focus plane (the tuned lens reaches any distance).
+        ``"natural"``: ``clamp(1/f + M, 0, amplitude)``.
+        """
+        proximity = _proximity_dpt(focus_distance_m, "focus_distance_m")
+        if self.focusing == "ideal":
+            return proximity
+        return min(max(proximity + self.refraction_dpt, 0.0), self.amplitude_dpt)
+
+    def in_focus_distance_m(self, focus_distance_m: float) -> float:
+        """Distance that is actually sharp when trying to focus at ``focus_distance_m``, m.
+
+        ``inf`` for infinity; for a myope focusing beyond the far point this is the far point.
+        A hyperope whose sharp plane lies "beyond infinity" gets ``inf`` too (and a negative
+        :meth:`defocus_dpt` at infinity shows the residual error).
+        """
+        if self.focusing == "ideal":
+            _proximity_dpt(focus_distance_m, "focus_distance_m")
+            return float(focus_distance_m)
+        proximity = self.accommodation_dpt(focus_distance_m) - self.refraction_dpt
+        return 1.0 / proximity if proximity > 0.0 else math.inf
+
+    def defocus_dpt(self, object_distance_m: float, focus_distance_m: float) -> float:
+        """Effective vergence error ``Δ_eff`` for an object at ``d`` while focusing at ``f``, D.
+
+        At the reference wavelength; :meth:`wavefront_at` adds the chromatic shift.
+        """
+        object_proximity = _proximity_dpt(object_distance_m, "object_distance_m")
+        if self.focusing == "ideal":
+            return object_proximity - _proximity_dpt(focus_distance_m, "focus_distance_m")
+        sharp = self.accommodation_dpt(focus_distance_m) - self.refraction_dpt
+        return object_proximity - sharp
+
+    def chromatic_defocus_dpt(self, wavelength_nm: float | None = None) -> float:
+        """Chromatic vergence shift at ``wavelength_nm`` relative to the reference, D."""
+        if wavelength_nm is None or not self.chromatic:
+            return 0.0
+        return float(chromatic_difference_dpt(wavelength_nm, self.reference_wavelength_nm))
+
+    def wavefront_at(
+        self, defocus_dpt: float = 0.0, wavelength_nm: float | None = None
+    ) -> Wavefront:
+        """Total wavefront over the viewing pupil for an effective vergence error ``Δ_eff``.
+
+        Parameters
+        ----------
+        defocus_dpt : float
+            Effective vergence error (as from :meth:`defocus_dpt`), D.
+        wavelength_nm : float, optional
+            Wavelength to simulate; defaults to the reference wavelength. The returned
+            wavefront is labelled with it and carries the chromatic shift when ``chromatic``.
+
+        Returns
+        -------
+        Wavefront
+            ``c(2,0) = -(Δ_eff + ΔRx(λ)) R^2 / (4 sqrt 3)``, all other coefficients as measured.
+        """
+        try:
+            delta = float(defocus_dpt)
+        except (TypeError, ValueError):
+            raise ValueError(f"defocus_dpt must be a number, got {defocus_dpt!r}") from None
+        if not math.isfinite(delta):
+            raise ValueError(f"defocus_dpt must be finite, got {defocus_dpt!r}")
+        wavelength = self.reference_wavelength_nm if wavelength_nm is None else wavelength_nm
+        delta += self.chromatic_defocus_dpt(wavelength)
+        c20 = defocus_to_c20_um(delta, self.pupil_diameter_mm)
+        return self._viewing.replace({4: c20}, wavelength_nm=wavelength)
+
+    def pupil_amplitude(
+        self, x_mm: npt.ArrayLike, y_mm: npt.ArrayLike
+    ) -> npt.NDArray[np.float64]:
+        """Pupil amplitude: ``sqrt(10^(-ρ r^2))`` inside the viewing pupil, 0 outside."""
+        x = np.asarray(x_mm, dtype=np.float64)
+        y = np.asarray(y_mm, dtype=np.float64)
+        r2 = x * x + y * y
+        inside = r2 <= (0.5 * self.pupil_diameter_mm) ** 2
+        return np.where(inside, 10.0 ** (-0.5 * self.stiles_crawford_rho * r2), 0.0)
+
+
+def load_eye(name_or_path: str | Path, *, pupil_diameter_mm: float | None = None) -> Eye:
+    """An :class:`Eye` from a preset name (``vrr eye list``) or an eye file path.
+
+    Raises
+    ------
+    ValueError
+        For an unknown preset or a malformed file (naming the file and the field).
+    """
+    from vrr.optics.eyefile import load_eye as _load
+
+    return _load(name_or_path, pupil_diameter_mm=pupil_diameter_mm)
