@@ -43,7 +43,9 @@ from vrr.optics.eye import FOCUSING_MODES, Eye
 from vrr.optics.wavefront import MAX_ORDER, Wavefront
 from vrr.optics import zernike as zk
 
-__all__ = ["read_eye_file", "load_eye", "preset_names", "presets_dir"]
+__all__ = [
+    "read_eye_file", "load_eye", "preset_names", "presets_dir", "eye_to_toml", "write_eye_file",
+]
 
 _TOP_KEYS = {"name", "description", "wavefront", "prescription", "eye"}
 _WAVEFRONT_KEYS = {"pupil_diameter_mm", "wavelength_nm", "coefficients_um"}
@@ -301,3 +303,72 @@ def _read_csv(path: Path, pupil_diameter_mm: float | None) -> Eye:
     if not math.isfinite(wavelength) or wavelength <= 0:
         raise ValueError(f"{path}: wavelength_nm: must be > 0, got {wavelength!r}")
     return Eye(Wavefront(coefficients, pupil, wavelength), name=path.stem)
+
+
+# --------------------------------------------------------------------------- writing
+def _toml_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(float(value)) if isinstance(value, float) else str(value)
+    return '"' + str(value).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def eye_to_toml(
+    eye_or_wavefront: Eye | Wavefront, *, name: str | None = None, description: str | None = None
+) -> str:
+    """TOML text of an eye file (schema in the module notes) for an Eye or a Wavefront.
+
+    Every non-zero coefficient is written with full float precision, so reading the text back
+    gives the same wavefront exactly.
+    """
+    if isinstance(eye_or_wavefront, Eye):
+        eye, wavefront = eye_or_wavefront, eye_or_wavefront.wavefront
+    elif isinstance(eye_or_wavefront, Wavefront):
+        eye, wavefront = None, eye_or_wavefront
+    else:
+        raise ValueError(f"expected an Eye or a Wavefront, got {type(eye_or_wavefront).__name__}")
+    lines = []
+    label = name if name is not None else (eye.name if eye is not None and eye.name else None)
+    if label:
+        lines.append(f"name = {_toml_value(label)}")
+    if description:
+        lines.append(f"description = {_toml_value(description)}")
+    coefficients = ", ".join(
+        f'"{j}" = {float(c)!r}' for j, c in enumerate(wavefront.coefficients_um) if c != 0.0
+    )
+    lines += [
+        "",
+        "[wavefront]",
+        f"pupil_diameter_mm = {wavefront.pupil_diameter_mm!r}",
+        f"wavelength_nm = {wavefront.wavelength_nm!r}",
+        f"coefficients_um = {{ {coefficients} }}" if coefficients else "coefficients_um = {}",
+    ]
+    if eye is not None:
+        lines += ["", "[eye]"]
+        if eye.pupil_diameter_mm != wavefront.pupil_diameter_mm:
+            lines.append(f"pupil_diameter_mm = {eye.pupil_diameter_mm!r}")
+        lines.append(f"focusing = {_toml_value(eye.focusing)}")
+        for key in ("age_years", "accommodation_amplitude_dpt"):
+            if getattr(eye, key) is not None:
+                lines.append(f"{key} = {getattr(eye, key)!r}")
+        lines.append(f"stiles_crawford_rho = {eye.stiles_crawford_rho!r}")
+        lines.append(f"chromatic = {_toml_value(eye.chromatic)}")
+    return "\n".join(lines) + "\n"
+
+
+def write_eye_file(
+    eye_or_wavefront: Eye | Wavefront,
+    path: str | Path,
+    *,
+    name: str | None = None,
+    description: str | None = None,
+) -> Path:
+    """Write an eye TOML file atomically (a failed write leaves any existing file intact)."""
+    from vrr.io.atomic import atomic_path
+
+    text = eye_to_toml(eye_or_wavefront, name=name, description=description)
+    target = Path(path)
+    with atomic_path(target) as temp:
+        temp.write_text(text, encoding="utf-8")
+    return target
