@@ -7,7 +7,7 @@ measurements of many eyes: the refractive error at wavelength ``λ`` (µm) is
 
 in dioptres, with the usual sign of a refraction (negative = myopic: the eye is too strong for
 that wavelength). vrr only uses differences relative to the wavefront's reference wavelength:
-relative to 550 nm the eye is about 0.80 D myopic at 450 nm and 0.38 D hyperopic at 650 nm.
+relative to 550 nm the eye is about 0.80 D myopic at 450 nm and 0.43 D hyperopic at 650 nm.
 """
 
 from __future__ import annotations

@@ -1,0 +1,29 @@
+# Two set-up commands for a fresh machine (see README):
+#   make demo   installs vrr and runs the main job
+#   make test   installs what the tests need and runs them
+PYTHON ?= python3
+PIP ?= $(PYTHON) -m pip
+
+.PHONY: demo test install llvm
+
+# Mitsuba's fast CPU variant needs libLLVM >= 17; Debian 12 ships 14/15. Install Debian's
+# libllvm19 when we can (root + apt-get); vrr falls back to the scalar variant without it.
+llvm:
+	@if ls /usr/lib/*/libLLVM-1[7-9]*.so* /usr/lib/*/libLLVM-2[0-9]*.so* >/dev/null 2>&1; then \
+	  echo "libLLVM >= 17 present"; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libllvm19) \
+	    || echo "warning: could not install libllvm19; vrr will use Mitsuba's scalar variant"; \
+	else \
+	  echo "note: libLLVM >= 17 not found and cannot apt-get; vrr will use Mitsuba's scalar variant"; \
+	fi
+
+install: llvm
+	$(PIP) install -q -e .
+
+demo: install
+	$(PYTHON) -m vrr eye show typical-6mm
+
+test: llvm
+	$(PIP) install -q -e ".[test]"
+	$(PYTHON) -m pytest -q
