@@ -66,6 +66,8 @@ def c20_um_to_defocus(c20_um: float, pupil_diameter_mm: float) -> float:
 
 
 def _finite_positive(value: object, name: str) -> float:
+    if isinstance(value, (str, bytes, bool)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
     try:
         number = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
@@ -76,6 +78,8 @@ def _finite_positive(value: object, name: str) -> float:
 
 
 def _finite(value: object, name: str) -> float:
+    if isinstance(value, (str, bytes, bool)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
     try:
         number = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
