@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from vrr.checks import finite, non_negative, positive
 from vrr.optics.chromatic import chromatic_difference_dpt
 from vrr.optics.wavefront import Wavefront, c20_um_to_defocus, defocus_to_c20_um
 
@@ -100,12 +101,7 @@ class Eye:
             raise ValueError(f"wavefront must be a vrr.Wavefront, got {type(self.wavefront).__name__}")
         measured = self.wavefront.pupil_diameter_mm
         pupil = measured if self.pupil_diameter_mm is None else self.pupil_diameter_mm
-        try:
-            pupil = float(pupil)
-        except (TypeError, ValueError):
-            raise ValueError(f"pupil_diameter_mm must be a number, got {pupil!r}") from None
-        if not math.isfinite(pupil) or pupil <= 0.0:
-            raise ValueError(f"pupil_diameter_mm must be a finite number > 0, got {pupil!r}")
+        pupil = positive(pupil, "pupil_diameter_mm")
         if pupil > measured * (1.0 + 1e-12):
             raise ValueError(
                 f"pupil_diameter_mm {pupil:g} is larger than the measured pupil {measured:g} mm; "
@@ -118,9 +114,7 @@ class Eye:
             value = getattr(self, name)
             if value is None:
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-            object.__setattr__(self, name, float(value))
+            object.__setattr__(self, name, non_negative(value, name))
         if self.age_years is not None and self.age_years > 130:
             raise ValueError(f"age_years must be at most 130, got {self.age_years!r}")
         if (
@@ -132,10 +126,8 @@ class Eye:
                 "focusing='natural' needs age_years or accommodation_amplitude_dpt to know how "
                 "far the eye can accommodate"
             )
-        rho = self.stiles_crawford_rho
-        if isinstance(rho, bool) or not isinstance(rho, (int, float)) or not math.isfinite(rho) or rho < 0:
-            raise ValueError(f"stiles_crawford_rho must be a finite number >= 0 (mm^-2), got {rho!r}")
-        object.__setattr__(self, "stiles_crawford_rho", float(rho))
+        rho = non_negative(self.stiles_crawford_rho, "stiles_crawford_rho")
+        object.__setattr__(self, "stiles_crawford_rho", rho)
         if not isinstance(self.chromatic, bool):
             raise ValueError(f"chromatic must be true or false, got {self.chromatic!r}")
         object.__setattr__(self, "_viewing", self.wavefront.rescaled(pupil))
@@ -233,12 +225,7 @@ class Eye:
         Wavefront
             ``c(2,0) = -(Δ_eff + ΔRx(λ)) R^2 / (4 sqrt 3)``, all other coefficients as measured.
         """
-        try:
-            delta = float(defocus_dpt)
-        except (TypeError, ValueError):
-            raise ValueError(f"defocus_dpt must be a number, got {defocus_dpt!r}") from None
-        if not math.isfinite(delta):
-            raise ValueError(f"defocus_dpt must be finite, got {defocus_dpt!r}")
+        delta = finite(defocus_dpt, "defocus_dpt")
         wavelength = self.reference_wavelength_nm if wavelength_nm is None else wavelength_nm
         delta += self.chromatic_defocus_dpt(wavelength)
         c20 = defocus_to_c20_um(delta, self.pupil_diameter_mm)

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from vrr.checks import finite, positive
 from vrr.optics import zernike as zk
 
 __all__ = ["Wavefront", "defocus_to_c20_um", "c20_um_to_defocus"]
@@ -65,30 +66,6 @@ def c20_um_to_defocus(c20_um: float, pupil_diameter_mm: float) -> float:
     return -c20_um * 4.0 * _SQRT3 / (radius * radius)
 
 
-def _finite_positive(value: object, name: str) -> float:
-    if isinstance(value, (str, bytes, bool)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(number) or number <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return number
-
-
-def _finite(value: object, name: str) -> float:
-    if isinstance(value, (str, bytes, bool)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return number
-
-
 def _coefficient_array(coefficients: object) -> np.ndarray:
     if isinstance(coefficients, Mapping):
         items = {}
@@ -101,7 +78,7 @@ def _coefficient_array(coefficients: object) -> np.ndarray:
                 ) from None
             if isinstance(key, float) and key != j or j < 0:
                 raise ValueError(f"coefficients_um keys must be ANSI indices j >= 0, got {key!r}")
-            items[j] = _finite(value, f"coefficients_um[{j}]")
+            items[j] = finite(value, f"coefficients_um[{j}]")
         size = max(items, default=-1) + 1
         array = np.zeros(size, dtype=np.float64)
         for j, value in items.items():
@@ -163,10 +140,10 @@ class Wavefront:
     def __post_init__(self) -> None:
         object.__setattr__(self, "coefficients_um", _coefficient_array(self.coefficients_um))
         object.__setattr__(
-            self, "pupil_diameter_mm", _finite_positive(self.pupil_diameter_mm, "pupil_diameter_mm")
+            self, "pupil_diameter_mm", positive(self.pupil_diameter_mm, "pupil_diameter_mm")
         )
         object.__setattr__(
-            self, "wavelength_nm", _finite_positive(self.wavelength_nm, "wavelength_nm")
+            self, "wavelength_nm", positive(self.wavelength_nm, "wavelength_nm")
         )
         object.__setattr__(self, "_order", zk.ansi_to_nm(self.coefficients_um.size - 1)[0])
 
@@ -264,7 +241,7 @@ class Wavefront:
 
     def with_defocus(self, defocus_dpt: float) -> Wavefront:
         """A copy with a vergence error ``Δ`` (D) added: ``c(2,0) -= Δ R^2 / (4 sqrt 3)``."""
-        delta = defocus_to_c20_um(_finite(defocus_dpt, "defocus_dpt"), self.pupil_diameter_mm)
+        delta = defocus_to_c20_um(finite(defocus_dpt, "defocus_dpt"), self.pupil_diameter_mm)
         return self.replace({4: self.coefficient(2, 0) + delta})
 
     def rescaled(self, pupil_diameter_mm: float) -> Wavefront:
@@ -280,7 +257,7 @@ class Wavefront:
         ValueError
             If the new pupil is larger than the measured one (no extrapolation).
         """
-        new_d = _finite_positive(pupil_diameter_mm, "pupil_diameter_mm")
+        new_d = positive(pupil_diameter_mm, "pupil_diameter_mm")
         if new_d > self.pupil_diameter_mm * (1.0 + 1e-12):
             raise ValueError(
                 f"pupil_diameter_mm {new_d:g} is larger than the measured pupil "
@@ -330,13 +307,13 @@ class Wavefront:
         then converted to power vectors (M, J0, J45) and to ``c(2,0), c(2,2), c(2,-2)`` by the
         relations in the module notes.
         """
-        sphere = _finite(sphere_dpt, "sphere_dpt")
-        cylinder = _finite(cylinder_dpt, "cylinder_dpt")
-        axis = _finite(axis_deg, "axis_deg")
-        vertex_m = _finite(vertex_distance_mm, "vertex_distance_mm") * 1e-3
+        sphere = finite(sphere_dpt, "sphere_dpt")
+        cylinder = finite(cylinder_dpt, "cylinder_dpt")
+        axis = finite(axis_deg, "axis_deg")
+        vertex_m = finite(vertex_distance_mm, "vertex_distance_mm") * 1e-3
         if vertex_m < 0.0:
             raise ValueError(f"vertex_distance_mm must be >= 0, got {vertex_distance_mm!r}")
-        diameter = _finite_positive(pupil_diameter_mm, "pupil_diameter_mm")
+        diameter = positive(pupil_diameter_mm, "pupil_diameter_mm")
         m_dpt, j0, j45 = _prescription_to_power_vector(
             *_move_meridians(sphere, cylinder, axis, vertex_m, toward_cornea=True)
         )
@@ -363,7 +340,7 @@ class Wavefront:
         Second-order (Zernike) refraction moved to a lens at ``vertex_distance_mm``; the axis is
         in (0, 180] TABO degrees (180 rather than 0). Inverse of :meth:`from_prescription`.
         """
-        vertex_m = _finite(vertex_distance_mm, "vertex_distance_mm") * 1e-3
+        vertex_m = finite(vertex_distance_mm, "vertex_distance_mm") * 1e-3
         if vertex_m < 0.0:
             raise ValueError(f"vertex_distance_mm must be >= 0, got {vertex_distance_mm!r}")
         sphere, cylinder, axis = _power_vector_to_prescription(*self.power_vector())
