@@ -1,0 +1,185 @@
+"""The ray-traced eye: Mitsuba sensor plugin ``vrr_eye``.
+
+A thin-lens camera whose lens is a person's eye. For a pupil point ``u`` (metres, OSA axes =
+the sensor's camera frame) and a pixel direction ``φ`` (tangent-plane coordinates, as a
+pinhole through that pixel), the traced ray leaves ``u`` with slopes
+
+    ``d = φ − u / f − ∇W(u)``
+
+(``f`` the focus distance; ``∇W`` the residual wavefront's slopes in radians). Reversed, light
+from a point source at angle ``θ`` reaches the pixel ``φ = θ + ∇W(u)``: it lands at
+``s = +∇W_tot(u)``, the sign chain of :mod:`vrr.optics.psf`. OSA +x is the camera's +x, which
+Mitsuba shows on the image's left, so the render is the patient's view.
+
+With no aberrations this is Mitsuba's ``thinlens`` (aperture radius = pupil radius,
+``focus_distance`` = f), sample for sample: the pupil is sampled with the same concentric map.
+
+Properties
+----------
+``focus_distance_m`` (float, required; ``inf`` allowed), ``pupil_diameter_mm`` (float;
+default the eye's viewing pupil, or 3 mm with no eye), ``eye`` (string: preset name or eye
+file, loaded with :func:`vrr.load_eye`), ``stiles_crawford_rho`` (float, mm⁻²; default the
+eye's), ``to_world``, ``fov`` (degrees), ``fov_axis`` (``x``, ``y``, ``diagonal``,
+``smaller``, ``larger``), ``near_clip``, ``far_clip``, plus ``film`` and ``sampler`` children.
+
+The residual wavefront for an eye focused at ``f`` is
+``eye.wavefront_at(eye.defocus_dpt(f, f))``: the thin-lens term ``u / f`` carries the
+``1/d − 1/f`` dependence on object distance. Chromatic aberration is not modelled (the RGB
+variant traces one ray for all three channels); the wavefront is the reference-wavelength one.
+Stiles-Crawford apodisation is importance-sampled (weight 1 per ray), so it reshapes the blur
+without darkening the image, as a PSF normalised to unit sum does.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vrr.render.pupil import slope_monomials, stiles_crawford_radius2
+
+__all__ = ["make_eye_sensor_class", "fov_x_deg"]
+
+DEFAULT_PUPIL_MM = 3.0
+
+
+def fov_x_deg(fov_deg: float, axis: str, width: int, height: int) -> float:
+    """Horizontal field of view from Mitsuba's ``fov``/``fov_axis`` convention, degrees."""
+    aspect = width / height
+    half = math.tan(math.radians(fov_deg) / 2.0)
+    if axis == "x":
+        return fov_deg
+    if axis == "y":
+        return math.degrees(2.0 * math.atan(half * aspect))
+    if axis == "diagonal":
+        return math.degrees(2.0 * math.atan(half * aspect / math.hypot(1.0, aspect)))
+    if axis == "smaller":
+        return fov_deg if aspect <= 1.0 else fov_x_deg(fov_deg, "y", width, height)
+    if axis == "larger":
+        return fov_deg if aspect >= 1.0 else fov_x_deg(fov_deg, "y", width, height)
+    raise ValueError(
+        f"fov_axis must be one of 'x', 'y', 'diagonal', 'smaller', 'larger', got {axis!r}"
+    )
+
+
+def _eye_from_props(props):
+    from vrr.optics.eye import load_eye
+
+    pupil = float(props["pupil_diameter_mm"]) if "pupil_diameter_mm" in props else None
+    if "eye" in props:
+        eye = load_eye(str(props["eye"]), pupil_diameter_mm=pupil)
+        return eye, eye.pupil_diameter_mm, eye.stiles_crawford_rho
+    pupil = DEFAULT_PUPIL_MM if pupil is None else pupil
+    if not math.isfinite(pupil) or pupil <= 0.0:
+        raise ValueError(f"pupil_diameter_mm must be a finite number > 0, got {pupil!r}")
+    return None, pupil, 0.0
+
+
+def make_eye_sensor_class():
+    """The ``vrr_eye`` sensor class for the current Mitsuba variant."""
+    import drjit as dr
+    import mitsuba as mi
+
+    def horner(coefficients: np.ndarray, xi, eta):
+        # Σ a[p, q] ξ^p η^q, nested Horner; coefficients are trace-time constants
+        total = None
+        for q in range(coefficients.shape[1] - 1, -1, -1):
+            column = coefficients[:, q]
+            nonzero = np.flatnonzero(column)
+            inner = None
+            for p in range(int(nonzero.max()) if nonzero.size else -1, -1, -1):
+                c = float(column[p])
+                inner = mi.Float(c) if inner is None else dr.fma(inner, xi, c)
+            if inner is None:
+                inner = mi.Float(0.0)
+            total = inner if total is None else dr.fma(total, eta, inner)
+        return total
+
+    class VrrEyeSensor(mi.Sensor):
+        def __init__(self, props):
+            mi.Sensor.__init__(self, props)
+            if "focus_distance_m" not in props:
+                raise ValueError("vrr_eye: focus_distance_m is required (metres, or inf)")
+            focus = float(props["focus_distance_m"])
+            if math.isnan(focus) or focus <= 0.0:
+                raise ValueError(f"vrr_eye: focus_distance_m must be > 0 (or inf), got {focus!r}")
+            self.focus_distance_m = focus
+            eye, pupil_mm, rho = _eye_from_props(props)
+            if "stiles_crawford_rho" in props:
+                rho = float(props["stiles_crawford_rho"])
+                if not math.isfinite(rho) or rho < 0.0:
+                    raise ValueError(f"vrr_eye: stiles_crawford_rho must be >= 0, got {rho!r}")
+            self.eye = eye
+            self.pupil_diameter_mm = pupil_mm
+            self.stiles_crawford_rho = rho
+            if eye is not None:
+                residual = eye.wavefront_at(eye.defocus_dpt(focus, focus))
+                self.slope_x, self.slope_y = slope_monomials(residual)
+            else:
+                self.slope_x = self.slope_y = np.zeros((1, 1))
+            self.aberrated = bool(np.any(self.slope_x) or np.any(self.slope_y))
+
+            size = self.film().size()
+            fov = float(props["fov"]) if "fov" in props else 45.0
+            axis = str(props["fov_axis"]) if "fov_axis" in props else "x"
+            self.fov_x = fov_x_deg(fov, axis, int(size[0]), int(size[1]))
+            self.near_clip = float(props["near_clip"]) if "near_clip" in props else 1e-2
+            self.far_clip = float(props["far_clip"]) if "far_clip" in props else 1e4
+            camera_to_sample = mi.perspective_projection(
+                self.film().size(), self.film().crop_size(), self.film().crop_offset(),
+                self.fov_x, self.near_clip, self.far_clip,
+            )
+            self.sample_to_camera = mi.Transform4f(camera_to_sample.inverse())
+            self.m_needs_sample_3 = True
+
+        def sample_ray(self, time, wavelength_sample, position_sample, aperture_sample,
+                       active=True):
+            radius_mm = 0.5 * self.pupil_diameter_mm
+            disk = mi.warp.square_to_uniform_disk_concentric(aperture_sample)
+            if self.stiles_crawford_rho > 0.0:
+                s_unit = dr.squared_norm(disk)
+                s_mm2 = stiles_crawford_radius2(s_unit, self.stiles_crawford_rho, radius_mm)
+                scale = dr.select(s_unit > 0.0, dr.safe_sqrt(s_mm2 / s_unit), 0.0)
+                pupil_mm = disk * scale
+            else:
+                pupil_mm = disk * radius_mm
+            u = pupil_mm * 1e-3  # metres
+            near_p = mi.Point3f(self.sample_to_camera @ mi.Point3f(
+                position_sample.x, position_sample.y, 0.0))
+            inv_z = dr.rcp(near_p.z)
+            slope_x = near_p.x * inv_z
+            slope_y = near_p.y * inv_z
+            if math.isfinite(self.focus_distance_m):
+                slope_x -= u.x / self.focus_distance_m
+                slope_y -= u.y / self.focus_distance_m
+            if self.aberrated:
+                xi = pupil_mm.x / radius_mm
+                eta = pupil_mm.y / radius_mm
+                slope_x -= horner(self.slope_x, xi, eta)
+                slope_y -= horner(self.slope_y, xi, eta)
+            d_local = dr.normalize(mi.Vector3f(slope_x, slope_y, 1.0))
+            to_world = self.world_transform()
+            ray = mi.Ray3f()
+            ray.time = time
+            ray.d = to_world @ d_local
+            ray.o = to_world @ mi.Point3f(u.x, u.y, 0.0)
+            inv_dz = dr.rcp(d_local.z)
+            ray.o += ray.d * (self.near_clip * inv_dz)
+            ray.maxt = (self.far_clip - self.near_clip) * inv_dz
+            return ray, mi.Spectrum(1.0)
+
+        def sample_ray_differential(self, time, wavelength_sample, position_sample,
+                                    aperture_sample, active=True):
+            ray, weight = self.sample_ray(time, wavelength_sample, position_sample,
+                                          aperture_sample, active)
+            return mi.RayDifferential3f(ray), weight
+
+        def bbox(self):
+            return mi.ScalarBoundingBox3f(self.world_transform().translation())
+
+        def to_string(self):
+            return (f"VrrEyeSensor[pupil_diameter_mm={self.pupil_diameter_mm:g}, "
+                    f"focus_distance_m={self.focus_distance_m:g}, eye={getattr(self.eye, 'name', None)!r}, "
+                    f"stiles_crawford_rho={self.stiles_crawford_rho:g}, fov_x={self.fov_x:g}]")
+
+    return VrrEyeSensor

@@ -1,0 +1,394 @@
+"""Rendering a scene at the eye's angular resolution: HDR colour + exact depth (+ layers).
+
+:func:`render_scene` loads any Mitsuba scene (XML file or dict), takes the eye's pose from the
+scene's first sensor (``to_world``) and builds its own sensor so the pixel pitch is exact at the
+image centre: ``fov_x = 2 atan((W/2) tan p)`` for ``W`` columns (overscan included) and pitch
+``p``. Pixels are uniform in the tangent plane (a rectilinear image), box-filtered, so a pixel
+is the mean radiance over its square.
+
+Depth is not the ``aov`` integrator's (which is measured from the near-clip plane, 0 on misses
+and smeared by the film filter): it is one ``scene.ray_intersect`` per pixel centre from the eye
+position, z-depth ``(p_hit - o) · forward`` along the optical axis, ``+inf`` on misses.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import xml.etree.ElementTree as ElementTree
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from vrr.io.exr import format_targets, write_exr
+
+__all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene"]
+
+#: Samples per render call when a render is split for the progress bar (about 0.5 s each in
+#: the llvm variant on 2 cores); one call per chunk costs a kernel launch, not a recompile.
+SAMPLES_PER_CHUNK = 1 << 22
+#: Near clip of vrr's own sensor when the scene's sensor does not say (metres).
+DEFAULT_NEAR_CLIP_M = 1e-3
+TARGET_PREFIX = "target:"
+
+
+@dataclass
+class RenderResult:
+    """What :func:`render_scene` produced.
+
+    ``layers[k] = (rgb float32 (H, W, 3), depth_m float32 (H, W))``, front to back, over the
+    whole rendered area (frame plus ``overscan_px`` on every side).
+    """
+
+    layers: list[tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]]
+    overscan_px: int
+    pitch_arcmin: float
+    targets: dict[str, float]
+    variant: str
+    attributes: dict[str, str] = field(default_factory=dict)
+    path: Path | None = None
+
+    @property
+    def rgb(self) -> npt.NDArray[np.float32]:
+        return self.layers[0][0]
+
+    @property
+    def depth_m(self) -> npt.NDArray[np.float32]:
+        return self.layers[0][1]
+
+
+# --------------------------------------------------------------------------- scene loading
+def scene_defaults(path: str | os.PathLike[str]) -> dict[str, str]:
+    """The ``<default name=... value=...>`` parameters a scene XML declares."""
+    try:
+        root = ElementTree.parse(str(path)).getroot()
+    except ElementTree.ParseError as exc:
+        raise ValueError(f"scene {str(path)!r} is not valid XML: {exc}") from None
+    return {el.get("name"): el.get("value") for el in root.iter("default") if el.get("name")}
+
+
+def load_scene(scene: str | os.PathLike[str] | Mapping, **scene_params: Any):
+    """Load a Mitsuba scene from an XML path or a dict (current variant), with parameters."""
+    import mitsuba as mi
+
+    if isinstance(scene, Mapping):
+        if scene_params:
+            raise ValueError("scene parameters apply to XML scenes only, not to a dict scene")
+        return mi.load_dict(dict(scene))
+    path = Path(scene)
+    if not path.is_file():
+        raise FileNotFoundError(f"scene {str(path)!r} does not exist")
+    declared = scene_defaults(path)
+    unknown = sorted(set(scene_params) - set(declared))
+    if unknown:
+        raise ValueError(
+            f"scene {path.name} has no parameter {', '.join(map(repr, unknown))}; it declares "
+            f"{', '.join(sorted(declared)) or 'none'}"
+        )
+    params = {k: (repr(float(v)) if isinstance(v, float) else str(v)) for k, v in scene_params.items()}
+    try:
+        return mi.load_file(str(path), **params)
+    except RuntimeError as exc:
+        raise ValueError(f"Mitsuba cannot load {str(path)!r}: {exc}") from None
+
+
+def _pose(scene) -> tuple[np.ndarray, tuple[int, int], float]:
+    """Eye pose (4x4 camera-to-world), film size and near clip of the scene's first sensor."""
+    sensors = scene.sensors()
+    if not sensors:
+        return np.eye(4), (640, 480), DEFAULT_NEAR_CLIP_M
+    sensor = sensors[0]
+    matrix = np.array(sensor.world_transform().matrix, dtype=np.float64).reshape(4, 4)
+    size = sensor.film().size()
+    near = float(sensor.near_clip()) if hasattr(sensor, "near_clip") else DEFAULT_NEAR_CLIP_M
+    return matrix, (int(size[0]), int(size[1])), min(near, DEFAULT_NEAR_CLIP_M)
+
+
+def _targets_of(scene, pose: np.ndarray) -> dict[str, float]:
+    origin, forward = pose[:3, 3], pose[:3, 2] / np.linalg.norm(pose[:3, 2])
+    found = {}
+    for shape in scene.shapes():
+        name = shape.id()
+        if name.startswith(TARGET_PREFIX):
+            box = shape.bbox()
+            centre = 0.5 * (np.array(box.min, dtype=np.float64).ravel()
+                            + np.array(box.max, dtype=np.float64).ravel())
+            distance = float(np.dot(centre - origin, forward))
+            if distance > 0.0:
+                found[name[len(TARGET_PREFIX):]] = distance
+    return dict(sorted(found.items(), key=lambda item: -item[1]))
+
+
+def targets(scene: str | os.PathLike[str], *, variant: str = "auto", **scene_params: Any
+            ) -> dict[str, float]:
+    """Named focus targets of a scene: ``{name: z-distance_m}``, farthest first.
+
+    A target is a shape whose id is ``target:NAME`` (e.g. ``id="target:20/160"``); its distance
+    is the z-depth of its bounding-box centre from the eye (the scene's first sensor). Sets the
+    Mitsuba variant like :func:`render_scene`.
+    """
+    from vrr.render.variant import use_variant
+
+    use_variant(variant)
+    loaded = load_scene(scene, **scene_params)
+    return _targets_of(loaded, _pose(loaded)[0])
+
+
+# --------------------------------------------------------------------------- sensors
+def _check_positive(value: Any, name: str, *, allow_inf: bool = False) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if math.isnan(number) or number <= 0.0 or (math.isinf(number) and not allow_inf):
+        allowed = "> 0 (or inf)" if allow_inf else "a finite number > 0"
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    return number
+
+
+def _sensor_dict(pose, width, height, fov_x_deg, near_clip, spp, eye_options):
+    import mitsuba as mi
+
+    sensor = {
+        "type": "perspective",
+        "to_world": mi.ScalarTransform4f(pose.tolist()),
+        "fov": fov_x_deg,
+        "fov_axis": "x",
+        "near_clip": near_clip,
+        "film": {
+            "type": "hdrfilm", "width": width, "height": height, "pixel_format": "rgb",
+            "component_format": "float32", "rfilter": {"type": "box"},
+        },
+        "sampler": {"type": "independent", "sample_count": spp},
+    }
+    if eye_options is not None:
+        sensor["type"] = "vrr_eye"
+        sensor.update(eye_options)
+    return sensor
+
+
+def _load_quietly(description: dict):
+    """``mi.load_dict`` without Mitsuba's scalar-mode warning about Python plugins' speed.
+
+    The variant fallback already warned that scalar mode is slower; repeating it per layer
+    (and turning it into an error under ``-W error``) helps nobody.
+    """
+    import mitsuba as mi
+
+    level = mi.log_level()
+    mi.set_log_level(mi.LogLevel.Error)
+    try:
+        return mi.load_dict(description)
+    finally:
+        mi.set_log_level(level)
+
+
+def _pixel_rays(sensor, width: int, height: int):
+    """Pixel-centre pinhole rays of a perspective sensor (one per pixel, row-major)."""
+    import drjit as dr
+    import mitsuba as mi
+
+    ys, xs = np.mgrid[0:height, 0:width]
+    pos = mi.Point2f(((xs.ravel() + 0.5) / width).astype(np.float32),
+                     ((ys.ravel() + 0.5) / height).astype(np.float32))
+    ray, _ = sensor.sample_ray(mi.Float(0.0) + dr.zeros(mi.Float, width * height),
+                               mi.Float(0.5), pos, mi.Point2f(0.5, 0.5))
+    return ray
+
+
+def _depth_layers(scene, sensor, pose, width, height, n_layers, peel_class):
+    """z-depth (m) of the first ``n_layers`` peeled surfaces at each pixel centre."""
+    import drjit as dr
+    import mitsuba as mi
+
+    origin = pose[:3, 3]
+    forward = pose[:3, 2] / np.linalg.norm(pose[:3, 2])
+    out = []
+    if dr.is_jit_v(mi.Float):
+        base = _pixel_rays(sensor, width, height)
+        direction = base.d
+        start = mi.Ray3f(mi.Point3f(*[float(v) for v in origin]), direction)
+        for k in range(n_layers):
+            ray = peel_class.peel(scene, start, k, mi.Bool(True))
+            si = scene.ray_intersect(ray)
+            z = dr.dot(si.p - mi.Point3f(*[float(v) for v in origin]),
+                       mi.Vector3f(*[float(v) for v in forward]))
+            z = dr.select(si.is_valid(), z, dr.inf)
+            out.append(np.array(z, dtype=np.float32).reshape(height, width))
+        return out
+    # scalar variant: one Python call per pixel (slow but only the fallback)
+    depth = np.empty((n_layers, height, width), dtype=np.float32)
+    for j in range(height):
+        for i in range(width):
+            ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f((i + 0.5) / width, (j + 0.5) / height),
+                                       mi.Point2f(0.5, 0.5))
+            start = mi.Ray3f(mi.Point3f(*origin), ray.d)
+            for k in range(n_layers):
+                si = scene.ray_intersect(peel_class.peel(scene, start, k, True))
+                depth[k, j, i] = (np.dot(np.array(si.p) - origin, forward)
+                                  if si.is_valid() else np.inf)
+    return list(depth)
+
+
+# --------------------------------------------------------------------------- rendering
+def _render_colour(scene, sensor, integrator, spp, seed, progress):
+    import drjit as dr
+    import mitsuba as mi
+
+    from tqdm.auto import tqdm
+
+    size = sensor.film().crop_size()
+    per_chunk = max(1, SAMPLES_PER_CHUNK // max(1, int(size[0]) * int(size[1])))
+    chunks = [min(per_chunk, spp - start) for start in range(0, spp, per_chunk)]
+    total = None
+    with tqdm(total=spp, unit="spp", desc="render", disable=None if progress is None else not progress,
+              leave=False) as bar:
+        for k, n in enumerate(chunks):
+            image = mi.render(scene, sensor=sensor, integrator=integrator, spp=n,
+                              seed=(seed * 65537 + k) % (1 << 32))
+            part = np.array(image, dtype=np.float64)[..., :3] * n
+            dr.sync_thread()
+            total = part if total is None else total + part
+            bar.update(n)
+    return (total / spp).astype(np.float32)
+
+
+def render_scene(
+    scene: str | os.PathLike[str] | Mapping,
+    out: str | os.PathLike[str] | None = None,
+    *,
+    width: int | None = None,
+    height: int | None = None,
+    pitch_arcmin: float = 0.5,
+    spp: int = 64,
+    variant: str = "auto",
+    layers: int = 1,
+    overscan_px: int = 0,
+    eye: str | None = None,
+    pupil_diameter_mm: float | None = None,
+    focus_distance_m: float | None = None,
+    stiles_crawford_rho: float | None = None,
+    seed: int = 0,
+    progress: bool | None = None,
+    **scene_params: Any,
+) -> RenderResult:
+    """Render colour + exact depth (+ peeled layers) of a Mitsuba scene and write one EXR.
+
+    Parameters
+    ----------
+    scene : path or dict
+        Mitsuba XML file, or a scene dict for ``mi.load_dict``.
+    out : path, optional
+        EXR to write (see :mod:`vrr.io.exr` for the layout); ``None`` writes nothing.
+    width, height : int, optional
+        Frame size in pixels; default the scene's first sensor's film.
+    pitch_arcmin : float, default 0.5
+        Angular size of a pixel at the image centre, arcmin (0.5′ = 120 px/degree).
+    spp : int, default 64
+        Samples per pixel.
+    variant : {"auto", "llvm_ad_rgb", "scalar_rgb"}
+        Mitsuba variant (:func:`vrr.render.use_variant`).
+    layers : int, default 1
+        Depth-peeled layers to render (2 adds the surface behind the first object seen).
+    overscan_px : int, default 0
+        Margin rendered beyond the frame on every side (EXR data window > display window).
+    eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho : optional
+        Render through the ray-traced eye (``vrr_eye`` sensor) instead of a pinhole: give
+        ``focus_distance_m`` (and optionally an ``eye`` preset/file, pupil, ρ). Depth stays
+        the pinhole's pixel-centre depth.
+    seed : int, default 0
+        Sampler seed.
+    progress : bool, optional
+        Show a progress bar (default: when stderr is a terminal).
+    **scene_params
+        Values for the scene's ``<default>`` parameters (e.g. ``distance_m=2``).
+
+    Returns
+    -------
+    RenderResult
+        The layers as arrays, targets, and the written path.
+
+    Raises
+    ------
+    ValueError
+        For bad sizes, pitch, spp, layers, overscan, unknown scene parameters, or layers
+        combined with the eye sensor.
+    """
+    from vrr.render.variant import use_variant
+
+    pitch = _check_positive(pitch_arcmin, "pitch_arcmin")
+    for name, value, low in (("spp", spp, 1), ("layers", layers, 1), ("overscan_px", overscan_px, 0)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    eye_options = None
+    if eye is not None or focus_distance_m is not None or pupil_diameter_mm is not None:
+        if focus_distance_m is None:
+            raise ValueError("focus_distance_m is needed to render through the eye (metres or inf)")
+        eye_options = {"focus_distance_m": _check_positive(focus_distance_m, "focus_distance_m",
+                                                           allow_inf=True)}
+        if eye is not None:
+            from vrr.optics.eye import load_eye
+
+            load_eye(str(eye))  # a bad name or file fails here with a clear ValueError
+            eye_options["eye"] = str(eye)
+        if pupil_diameter_mm is not None:
+            eye_options["pupil_diameter_mm"] = _check_positive(pupil_diameter_mm, "pupil_diameter_mm")
+        if stiles_crawford_rho is not None:
+            eye_options["stiles_crawford_rho"] = float(stiles_crawford_rho)
+        if layers > 1:
+            raise ValueError("layers > 1 needs the pinhole sensor; drop eye/focus_distance_m")
+
+    variant_name = use_variant(variant)
+    import mitsuba as mi
+
+    loaded = load_scene(scene, **scene_params)
+    pose, (film_w, film_h), near_clip = _pose(loaded)
+    frame_w = film_w if width is None else width
+    frame_h = film_h if height is None else height
+    for name, value in (("width", frame_w), ("height", frame_h)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    full_w, full_h = frame_w + 2 * overscan_px, frame_h + 2 * overscan_px
+    half_tan = 0.5 * full_w * math.tan(math.radians(pitch / 60.0))
+    fov_x = math.degrees(2.0 * math.atan(half_tan))
+    if fov_x >= 179.0:
+        raise ValueError(
+            f"width {full_w} px at pitch_arcmin {pitch:g} needs a {fov_x:.0f}° field; at most 179°"
+        )
+    pinhole = mi.load_dict(_sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, None))
+    sensor = pinhole if eye_options is None else _load_quietly(
+        _sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, eye_options))
+    base = loaded.integrator() or mi.load_dict({"type": "path"})
+    from vrr.render.plugins import plugin_class
+
+    peel_class = plugin_class("vrr_peel")
+
+    colours = []
+    for k in range(layers):
+        integrator = base if k == 0 else _load_quietly(
+            {"type": "vrr_peel", "skip": k, "inner": base})
+        colours.append(_render_colour(loaded, sensor, integrator, spp, seed + 7919 * k, progress))
+    depths = _depth_layers(loaded, pinhole, pose, full_w, full_h, layers, peel_class)
+    found = _targets_of(loaded, pose)
+    sensor_text = "pinhole" if eye_options is None else "vrr_eye " + " ".join(
+        f"{k}={v}" for k, v in eye_options.items())
+    attributes = {
+        "vrr.targets": format_targets(found),
+        "vrr.pitch_arcmin": repr(pitch),
+        "vrr.variant": variant_name,
+        "vrr.spp": str(spp),
+        "vrr.sensor": sensor_text,
+        "vrr.scene": str(scene) if not isinstance(scene, Mapping) else "<dict>",
+    }
+    result = RenderResult(
+        layers=list(zip(colours, depths)), overscan_px=int(overscan_px), pitch_arcmin=pitch,
+        targets=found, variant=variant_name, attributes=attributes,
+    )
+    if out is not None:
+        result.path = write_exr(out, colours[0], depths[0], layers=result.layers[1:],
+                                overscan_px=overscan_px, attributes=attributes)
+    return result
