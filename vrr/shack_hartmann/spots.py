@@ -1,0 +1,280 @@
+"""Spot images: validation, detection and sub-pixel centroiding.
+
+Positions are ``(row, col)`` in pixels, with the centre of pixel ``[i, j]`` at ``(i, j)``.
+
+Background and noise
+--------------------
+The background under each spot is the median of its search window (a lenslet cell holds
+mostly background), so a constant or slowly varying background cancels. The noise level is
+estimated from differences of neighbouring pixels, ``σ = 1.4826 MAD(Δ) / √2``, which a smooth
+background does not inflate.
+
+Centroiding
+-----------
+Thresholded centre of mass with iterative windowing: start at the brightest (lightly
+smoothed) pixel of the search window, then repeatedly take the centre of mass of
+``max(I - b - k σ, 0)`` over a square window centred on the last estimate, shrinking the
+window to ``window_px`` and iterating until the estimate moves less than 1e-4 px. The
+threshold ``k σ`` keeps noise far from the spot from pulling the centroid; the final small
+window keeps neighbouring spots out.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+from scipy import ndimage
+
+__all__ = ["as_image", "noise_sigma", "find_spots", "centroid", "spot_sigma_px"]
+
+#: Smoothing (Gaussian sigma, px) used only to locate peaks, never for the centroid itself.
+_PEAK_SMOOTHING_PX = 1.0
+#: Largest number of re-centring steps of the iterative window.
+_MAX_ITERATIONS = 50
+#: Convergence of the iterative window, px.
+_CONVERGED_PX = 1e-4
+
+
+def as_image(image: npt.ArrayLike, name: str = "image") -> npt.NDArray[np.float64]:
+    """Validate a grayscale spot image and return it as float64.
+
+    Accepts 2-D arrays of unsigned/signed integers (8- or 16-bit images, Pillow's 32-bit
+    ``"I"`` mode) or floats. Refuses boolean, complex and object arrays, colour (3-D) arrays,
+    images smaller than 3x3, and non-finite values.
+    """
+    array = np.asarray(image)
+    if array.dtype == np.bool_ or not (
+        np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)
+    ):
+        raise ValueError(
+            f"{name} must be a grayscale array of integers or floats, got dtype {array.dtype}"
+        )
+    if array.ndim != 2:
+        raise ValueError(
+            f"{name} must be a 2-D grayscale image (H, W), got shape {array.shape}"
+            + ("; convert colour images to grayscale first" if array.ndim == 3 else "")
+        )
+    if min(array.shape) < 3:
+        raise ValueError(f"{name} must be at least 3x3 pixels, got shape {array.shape}")
+    out = array.astype(np.float64)
+    if not np.all(np.isfinite(out)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return out
+
+
+def noise_sigma(image: npt.NDArray[np.float64]) -> float:
+    """Robust estimate of the per-pixel noise standard deviation (see the module notes)."""
+    diffs = np.concatenate([np.diff(image, axis=0).ravel(), np.diff(image, axis=1).ravel()])
+    mad = np.median(np.abs(diffs - np.median(diffs)))
+    return float(1.4826 * mad / math.sqrt(2.0))
+
+
+def _window(shape: tuple[int, int], center: np.ndarray, half: float) -> tuple[slice, slice]:
+    lo = np.ceil(center - half).astype(int)
+    hi = np.floor(center + half).astype(int) + 1
+    lo = np.maximum(lo, 0)
+    hi = np.minimum(hi, shape)
+    return slice(lo[0], hi[0]), slice(lo[1], hi[1])
+
+
+def _com(image: np.ndarray, window: tuple[slice, slice], level: float) -> np.ndarray | None:
+    patch = image[window] - level
+    np.maximum(patch, 0.0, out=patch)
+    total = patch.sum()
+    if total <= 0.0:
+        return None
+    rows = np.arange(window[0].start, window[0].stop, dtype=np.float64)
+    cols = np.arange(window[1].start, window[1].stop, dtype=np.float64)
+    return np.array([rows @ patch.sum(axis=1), patch.sum(axis=0) @ cols]) / total
+
+
+def centroid(
+    image: npt.ArrayLike,
+    guesses_rc: npt.ArrayLike,
+    *,
+    window_px: float,
+    search_px: float | None = None,
+    threshold_sigma: float = 3.0,
+    detect_sigma: float = 6.0,
+    detect_fraction: float = 0.2,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+    """Sub-pixel spot centroids near given positions, and which spots are present.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grayscale spot image (see :func:`as_image`).
+    guesses_rc : array_like, shape (K, 2)
+        Where to look, ``(row, col)`` px (e.g. reference spot positions).
+    window_px : float
+        Half-width of the final centroid window, px (about 4 spot sigmas).
+    search_px : float, optional
+        Half-width of the square searched for each spot, px (half the lenslet spacing, the
+        sensor's dynamic range). Default ``2 * window_px``.
+    threshold_sigma : float, default 3
+        Level ``b + k σ`` subtracted before the centre of mass (``b`` local background,
+        ``σ`` noise).
+    detect_sigma, detect_fraction : float
+        A spot is present when its smoothed peak above the local background exceeds both
+        ``detect_sigma`` times the smoothed noise and ``detect_fraction`` times the 90th
+        percentile of all the spots' peaks (so an empty cell in a noise-free image is missing).
+
+    Returns
+    -------
+    positions : ndarray of float64, shape (K, 2)
+        Centroids ``(row, col)``; the guess where the spot is missing.
+    found : ndarray of bool, shape (K,)
+        Whether each spot was found.
+    """
+    data = as_image(image)
+    guesses = np.asarray(guesses_rc, dtype=np.float64).reshape(-1, 2)
+    if not np.all(np.isfinite(guesses)):
+        raise ValueError("guesses_rc must be finite (row, col) positions")
+    window_px = float(window_px)
+    if not math.isfinite(window_px) or window_px < 1.0:
+        raise ValueError(f"window_px must be a finite number >= 1, got {window_px!r}")
+    search = 2.0 * window_px if search_px is None else float(search_px)
+    if not math.isfinite(search) or search < window_px:
+        raise ValueError(f"search_px must be >= window_px ({window_px:g}), got {search_px!r}")
+    sigma = noise_sigma(data)
+    smooth = ndimage.gaussian_filter(data, _PEAK_SMOOTHING_PX)
+    # noise of a Gaussian-smoothed white-noise image: sigma / (2 sqrt(pi) s)
+    smooth_sigma = sigma / (2.0 * math.sqrt(math.pi) * _PEAK_SMOOTHING_PX)
+    peaks = np.zeros(len(guesses))
+    starts = guesses.copy()
+    backgrounds = np.zeros(len(guesses))
+    for i, guess in enumerate(guesses):
+        window = _window(data.shape, guess, search)
+        patch = smooth[window]
+        if patch.size == 0:
+            continue
+        backgrounds[i] = float(np.median(data[window]))
+        k = int(np.argmax(patch))
+        r, c = divmod(k, patch.shape[1])
+        starts[i] = (window[0].start + r, window[1].start + c)
+        peaks[i] = patch[r, c] - backgrounds[i]
+    reference_peak = float(np.percentile(peaks, 90)) if peaks.size else 0.0
+    detect = max(detect_sigma * smooth_sigma, detect_fraction * reference_peak)
+    found = (peaks > detect) & (peaks > 0.0)
+    positions = guesses.copy()
+    for i in np.flatnonzero(found):
+        level = backgrounds[i] + threshold_sigma * sigma
+        center = starts[i]
+        half = search
+        for _ in range(_MAX_ITERATIONS):
+            half = max(window_px, 0.6 * half)
+            new = _com(data, _window(data.shape, center, half), level)
+            if new is None:
+                break
+            moved = float(np.max(np.abs(new - center)))
+            center = new
+            if half == window_px and moved < _CONVERGED_PX:
+                break
+        if _com(data, _window(data.shape, center, window_px), level) is None:
+            found[i] = False
+            continue
+        positions[i] = center
+    return positions, found
+
+
+def spot_sigma_px(
+    image: npt.ArrayLike, positions_rc: npt.ArrayLike, *, half_px: float
+) -> float:
+    """Median RMS radius per axis of the spots at ``positions_rc`` (a Gaussian's sigma), px.
+
+    Second moment of the background-subtracted, 3σ-thresholded intensity within ``half_px``.
+    """
+    data = as_image(image)
+    sigma = noise_sigma(data)
+    values = []
+    for center in np.asarray(positions_rc, dtype=np.float64).reshape(-1, 2):
+        window = _window(data.shape, center, half_px)
+        patch = data[window] - float(np.median(data[_window(data.shape, center, 2 * half_px)]))
+        patch = np.maximum(patch - 3.0 * sigma, 0.0)
+        total = patch.sum()
+        if total <= 0.0:
+            continue
+        rows = np.arange(window[0].start, window[0].stop) - center[0]
+        cols = np.arange(window[1].start, window[1].stop) - center[1]
+        r2 = rows[:, None] ** 2 + cols[None, :] ** 2
+        values.append(math.sqrt(float(np.sum(patch * r2)) / total / 2.0))
+    return float(np.median(values)) if values else 0.0
+
+
+def find_spots(
+    image: npt.ArrayLike,
+    *,
+    spacing_px: float,
+    window_px: float | None = None,
+    threshold_sigma: float = 3.0,
+    detect_sigma: float = 6.0,
+    detect_fraction: float = 0.2,
+) -> npt.NDArray[np.float64]:
+    """Detect and centroid the spots of a Hartmann-Shack image (e.g. the reference).
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grayscale spot image.
+    spacing_px : float
+        Expected spot spacing (lenslet pitch on the sensor), px; peaks closer than half of
+        it are merged.
+    window_px : float, optional
+        Final centroid half-window, px. Default: 4 times the measured spot sigma, between
+        2 px and a quarter of the spacing.
+    threshold_sigma, detect_sigma : float
+        As in :func:`centroid`.
+    detect_fraction : float, default 0.2
+        Peaks below this fraction of the brightest (smoothed) peak are not spots.
+
+    Returns
+    -------
+    ndarray of float64, shape (K, 2)
+        Spot centroids ``(row, col)``, sorted by row then column.
+
+    Raises
+    ------
+    ValueError
+        If the image is malformed or no spot stands out of the background.
+    """
+    data = as_image(image)
+    spacing = float(spacing_px)
+    if not math.isfinite(spacing) or spacing < 4.0:
+        raise ValueError(f"spacing_px must be a finite number >= 4 px, got {spacing_px!r}")
+    smooth = ndimage.gaussian_filter(data, _PEAK_SMOOTHING_PX)
+    size = max(3, int(round(0.5 * spacing)) | 1)
+    is_peak = smooth == ndimage.maximum_filter(smooth, size=size, mode="nearest")
+    background = float(np.median(data))
+    sigma = noise_sigma(data)
+    smooth_sigma = sigma / (2.0 * math.sqrt(math.pi) * _PEAK_SMOOTHING_PX)
+    heights = smooth - background
+    candidates = is_peak & (heights > detect_sigma * smooth_sigma) & (heights > 0.0)
+    rows, cols = np.nonzero(candidates)
+    if rows.size == 0:
+        raise ValueError("no spots found: nothing stands out of the background")
+    values = heights[rows, cols]
+    keep = values > detect_fraction * values.max()
+    rows, cols, values = rows[keep], cols[keep], values[keep]
+    # brightest first, drop peaks within half a spacing of a brighter one (flat-topped spots)
+    order = np.argsort(-values)
+    chosen: list[tuple[int, int]] = []
+    for k in order:
+        r, c = rows[k], cols[k]
+        if all((r - a) ** 2 + (c - b) ** 2 >= (0.5 * spacing) ** 2 for a, b in chosen):
+            chosen.append((r, c))
+    guesses = np.array(chosen, dtype=np.float64)
+    if window_px is None:
+        sigma_px = spot_sigma_px(data, guesses, half_px=0.25 * spacing)
+        window_px = min(max(4.0 * sigma_px, 2.0), 0.25 * spacing)
+    positions, found = centroid(
+        data, guesses, window_px=window_px, search_px=max(window_px, 0.25 * spacing),
+        threshold_sigma=threshold_sigma, detect_sigma=detect_sigma,
+        detect_fraction=detect_fraction,
+    )
+    positions = positions[found]
+    if positions.size == 0:
+        raise ValueError("no spots found: nothing stands out of the background")
+    order = np.lexsort((positions[:, 1], positions[:, 0]))
+    return positions[order]
