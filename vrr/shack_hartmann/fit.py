@@ -321,8 +321,8 @@ def fit_slopes(
     if 2 * x.size < n_modes:
         raise ValueError(
             f"max_order {max_order} needs {n_modes} modes but {x.size} lenslets give only "
-            f"{2 * x.size} slope equations; lower max_order (at most "
-            f"{_largest_order(2 * x.size)}) or use more lenslets"
+            f"{2 * x.size} slope equations; lower max_order ({2 * x.size} equations can "
+            f"determine at most order {_largest_order(2 * x.size)}) or use more lenslets"
         )
     design = slope_matrix(
         x, y, pupil_diameter_mm=diameter, max_order=max_order, lenslet_pitch_mm=lenslet_pitch_mm
