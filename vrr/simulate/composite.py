@@ -1,0 +1,311 @@
+"""Layered compositing of the blurred dioptric planes: the RAYS sum, and occlusion-aware "over".
+
+Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`` plane ``j``'s PSF
+(per channel), ``w_j(x)`` the share of pixel ``x`` on plane ``j`` (:func:`.stratify.split`),
+``c(x)`` its linear colour, and ``*`` convolution.
+
+``"sum"`` (RAYS)
+    ``out = Σ_j K_j * (w_j c)``. Every plane's light is added as if nothing occluded it:
+    a blurred foreground edge spreads over the background without dimming it, and the
+    background hidden behind it is missing.
+``"occlusion"``
+    Back-to-front "over" of premultiplied colour with blurred coverage, normalised::
+
+        out = Σ_j T_j · K_j * (w̃_j c̃_j)  /  Σ_j T_j · K_j * w̃_j
+        T_j = clip(1 − Σ_{k ≥ j+2} K_k * w̃_k − K_{j+1} * w̃⁺_{j+1}, 0, 1)
+
+    ``w̃_j c̃_j`` and ``w̃_j`` are plane ``j``'s premultiplied colour and coverage *completed
+    behind its occluders*: where the front surface lies at or nearer than the next plane
+    (``v ≥ p_{j+1}``, the plane's hidden pixels) they come from the ``behind`` layers (the
+    first surface at or behind plane ``j``'s range; exact), else from a pull-push fill of the
+    plane's own neighbourhood (:mod:`.fill`; plausible, never black). ``w̃⁺_j`` is the part of
+    ``w̃_j`` from surfaces at or nearer than ``p_j`` (the upper half of the plane's range).
+
+    ``T_j`` is the light from plane ``j`` not blocked by the blurred coverage of what lies at
+    least one plane spacing nearer. The two shares of one pixel on neighbouring planes never
+    block each other, so an in-focus scene is reproduced exactly and a surface that crosses
+    planes (a slanted road) is not darkened; coverages of different pixels partition the
+    image, so blocking adds (and is clipped where blurred coverages overlap). Dividing by the
+    accumulated coverage removes the dimming where the partition is imperfect, so a uniform
+    colour stays exactly uniform whatever the depth map. With two distant layers (a card
+    over a wall) this is exactly ``F + (1 − α_F) B`` with ``α_F`` the blurred card coverage.
+
+Borders: the image is extended by edge replication by the largest PSF radius before blurring
+(blur near the frame sees more of what is at the frame's edge; pass an overscan margin to do
+better) and cropped back afterwards.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from vrr.simulate.convolve import convolve_rgb, fft_shape
+from vrr.simulate.fill import pull_push
+from vrr.simulate.stratify import split
+
+__all__ = ["composite", "COMPOSITING_MODES", "estimate_memory_bytes"]
+
+COMPOSITING_MODES = ("occlusion", "sum")
+#: Below this accumulated coverage the normalisation is skipped (no surface reaches the pixel).
+_EPS_COVERAGE = 1e-6
+#: Fraction of the available memory a simulation may plan to use before refusing.
+MEMORY_FRACTION = 0.8
+
+KernelOfPlane = Callable[[int], npt.NDArray[np.float64]]
+
+
+def _plane_weight(lower: np.ndarray, t: np.ndarray, j: int) -> np.ndarray:
+    return np.where(lower == j, 1.0 - t, 0.0) + np.where(lower + 1 == j, t, 0.0)
+
+
+def _bbox(mask: np.ndarray) -> tuple[int, int, int, int] | None:
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+
+
+def _grow(box, margin: int, shape) -> tuple[slice, slice]:
+    r0, r1, c0, c1 = box
+    return (
+        slice(max(r0 - margin, 0), min(r1 + margin, shape[0])),
+        slice(max(c0 - margin, 0), min(c1 + margin, shape[1])),
+    )
+
+
+def _check_kernel(kernel: np.ndarray, j: int) -> np.ndarray:
+    k = np.asarray(kernel, dtype=np.float64)
+    if k.ndim != 3 or k.shape[0] != 3 or k.shape[1] != k.shape[2] or k.shape[1] % 2 == 0:
+        raise ValueError(f"plane {j}: PSF must be (3, n, n) with odd n, got shape {k.shape}")
+    if not np.all(np.isfinite(k)):
+        raise ValueError(f"plane {j}: PSF holds non-finite values")
+    return k
+
+
+def estimate_memory_bytes(shape: tuple[int, int], n_max: int, compositing: str) -> int:
+    """Rough peak memory of :func:`composite` for an image ``shape`` and largest PSF ``n_max``."""
+    r = n_max // 2
+    padded = (shape[0] + 2 * r) * (shape[1] + 2 * r)
+    fast = math.prod(fft_shape((shape[0] + 2 * r, shape[1] + 2 * r), n_max))
+    # full-size float32 (H, W, 3) accumulators and per-plane results
+    images = 12 if compositing == "occlusion" else 4
+    # FFT work: 6 inputs, 12 spectra products (complex128, half spectrum), 12 real outputs
+    fft = 6 * 8 + 12 * 8 + 12 * 8 if compositing == "occlusion" else 3 * 8 * 3
+    fill = 4 * 8 * 3 if compositing == "occlusion" else 0
+    return int(padded * (images * 12 + fill) + fast * fft)
+
+
+def _available_bytes() -> int | None:
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _memory_guard(shape, n_max: int, compositing: str) -> None:
+    need = estimate_memory_bytes(shape, n_max, compositing)
+    available = _available_bytes()
+    if available is not None and need > MEMORY_FRACTION * available:
+        raise MemoryError(
+            f"simulating a {shape[1]}x{shape[0]} image with PSFs up to {n_max} px across needs "
+            f"about {need / 2**30:.1f} GiB, more than {MEMORY_FRACTION:.0%} of the "
+            f"{available / 2**30:.1f} GiB available; use a smaller image, a smaller pupil or "
+            "a smaller max_dpt"
+        )
+
+
+def _progress(total: int, desc: str, enabled: bool | None):
+    from tqdm.auto import tqdm
+
+    disable = None if enabled is None else not enabled
+    return tqdm(total=total, desc=desc, unit="plane", file=sys.stderr, disable=disable, leave=False)
+
+
+def composite(
+    rgb: npt.NDArray[np.float32],
+    vergence_dpt: npt.NDArray[np.float64],
+    planes_dpt: npt.NDArray[np.float64],
+    kernel_of_plane: KernelOfPlane,
+    *,
+    compositing: str = "occlusion",
+    behind: Sequence[tuple[np.ndarray, np.ndarray]] = (),
+    progress: bool | None = None,
+) -> npt.NDArray[np.float32]:
+    """Blur and composite an RGB + vergence image plane by plane (see the module notes).
+
+    Parameters
+    ----------
+    rgb : (H, W, 3) float32
+        Linear colour of the first visible surface.
+    vergence_dpt : (H, W) float64
+        Its vergence ``1/Z``, D, within ``[planes_dpt[0], planes_dpt[-1]]``.
+    planes_dpt : (P,) float64
+        Plane vergences, ascending, ``P ≥ 2``.
+    kernel_of_plane : callable
+        ``kernel_of_plane(j) -> (3, n, n)`` PSFs of plane ``j`` (called once per plane used).
+    compositing : {"occlusion", "sum"}
+    behind : sequence of (rgb (H, W, 3), vergence (H, W))
+        Surfaces behind the first one, front to back (occlusion only; ignored by "sum").
+    progress : bool or None
+        Show a progress bar (None: only on a terminal).
+
+    Returns
+    -------
+    (H, W, 3) float32
+    """
+    if compositing not in COMPOSITING_MODES:
+        raise ValueError(f"compositing must be one of {COMPOSITING_MODES}, got {compositing!r}")
+    occlusion = compositing == "occlusion"
+    height, width = vergence_dpt.shape
+    n_planes = planes_dpt.size
+    lower, t = split(vergence_dpt, planes_dpt)
+    layers = [(np.asarray(b_rgb), *split(b_v, planes_dpt), b_v) for b_rgb, b_v in behind] if occlusion else []
+
+    # which planes hold pixels (front, or behind layers for occlusion)
+    used = np.zeros(n_planes, dtype=bool)
+    for lo, tt in [(lower, t)] + [(lo, tt) for _, lo, tt, _ in layers]:
+        used[np.unique(lo[tt < 1.0])] = True
+        used[np.unique(lo[tt > 0.0]) + 1] = True
+    used_planes = np.flatnonzero(used)
+
+    kernels: dict[int, np.ndarray] = {}
+    with _progress(used_planes.size, "vrr simulate: PSFs", progress) as bar:
+        for j in used_planes:
+            kernels[int(j)] = _check_kernel(kernel_of_plane(int(j)), int(j))
+            bar.update()
+    n_max = max(k.shape[-1] for k in kernels.values())
+    _memory_guard((height, width), n_max, compositing)
+    margin = n_max // 2
+
+    def pad(a):
+        widths = ((margin, margin), (margin, margin)) + ((0, 0),) * (a.ndim - 2)
+        return np.pad(a, widths, mode="edge") if margin else a
+
+    rgb_p = pad(np.asarray(rgb, dtype=np.float32))
+    v_p, lower_p, t_p = pad(vergence_dpt), pad(lower), pad(t)
+    layers_p = [(pad(b_rgb), pad(lo), pad(tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
+    shape = v_p.shape
+    out_c = np.zeros((*shape, 3), dtype=np.float32)
+    out_a = np.zeros((*shape, 3), dtype=np.float32) if occlusion else None
+    state = _Occluders(shape) if occlusion else None
+
+    with _progress(used_planes.size, "vrr simulate: planes", progress) as bar:
+        for j in range(n_planes - 1, -1, -1):
+            if j not in kernels:
+                if state is not None:
+                    state.skip()
+                continue
+            kernel = kernels[j]
+            r = kernel.shape[-1] // 2
+            near_edge = planes_dpt[j + 1] if j + 1 < n_planes else math.inf
+            mask = _plane_weight(lower_p, t_p, j) > 0.0
+            for _, lo, tt, bv in layers_p:
+                mask |= (_plane_weight(lo, tt, j) > 0.0) & (v_p >= near_edge)
+            box = _bbox(mask)
+            if box is None:
+                if state is not None:
+                    state.skip()
+                bar.update()
+                continue
+            win = _grow(box, r + (margin if occlusion else 0), shape)
+            w = _plane_weight(lower_p[win], t_p[win], j)
+            premult = w[..., None] * rgb_p[win]
+            if not occlusion:
+                _, blurred = convolve_rgb([], premult, kernel)
+                out_c[win] += blurred
+                bar.update()
+                continue
+            v_win = v_p[win]
+            w_plus = w * (v_win >= planes_dpt[j])
+            hidden = v_win >= near_edge
+            if hidden.any():
+                premult, w, w_plus = _complete(
+                    premult, w, w_plus, hidden, planes_dpt, j, win, layers_p
+                )
+            (coverage, upper), blurred = convolve_rgb([w, w_plus], premult, kernel)
+            transmit = state.transmittance(win)
+            out_c[win] += transmit * blurred
+            out_a[win] += transmit * coverage
+            state.push(win, coverage, upper)
+            bar.update()
+
+    crop = (slice(margin, margin + height), slice(margin, margin + width))
+    result = out_c[crop]
+    if occlusion:
+        coverage = out_a[crop]
+        result = np.where(coverage > _EPS_COVERAGE, result / np.maximum(coverage, _EPS_COVERAGE), result)
+    if float(np.min(rgb)) >= 0.0:
+        # non-negative light through non-negative PSFs: negatives are FFT round-off
+        np.maximum(result, 0.0, out=result)
+    return np.ascontiguousarray(result, dtype=np.float32)
+
+
+def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p):
+    """Plane ``j``'s colour, coverage and upper-half coverage behind its occluders.
+
+    Inside ``hidden`` (front surface at or nearer than ``p_{j+1}``) the plane holds the first
+    ``behind`` surface at or behind its range; what no layer tells is filled by pull-push.
+    """
+    near_edge = planes_dpt[j + 1]
+    stacked = np.concatenate(
+        [premult.astype(np.float64), w[..., None], w_plus[..., None]], axis=-1
+    )
+    unknown = hidden.copy()
+    for b_rgb, lo, tt, bv in layers_p:
+        if not unknown.any():
+            break
+        v_b = bv[win]
+        take = unknown & (v_b < near_edge)
+        if take.any():
+            wb = _plane_weight(lo[win], tt[win], j)[take]
+            stacked[take, :3] = wb[:, None] * b_rgb[win][take]
+            stacked[take, 3] = wb
+            stacked[take, 4] = wb * (v_b[take] >= planes_dpt[j])
+            unknown &= ~take
+    if unknown.any():
+        stacked = pull_push(stacked, ~unknown)
+    return stacked[..., :3], stacked[..., 3], stacked[..., 4]
+
+
+class _Occluders:
+    """Running blurred coverage of the planes nearer than the current one (nearest first).
+
+    For plane ``j`` it holds ``S = Σ_{k ≥ j+2} K_k * w̃_k`` (full size) and plane ``j+1``'s
+    blurred coverage and upper-half coverage (window only), so that
+    ``T_j = clip(1 − S − K_{j+1} * (w̃_{j+1} [v ≥ p_{j+1}]), 0, 1)``.
+    """
+
+    def __init__(self, shape: tuple[int, int]) -> None:
+        self.total = np.zeros((*shape, 3), dtype=np.float32)
+        self.previous: tuple[tuple[slice, slice], np.ndarray, np.ndarray] | None = None
+
+    def transmittance(self, win: tuple[slice, slice]) -> np.ndarray:
+        blocked = self.total[win].copy()
+        if self.previous is not None:
+            pwin, _, upper = self.previous
+            rows = slice(max(win[0].start, pwin[0].start), min(win[0].stop, pwin[0].stop))
+            cols = slice(max(win[1].start, pwin[1].start), min(win[1].stop, pwin[1].stop))
+            if rows.start < rows.stop and cols.start < cols.stop:
+                blocked[rows.start - win[0].start : rows.stop - win[0].start,
+                        cols.start - win[1].start : cols.stop - win[1].start] += upper[
+                    rows.start - pwin[0].start : rows.stop - pwin[0].start,
+                    cols.start - pwin[1].start : cols.stop - pwin[1].start,
+                ]
+        return np.clip(1.0 - blocked, 0.0, 1.0)
+
+    def push(self, win, coverage, upper) -> None:
+        self.skip()
+        self.previous = (win, coverage, upper)
+
+    def skip(self) -> None:
+        if self.previous is not None:
+            pwin, coverage, _ = self.previous
+            self.total[pwin] += coverage
+        self.previous = None

@@ -1,0 +1,93 @@
+"""Pull-push fill: plausible values for unknown pixels from the known ones around them.
+
+Used to invent the background hidden behind a foreground edge when no ``behind`` layer says
+what is there, so a blurred, partly transparent foreground edge reveals the surrounding
+background rather than black.
+
+Notes
+-----
+Gortler et al. (1996, "The Lumigraph", §3.3) pull-push: *pull* builds a pyramid of
+confidence-weighted 2 × 2 averages (confidence = known fraction, capped at 1); *push* walks
+back down, blending each level with the bilinear upsampling of the coarser one in proportion
+to the missing confidence. Known pixels keep their values exactly; an unknown pixel gets a
+smooth average of the known pixels nearest to it, at the scale of its distance to them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["pull_push"]
+
+
+def _down(values: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    h, w = weight.shape
+    ph, pw = h % 2, w % 2
+    if ph or pw:
+        values = np.pad(values, ((0, ph), (0, pw), (0, 0)))
+        weight = np.pad(weight, ((0, ph), (0, pw)))
+    hh, ww = weight.shape[0] // 2, weight.shape[1] // 2
+    wsum = weight.reshape(hh, 2, ww, 2).sum(axis=(1, 3))
+    vsum = (values * weight[..., None]).reshape(hh, 2, ww, 2, -1).sum(axis=(1, 3))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(wsum[..., None] > 0, vsum / wsum[..., None], 0.0)
+    return mean, np.minimum(wsum, 1.0)
+
+
+def _up(values: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Bilinear 2× upsampling (pixel centres at half-integers) cropped to ``shape``."""
+    padded = np.pad(values, ((1, 1), (1, 1), (0, 0)), mode="edge")
+    # fine pixel 2i lies a quarter of a coarse pixel before coarse centre i, 2i + 1 after it:
+    # 2i → 0.25·c(i−1) + 0.75·c(i), 2i+1 → 0.75·c(i) + 0.25·c(i+1); padded[i + 1] = c(i)
+    a = padded[:-1]
+    b = padded[1:]
+    even = 0.25 * a[:-1] + 0.75 * b[:-1]
+    odd = 0.75 * a[1:] + 0.25 * b[1:]
+    tall = np.empty((2 * values.shape[0], padded.shape[1], values.shape[2]))
+    tall[0::2] = even
+    tall[1::2] = odd
+    a = tall[:, :-1]
+    b = tall[:, 1:]
+    even = 0.25 * a[:, :-1] + 0.75 * b[:, :-1]
+    odd = 0.75 * a[:, 1:] + 0.25 * b[:, 1:]
+    wide = np.empty((tall.shape[0], 2 * values.shape[1], values.shape[2]))
+    wide[:, 0::2] = even
+    wide[:, 1::2] = odd
+    return wide[: shape[0], : shape[1]]
+
+
+def pull_push(
+    values: npt.ArrayLike, known: npt.ArrayLike
+) -> npt.NDArray[np.float64]:
+    """Fill the unknown pixels of ``values`` by pull-push interpolation of the known ones.
+
+    Parameters
+    ----------
+    values : (H, W, C) array
+        Values; those at unknown pixels are ignored.
+    known : (H, W) bool array
+        Which pixels are known.
+
+    Returns
+    -------
+    (H, W, C) float64
+        ``values`` at known pixels, the interpolation elsewhere; all zeros when nothing is
+        known.
+    """
+    v = np.asarray(values, dtype=np.float64)
+    k = np.asarray(known, dtype=bool)
+    if v.ndim != 3 or k.shape != v.shape[:2]:
+        raise ValueError(f"values must be (H, W, C) and known (H, W); got {v.shape} and {k.shape}")
+    if k.all():
+        return v.copy()
+    if not k.any():
+        return np.zeros_like(v)
+    levels = [(np.where(k[..., None], v, 0.0), k.astype(np.float64))]
+    while max(levels[-1][1].shape) > 1:
+        levels.append(_down(*levels[-1]))
+    filled = levels[-1][0]
+    for values_l, weight_l in reversed(levels[:-1]):
+        up = _up(filled, weight_l.shape)
+        filled = weight_l[..., None] * values_l + (1.0 - weight_l[..., None]) * up
+    return np.where(k[..., None], v, filled)
