@@ -1,0 +1,103 @@
+"""Fast exact evaluation of a wavefront on tensor grids, for the PSF engine.
+
+:meth:`Wavefront.opd_um` and :meth:`Wavefront.slopes` sum the Zernike modes one by one, which
+costs about 2 s per million points for a 6th-order eye and ten times that at order 20. The PSF
+engine needs ``W`` on pupil grids of up to ~3000² samples and slopes at ≥ 10⁶ ray positions, so
+it re-expresses the same polynomial in a tensor Chebyshev basis once:
+
+    W(x, y) = Σ_pq C_pq T_p(y / R) T_q(x / R),   p, q ≤ N (the wavefront's radial order).
+
+A Zernike polynomial of order ``N`` is a polynomial of total degree ``N`` in (x, y), so it is
+exactly representable with per-axis degree ``N``. ``C`` is found by interpolation at the
+(N + 1)² tensor Chebyshev nodes on [-1, 1]² (well conditioned; the nodes outside the disk
+merely evaluate the same polynomial there), using the foundation's own :meth:`opd_um`. On a
+tensor grid the evaluation is two small matrix products, ``T_y C T_x^T``; slopes use the
+Chebyshev derivative of ``C``. The result equals the foundation's to round-off (tested).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from numpy.polynomial import chebyshev as cheb
+
+from vrr.optics.wavefront import Wavefront
+
+__all__ = ["TensorPolynomial"]
+
+
+class TensorPolynomial:
+    """A wavefront ``W`` (µm) as a tensor Chebyshev series over the pupil square.
+
+    Parameters
+    ----------
+    wavefront : Wavefront
+        Evaluated over its own pupil (radius ``R`` mm).
+    """
+
+    def __init__(self, wavefront: Wavefront) -> None:
+        self.radius_mm = wavefront.pupil_radius_mm
+        degree = max(wavefront.max_order, 2)
+        nodes = np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
+        values = wavefront.opd_um(
+            nodes[None, :] * self.radius_mm, nodes[:, None] * self.radius_mm
+        )  # [iy, ix]
+        vander = cheb.chebvander(nodes, degree)
+        # values = V C V^T  ->  C = V^-1 values V^-T
+        coeffs = np.linalg.solve(vander, values)
+        coeffs = np.linalg.solve(vander, coeffs.T).T
+        self.degree = degree
+        self.coeffs = coeffs  # [p (y degree), q (x degree)]
+        self.dx = cheb.chebder(coeffs, axis=1)  # d/d(x/R)
+        self.dy = cheb.chebder(coeffs, axis=0)
+
+    def _vander(self, u_mm: npt.ArrayLike, degree: int) -> np.ndarray:
+        return cheb.chebvander(np.asarray(u_mm, dtype=np.float64) / self.radius_mm, degree)
+
+    def grid(self, x_mm: npt.ArrayLike, y_mm: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """``W`` in µm on the tensor grid ``[iy, ix]`` of 1-D coordinates (mm)."""
+        tx = self._vander(x_mm, self.degree)
+        ty = self._vander(y_mm, self.degree)
+        return ty @ self.coeffs @ tx.T
+
+    def grid_slopes(
+        self, x_mm: npt.ArrayLike, y_mm: npt.ArrayLike
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """``(∂W/∂x, ∂W/∂y)`` in radians on the tensor grid ``[iy, ix]``."""
+        scale = 1e-3 / self.radius_mm  # µm per unit-square coordinate -> rad
+        tx = self._vander(x_mm, self.degree)
+        ty = self._vander(y_mm, self.degree)
+        tx1 = self._vander(x_mm, self.degree - 1)
+        ty1 = self._vander(y_mm, self.degree - 1)
+        gx = ty @ self.dx @ tx1.T
+        gy = ty1 @ self.dy @ tx.T
+        return gx * scale, gy * scale
+
+    def point_slopes(
+        self, x_mm: npt.ArrayLike, y_mm: npt.ArrayLike
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """``(∂W/∂x, ∂W/∂y)`` in radians at scattered points (1-D arrays of equal length)."""
+        scale = 1e-3 / self.radius_mm
+        tx = self._vander(x_mm, self.degree)
+        ty = self._vander(y_mm, self.degree)
+        tx1 = self._vander(x_mm, self.degree - 1)
+        ty1 = self._vander(y_mm, self.degree - 1)
+        gx = np.einsum("ip,pq,iq->i", ty, self.dx, tx1)
+        gy = np.einsum("ip,pq,iq->i", ty1, self.dy, tx)
+        return gx * scale, gy * scale
+
+    def max_slope_rad(self, samples: int = 129) -> float:
+        """Largest ``|∇W|`` over the pupil disk (rad), from a grid plus the rim.
+
+        The maximum of a smooth polynomial over the disk lies inside or on the rim; a
+        ``samples``² grid plus 4 ``samples`` rim points finds it to well under a pixel for the
+        orders an eye has (it only sizes fields and pupil sampling, with margins on top).
+        """
+        r = self.radius_mm
+        u = np.linspace(-r, r, samples)
+        gx, gy = self.grid_slopes(u, u)
+        inside = (u[None, :] ** 2 + u[:, None] ** 2) <= r * r
+        best = float(np.sqrt(np.max((gx * gx + gy * gy)[inside])))
+        theta = np.linspace(0.0, 2.0 * np.pi, 4 * samples, endpoint=False)
+        rx, ry = self.point_slopes(r * np.cos(theta), r * np.sin(theta))
+        return max(best, float(np.sqrt(np.max(rx * rx + ry * ry))))
