@@ -78,7 +78,7 @@ def load_scene(scene: str | os.PathLike[str] | Mapping, **scene_params: Any):
     if isinstance(scene, Mapping):
         if scene_params:
             raise ValueError("scene parameters apply to XML scenes only, not to a dict scene")
-        return mi.load_dict(dict(scene))
+        return mi.load_dict(dict(scene), optimize=False)
     path = Path(scene)
     if not path.is_file():
         raise FileNotFoundError(f"scene {str(path)!r} does not exist")
@@ -91,7 +91,9 @@ def load_scene(scene: str | os.PathLike[str] | Mapping, **scene_params: Any):
         )
     params = {k: (repr(float(v)) if isinstance(v, float) else str(v)) for k, v in scene_params.items()}
     try:
-        return mi.load_file(str(path), **params)
+        # optimize=False: Mitsuba would merge meshes that share a BSDF into one shape, and
+        # shapes are the unit of depth peeling and of named targets
+        return mi.load_file(str(path), optimize=False, **params)
     except RuntimeError as exc:
         raise ValueError(f"Mitsuba cannot load {str(path)!r}: {exc}") from None
 
@@ -109,17 +111,37 @@ def _pose(scene) -> tuple[np.ndarray, tuple[int, int], float]:
 
 
 def _targets_of(scene, pose: np.ndarray) -> dict[str, float]:
+    """``{NAME: z-distance_m}`` of the shapes with id ``target:NAME``.
+
+    The distance is where the eye sees the shape: the z-depth of the shape's own surface on the
+    line of sight through its bounding-box centre (for a letter on a sign: its front face), or
+    of the box centre if that line misses the shape (a ring, say).
+    """
+    import drjit as dr
+    import mitsuba as mi
+
     origin, forward = pose[:3, 3], pose[:3, 2] / np.linalg.norm(pose[:3, 2])
     found = {}
     for shape in scene.shapes():
         name = shape.id()
-        if name.startswith(TARGET_PREFIX):
-            box = shape.bbox()
-            centre = 0.5 * (np.array(box.min, dtype=np.float64).ravel()
-                            + np.array(box.max, dtype=np.float64).ravel())
-            distance = float(np.dot(centre - origin, forward))
-            if distance > 0.0:
-                found[name[len(TARGET_PREFIX):]] = distance
+        if not name.startswith(TARGET_PREFIX):
+            continue
+        box = shape.bbox()
+        centre = 0.5 * (np.array(box.min, dtype=np.float64).ravel()
+                        + np.array(box.max, dtype=np.float64).ravel())
+        direction = centre - origin
+        direction /= np.linalg.norm(direction)
+        ray = mi.Ray3f(mi.Point3f(*origin.tolist()), mi.Vector3f(*direction.tolist()))
+        hit = scene.ray_intersect(ray)
+        if dr.is_jit_v(mi.Float):
+            own = bool(np.array(hit.is_valid() & (hit.shape == mi.ShapePtr(shape))).ravel()[0])
+        else:
+            own = bool(hit.is_valid()) and hit.shape is not None and hit.shape.id() == name
+        t = float(np.array(hit.t).ravel()[0])
+        point = origin + t * direction if own else centre
+        distance = float(np.dot(point - origin, forward))
+        if distance > 0.0:
+            found[name[len(TARGET_PREFIX):]] = distance
     return dict(sorted(found.items(), key=lambda item: -item[1]))
 
 
