@@ -111,15 +111,11 @@ def _pose(scene) -> tuple[np.ndarray, tuple[int, int], float]:
 
 
 def _targets_of(scene, pose: np.ndarray) -> dict[str, float]:
-    """``{NAME: z-distance_m}`` of the shapes with id ``target:NAME``.
+    """``{NAME: z-distance_m}`` of the shapes with id ``target:NAME``, farthest first.
 
-    The distance is where the eye sees the shape: the z-depth of the shape's own surface on the
-    line of sight through its bounding-box centre (for a letter on a sign: its front face), or
-    of the box centre if that line misses the shape (a ring, say).
+    The distance is the z-depth (along the eye's optical axis) of the nearest corner of the
+    shape's bounding box: for a face-on sign, card or cube, its front face.
     """
-    import drjit as dr
-    import mitsuba as mi
-
     origin, forward = pose[:3, 3], pose[:3, 2] / np.linalg.norm(pose[:3, 2])
     found = {}
     for shape in scene.shapes():
@@ -127,19 +123,10 @@ def _targets_of(scene, pose: np.ndarray) -> dict[str, float]:
         if not name.startswith(TARGET_PREFIX):
             continue
         box = shape.bbox()
-        centre = 0.5 * (np.array(box.min, dtype=np.float64).ravel()
-                        + np.array(box.max, dtype=np.float64).ravel())
-        direction = centre - origin
-        direction /= np.linalg.norm(direction)
-        ray = mi.Ray3f(mi.Point3f(*origin.tolist()), mi.Vector3f(*direction.tolist()))
-        hit = scene.ray_intersect(ray)
-        if dr.is_jit_v(mi.Float):
-            own = bool(np.array(hit.is_valid() & (hit.shape == mi.ShapePtr(shape))).ravel()[0])
-        else:
-            own = bool(hit.is_valid()) and hit.shape is not None and hit.shape.id() == name
-        t = float(np.array(hit.t).ravel()[0])
-        point = origin + t * direction if own else centre
-        distance = float(np.dot(point - origin, forward))
+        low = np.array(box.min, dtype=np.float64).ravel()
+        high = np.array(box.max, dtype=np.float64).ravel()
+        corners = np.array([[(low, high)[(k >> a) & 1][a] for a in range(3)] for k in range(8)])
+        distance = float(np.min((corners - origin) @ forward))
         if distance > 0.0:
             found[name[len(TARGET_PREFIX):]] = distance
     return dict(sorted(found.items(), key=lambda item: -item[1]))
