@@ -31,7 +31,8 @@ Methods
     Geometric when diffraction is negligible at this pitch, wave otherwise. The criterion
     (:func:`choose_method`): the diffraction scale ``λ/D`` is below :data:`AUTO_MAX_DIFFRACTION_PX`
     pixels, the wavefront error is at least :data:`AUTO_MIN_RMS_WAVES` waves RMS (the geometric
-    limit; Fresnel edge ringing then spans only a few % of the blur), and the tolerance is at
+    limit: the Fresnel ringing at the blur's edge, which rays miss, then holds under ~15 % of the
+    light; at 7 mm and 555 nm that is beyond about 6 D of defocus), and the tolerance is at
     least :data:`AUTO_MIN_TOLERANCE` (geometric optics has no halo; a tight tolerance asks for
     the halo's energy, which only the wave method gives). The reason is in
     :attr:`PSFInfo.reason` and logged on the ``vrr.psf`` logger.
@@ -98,8 +99,11 @@ MAX_BYTES = 2 * 1024**3
 MAX_SIZE_PX = 20001
 #: ``auto`` picks geometric only when ``λ/D`` is below this many pixels.
 AUTO_MAX_DIFFRACTION_PX = 1.0
-#: ... and the RMS wavefront error is at least this many waves.
-AUTO_MIN_RMS_WAVES = 3.0
+#: ... and the RMS wavefront error is at least this many waves. The geometric PSF misses the
+#: Fresnel ringing of the blur's edge, a band whose share of the light falls as
+#: ``1/sqrt(waves)``: ``vrr bench psf`` measures an L1 error of about ``0.7 / sqrt(RMS waves)``
+#: (0.40 at 3 waves, 0.19 at 10, 0.13 at 32), so 20 waves bounds it near 0.15.
+AUTO_MIN_RMS_WAVES = 20.0
 #: ... and the energy tolerance is at least this (geometric optics has no halo).
 AUTO_MIN_TOLERANCE = 0.01
 #: Field grows by at most this many re-computations to meet the tolerance.

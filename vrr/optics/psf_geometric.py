@@ -77,18 +77,26 @@ def geometric_intensity(
 
 
 def _splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray, n: int) -> None:
-    """Add ``weight`` bilinearly at fractional pixel positions into the flat ``n × n`` ``out``."""
+    """Add ``weight`` bilinearly at fractional pixel positions into the flat ``n × n`` ``out``.
+
+    Splats into a histogram padded by one pixel on each side (so the four neighbours of any ray
+    in the field are valid indices without per-corner masks), then drops the padding: a ray
+    within a pixel of the field's edge gives the part of its weight that falls outside away.
+    """
     r0 = np.floor(row)
     c0 = np.floor(col)
     fr = row - r0
     fc = col - c0
-    r0 = r0.astype(np.int64)
-    c0 = c0.astype(np.int64)
-    for dr, wr in ((0, 1.0 - fr), (1, fr)):
-        rr = r0 + dr
-        for dc, wc in ((0, 1.0 - fc), (1, fc)):
-            cc = c0 + dc
-            ok = (rr >= 0) & (rr < n) & (cc >= 0) & (cc < n)
-            out += np.bincount(
-                rr[ok] * n + cc[ok], weights=(weight * wr * wc)[ok], minlength=n * n
-            )
+    keep = (r0 >= -1) & (r0 < n) & (c0 >= -1) & (c0 < n)
+    if not keep.all():
+        r0, c0, fr, fc, weight = r0[keep], c0[keep], fr[keep], fc[keep], weight[keep]
+    width = n + 2
+    index = (r0.astype(np.int64) + 1) * width + (c0.astype(np.int64) + 1)
+    size = width * width + width + 2
+    wr1 = weight * fr
+    wr0 = weight - wr1
+    padded = np.bincount(index, wr0 * (1.0 - fc), minlength=size)
+    padded += np.bincount(index + 1, wr0 * fc, minlength=size)
+    padded += np.bincount(index + width, wr1 * (1.0 - fc), minlength=size)
+    padded += np.bincount(index + width + 1, wr1 * fc, minlength=size)
+    out += padded[: width * width].reshape(width, width)[1:-1, 1:-1].ravel()

@@ -44,7 +44,7 @@ MIN_PUPIL_SAMPLES = 48
 #: Relative cost of one complex multiply-add in a BLAS matrix product vs one FFT butterfly
 #: element (measured on the 2-core CI machine: zgemm runs much closer to peak than an FFT).
 _MFT_COST_PER_MAC = 0.12
-#: Complex arrays alive at once in each engine (pupil, field, intensity and temporaries).
+#: Field-sized arrays alive at once (field, intensity, filtered spectrum).
 _FFT_ARRAYS = 3.0
 
 
@@ -88,11 +88,12 @@ def plan_wave(
     du_fft = wavelength_mm / (n_fft * ds)
     n_pupil_fft = math.ceil(pupil_diameter_mm / du_fft) + 2
     n_pupil_mft = math.ceil(pupil_diameter_mm / du) + 2
-    cost_fft = n_fft * n_fft * max(math.log2(n_fft), 1.0) + fine * fine * math.log2(fine)
+    # pruned 2-D FFT: n_pupil rows along x, then `fine` columns along y, plus the pixel filter
+    cost_fft = (n_pupil_fft + fine) * n_fft * max(math.log2(n_fft), 1.0) + fine * fine * math.log2(fine)
     cost_mft = _MFT_COST_PER_MAC * n_pupil_mft * fine * (n_pupil_mft + fine) + fine * fine * math.log2(
         fine
     )
-    bytes_fft = int(16 * _FFT_ARRAYS * n_fft * n_fft)
+    bytes_fft = int(16 * (n_pupil_fft * n_fft + 2 * n_fft * fine + _FFT_ARRAYS * fine * fine))
     bytes_mft = int(16 * (2 * n_pupil_mft * fine + n_pupil_mft**2 + 2 * fine * fine + fine * n_pupil_mft))
     if engine is None:
         engine = "mft" if cost_mft < cost_fft else "fft"
@@ -154,20 +155,13 @@ def wave_intensity(
     )
     s = (np.arange(fine) - fine // 2) * ds
     if plan.engine == "fft":
-        n = plan.n_fft
-        big = np.zeros((n, n), dtype=np.complex128)
-        start = n // 2 - half
-        big[start : start + u.size, start : start + u.size] = pupil
-        del pupil
-        field = sfft.fftshift(sfft.fft2(sfft.ifftshift(big), workers=-1, overwrite_x=True))
-        del big
-        lo = n // 2 - fine // 2
-        field = field[lo : lo + fine, lo : lo + fine]
-        total = pupil_energy * n * n
+        field = _pruned_fft(pupil, plan.n_fft, fine)
+        total = pupil_energy * plan.n_fft * plan.n_fft
     else:
         kernel = np.exp((-2j * np.pi / wavelength_mm) * np.outer(s, u))
         field = kernel @ pupil @ kernel.T
         total = pupil_energy * (wavelength_mm / (plan.du_mm * ds)) ** 2
+    del pupil
     intensity = field.real**2 + field.imag**2
     del field
     inside = float(np.sum(intensity[q:-q, q:-q]) / total) if total > 0 else 0.0
@@ -180,3 +174,26 @@ def wave_intensity(
     first = fine // 2 - q * (n_px // 2)
     pixels = filtered[first :: q, first :: q][:n_px, :n_px] * q * q
     return np.ascontiguousarray(pixels), min(inside, 1.0)
+
+
+def _pruned_fft(pupil: np.ndarray, n: int, fine: int) -> np.ndarray:
+    """Central ``fine × fine`` samples of the size-``n`` DFT of a centred ``pupil`` (odd side).
+
+    Equivalent to ``fftshift(fft2(ifftshift(zero-padded pupil)))`` cropped, but transforms only
+    the pupil's non-zero rows along x and only the wanted columns along y, and places the data
+    at wrapped indices instead of rolling (``fftshift`` on a 3000² array costs more than the FFT).
+    """
+    m = pupil.shape[0]
+    half = m // 2
+    rows = np.zeros((m, n), dtype=np.complex128)
+    rows[:, : m - half] = pupil[:, half:]  # u >= 0 at indices 0, 1, ...
+    rows[:, n - half :] = pupil[:, :half]  # u < 0 wrapped to the end
+    rows = sfft.fft(rows, axis=1, workers=-1, overwrite_x=True)
+    low = fine // 2  # wanted output angles: -low .. fine-low-1, wrapped modulo n
+    cols = np.zeros((n, fine), dtype=np.complex128)
+    for dst, src in ((slice(0, m - half), slice(half, m)), (slice(n - half, n), slice(0, half))):
+        cols[dst, :low] = rows[src, n - low :]
+        cols[dst, low:] = rows[src, : fine - low]
+    del rows
+    cols = sfft.fft(cols, axis=0, workers=-1, overwrite_x=True)
+    return np.concatenate([cols[n - low :], cols[: fine - low]])

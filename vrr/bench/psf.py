@@ -1,0 +1,186 @@
+"""``vrr bench psf``: time per PSF and error against a converged reference, per method.
+
+Cases: defocus 0-10 D at 3 and 7 mm pupils, 555 nm, 0.5′ pitch, on a wavefront with a little
+spherical aberration (0.1 µm ``c(4,0)`` over 7 mm, rescaled exactly to 3 mm) so that focus is
+not a special case. The reference is the wave method with twice the pupil sampling and a
+tolerance of 0.002. The error is the L1 distance ``Σ |p − p_ref|`` (0 = identical, 2 = disjoint)
+over the reference's field, the method's PSF placed at its centre (light it leaves outside its
+own field counts as error). Each method is timed with the cache off; the time is the best of
+``--repeat`` runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from vrr.optics import psf as psf_module
+from vrr.optics.wavefront import Wavefront
+
+DESCRIPTION = "PSF engine: time per PSF and error vs a converged reference, per method"
+
+#: (label, psf() keyword arguments, private options); "auto" is what vrr uses by default.
+METHODS = (
+    ("auto", {"method": "auto"}, {}),
+    ("wave", {"method": "wave"}, {}),
+    ("wave-tol1e-3", {"method": "wave", "tolerance": 1e-3}, {}),
+    ("geometric-1e5", {"method": "geometric", "n_rays": 100_000}, {}),
+    ("geometric", {"method": "geometric"}, {}),
+    ("geometric-4e6", {"method": "geometric", "n_rays": 4_000_000}, {}),
+)
+DEFOCUS_DPT = (0.0, 0.25, 0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
+QUICK_DEFOCUS_DPT = (0.0, 1.0, 3.0, 10.0)
+PUPILS_MM = (3.0, 7.0)
+PITCH_ARCMIN = 0.5
+WAVELENGTH_NM = 555.0
+REFERENCE_TOLERANCE = 2e-3
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--quick", action="store_true", help="fewer defocus values (0, 1, 3, 10 D) and one repeat"
+    )
+    parser.add_argument("--repeat", type=int, default=2, help="timing repeats, best kept (default 2)")
+
+
+def _wavefront(pupil_mm: float) -> Wavefront:
+    return Wavefront({12: 0.1}, 7.0, WAVELENGTH_NM).rescaled(pupil_mm)
+
+
+def _embed(image: np.ndarray, n: int) -> np.ndarray:
+    """``image`` centred in an ``n × n`` field (cropped if larger)."""
+    out = np.zeros((n, n))
+    m = image.shape[0]
+    if m >= n:
+        lo = (m - n) // 2
+        return image[lo : lo + n, lo : lo + n].copy()
+    lo = (n - m) // 2
+    out[lo : lo + m, lo : lo + m] = image
+    return out
+
+
+def _reference(wf: Wavefront, defocus: float) -> np.ndarray:
+    image, _ = psf_module._cached_psf(
+        wf.with_defocus(defocus),
+        0.0,
+        WAVELENGTH_NM,
+        method="wave",
+        pitch_arcmin=PITCH_ARCMIN,
+        size_px=None,
+        tol=REFERENCE_TOLERANCE,
+        n_rays=None,
+        cache=False,
+        cache_dir=None,
+        options={"pupil_oversample": 2.0},
+    )
+    return image
+
+
+def _time(wf: Wavefront, defocus: float, kwargs: dict, repeat: int) -> tuple[np.ndarray, object, float]:
+    best = math.inf
+    for _ in range(repeat):
+        start = time.perf_counter()
+        image, info = psf_module.psf(
+            wf, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=False, return_info=True, **kwargs
+        )
+        best = min(best, time.perf_counter() - start)
+    return image, info, best
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    defocus_values = QUICK_DEFOCUS_DPT if args.quick else DEFOCUS_DPT
+    repeat = 1 if args.quick else max(1, int(args.repeat))
+    cases = [(p, d) for p in PUPILS_MM for d in defocus_values]
+    rows = []
+    for pupil, defocus in tqdm(cases, desc="psf bench", disable=None):
+        wf = _wavefront(pupil)
+        reference = _reference(wf, defocus)
+        n_ref = reference.shape[0]
+        for label, kwargs, _ in METHODS:
+            image, info, seconds = _time(wf, defocus, kwargs, repeat)
+            n = max(n_ref, image.shape[0])
+            error = float(np.abs(_embed(image, n) - _embed(reference, n)).sum())
+            rows.append(
+                {
+                    "pupil_mm": pupil,
+                    "defocus_dpt": defocus,
+                    "method": label,
+                    "chosen": info.method,
+                    "engine": info.engine,
+                    "size_px": info.size_px,
+                    "seconds": seconds,
+                    "l1_error": error,
+                    "energy_outside": info.energy_outside,
+                }
+            )
+    _print(rows)
+    with open(out / "psf.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    _plot(rows, out / "psf.png")
+    print(f"wrote {out / 'psf.csv'} and {out / 'psf.png'}")
+    return 0
+
+
+def _print(rows: list[dict]) -> None:
+    header = f"{'pupil':>5} {'D':>5} {'method':<14} {'chosen':<9} {'eng':<4} {'px':>5} {'ms':>9} {'L1 err':>8} {'outside':>8}"
+    print(header)
+    print("-" * len(header))
+    for r in rows:
+        print(
+            f"{r['pupil_mm']:5.1f} {r['defocus_dpt']:5.2f} {r['method']:<14} {r['chosen']:<9} "
+            f"{r['engine']:<4} {r['size_px']:5d} {1e3 * r['seconds']:9.1f} {r['l1_error']:8.4f} "
+            f"{r['energy_outside']:8.4f}"
+        )
+    print()
+    print(f"{'method':<14} {'median ms':>10} {'max ms':>9} {'median L1':>10} {'max L1':>8}")
+    for label, _, _ in METHODS:
+        sel = [r for r in rows if r["method"] == label]
+        t = np.array([r["seconds"] for r in sel]) * 1e3
+        e = np.array([r["l1_error"] for r in sel])
+        print(f"{label:<14} {np.median(t):10.1f} {t.max():9.1f} {np.median(e):10.4f} {e.max():8.4f}")
+
+
+def _plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from vrr.io.atomic import atomic_path
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    markers = {"auto": "*", "wave": "o", "wave-tol1e-3": "s", "geometric-1e5": "v", "geometric": "^", "geometric-4e6": "D"}
+    for ax, pupil in zip(axes, PUPILS_MM):
+        for label, _, _ in METHODS:
+            sel = [r for r in rows if r["method"] == label and r["pupil_mm"] == pupil]
+            ax.scatter(
+                [1e3 * r["seconds"] for r in sel],
+                [max(r["l1_error"], 1e-5) for r in sel],
+                marker=markers.get(label, "o"),
+                s=120 if label == "auto" else 36,
+                label=label,
+                alpha=0.8,
+                zorder=3 if label == "auto" else 2,
+            )
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("time per PSF, ms (2-core CPU)")
+        ax.set_title(f"{pupil:g} mm pupil, defocus 0-10 D, 0.5' pitch")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("L1 error vs converged wave reference")
+    axes[1].legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as temp:
+        fig.savefig(temp, dpi=120)
+    plt.close(fig)
