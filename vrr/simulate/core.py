@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import numpy.typing as npt
 
+from vrr.checks import positive
 from vrr.optics.eye import Eye
 from vrr.simulate.composite import COMPOSITING_MODES, composite
 from vrr.simulate.stratify import jnd_step_dpt, plane_vergences, vergence_from_depth
@@ -29,14 +30,15 @@ METHODS = ("auto", "wave", "geometric")
 KernelProvider = Callable[[float], npt.NDArray[np.float64]]
 
 
-def _positive(value, name: str, *, allow_inf: bool = False) -> float:
+def _focus(value) -> float:
+    if isinstance(value, (str, bytes, bool)):
+        raise ValueError(f"focus_distance_m must be a number > 0 (inf allowed), got {value!r}")
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number > 0, got {value!r}") from None
-    if math.isnan(number) or number <= 0.0 or (math.isinf(number) and not allow_inf):
-        allowed = "a number > 0 (inf allowed)" if allow_inf else "a finite number > 0"
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+        raise ValueError(f"focus_distance_m must be a number > 0 (inf allowed), got {value!r}") from None
+    if not number > 0.0:
+        raise ValueError(f"focus_distance_m must be > 0 metres (inf for infinity), got {value!r}")
     return number
 
 
@@ -77,7 +79,7 @@ def _step(step_dpt, eye: Eye) -> float:
         if step_dpt != "auto":
             raise ValueError(f"step_dpt must be a number > 0 or 'auto', got {step_dpt!r}")
         return jnd_step_dpt(eye.pupil_diameter_mm)
-    return _positive(step_dpt, "step_dpt")
+    return positive(step_dpt, "step_dpt")
 
 
 def _engine_kernels(eye: Eye, pitch_arcmin: float, method: str) -> KernelProvider:
@@ -161,9 +163,9 @@ def simulate(
     depth = _depth(depth_m, image.shape[:2], "depth_m")
     if not isinstance(eye, Eye):
         raise ValueError(f"eye must be a vrr.Eye (see vrr.load_eye), got {type(eye).__name__}")
-    focus = _positive(focus_distance_m, "focus_distance_m", allow_inf=True)
-    pitch = _positive(pitch_arcmin, "pitch_arcmin")
-    max_v = _positive(max_dpt, "max_dpt")
+    focus = _focus(focus_distance_m)
+    pitch = positive(pitch_arcmin, "pitch_arcmin")
+    max_v = positive(max_dpt, "max_dpt")
     step = _step(step_dpt, eye)
     if compositing not in COMPOSITING_MODES:
         raise ValueError(f"compositing must be one of {COMPOSITING_MODES}, got {compositing!r}")

@@ -1,0 +1,148 @@
+"""``vrr simulate IN.exr --eye NAME|FILE --focus DIST|TARGET|inf -o OUT.png|OUT.exr``."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import warnings
+from pathlib import Path
+
+__all__ = ["add_parser", "parse_focus", "run"]
+
+_OUTPUT_SUFFIXES = (".png", ".exr")
+
+
+def parse_focus(text: str, targets: dict[str, float]) -> float:
+    """Focus distance in metres from ``0.45``, ``inf`` or a target name stored in the EXR."""
+    key = text.strip()
+    if key.lower() in ("inf", "infinity"):
+        return math.inf
+    if key in targets:
+        return float(targets[key])
+    try:
+        value = float(key)
+    except ValueError:
+        names = ", ".join(sorted(targets)) or "none in this file"
+        raise ValueError(
+            f"--focus must be a distance in metres, 'inf' or a target name ({names}); "
+            f"got {text!r}"
+        ) from None
+    if not value > 0.0:
+        raise ValueError(f"--focus must be > 0 metres, got {text!r}")
+    return value
+
+
+def _step(text: str) -> float | str:
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of dioptres or 'auto', got {text!r}")
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "simulate",
+        help="what a person sees of a colour + depth EXR (layered, occlusion-aware)",
+        description=(
+            "Blur a rendered colour + depth EXR as the given eye sees it while focusing at "
+            "--focus: the image is cut into dioptric planes (RAYS: 0-10 D in 0.25 D steps), "
+            "each blurred with its PSF and composited. Uses every depth-peeled layer and the "
+            "overscan margin the EXR holds. PNG output is sRGB-encoded from linear; EXR output "
+            "stays linear HDR."
+        ),
+        epilog=(
+            "Examples:\n"
+            "  vrr simulate road.exr --eye typical-6mm --focus 20/160 -o road_160.png\n"
+            "  vrr simulate cubes.exr --eye myope-2d --focus inf --pupil 3 -o cubes.exr\n"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("input", help="EXR with R, G, B and depth (as written by 'vrr render')")
+    parser.add_argument("--eye", required=True, help="eye preset name ('vrr eye list') or eye file")
+    parser.add_argument(
+        "--focus", required=True,
+        help="focus distance in metres, 'inf', or a target named in the EXR (e.g. 20/160)",
+    )
+    parser.add_argument("--pupil", type=float, default=None, metavar="MM",
+                        help="viewing pupil diameter, mm (default: the eye's)")
+    parser.add_argument("--step", type=_step, default=0.25, metavar="D",
+                        help="dioptric plane spacing, D, or 'auto' for the pupil (default 0.25)")
+    parser.add_argument("--max-dpt", type=float, default=10.0, metavar="D",
+                        help="nearest vergence represented, D (default 10 = 0.1 m)")
+    parser.add_argument("--compositing", choices=("occlusion", "sum"), default="occlusion",
+                        help="occlusion-aware 'over' (default) or the RAYS sum")
+    parser.add_argument("--method", choices=("auto", "wave", "geometric"), default="auto",
+                        help="PSF method (default auto)")
+    parser.add_argument("--pitch", type=float, default=None, metavar="ARCMIN",
+                        help="pixel pitch, arcmin (default: the EXR's vrr.pitch_arcmin, else 0.5)")
+    parser.add_argument("--no-layers", action="store_true",
+                        help="ignore depth-peeled layers (fill hidden background by pull-push)")
+    parser.add_argument("--exposure", type=float, default=0.0, metavar="EV",
+                        help="PNG only: exposure in stops applied before encoding (default 0)")
+    parser.add_argument("--tone", choices=("clip", "reinhard"), default="clip",
+                        help="PNG only: highlights above white are clipped (with a warning) "
+                             "or compressed by x/(1+x) (default clip)")
+    parser.add_argument("--bits", type=int, choices=(8, 16), default=8,
+                        help="PNG only: bits per channel (default 8)")
+    parser.add_argument("-o", "--output", required=True, help="output .png or .exr")
+    parser.set_defaults(func=run)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"vrr: warning: {message}", file=sys.stderr)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``vrr simulate`` (warnings become one ``vrr: warning:`` line each)."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import vrr
+    from vrr.io.exr import read_exr_attributes, read_exr_targets, read_layers, write_exr
+    from vrr.io.png import write_png
+
+    output = Path(args.output)
+    if output.suffix.lower() not in _OUTPUT_SUFFIXES:
+        raise ValueError(f"-o must end in .png or .exr, got {args.output!r}")
+    folder = output.parent if str(output.parent) else Path(".")
+    if not folder.is_dir():
+        raise FileNotFoundError(f"output folder {str(folder)!r} does not exist")
+    source = Path(args.input)
+    if not source.is_file():
+        raise FileNotFoundError(f"input {args.input!r} does not exist")
+
+    layers, window = read_layers(source, with_window=True)
+    attributes = read_exr_attributes(source)
+    focus = parse_focus(args.focus, read_exr_targets(source))
+    pitch = args.pitch
+    if pitch is None:
+        pitch = float(attributes.get("vrr.pitch_arcmin", 0.5))
+    eye = vrr.load_eye(args.eye, pupil_diameter_mm=args.pupil)
+    rgb, depth = layers[0]
+    behind = [] if args.no_layers else layers[1:]
+    try:
+        result = vrr.simulate(
+            rgb, depth, eye,
+            focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=args.step,
+            max_dpt=args.max_dpt, compositing=args.compositing, method=args.method,
+            behind=behind, progress=None,
+        )
+    except MemoryError as exc:
+        raise ValueError(str(exc)) from None
+    frame = window.crop(result)
+    if output.suffix.lower() == ".png":
+        write_png(output, frame, exposure_ev=args.exposure, tone=args.tone, bits=args.bits)
+    else:
+        write_exr(output, frame, attributes={
+            "vrr.source": str(source), "vrr.eye": str(args.eye), "vrr.focus_m": repr(focus),
+            "vrr.pitch_arcmin": repr(pitch), "vrr.compositing": args.compositing,
+        })
+    print(f"wrote {output} ({frame.shape[1]}x{frame.shape[0]}, eye {args.eye}, "
+          f"focus {focus:g} m, {args.compositing})", file=sys.stderr)
+    return 0
