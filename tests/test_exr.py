@@ -53,9 +53,8 @@ def test_overscan_data_window_exceeds_display_window(tmp_path, rng):
     rgb, depth = _random_layer(rng, height=14, width=20)
     path = vrr.write_exr(tmp_path / "o.exr", rgb, depth, overscan_px=3)
     with OpenEXR.File(str(path), separate_channels=True) as file:
-        header = file.header()
-    (dx0, dy0), (dx1, dy1) = header["dataWindow"]
-    (wx0, wy0), (wx1, wy1) = header["displayWindow"]
+        (dx0, dy0), (dx1, dy1) = (tuple(map(int, c)) for c in file.header()["dataWindow"])
+        (wx0, wy0), (wx1, wy1) = (tuple(map(int, c)) for c in file.header()["displayWindow"])
     assert (dx0, dy0, dx1, dy1) == (-3, -3, 16, 10)
     assert (wx0, wy0, wx1, wy1) == (0, 0, 13, 7)
     rgb2, depth2, window = vrr.read_exr(path, with_window=True)
