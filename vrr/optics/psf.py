@@ -40,7 +40,8 @@ Methods
 Field
 -----
 ``size_px`` fixes the field (computed over all of it, never padded with zeros). Otherwise the
-field holds the geometric spread ``max|∇W|`` plus the diffraction halo: beyond a radius ``θ`` an
+field holds the geometric spread (geometric method: ``max|∇W|``; wave method: the slope radius
+holding all but ``tolerance/4`` of the pupil) plus the diffraction halo: beyond a radius ``θ`` an
 aperture's halo holds ``≈ (2/π²) λ / (D θ)`` of the light (the asymptote of the Airy encircled
 energy, Born & Wolf 8.5.2; edge diffraction of an aberrated pupil decays the same way), so the
 halo margin is ``HALO_CONSTANT λ / (D · tolerance)``. The energy that still falls outside is
@@ -249,8 +250,12 @@ def _wave(
     lam_mm = wavelength_nm * 1e-6
     diameter = wf.pupil_diameter_mm
     margin = HALO_CONSTANT * lam_mm / (diameter * tol)
+    # the field holds the rays of all but a quarter of the tolerance (a steep rim, as in an
+    # order-20 wavefront, would otherwise set the field by a sliver of the pupil); the pupil is
+    # still sampled for the steepest slope, so the light outside is measured, not aliased in
+    spread = poly.slope_quantile_rad(1.0 - 0.25 * tol) if size_px is None else max_slope
     for attempt in range(_MAX_GROWTH + 1):
-        n_px = size_px if size_px is not None else _field_px(max_slope, margin, pitch_rad)
+        n_px = size_px if size_px is not None else _field_px(spread, margin, pitch_rad)
         if n_px > MAX_SIZE_PX:
             raise ValueError(
                 f"the field for tolerance {tol:g} would be {n_px} px wide (at most "

@@ -86,6 +86,14 @@ class TensorPolynomial:
         gy = np.einsum("ip,pq,iq->i", ty1, self.dy, tx)
         return gx * scale, gy * scale
 
+    def slope_quantile_rad(self, fraction: float, samples: int = 129) -> float:
+        """Radius (rad) of ``|∇W|`` that a ``fraction`` of the (uniformly weighted) pupil stays within."""
+        r = self.radius_mm
+        u = np.linspace(-r, r, samples)
+        gx, gy = self.grid_slopes(u, u)
+        inside = (u[None, :] ** 2 + u[:, None] ** 2) <= r * r
+        return float(np.quantile(np.hypot(gx, gy)[inside], fraction))
+
     def max_slope_rad(self, samples: int = 129) -> float:
         """Largest ``|∇W|`` over the pupil disk (rad), from a grid plus the rim.
 
