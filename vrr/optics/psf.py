@@ -635,7 +635,7 @@ def psf_rgb(
         _wavefront_of(optics, defocus_dpt, float(lam)) for lam in wavelengths.ravel()
     ]
 
-    def run(field: int | None) -> list[tuple[np.ndarray, PSFInfo]]:
+    def run(field: int | None, which: list[int]) -> list[tuple[np.ndarray, PSFInfo]]:
         return [
             _cached_psf(
                 wf,
@@ -650,14 +650,16 @@ def psf_rgb(
                 cache_dir=cache_dir,
                 options={},
             )
-            for wf, rho, lam in jobs
+            for wf, rho, lam in (jobs[k] for k in which)
         ]
 
-    results = run(size)
+    results = run(size, list(range(len(jobs))))
     if size is None:
         # the channels share one field: recompute the smaller ones at the largest size
         largest = max(image.shape[0] for image, _ in results)
-        results = run(largest)
+        redo = [k for k, (image, _) in enumerate(results) if image.shape[0] != largest]
+        for k, result in zip(redo, run(largest, redo)):
+            results[k] = result
     n = results[0][0].shape[0]
     out = np.zeros((3, n, n), dtype=np.float64)
     infos: list[list[PSFInfo]] = [[], [], []]
