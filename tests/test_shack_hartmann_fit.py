@@ -117,13 +117,14 @@ class TestRoundTrip:
         assert fitted.pupil_diameter_mm == PUPIL_MM
 
     def test_point_model_is_biased_on_averaged_slopes(self, grid, rng):
-        # the averaging matters: ignoring it misreads 6th-order data by far more than the
-        # noise-free tolerance (a 0.4 mm lenslet averages out curvature of high orders)
+        # the averaging matters: ignoring it misreads 6th-order data by ~1e-3 µm or more (a
+        # 0.4 mm lenslet averages the curvature of high orders), a million times the
+        # noise-free tolerance, and a tenth of the 0.01 µm image budget
         x, y = grid
         truth = random_wavefront(rng)
         sx, sy = averaged_slopes_by_area(truth, x, y, PITCH_MM)
         point = fit_slopes(x, y, sx, sy, pupil_diameter_mm=PUPIL_MM, max_order=ORDER)
-        assert np.abs(point.coefficients_um - truth.coefficients_um).max() > 1e3 * ROUND_TRIP_TOL_UM
+        assert np.abs(point.coefficients_um - truth.coefficients_um).max() > 1e-3
 
     def test_twenty_percent_missing_still_fits(self, grid, rng):
         x, y = grid

@@ -232,7 +232,8 @@ def find_spots(
     Returns
     -------
     ndarray of float64, shape (K, 2)
-        Spot centroids ``(row, col)``, sorted by row then column.
+        Spot centroids ``(row, col)``, sorted by grid row (rows within half a spacing count
+        as one), then column.
 
     Raises
     ------
@@ -250,13 +251,15 @@ def find_spots(
     sigma = noise_sigma(data)
     smooth_sigma = sigma / (2.0 * math.sqrt(math.pi) * _PEAK_SMOOTHING_PX)
     heights = smooth - background
-    candidates = is_peak & (heights > detect_sigma * smooth_sigma) & (heights > 0.0)
-    rows, cols = np.nonzero(candidates)
+    top = float(heights.max())
+    # a flat image smooths to round-off ripples: demand a peak well above float64 noise
+    if top <= 1e-9 * max(float(np.abs(data).max()), np.finfo(np.float64).tiny):
+        raise ValueError("no spots found: the image is flat")
+    level = max(detect_sigma * smooth_sigma, detect_fraction * top)
+    rows, cols = np.nonzero(is_peak & (heights > level))
     if rows.size == 0:
         raise ValueError("no spots found: nothing stands out of the background")
     values = heights[rows, cols]
-    keep = values > detect_fraction * values.max()
-    rows, cols, values = rows[keep], cols[keep], values[keep]
     # brightest first, drop peaks within half a spacing of a brighter one (flat-topped spots)
     order = np.argsort(-values)
     chosen: list[tuple[int, int]] = []
@@ -276,5 +279,7 @@ def find_spots(
     positions = positions[found]
     if positions.size == 0:
         raise ValueError("no spots found: nothing stands out of the background")
-    order = np.lexsort((positions[:, 1], positions[:, 0]))
+    # sort by grid row (spots of one row differ in row by sub-pixel amounts), then column
+    grid_row = np.round((positions[:, 0] - positions[:, 0].min()) / spacing)
+    order = np.lexsort((positions[:, 1], grid_row))
     return positions[order]
