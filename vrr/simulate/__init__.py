@@ -21,8 +21,8 @@ __all__ = ["simulate", "planes_for", "sharp_vergence_dpt", "jnd_step_dpt"]
 
 
 class _CallableModule(types.ModuleType):
-    def __call__(self, *args, **kwargs):
-        return simulate(*args, **kwargs)
+    # a static method adds no stack frame, so simulate's warnings still point at the caller
+    __call__ = staticmethod(simulate)
 
 
 sys.modules[__name__].__class__ = _CallableModule

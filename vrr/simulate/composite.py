@@ -40,6 +40,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -137,6 +138,7 @@ def composite(
     compositing: str = "occlusion",
     behind: Sequence[tuple[np.ndarray, np.ndarray]] = (),
     progress: bool | None = None,
+    record: list | None = None,
 ) -> npt.NDArray[np.float32]:
     """Blur and composite an RGB + vergence image plane by plane (see the module notes).
 
@@ -155,6 +157,10 @@ def composite(
         Surfaces behind the first one, front to back (occlusion only; ignored by "sum").
     progress : bool or None
         Show a progress bar (None: only on a terminal).
+    record : list, optional
+        If given, one dict per plane computed is appended: ``plane``, ``vergence_dpt``,
+        ``window`` (rows, cols), ``psf_px``, ``shared`` and ``colour`` (arrays convolved),
+        ``seconds`` (for benchmarks: the FFT floor of the same work).
 
     Returns
     -------
@@ -215,11 +221,13 @@ def composite(
                 bar.update()
                 continue
             win = _grow(box, r + (margin if occlusion else 0), shape)
+            started = time.perf_counter()
             w = _plane_weight(lower_p[win], t_p[win], j)
             premult = w[..., None] * rgb_p[win]
             if not occlusion:
                 _, blurred = convolve_rgb([], premult, kernel)
                 out_c[win] += blurred
+                _note(record, j, planes_dpt, win, kernel, 0, started)
                 bar.update()
                 continue
             v_win = v_p[win]
@@ -234,6 +242,7 @@ def composite(
             out_c[win] += transmit * blurred
             out_a[win] += transmit * coverage
             state.push(win, coverage, upper)
+            _note(record, j, planes_dpt, win, kernel, 2, started)
             bar.update()
 
     crop = (slice(margin, margin + height), slice(margin, margin + width))
@@ -245,6 +254,16 @@ def composite(
         # non-negative light through non-negative PSFs: negatives are FFT round-off
         np.maximum(result, 0.0, out=result)
     return np.ascontiguousarray(result, dtype=np.float32)
+
+
+def _note(record, j, planes_dpt, win, kernel, shared, started) -> None:
+    if record is not None:
+        record.append(dict(
+            plane=j, vergence_dpt=float(planes_dpt[j]),
+            window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
+            psf_px=int(kernel.shape[-1]), shared=shared, colour=3,
+            seconds=time.perf_counter() - started,
+        ))
 
 
 def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p):

@@ -137,24 +137,28 @@ def _fft(shared, per_channel, kernels, hw):
     return shared_out, pc
 
 
-def fft_convolve_cost_s(shape: tuple[int, int], n: int, arrays: int, *, repeat: int = 3) -> float:
-    """Measured seconds for the FFTs of ``arrays`` arrays × 3 channels on this machine.
+def fft_convolve_cost_s(
+    shape: tuple[int, int], n: int, *, shared: int, colour: int = 3, repeat: int = 3
+) -> float:
+    """Measured seconds of the FFTs alone for one plane's convolutions on this machine.
 
-    The floor of the layered method: forward transforms of ``arrays`` arrays, three kernel
-    transforms and ``3 · arrays`` inverse transforms at the padded fast shape (float32).
+    The floor of the layered method: forward transforms of ``shared + colour`` arrays and of
+    the three channel PSFs, the spectral products, and ``3 · shared + colour`` inverse
+    transforms at the padded fast shape, float32, best of ``repeat``.
     """
     import time
 
     fshape = fft_shape(shape, n)
     rng = np.random.default_rng(0)
-    stack = rng.random((arrays, *shape), dtype=np.float32)
+    stack = rng.random((shared + colour, *shape), dtype=np.float32)
     kernel = rng.random((3, n, n), dtype=np.float32)
     best = np.inf
     for _ in range(repeat):
         start = time.perf_counter()
         spec = sfft.rfft2(stack, s=fshape, workers=-1)
         kspec = sfft.rfft2(kernel, s=fshape, workers=-1)
-        prod = spec[:, None] * kspec[None]
-        sfft.irfft2(prod.reshape(-1, *prod.shape[2:]), s=fshape, workers=-1)
+        products = [spec[i] * kspec[c] for i in range(shared) for c in range(3)]
+        products += [spec[shared + c] * kspec[c] for c in range(colour)]
+        sfft.irfft2(np.stack(products), s=fshape, workers=-1)
         best = min(best, time.perf_counter() - start)
     return best

@@ -23,9 +23,12 @@ from vrr.optics.eye import Eye
 from vrr.simulate.composite import COMPOSITING_MODES, composite
 from vrr.simulate.stratify import jnd_step_dpt, plane_vergences, vergence_from_depth
 
-__all__ = ["simulate", "sharp_vergence_dpt", "planes_for", "METHODS"]
+__all__ = ["simulate", "prepare", "sharp_vergence_dpt", "planes_for", "METHODS"]
 
 METHODS = ("auto", "wave", "geometric")
+
+#: warnings from the depth conversion point at simulate()'s caller (stratify, prepare, simulate)
+_CALLER_OF_SIMULATE = 4
 
 KernelProvider = Callable[[float], npt.NDArray[np.float64]]
 
@@ -159,6 +162,19 @@ def simulate(
     MemoryError
         When the planned work would not fit in the available memory (with sizes).
     """
+    prepared = prepare(
+        rgb, depth_m, eye, focus_distance_m=focus_distance_m, pitch_arcmin=pitch_arcmin,
+        step_dpt=step_dpt, max_dpt=max_dpt, compositing=compositing, method=method,
+        behind=behind, kernels=kernels,
+    )
+    return composite(**prepared, progress=progress)
+
+
+def prepare(
+    rgb, depth_m, eye, *, focus_distance_m, pitch_arcmin=0.5, step_dpt=0.25, max_dpt=10.0,
+    compositing="occlusion", method="auto", behind=None, kernels=None,
+) -> dict:
+    """Validate :func:`simulate`'s arguments and return :func:`.composite.composite`'s."""
     image = _image(rgb, "rgb")
     depth = _depth(depth_m, image.shape[:2], "depth_m")
     if not isinstance(eye, Eye):
@@ -183,8 +199,10 @@ def simulate(
                 f"behind[{i}] rgb must have the image's shape {image.shape}, got {b_image.shape}"
             )
         b_depth = _depth(b_depth, image.shape[:2], f"behind[{i}] depth_m")
-        layers.append((b_image, vergence_from_depth(b_depth, max_v, name=f"behind[{i}] depth_m")))
-    vergence = vergence_from_depth(depth, max_v)
+        layers.append((b_image, vergence_from_depth(
+            b_depth, max_v, name=f"behind[{i}] depth_m", stacklevel=_CALLER_OF_SIMULATE
+        )))
+    vergence = vergence_from_depth(depth, max_v, stacklevel=_CALLER_OF_SIMULATE)
 
     sharp = sharp_vergence_dpt(eye, focus)
     planes = plane_vergences(sharp, step, max_v)
@@ -194,7 +212,7 @@ def simulate(
         # rounded so that the same defocus hits the PSF cache from any focus distance
         return provider(round(float(planes[j] - sharp), 9))
 
-    return composite(
-        image, vergence, planes, kernel_of_plane,
-        compositing=compositing, behind=layers, progress=progress,
+    return dict(
+        rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
+        compositing=compositing, behind=layers,
     )

@@ -98,7 +98,7 @@ def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float) -> npt.ND
 
 
 def vergence_from_depth(
-    depth_m: npt.ArrayLike, max_dpt: float, *, name: str = "depth_m"
+    depth_m: npt.ArrayLike, max_dpt: float, *, name: str = "depth_m", stacklevel: int = 2
 ) -> npt.NDArray[np.float64]:
     """Vergence ``1/Z`` in D from depth in metres (+inf = sky = 0 D), clamped to ``max_dpt``.
 
@@ -129,7 +129,7 @@ def vergence_from_depth(
             f"{int(near.sum())} pixel(s) of {name} are nearer than 1/max_dpt = "
             f"{1.0 / max_dpt:.4g} m and were simulated at that distance",
             UserWarning,
-            stacklevel=3,
+            stacklevel=stacklevel,
         )
         vergence = np.minimum(vergence, max_dpt)
     return vergence
