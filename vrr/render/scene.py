@@ -28,9 +28,11 @@ from vrr.io.exr import format_targets, write_exr
 
 __all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene"]
 
-#: Samples per render call when a render is split for the progress bar (about 0.5 s each in
-#: the llvm variant on 2 cores); one call per chunk costs a kernel launch, not a recompile.
-SAMPLES_PER_CHUNK = 1 << 22
+#: Samples per render call when a render is split for the progress bar (about 2 s each in the
+#: llvm variant on 2 cores). One call per chunk costs a kernel launch, not a recompile; at
+#: this size the chunked road render (64 spp, 1024x768) took 6.1 s against 6.9-7.2 s in one
+#: call (4M-sample chunks cost +23 %).
+SAMPLES_PER_CHUNK = 1 << 24
 #: Near clip of vrr's own sensor when the scene's sensor does not say (metres).
 DEFAULT_NEAR_CLIP_M = 1e-3
 TARGET_PREFIX = "target:"
