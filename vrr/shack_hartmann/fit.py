@@ -289,35 +289,11 @@ def fit_slopes(
     max_order = _check_order(max_order)
     if lenslet_pitch_mm is not None:
         lenslet_pitch_mm = _positive(lenslet_pitch_mm, "lenslet_pitch_mm")
-    names = ("x_mm", "y_mm", "slope_x", "slope_y")
-    arrays = [_vector(a, name) for a, name in zip((x_mm, y_mm, slope_x, slope_y), names)]
-    sizes = {a.size for a in arrays}
-    if len(sizes) != 1:
-        shapes = ", ".join(f"{name} {a.size}" for name, a in zip(names, arrays))
-        raise ValueError(f"x_mm, y_mm, slope_x and slope_y must have the same length, got {shapes}")
-    x, y, sx, sy = arrays
-    if weights is None:
-        w = np.ones(x.size)
-    else:
-        w = _vector(weights, "weights")
-        if w.size != x.size:
-            raise ValueError(f"weights must have one value per lenslet ({x.size}), got {w.size}")
-        if np.any(w < 0.0):
-            raise ValueError(f"weights must be >= 0, got {w[w < 0.0][0]!r}")
+    if isinstance(n_missing, bool) or not isinstance(n_missing, (int, np.integer)) or n_missing < 0:
+        raise ValueError(f"n_missing must be an integer >= 0, got {n_missing!r}")
+    x, y, sx, sy, w = _lenslet_data(x_mm, y_mm, slope_x, slope_y, weights, diameter)
     radius = 0.5 * diameter
-    r = np.hypot(x, y)
-    outside = np.flatnonzero(r > radius * (1.0 + 1e-9))
-    if outside.size:
-        i = outside[0]
-        raise ValueError(
-            f"{outside.size} lenslet centre(s) lie outside the {diameter:g} mm pupil, e.g. "
-            f"#{i} at ({x[i]:g}, {y[i]:g}) mm (r = {r[i]:.4g} mm); give centres relative to the "
-            "pupil centre and drop lenslets outside it"
-        )
-    keep = w > 0.0
-    x, y, sx, sy, w = x[keep], y[keep], sx[keep], sy[keep], w[keep]
-    n_terms = zk.num_terms(max_order)
-    n_modes = n_terms - 1
+    n_modes = zk.num_terms(max_order) - 1
     if 2 * x.size < n_modes:
         raise ValueError(
             f"max_order {max_order} needs {n_modes} modes but {x.size} lenslets give only "
@@ -327,26 +303,8 @@ def fit_slopes(
     design = slope_matrix(
         x, y, pupil_diameter_mm=diameter, max_order=max_order, lenslet_pitch_mm=lenslet_pitch_mm
     )[:, 1:]
-    root_w = np.sqrt(np.concatenate([w, w]))
-    weighted = design * root_w[:, None]
-    norms = np.linalg.norm(weighted, axis=0)
-    if np.any(norms == 0.0):
-        j = int(np.flatnonzero(norms == 0.0)[0]) + 1
-        raise ValueError(f"mode j = {j} has no slope at any lenslet given; lower max_order")
-    u, sv, vt = np.linalg.svd(weighted / norms, full_matrices=False)
-    condition = float(sv[0] / sv[-1]) if sv[-1] > 0.0 else math.inf
-    if sv[-1] <= sv[0] * np.finfo(np.float64).eps * max(weighted.shape):
-        raise ValueError(
-            f"max_order {max_order}: the {x.size} lenslets cannot separate the {n_modes} modes "
-            "(rank-deficient design); lower max_order or use more lenslets"
-        )
-    if condition > MAX_CONDITION:
-        raise ValueError(
-            f"max_order {max_order}: the fit is ill-conditioned for these {x.size} lenslets "
-            f"(condition number {condition:.3g} > {MAX_CONDITION:g}); lower max_order"
-        )
-    rhs = np.concatenate([sx, sy]) * root_w
-    solution = (vt.T @ ((u.T @ rhs) / sv)) / norms
+    solution, condition = _solve(design, np.concatenate([sx, sy]), np.concatenate([w, w]),
+                                 max_order=max_order, n_lenslets=x.size)
     coefficients = np.concatenate([[0.0], solution])
     residual = np.concatenate([sx, sy]) - design @ solution
     residual_rad = float(np.sqrt(np.mean(residual**2)))
@@ -376,3 +334,64 @@ def _largest_order(n_equations: int) -> int:
     while zk.num_terms(order + 1) - 1 <= n_equations:
         order += 1
     return order
+
+
+def _lenslet_data(
+    x_mm: npt.ArrayLike, y_mm: npt.ArrayLike, slope_x: npt.ArrayLike, slope_y: npt.ArrayLike,
+    weights: npt.ArrayLike | None, diameter: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Validated lenslet arrays with the zero-weight lenslets left out."""
+    names = ("x_mm", "y_mm", "slope_x", "slope_y")
+    arrays = [_vector(a, name) for a, name in zip((x_mm, y_mm, slope_x, slope_y), names)]
+    sizes = {a.size for a in arrays}
+    if len(sizes) != 1:
+        shapes = ", ".join(f"{name} {a.size}" for name, a in zip(names, arrays))
+        raise ValueError(f"x_mm, y_mm, slope_x and slope_y must have the same length, got {shapes}")
+    x, y, sx, sy = arrays
+    if weights is None:
+        w = np.ones(x.size)
+    else:
+        w = _vector(weights, "weights")
+        if w.size != x.size:
+            raise ValueError(f"weights must have one value per lenslet ({x.size}), got {w.size}")
+        if np.any(w < 0.0):
+            raise ValueError(f"weights must be >= 0, got {w[w < 0.0][0]!r}")
+    radius = 0.5 * diameter
+    r = np.hypot(x, y)
+    outside = np.flatnonzero(r > radius * (1.0 + 1e-9))
+    if outside.size:
+        i = outside[0]
+        raise ValueError(
+            f"{outside.size} lenslet centre(s) lie outside the {diameter:g} mm pupil, e.g. "
+            f"#{i} at ({x[i]:g}, {y[i]:g}) mm (r = {r[i]:.4g} mm); give centres relative to the "
+            "pupil centre and drop lenslets outside it"
+        )
+    keep = w > 0.0
+    x, y, sx, sy, w = x[keep], y[keep], sx[keep], sy[keep], w[keep]
+    return x, y, sx, sy, w
+
+
+def _solve(design: np.ndarray, rhs: np.ndarray, weights: np.ndarray, *, max_order: int,
+           n_lenslets: int) -> tuple[np.ndarray, float]:
+    """Weighted least squares by SVD of the column-normalised design; refuse bad conditioning."""
+    n_modes = design.shape[1]
+    root_w = np.sqrt(weights)
+    weighted = design * root_w[:, None]
+    norms = np.linalg.norm(weighted, axis=0)
+    if np.any(norms == 0.0):
+        j = int(np.flatnonzero(norms == 0.0)[0]) + 1
+        raise ValueError(f"mode j = {j} has no slope at any lenslet given; lower max_order")
+    u, sv, vt = np.linalg.svd(weighted / norms, full_matrices=False)
+    condition = float(sv[0] / sv[-1]) if sv[-1] > 0.0 else math.inf
+    if sv[-1] <= sv[0] * np.finfo(np.float64).eps * max(weighted.shape):
+        raise ValueError(
+            f"max_order {max_order}: the {n_lenslets} lenslets cannot separate the {n_modes} "
+            "modes (rank-deficient design); lower max_order or use more lenslets"
+        )
+    if condition > MAX_CONDITION:
+        raise ValueError(
+            f"max_order {max_order}: the fit is ill-conditioned for these {n_lenslets} lenslets "
+            f"(condition number {condition:.3g} > {MAX_CONDITION:g}); lower max_order"
+        )
+    solution = (vt.T @ ((u.T @ (rhs * root_w)) / sv)) / norms
+    return solution, condition

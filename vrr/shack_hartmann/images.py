@@ -27,7 +27,7 @@ import numpy.typing as npt
 
 from vrr.io.atomic import atomic_path
 from vrr.optics.wavefront import Wavefront
-from vrr.shack_hartmann.fit import FitReport, _positive, fit_slopes
+from vrr.shack_hartmann.fit import FitReport, _median_spacing, _positive, fit_slopes
 from vrr.shack_hartmann.spots import as_image, centroid, find_spots, spot_sigma_px
 
 __all__ = ["fit_images", "read_spot_image", "write_spot_image"]
@@ -124,15 +124,7 @@ def fit_images(
     pitch = _positive(lenslet_pitch_mm, "lenslet_pitch_mm")
     diameter = _positive(pupil_diameter_mm, "pupil_diameter_mm")
     height, width = image.shape
-    if pupil_center_px is None:
-        center_r, center_c = 0.5 * (height - 1), 0.5 * (width - 1)
-    else:
-        try:
-            center_r, center_c = (float(v) for v in pupil_center_px)
-        except (TypeError, ValueError):
-            raise ValueError(f"pupil_center_px must be (row, col), got {pupil_center_px!r}") from None
-        if not (math.isfinite(center_r) and math.isfinite(center_c)):
-            raise ValueError(f"pupil_center_px must be finite, got {pupil_center_px!r}")
+    center_r, center_c = _pupil_center(pupil_center_px, image.shape)
     if flip_x:
         image, ref, center_c = image[:, ::-1], ref[:, ::-1], width - 1 - center_c
     if flip_y:
@@ -143,23 +135,10 @@ def fit_images(
             f"lenslet_pitch_mm / pixel_pitch_um gives {spacing_px:.3g} px per lenslet; "
             "at least 4 are needed to separate spots"
         )
-    try:
-        ref_rc = find_spots(ref, spacing_px=spacing_px, window_px=window_px)
-    except ValueError as exc:
-        raise ValueError(f"reference: {exc}") from None
-    _check_spacing(ref_rc, spacing_px)
-    mm_per_px = pixel_um * 1e-3
-    x = (ref_rc[:, 1] - center_c) * mm_per_px
-    y = -(ref_rc[:, 0] - center_r) * mm_per_px
-    half = 0.5 * pitch
-    inside = np.hypot(np.abs(x) + half, np.abs(y) + half) <= 0.5 * diameter + _INSIDE_SLACK * pitch
-    if not np.any(inside):
-        raise ValueError(
-            f"no reference spot's lenslet lies inside the {diameter:g} mm pupil centred at "
-            f"(row, col) = ({center_r:g}, {center_c:g}) px; check pupil_diameter_mm, "
-            "pupil_center_px and pixel_pitch_um"
-        )
-    ref_rc, x, y = ref_rc[inside], x[inside], y[inside]
+    ref_rc, x, y = _reference_lenslets(
+        ref, (center_r, center_c), spacing_px=spacing_px, pixel_um=pixel_um, pitch_mm=pitch,
+        diameter_mm=diameter, window_px=window_px,
+    )
     # the centroid window follows the reference spots' size (4 sigma holds >99.9 % of a Gaussian)
     if window_px is None:
         sigma = spot_sigma_px(ref, ref_rc, half_px=0.25 * spacing_px)
@@ -181,12 +160,48 @@ def fit_images(
     )
 
 
+def _pupil_center(pupil_center_px: object, shape: tuple[int, ...]) -> tuple[float, float]:
+    if pupil_center_px is None:
+        return 0.5 * (shape[0] - 1), 0.5 * (shape[1] - 1)
+    try:
+        center_r, center_c = (float(v) for v in pupil_center_px)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise ValueError(f"pupil_center_px must be (row, col), got {pupil_center_px!r}") from None
+    if not (math.isfinite(center_r) and math.isfinite(center_c)):
+        raise ValueError(f"pupil_center_px must be finite, got {pupil_center_px!r}")
+    return center_r, center_c
+
+
+def _reference_lenslets(
+    ref: np.ndarray, center_rc: tuple[float, float], *, spacing_px: float, pixel_um: float,
+    pitch_mm: float, diameter_mm: float, window_px: float | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Reference spots ``(row, col)`` of the lenslets inside the pupil, and their centres (mm)."""
+    center_r, center_c = center_rc
+    pitch, diameter = pitch_mm, diameter_mm
+    try:
+        ref_rc = find_spots(ref, spacing_px=spacing_px, window_px=window_px)
+    except ValueError as exc:
+        raise ValueError(f"reference: {exc}") from None
+    _check_spacing(ref_rc, spacing_px)
+    mm_per_px = pixel_um * 1e-3
+    x = (ref_rc[:, 1] - center_c) * mm_per_px
+    y = -(ref_rc[:, 0] - center_r) * mm_per_px
+    half = 0.5 * pitch
+    inside = np.hypot(np.abs(x) + half, np.abs(y) + half) <= 0.5 * diameter + _INSIDE_SLACK * pitch
+    if not np.any(inside):
+        raise ValueError(
+            f"no reference spot's lenslet lies inside the {diameter:g} mm pupil centred at "
+            f"(row, col) = ({center_r:g}, {center_c:g}) px; check pupil_diameter_mm, "
+            "pupil_center_px and pixel_pitch_um"
+        )
+    return ref_rc[inside], x[inside], y[inside]
+
+
 def _check_spacing(ref_rc: np.ndarray, spacing_px: float) -> None:
     if ref_rc.shape[0] < 2:
         raise ValueError("reference: only one spot found; a lenslet grid needs more")
-    d2 = np.sum((ref_rc[:, None, :] - ref_rc[None, :, :]) ** 2, axis=2)
-    np.fill_diagonal(d2, np.inf)
-    measured = float(np.median(np.sqrt(d2.min(axis=1))))
+    measured = _median_spacing(ref_rc[:, 0], ref_rc[:, 1])
     if abs(measured / spacing_px - 1.0) > _SPACING_TOLERANCE:
         raise ValueError(
             f"reference: spots are {measured:.3g} px apart but lenslet_pitch_mm / "

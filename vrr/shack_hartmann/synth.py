@@ -29,27 +29,18 @@ Peaks are 1 (before pixel integration) on ``background``; Gaussian read noise of
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
 from scipy.special import erf
 
 from vrr.optics.wavefront import Wavefront
-from vrr.shack_hartmann.fit import slope_matrix
+from vrr.shack_hartmann.fit import _positive, slope_matrix
 
 __all__ = ["synthesize_spots", "lenslet_grid", "lenslet_slopes", "SPOT_SHAPES"]
 
 SPOT_SHAPES = ("gaussian", "diffraction")
-
-
-def _positive(value: object, name: str) -> float:
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(number) or number <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return number
 
 
 def lenslet_grid(
@@ -100,22 +91,45 @@ def lenslet_slopes(
     return s[: x.size], s[x.size :]
 
 
-def _gaussian_profile(centers: np.ndarray, sigma: float, coords: np.ndarray) -> np.ndarray:
-    """Pixel-integrated unit-peak Gaussian, one row per centre."""
+#: A 1-D spot profile: (centre, pixel coordinates) -> values, and its reach in px.
+Profile = tuple[Callable[[float, np.ndarray], np.ndarray], int]
+
+
+def _gaussian_profiler(sigma: float) -> Profile:
+    """Pixel-integrated unit-peak Gaussian of ``sigma`` px."""
     scale = 1.0 / (math.sqrt(2.0) * sigma)
-    upper = erf((coords[None, :] + 0.5 - centers[:, None]) * scale)
-    lower = erf((coords[None, :] - 0.5 - centers[:, None]) * scale)
-    # integral of exp(-t^2 / 2 s^2) over a pixel, peak 1
-    return 0.5 * (upper - lower) * math.sqrt(2.0 * math.pi) * sigma
+
+    def profile(center: float, coords: np.ndarray) -> np.ndarray:
+        upper = erf((coords + 0.5 - center) * scale)
+        lower = erf((coords - 0.5 - center) * scale)
+        # integral of exp(-t^2 / 2 s^2) over a pixel, peak 1
+        return 0.5 * (upper - lower) * math.sqrt(2.0 * math.pi) * sigma
+
+    return profile, int(math.ceil(6.0 * sigma)) + 1
 
 
-def _sinc2_profile(centers: np.ndarray, zero_px: float, half_px: float,
-                   coords: np.ndarray) -> np.ndarray:
-    """Pixel-averaged ``sinc²(t / zero_px)`` cut at ``|t| <= half_px``, one row per centre."""
+def _sinc2_profiler(zero_px: float, half_px: float) -> Profile:
+    """Pixel-averaged ``sinc²(t / zero_px)`` (5 sub-samples) cut at ``|t| <= half_px``."""
     sub = (np.arange(5) + 0.5) / 5.0 - 0.5
-    t = coords[None, :, None] + sub[None, None, :] - centers[:, None, None]
-    values = np.sinc(t / zero_px) ** 2 * (np.abs(t) <= half_px)
-    return values.mean(axis=2)
+
+    def profile(center: float, coords: np.ndarray) -> np.ndarray:
+        t = coords[:, None] + sub[None, :] - center
+        return (np.sinc(t / zero_px) ** 2 * (np.abs(t) <= half_px)).mean(axis=1)
+
+    return profile, int(math.ceil(half_px)) + 1
+
+
+def _add_spots(image: np.ndarray, rows: np.ndarray, cols: np.ndarray, profile: Profile) -> None:
+    """Add separable spots ``p(r) p(c)`` centred at ``(rows, cols)`` into ``image`` in place."""
+    function, reach = profile
+    height, width = image.shape
+    for r, c in zip(rows, cols):
+        r0, c0 = int(round(r)), int(round(c))
+        rr = np.arange(max(r0 - reach, 0), min(r0 + reach + 1, height), dtype=np.float64)
+        cc = np.arange(max(c0 - reach, 0), min(c0 + reach + 1, width), dtype=np.float64)
+        if rr.size and cc.size:
+            patch = np.outer(function(r, rr), function(c, cc))
+            image[int(rr[0]) : int(rr[-1]) + 1, int(cc[0]) : int(cc[-1]) + 1] += patch
 
 
 def synthesize_spots(
@@ -208,26 +222,12 @@ def synthesize_spots(
         keep[generator.choice(x.size, int(round(drop_fraction * x.size)), replace=False)] = False
         rows, cols = rows[keep], cols[keep]
     image = np.full((height, width), float(background), dtype=np.float64)
-    cell_px = pitch * mm_to_px
     if spot == "gaussian":
-        sigma = _positive(spot_sigma_px, "spot_sigma_px")
-        reach = int(math.ceil(6.0 * sigma)) + 1
+        profile = _gaussian_profiler(_positive(spot_sigma_px, "spot_sigma_px"))
     else:
         zero_px = wavefront.wavelength_nm * 1e-6 * focal_mm / pitch * mm_to_px
-        reach = int(math.ceil(0.5 * cell_px)) + 1
-    for r, c in zip(rows, cols):
-        r0, c0 = int(round(r)), int(round(c))
-        rr = np.arange(max(r0 - reach, 0), min(r0 + reach + 1, height), dtype=np.float64)
-        cc = np.arange(max(c0 - reach, 0), min(c0 + reach + 1, width), dtype=np.float64)
-        if rr.size == 0 or cc.size == 0:
-            continue
-        if spot == "gaussian":
-            pr = _gaussian_profile(np.array([r]), sigma, rr)[0]
-            pc = _gaussian_profile(np.array([c]), sigma, cc)[0]
-        else:
-            pr = _sinc2_profile(np.array([r]), zero_px, 0.5 * cell_px, rr)[0]
-            pc = _sinc2_profile(np.array([c]), zero_px, 0.5 * cell_px, cc)[0]
-        image[int(rr[0]) : int(rr[-1]) + 1, int(cc[0]) : int(cc[-1]) + 1] += np.outer(pr, pc)
+        profile = _sinc2_profiler(zero_px, 0.5 * pitch * mm_to_px)
+    _add_spots(image, rows, cols, profile)
     if noise_sigma > 0.0:
         image += generator.normal(0.0, float(noise_sigma), image.shape)
     if flip_x:
