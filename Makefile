@@ -23,6 +23,7 @@ install: llvm
 
 demo: install
 	$(PYTHON) -m vrr eye show typical-6mm
+	$(PYTHON) -m vrr demo -o out/demo
 
 test: llvm
 	$(PIP) install -q -e ".[test]"
