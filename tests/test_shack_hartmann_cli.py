@@ -9,7 +9,11 @@ from vrr.cli import main
 from vrr.optics.eye import load_eye
 from vrr.optics.eyefile import read_eye_file
 from vrr.shack_hartmann import (
-    fit_slopes, lenslet_grid, lenslet_slopes, read_slopes_csv, write_slopes_csv,
+    fit_slopes,
+    lenslet_grid,
+    lenslet_slopes,
+    read_slopes_csv,
+    write_slopes_csv,
 )
 
 PRESET = "typical-6mm"  # a 6th-order eye over a 6 mm pupil
@@ -90,7 +94,7 @@ class TestSlopeCsv:
     def test_no_header(self, tmp_path):
         path = tmp_path / "s.csv"
         path.write_text("0.0,0.0,1e-4,-2e-4\n0.4,0.0,0,0\n")
-        x, y, sx, sy, w = read_slopes_csv(path)
+        _x, _y, sx, sy, w = read_slopes_csv(path)
         assert w is None and sx.tolist() == [1e-4, 0.0] and sy[0] == -2e-4
 
     @pytest.mark.parametrize(

@@ -131,13 +131,13 @@ class TestRoundTrip:
         truth = random_wavefront(rng)
         sx, sy = averaged_slopes_by_area(truth, x, y, PITCH_MM)
         keep = np.ones(x.size, dtype=bool)
-        keep[rng.choice(x.size, int(round(0.2 * x.size)), replace=False)] = False
+        keep[rng.choice(x.size, round(0.2 * x.size), replace=False)] = False
         fitted, report = fit_slopes(x[keep], y[keep], sx[keep], sy[keep],
                                     pupil_diameter_mm=PUPIL_MM, lenslet_pitch_mm=PITCH_MM,
                                     n_missing=int(np.count_nonzero(~keep)), return_report=True)
         np.testing.assert_allclose(fitted.coefficients_um, truth.coefficients_um, rtol=0,
                                    atol=ROUND_TRIP_TOL_UM)
-        assert report.n_missing == x.size - report.n_lenslets == int(round(0.2 * x.size))
+        assert report.n_missing == x.size - report.n_lenslets == round(0.2 * x.size)
         assert report.condition_number < MAX_CONDITION
 
     def test_zero_weight_lenslet_is_ignored(self, grid, rng):

@@ -8,7 +8,12 @@ import pytest
 from vrr.optics import zernike as zk
 from vrr.optics.wavefront import Wavefront
 from vrr.shack_hartmann import (
-    centroid, find_spots, fit_images, lenslet_grid, read_spot_image, synthesize_spots,
+    centroid,
+    find_spots,
+    fit_images,
+    lenslet_grid,
+    read_spot_image,
+    synthesize_spots,
     write_spot_image,
 )
 
@@ -124,6 +129,18 @@ class TestRoundTrip:
         total = lenslet_grid(PUPIL_MM, PITCH_MM)[0].size
         assert report.n_missing == round(0.2 * total)
         assert report.n_lenslets == total - report.n_missing
+        assert coefficient_rms_error(fitted, truth) < IMAGE_RMS_TOL_UM
+
+    def test_reference_covering_the_whole_array(self, rng):
+        # devices record the reference with a beam filling the array, wider than the pupil:
+        # only the lenslets fully inside the 6 mm pupil are used, the others are not "missing"
+        truth = random_wavefront(rng)
+        spots, _ = images(truth, seed=15)
+        wide = synthesize_spots(Wavefront([0.0], 7.2), shape_px=SHAPE, **SENSOR,
+                                noise_sigma=NOISE, background=0.1, rng=16)
+        fitted, report = fit_images(spots, wide, **FIT, return_report=True)
+        assert report.n_lenslets == lenslet_grid(PUPIL_MM, PITCH_MM)[0].size
+        assert report.n_missing == 0
         assert coefficient_rms_error(fitted, truth) < IMAGE_RMS_TOL_UM
 
     def test_sloping_background(self, rng):

@@ -176,7 +176,7 @@ def _synth(args: argparse.Namespace) -> int:
     if pupil != wavefront.pupil_diameter_mm:
         wavefront = wavefront.rescaled(pupil)
     if args.size is None:
-        side = int(math.ceil((pupil + 2 * args.pitch) * 1e3 / args.pixel)) | 1
+        side = math.ceil((pupil + 2 * args.pitch) * 1e3 / args.pixel) | 1
         size = (side, side)
     else:
         size = tuple(args.size)

@@ -10,8 +10,8 @@ the same as passing ``image[:, ::-1]`` / ``image[::-1, :]`` for both images, wit
 ``pupil_center_px`` still given in the images as they come.
 
 The lenslet centres are the reference spots (a flat wavefront's spots sit on the lenslet
-axes). Only lenslets whose square lies fully inside the pupil are used (within 2 % of the
-pitch, so that reference-centroid noise does not flip a lenslet in and out); a spot expected
+axes). Only lenslets whose square lies fully inside the pupil are used (within a quarter
+pixel, so that reference-centroid noise does not flip a lenslet in and out); a spot expected
 there but not found is reported missing. A spot is searched for within half a lenslet
 spacing of its reference, the dynamic range of the sensor.
 """
@@ -34,8 +34,9 @@ __all__ = ["fit_images", "read_spot_image", "write_spot_image"]
 
 #: Allowed mismatch between the measured reference spot spacing and pitch / pixel.
 _SPACING_TOLERANCE = 0.15
-#: Slack on "fully inside the pupil", as a fraction of the pitch (see the module notes).
-_INSIDE_SLACK = 0.02
+#: Slack on "fully inside the pupil", px: a quarter pixel is far above the reference
+#: centroid noise (~0.01 px) and far below a grid's typical step in corner radius.
+_INSIDE_SLACK_PX = 0.25
 
 
 @overload
@@ -188,7 +189,8 @@ def _reference_lenslets(
     x = (ref_rc[:, 1] - center_c) * mm_per_px
     y = -(ref_rc[:, 0] - center_r) * mm_per_px
     half = 0.5 * pitch
-    inside = np.hypot(np.abs(x) + half, np.abs(y) + half) <= 0.5 * diameter + _INSIDE_SLACK * pitch
+    slack_mm = _INSIDE_SLACK_PX * mm_per_px
+    inside = np.hypot(np.abs(x) + half, np.abs(y) + half) <= 0.5 * diameter + slack_mm
     if not np.any(inside):
         raise ValueError(
             f"no reference spot's lenslet lies inside the {diameter:g} mm pupil centred at "

@@ -245,7 +245,7 @@ def find_spots(
     if not math.isfinite(spacing) or spacing < 4.0:
         raise ValueError(f"spacing_px must be a finite number >= 4 px, got {spacing_px!r}")
     smooth = ndimage.gaussian_filter(data, _PEAK_SMOOTHING_PX)
-    size = max(3, int(round(0.5 * spacing)) | 1)
+    size = max(3, round(0.5 * spacing) | 1)
     is_peak = smooth == ndimage.maximum_filter(smooth, size=size, mode="nearest")
     background = float(np.median(data))
     sigma = noise_sigma(data)

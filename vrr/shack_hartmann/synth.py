@@ -59,7 +59,7 @@ def lenslet_grid(
     dx, dy = (float(v) for v in grid_offset_mm)
     if not (math.isfinite(dx) and math.isfinite(dy)):
         raise ValueError(f"grid_offset_mm must be finite, got {grid_offset_mm!r}")
-    count = int(math.ceil(radius / pitch)) + 2
+    count = math.ceil(radius / pitch) + 2
     k = np.arange(-count, count + 1, dtype=np.float64)
     x, y = np.meshgrid(dx + k * pitch, dy + k * pitch)
     x, y = x.ravel(), y.ravel()
@@ -105,7 +105,7 @@ def _gaussian_profiler(sigma: float) -> Profile:
         # integral of exp(-t^2 / 2 s^2) over a pixel, peak 1
         return 0.5 * (upper - lower) * math.sqrt(2.0 * math.pi) * sigma
 
-    return profile, int(math.ceil(6.0 * sigma)) + 1
+    return profile, math.ceil(6.0 * sigma) + 1
 
 
 def _sinc2_profiler(zero_px: float, half_px: float) -> Profile:
@@ -116,7 +116,7 @@ def _sinc2_profiler(zero_px: float, half_px: float) -> Profile:
         t = coords[:, None] + sub[None, :] - center
         return (np.sinc(t / zero_px) ** 2 * (np.abs(t) <= half_px)).mean(axis=1)
 
-    return profile, int(math.ceil(half_px)) + 1
+    return profile, math.ceil(half_px) + 1
 
 
 def _add_spots(image: np.ndarray, rows: np.ndarray, cols: np.ndarray, profile: Profile) -> None:
@@ -124,7 +124,7 @@ def _add_spots(image: np.ndarray, rows: np.ndarray, cols: np.ndarray, profile: P
     function, reach = profile
     height, width = image.shape
     for r, c in zip(rows, cols):
-        r0, c0 = int(round(r)), int(round(c))
+        r0, c0 = round(r), round(c)
         rr = np.arange(max(r0 - reach, 0), min(r0 + reach + 1, height), dtype=np.float64)
         cc = np.arange(max(c0 - reach, 0), min(c0 + reach + 1, width), dtype=np.float64)
         if rr.size and cc.size:
@@ -219,7 +219,7 @@ def synthesize_spots(
     rows = center_r - (y + focal_mm * sy) * mm_to_px
     if drop_fraction > 0.0:
         keep = np.ones(x.size, dtype=bool)
-        keep[generator.choice(x.size, int(round(drop_fraction * x.size)), replace=False)] = False
+        keep[generator.choice(x.size, round(drop_fraction * x.size), replace=False)] = False
         rows, cols = rows[keep], cols[keep]
     image = np.full((height, width), float(background), dtype=np.float64)
     if spot == "gaussian":
