@@ -86,7 +86,7 @@ def test_cache_can_be_bypassed() -> None:
 
 def test_info_and_log(caplog: pytest.LogCaptureFixture) -> None:
     with caplog.at_level(logging.INFO, logger="vrr.psf"):
-        image, info = psf(vrr.Wavefront({}, 7.0), defocus_dpt=10.0, return_info=True)
+        image, info = psf(vrr.Wavefront({}, 7.0), defocus_dpt=20.0, return_info=True)
     assert isinstance(info, PSFInfo)
     assert info.requested == "auto" and info.method == "geometric" and info.engine == "rays"
     assert info.size_px == image.shape[0] and info.rays >= 1_000_000
@@ -97,19 +97,19 @@ def test_info_and_log(caplog: pytest.LogCaptureFixture) -> None:
 
 
 def test_auto_criterion_is_documented_numbers() -> None:
-    # 7 mm, 555 nm, 0.5': λ/D = 0.55 px; defocus c20 of 20 waves RMS is the threshold
+    # 7 mm, 555 nm, 0.5': λ/D = 0.55 px; 50 waves RMS is the threshold
     lam_um = 0.555
-    for waves, expected in ((19.0, "wave"), (21.0, "geometric")):
+    for waves, expected in ((49.0, "wave"), (51.0, "geometric")):
         method, _ = psf_module.choose_method(
             rms_um=waves * lam_um, pupil_diameter_mm=7.0, wavelength_nm=555.0, pitch_arcmin=0.5
         )
         assert method == expected
     method, _ = psf_module.choose_method(
-        rms_um=50 * lam_um, pupil_diameter_mm=7.0, wavelength_nm=555.0, pitch_arcmin=0.5, tolerance=1e-3
+        rms_um=80 * lam_um, pupil_diameter_mm=7.0, wavelength_nm=555.0, pitch_arcmin=0.5, tolerance=1e-3
     )
     assert method == "wave"  # tight tolerance: the halo matters, only waves have it
     method, _ = psf_module.choose_method(
-        rms_um=50 * lam_um, pupil_diameter_mm=1.0, wavelength_nm=555.0, pitch_arcmin=0.5
+        rms_um=80 * lam_um, pupil_diameter_mm=1.0, wavelength_nm=555.0, pitch_arcmin=0.5
     )
     assert method == "wave"  # λ/D = 3.8 px: diffraction is not negligible
 

@@ -50,7 +50,7 @@ def test_reference_wavelength_has_no_chromatic_shift() -> None:
 def test_wavefront_optics_get_no_chromatic_shift() -> None:
     """A bare Wavefront is used exactly as given: the wavelength only changes diffraction."""
     wf = vrr.Wavefront({12: 0.15}, 6.0, 550.0)
-    image, info = psf(wf, wavelength_nm=450.0, method="geometric", return_info=True)
+    image = psf(wf, wavelength_nm=450.0, method="geometric")
     reference = psf(wf, method="geometric", size_px=image.shape[0])
     assert np.abs(image - reference).max() < SAME_PSF_TOL  # rays do not see λ
 

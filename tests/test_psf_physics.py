@@ -94,7 +94,7 @@ def test_defocused_mtf_matches_hopkins(w020_waves: float) -> None:
     nu = np.fft.fftfreq(n, d=pitch_rad)  # cycles per radian
     s = nu * WAVELENGTH_NM * 1e-6 / diameter
     for target in (0.1, 0.25, 0.45, 0.7):
-        m = int(round(target * diameter / (WAVELENGTH_NM * 1e-6) * n * pitch_rad))
+        m = round(target * diameter / (WAVELENGTH_NM * 1e-6) * n * pitch_rad)
         measured = otf[m] / np.sinc(nu[m] * pitch_rad) * (1.0 - info.energy_outside)
         assert measured == pytest.approx(_hopkins_otf(s[m], w020_waves), abs=HOPKINS_TOL), (
             f"s = {s[m]:.3f}"

@@ -45,7 +45,7 @@ def test_ten_dioptres_at_seven_mm_fits(method: str) -> None:
     assert info.size_px >= 481
     assert info.energy_outside <= info.tolerance
     assert info.geometric_radius_arcmin == pytest.approx(120.3, abs=0.1)
-    assert method != "auto" or info.method == "geometric"  # 32 waves RMS, λ/D = 0.55 px
+    assert method != "auto" or info.method == "wave"  # 32 waves RMS: below the auto threshold
 
 
 @pytest.mark.parametrize("method", ["wave", "geometric"])

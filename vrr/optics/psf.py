@@ -31,9 +31,8 @@ Methods
     Geometric when diffraction is negligible at this pitch, wave otherwise. The criterion
     (:func:`choose_method`): the diffraction scale ``λ/D`` is below :data:`AUTO_MAX_DIFFRACTION_PX`
     pixels, the wavefront error is at least :data:`AUTO_MIN_RMS_WAVES` waves RMS (the geometric
-    limit: the Fresnel ringing at the blur's edge, which rays miss, then holds under ~15 % of the
-    light; at 7 mm and 555 nm that is beyond about 6 D of defocus), and the tolerance is at
-    least :data:`AUTO_MIN_TOLERANCE` (geometric optics has no halo; a tight tolerance asks for
+    limit: the Fresnel ringing at the blur's edge, which rays miss, is then worth about 0.1 in
+    L1; at 7 mm and 555 nm that is beyond about 16 D of defocus), and the tolerance is at least :data:`AUTO_MIN_TOLERANCE` (geometric optics has no halo; a tight tolerance asks for
     the halo's energy, which only the wave method gives). The reason is in
     :attr:`PSFInfo.reason` and logged on the ``vrr.psf`` logger.
 
@@ -64,20 +63,20 @@ import numpy.typing as npt
 from vrr.optics import psf_spectral
 from vrr.optics.eye import Eye
 from vrr.optics.psf_cache import CacheStats, PSFCache, resolve_cache_dir
-from vrr.optics.psf_geometric import geometric_intensity
+from vrr.optics.psf_geometric import geometric_intensity, grid_size
 from vrr.optics.psf_poly import TensorPolynomial
 from vrr.optics.psf_wave import plan_wave, wave_intensity
 from vrr.optics.wavefront import Wavefront
 
 __all__ = [
-    "psf",
-    "psf_rgb",
+    "DEFAULT_TOLERANCE",
+    "METHODS",
     "PSFInfo",
+    "cache_stats",
     "choose_method",
     "clear_cache",
-    "cache_stats",
-    "METHODS",
-    "DEFAULT_TOLERANCE",
+    "psf",
+    "psf_rgb",
 ]
 
 logger = logging.getLogger("vrr.psf")
@@ -101,10 +100,12 @@ MAX_SIZE_PX = 20001
 #: ``auto`` picks geometric only when ``λ/D`` is below this many pixels.
 AUTO_MAX_DIFFRACTION_PX = 1.0
 #: ... and the RMS wavefront error is at least this many waves. The geometric PSF misses the
-#: Fresnel ringing of the blur's edge, a band whose share of the light falls as
-#: ``1/sqrt(waves)``: ``vrr bench psf`` measures an L1 error of about ``0.7 / sqrt(RMS waves)``
-#: (0.40 at 3 waves, 0.19 at 10, 0.13 at 32), so 20 waves bounds it near 0.15.
-AUTO_MIN_RMS_WAVES = 20.0
+#: Fresnel ringing of the blur's edge, whose share of the light falls roughly as
+#: ``1/sqrt(waves)``: ``vrr bench psf`` measures an L1 error (vs a converged wave PSF) of 0.40 at
+#: 3 waves, 0.19 at 10, 0.13 at 32 and 0.11 at 50-64 waves. Below 50 waves the wave method is
+#: both more accurate and about as fast, so auto keeps it; beyond, the wave method's cost grows
+#: as the blur's area (at 7 mm it reaches the 2 GiB guard near 25 D) while the rays' stays flat.
+AUTO_MIN_RMS_WAVES = 50.0
 #: ... and the energy tolerance is at least this (geometric optics has no halo).
 AUTO_MIN_TOLERANCE = 0.01
 #: Field grows by at most this many re-computations to meet the tolerance.
@@ -317,7 +318,7 @@ def _geometric(
         "engine": "rays",
         "size_px": n_px,
         "energy_outside": max(0.0, 1.0 - inside),
-        "pupil_samples": int(math.ceil(math.sqrt(n_rays * 4.0 / math.pi))),
+        "pupil_samples": grid_size(n_rays),
         "oversample": 1,
         "fft_size": 0,
         "rays": rays,
@@ -594,7 +595,7 @@ def psf_rgb(
     method: str = "auto",
     size_px: int | None = None,
     spectrum: str = "cie",
-    n_wavelengths: int = 5,
+    n_wavelengths: int = 3,
     tolerance: float = DEFAULT_TOLERANCE,
     n_rays: int | None = None,
     cache: bool = True,
@@ -610,7 +611,7 @@ def psf_rgb(
         colour-matching functions (:mod:`vrr.optics.psf_spectral`), each with its own chromatic
         defocus when ``optics`` is a chromatic :class:`Eye`. ``"simple"``: one wavelength per
         channel, 700 / 510 / 440 nm.
-    n_wavelengths : int, default 5
+    n_wavelengths : int, default 3
         Wavelengths per channel for ``"cie"``.
     Other parameters
         As :func:`psf`; ``size_px`` (or the automatic field, the largest any wavelength needs)

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["PSFCache", "CacheStats", "ENV_CACHE_DIR"]
+__all__ = ["ENV_CACHE_DIR", "CacheStats", "PSFCache", "resolve_cache_dir"]
 
 #: Environment variable naming a folder for the on-disk cache.
 ENV_CACHE_DIR = "VRR_PSF_CACHE"
@@ -90,9 +90,8 @@ class PSFCache:
             from vrr.io.atomic import atomic_path
 
             cache_dir.mkdir(parents=True, exist_ok=True)
-            with atomic_path(cache_dir / f"{digest}.npz") as temp:
-                with open(temp, "wb") as handle:
-                    np.savez(handle, psf=array, info=np.array(json.dumps(info)))
+            with atomic_path(cache_dir / f"{digest}.npz") as temp, open(temp, "wb") as handle:
+                np.savez(handle, psf=array, info=np.array(json.dumps(info)))
 
     def _store(self, digest: str, array: np.ndarray, info: dict[str, Any]) -> None:
         array.flags.writeable = False

@@ -14,8 +14,9 @@ Shirley (2013, JCGT 2(2):1-11), within a few % of the tabulated CIE 1931 functio
 wavelengths of a channel are ``n`` equal-weight nodes: the midpoints in cumulative weight of
 ``n`` bands that each hold ``1/n`` of the channel's weight (a quadrature of the weighted mean).
 
-The simple mode uses one wavelength per channel: 700, 510 and 440 nm (the CIE 1931 RGB
-primaries' neighbourhood that vision-realistic renderers commonly use).
+The simple mode uses one wavelength per channel: 700, 510 and 440 nm (one representative
+wavelength per channel; the centroids of the clipped weights above are about 601, 541 and
+452 nm, see :func:`channel_wavelengths`).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["SIMPLE_WAVELENGTHS_NM", "cie_xyz", "srgb_weights", "channel_wavelengths"]
+__all__ = ["SIMPLE_WAVELENGTHS_NM", "channel_wavelengths", "cie_xyz", "srgb_weights"]
 
 #: One wavelength per channel (R, G, B) for ``spectrum="simple"``, nm.
 SIMPLE_WAVELENGTHS_NM = (700.0, 510.0, 440.0)

@@ -41,9 +41,10 @@ __all__ = ["WavePlan", "plan_wave", "wave_intensity"]
 PERIOD_FACTOR = 1.25
 #: Fewest pupil samples across the diameter (keeps the rim and the halo well formed).
 MIN_PUPIL_SAMPLES = 48
-#: Relative cost of one complex multiply-add in a BLAS matrix product vs one FFT butterfly
-#: element (measured on the 2-core CI machine: zgemm runs much closer to peak than an FFT).
-_MFT_COST_PER_MAC = 0.12
+#: Cost of one complex multiply-add of the MFT (with its share of the kernel's exp) relative to
+#: one ``n log2 n`` unit of the pruned FFT. Timed on the 2-core CI machine: the pruned FFT wins
+#: nearly everywhere, the MFT only for tiny fields (a few tens of pixels), hence the high value.
+_MFT_COST_PER_MAC = 0.4
 #: Field-sized arrays alive at once (field, intensity, filtered spectrum).
 _FFT_ARRAYS = 3.0
 
