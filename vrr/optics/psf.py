@@ -32,8 +32,9 @@ Methods
     (:func:`choose_method`): the diffraction scale ``λ/D`` is below :data:`AUTO_MAX_DIFFRACTION_PX`
     pixels, the wavefront error is at least :data:`AUTO_MIN_RMS_WAVES` waves RMS (the geometric
     limit: the Fresnel ringing at the blur's edge, which rays miss, is then worth about 0.1 in
-    L1; at 7 mm and 555 nm that is beyond about 16 D of defocus), and the tolerance is at least :data:`AUTO_MIN_TOLERANCE` (geometric optics has no halo; a tight tolerance asks for
-    the halo's energy, which only the wave method gives). The reason is in
+    L1; at 7 mm and 555 nm that is beyond about 16 D of defocus), and the tolerance is at least
+    :data:`AUTO_MIN_TOLERANCE` (geometric optics has no halo; a tight tolerance asks for the
+    halo's energy, which only the wave method gives). The reason is in
     :attr:`PSFInfo.reason` and logged on the ``vrr.psf`` logger.
 
 Field
