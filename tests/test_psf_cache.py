@@ -143,3 +143,10 @@ def test_pupil_apodisation_matches_the_eye() -> None:
     expected = eye.pupil_amplitude(u[None, :], u[:, None])
     np.testing.assert_allclose(np.abs(field)[interior], expected[interior], rtol=1e-12)
     assert np.all(np.abs(field)[r > 3.0 + 0.1] == 0.0)
+
+
+def test_public_names_on_vrr() -> None:
+    """``vrr.psf(...)`` and ``vrr.psf_rgb(...)`` are the short public API."""
+    wf = vrr.Wavefront({}, 3.0)
+    np.testing.assert_array_equal(vrr.psf(wf, defocus_dpt=0.5), psf(wf, defocus_dpt=0.5))
+    assert vrr.psf_rgb(wf, spectrum="simple").shape[0] == 3
