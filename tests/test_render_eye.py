@@ -169,7 +169,7 @@ def test_stiles_crawford_narrows_defocus_blur_by_the_analytic_factor(variant):
     *_, var_r1, var_c1 = _moments(render_scene(scene, stiles_crawford_rho=rho, **kwargs).rgb)
     a, r2 = rho * math.log(10.0), (pupil / 2) ** 2
     ratio = (1.0 / a - r2 * math.exp(-a * r2) / (1.0 - math.exp(-a * r2))) / (r2 / 2.0)
-    disc_var = 1.5**2 / 4.0
+    disc_var = 1.5**2 / 4.0 + 1 / 12  # the dot's disc and the pixel's box, per axis
     measured = (var_r1 + var_c1 - 2 * disc_var) / (var_r0 + var_c0 - 2 * disc_var)
     assert ratio < 0.8  # the effect is large enough to test
     assert measured == pytest.approx(ratio, rel=BLUR_MOMENT_RTOL)
@@ -184,3 +184,34 @@ def test_eye_sensor_rejects_bad_properties(variant):
     with pytest.raises(ValueError, match="unknown|preset|eye"):
         render_scene(_dot_scene(8, 1.0, 1.0), variant=variant, eye="no-such-eye",
                      focus_distance_m=1.0)
+
+
+def test_chromatic_blur_per_channel_matches_the_eyes_chromatic_defocus(variant, tmp_path):
+    # a point in focus for the reference wavelength, through an otherwise perfect chromatic eye:
+    # each channel is a mix of defocus disks of radius R |ΔRx(λ)|, so its per-axis variance is
+    # the mean over the channel's wavelengths of (R ΔRx)^2 / 4 (a uniform disk), plus the dot's
+    # (the blue channel is blurred ~10x more than the green one, so a channel mix-up fails)
+    from vrr.optics.eye import load_eye
+    from vrr.optics.psf_spectral import channel_wavelengths
+    from vrr.render.eye_sensor import CHROMATIC_NODES
+
+    path = _eye_file(tmp_path, {4: 0.0}, 6.0).read_text().replace("chromatic = false",
+                                                                    "chromatic = true")
+    (tmp_path / "chromatic.toml").write_text(path)
+    eye_path = tmp_path / "chromatic.toml"
+    eye = load_eye(eye_path)
+    size, dot_px = 96, 3.0
+    kwargs = dict(width=size, height=size, spp=1536, variant=variant, focus_distance_m=1.0)
+    scene = _dot_scene(size, 1.0, radius_px=dot_px)
+    image = render_scene(scene, eye=eye_path, **kwargs).rgb
+    reference = render_scene(scene, pupil_diameter_mm=6.0, **kwargs).rgb
+    wavelengths, _ = channel_wavelengths(CHROMATIC_NODES)
+    pitch_rad = math.tan(0.5 * ARCMIN)
+    for c in range(3):
+        shifts = np.array([eye.chromatic_defocus_dpt(float(lam)) for lam in wavelengths[c]])
+        # + the dot (a uniform disc) + the pixel's own box (1/12 px^2 per axis)
+        expected = np.mean((3e-3 * shifts / pitch_rad) ** 2) / 4.0 + dot_px**2 / 4.0 + 1 / 12
+        *_, var_r, var_c = _moments(image[..., c : c + 1])
+        assert 0.5 * (var_r + var_c) == pytest.approx(expected, rel=BLUR_MOMENT_RTOL), c
+        # one channel per ray with weight 3: each channel's light is conserved
+        assert image[..., c].sum() == pytest.approx(reference[..., c].sum(), rel=0.02)

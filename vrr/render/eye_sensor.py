@@ -18,14 +18,24 @@ Properties
 ----------
 ``focus_distance_m`` (float, required; ``inf`` allowed), ``pupil_diameter_mm`` (float;
 default the eye's viewing pupil, or 3 mm with no eye), ``eye`` (string: preset name or eye
-file, loaded with :func:`vrr.load_eye`), ``stiles_crawford_rho`` (float, mm⁻²; default the
+file, loaded with :func:`vrr.load_eye`), ``chromatic`` (boolean), ``stiles_crawford_rho`` (float, mm⁻²; default the
 eye's), ``to_world``, ``fov`` (degrees), ``fov_axis`` (``x``, ``y``, ``diagonal``,
 ``smaller``, ``larger``), ``near_clip``, ``far_clip``, plus ``film`` and ``sampler`` children.
 
 The residual wavefront for an eye focused at ``f`` is
 ``eye.wavefront_at(eye.defocus_dpt(f, f))``: the thin-lens term ``u / f`` carries the
-``1/d − 1/f`` dependence on object distance. Chromatic aberration is not modelled (the RGB
-variant traces one ray for all three channels); the wavefront is the reference-wavelength one.
+``1/d − 1/f`` dependence on object distance.
+
+Chromatic aberration (property ``chromatic``, default the eye's own setting; off without an eye)
+is modelled as in the PSF engine's ``psf_rgb``: each ray carries one sRGB channel, chosen
+uniformly (weight 3 on that channel, 0 on the others), and one of :data:`CHROMATIC_NODES`
+equal-weight wavelengths of that channel's clipped colour-matching function
+(:func:`vrr.optics.psf_spectral.channel_wavelengths`). The eye's chromatic vergence shift
+``ΔRx(λ)`` (:meth:`Eye.chromatic_defocus_dpt`) changes ``c(2,0)`` by ``-ΔRx R²/(4√3)``, whose
+slope is ``-ΔRx u``: the traced slope gains ``+ΔRx(λ) u``. The channel and wavelength are drawn
+from the aperture sample's x (3 x 16 strata), which leaves 18 bits for the pupil position.
+Cost: a gather per ray; colour noise grows about √3-fold at equal spp.
+
 Stiles-Crawford apodisation is importance-sampled (weight 1 per ray), so it reshapes the blur
 without darkening the image, as a PSF normalised to unit sum does.
 """
@@ -41,6 +51,8 @@ from vrr.render.pupil import slope_monomials, stiles_crawford_radius2
 __all__ = ["make_eye_sensor_class", "fov_x_deg"]
 
 DEFAULT_PUPIL_MM = 3.0
+#: Wavelengths per sRGB channel for chromatic aberration (equal-weight quadrature nodes).
+CHROMATIC_NODES = 16
 
 
 def fov_x_deg(fov_deg: float, axis: str, width: int, height: int) -> float:
@@ -118,6 +130,18 @@ def make_eye_sensor_class():
             else:
                 self.slope_x = self.slope_y = np.zeros((1, 1))
             self.aberrated = bool(np.any(self.slope_x) or np.any(self.slope_y))
+            chromatic = bool(eye.chromatic) if eye is not None else False
+            if "chromatic" in props:
+                chromatic = bool(props["chromatic"])
+            if chromatic and eye is None:
+                raise ValueError("vrr_eye: chromatic=true needs an eye (its reference wavelength)")
+            self.chromatic = chromatic
+            if chromatic:
+                from vrr.optics.psf_spectral import channel_wavelengths
+
+                wavelengths, _ = channel_wavelengths(CHROMATIC_NODES)
+                shifts = [eye.chromatic_defocus_dpt(float(lam)) for lam in wavelengths.ravel()]
+                self.chromatic_dpt = mi.Float(np.array(shifts, dtype=np.float32))
 
             size = self.film().size()
             fov = float(props["fov"]) if "fov" in props else 45.0
@@ -135,6 +159,20 @@ def make_eye_sensor_class():
         def sample_ray(self, time, wavelength_sample, position_sample, aperture_sample,
                        active=True):
             radius_mm = 0.5 * self.pupil_diameter_mm
+            weight = mi.Spectrum(1.0)
+            if self.chromatic:
+                # peel a channel (3 strata) and a wavelength node (16) off the sample's x
+                x3 = aperture_sample.x * 3.0
+                channel = dr.minimum(mi.UInt32(x3), 2)
+                x16 = (x3 - mi.Float(channel)) * CHROMATIC_NODES
+                node = dr.minimum(mi.UInt32(x16), CHROMATIC_NODES - 1)
+                aperture_sample = mi.Point2f(dr.clip(x16 - mi.Float(node), 0.0, 1.0),
+                                             aperture_sample.y)
+                shift_dpt = dr.gather(mi.Float, self.chromatic_dpt,
+                                      channel * CHROMATIC_NODES + node)
+                weight = mi.Spectrum(dr.select(channel == 0, 3.0, 0.0),
+                                     dr.select(channel == 1, 3.0, 0.0),
+                                     dr.select(channel == 2, 3.0, 0.0))
             disk = mi.warp.square_to_uniform_disk_concentric(aperture_sample)
             if self.stiles_crawford_rho > 0.0:
                 s_unit = dr.squared_norm(disk)
@@ -152,6 +190,9 @@ def make_eye_sensor_class():
             if math.isfinite(self.focus_distance_m):
                 slope_x -= u.x / self.focus_distance_m
                 slope_y -= u.y / self.focus_distance_m
+            if self.chromatic:
+                slope_x += shift_dpt * u.x
+                slope_y += shift_dpt * u.y
             if self.aberrated:
                 xi = pupil_mm.x / radius_mm
                 eta = pupil_mm.y / radius_mm
@@ -166,7 +207,7 @@ def make_eye_sensor_class():
             inv_dz = dr.rcp(d_local.z)
             ray.o += ray.d * (self.near_clip * inv_dz)
             ray.maxt = (self.far_clip - self.near_clip) * inv_dz
-            return ray, mi.Spectrum(1.0)
+            return ray, weight
 
         def sample_ray_differential(self, time, wavelength_sample, position_sample,
                                     aperture_sample, active=True):
@@ -179,6 +220,7 @@ def make_eye_sensor_class():
 
         def to_string(self):
             return (f"VrrEyeSensor[pupil_diameter_mm={self.pupil_diameter_mm:g}, "
+                    f"chromatic={self.chromatic}, "
                     f"focus_distance_m={self.focus_distance_m:g}, eye={getattr(self.eye, 'name', None)!r}, "
                     f"stiles_crawford_rho={self.stiles_crawford_rho:g}, fov_x={self.fov_x:g}]")
 
