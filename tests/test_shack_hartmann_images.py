@@ -90,17 +90,34 @@ class TestConventions:
         assert fitted.coefficient(1, 1) == pytest.approx(slope_x * 1e3 * radius / 2, rel=2e-3)
         assert fitted.coefficient(1, -1) == pytest.approx(slope_y * 1e3 * radius / 2, rel=2e-3)
 
-    def test_flip_x_undoes_a_mirrored_sensor(self, rng):
+    def test_synthesized_tilt_moves_spots_right_and_up(self):
+        # the forward model's own convention, checked on its spots: c(1,1) = c(1,-1) = 1 µm
+        # tilt the wavefront by 2 c / R (µm/mm) in x and y; spots move f * slope toward
+        # +columns and -rows
+        tilt = Wavefront({1: 1.0, 2: 1.0}, PUPIL_MM)
+        spacing = PITCH_MM * 1e3 / PIXEL_UM
+        moved = find_spots(synthesize_spots(tilt, shape_px=SHAPE, **SENSOR), spacing_px=spacing)
+        still = find_spots(synthesize_spots(FLAT, shape_px=SHAPE, **SENSOR), spacing_px=spacing)
+        shift_px = FOCAL_MM * (2.0 / (PUPIL_MM / 2) * 1e-3) * 1e3 / PIXEL_UM
+        np.testing.assert_allclose(moved - still, np.tile([-shift_px, shift_px], (len(still), 1)),
+                                   atol=2e-3)  # noise-free centroids, see test_find_spots_...
+
+    @pytest.mark.parametrize("axis", ["x", "y"])
+    def test_flip_undoes_a_mirrored_sensor(self, rng, axis):
         truth = random_wavefront(rng)
         center = (350.0, 372.0)
-        spots, reference = images(truth, seed=5, flip_x=True, pupil_center_px=center)
-        fitted = fit_images(spots, reference, **FIT, flip_x=True, pupil_center_px=center)
+        flip = {f"flip_{axis}": True}
+        spots, reference = images(truth, seed=5, pupil_center_px=center, **flip)
+        fitted = fit_images(spots, reference, **FIT, pupil_center_px=center, **flip)
         assert coefficient_rms_error(fitted, truth) < IMAGE_RMS_TOL_UM
-        # read without the flip, the fit is the x-mirrored eye: x -> -x multiplies
-        # cos(m theta) by (-1)^m and sin(m theta) by -(-1)^m
+        # read without the flip, the fit is the mirrored eye: x -> -x multiplies cos(m theta)
+        # by (-1)^m and sin(m theta) by -(-1)^m; y -> -y keeps cos and negates sin
         mirrored = fit_images(spots, reference, **FIT, pupil_center_px=center)
-        signs = np.array([(-1.0) ** m if m >= 0 else -((-1.0) ** m)
-                          for m in (zk.ansi_to_nm(j)[1] for j in range(zk.num_terms(6)))])
+        ms = [zk.ansi_to_nm(j)[1] for j in range(zk.num_terms(6))]
+        if axis == "x":
+            signs = np.array([(-1.0) ** m if m >= 0 else -((-1.0) ** m) for m in ms])
+        else:
+            signs = np.array([1.0 if m >= 0 else -1.0 for m in ms])
         expected = Wavefront(truth.coefficients_um * signs, PUPIL_MM)
         assert coefficient_rms_error(mirrored, expected) < IMAGE_RMS_TOL_UM
         assert coefficient_rms_error(mirrored, truth) > 10 * IMAGE_RMS_TOL_UM
