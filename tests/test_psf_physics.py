@@ -148,3 +148,26 @@ def test_geometric_blur_diameter(method: str, diameter: float, defocus: float) -
     measured = 2.0 * math.sqrt(2.0) * _radius_enclosing(image, pitch, 0.5)
     expected = diameter * 1e-3 * abs(defocus)
     assert measured == pytest.approx(expected, rel=BLUR_DIAMETER_REL_TOL)
+
+
+#: Ray histogram second moment vs the weighted pupil integral: 1e6 stratified rays estimate a
+#: second moment to ~1e-4; pixel binning is removed exactly (the tent adds 1/6 px² per axis).
+SC_MOMENT_REL_TOL = 5e-3
+
+
+def test_stiles_crawford_weights_the_rays() -> None:
+    """With apodisation 10^(-ρ r²) a defocus blur has E[|s|²] = Δ² E_w[r²] (weighted mean)."""
+    rho, defocus, diameter, pitch = 0.1, 3.0, 6.0, 0.5
+    eye = vrr.Eye(vrr.Wavefront({}, diameter), stiles_crawford_rho=rho)
+    image = psf(eye, defocus_dpt=defocus, method="geometric", pitch_arcmin=pitch)
+    n = image.shape[0]
+    yy, xx = np.mgrid[:n, :n]
+    measured_px2 = float((image * ((xx - n // 2) ** 2 + (yy - n // 2) ** 2)).sum()) - 2.0 / 6.0
+    a = rho * math.log(10.0)
+    radius = diameter / 2.0
+    top, _ = integrate.quad(lambda r: r**3 * math.exp(-a * r * r), 0.0, radius)
+    bottom, _ = integrate.quad(lambda r: r * math.exp(-a * r * r), 0.0, radius)
+    expected_px2 = defocus**2 * (top / bottom) * 1e-6 / (pitch * ARCMIN) ** 2
+    uniform_px2 = defocus**2 * (radius**2 / 2.0) * 1e-6 / (pitch * ARCMIN) ** 2
+    assert expected_px2 < 0.9 * uniform_px2  # the apodisation matters here
+    assert measured_px2 == pytest.approx(expected_px2, rel=SC_MOMENT_REL_TOL)

@@ -285,7 +285,7 @@ def _wave(
         warnings.warn(
             f"PSF field of {n_px} px still leaves {outside:.3g} of the energy outside "
             f"(tolerance {tol:g})",
-            stacklevel=4,
+            stacklevel=5,
         )
     details = {
         "engine": plan.engine,
