@@ -3,7 +3,7 @@
 Run by ``vrr render SCENE --compare-thinlens``: renders the same scene, pose and field with
 ``thinlens`` (aperture radius = pupil radius, focus distance = f), ``vrr_eye`` without
 aberrations, and ``vrr_eye`` with an eye preset, at equal spp; reports the median wall time of
-``repeats`` renders after one warm-up (kernel compilation excluded) and the PSNR of the
+``repeats`` round-robin renders after one warm-up (kernel compilation excluded) and the PSNR of the
 unaberrated eye against thinlens. Writes a CSV table and a PNG bar plot.
 """
 
@@ -36,7 +36,7 @@ def compare_thinlens(
     pupil_diameter_mm: float = 3.0,
     focus_distance_m: float = 0.3,
     eye: str = "typical-6mm",
-    repeats: int = 3,
+    repeats: int = 5,
     variant: str = "auto",
     out: str | None = "out/bench",
 ) -> list[dict]:
@@ -58,24 +58,28 @@ def compare_thinlens(
                      focus_distance_m=focus_distance_m)
     eye_aberrated = dict(eye_plain, eye=eye)
     integrator = scene.integrator() or mi.load_dict({"type": "path"})
-    rows = []
+    sensors = {
+        name: mi.load_dict(description)
+        for name, description in (("thinlens", thin), ("vrr_eye", eye_plain),
+                                  (f"vrr_eye {eye}", eye_aberrated))
+    }
     images = {}
-    for name, description in (("thinlens", thin), ("vrr_eye", eye_plain),
-                              (f"vrr_eye {eye}", eye_aberrated)):
-        sensor = mi.load_dict(description)
+    for name, sensor in sensors.items():  # warm-up: compiles each kernel once
         image = mi.render(scene, sensor=sensor, integrator=integrator, seed=0)
         dr.eval(image)
         dr.sync_thread()
-        times = []
-        for k in range(repeats):
+        images[name] = np.array(image, dtype=np.float64)
+    # round-robin repeats, so drifting machine load hits every sensor alike
+    times: dict[str, list[float]] = {name: [] for name in sensors}
+    for k in range(repeats):
+        for name, sensor in sensors.items():
             start = time.perf_counter()
             frame = mi.render(scene, sensor=sensor, integrator=integrator, seed=k + 1)
             dr.eval(frame)
             dr.sync_thread()
-            times.append(time.perf_counter() - start)
-        images[name] = np.array(image, dtype=np.float64)
-        rows.append({"sensor": name, "variant": variant_name, "width": width, "height": height,
-                     "spp": spp, "seconds": float(np.median(times))})
+            times[name].append(time.perf_counter() - start)
+    rows = [{"sensor": name, "variant": variant_name, "width": width, "height": height,
+             "spp": spp, "seconds": float(np.median(times[name]))} for name in sensors]
     for row in rows:
         row["relative_time"] = row["seconds"] / rows[0]["seconds"]
         row["psnr_vs_thinlens_db"] = psnr_db(images["thinlens"], images[row["sensor"]])
