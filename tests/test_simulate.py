@@ -172,13 +172,14 @@ class TestPhysics:
                        compositing=compositing)
         assert psnr(out, rgb) > UNCHANGED_PSNR_DB
 
-    def test_in_focus_slanted_scene_unchanged_with_delta_psfs(self, rng, clear_eye):
+    @pytest.mark.parametrize("step_dpt", [1.0, 0.25, 0.125])  # 1, 2 and 4 exempt planes
+    def test_in_focus_slanted_scene_unchanged_with_delta_psfs(self, rng, clear_eye, step_dpt):
         # a pinhole-like eye (every PSF a delta): every depth map must come back unchanged,
         # including pixels split between two planes (their shares must not occlude each other)
         rgb = texture(rng, (40, 40), scale=1)
         depth = (0.1 + 3 * rng.random((40, 40))).astype(np.float32)
         depth[:5] = np.inf
-        out = simulate(rgb, depth, clear_eye, focus_distance_m=0.7,
+        out = simulate(rgb, depth, clear_eye, focus_distance_m=0.7, step_dpt=step_dpt,
                        kernels=lambda d: np.ones((3, 1, 1)))
         np.testing.assert_allclose(out, rgb, atol=ROUND_OFF)
 

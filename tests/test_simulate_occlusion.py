@@ -65,19 +65,22 @@ def scene():
 BAND = (slice(BAND_PX, SIZE - BAND_PX), slice(SIZE // 2 - BAND_PX, SIZE // 2 + BAND_PX))
 
 
-def run_modes(scene, kernels, eye):
+def run_modes(scene, kernels, eye, step_dpt=0.25):
     front, depth, behind, truth = scene
     scores = {}
     for name, kwargs in (("sum", dict(compositing="sum")), ("occlusion", {}),
                          ("behind", dict(behind=behind))):
-        out = simulate(front, depth, eye, focus_distance_m=WALL_M, kernels=kernels, **kwargs)
+        out = simulate(front, depth, eye, focus_distance_m=WALL_M, kernels=kernels,
+                       step_dpt=step_dpt, **kwargs)
         scores[name] = psnr(out[BAND], truth[BAND])
     return scores
 
 
-def test_occlusion_beats_sum_and_behind_matches_ray_gather(scene):
+@pytest.mark.parametrize("step_dpt", [0.25, 0.125])
+def test_occlusion_beats_sum_and_behind_matches_ray_gather(scene, step_dpt):
     eye = Eye(Wavefront({}, PUPIL_MM), chromatic=False)
-    scores = run_modes(scene, lambda d: np.stack([disk_psf(d, PUPIL_MM, PITCH)] * 3), eye)
+    scores = run_modes(scene, lambda d: np.stack([disk_psf(d, PUPIL_MM, PITCH)] * 3), eye,
+                       step_dpt)
     assert scores["occlusion"] > scores["sum"] + OCCLUSION_GAIN_DB, scores
     assert scores["behind"] > BEHIND_PSNR_DB, scores
 

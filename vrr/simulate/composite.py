@@ -12,23 +12,32 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     Back-to-front "over" of premultiplied colour with blurred coverage, normalised::
 
         out = Σ_j T_j · K_j * (w̃_j c̃_j)  /  Σ_j T_j · K_j * w̃_j
-        T_j = clip(1 − Σ_{k ≥ j+2} K_k * w̃_k − K_{j+1} * w̃⁺_{j+1}, 0, 1)
+        T_j = clip(1 − Σ_{k > j+m} K_k * w̃_k − K_{j+m} * w̃⁺_{j+m}, 0, 1)
 
     ``w̃_j c̃_j`` and ``w̃_j`` are plane ``j``'s premultiplied colour and coverage *completed
-    behind its occluders*: where the front surface lies at or nearer than the next plane
-    (``v ≥ p_{j+1}``, the plane's hidden pixels) they come from the ``behind`` layers (the
-    first surface at or behind plane ``j``'s range; exact), else from a pull-push fill of the
-    plane's own neighbourhood (:mod:`.fill`; plausible, never black). ``w̃⁺_j`` is the part of
-    ``w̃_j`` from surfaces at or nearer than ``p_j`` (the upper half of the plane's range).
+    behind its occluders*: where the front surface lies at or nearer than ``p_{j+m}`` (the
+    plane's hidden pixels) they come from the ``behind`` layers (the first surface behind
+    ``p_{j+m}``; exact), else from a pull-push fill of the plane's own neighbourhood
+    (:mod:`.fill`; plausible, never black). ``w̃⁺_k`` is the part of ``w̃_k`` from surfaces at
+    or nearer than ``p_k`` (the upper half of the plane's range).
 
     ``T_j`` is the light from plane ``j`` not blocked by the blurred coverage of what lies at
-    least one plane spacing nearer. The two shares of one pixel on neighbouring planes never
-    block each other, so an in-focus scene is reproduced exactly and a surface that crosses
-    planes (a slanted road) is not darkened; coverages of different pixels partition the
-    image, so blocking adds (and is clipped where blurred coverages overlap). Dividing by the
-    accumulated coverage removes the dimming where the partition is imperfect, so a uniform
-    colour stays exactly uniform whatever the depth map. With two distant layers (a card
-    over a wall) this is exactly ``F + (1 − α_F) B`` with ``α_F`` the blurred card coverage.
+    least ``m`` planes nearer. The shares of one pixel on neighbouring planes never block each
+    other, so an in-focus scene is reproduced exactly and a surface that crosses planes is not
+    darkened; coverages of different pixels partition the image, so blocking adds (clipped
+    where blurred coverages overlap). Dividing by the accumulated coverage removes the
+    dimming where the partition is imperfect, so a uniform colour stays exactly uniform
+    whatever the depth map. With two distant layers (a card over a wall) this is exactly
+    ``F + (1 − α_F) B`` with ``α_F`` the blurred card coverage.
+
+    Self-occlusion tolerance ``m``: blocking by blurred coverage treats what blocks and what is
+    blocked as independent over the pupil. Between two parts of one continuous surface (a
+    ground plane, a cube's side) they are strongly correlated and the independent estimate
+    over-blocks, so surfaces less than :data:`SELF_OCCLUSION_DPT` apart do not block each
+    other: ``m = max(1, round(SELF_OCCLUSION_DPT / step))`` planes. On the bench's road and
+    cubes (3 mm pupil, against the ray-traced eye) 0.5 D gave the best result without behind
+    layers at every step, and no loss with them; 1 D lost up to 2 dB with them, and ``m = 1``
+    lost up to 4 dB on the road at 0.125 D.
 
 Borders: the image is extended by edge replication by the largest PSF radius before blurring
 (blur near the frame sees more of what is at the frame's edge; pass an overscan margin to do
@@ -50,15 +59,25 @@ from vrr.simulate.convolve import convolve_rgb, fft_shape
 from vrr.simulate.fill import pull_push
 from vrr.simulate.stratify import split
 
-__all__ = ["composite", "COMPOSITING_MODES", "estimate_memory_bytes"]
+__all__ = [
+    "composite", "COMPOSITING_MODES", "SELF_OCCLUSION_DPT", "estimate_memory_bytes",
+    "exempt_planes_for",
+]
 
 COMPOSITING_MODES = ("occlusion", "sum")
+#: Surfaces nearer than this (D) do not block a plane (see the module notes).
+SELF_OCCLUSION_DPT = 0.5
 #: Below this accumulated coverage the normalisation is skipped (no surface reaches the pixel).
 _EPS_COVERAGE = 1e-6
 #: Fraction of the available memory a simulation may plan to use before refusing.
 MEMORY_FRACTION = 0.8
 
 KernelOfPlane = Callable[[int], npt.NDArray[np.float64]]
+
+
+def exempt_planes_for(step_dpt: float) -> int:
+    """``m = max(1, round(SELF_OCCLUSION_DPT / step_dpt))`` (see the module notes)."""
+    return max(1, round(SELF_OCCLUSION_DPT / step_dpt))
 
 
 def _plane_weight(lower: np.ndarray, t: np.ndarray, j: int) -> np.ndarray:
@@ -139,6 +158,7 @@ def composite(
     behind: Sequence[tuple[np.ndarray, np.ndarray]] = (),
     progress: bool | None = None,
     record: list | None = None,
+    exempt_planes: int = 1,
 ) -> npt.NDArray[np.float32]:
     """Blur and composite an RGB + vergence image plane by plane (see the module notes).
 
@@ -157,6 +177,8 @@ def composite(
         Surfaces behind the first one, front to back (occlusion only; ignored by "sum").
     progress : bool or None
         Show a progress bar (None: only on a terminal).
+    exempt_planes : int, default 1
+        ``m`` in the module notes: planes ``j+1 … j+m−1`` never block plane ``j``.
     record : list, optional
         If given, one dict per plane computed is appended: ``plane``, ``vergence_dpt``,
         ``window`` (rows, cols), ``psf_px``, ``shared`` and ``colour`` (arrays convolved),
@@ -169,6 +191,8 @@ def composite(
     if compositing not in COMPOSITING_MODES:
         raise ValueError(f"compositing must be one of {COMPOSITING_MODES}, got {compositing!r}")
     occlusion = compositing == "occlusion"
+    if isinstance(exempt_planes, bool) or not isinstance(exempt_planes, (int, np.integer)) or exempt_planes < 1:
+        raise ValueError(f"exempt_planes must be an integer >= 1, got {exempt_planes!r}")
     height, width = vergence_dpt.shape
     n_planes = planes_dpt.size
     lower, t = split(vergence_dpt, planes_dpt)
@@ -200,7 +224,7 @@ def composite(
     shape = v_p.shape
     out_c = np.zeros((*shape, 3), dtype=np.float32)
     out_a = np.zeros((*shape, 3), dtype=np.float32) if occlusion else None
-    state = _Occluders(shape) if occlusion else None
+    state = _Occluders(shape, exempt_planes) if occlusion else None
 
     with _progress(used_planes.size, "vrr simulate: planes", progress) as bar:
         for j in range(n_planes - 1, -1, -1):
@@ -210,7 +234,7 @@ def composite(
                 continue
             kernel = kernels[j]
             r = kernel.shape[-1] // 2
-            near_edge = planes_dpt[j + 1] if j + 1 < n_planes else math.inf
+            near_edge = planes_dpt[j + exempt_planes] if j + exempt_planes < n_planes else math.inf
             mask = _plane_weight(lower_p, t_p, j) > 0.0
             for _, lo, tt, bv in layers_p:
                 mask |= (_plane_weight(lo, tt, j) > 0.0) & (v_p >= near_edge)
@@ -235,7 +259,7 @@ def composite(
             hidden = v_win >= near_edge
             if hidden.any():
                 premult, w, w_plus = _complete(
-                    premult, w, w_plus, hidden, planes_dpt, j, win, layers_p
+                    premult, w, w_plus, hidden, planes_dpt, j, win, layers_p, near_edge
                 )
             (coverage, upper), blurred = convolve_rgb([w, w_plus], premult, kernel)
             transmit = state.transmittance(win)
@@ -266,13 +290,12 @@ def _note(record, j, planes_dpt, win, kernel, shared, started) -> None:
         ))
 
 
-def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p):
+def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p, near_edge):
     """Plane ``j``'s colour, coverage and upper-half coverage behind its occluders.
 
     Inside ``hidden`` (front surface at or nearer than ``p_{j+1}``) the plane holds the first
     ``behind`` surface at or behind its range; what no layer tells is filled by pull-push.
     """
-    near_edge = planes_dpt[j + 1]
     stacked = np.concatenate(
         [premult.astype(np.float64), w[..., None], w_plus[..., None]], axis=-1
     )
@@ -296,19 +319,21 @@ def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p):
 class _Occluders:
     """Running blurred coverage of the planes nearer than the current one (nearest first).
 
-    For plane ``j`` it holds ``S = Σ_{k ≥ j+2} K_k * w̃_k`` (full size) and plane ``j+1``'s
-    blurred coverage and upper-half coverage (window only), so that
-    ``T_j = clip(1 − S − K_{j+1} * (w̃_{j+1} [v ≥ p_{j+1}]), 0, 1)``.
+    With ``m`` exempt planes, for plane ``j`` it holds ``S = Σ_{k ≥ j+m+1} K_k * w̃_k`` (full
+    size) and planes ``j+1 … j+m``'s blurred coverage and upper-half coverage (windows), so that
+    ``T_j = clip(1 − S − K_{j+m} * w̃⁺_{j+m}, 0, 1)``.
     """
 
-    def __init__(self, shape: tuple[int, int]) -> None:
+    def __init__(self, shape: tuple[int, int], exempt_planes: int = 1) -> None:
         self.total = np.zeros((*shape, 3), dtype=np.float32)
-        self.previous: tuple[tuple[slice, slice], np.ndarray, np.ndarray] | None = None
+        self.lag = int(exempt_planes)
+        # planes j+1 … j+m, nearest to plane j first; None for a plane without pixels
+        self.queue: list = []
 
     def transmittance(self, win: tuple[slice, slice]) -> np.ndarray:
         blocked = self.total[win].copy()
-        if self.previous is not None:
-            pwin, _, upper = self.previous
+        if len(self.queue) == self.lag and self.queue[-1] is not None:
+            pwin, _, upper = self.queue[-1]
             rows = slice(max(win[0].start, pwin[0].start), min(win[0].stop, pwin[0].stop))
             cols = slice(max(win[1].start, pwin[1].start), min(win[1].stop, pwin[1].stop))
             if rows.start < rows.stop and cols.start < cols.stop:
@@ -320,11 +345,15 @@ class _Occluders:
         return np.clip(1.0 - blocked, 0.0, 1.0)
 
     def push(self, win, coverage, upper) -> None:
-        self.skip()
-        self.previous = (win, coverage, upper)
+        self._advance((win, coverage, upper))
 
     def skip(self) -> None:
-        if self.previous is not None:
-            pwin, coverage, _ = self.previous
-            self.total[pwin] += coverage
-        self.previous = None
+        self._advance(None)
+
+    def _advance(self, entry) -> None:
+        if len(self.queue) == self.lag:
+            oldest = self.queue.pop()
+            if oldest is not None:
+                pwin, coverage, _ = oldest
+                self.total[pwin] += coverage
+        self.queue.insert(0, entry)

@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from vrr.checks import positive
 from vrr.optics.eye import Eye
-from vrr.simulate.composite import COMPOSITING_MODES, composite
+from vrr.simulate.composite import COMPOSITING_MODES, composite, exempt_planes_for
 from vrr.simulate.stratify import jnd_step_dpt, plane_vergences, vergence_from_depth
 
 __all__ = ["simulate", "prepare", "sharp_vergence_dpt", "planes_for", "METHODS"]
@@ -214,5 +214,5 @@ def prepare(
 
     return dict(
         rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
-        compositing=compositing, behind=layers,
+        compositing=compositing, behind=layers, exempt_planes=exempt_planes_for(step),
     )
