@@ -42,7 +42,7 @@ def test_layers_round_trip_front_to_back(tmp_path, rng):
     path = vrr.write_exr(tmp_path / "l.exr", *front, layers=[back, third])
     layers = vrr.read_layers(path)
     assert len(layers) == 3
-    for (rgb, depth), (rgb2, depth2) in zip([front, back, third], layers):
+    for (rgb, depth), (rgb2, depth2) in zip([front, back, third], layers, strict=True):
         np.testing.assert_array_equal(rgb2, rgb)
         np.testing.assert_array_equal(depth2, depth)
     with OpenEXR.File(str(path), separate_channels=True) as file:

@@ -56,6 +56,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                      help="pupil diameter, mm (default: the eye's, or 3)")
     eye.add_argument("--stiles-crawford", type=float, default=None, metavar="RHO",
                      help="Stiles-Crawford rho, mm^-2 (default: the eye's, or 0)")
+    eye.add_argument("--no-chromatic", dest="chromatic", action="store_const", const=False,
+                     default=None, help="ignore the eye's chromatic aberration")
     tools = parser.add_argument_group("other actions")
     tools.add_argument("--targets", action="store_true", help="list the scene's named targets")
     tools.add_argument("--make-assets", action="store_true",
@@ -119,13 +121,14 @@ def _run(args: argparse.Namespace) -> int:
     if args.focus is not None:
         named = targets(args.scene, variant=args.variant, **params)
         focus = parse_focus(args.focus, named)
-    elif args.eye is not None or args.pupil is not None:
-        raise ValueError("--eye/--pupil need --focus (metres, a target name, or inf)")
+    elif args.eye is not None or args.pupil is not None or args.chromatic is not None:
+        raise ValueError("--eye/--pupil/--no-chromatic need --focus (metres, a target, or inf)")
     result = render_scene(
         args.scene, args.output, width=args.width, height=args.height, pitch_arcmin=args.pitch,
         spp=args.spp, variant=args.variant, layers=args.layers, overscan_px=args.overscan,
         eye=args.eye, pupil_diameter_mm=args.pupil, focus_distance_m=focus,
-        stiles_crawford_rho=args.stiles_crawford, seed=args.seed, **params,
+        stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic, seed=args.seed,
+        **params,
     )
     height, width = result.rgb.shape[:2]
     print(f"wrote {result.path} ({width}x{height} px incl. overscan {result.overscan_px}, "

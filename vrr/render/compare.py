@@ -44,14 +44,15 @@ def compare_thinlens(
     import drjit as dr
     import mitsuba as mi
 
-    from vrr.render.scene import _pose, _sensor_dict, load_scene
+    from vrr.render.camera import pose as scene_pose, sensor_dict
+    from vrr.render.scene import load_scene
     from vrr.render.variant import use_variant
 
     variant_name = use_variant(variant)
     scene = load_scene(scene_path)
-    pose, _, near = _pose(scene)
+    pose, _, near = scene_pose(scene)
     fov_x = math.degrees(2.0 * math.atan(0.5 * width * math.tan(math.radians(pitch_arcmin / 60))))
-    base = _sensor_dict(pose, width, height, fov_x, near, spp, None)
+    base = sensor_dict(pose, width, height, fov_x, near, spp, None)
     thin = dict(base, type="thinlens", aperture_radius=0.5e-3 * pupil_diameter_mm,
                 focus_distance=focus_distance_m)
     eye_plain = dict(base, type="vrr_eye", pupil_diameter_mm=pupil_diameter_mm,

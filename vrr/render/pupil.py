@@ -58,7 +58,7 @@ def slope_monomials(
                 stacklevel=2,
             )
         coefficients = np.zeros((order, order), dtype=np.float64)
-        for (p, q), value in zip(terms, solution):
+        for (p, q), value in zip(terms, solution, strict=True):
             coefficients[p, q] = value
         out.append(coefficients)
     return out[0], out[1]

@@ -25,16 +25,10 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.io.exr import format_targets, write_exr
+from vrr.render import camera
 
 __all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene"]
 
-#: Samples per render call when a render is split for the progress bar (about 2 s each in the
-#: llvm variant on 2 cores). One call per chunk costs a kernel launch, not a recompile; at
-#: this size the chunked road render (64 spp, 1024x768) took 6.1 s against 6.9-7.2 s in one
-#: call (4M-sample chunks cost +23 %).
-SAMPLES_PER_CHUNK = 1 << 24
-#: Near clip of vrr's own sensor when the scene's sensor does not say (metres).
-DEFAULT_NEAR_CLIP_M = 1e-3
 TARGET_PREFIX = "target:"
 
 
@@ -100,18 +94,6 @@ def load_scene(scene: str | os.PathLike[str] | Mapping, **scene_params: Any):
         raise ValueError(f"Mitsuba cannot load {str(path)!r}: {exc}") from None
 
 
-def _pose(scene) -> tuple[np.ndarray, tuple[int, int], float]:
-    """Eye pose (4x4 camera-to-world), film size and near clip of the scene's first sensor."""
-    sensors = scene.sensors()
-    if not sensors:
-        return np.eye(4), (640, 480), DEFAULT_NEAR_CLIP_M
-    sensor = sensors[0]
-    matrix = np.array(sensor.world_transform().matrix, dtype=np.float64).reshape(4, 4)
-    size = sensor.film().size()
-    near = float(sensor.near_clip()) if hasattr(sensor, "near_clip") else DEFAULT_NEAR_CLIP_M
-    return matrix, (int(size[0]), int(size[1])), min(near, DEFAULT_NEAR_CLIP_M)
-
-
 def _targets_of(scene, pose: np.ndarray) -> dict[str, float]:
     """``{NAME: z-distance_m}`` of the shapes with id ``target:NAME``, farthest first.
 
@@ -146,7 +128,7 @@ def targets(scene: str | os.PathLike[str], *, variant: str = "auto", **scene_par
 
     use_variant(variant)
     loaded = load_scene(scene, **scene_params)
-    return _targets_of(loaded, _pose(loaded)[0])
+    return _targets_of(loaded, camera.pose(loaded)[0])
 
 
 # --------------------------------------------------------------------------- sensors
@@ -161,111 +143,37 @@ def _check_positive(value: Any, name: str, *, allow_inf: bool = False) -> float:
     return number
 
 
-def _sensor_dict(pose, width, height, fov_x_deg, near_clip, spp, eye_options):
-    import mitsuba as mi
-
-    sensor = {
-        "type": "perspective",
-        "to_world": mi.ScalarTransform4f(pose.tolist()),
-        "fov": fov_x_deg,
-        "fov_axis": "x",
-        "near_clip": near_clip,
-        "film": {
-            "type": "hdrfilm", "width": width, "height": height, "pixel_format": "rgb",
-            "component_format": "float32", "rfilter": {"type": "box"},
-        },
-        "sampler": {"type": "independent", "sample_count": spp},
-    }
-    if eye_options is not None:
-        sensor["type"] = "vrr_eye"
-        sensor.update(eye_options)
-    return sensor
-
-
-def _load_quietly(description: dict):
-    """``mi.load_dict`` without Mitsuba's scalar-mode warning about Python plugins' speed.
-
-    The variant fallback already warned that scalar mode is slower; repeating it per layer
-    (and turning it into an error under ``-W error``) helps nobody.
-    """
-    import mitsuba as mi
-
-    level = mi.log_level()
-    mi.set_log_level(mi.LogLevel.Error)
-    try:
-        return mi.load_dict(description)
-    finally:
-        mi.set_log_level(level)
-
-
-def _pixel_rays(sensor, width: int, height: int):
-    """Pixel-centre pinhole rays of a perspective sensor (one per pixel, row-major)."""
-    import drjit as dr
-    import mitsuba as mi
-
-    ys, xs = np.mgrid[0:height, 0:width]
-    pos = mi.Point2f(((xs.ravel() + 0.5) / width).astype(np.float32),
-                     ((ys.ravel() + 0.5) / height).astype(np.float32))
-    ray, _ = sensor.sample_ray(mi.Float(0.0) + dr.zeros(mi.Float, width * height),
-                               mi.Float(0.5), pos, mi.Point2f(0.5, 0.5))
-    return ray
-
-
-def _depth_layers(scene, sensor, pose, width, height, n_layers, peel_class):
-    """z-depth (m) of the first ``n_layers`` peeled surfaces at each pixel centre."""
-    import drjit as dr
-    import mitsuba as mi
-
-    origin = pose[:3, 3]
-    forward = pose[:3, 2] / np.linalg.norm(pose[:3, 2])
-    out = []
-    if dr.is_jit_v(mi.Float):
-        base = _pixel_rays(sensor, width, height)
-        direction = base.d
-        start = mi.Ray3f(mi.Point3f(*[float(v) for v in origin]), direction)
-        for k in range(n_layers):
-            ray = peel_class.peel(scene, start, k, mi.Bool(True))
-            si = scene.ray_intersect(ray)
-            z = dr.dot(si.p - mi.Point3f(*[float(v) for v in origin]),
-                       mi.Vector3f(*[float(v) for v in forward]))
-            z = dr.select(si.is_valid(), z, dr.inf)
-            out.append(np.array(z, dtype=np.float32).reshape(height, width))
-        return out
-    # scalar variant: one Python call per pixel (slow but only the fallback)
-    depth = np.empty((n_layers, height, width), dtype=np.float32)
-    for j in range(height):
-        for i in range(width):
-            ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f((i + 0.5) / width, (j + 0.5) / height),
-                                       mi.Point2f(0.5, 0.5))
-            start = mi.Ray3f(mi.Point3f(*origin), ray.d)
-            for k in range(n_layers):
-                si = scene.ray_intersect(peel_class.peel(scene, start, k, True))
-                depth[k, j, i] = (np.dot(np.array(si.p) - origin, forward)
-                                  if si.is_valid() else np.inf)
-    return list(depth)
-
-
 # --------------------------------------------------------------------------- rendering
-def _render_colour(scene, sensor, integrator, spp, seed, progress):
-    import drjit as dr
-    import mitsuba as mi
+def _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, chromatic,
+                 layers) -> dict[str, Any] | None:
+    """Validated ``vrr_eye`` properties, or ``None`` for the pinhole."""
+    wanted = (eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, chromatic)
+    if all(value is None for value in wanted):
+        return None
+    if focus_distance_m is None:
+        raise ValueError("focus_distance_m is needed to render through the eye (metres or inf)")
+    if layers > 1:
+        raise ValueError("layers > 1 needs the pinhole sensor; drop eye/focus_distance_m")
+    options: dict[str, Any] = {
+        "focus_distance_m": _check_positive(focus_distance_m, "focus_distance_m", allow_inf=True)
+    }
+    if eye is not None:
+        from vrr.optics.eye import load_eye
 
-    from tqdm.auto import tqdm
-
-    size = sensor.film().crop_size()
-    per_chunk = max(1, SAMPLES_PER_CHUNK // max(1, int(size[0]) * int(size[1])))
-    chunks = [min(per_chunk, spp - start) for start in range(0, spp, per_chunk)]
-    total = None
-    with tqdm(total=spp, unit="spp", desc="render", disable=None if progress is None else not progress,
-              leave=False) as bar:
-        for k, n in enumerate(chunks):
-            image = mi.render(scene, sensor=sensor, integrator=integrator, spp=n,
-                              seed=(seed * 65537 + k) % (1 << 32))
-            part = np.array(image, dtype=np.float64)[..., :3] * n
-            dr.sync_thread()
-            total = part if total is None else total + part
-            bar.update(n)
-    return (total / spp).astype(np.float32)
+        load_eye(str(eye))  # a bad name or file fails here with a clear ValueError
+        options["eye"] = str(eye)
+    if pupil_diameter_mm is not None:
+        options["pupil_diameter_mm"] = _check_positive(pupil_diameter_mm, "pupil_diameter_mm")
+    if stiles_crawford_rho is not None:
+        rho = float(stiles_crawford_rho)
+        if not math.isfinite(rho) or rho < 0.0:
+            raise ValueError(f"stiles_crawford_rho must be >= 0 (mm^-2), got {stiles_crawford_rho!r}")
+        options["stiles_crawford_rho"] = rho
+    if chromatic is not None:
+        if chromatic and eye is None:
+            raise ValueError("chromatic=True needs an eye (its chromatic aberration)")
+        options["chromatic"] = bool(chromatic)
+    return options
 
 
 def render_scene(
@@ -283,6 +191,7 @@ def render_scene(
     pupil_diameter_mm: float | None = None,
     focus_distance_m: float | None = None,
     stiles_crawford_rho: float | None = None,
+    chromatic: bool | None = None,
     seed: int = 0,
     progress: bool | None = None,
     **scene_params: Any,
@@ -307,10 +216,11 @@ def render_scene(
         Depth-peeled layers to render (2 adds the surface behind the first object seen).
     overscan_px : int, default 0
         Margin rendered beyond the frame on every side (EXR data window > display window).
-    eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho : optional
+    eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, chromatic : optional
         Render through the ray-traced eye (``vrr_eye`` sensor) instead of a pinhole: give
-        ``focus_distance_m`` (and optionally an ``eye`` preset/file, pupil, ρ). Depth stays
-        the pinhole's pixel-centre depth.
+        ``focus_distance_m`` (and optionally an ``eye`` preset/file, pupil, ρ, and whether to
+        model chromatic aberration: default the eye's setting). Depth stays the pinhole's
+        pixel-centre depth.
     seed : int, default 0
         Sampler seed.
     progress : bool, optional
@@ -335,29 +245,13 @@ def render_scene(
     for name, value, low in (("spp", spp, 1), ("layers", layers, 1), ("overscan_px", overscan_px, 0)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
             raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
-    eye_options = None
-    if eye is not None or focus_distance_m is not None or pupil_diameter_mm is not None:
-        if focus_distance_m is None:
-            raise ValueError("focus_distance_m is needed to render through the eye (metres or inf)")
-        eye_options = {"focus_distance_m": _check_positive(focus_distance_m, "focus_distance_m",
-                                                           allow_inf=True)}
-        if eye is not None:
-            from vrr.optics.eye import load_eye
-
-            load_eye(str(eye))  # a bad name or file fails here with a clear ValueError
-            eye_options["eye"] = str(eye)
-        if pupil_diameter_mm is not None:
-            eye_options["pupil_diameter_mm"] = _check_positive(pupil_diameter_mm, "pupil_diameter_mm")
-        if stiles_crawford_rho is not None:
-            eye_options["stiles_crawford_rho"] = float(stiles_crawford_rho)
-        if layers > 1:
-            raise ValueError("layers > 1 needs the pinhole sensor; drop eye/focus_distance_m")
-
+    eye_options = _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho,
+                               chromatic, layers)
     variant_name = use_variant(variant)
     import mitsuba as mi
 
     loaded = load_scene(scene, **scene_params)
-    pose, (film_w, film_h), near_clip = _pose(loaded)
+    pose, (film_w, film_h), near_clip = camera.pose(loaded)
     frame_w = film_w if width is None else width
     frame_h = film_h if height is None else height
     for name, value in (("width", frame_w), ("height", frame_h)):
@@ -370,9 +264,9 @@ def render_scene(
         raise ValueError(
             f"width {full_w} px at pitch_arcmin {pitch:g} needs a {fov_x:.0f}° field; at most 179°"
         )
-    pinhole = mi.load_dict(_sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, None))
-    sensor = pinhole if eye_options is None else _load_quietly(
-        _sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, eye_options))
+    pinhole = mi.load_dict(camera.sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, None))
+    sensor = pinhole if eye_options is None else camera.load_quietly(
+        camera.sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, eye_options))
     base = loaded.integrator() or mi.load_dict({"type": "path"})
     from vrr.render.plugins import plugin_class
 
@@ -380,10 +274,11 @@ def render_scene(
 
     colours = []
     for k in range(layers):
-        integrator = base if k == 0 else _load_quietly(
+        integrator = base if k == 0 else camera.load_quietly(
             {"type": "vrr_peel", "skip": k, "inner": base})
-        colours.append(_render_colour(loaded, sensor, integrator, spp, seed + 7919 * k, progress))
-    depths = _depth_layers(loaded, pinhole, pose, full_w, full_h, layers, peel_class)
+        colours.append(
+            camera.render_colour(loaded, sensor, integrator, spp, seed + 7919 * k, progress))
+    depths = camera.depth_layers(loaded, pinhole, pose, full_w, full_h, layers, peel_class)
     found = _targets_of(loaded, pose)
     sensor_text = "pinhole" if eye_options is None else "vrr_eye " + " ".join(
         f"{k}={v}" for k, v in eye_options.items())
@@ -396,7 +291,8 @@ def render_scene(
         "vrr.scene": str(scene) if not isinstance(scene, Mapping) else "<dict>",
     }
     result = RenderResult(
-        layers=list(zip(colours, depths)), overscan_px=int(overscan_px), pitch_arcmin=pitch,
+        layers=list(zip(colours, depths, strict=True)), overscan_px=int(overscan_px),
+        pitch_arcmin=pitch,
         targets=found, variant=variant_name, attributes=attributes,
     )
     if out is not None:

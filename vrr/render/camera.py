@@ -1,0 +1,137 @@
+"""vrr's own sensor for a scene: pose, exact-pitch field, pixel-centre depth, chunked colour.
+
+Helpers of :func:`vrr.render.scene.render_scene` (and the thinlens comparison).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["pose", "sensor_dict", "load_quietly", "pixel_rays", "depth_layers", "render_colour",
+           "SAMPLES_PER_CHUNK", "DEFAULT_NEAR_CLIP_M"]
+
+#: Samples per render call when a render is split for the progress bar (about 2 s each in the
+#: llvm variant on 2 cores). One call per chunk costs a kernel launch, not a recompile; at
+#: this size the chunked road render (64 spp, 1024x768) took 6.1 s against 6.9-7.2 s in one
+#: call (4M-sample chunks cost +23 %).
+SAMPLES_PER_CHUNK = 1 << 24
+#: Near clip of vrr's own sensor when the scene's sensor does not say (metres).
+DEFAULT_NEAR_CLIP_M = 1e-3
+
+
+def pose(scene) -> tuple[np.ndarray, tuple[int, int], float]:
+    """Eye pose (4x4 camera-to-world), film size and near clip of the scene's first sensor."""
+    sensors = scene.sensors()
+    if not sensors:
+        return np.eye(4), (640, 480), DEFAULT_NEAR_CLIP_M
+    sensor = sensors[0]
+    matrix = np.array(sensor.world_transform().matrix, dtype=np.float64).reshape(4, 4)
+    size = sensor.film().size()
+    near = float(sensor.near_clip()) if hasattr(sensor, "near_clip") else DEFAULT_NEAR_CLIP_M
+    return matrix, (int(size[0]), int(size[1])), min(near, DEFAULT_NEAR_CLIP_M)
+
+
+def sensor_dict(pose, width, height, fov_x_deg, near_clip, spp, eye_options):
+    import mitsuba as mi
+
+    sensor = {
+        "type": "perspective",
+        "to_world": mi.ScalarTransform4f(pose.tolist()),
+        "fov": fov_x_deg,
+        "fov_axis": "x",
+        "near_clip": near_clip,
+        "film": {
+            "type": "hdrfilm", "width": width, "height": height, "pixel_format": "rgb",
+            "component_format": "float32", "rfilter": {"type": "box"},
+        },
+        "sampler": {"type": "independent", "sample_count": spp},
+    }
+    if eye_options is not None:
+        sensor["type"] = "vrr_eye"
+        sensor.update(eye_options)
+    return sensor
+
+
+def load_quietly(description: dict):
+    """``mi.load_dict`` without Mitsuba's scalar-mode warning about Python plugins' speed.
+
+    The variant fallback already warned that scalar mode is slower; repeating it per layer
+    (and turning it into an error under ``-W error``) helps nobody.
+    """
+    import mitsuba as mi
+
+    level = mi.log_level()
+    mi.set_log_level(mi.LogLevel.Error)
+    try:
+        return mi.load_dict(description)
+    finally:
+        mi.set_log_level(level)
+
+
+def pixel_rays(sensor, width: int, height: int):
+    """Pixel-centre pinhole rays of a perspective sensor (one per pixel, row-major)."""
+    import drjit as dr
+    import mitsuba as mi
+
+    ys, xs = np.mgrid[0:height, 0:width]
+    pos = mi.Point2f(((xs.ravel() + 0.5) / width).astype(np.float32),
+                     ((ys.ravel() + 0.5) / height).astype(np.float32))
+    ray, _ = sensor.sample_ray(mi.Float(0.0) + dr.zeros(mi.Float, width * height),
+                               mi.Float(0.5), pos, mi.Point2f(0.5, 0.5))
+    return ray
+
+
+def depth_layers(scene, sensor, pose, width, height, n_layers, peel_class):
+    """z-depth (m) of the first ``n_layers`` peeled surfaces at each pixel centre."""
+    import drjit as dr
+    import mitsuba as mi
+
+    origin = pose[:3, 3]
+    forward = pose[:3, 2] / np.linalg.norm(pose[:3, 2])
+    out = []
+    if dr.is_jit_v(mi.Float):
+        base = pixel_rays(sensor, width, height)
+        direction = base.d
+        start = mi.Ray3f(mi.Point3f(*[float(v) for v in origin]), direction)
+        for k in range(n_layers):
+            ray = peel_class.peel(scene, start, k, mi.Bool(True))
+            si = scene.ray_intersect(ray)
+            z = dr.dot(si.p - mi.Point3f(*[float(v) for v in origin]),
+                       mi.Vector3f(*[float(v) for v in forward]))
+            z = dr.select(si.is_valid(), z, dr.inf)
+            out.append(np.array(z, dtype=np.float32).reshape(height, width))
+        return out
+    # scalar variant: one Python call per pixel (slow but only the fallback)
+    depth = np.empty((n_layers, height, width), dtype=np.float32)
+    for j in range(height):
+        for i in range(width):
+            ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f((i + 0.5) / width, (j + 0.5) / height),
+                                       mi.Point2f(0.5, 0.5))
+            start = mi.Ray3f(mi.Point3f(*origin), ray.d)
+            for k in range(n_layers):
+                si = scene.ray_intersect(peel_class.peel(scene, start, k, True))
+                depth[k, j, i] = (np.dot(np.array(si.p) - origin, forward)
+                                  if si.is_valid() else np.inf)
+    return list(depth)
+
+
+def render_colour(scene, sensor, integrator, spp, seed, progress):
+    import drjit as dr
+    import mitsuba as mi
+
+    from tqdm.auto import tqdm
+
+    size = sensor.film().crop_size()
+    per_chunk = max(1, SAMPLES_PER_CHUNK // max(1, int(size[0]) * int(size[1])))
+    chunks = [min(per_chunk, spp - start) for start in range(0, spp, per_chunk)]
+    total = None
+    with tqdm(total=spp, unit="spp", desc="render", disable=None if progress is None else not progress,
+              leave=False) as bar:
+        for k, n in enumerate(chunks):
+            image = mi.render(scene, sensor=sensor, integrator=integrator, spp=n,
+                              seed=(seed * 65537 + k) % (1 << 32))
+            part = np.array(image, dtype=np.float64)[..., :3] * n
+            dr.sync_thread()
+            total = part if total is None else total + part
+            bar.update(n)
+    return (total / spp).astype(np.float32)
