@@ -221,3 +221,28 @@ def test_probe_result_is_cached_per_mitsuba_and_libllvm(monkeypatch, tmp_path):
     Done.returncode = -6
     assert variant_module.probe_llvm() is False
     assert len(calls) == 2
+
+
+def test_reads_mitsubas_own_aov_depth_output(variant, tmp_path):
+    # Mitsuba's aov integrator names its depth channel dd.y.T; read_exr finds it (the values
+    # are Mitsuba's: near-clip relative and filter-smeared, which is why vrr renders its own)
+    scene = mi.load_dict({
+        "type": "scene",
+        "integrator": {"type": "aov", "aovs": "dd.y:depth", "img": {"type": "path"}},
+        "sensor": {**eye_sensor(8, 6), "near_clip": 0.01},
+        "wall": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 0, 2.0])
+                 .scale(5.0)},
+    })
+    mi.render(scene)
+    scene.sensors()[0].film().bitmap().write(str(tmp_path / "aov.exr"))
+    rgb, depth = vrr.read_exr(tmp_path / "aov.exr")
+    assert rgb.shape == (6, 8, 3)
+    np.testing.assert_allclose(depth[2:4, 3:5], 2.0, rtol=5e-3)  # ray length, near-clip and off-axis
+
+
+def test_progress_bar_path_renders(variant, capsys):
+    scene = {"type": "scene", "sensor": eye_sensor(8, 6), "light": {"type": "constant"}}
+    result = render_scene(scene, width=8, height=6, pitch_arcmin=1.0, spp=3, variant=variant,
+                          progress=True)
+    np.testing.assert_allclose(result.rgb, 1.0, rtol=1e-5)  # the sky's radiance, exactly
+    assert "render" in capsys.readouterr().err

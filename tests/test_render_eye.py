@@ -215,3 +215,23 @@ def test_chromatic_blur_per_channel_matches_the_eyes_chromatic_defocus(variant, 
         assert 0.5 * (var_r + var_c) == pytest.approx(expected, rel=BLUR_MOMENT_RTOL), c
         # one channel per ray with weight 3: each channel's light is conserved
         assert image[..., c].sum() == pytest.approx(reference[..., c].sum(), rel=0.02)
+
+
+def test_vrr_eye_works_in_plain_mitsuba_xml(variant):
+    # use_variant registered the plugin: a hand-written scene can name it
+    scene = mi.load_string("""
+    <scene version="3.0.0">
+        <sensor type="vrr_eye">
+            <float name="focus_distance_m" value="0.5"/>
+            <float name="pupil_diameter_mm" value="4"/>
+            <string name="eye" value="emmetrope"/>
+            <float name="fov" value="2"/>
+            <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/></film>
+        </sensor>
+        <emitter type="constant"/>
+        <integrator type="path"/>
+    </scene>""")
+    sensor = scene.sensors()[0]
+    assert "pupil_diameter_mm=4" in str(sensor)
+    image = np.array(mi.render(scene, spp=8))
+    np.testing.assert_allclose(image.mean(), 1.0, rtol=1e-5)
