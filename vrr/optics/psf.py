@@ -229,6 +229,28 @@ def _field_px(radius_rad: float, margin_rad: float, pitch_rad: float) -> int:
     return 2 * max(half, 1) + 1
 
 
+def _auto_field_px(
+    poly: TensorPolynomial,
+    method: str,
+    *,
+    wavelength_nm: float,
+    pupil_diameter_mm: float,
+    pitch_rad: float,
+    tol: float,
+    max_slope: float,
+) -> int:
+    """The automatic field (pixels) of one PSF, before any growth to meet the tolerance."""
+    if method == "geometric":
+        # one pixel margin: the bilinear splat spreads a ray over its 4 neighbours
+        return _field_px(max_slope, 1.5 * pitch_rad, pitch_rad)
+    # the field holds the rays of all but a quarter of the tolerance (a steep rim, as in an
+    # order-20 wavefront, would otherwise set the field by a sliver of the pupil); the pupil is
+    # still sampled for the steepest slope, so the light outside is measured, not aliased in
+    spread = poly.slope_quantile_rad(1.0 - 0.25 * tol)
+    margin = HALO_CONSTANT * wavelength_nm * 1e-6 / (pupil_diameter_mm * tol)
+    return _field_px(spread, margin, pitch_rad)
+
+
 def _check_memory(bytes_needed: float, what: str) -> None:
     if bytes_needed > MAX_BYTES:
         raise ValueError(
@@ -253,13 +275,18 @@ def _wave(
 ) -> tuple[np.ndarray, dict[str, Any]]:
     lam_mm = wavelength_nm * 1e-6
     diameter = wf.pupil_diameter_mm
-    margin = HALO_CONSTANT * lam_mm / (diameter * tol)
-    # the field holds the rays of all but a quarter of the tolerance (a steep rim, as in an
-    # order-20 wavefront, would otherwise set the field by a sliver of the pupil); the pupil is
-    # still sampled for the steepest slope, so the light outside is measured, not aliased in
-    spread = poly.slope_quantile_rad(1.0 - 0.25 * tol) if size_px is None else max_slope
+    n_px = size_px
+    if n_px is None:
+        n_px = _auto_field_px(
+            poly,
+            "wave",
+            wavelength_nm=wavelength_nm,
+            pupil_diameter_mm=diameter,
+            pitch_rad=pitch_rad,
+            tol=tol,
+            max_slope=max_slope,
+        )
     for attempt in range(_MAX_GROWTH + 1):
-        n_px = size_px if size_px is not None else _field_px(spread, margin, pitch_rad)
         if n_px > MAX_SIZE_PX:
             raise ValueError(
                 f"the field for tolerance {tol:g} would be {n_px} px wide (at most "
@@ -279,7 +306,8 @@ def _wave(
         outside = max(0.0, 1.0 - inside)
         if size_px is not None or outside <= tol or attempt == _MAX_GROWTH:
             break
-        margin *= max(1.5, 1.2 * outside / tol)
+        # the halo's share falls as 1/radius: grow the field's half-width accordingly
+        n_px = 2 * math.ceil(0.5 * n_px * max(1.25, 1.2 * outside / tol)) + 1
         logger.debug("psf: %.3g outside > tolerance %g; growing the field", outside, tol)
     if size_px is None and outside > tol:
         warnings.warn(
@@ -308,8 +336,9 @@ def _geometric(
     max_slope: float,
     n_rays: int | None,
 ) -> tuple[np.ndarray, dict[str, Any]]:
-    # one pixel margin: the bilinear splat spreads a ray over its 4 neighbours
-    n_px = size_px if size_px is not None else _field_px(max_slope, 1.5 * pitch_rad, pitch_rad)
+    n_px = size_px
+    if n_px is None:
+        n_px = _field_px(max_slope, 1.5 * pitch_rad, pitch_rad)
     _check_memory(n_px * n_px * 8 * 6, f"geometric, {n_px} px field")
     if n_rays is None:
         disk_px = math.pi * (max_slope / pitch_rad) ** 2
@@ -590,6 +619,30 @@ def _check_rays(n_rays: object) -> int | None:
 
 
 # ------------------------------------------------------------------------ sRGB channels
+def _planned_field_px(
+    wf: Wavefront, wavelength_nm: float, method: str, pitch_arcmin: float, tol: float
+) -> int:
+    """The automatic field :func:`psf` starts from for this wavefront (no PSF computed)."""
+    poly = TensorPolynomial(wf)
+    if method == "auto":
+        method, _ = choose_method(
+            rms_um=wf.rms_um,
+            pupil_diameter_mm=wf.pupil_diameter_mm,
+            wavelength_nm=wavelength_nm,
+            pitch_arcmin=pitch_arcmin,
+            tolerance=tol,
+        )
+    return _auto_field_px(
+        poly,
+        method,
+        wavelength_nm=wavelength_nm,
+        pupil_diameter_mm=wf.pupil_diameter_mm,
+        pitch_rad=pitch_arcmin * _ARCMIN,
+        tol=tol,
+        max_slope=poly.max_slope_rad(),
+    )
+
+
 def psf_rgb(
     optics: Wavefront | Eye,
     *,
@@ -657,13 +710,19 @@ def psf_rgb(
             for wf, rho, lam in (jobs[k] for k in which)
         ]
 
-    results = run(size, list(range(len(jobs))))
-    if size is None:
-        # the channels share one field: recompute the smaller ones at the largest size
-        largest = max(image.shape[0] for image, _ in results)
-        redo = [k for k, (image, _) in enumerate(results) if image.shape[0] != largest]
-        for k, result in zip(redo, run(largest, redo)):
-            results[k] = result
+    everything = list(range(len(jobs)))
+    if size is not None:
+        results = run(size, everything)
+    else:
+        # the channels share one field: the largest any wavelength plans for, computed once
+        field = max(_planned_field_px(wf, lam, method, pitch, tol) for wf, _, lam in jobs)
+        results = run(field, everything)
+        for _ in range(_MAX_GROWTH):
+            worst = max(info.energy_outside for _, info in results)
+            if worst <= tol:
+                break
+            field = 2 * math.ceil(0.5 * field * max(1.25, 1.2 * worst / tol)) + 1
+            results = run(field, everything)
     n = results[0][0].shape[0]
     out = np.zeros((3, n, n), dtype=np.float64)
     infos: list[list[PSFInfo]] = [[], [], []]
