@@ -110,7 +110,8 @@ def _targets_of(scene, pose: np.ndarray) -> dict[str, float]:
         low = np.array(box.min, dtype=np.float64).ravel()
         high = np.array(box.max, dtype=np.float64).ravel()
         corners = np.array([[(low, high)[(k >> a) & 1][a] for a in range(3)] for k in range(8)])
-        distance = float(np.min((corners - origin) @ forward))
+        # bounding boxes are float32: keep the 7 significant digits that are real
+        distance = float(f"{float(np.min((corners - origin) @ forward)):.7g}")
         if distance > 0.0:
             found[name[len(TARGET_PREFIX):]] = distance
     return dict(sorted(found.items(), key=lambda item: -item[1]))
