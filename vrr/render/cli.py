@@ -139,11 +139,16 @@ def _run(args: argparse.Namespace) -> int:
 def _compare(args: argparse.Namespace) -> int:
     from vrr.render.compare import compare_thinlens
 
+    focus = 0.3
+    if args.focus:
+        from vrr.render.scene import targets
+
+        focus = parse_focus(args.focus, targets(args.scene, variant=args.variant))
     rows = compare_thinlens(
         args.scene, width=args.width or 320, height=args.height or 240,
         pitch_arcmin=args.pitch, spp=args.spp, variant=args.variant,
         pupil_diameter_mm=args.pupil or 3.0,
-        focus_distance_m=float(args.focus) if args.focus else 0.3,
+        focus_distance_m=focus,
         eye=args.eye or "typical-6mm", out=args.bench_out,
     )
     print(f"{'sensor':24s} {'seconds':>8s} {'x thinlens':>10s} {'PSNR dB':>8s}")
