@@ -182,20 +182,22 @@ def test_render_scene_validates_arguments(variant):
 def test_variant_fallback_when_the_probe_fails(variant, monkeypatch, tmp_path):
     monkeypatch.setenv("VRR_CACHE_DIR", str(tmp_path))
     monkeypatch.setenv("VRR_FORCE_PROBE_FAIL", "1")
-    with pytest.warns(RuntimeWarning, match="falling back to 'scalar_rgb'"):
-        assert use_variant("auto") == "scalar_rgb"
-    assert mi.variant() == "scalar_rgb"
-    # the fallback renders, layers included (the peel integrator in scalar mode)
-    scene = {"type": "scene", "sensor": eye_sensor(6, 4),
-             "card": {"type": "cube", "to_world": mi.ScalarTransform4f().translate([0, 0, 0.5])
-                      .scale([1, 1, 0.01])},
-             "wall": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 0, 1.0])
-                      .scale(3.0)}}
-    with pytest.warns(RuntimeWarning, match="falling back"):
-        result = render_scene(scene, width=6, height=4, pitch_arcmin=30.0, spp=1, layers=2)
-    assert result.variant == "scalar_rgb"
-    np.testing.assert_allclose(result.layers[1][1], 1.0, rtol=DEPTH_RTOL)
-    use_variant(variant)
+    try:
+        with pytest.warns(RuntimeWarning, match="falling back to 'scalar_rgb'"):
+            assert use_variant("auto") == "scalar_rgb"
+        assert mi.variant() == "scalar_rgb"
+        # the fallback renders, layers included (the peel integrator in scalar mode)
+        scene = {"type": "scene", "sensor": eye_sensor(6, 4),
+                 "card": {"type": "cube", "to_world": mi.ScalarTransform4f().translate([0, 0, 0.5])
+                          .scale([1, 1, 0.01])},
+                 "wall": {"type": "rectangle", "to_world": mi.ScalarTransform4f()
+                          .translate([0, 0, 1.0]).scale(3.0)}}
+        with pytest.warns(RuntimeWarning, match="falling back"):
+            result = render_scene(scene, width=6, height=4, pitch_arcmin=30.0, spp=1, layers=2)
+        assert result.variant == "scalar_rgb"
+        np.testing.assert_allclose(result.layers[1][1], 1.0, rtol=DEPTH_RTOL)
+    finally:
+        use_variant(variant)  # the module's variant again, whatever happened
 
 
 def test_probe_result_is_cached_per_mitsuba_and_libllvm(monkeypatch, tmp_path):
