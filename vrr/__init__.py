@@ -18,28 +18,29 @@ from vrr.optics.wavefront import Wavefront
 
 __version__ = "0.1.0"
 
-# name -> module that defines it; imported on first attribute access so that `import vrr`
-# stays fast and free of mitsuba/drjit.
+# name -> (module, attribute; None for the module itself), imported on first attribute access
+# so that `import vrr` stays fast and free of mitsuba/drjit.
 _LAZY = {
-    "psf": "vrr.optics.psf",
-    "psf_rgb": "vrr.optics.psf",
-    "render_scene": "vrr.render.scene",
-    "read_exr": "vrr.io.exr",
-    "read_layers": "vrr.io.exr",
-    "write_exr": "vrr.io.exr",
-    "simulate": "vrr.simulate",
-    "shack_hartmann": "vrr.shack_hartmann",
-    "zernike": "vrr.optics.zernike",
+    "psf": ("vrr.optics.psf", "psf"),
+    "psf_rgb": ("vrr.optics.psf", "psf_rgb"),
+    "render_scene": ("vrr.render.scene", "render_scene"),
+    "read_exr": ("vrr.io.exr", "read_exr"),
+    "read_layers": ("vrr.io.exr", "read_layers"),
+    "write_exr": ("vrr.io.exr", "write_exr"),
+    "simulate": ("vrr.simulate", "simulate"),
+    "shack_hartmann": ("vrr.shack_hartmann", None),
+    "zernike": ("vrr.optics.zernike", None),
 }
 
 __all__ = ["Eye", "Wavefront", "load_eye", "__version__", *_LAZY]
 
 
 def __getattr__(name: str) -> Any:
-    module_name = _LAZY.get(name)
-    if module_name is None:
-        raise AttributeError(f"module 'vrr' has no attribute {name!r}")
+    try:
+        module_name, attribute = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'vrr' has no attribute {name!r}") from None
     module = importlib.import_module(module_name)
-    value = module if module_name.endswith("." + name) else getattr(module, name)
+    value = module if attribute is None else getattr(module, attribute)
     globals()[name] = value
     return value
