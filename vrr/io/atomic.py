@@ -37,7 +37,15 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         yield temp
         if not temp.exists() or temp.stat().st_size == 0:
             raise OSError(f"writing {str(target)!r} produced no data")
+        # mkstemp creates 0600; give the output the permissions a plain open() would
+        os.chmod(temp, 0o666 & ~_umask())
         os.replace(temp, target)
     finally:
         with contextlib.suppress(FileNotFoundError):
             temp.unlink()
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

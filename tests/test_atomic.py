@@ -1,0 +1,45 @@
+"""Atomic output: all or nothing, with ordinary permissions."""
+
+from __future__ import annotations
+
+import os
+import stat
+
+import pytest
+
+from vrr.io.atomic import atomic_path
+
+
+def test_success_renames_with_plain_permissions(tmp_path):
+    target = tmp_path / "out.txt"
+    with atomic_path(target) as temp:
+        assert temp.parent == tmp_path and temp.suffix == ".txt"
+        temp.write_text("done")
+    assert target.read_text() == "done"
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(target.stat().st_mode) == 0o666 & ~mask
+    assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+
+def test_failure_leaves_the_old_file_and_no_temporary(tmp_path):
+    target = tmp_path / "out.txt"
+    target.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as temp:
+            temp.write_text("half")
+            raise RuntimeError("crash")
+    assert target.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+
+def test_empty_output_is_an_error(tmp_path):
+    with pytest.raises(OSError, match="no data"):
+        with atomic_path(tmp_path / "x.png"):
+            pass
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_folder(tmp_path):
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        with atomic_path(tmp_path / "nope" / "x.txt"):
+            pass
