@@ -350,12 +350,4 @@ def write_exr(
     with atomic_path(target) as temp:
         with OpenEXR.File(header, channels) as exr:
             exr.write(str(temp))
-        _public_mode(temp)
     return target
-
-
-def _public_mode(path: Path) -> None:
-    """Give a finished file the usual ``0o666 & ~umask`` mode (temp files start private)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(path, 0o666 & ~mask)

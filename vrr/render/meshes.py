@@ -78,7 +78,6 @@ def make_assets(folder: str | Path | None = None, *, letters: str = "".join(GLYP
         target = out / f"letter_{letter}.ply"
         with atomic_path(target) as temp:
             letter_mesh(letter).export(str(temp), file_type="ply", encoding="binary")
-        target.chmod(0o644)  # the atomic temp file is private; assets are plain files
         written.append(target)
     return written
 
