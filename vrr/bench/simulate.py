@@ -245,10 +245,15 @@ def run(args: argparse.Namespace) -> int:
           f"{__import__('os').cpu_count()} CPUs, Python {platform.python_version()}")
     rows: list[dict] = []
     started = time.perf_counter()
-    for name in names:
-        _bench_scene(name, args, rows)
-    if full:
-        _full_size(args, rows)
+    with warnings.catch_warnings():
+        # the road's ground runs nearer than 0.1 m at the frame's bottom edge (and the cubes'
+        # nearest face sits at 0.1 m): clamped to 10 D as documented; said once here
+        print("note: pixels nearer than 0.1 m are simulated at 0.1 m (max_dpt = 10 D)")
+        warnings.filterwarnings("ignore", message=".*nearer than 1/max_dpt.*")
+        for name in names:
+            _bench_scene(name, args, rows)
+        if full:
+            _full_size(args, rows)
     table = out / "simulate.csv"
     with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))

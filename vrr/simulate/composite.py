@@ -65,6 +65,8 @@ __all__ = [
 ]
 
 COMPOSITING_MODES = ("occlusion", "sum")
+#: Known pixels around the hidden ones that the pull-push fill draws on, px.
+FILL_MARGIN_PX = 32
 #: Surfaces nearer than this (D) do not block a plane (see the module notes).
 SELF_OCCLUSION_DPT = 0.5
 #: Below this accumulated coverage the normalisation is skipped (no surface reaches the pixel).
@@ -90,6 +92,25 @@ def _bbox(mask: np.ndarray) -> tuple[int, int, int, int] | None:
         return None
     cols = np.flatnonzero(mask.any(axis=0))
     return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+
+
+def _plane_boxes(splits, n_planes: int) -> dict[int, tuple[int, int, int, int]]:
+    """Bounding box ``(r0, r1, c0, c1)`` of the pixels with weight on each plane."""
+    big = np.iinfo(np.int64).max
+    r0 = np.full(n_planes, big)
+    c0 = np.full(n_planes, big)
+    r1 = np.full(n_planes, -1)
+    c1 = np.full(n_planes, -1)
+    for lower, t in splits:
+        rows, cols = np.indices(lower.shape)
+        for plane, keep in ((lower, t < 1.0), (lower + 1, t > 0.0)):
+            p, r, c = plane[keep], rows[keep], cols[keep]
+            np.minimum.at(r0, p, r)
+            np.maximum.at(r1, p, r)
+            np.minimum.at(c0, p, c)
+            np.maximum.at(c1, p, c)
+    return {j: (int(r0[j]), int(r1[j]) + 1, int(c0[j]), int(c1[j]) + 1)
+            for j in range(n_planes) if r1[j] >= 0}
 
 
 def _grow(box, margin: int, shape) -> tuple[slice, slice]:
@@ -222,6 +243,7 @@ def composite(
     v_p, lower_p, t_p = pad(vergence_dpt), pad(lower), pad(t)
     layers_p = [(pad(b_rgb), pad(lo), pad(tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
     shape = v_p.shape
+    boxes = _plane_boxes([(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p], n_planes)
     out_c = np.zeros((*shape, 3), dtype=np.float32)
     out_a = np.zeros((*shape, 3), dtype=np.float32) if occlusion else None
     state = _Occluders(shape, exempt_planes) if occlusion else None
@@ -235,10 +257,7 @@ def composite(
             kernel = kernels[j]
             r = kernel.shape[-1] // 2
             near_edge = planes_dpt[j + exempt_planes] if j + exempt_planes < n_planes else math.inf
-            mask = _plane_weight(lower_p, t_p, j) > 0.0
-            for _, lo, tt, bv in layers_p:
-                mask |= (_plane_weight(lo, tt, j) > 0.0) & (v_p >= near_edge)
-            box = _bbox(mask)
+            box = boxes.get(j)
             if box is None:
                 if state is not None:
                     state.skip()
@@ -297,8 +316,8 @@ def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p, near_edg
     ``behind`` surface at or behind its range; what no layer tells is filled by pull-push.
     """
     stacked = np.concatenate(
-        [premult.astype(np.float64), w[..., None], w_plus[..., None]], axis=-1
-    )
+        [premult.astype(np.float32), w[..., None], w_plus[..., None]], axis=-1
+    ).astype(np.float32)
     unknown = hidden.copy()
     for b_rgb, lo, tt, bv in layers_p:
         if not unknown.any():
@@ -311,8 +330,13 @@ def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p, near_edg
             stacked[take, 3] = wb
             stacked[take, 4] = wb * (v_b[take] >= planes_dpt[j])
             unknown &= ~take
-    if unknown.any():
-        stacked = pull_push(stacked, ~unknown)
+    box = _bbox(unknown)
+    if box is not None:
+        # pull-push around the unknown pixels only: the fill draws on the known pixels nearest
+        # to them, and a margin of FILL_MARGIN_PX holds those for every hidden pixel that a
+        # blurred edge can reveal
+        rows, cols = _grow(box, FILL_MARGIN_PX, unknown.shape)
+        stacked[rows, cols] = pull_push(stacked[rows, cols], ~unknown[rows, cols])
     return stacked[..., :3], stacked[..., 3], stacked[..., 4]
 
 

@@ -120,20 +120,34 @@ def _fft(shared, per_channel, kernels, hw):
     n = kernels.shape[-1]
     r = n // 2
     shape = fft_shape((h, w), n)
-    inputs = list(shared) + ([] if per_channel is None else [per_channel[..., c] for c in range(3)])
-    dtype = np.float64 if _needs_float64(inputs) else np.float32
-    stack = np.stack([np.asarray(a, dtype=dtype) for a in inputs])
-    spectra = sfft.rfft2(stack, s=shape, workers=-1)
-    kspec = sfft.rfft2(kernels.astype(dtype), s=shape, workers=-1)
     m = len(shared)
-    products = [spectra[i] * kspec[c] for i in range(m) for c in range(3)]
-    if per_channel is not None:
-        products += [spectra[m + c] * kspec[c] for c in range(3)]
+    colour = 0 if per_channel is None else 3
+    # coverage (shared) lies in [0, 1] and never needs float64; colour may be HDR
+    checked = [per_channel[..., c] for c in range(colour)] or list(shared)
+    dtype = np.float64 if _needs_float64(checked) else np.float32
+    stack = np.empty((m + colour, h, w), dtype=dtype)
+    for i, a in enumerate(shared):
+        stack[i] = a
+    for c in range(colour):
+        stack[m + c] = per_channel[..., c]
+    spectra = sfft.rfft2(stack, s=shape, workers=-1)
+    del stack
+    kspec = sfft.rfft2(kernels.astype(dtype), s=shape, workers=-1)
+    products = np.empty((3 * m + colour, *spectra.shape[1:]), dtype=spectra.dtype)
+    for i in range(m):
+        np.multiply(spectra[i], kspec, out=products[3 * i : 3 * i + 3])
+    if colour:
+        np.multiply(spectra[m:], kspec, out=products[3 * m :])
     del spectra
-    full = sfft.irfft2(np.stack(products), s=shape, workers=-1)
-    crop = full[:, r : r + h, r : r + w].astype(np.float32)
-    shared_out = [np.moveaxis(crop[3 * i : 3 * i + 3], 0, -1) for i in range(m)]
-    pc = None if per_channel is None else np.moveaxis(crop[3 * m : 3 * m + 3], 0, -1)
+    full = sfft.irfft2(products, s=shape, workers=-1, overwrite_x=True)
+    del products
+    shared_out = [
+        np.moveaxis(full[3 * i : 3 * i + 3, r : r + h, r : r + w], 0, -1).astype(np.float32)
+        for i in range(m)
+    ]
+    pc = None
+    if colour:
+        pc = np.moveaxis(full[3 * m : 3 * m + 3, r : r + h, r : r + w], 0, -1).astype(np.float32)
     return shared_out, pc
 
 

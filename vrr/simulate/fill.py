@@ -31,8 +31,8 @@ def _down(values: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarra
     wsum = weight.reshape(hh, 2, ww, 2).sum(axis=(1, 3))
     vsum = (values * weight[..., None]).reshape(hh, 2, ww, 2, -1).sum(axis=(1, 3))
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.where(wsum[..., None] > 0, vsum / wsum[..., None], 0.0)
-    return mean, np.minimum(wsum, 1.0)
+        mean = np.where(wsum[..., None] > 0, vsum / wsum[..., None], 0.0).astype(values.dtype)
+    return mean, np.minimum(wsum, 1.0).astype(weight.dtype)
 
 
 def _up(values: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
@@ -44,14 +44,14 @@ def _up(values: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     b = padded[1:]
     even = 0.25 * a[:-1] + 0.75 * b[:-1]
     odd = 0.75 * a[1:] + 0.25 * b[1:]
-    tall = np.empty((2 * values.shape[0], padded.shape[1], values.shape[2]))
+    tall = np.empty((2 * values.shape[0], padded.shape[1], values.shape[2]), dtype=values.dtype)
     tall[0::2] = even
     tall[1::2] = odd
     a = tall[:, :-1]
     b = tall[:, 1:]
     even = 0.25 * a[:, :-1] + 0.75 * b[:, :-1]
     odd = 0.75 * a[:, 1:] + 0.25 * b[:, 1:]
-    wide = np.empty((tall.shape[0], 2 * values.shape[1], values.shape[2]))
+    wide = np.empty((tall.shape[0], 2 * values.shape[1], values.shape[2]), dtype=values.dtype)
     wide[:, 0::2] = even
     wide[:, 1::2] = odd
     return wide[: shape[0], : shape[1]]
@@ -71,11 +71,12 @@ def pull_push(
 
     Returns
     -------
-    (H, W, C) float64
+    (H, W, C) float64 (float32 for float32 input)
         ``values`` at known pixels, the interpolation elsewhere; all zeros when nothing is
         known.
     """
-    v = np.asarray(values, dtype=np.float64)
+    v = np.asarray(values)
+    v = v.astype(np.float32 if v.dtype == np.float32 else np.float64, copy=False)
     k = np.asarray(known, dtype=bool)
     if v.ndim != 3 or k.shape != v.shape[:2]:
         raise ValueError(f"values must be (H, W, C) and known (H, W); got {v.shape} and {k.shape}")
@@ -83,7 +84,7 @@ def pull_push(
         return v.copy()
     if not k.any():
         return np.zeros_like(v)
-    levels = [(np.where(k[..., None], v, 0.0), k.astype(np.float64))]
+    levels = [(np.where(k[..., None], v, 0.0).astype(v.dtype), k.astype(v.dtype))]
     while max(levels[-1][1].shape) > 1:
         levels.append(_down(*levels[-1]))
     filled = levels[-1][0]
