@@ -12,6 +12,10 @@ pitch), with an aberration-free, non-chromatic eye (3 mm pupil by default):
 * wave mode: vrr with wave PSFs at the same steps against a converged fine-step (0.0625 D)
   layered wave result (occlusion + behind).
 
+The pinhole input is rendered at ``--input-spp`` (2048) so that its own Monte Carlo noise stays
+below the method's error; its render time is on its own row (vrr's times exclude it: the point
+of the layered method is to re-focus and change eyes without re-rendering).
+
 Errors are measured on the displayed image (sRGB-encoded, exposure 0, clipped to white): PSNR
 (dB) and SSIM (scikit-image). vrr's time is the simulation with a warm PSF cache; the PSFs'
 cold cost is reported on its own row. The ray-traced eye's time is its render.
@@ -51,7 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pupil", type=float, default=3.0, metavar="MM", help="pupil, mm (default 3)")
     parser.add_argument("--truth-spp", type=int, default=None, help="truth spp (default 4096; quick 1024)")
     parser.add_argument("--input-spp", type=int, default=None,
-                        help="spp of the pinhole input render (default 512; quick 256)")
+                        help="spp of the pinhole input render (default 2048; quick 256)")
     parser.add_argument("--no-wave", action="store_true", help="skip the wave-mode section")
     parser.add_argument("--full-size", action=argparse.BooleanOptionalAction, default=None,
                         help="time the full-size road (default: on, off with --quick)")
@@ -232,7 +236,7 @@ def run(args: argparse.Namespace) -> int:
     quick = args.quick
     args.scale = args.scale or (0.125 if quick else 0.25)
     args.truth_spp = args.truth_spp or (1024 if quick else 4096)
-    args.input_spp = args.input_spp or (256 if quick else 512)
+    args.input_spp = args.input_spp or (256 if quick else 2048)
     args.eye_spp = [s for s in EYE_SPP if not quick or s <= 256]
     full = (not quick) if args.full_size is None else args.full_size
     names = [s.strip() for s in args.scenes.split(",") if s.strip()]
@@ -266,6 +270,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _plot(rows: list[dict], path: Path, names: list[str]) -> None:
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -275,6 +280,7 @@ def _plot(rows: list[dict], path: Path, names: list[str]) -> None:
     styles = {"vrr geometric sum": ("tab:red", "s"), "vrr geometric occlusion": ("tab:orange", "^"),
               "vrr geometric behind": ("tab:green", "o"), "ray-traced eye": ("tab:blue", "x"),
               "vrr wave behind": ("tab:purple", "D")}
+    labels = {"vrr wave behind": "vrr wave behind (vs 0.0625 D wave, not vs the eye)"}
     fig, axes = plt.subplots(2, len(names), figsize=(6 * len(names), 8), squeeze=False)
     for col, name in enumerate(names):
         for method, (colour, marker) in styles.items():
@@ -284,7 +290,8 @@ def _plot(rows: list[dict], path: Path, names: list[str]) -> None:
             x = [max(r["seconds"], 1e-3) for r in sel]
             for row_index, key in ((0, "psnr_db"), (1, "ssim")):
                 ax = axes[row_index, col]
-                ax.plot(x, [r[key] for r in sel], marker=marker, color=colour, label=method)
+                ax.plot(x, [r[key] for r in sel], marker=marker, color=colour,
+                        label=labels.get(method, method))
                 for r, xi in zip(sel, x):
                     tag = r["step_dpt"] if r["step_dpt"] != "" else r["spp"]
                     ax.annotate(str(tag), (xi, r[key]), fontsize=7, xytext=(3, 3),
@@ -297,6 +304,7 @@ def _plot(rows: list[dict], path: Path, names: list[str]) -> None:
         axes[1, col].set_title(f"{name}: SSIM vs time")
         for ax in axes[:, col]:
             ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
             ax.set_xlabel("seconds")
             ax.grid(True, alpha=0.3)
         axes[0, col].set_ylabel("PSNR, dB (sRGB display)")

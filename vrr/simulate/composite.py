@@ -51,6 +51,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -211,92 +212,124 @@ def composite(
     """
     if compositing not in COMPOSITING_MODES:
         raise ValueError(f"compositing must be one of {COMPOSITING_MODES}, got {compositing!r}")
-    occlusion = compositing == "occlusion"
-    if isinstance(exempt_planes, bool) or not isinstance(exempt_planes, (int, np.integer)) or exempt_planes < 1:
+    if isinstance(exempt_planes, bool) or not isinstance(exempt_planes, (int, np.integer)) \
+            or exempt_planes < 1:
         raise ValueError(f"exempt_planes must be an integer >= 1, got {exempt_planes!r}")
+    occlusion = compositing == "occlusion"
     height, width = vergence_dpt.shape
-    n_planes = planes_dpt.size
     lower, t = split(vergence_dpt, planes_dpt)
-    layers = [(np.asarray(b_rgb), *split(b_v, planes_dpt), b_v) for b_rgb, b_v in behind] if occlusion else []
-
-    # which planes hold pixels (front, or behind layers for occlusion)
-    used = np.zeros(n_planes, dtype=bool)
-    for lo, tt in [(lower, t)] + [(lo, tt) for _, lo, tt, _ in layers]:
-        used[np.unique(lo[tt < 1.0])] = True
-        used[np.unique(lo[tt > 0.0]) + 1] = True
-    used_planes = np.flatnonzero(used)
-
+    layers = [(np.asarray(b_rgb), *split(b_v, planes_dpt), b_v) for b_rgb, b_v in behind] \
+        if occlusion else []
+    used = _used_planes([(lower, t)] + [(lo, tt) for _, lo, tt, _ in layers], planes_dpt.size)
     kernels: dict[int, np.ndarray] = {}
-    with _progress(used_planes.size, "vrr simulate: PSFs", progress) as bar:
-        for j in used_planes:
+    with _progress(used.size, "vrr simulate: PSFs", progress) as bar:
+        for j in used:
             kernels[int(j)] = _check_kernel(kernel_of_plane(int(j)), int(j))
             bar.update()
     n_max = max(k.shape[-1] for k in kernels.values())
     _memory_guard((height, width), n_max, compositing)
-    margin = n_max // 2
+    domain = _Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
+                            margin=n_max // 2)
+    out_c = np.zeros((*domain.shape, 3), dtype=np.float32)
+    out_a = np.zeros((*domain.shape, 3), dtype=np.float32) if occlusion else None
+    state = _Occluders(domain.shape, exempt_planes) if occlusion else None
 
-    def pad(a):
-        widths = ((margin, margin), (margin, margin)) + ((0, 0),) * (a.ndim - 2)
-        return np.pad(a, widths, mode="edge") if margin else a
-
-    rgb_p = pad(np.asarray(rgb, dtype=np.float32))
-    v_p, lower_p, t_p = pad(vergence_dpt), pad(lower), pad(t)
-    layers_p = [(pad(b_rgb), pad(lo), pad(tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
-    shape = v_p.shape
-    boxes = _plane_boxes([(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p], n_planes)
-    out_c = np.zeros((*shape, 3), dtype=np.float32)
-    out_a = np.zeros((*shape, 3), dtype=np.float32) if occlusion else None
-    state = _Occluders(shape, exempt_planes) if occlusion else None
-
-    with _progress(used_planes.size, "vrr simulate: planes", progress) as bar:
-        for j in range(n_planes - 1, -1, -1):
-            if j not in kernels:
+    with _progress(used.size, "vrr simulate: planes", progress) as bar:
+        for j in range(planes_dpt.size - 1, -1, -1):  # nearest first
+            box = domain.boxes.get(j)
+            if j not in kernels or box is None:
                 if state is not None:
                     state.skip()
                 continue
             kernel = kernels[j]
             r = kernel.shape[-1] // 2
-            near_edge = planes_dpt[j + exempt_planes] if j + exempt_planes < n_planes else math.inf
-            box = boxes.get(j)
-            if box is None:
-                if state is not None:
-                    state.skip()
-                bar.update()
-                continue
-            win = _grow(box, r + (margin if occlusion else 0), shape)
+            win = _grow(box, r + (domain.margin if occlusion else 0), domain.shape)
             started = time.perf_counter()
-            w = _plane_weight(lower_p[win], t_p[win], j)
-            premult = w[..., None] * rgb_p[win]
-            if not occlusion:
-                _, blurred = convolve_rgb([], premult, kernel)
-                out_c[win] += blurred
-                _note(record, j, planes_dpt, win, kernel, 0, started)
-                bar.update()
-                continue
-            v_win = v_p[win]
-            w_plus = w * (v_win >= planes_dpt[j])
-            hidden = v_win >= near_edge
-            if hidden.any():
-                premult, w, w_plus = _complete(
-                    premult, w, w_plus, hidden, planes_dpt, j, win, layers_p, near_edge
-                )
-            (coverage, upper), blurred = convolve_rgb([w, w_plus], premult, kernel)
-            transmit = state.transmittance(win)
-            out_c[win] += transmit * blurred
-            out_a[win] += transmit * coverage
-            state.push(win, coverage, upper)
-            _note(record, j, planes_dpt, win, kernel, 2, started)
+            if occlusion:
+                _occlusion_plane(domain, j, kernel, win, out_c, out_a, state)
+            else:
+                out_c[win] += convolve_rgb([], domain.premultiplied(j, win)[0], kernel)[1]
+            _note(record, j, planes_dpt, win, kernel, 2 if occlusion else 0, started)
             bar.update()
 
-    crop = (slice(margin, margin + height), slice(margin, margin + width))
+    crop = (slice(domain.margin, domain.margin + height), slice(domain.margin, domain.margin + width))
     result = out_c[crop]
     if occlusion:
         coverage = out_a[crop]
-        result = np.where(coverage > _EPS_COVERAGE, result / np.maximum(coverage, _EPS_COVERAGE), result)
+        result = np.where(coverage > _EPS_COVERAGE,
+                          result / np.maximum(coverage, _EPS_COVERAGE), result)
     if float(np.min(rgb)) >= 0.0:
         # non-negative light through non-negative PSFs: negatives are FFT round-off
         np.maximum(result, 0.0, out=result)
     return np.ascontiguousarray(result, dtype=np.float32)
+
+
+def _used_planes(splits, n_planes: int) -> np.ndarray:
+    """Indices of the planes that receive weight from any pixel."""
+    used = np.zeros(n_planes, dtype=bool)
+    for lower, t in splits:
+        used[np.unique(lower[t < 1.0])] = True
+        used[np.unique(lower[t > 0.0]) + 1] = True
+    return np.flatnonzero(used)
+
+
+@dataclass
+class _Domain:
+    """The image and its layers, edge-padded by ``margin``, split onto the planes."""
+
+    rgb: np.ndarray
+    vergence: np.ndarray
+    lower: np.ndarray
+    t: np.ndarray
+    layers: list
+    planes: np.ndarray
+    exempt_planes: int
+    margin: int
+    boxes: dict
+
+    @classmethod
+    def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin):
+        def pad(a):
+            widths = ((margin, margin), (margin, margin)) + ((0, 0),) * (a.ndim - 2)
+            return np.pad(a, widths, mode="edge") if margin else a
+
+        lower_p, t_p = pad(lower), pad(t)
+        layers_p = [(pad(b_rgb), pad(lo), pad(tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
+        boxes = _plane_boxes([(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p], planes.size)
+        return cls(pad(np.asarray(rgb, dtype=np.float32)), pad(vergence), lower_p, t_p, layers_p,
+                   planes, exempt_planes, margin, boxes)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.vergence.shape
+
+    def near_edge(self, j: int) -> float:
+        """``p_{j+m}``: front surfaces at or nearer than this hide plane ``j``."""
+        k = j + self.exempt_planes
+        return float(self.planes[k]) if k < self.planes.size else math.inf
+
+    def premultiplied(self, j: int, win) -> tuple[np.ndarray, np.ndarray]:
+        """Plane ``j``'s premultiplied front colour and coverage in window ``win``."""
+        w = _plane_weight(self.lower[win], self.t[win], j)
+        return w[..., None] * self.rgb[win], w
+
+
+def _occlusion_plane(domain: _Domain, j, kernel, win, out_c, out_a, state) -> None:
+    """Complete plane ``j`` behind its occluders, blur it, and add what they let through."""
+    premult, w = domain.premultiplied(j, win)
+    v_win = domain.vergence[win]
+    w_plus = w * (v_win >= domain.planes[j])
+    near_edge = domain.near_edge(j)
+    hidden = v_win >= near_edge
+    if hidden.any():
+        premult, w, w_plus = _complete(
+            premult, w, w_plus, hidden, domain.planes, j, win, domain.layers, near_edge
+        )
+    (coverage, upper), blurred = convolve_rgb([w, w_plus], premult, kernel)
+    transmit = state.transmittance(win)
+    out_c[win] += transmit * blurred
+    out_a[win] += transmit * coverage
+    state.push(win, coverage, upper)
 
 
 def _note(record, j, planes_dpt, win, kernel, shared, started) -> None:
