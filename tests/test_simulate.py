@@ -70,6 +70,11 @@ class TestStratify:
         steps = [jnd_step_dpt(p) for p in np.linspace(1.0, 8.0, 30)]
         assert all(a >= b for a, b in zip(steps, steps[1:]))
 
+    def test_auto_step_follows_the_pupil(self):
+        eye = Eye(Wavefront({}, 6.0), chromatic=False)
+        planes = planes_for(eye, math.inf, step_dpt="auto")
+        np.testing.assert_allclose(np.diff(planes), jnd_step_dpt(6.0))
+
     def test_lattice_holds_the_sharp_vergence(self):
         planes = plane_vergences(2.22, 0.25, 10.0)
         assert np.any(np.abs(planes - 2.22) < 1e-12)
@@ -256,6 +261,14 @@ class TestPhysics:
 
 # ------------------------------------------------------------------ robustness
 class TestRobustness:
+    def test_short_public_name_is_the_function(self, rng, clear_eye):
+        rgb = texture(rng, (12, 12))
+        depth = np.full((12, 12), 0.5)
+        args = dict(focus_distance_m=1.0, kernels=disk_kernels)
+        assert callable(vrr.simulate)
+        np.testing.assert_array_equal(vrr.simulate(rgb, depth, clear_eye, **args),
+                                      simulate(rgb, depth, clear_eye, **args))
+
     def test_no_nan_from_hard_inputs(self, rng, clear_eye):
         rgb = (rng.random((33, 17, 3)) ** 8 * 1e6).astype(np.float32)
         rgb[0] = 0.0
