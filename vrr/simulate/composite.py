@@ -11,33 +11,36 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
 ``"occlusion"``
     Back-to-front "over" of premultiplied colour with blurred coverage, normalised::
 
-        out = Σ_j T_j · K_j * (w̃_j c̃_j)  /  Σ_j T_j · K_j * w̃_j
-        T_j = clip(1 − Σ_{k > j+m} K_k * w̃_k − K_{j+m} * w̃⁺_{j+m}, 0, 1)
+        out = Σ_j [T_j^m · K_j * (w_j c) + T_j^1 · K_j * (h_j c_h)]  /  (the same with c = 1)
+        T_j^n = clip(1 − Σ_{k > j+n} K_k * w̃_k − K_{j+n} * w̃⁺_{j+n}, 0, 1)
 
-    ``w̃_j c̃_j`` and ``w̃_j`` are plane ``j``'s premultiplied colour and coverage *completed
-    behind its occluders*: where the front surface lies at or nearer than ``p_{j+m}`` (the
-    plane's hidden pixels) they come from the ``behind`` layers (the first surface behind
-    ``p_{j+m}``; exact), else from a pull-push fill of the plane's own neighbourhood
-    (:mod:`.fill`; plausible, never black). ``w̃⁺_k`` is the part of ``w̃_k`` from surfaces at
-    or nearer than ``p_k`` (the upper half of the plane's range).
+    ``w_j c`` is plane ``j``'s own premultiplied colour; ``h_j c_h`` is what the plane holds
+    *behind its occluders*, where the front surface lies at or nearer than ``p_{j+m}`` (the
+    plane's hidden pixels): from the ``behind`` layers (the first surface behind ``p_{j+m}``;
+    exact), else from a pull-push fill of the plane's own neighbourhood (:mod:`.fill`;
+    plausible, never black). ``w̃_k = w_k + h_k`` is the completed coverage and ``w̃⁺_k`` its
+    part from surfaces at or nearer than ``p_k`` (the upper half of the plane's range).
 
-    ``T_j`` is the light from plane ``j`` not blocked by the blurred coverage of what lies at
-    least ``m`` planes nearer. The shares of one pixel on neighbouring planes never block each
-    other, so an in-focus scene is reproduced exactly and a surface that crosses planes is not
-    darkened; coverages of different pixels partition the image, so blocking adds (clipped
-    where blurred coverages overlap). Dividing by the accumulated coverage removes the
-    dimming where the partition is imperfect, so a uniform colour stays exactly uniform
-    whatever the depth map. With two distant layers (a card over a wall) this is exactly
-    ``F + (1 − α_F) B`` with ``α_F`` the blurred card coverage.
+    ``T_j^n`` is the light from plane ``j`` not blocked by the blurred coverage of what lies
+    at least ``n`` planes nearer. The shares of one pixel on neighbouring planes never block
+    each other, so an in-focus scene is reproduced exactly and a surface that crosses planes is
+    not darkened; coverages of different pixels partition the image, so blocking adds (clipped
+    where blurred coverages overlap). Dividing by the accumulated coverage removes the dimming
+    where the partition is imperfect, so a uniform colour stays exactly uniform whatever the
+    depth map. With two distant layers (a card over a wall) this is exactly ``F + (1 − α_F) B``
+    with ``α_F`` the blurred card coverage.
 
     Self-occlusion tolerance ``m``: blocking by blurred coverage treats what blocks and what is
     blocked as independent over the pupil. Between two parts of one continuous surface (a
     ground plane, a cube's side) they are strongly correlated and the independent estimate
-    over-blocks, so surfaces less than :data:`SELF_OCCLUSION_DPT` apart do not block each
-    other: ``m = max(1, round(SELF_OCCLUSION_DPT / step))`` planes. On the bench's road and
-    cubes (3 mm pupil, against the ray-traced eye) 0.5 D gave the best result without behind
-    layers at every step, and no loss with them; 1 D lost up to 2 dB with them, and ``m = 1``
-    lost up to 4 dB on the road at 0.125 D.
+    over-blocks, so a plane's own pixels are blocked only by surfaces at least
+    :data:`SELF_OCCLUSION_DPT` nearer: ``m = max(1, round(SELF_OCCLUSION_DPT / step))`` planes.
+    What a plane holds behind an occluder is blocked by everything at least one plane nearer
+    (``T^1``): it lies behind that surface whatever its distance (letting the ground near the
+    horizon pass the sky that lies behind the ground showed as a bright line there). On the
+    bench's road and cubes (3 mm pupil, against the ray-traced eye) 0.5 D gave the best result
+    without behind layers at every step and no loss with them; 1 D lost up to 2 dB, and
+    ``m = 1`` up to 4 dB on the road at 0.125 D.
 
 Borders: the image is extended by edge replication by the largest PSF radius before blurring
 (blur near the frame sees more of what is at the frame's edge; pass an overscan margin to do
@@ -232,13 +235,14 @@ def composite(
                             margin=n_max // 2)
     out_c = np.zeros((*domain.shape, 3), dtype=np.float32)
     out_a = np.zeros((*domain.shape, 3), dtype=np.float32) if occlusion else None
-    state = _Occluders(domain.shape, exempt_planes) if occlusion else None
+    states = (_Occluders(domain.shape, exempt_planes), _Occluders(domain.shape, 1)) \
+        if occlusion else ()
 
     with _progress(used.size, "vrr simulate: planes", progress) as bar:
         for j in range(planes_dpt.size - 1, -1, -1):  # nearest first
             box = domain.boxes.get(j)
             if j not in kernels or box is None:
-                if state is not None:
+                for state in states:
                     state.skip()
                 continue
             kernel = kernels[j]
@@ -246,7 +250,7 @@ def composite(
             win = _grow(box, r + (domain.margin if occlusion else 0), domain.shape)
             started = time.perf_counter()
             if occlusion:
-                _occlusion_plane(domain, j, kernel, win, out_c, out_a, state)
+                _occlusion_plane(domain, j, kernel, win, out_c, out_a, states)
             else:
                 out_c[win] += convolve_rgb([], domain.premultiplied(j, win)[0], kernel)[1]
             _note(record, j, planes_dpt, win, kernel, 2 if occlusion else 0, started)
@@ -314,22 +318,38 @@ class _Domain:
         return w[..., None] * self.rgb[win], w
 
 
-def _occlusion_plane(domain: _Domain, j, kernel, win, out_c, out_a, state) -> None:
-    """Complete plane ``j`` behind its occluders, blur it, and add what they let through."""
+def _occlusion_plane(domain: _Domain, j, kernel, win, out_c, out_a, states) -> None:
+    """Complete plane ``j`` behind its occluders, blur it, and add what they let through.
+
+    The plane's own pixels pass the blurred coverage of what lies at least ``m`` planes nearer
+    (``states[0]``); what was completed behind an occluder passes only what lies at least one
+    plane nearer (``states[1]``): it is behind the occluding surface whatever its distance.
+    """
     premult, w = domain.premultiplied(j, win)
     v_win = domain.vergence[win]
     w_plus = w * (v_win >= domain.planes[j])
     near_edge = domain.near_edge(j)
     hidden = v_win >= near_edge
+    own, behind = states
     if hidden.any():
-        premult, w, w_plus = _complete(
+        fill_c, fill_w, fill_plus = _complete(
             premult, w, w_plus, hidden, domain.planes, j, win, domain.layers, near_edge
         )
-    (coverage, upper), blurred = convolve_rgb([w, w_plus], premult, kernel)
-    transmit = state.transmittance(win)
-    out_c[win] += transmit * blurred
-    out_a[win] += transmit * coverage
-    state.push(win, coverage, upper)
+        (cov_own, cov_fill, upper), blurred = convolve_rgb(
+            [w, fill_w, w_plus + fill_plus], premult, kernel
+        )
+        _, blurred_fill = convolve_rgb([], fill_c, kernel)
+        t_own, t_fill = own.transmittance(win), behind.transmittance(win)
+        out_c[win] += t_own * blurred + t_fill * blurred_fill
+        out_a[win] += t_own * cov_own + t_fill * cov_fill
+        coverage = cov_own + cov_fill
+    else:
+        (coverage, upper), blurred = convolve_rgb([w, w_plus], premult, kernel)
+        transmit = own.transmittance(win)
+        out_c[win] += transmit * blurred
+        out_a[win] += transmit * coverage
+    for state in states:
+        state.push(win, coverage, upper)
 
 
 def _note(record, j, planes_dpt, win, kernel, shared, started) -> None:
@@ -343,7 +363,7 @@ def _note(record, j, planes_dpt, win, kernel, shared, started) -> None:
 
 
 def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p, near_edge):
-    """Plane ``j``'s colour, coverage and upper-half coverage behind its occluders.
+    """Plane ``j``'s colour, coverage and upper-half coverage behind its occluders (only there).
 
     Inside ``hidden`` (front surface at or nearer than ``p_{j+1}``) the plane holds the first
     ``behind`` surface at or behind its range; what no layer tells is filled by pull-push.
@@ -370,6 +390,7 @@ def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p, near_edg
         # blurred edge can reveal
         rows, cols = _grow(box, FILL_MARGIN_PX, unknown.shape)
         stacked[rows, cols] = pull_push(stacked[rows, cols], ~unknown[rows, cols])
+    stacked[~hidden] = 0.0  # the plane's own pixels are kept apart from what fills behind
     return stacked[..., :3], stacked[..., 3], stacked[..., 4]
 
 
