@@ -217,8 +217,8 @@ def _full_size(args, rows: list[dict]) -> None:
         print(f"  {label}: {seconds:.2f} s over {len(record)} planes", flush=True)
     record = timings["warm PSF cache"][1]
     convolving = sum(item["seconds"] for item in record)
-    floor = sum(fft_convolve_cost_s(item["window"], item["psf_px"], shared=item["shared"])
-                for item in record)
+    floor = sum(fft_convolve_cost_s(item["window"], item["psf_px"], shared=item["shared"],
+                                    colour=item["colour"]) for item in record)
     rows.append({**base, "method": "per-plane work (fill + convolve + composite), warm",
                  "planes": len(record), "seconds": round(convolving, 3)})
     rows.append({**base, "method": "FFTs alone for the same planes (floor)", "planes": len(record),

@@ -250,10 +250,11 @@ def composite(
             win = _grow(box, r + (domain.margin if occlusion else 0), domain.shape)
             started = time.perf_counter()
             if occlusion:
-                _occlusion_plane(domain, j, kernel, win, out_c, out_a, states)
+                counts = _occlusion_plane(domain, j, kernel, win, out_c, out_a, states)
             else:
                 out_c[win] += convolve_rgb([], domain.premultiplied(j, win)[0], kernel)[1]
-            _note(record, j, planes_dpt, win, kernel, 2 if occlusion else 0, started)
+                counts = (0, 3)
+            _note(record, j, planes_dpt, win, kernel, counts, started)
             bar.update()
 
     crop = (slice(domain.margin, domain.margin + height), slice(domain.margin, domain.margin + width))
@@ -318,12 +319,13 @@ class _Domain:
         return w[..., None] * self.rgb[win], w
 
 
-def _occlusion_plane(domain: _Domain, j, kernel, win, out_c, out_a, states) -> None:
+def _occlusion_plane(domain: _Domain, j, kernel, win, out_c, out_a, states) -> tuple[int, int]:
     """Complete plane ``j`` behind its occluders, blur it, and add what they let through.
 
     The plane's own pixels pass the blurred coverage of what lies at least ``m`` planes nearer
     (``states[0]``); what was completed behind an occluder passes only what lies at least one
     plane nearer (``states[1]``): it is behind the occluding surface whatever its distance.
+    Returns the numbers of coverage and colour arrays convolved.
     """
     premult, w = domain.premultiplied(j, win)
     v_win = domain.vergence[win]
@@ -335,29 +337,32 @@ def _occlusion_plane(domain: _Domain, j, kernel, win, out_c, out_a, states) -> N
         fill_c, fill_w, fill_plus = _complete(
             premult, w, w_plus, hidden, domain.planes, j, win, domain.layers, near_edge
         )
-        (cov_own, cov_fill, upper), blurred = convolve_rgb(
-            [w, fill_w, w_plus + fill_plus], premult, kernel
+        (cov_own, cov_fill, upper), both = convolve_rgb(
+            [w, fill_w, w_plus + fill_plus], np.concatenate([premult, fill_c], axis=-1), kernel
         )
-        _, blurred_fill = convolve_rgb([], fill_c, kernel)
+        blurred, blurred_fill = both[..., :3], both[..., 3:]
         t_own, t_fill = own.transmittance(win), behind.transmittance(win)
         out_c[win] += t_own * blurred + t_fill * blurred_fill
         out_a[win] += t_own * cov_own + t_fill * cov_fill
         coverage = cov_own + cov_fill
+        counts = (3, 6)
     else:
         (coverage, upper), blurred = convolve_rgb([w, w_plus], premult, kernel)
         transmit = own.transmittance(win)
         out_c[win] += transmit * blurred
         out_a[win] += transmit * coverage
+        counts = (2, 3)
     for state in states:
         state.push(win, coverage, upper)
+    return counts
 
 
-def _note(record, j, planes_dpt, win, kernel, shared, started) -> None:
+def _note(record, j, planes_dpt, win, kernel, counts, started) -> None:
     if record is not None:
         record.append(dict(
             plane=j, vergence_dpt=float(planes_dpt[j]),
             window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
-            psf_px=int(kernel.shape[-1]), shared=shared, colour=3,
+            psf_px=int(kernel.shape[-1]), shared=counts[0], colour=counts[1],
             seconds=time.perf_counter() - started,
         ))
 

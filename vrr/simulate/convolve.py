@@ -80,15 +80,16 @@ def convolve_rgb(
     ----------
     shared : sequence of (h, w) arrays
         Arrays common to all channels (coverage); each is convolved with each channel's PSF.
-    per_channel : (h, w, 3) array or None
-        One array per channel (premultiplied colour); channel ``c`` with PSF ``c``.
+    per_channel : (h, w, 3k) array or None
+        Arrays per channel (premultiplied colour; ``k`` colour images side by side);
+        channel ``c`` with PSF ``c mod 3``.
     kernels : (3, n, n) float64
         The channel PSFs (odd ``n``, centred).
 
     Returns
     -------
     shared_out : list of (h, w, 3) float32
-    per_channel_out : (h, w, 3) float32 or None
+    per_channel_out : (h, w, 3k) float32 or None
     """
     kernels = np.asarray(kernels, dtype=np.float64)
     n = kernels.shape[-1]
@@ -99,7 +100,9 @@ def convolve_rgb(
     if n == 1:
         k = kernels[:, 0, 0].astype(np.float32)
         shared_out = [a.astype(np.float32)[..., None] * k for a in shared]
-        pc = None if per_channel is None else (per_channel * k).astype(np.float32)
+        pc = None
+        if per_channel is not None:
+            pc = (per_channel * np.tile(k, per_channel.shape[-1] // 3)).astype(np.float32)
         return shared_out, pc
     if n <= DIRECT_MAX_PX:
         shared_out = [
@@ -109,7 +112,8 @@ def convolve_rgb(
         pc = None
         if per_channel is not None:
             pc = np.stack(
-                [_direct(per_channel[..., c], kernels[c]) for c in range(3)], axis=-1
+                [_direct(per_channel[..., c], kernels[c % 3]) for c in range(per_channel.shape[-1])],
+                axis=-1,
             ).astype(np.float32)
         return shared_out, pc
     return _fft(shared, per_channel, kernels, (h, w))
@@ -121,7 +125,7 @@ def _fft(shared, per_channel, kernels, hw):
     r = n // 2
     shape = fft_shape((h, w), n)
     m = len(shared)
-    colour = 0 if per_channel is None else 3
+    colour = 0 if per_channel is None else per_channel.shape[-1]
     # coverage (shared) lies in [0, 1] and never needs float64; colour may be HDR
     checked = [per_channel[..., c] for c in range(colour)] or list(shared)
     dtype = np.float64 if _needs_float64(checked) else np.float32
@@ -136,8 +140,8 @@ def _fft(shared, per_channel, kernels, hw):
     products = np.empty((3 * m + colour, *spectra.shape[1:]), dtype=spectra.dtype)
     for i in range(m):
         np.multiply(spectra[i], kspec, out=products[3 * i : 3 * i + 3])
-    if colour:
-        np.multiply(spectra[m:], kspec, out=products[3 * m :])
+    for c in range(colour):
+        np.multiply(spectra[m + c], kspec[c % 3], out=products[3 * m + c])
     del spectra
     full = sfft.irfft2(products, s=shape, workers=-1, overwrite_x=True)
     del products
@@ -147,7 +151,7 @@ def _fft(shared, per_channel, kernels, hw):
     ]
     pc = None
     if colour:
-        pc = np.moveaxis(full[3 * m : 3 * m + 3, r : r + h, r : r + w], 0, -1).astype(np.float32)
+        pc = np.moveaxis(full[3 * m :, r : r + h, r : r + w], 0, -1).astype(np.float32)
     return shared_out, pc
 
 
@@ -172,7 +176,7 @@ def fft_convolve_cost_s(
         spec = sfft.rfft2(stack, s=fshape, workers=-1)
         kspec = sfft.rfft2(kernel, s=fshape, workers=-1)
         products = [spec[i] * kspec[c] for i in range(shared) for c in range(3)]
-        products += [spec[shared + c] * kspec[c] for c in range(colour)]
+        products += [spec[shared + c] * kspec[c % 3] for c in range(colour)]
         sfft.irfft2(np.stack(products), s=fshape, workers=-1)
         best = min(best, time.perf_counter() - start)
     return best
