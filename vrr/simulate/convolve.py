@@ -145,13 +145,10 @@ def _fft(shared, per_channel, kernels, hw):
     del spectra
     full = sfft.irfft2(products, s=shape, workers=-1, overwrite_x=True)
     del products
-    shared_out = [
-        np.moveaxis(full[3 * i : 3 * i + 3, r : r + h, r : r + w], 0, -1).astype(np.float32)
-        for i in range(m)
-    ]
-    pc = None
-    if colour:
-        pc = np.moveaxis(full[3 * m :, r : r + h, r : r + w], 0, -1).astype(np.float32)
+    # views into the inverse transform (channel-last); float32 without a copy
+    full = full[:, r : r + h, r : r + w].astype(np.float32, copy=False)
+    shared_out = [np.moveaxis(full[3 * i : 3 * i + 3], 0, -1) for i in range(m)]
+    pc = np.moveaxis(full[3 * m :], 0, -1) if colour else None
     return shared_out, pc
 
 
