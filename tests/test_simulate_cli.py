@@ -131,3 +131,33 @@ class TestCommand:
         assert main(["simulate", str(path), "--eye", "emmetrope", "--focus", "1",
                      "-o", str(tmp_path / "missing" / "x.png")]) == 2
         assert "does not exist" in capsys.readouterr().err
+
+    def test_memory_guard_is_one_line(self, scene_exr, tmp_path, capsys, monkeypatch):
+        pytest.importorskip("vrr.optics.psf")
+        import vrr.simulate.composite as comp
+
+        monkeypatch.setattr(comp, "_available_bytes", lambda: 1 << 20)
+        path, _, _ = scene_exr
+        out = tmp_path / "big.png"
+        assert main(["simulate", str(path), "--eye", "emmetrope", "--pupil", "1.5",
+                     "--focus", "wall", "-o", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert "GiB" in err and "Traceback" not in err and not out.exists()
+
+    def test_no_layers_fills_instead(self, scene_exr, tmp_path):
+        pytest.importorskip("vrr.optics.psf")
+        path, _, _ = scene_exr
+        outs = []
+        for extra in ([], ["--no-layers"]):
+            out = tmp_path / f"o{len(extra)}.exr"
+            assert main(["simulate", str(path), "--eye", "emmetrope", "--pupil", "3",
+                         "--focus", "wall", *extra, "-o", str(out)]) == 0
+            import OpenEXR
+
+            with OpenEXR.File(str(out)) as handle:
+                channels = handle.channels()
+                outs.append(channels["RGB"].pixels if "RGB" in channels
+                            else np.stack([channels[c].pixels for c in "RGB"], -1))
+        # the card's blurred edge reveals the wall behind it only when the layer is used
+        assert np.abs(outs[0] - outs[1]).max() > 1e-3
+

@@ -141,8 +141,9 @@ def estimate_memory_bytes(shape: tuple[int, int], n_max: int, compositing: str) 
     fast = math.prod(fft_shape((shape[0] + 2 * r, shape[1] + 2 * r), n_max))
     # full-size float32 (H, W, 3) accumulators and per-plane results
     images = 12 if compositing == "occlusion" else 4
-    # FFT work: 6 inputs, 12 spectra products (complex128, half spectrum), 12 real outputs
-    fft = 6 * 8 + 12 * 8 + 12 * 8 if compositing == "occlusion" else 3 * 8 * 3
+    # FFT work per pixel of the padded fast shape (complex128 half spectra, 8 B per pixel):
+    # occlusion 9 input spectra, 15 products, 15 real float64 outputs; sum 3 of each
+    fft = 9 * 8 + 15 * 8 + 15 * 8 if compositing == "occlusion" else 3 * 8 * 3
     fill = 4 * 8 * 3 if compositing == "occlusion" else 0
     return int(padded * (images * 12 + fill) + fast * fft)
 
