@@ -13,7 +13,7 @@ mi = pytest.importorskip("mitsuba")
 from vrr.cli import main  # noqa: E402
 from vrr.io.exr import read_exr, read_exr_attributes, read_exr_targets  # noqa: E402
 from vrr.render import use_variant  # noqa: E402
-from vrr.render.cli import parse_focus  # noqa: E402
+from vrr.checks import parse_focus  # noqa: E402
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 

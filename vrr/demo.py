@@ -13,6 +13,7 @@ import time
 import warnings
 from pathlib import Path
 
+from vrr.checks import parse_focus
 from vrr.io.atomic import atomic_path
 
 __all__ = ["add_parser", "run_demo", "DEFAULT_VIEWS"]
@@ -79,23 +80,6 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _resolve_focus(focus: str, targets: dict[str, float]) -> float:
-    if focus in targets:
-        return targets[focus]
-    if focus.lower() in ("inf", "infinity"):
-        return math.inf
-    try:
-        value = float(focus)
-    except ValueError:
-        names = ", ".join(targets) or "none"
-        raise ValueError(
-            f"focus {focus!r} is neither a distance in metres, 'inf', nor a target ({names})"
-        ) from None
-    if not value > 0:
-        raise ValueError(f"focus must be > 0 metres, got {focus!r}")
-    return value
-
-
 def run_demo(
     out: Path, views: list[tuple[str, str]], *, width: int, height: int, spp: int
 ) -> list[Path]:
@@ -125,7 +109,7 @@ def run_demo(
     write_png(sharp, rgb)
     panels = [("rendered (pinhole, sharp)", sharp)]
     for name, focus in views:
-        focus_m = _resolve_focus(focus, targets)
+        focus_m = parse_focus(focus, targets, name=f"focus of view {name}@{focus}")
         start = time.perf_counter()
         seen = vrr.simulate(rgb, depth, eyes[name], focus_distance_m=focus_m, behind=layers[1:])
         safe_focus = focus.replace("/", "-")

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 
-__all__ = ["add_parser", "parse_focus"]
+from vrr.checks import parse_focus
+
+__all__ = ["add_parser"]
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -77,24 +78,6 @@ def _scene_params(pairs: list[str]) -> dict[str, str]:
             raise ValueError(f"scene parameter must be NAME=VALUE, got {pair!r}")
         params[name] = value
     return params
-
-
-def parse_focus(text: str, named: dict[str, float]) -> float:
-    """``"0.45"`` -> 0.45 m, ``"inf"`` -> inf, a target name -> its distance."""
-    if text in named:
-        return named[text]
-    if text.lower() in ("inf", "infinity"):
-        return math.inf
-    try:
-        value = float(text)
-    except ValueError:
-        known = ", ".join(named) or "none"
-        raise ValueError(
-            f"--focus must be metres, inf, or a target of the scene ({known}); got {text!r}"
-        ) from None
-    if not value > 0.0:
-        raise ValueError(f"--focus must be > 0 metres, got {text!r}")
-    return value
 
 
 def _run(args: argparse.Namespace) -> int:
