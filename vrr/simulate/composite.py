@@ -334,10 +334,12 @@ def _occlusion_plane(domain: _Domain, j, kernel, win, out_c, out_a, states) -> t
     near_edge = domain.near_edge(j)
     hidden = v_win >= near_edge
     own, behind = states
+    fill_w = None
     if hidden.any():
         fill_c, fill_w, fill_plus = _complete(
             premult, w, w_plus, hidden, domain.planes, j, win, domain.layers, near_edge
         )
+    if fill_w is not None and fill_w.any():  # behind layers may say "nothing here"
         (cov_own, cov_fill, upper), both = convolve_rgb(
             [w, fill_w, w_plus + fill_plus], np.concatenate([premult, fill_c], axis=-1), kernel
         )
