@@ -6,6 +6,8 @@ import math
 import warnings
 
 import numpy as np
+
+import vrr
 import pytest
 
 from vrr.cli import main
@@ -103,6 +105,11 @@ class TestCommand:
                       else np.stack([channels[c].pixels for c in "RGB"], -1))
         assert linear.shape == (24, 32, 3) and linear.dtype == np.float32
         assert read_exr_attributes(exr_out)["vrr.compositing"] == "sum"
+        # it reads back with vrr.read_exr: the simulated colour and the input's frame depth
+        again_rgb, again_depth = vrr.read_exr(exr_out)
+        np.testing.assert_array_equal(again_rgb, linear)
+        _, source_depth, window = vrr.read_exr(path, with_window=True)
+        np.testing.assert_array_equal(again_depth, window.crop(source_depth))
         # the wall (right half, focused) keeps its texture; PNG and EXR agree there
         wall = (slice(4, 20), slice(22, 30))
         np.testing.assert_allclose(image[wall], np.clip(linear[wall], 0, 1), atol=0.03)

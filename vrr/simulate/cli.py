@@ -3,34 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import warnings
 from pathlib import Path
 
-__all__ = ["add_parser", "parse_focus", "run"]
+from vrr.checks import parse_focus
+
+__all__ = ["add_parser", "run"]
 
 _OUTPUT_SUFFIXES = (".png", ".exr")
-
-
-def parse_focus(text: str, targets: dict[str, float]) -> float:
-    """Focus distance in metres from ``0.45``, ``inf`` or a target name stored in the EXR."""
-    key = text.strip()
-    if key.lower() in ("inf", "infinity"):
-        return math.inf
-    if key in targets:
-        return float(targets[key])
-    try:
-        value = float(key)
-    except ValueError:
-        names = ", ".join(sorted(targets)) or "none in this file"
-        raise ValueError(
-            f"--focus must be a distance in metres, 'inf' or a target name ({names}); "
-            f"got {text!r}"
-        ) from None
-    if not value > 0.0:
-        raise ValueError(f"--focus must be > 0 metres, got {text!r}")
-    return value
 
 
 def _step(text: str) -> float | str:
@@ -139,9 +120,12 @@ def _run(args: argparse.Namespace) -> int:
     if output.suffix.lower() == ".png":
         write_png(output, frame, exposure_ev=args.exposure, tone=args.tone, bits=args.bits)
     else:
-        write_exr(output, frame, attributes={
+        # Z is the input's first-surface depth, so the file reads back with vrr.read_exr and
+        # can be simulated again; the simulated colour itself has no single depth
+        write_exr(output, frame, window.crop(depth), attributes={
             "vrr.source": str(source), "vrr.eye": str(args.eye), "vrr.focus_m": repr(focus),
             "vrr.pitch_arcmin": repr(pitch), "vrr.compositing": args.compositing,
+            "vrr.depth": "input first-surface z-depth (m)",
         })
     print(f"wrote {output} ({frame.shape[1]}x{frame.shape[0]}, eye {args.eye}, "
           f"focus {focus:g} m, {args.compositing})", file=sys.stderr)
