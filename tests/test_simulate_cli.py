@@ -6,9 +6,9 @@ import math
 import warnings
 
 import numpy as np
+import pytest
 
 import vrr
-import pytest
 
 from vrr.cli import main
 from vrr.io.png import read_png, srgb_decode, srgb_encode, to_display, write_png
