@@ -53,8 +53,6 @@ from __future__ import annotations
 
 import logging
 import math
-import sys
-import types
 from dataclasses import asdict
 from typing import Any, Literal, overload
 
@@ -448,20 +446,3 @@ def clear_cache() -> None:
 def cache_stats() -> CacheStats:
     """A snapshot of the in-memory cache's counters (hits, disk hits, misses, entries, bytes)."""
     return CacheStats(**asdict(_CACHE.stats))
-
-
-# ------------------------------------------------------------------------ `vrr.psf(...)`
-class _CallableModule(types.ModuleType):
-    """Lets ``vrr.psf(...)`` work while ``vrr/__init__.py``'s lazy loader hands out this module.
-
-    The loader returns the module itself for a name that ends the module path
-    (``"vrr.optics.psf".endswith(".psf")``), so ``vrr.psf`` is this module rather than the
-    function. Calling the module calls :func:`psf`. Remove once the loader maps ``psf`` to the
-    function.
-    """
-
-    def __call__(self, *args: Any, **kwargs: Any) -> Any:
-        return psf(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
