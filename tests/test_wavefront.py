@@ -166,3 +166,16 @@ class TestRescaling:
     def test_larger_pupil_refused(self):
         with pytest.raises(ValueError, match="larger than the measured"):
             Wavefront({4: 0.1}, 5.0).rescaled(6.0)
+
+
+def test_no_nan_out_for_non_finite_coordinates():
+    w = Wavefront({4: 0.3, 7: 0.1}, 6.0)
+    for bad in (np.array([0.0, np.nan]), np.array([np.inf])):
+        with pytest.raises(ValueError, match="x_mm must be finite"):
+            w.opd_um(bad, 0.0)
+        with pytest.raises(ValueError, match="y_mm must be finite"):
+            w.slopes(0.0, bad)
+        with pytest.raises(ValueError, match="rho must be finite"):
+            zk.zernike(4, 0, bad, 0.0)
+        with pytest.raises(ValueError, match="x must be finite"):
+            zk.gradient(3, 1, bad, 0.0)

@@ -66,6 +66,16 @@ def c20_um_to_defocus(c20_um: float, pupil_diameter_mm: float) -> float:
     return -c20_um * 4.0 * _SQRT3 / (radius * radius)
 
 
+def _pupil_coordinates(
+    x_mm: npt.ArrayLike, y_mm: npt.ArrayLike, radius_mm: float
+) -> tuple[np.ndarray, np.ndarray]:
+    x, y = np.broadcast_arrays(np.asarray(x_mm, dtype=np.float64), np.asarray(y_mm, dtype=np.float64))
+    for array, name in ((x, "x_mm"), (y, "y_mm")):
+        if not np.all(np.isfinite(array)):
+            raise ValueError(f"{name} must be finite (no NaN or inf)")
+    return x / radius_mm, y / radius_mm
+
+
 def _coefficient_array(coefficients: object) -> np.ndarray:
     if isinstance(coefficients, Mapping):
         items = {}
@@ -197,9 +207,7 @@ class Wavefront:
 
         Points outside the pupil evaluate the polynomial (an extrapolation); mask them yourself.
         """
-        x = np.asarray(x_mm, dtype=np.float64) / self.pupil_radius_mm
-        y = np.asarray(y_mm, dtype=np.float64) / self.pupil_radius_mm
-        x, y = np.broadcast_arrays(x, y)
+        x, y = _pupil_coordinates(x_mm, y_mm, self.pupil_radius_mm)
         total = np.zeros(x.shape, dtype=np.float64)
         for j, n, m, c in self.modes():
             total += c * zk.zernike_xy(n, m, x, y)
@@ -210,9 +218,7 @@ class Wavefront:
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Wavefront slopes ``(∂W/∂x, ∂W/∂y)`` in radians at pupil coordinates in mm."""
         radius = self.pupil_radius_mm
-        x = np.asarray(x_mm, dtype=np.float64) / radius
-        y = np.asarray(y_mm, dtype=np.float64) / radius
-        x, y = np.broadcast_arrays(x, y)
+        x, y = _pupil_coordinates(x_mm, y_mm, radius)
         gx = np.zeros(x.shape, dtype=np.float64)
         gy = np.zeros(x.shape, dtype=np.float64)
         for j, n, m, c in self.modes():

@@ -149,7 +149,7 @@ def radial(n: int, m: int, rho: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """Radial polynomial ``R_n^|m|(rho)`` (not normalised; ``R(1) = 1``)."""
     n, m = _check_nm(n, m)
     m = abs(m)
-    rho = np.asarray(rho, dtype=np.float64)
+    (rho,) = _coordinates(rho, names=("rho",))
     return rho**m * _jacobi((n - m) // 2, 0, m, 2.0 * rho * rho - 1.0)
 
 
@@ -173,11 +173,18 @@ def zernike(
         ``Z_n^m`` with ``mean(Z^2) = 1`` over the unit disk (for ``n > 0``).
     """
     n, m = _check_nm(n, m)
-    rho, theta = np.broadcast_arrays(
-        np.asarray(rho, dtype=np.float64), np.asarray(theta, dtype=np.float64)
-    )
+    rho, theta = _coordinates(rho, theta, names=("rho", "theta"))
     angular = np.cos(m * theta) if m >= 0 else np.sin(-m * theta)
     return normalisation(n, m) * radial(n, m, rho) * angular
+
+
+def _coordinates(*arrays: npt.ArrayLike, names: tuple[str, ...]) -> list[np.ndarray]:
+    """Broadcast float64 coordinate arrays; refuse NaN/inf so no NaN can come out."""
+    out = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in arrays))
+    for array, name in zip(out, names):
+        if not np.all(np.isfinite(array)):
+            raise ValueError(f"{name} must be finite (no NaN or inf)")
+    return out
 
 
 def _complex_power(x: np.ndarray, y: np.ndarray, power: int) -> np.ndarray:
@@ -194,7 +201,7 @@ def _pick(values: np.ndarray, m: int) -> np.ndarray:
 def zernike_xy(n: int, m: int, x: npt.ArrayLike, y: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """``Z_n^m`` at unit-disk Cartesian coordinates ``(x, y)`` (broadcast)."""
     n, m = _check_nm(n, m)
-    x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+    x, y = _coordinates(x, y, names=("x", "y"))
     am = abs(m)
     q = _jacobi((n - am) // 2, 0, am, 2.0 * (x * x + y * y) - 1.0)
     return normalisation(n, m) * _pick(_complex_power(x, y, am), m) * q
@@ -209,7 +216,7 @@ def gradient(
     ``1/rho`` singularity. Divide by the pupil radius to get slopes per unit length.
     """
     n, m = _check_nm(n, m)
-    x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+    x, y = _coordinates(x, y, names=("x", "y"))
     am = abs(m)
     k = (n - am) // 2
     t = 2.0 * (x * x + y * y) - 1.0
