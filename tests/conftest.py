@@ -19,3 +19,24 @@ def rng() -> np.random.Generator:
 @pytest.fixture
 def repo_root() -> Path:
     return REPO
+
+
+@pytest.fixture(scope="module")
+def variant():
+    """Mitsuba's preferred variant for one test module; the previous variant is restored after.
+
+    Module-scoped so a module's renders share one variant; a module that needs Mitsuba asks
+    for it (and skips cleanly where Mitsuba is not installed).
+    """
+    import warnings
+
+    mi = pytest.importorskip("mitsuba")
+    from vrr.render import use_variant
+
+    previous = mi.variant()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a machine without usable LLVM
+        name = use_variant("auto")
+    yield name
+    if previous is not None and mi.variant() != previous:
+        mi.set_variant(previous)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 import pytest
@@ -21,16 +20,6 @@ DEPTH_RTOL = 1e-4
 SEPARATION_RTOL = 0.005
 
 
-@pytest.fixture(scope="module")
-def variant():
-    """The preferred variant for this module; the previously set variant is restored after."""
-    previous = mi.variant()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # a machine without usable LLVM
-        name = use_variant("auto")
-    yield name
-    if previous is not None and mi.variant() != previous:
-        mi.set_variant(previous)
 
 
 def eye_sensor(width, height):

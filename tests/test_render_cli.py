@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import warnings
 from pathlib import Path
 
 import pytest
@@ -12,22 +11,11 @@ mi = pytest.importorskip("mitsuba")
 
 from vrr.cli import main  # noqa: E402
 from vrr.io.exr import read_exr, read_exr_attributes, read_exr_targets  # noqa: E402
-from vrr.render import use_variant  # noqa: E402
 from vrr.checks import parse_focus  # noqa: E402
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
 
-@pytest.fixture(scope="module")
-def variant():
-    """The preferred variant for this module; the previously set variant is restored after."""
-    previous = mi.variant()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        name = use_variant("auto")
-    yield name
-    if previous is not None and mi.variant() != previous:
-        mi.set_variant(previous)
 
 
 def test_render_writes_exr_with_params_overscan_and_targets(variant, tmp_path):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 import pytest
@@ -12,7 +11,7 @@ mi = pytest.importorskip("mitsuba")
 
 from vrr.optics.psf import psf  # noqa: E402
 from vrr.optics.wavefront import Wavefront  # noqa: E402
-from vrr.render import render_scene, use_variant  # noqa: E402
+from vrr.render import render_scene  # noqa: E402
 from vrr.render.compare import psnr_db  # noqa: E402
 from vrr.render.pupil import eval_monomials, slope_monomials, stiles_crawford_radius2  # noqa: E402
 
@@ -27,16 +26,6 @@ BLUR_MOMENT_RTOL = 0.05
 BLUR_CENTROID_TOL_PX = 0.25
 
 
-@pytest.fixture(scope="module")
-def variant():
-    """The preferred variant for this module; the previously set variant is restored after."""
-    previous = mi.variant()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        name = use_variant("auto")
-    yield name
-    if previous is not None and mi.variant() != previous:
-        mi.set_variant(previous)
 
 
 def _eye_file(tmp_path, coefficients, pupil_mm, rho=0.0):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +11,7 @@ import pytest
 mi = pytest.importorskip("mitsuba")
 
 from vrr.io.exr import read_exr_targets  # noqa: E402
-from vrr.render import render_scene, targets, use_variant  # noqa: E402
+from vrr.render import render_scene, targets  # noqa: E402
 from vrr.render.meshes import DEPTH, GLYPHS, assets_dir, letter_mesh, make_assets  # noqa: E402
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
@@ -25,16 +24,6 @@ HEIGHT_TOL_PX = 1
 DISTANCE_RTOL = 1e-4
 
 
-@pytest.fixture(scope="module")
-def variant():
-    """The preferred variant for this module; the previously set variant is restored after."""
-    previous = mi.variant()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        name = use_variant("auto")
-    yield name
-    if previous is not None and mi.variant() != previous:
-        mi.set_variant(previous)
 
 
 def _rows_span(mask):
