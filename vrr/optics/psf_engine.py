@@ -261,16 +261,7 @@ def compute_psf(
     pitch_rad = pitch_arcmin * _ARCMIN
     poly = TensorPolynomial(wf)
     max_slope = poly.max_slope_rad()
-    if method == "auto":
-        chosen, reason = choose_method(
-            rms_um=wf.rms_um,
-            pupil_diameter_mm=wf.pupil_diameter_mm,
-            wavelength_nm=wavelength_nm,
-            pitch_arcmin=pitch_arcmin,
-            tolerance=tol,
-        )
-    else:
-        chosen, reason = method, "requested"
+    chosen, reason = _resolve_method(wf, method, wavelength_nm, pitch_arcmin, tol)
     if chosen == "wave":
         image, details = _wave(
             poly,
@@ -317,19 +308,27 @@ def compute_psf(
     return image, info
 
 
+def _resolve_method(
+    wf: Wavefront, method: str, wavelength_nm: float, pitch_arcmin: float, tol: float
+) -> tuple[str, str]:
+    """The method to run and why: ``auto`` resolved by :func:`choose_method`."""
+    if method != "auto":
+        return method, "requested"
+    return choose_method(
+        rms_um=wf.rms_um,
+        pupil_diameter_mm=wf.pupil_diameter_mm,
+        wavelength_nm=wavelength_nm,
+        pitch_arcmin=pitch_arcmin,
+        tolerance=tol,
+    )
+
+
 def planned_field_px(
     wf: Wavefront, wavelength_nm: float, method: str, pitch_arcmin: float, tol: float
 ) -> int:
     """The automatic field :func:`psf` starts from for this wavefront (no PSF computed)."""
     poly = TensorPolynomial(wf)
-    if method == "auto":
-        method, _ = choose_method(
-            rms_um=wf.rms_um,
-            pupil_diameter_mm=wf.pupil_diameter_mm,
-            wavelength_nm=wavelength_nm,
-            pitch_arcmin=pitch_arcmin,
-            tolerance=tol,
-        )
+    method, _ = _resolve_method(wf, method, wavelength_nm, pitch_arcmin, tol)
     return _auto_field_px(
         poly,
         method,
