@@ -10,6 +10,13 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.fixture(autouse=True)
+def _no_user_settings(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A developer's own memory budget or PSF cache folder never changes what a test sees."""
+    monkeypatch.delenv("VRR_MEMORY_GB", raising=False)
+    monkeypatch.delenv("VRR_PSF_CACHE", raising=False)
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     """A seeded generator, so every random test is repeatable."""
@@ -30,7 +37,7 @@ def variant():
     """
     import warnings
 
-    mi = pytest.importorskip("mitsuba")
+    import mitsuba as mi
     from vrr.render import use_variant
 
     previous = mi.variant()

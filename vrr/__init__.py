@@ -4,8 +4,14 @@ Shows what one particular person sees: their eye's optics (aberrometer Zernike c
 Hartmann-Shack spots or an eyeglass prescription) turn into depth-dependent point-spread
 functions that blur a rendered HDR colour + depth image layer by layer.
 
+The pipeline, one package per step: :mod:`vrr.optics` (Zernike, wavefronts, eyes, eye files)
+→ :mod:`vrr.pointspread` (the PSF engine) → :mod:`vrr.render` (Mitsuba scenes to colour +
+depth) → :mod:`vrr.layered` (planes, convolution, occlusion-aware compositing); with
+:mod:`vrr.shack_hartmann` (aberrometer input), :mod:`vrr.io` (files), :mod:`vrr.cli` (the
+``vrr`` command) and :mod:`vrr.bench` (speed against error).
+
 The short public API is re-exported here. Importing :mod:`vrr` never imports Mitsuba; the
-rendering names (``render_scene``) load it on first use.
+names below other than ``Eye``, ``Wavefront`` and ``load_eye`` load their module on first use.
 """
 
 from __future__ import annotations
@@ -13,23 +19,30 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from vrr.optics.eye import Eye, load_eye
+from vrr.optics.eye import Eye
+from vrr.optics.eyefile import load_eye
 from vrr.optics.wavefront import Wavefront
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 # name -> (module, attribute; None for the module itself), imported on first attribute access
 # so that `import vrr` stays fast and free of mitsuba/drjit.
 _LAZY = {
-    "psf": ("vrr.optics.psf", "psf"),
-    "psf_rgb": ("vrr.optics.psf", "psf_rgb"),
-    "render_scene": ("vrr.render.scene", "render_scene"),
-    "read_exr": ("vrr.io.exr", "read_exr"),
-    "read_layers": ("vrr.io.exr", "read_layers"),
-    "write_exr": ("vrr.io.exr", "write_exr"),
-    "simulate": ("vrr.simulate", "simulate"),
-    "shack_hartmann": ("vrr.shack_hartmann", None),
+    "psf": ("vrr.pointspread", "psf"),
+    "psf_rgb": ("vrr.pointspread", "psf_rgb"),
+    "PSFRequest": ("vrr.pointspread", "PSFRequest"),
+    "render_scene": ("vrr.render", "render_scene"),
+    "read_exr": ("vrr.io", "read_exr"),
+    "read_layers": ("vrr.io", "read_layers"),
+    "write_exr": ("vrr.io", "write_exr"),
+    "simulate": ("vrr.layered", "simulate"),
     "zernike": ("vrr.optics.zernike", None),
+    "optics": ("vrr.optics", None),
+    "pointspread": ("vrr.pointspread", None),
+    "layered": ("vrr.layered", None),
+    "render": ("vrr.render", None),
+    "shack_hartmann": ("vrr.shack_hartmann", None),
+    "io": ("vrr.io", None),
 }
 
 __all__ = ["Eye", "Wavefront", "load_eye", "__version__", *_LAZY]
@@ -44,3 +57,7 @@ def __getattr__(name: str) -> Any:
     value = module if attribute is None else getattr(module, attribute)
     globals()[name] = value
     return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -1,20 +1,38 @@
-"""Argument checks shared by vrr's public entry points.
+"""Argument checks shared by vrr's public entry points: each written once, with one wording.
 
-Each returns the value as a Python float (or raises ``ValueError`` naming the parameter, the bad
-value and what is allowed), so callers validate and convert in one line.
+Each validator returns the value converted (a Python ``float``, ``int`` or ``str``) or raises
+``ValueError`` naming the parameter, the bad value and what is allowed, so a caller validates
+and converts in one line::
+
+    pupil = positive(pupil_diameter_mm, "pupil_diameter_mm")
+    size = integer(size_px, "size_px", minimum=1, odd=True)
+
+Strings and booleans are never numbers here: ``"0.5"`` is refused by :func:`finite`, ``True`` by
+:func:`integer` (a command line converts its text before calling vrr).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 
-__all__ = ["finite", "positive", "non_negative", "parse_focus"]
+import numpy as np
+
+__all__ = [
+    "finite",
+    "positive",
+    "non_negative",
+    "fraction",
+    "integer",
+    "one_of",
+    "boolean",
+    "parse_focus",
+]
 
 
 def finite(value: object, name: str) -> float:
     """``value`` as a finite float; strings and booleans are not numbers here."""
-    if isinstance(value, (str, bytes, bool)):
+    if isinstance(value, (str, bytes, bool, np.bool_)):
         raise ValueError(f"{name} must be a number, got {value!r}")
     try:
         number = float(value)  # type: ignore[arg-type]
@@ -25,11 +43,18 @@ def finite(value: object, name: str) -> float:
     return number
 
 
-def positive(value: object, name: str) -> float:
-    """``value`` as a finite float > 0."""
+def positive(value: object, name: str, *, allow_inf: bool = False) -> float:
+    """``value`` as a float > 0: finite, or also ``inf`` with ``allow_inf`` (a distance)."""
+    if allow_inf and not isinstance(value, (str, bytes, bool, np.bool_)):
+        try:
+            if math.isinf(float(value)) and float(value) > 0:  # type: ignore[arg-type]
+                return math.inf
+        except (TypeError, ValueError):
+            pass
     number = finite(value, name)
     if number <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        allowed = "> 0 (inf allowed)" if allow_inf else "a finite number > 0"
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
     return number
 
 
@@ -39,6 +64,57 @@ def non_negative(value: object, name: str) -> float:
     if number < 0.0:
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
     return number
+
+
+def fraction(value: object, name: str, *, closed_low: bool = True) -> float:
+    """``value`` as a float in ``[0, 1)`` (``(0, 1)`` with ``closed_low=False``)."""
+    number = finite(value, name)
+    if not (number >= 0.0 if closed_low else number > 0.0) or number >= 1.0:
+        interval = "[0, 1)" if closed_low else "(0, 1)"
+        raise ValueError(f"{name} must lie in {interval}, got {value!r}")
+    return number
+
+
+def integer(
+    value: object,
+    name: str,
+    *,
+    minimum: int | None = None,
+    maximum: int | None = None,
+    odd: bool = False,
+) -> int:
+    """``value`` as an int (Python or numpy integer, not bool) within the given bounds."""
+    wanted = "an odd integer" if odd else "an integer"
+    if minimum is not None and maximum is not None:
+        wanted += f" in [{minimum}, {maximum}]"
+    elif minimum is not None:
+        wanted += f" >= {minimum}"
+    elif maximum is not None:
+        wanted += f" <= {maximum}"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be {wanted}, got {value!r}")
+    number = int(value)
+    if (
+        (minimum is not None and number < minimum)
+        or (maximum is not None and number > maximum)
+        or (odd and number % 2 == 0)
+    ):
+        raise ValueError(f"{name} must be {wanted}, got {value!r}")
+    return number
+
+
+def one_of(value: object, name: str, allowed: Collection[str]) -> str:
+    """``value`` if it is one of ``allowed`` (strings), else a ``ValueError`` listing them."""
+    if not isinstance(value, str) or value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
+    return value
+
+
+def boolean(value: object, name: str) -> bool:
+    """``value`` if it is a bool (``True``/``False``; numpy's too)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
 
 
 def parse_focus(text: str, targets: Mapping[str, float], *, name: str = "--focus") -> float:
@@ -52,6 +128,13 @@ def parse_focus(text: str, targets: Mapping[str, float], *, name: str = "--focus
         Named targets of the scene or EXR, name -> distance in metres.
     name : str
         The option or field named in error messages.
+
+    Examples
+    --------
+    >>> parse_focus("20/160", {"20/160": 0.45})
+    0.45
+    >>> parse_focus("inf", {})
+    inf
     """
     key = text.strip()
     if key in targets:

@@ -19,19 +19,19 @@ from pathlib import Path
 
 import numpy as np
 
-from vrr.optics import psf as psf_module
 from vrr.optics.wavefront import Wavefront
+from vrr.pointspread import PSFRequest, compute_psf, psf
 
 DESCRIPTION = "PSF engine: time per PSF and error vs a converged reference, per method"
 
-#: (label, psf() keyword arguments, private options); "auto" is what vrr uses by default.
+#: (label, psf() keyword arguments); "auto" is what vrr uses by default.
 METHODS = (
-    ("auto", {"method": "auto"}, {}),
-    ("wave", {"method": "wave"}, {}),
-    ("wave-tol1e-3", {"method": "wave", "tolerance": 1e-3}, {}),
-    ("geometric-1e5", {"method": "geometric", "n_rays": 100_000}, {}),
-    ("geometric", {"method": "geometric"}, {}),
-    ("geometric-4e6", {"method": "geometric", "n_rays": 4_000_000}, {}),
+    ("auto", {"method": "auto"}),
+    ("wave", {"method": "wave"}),
+    ("wave-tol1e-3", {"method": "wave", "tolerance": 1e-3}),
+    ("geometric-1e5", {"method": "geometric", "n_rays": 100_000}),
+    ("geometric", {"method": "geometric"}),
+    ("geometric-4e6", {"method": "geometric", "n_rays": 4_000_000}),
 )
 DEFOCUS_DPT = (0.0, 0.25, 0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
 QUICK_DEFOCUS_DPT = (0.0, 1.0, 3.0, 10.0)
@@ -65,19 +65,11 @@ def _embed(image: np.ndarray, n: int) -> np.ndarray:
 
 
 def _reference(wf: Wavefront, defocus: float) -> np.ndarray:
-    image, _ = psf_module._cached_psf(
-        wf.with_defocus(defocus),
-        0.0,
-        WAVELENGTH_NM,
-        method="wave",
-        pitch_arcmin=PITCH_ARCMIN,
-        size_px=None,
-        tol=REFERENCE_TOLERANCE,
-        n_rays=None,
-        cache=False,
-        cache_dir=None,
-        options={"pupil_oversample": 2.0},
+    request = PSFRequest.from_optics(
+        wf, defocus_dpt=defocus, wavelength_nm=WAVELENGTH_NM, method="wave",
+        pitch_arcmin=PITCH_ARCMIN, tolerance=REFERENCE_TOLERANCE, pupil_oversample=2.0,
     )
+    image, _ = compute_psf(request, cache=False)
     return image
 
 
@@ -85,7 +77,7 @@ def _time(wf: Wavefront, defocus: float, kwargs: dict, repeat: int) -> tuple[np.
     best = math.inf
     for _ in range(repeat):
         start = time.perf_counter()
-        image, info = psf_module.psf(
+        image, info = psf(
             wf, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=False, return_info=True, **kwargs
         )
         best = min(best, time.perf_counter() - start)
@@ -105,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
         wf = _wavefront(pupil)
         reference = _reference(wf, defocus)
         n_ref = reference.shape[0]
-        for label, kwargs, _ in METHODS:
+        for label, kwargs in METHODS:
             image, info, seconds = _time(wf, defocus, kwargs, repeat)
             n = max(n_ref, image.shape[0])
             error = float(np.abs(_embed(image, n) - _embed(reference, n)).sum())
@@ -144,7 +136,7 @@ def _print(rows: list[dict]) -> None:
         )
     print()
     print(f"{'method':<14} {'median ms':>10} {'max ms':>9} {'median L1':>10} {'max L1':>8}")
-    for label, _, _ in METHODS:
+    for label, _ in METHODS:
         sel = [r for r in rows if r["method"] == label]
         t = np.array([r["seconds"] for r in sel]) * 1e3
         e = np.array([r["l1_error"] for r in sel])
@@ -162,7 +154,7 @@ def _plot(rows: list[dict], path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
     markers = {"auto": "*", "wave": "o", "wave-tol1e-3": "s", "geometric-1e5": "v", "geometric": "^", "geometric-4e6": "D"}
     for ax, pupil in zip(axes, PUPILS_MM):
-        for label, _, _ in METHODS:
+        for label, _ in METHODS:
             sel = [r for r in rows if r["method"] == label and r["pupil_mm"] == pupil]
             ax.scatter(
                 [1e3 * r["seconds"] for r in sel],

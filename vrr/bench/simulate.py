@@ -37,6 +37,11 @@ from pathlib import Path
 
 import numpy as np
 
+from vrr.layered.planes import blur_angle_rad
+from vrr.quality import display_scores
+from vrr.resources import scenes_dir
+from vrr.units import ARCMIN_RAD
+
 DESCRIPTION = "layered simulation: PSNR/SSIM vs seconds against the ray-traced eye"
 
 SCENES = {"cubes": ("cubes.xml", "red", (640, 480)), "road": ("road.xml", "20/160", (1024, 768))}
@@ -63,25 +68,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 # ------------------------------------------------------------------------------ helpers
-def _display(rgb: np.ndarray) -> np.ndarray:
-    from vrr.io.png import srgb_encode
-
-    return srgb_encode(np.clip(rgb, 0.0, 1.0))
-
-
-def _scores(test: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
-    from skimage.metrics import peak_signal_noise_ratio, structural_similarity
-
-    a, b = _display(truth), _display(test)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # identical images: inf dB
-        psnr = float(peak_signal_noise_ratio(a, b, data_range=1.0))
-    ssim = float(structural_similarity(a, b, channel_axis=-1, data_range=1.0))
-    return psnr, ssim
-
-
 def _scene_path(file: str) -> Path:
-    return Path(__file__).resolve().parents[2] / "scenes" / file
+    return scenes_dir() / file
 
 
 def _mono(psf_function, eye, method: str, pitch_arcmin: float):
@@ -101,12 +89,12 @@ def _timed(function, *args, **kwargs):
 
 # ------------------------------------------------------------------------------ one scene
 def _bench_scene(name: str, args, rows: list[dict]) -> None:
-    from vrr.optics import psf as psf_module
     from vrr.optics.eye import Eye
+    from vrr.pointspread import psf
     from vrr.optics.wavefront import Wavefront
     from vrr.render import render_scene
     from vrr.render.scene import targets
-    from vrr.simulate import planes_for, simulate
+    from vrr.layered import planes_for, simulate
 
     file, target, (full_w, full_h) = SCENES[name]
     path = _scene_path(file)
@@ -116,7 +104,7 @@ def _bench_scene(name: str, args, rows: list[dict]) -> None:
     eye = Eye(Wavefront({}, args.pupil), chromatic=False)
     sharp = 1.0 / focus
     max_defocus = max(sharp, 10.0 - sharp)
-    margin = int(math.ceil(0.5 * args.pupil * 1e-3 * max_defocus / math.radians(pitch / 60))) + 2
+    margin = int(math.ceil(0.5 * blur_angle_rad(args.pupil, max_defocus) / (pitch * ARCMIN_RAD))) + 2
     common = dict(width=width, height=height, pitch_arcmin=pitch, variant=args.variant, progress=False)
     print(f"[{name}] {width}x{height} at {pitch:g}'/px, focus {target} = {focus:.4g} m, "
           f"pupil {args.pupil:g} mm, overscan {margin} px", flush=True)
@@ -131,7 +119,7 @@ def _bench_scene(name: str, args, rows: list[dict]) -> None:
     base = dict(scene=name, width=width, height=height, pitch_arcmin=pitch, pupil_mm=args.pupil)
 
     def add(method, seconds, image, reference=truth, **extra):
-        psnr, ssim = _scores(image, reference)
+        psnr, ssim = display_scores(image, reference)
         rows.append({**base, "method": method, "step_dpt": extra.get("step", ""),
                      "spp": extra.get("spp", ""), "planes": extra.get("planes", ""),
                      "seconds": round(seconds, 4), "psnr_db": round(psnr, 2), "ssim": round(ssim, 4),
@@ -145,7 +133,7 @@ def _bench_scene(name: str, args, rows: list[dict]) -> None:
         image, seconds = _timed(render_scene, path, spp=spp, seed=3, **eye_view, **common)
         add("ray-traced eye", seconds, image.rgb, spp=spp)
 
-    geometric = _mono(psf_module.psf, eye, "geometric", pitch)
+    geometric = _mono(psf, eye, "geometric", pitch)
     fine = planes_for(eye, focus, step_dpt=min(STEPS_DPT))
     start = time.perf_counter()
     for v in fine:  # the coarser lattices are subsets of the finest (powers of two)
@@ -158,41 +146,34 @@ def _bench_scene(name: str, args, rows: list[dict]) -> None:
         for label, compositing, use_behind in MODES:
             behind = [(behind_rgb, behind_depth)] if use_behind else None
             record: list = []
-            image, seconds = _timed(_simulate_recorded, front, depth, eye, focus, pitch, step,
-                                    compositing, behind, geometric, record)
+            image, seconds = _timed(simulate, front, depth, eye, focus_distance_m=focus,
+                                    pitch_arcmin=pitch, step_dpt=step, compositing=compositing,
+                                    behind=behind, kernels=geometric, progress=False,
+                                    on_plane=record.append)
             add(f"vrr geometric {label}", seconds, image[crop], step=step, planes=len(record))
 
     if args.no_wave:
         return
-    wave = _mono(psf_module.psf, eye, "wave", pitch)
+    wave = _mono(psf, eye, "wave", pitch)
     reference = simulate(front, depth, eye, focus_distance_m=focus, pitch_arcmin=pitch,
                          step_dpt=WAVE_REFERENCE_STEP_DPT, behind=[(behind_rgb, behind_depth)],
                          kernels=wave, progress=False)[crop]
     for step in STEPS_DPT:
         record = []
-        image, seconds = _timed(_simulate_recorded, front, depth, eye, focus, pitch, step,
-                                "occlusion", [(behind_rgb, behind_depth)], wave, record)
+        image, seconds = _timed(simulate, front, depth, eye, focus_distance_m=focus,
+                                pitch_arcmin=pitch, step_dpt=step,
+                                behind=[(behind_rgb, behind_depth)], kernels=wave,
+                                progress=False, on_plane=record.append)
         add("vrr wave behind", seconds, image[crop], reference=reference, step=step,
             planes=len(record), truth=f"vrr wave {WAVE_REFERENCE_STEP_DPT} D behind")
-
-
-def _simulate_recorded(front, depth, eye, focus, pitch, step, compositing, behind, kernels, record):
-    from vrr.simulate.composite import composite
-    from vrr.simulate.core import prepare
-
-    prepared = prepare(front, depth, eye, focus_distance_m=focus, pitch_arcmin=pitch,
-                       step_dpt=step, compositing=compositing, behind=behind, kernels=kernels)
-    return composite(**prepared, progress=False, record=record)
 
 
 # ------------------------------------------------------------------------------ full size
 def _full_size(args, rows: list[dict]) -> None:
     import vrr
-    from vrr.optics import psf as psf_module
+    from vrr.layered.convolve import fft_convolve_cost_s
+    from vrr.pointspread import clear_cache
     from vrr.render import render_scene
-    from vrr.simulate.composite import composite
-    from vrr.simulate.convolve import fft_convolve_cost_s
-    from vrr.simulate.core import prepare
 
     path = _scene_path("road.xml")
     eye = vrr.load_eye("emmetrope", pupil_diameter_mm=args.pupil)
@@ -205,20 +186,20 @@ def _full_size(args, rows: list[dict]) -> None:
     focus = layered.targets["20/160"]
     base = dict(scene="road", width=1024, height=768, pitch_arcmin=0.5, pupil_mm=args.pupil,
                 step_dpt=0.25, spp="", psnr_db="", ssim="", truth="")
-    psf_module.clear_cache()
+    clear_cache()
     timings = {}
     for label in ("cold PSF cache", "warm PSF cache"):
         record: list = []
-        prepared = prepare(front, depth, eye, focus_distance_m=focus, behind=behind)
-        _, seconds = _timed(composite, **prepared, progress=None, record=record)
+        _, seconds = _timed(vrr.simulate, front, depth, eye, focus_distance_m=focus,
+                            behind=behind, progress=None, on_plane=record.append)
         timings[label] = (seconds, record)
         rows.append({**base, "method": f"vrr auto occlusion+behind, {label}", "planes": len(record),
                      "seconds": round(seconds, 3)})
         print(f"  {label}: {seconds:.2f} s over {len(record)} planes", flush=True)
     record = timings["warm PSF cache"][1]
-    convolving = sum(item["seconds"] for item in record)
-    floor = sum(fft_convolve_cost_s(item["window"], item["psf_px"], shared=item["shared"],
-                                    colour=item["colour"]) for item in record)
+    convolving = sum(item.seconds for item in record)
+    floor = sum(fft_convolve_cost_s(item.window, item.psf_px, shared=item.shared,
+                                    colour=item.colour) for item in record)
     rows.append({**base, "method": "per-plane work (fill + convolve + composite), warm",
                  "planes": len(record), "seconds": round(convolving, 3)})
     rows.append({**base, "method": "FFTs alone for the same planes (floor)", "planes": len(record),

@@ -1,6 +1,13 @@
-"""Image and file input/output (EXR colour + depth, PNG, atomic writes)."""
+"""Files: EXR colour + depth (vrr's scene input), sRGB PNG, small CSV tables, atomic writes.
+
+:mod:`~vrr.io.exr` reads and writes OpenEXR colour + depth (+ depth-peeled layers, overscan),
+:mod:`~vrr.io.png` encodes linear HDR to sRGB PNG, :mod:`~vrr.io.csv_table` reads the CSV tables
+aberrometers and wavefront sensors export, and :mod:`~vrr.io.atomic` makes every write atomic
+(a failed run never leaves a half-written file).
+"""
 
 from vrr.io.atomic import atomic_path
+from vrr.io.csv_table import CsvTable, read_csv_table
 from vrr.io.exr import (
     ExrWindow,
     read_exr,
@@ -10,6 +17,7 @@ from vrr.io.exr import (
     read_layers,
     write_exr,
 )
+from vrr.io.png import read_png, to_display, write_png
 
 __all__ = [
     "atomic_path",
@@ -20,4 +28,9 @@ __all__ = [
     "read_exr_targets",
     "read_exr_attributes",
     "ExrWindow",
+    "write_png",
+    "read_png",
+    "to_display",
+    "read_csv_table",
+    "CsvTable",
 ]

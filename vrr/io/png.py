@@ -105,30 +105,14 @@ def write_png(
         if bits == 8:
             Image.fromarray(pixels, mode="RGB").save(temp, format="PNG")
         else:
-            # Pillow has no 16-bit-per-channel RGB mode to write from
-            _write_png16(temp, pixels)
+            # Pillow cannot write 16-bit-per-channel RGB; pypng can
+            import png
+
+            height, width = pixels.shape[:2]
+            writer = png.Writer(width, height, greyscale=False, bitdepth=16)
+            with open(temp, "wb") as handle:
+                writer.write(handle, pixels.reshape(height, width * 3))
     return target
-
-
-def _write_png16(path: Path, pixels: np.ndarray) -> None:
-    """A minimal 16-bit RGB PNG writer (zlib + CRC from the standard library)."""
-    import struct
-    import zlib
-
-    height, width = pixels.shape[:2]
-    raw = b"".join(
-        b"\x00" + pixels[row].astype(">u2").tobytes() for row in range(height)
-    )
-
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(
-            ">I", zlib.crc32(kind + data) & 0xFFFFFFFF
-        )
-
-    header = struct.pack(">IIBBBBB", width, height, 16, 2, 0, 0, 0)
-    with open(path, "wb") as handle:
-        handle.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
-                     + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
 
 
 def read_png(path: str | os.PathLike[str]) -> npt.NDArray[np.float32]:

@@ -1,34 +1,37 @@
-"""Eye optics: Zernike polynomials, wavefronts, eyes and their files.
+"""Eye optics: Zernike polynomials, wavefronts, prescriptions, eyes, the pupil, eye files.
 
-The PSF engine (:mod:`vrr.optics.psf`) builds on these.
+The first step of the pipeline; the PSF engine (:mod:`vrr.pointspread`) builds on it. Modules:
+:mod:`~vrr.optics.zernike` (OSA/ANSI polynomials), :mod:`~vrr.optics.wavefront` (the
+:class:`Wavefront` and vrr's sign conventions, stated once), :mod:`~vrr.optics.prescription`
+(spectacle prescriptions and power vectors), :mod:`~vrr.optics.eye` (an :class:`Eye`: viewing
+pupil, focusing, chromatic aberration), :mod:`~vrr.optics.chromatic` (Thibos's chromatic eye),
+:mod:`~vrr.optics.pupil` (Stiles-Crawford apodisation, disk quadrature),
+:mod:`~vrr.optics.strehl` (the Strehl ratio from the pupil integral) and
+:mod:`~vrr.optics.eyefile` (TOML/CSV eye files and the presets).
 """
 
 from vrr.optics.chromatic import chromatic_difference_dpt, chromatic_refraction_dpt
-from vrr.optics.eye import Eye, hofstetter_amplitude_dpt, load_eye
-from vrr.optics.eyefile import preset_names, read_eye_file
+from vrr.optics.eye import Eye, hofstetter_amplitude_dpt
+from vrr.optics.eyefile import eye_to_toml, load_eye, preset_names, read_eye_file, write_eye_file
+from vrr.optics.pupil import disk_quadrature, stiles_crawford_amplitude
+from vrr.optics.strehl import marechal_strehl, strehl_ratio
 from vrr.optics.wavefront import Wavefront, c20_um_to_defocus, defocus_to_c20_um
-
-_PSF_NAMES = ("psf_rgb", "PSFInfo", "clear_cache", "cache_stats")
 
 __all__ = [
     "Eye",
     "Wavefront",
     "load_eye",
     "read_eye_file",
+    "write_eye_file",
+    "eye_to_toml",
     "preset_names",
     "hofstetter_amplitude_dpt",
     "chromatic_refraction_dpt",
     "chromatic_difference_dpt",
     "defocus_to_c20_um",
     "c20_um_to_defocus",
-    *_PSF_NAMES,
+    "disk_quadrature",
+    "stiles_crawford_amplitude",
+    "strehl_ratio",
+    "marechal_strehl",
 ]
-
-
-def __getattr__(name: str):
-    # the PSF engine imports scipy.fft (~0.3 s): load it only when asked for
-    if name in _PSF_NAMES:
-        from vrr.optics import psf as _psf
-
-        return getattr(_psf, name)
-    raise AttributeError(f"module 'vrr.optics' has no attribute {name!r}")

@@ -24,8 +24,8 @@ Chromatic aberration (``chromatic=True``) adds the Thibos et al. (1992) chromati
 difference relative to the wavefront's wavelength (:mod:`vrr.optics.chromatic`) to ``Δ_eff``.
 
 Stiles-Crawford: the retina accepts light through pupil radius ``r`` (mm) with relative
-efficiency ``10^(-ρ r^2)`` (intensity; ``ρ`` in mm⁻², 0 turns it off; about 0.05 in a typical
-eye). The pupil amplitude is its square root (:meth:`Eye.pupil_amplitude`).
+efficiency ``10^(-ρ r^2)`` (:mod:`vrr.optics.pupil`); :meth:`Eye.pupil_amplitude` is the
+eye's pupil function's modulus.
 """
 
 from __future__ import annotations
@@ -37,11 +37,12 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from vrr.checks import finite, non_negative, positive
+from vrr.checks import boolean, finite, non_negative, one_of, positive
 from vrr.optics.chromatic import chromatic_difference_dpt
+from vrr.optics.pupil import stiles_crawford_amplitude
 from vrr.optics.wavefront import Wavefront, c20_um_to_defocus, defocus_to_c20_um
 
-__all__ = ["Eye", "load_eye", "FOCUSING_MODES", "hofstetter_amplitude_dpt"]
+__all__ = ["Eye", "FOCUSING_MODES", "hofstetter_amplitude_dpt"]
 
 FOCUSING_MODES = ("ideal", "natural")
 
@@ -52,12 +53,7 @@ def hofstetter_amplitude_dpt(age_years: float) -> float:
 
 
 def _proximity_dpt(distance_m: float, name: str) -> float:
-    try:
-        distance = float(distance_m)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a distance in metres, got {distance_m!r}") from None
-    if math.isnan(distance) or distance <= 0.0:
-        raise ValueError(f"{name} must be > 0 metres (inf for infinity), got {distance_m!r}")
+    distance = positive(distance_m, name, allow_inf=True)
     return 0.0 if math.isinf(distance) else 1.0 / distance
 
 
@@ -108,8 +104,7 @@ class Eye:
                 "the viewing pupil may only be smaller"
             )
         object.__setattr__(self, "pupil_diameter_mm", pupil)
-        if self.focusing not in FOCUSING_MODES:
-            raise ValueError(f"focusing must be one of {FOCUSING_MODES}, got {self.focusing!r}")
+        one_of(self.focusing, "focusing", FOCUSING_MODES)
         for name in ("age_years", "accommodation_amplitude_dpt"):
             value = getattr(self, name)
             if value is None:
@@ -128,8 +123,7 @@ class Eye:
             )
         rho = non_negative(self.stiles_crawford_rho, "stiles_crawford_rho")
         object.__setattr__(self, "stiles_crawford_rho", rho)
-        if not isinstance(self.chromatic, bool):
-            raise ValueError(f"chromatic must be true or false, got {self.chromatic!r}")
+        object.__setattr__(self, "chromatic", boolean(self.chromatic, "chromatic"))
         object.__setattr__(self, "_viewing", self.wavefront.rescaled(pupil))
 
     # ----------------------------------------------------------------- constructors
@@ -239,17 +233,4 @@ class Eye:
         y = np.asarray(y_mm, dtype=np.float64)
         r2 = x * x + y * y
         inside = r2 <= (0.5 * self.pupil_diameter_mm) ** 2
-        return np.where(inside, 10.0 ** (-0.5 * self.stiles_crawford_rho * r2), 0.0)
-
-
-def load_eye(name_or_path: str | Path, *, pupil_diameter_mm: float | None = None) -> Eye:
-    """An :class:`Eye` from a preset name (``vrr eye list``) or an eye file path.
-
-    Raises
-    ------
-    ValueError
-        For an unknown preset or a malformed file (naming the file and the field).
-    """
-    from vrr.optics.eyefile import load_eye as _load
-
-    return _load(name_or_path, pupil_diameter_mm=pupil_diameter_mm)
+        return np.where(inside, stiles_crawford_amplitude(r2, self.stiles_crawford_rho), 0.0)

@@ -1,4 +1,4 @@
-"""Eye files (TOML), aberrometer CSV, and the bundled presets in ``assets/eyes/``.
+"""Eye files (TOML), aberrometer CSV, and the bundled presets (``vrr/data/eyes/``).
 
 TOML schema (every key below; any other key is an error)::
 
@@ -23,29 +23,31 @@ TOML schema (every key below; any other key is an error)::
     stiles_crawford_rho = 0.05      # mm^-2
     chromatic = true
 
-Aberrometer CSV: one ``j,coefficient_um`` row per mode (a header row naming the columns is
-allowed; extra columns are ignored), ``#`` comments, and the pupil either in a comment line
+Aberrometer CSV (read by :func:`vrr.io.csv_table.read_csv_table`): one ``j,coefficient_um`` row
+per mode (a header row naming the columns is allowed; extra columns are ignored; ``mean_um`` is
+accepted for population tables), ``#`` comments, and the pupil either in a comment line
 ``# pupil_diameter_mm = 6.0`` (likewise ``# wavelength_nm = 555``) or given as an argument.
+
+Errors name the file and the field (``eye.toml: wavefront.pupil_diameter_mm must be a finite
+number > 0, got -6``), with the wording of :mod:`vrr.checks`.
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import math
 import os
 import re
 import tomllib
 from pathlib import Path
 from typing import Any
 
+from vrr.checks import boolean, finite, non_negative, one_of, positive
+from vrr.io.csv_table import read_csv_table
+from vrr.optics import zernike as zk
 from vrr.optics.eye import FOCUSING_MODES, Eye
 from vrr.optics.wavefront import MAX_ORDER, Wavefront
-from vrr.optics import zernike as zk
+from vrr.resources import preset_names, presets_dir
 
-__all__ = [
-    "read_eye_file", "load_eye", "preset_names", "presets_dir", "eye_to_toml", "write_eye_file",
-]
+__all__ = ["read_eye_file", "load_eye", "preset_names", "eye_to_toml", "write_eye_file"]
 
 _TOP_KEYS = {"name", "description", "wavefront", "prescription", "eye"}
 _WAVEFRONT_KEYS = {"pupil_diameter_mm", "wavelength_nm", "coefficients_um"}
@@ -60,19 +62,6 @@ _EYE_KEYS = {
 _MAX_J = zk.num_terms(MAX_ORDER) - 1
 
 
-def presets_dir() -> Path:
-    """Folder of the bundled eye presets (``$VRR_ASSETS/eyes`` or the repository's ``assets``)."""
-    root = os.environ.get("VRR_ASSETS")
-    base = Path(root) if root else Path(__file__).resolve().parents[2] / "assets"
-    return base / "eyes"
-
-
-def preset_names() -> list[str]:
-    """Names of the bundled presets."""
-    folder = presets_dir()
-    return sorted(p.stem for p in folder.glob("*.toml")) if folder.is_dir() else []
-
-
 def load_eye(name_or_path: str | Path, *, pupil_diameter_mm: float | None = None) -> Eye:
     """An :class:`Eye` from a preset name or a file path (TOML or CSV)."""
     text = str(name_or_path)
@@ -83,7 +72,7 @@ def load_eye(name_or_path: str | Path, *, pupil_diameter_mm: float | None = None
         return read_eye_file(path, pupil_diameter_mm=pupil_diameter_mm)
     preset = presets_dir() / f"{text}.toml"
     if not preset.exists():
-        names = ", ".join(preset_names()) or "(none found in " + str(presets_dir()) + ")"
+        names = ", ".join(preset_names()) or f"(none found in {presets_dir()})"
         raise ValueError(f"unknown eye {text!r}: give a preset name ({names}) or an eye file path")
     return read_eye_file(preset, pupil_diameter_mm=pupil_diameter_mm)
 
@@ -114,20 +103,17 @@ def _fail(path: Path, field: str, message: str) -> ValueError:
 
 def _number(path: Path, table: dict[str, Any], key: str, where: str, *, required: bool = False,
             minimum: float | None = None, strict: bool = True, default: Any = None) -> Any:
+    """A number from a TOML table, checked by :mod:`vrr.checks` (``minimum`` is 0 or None)."""
     field = f"{where}.{key}" if where else key
     if key not in table:
         if required:
             raise _fail(path, field, "is required")
         return default
-    value = table[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(path, field, f"must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise _fail(path, field, f"must be finite, got {value!r}")
-    if minimum is not None and (value <= minimum if strict else value < minimum):
-        raise _fail(path, field, f"must be {'>' if strict else '>='} {minimum:g}, got {value!r}")
-    return value
+    check = finite if minimum is None else (positive if strict else non_negative)
+    try:
+        return check(table[key], field)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 def _check_keys(path: Path, table: Any, allowed: set[str], where: str) -> dict[str, Any]:
@@ -212,12 +198,11 @@ def _make_eye(path: Path, wavefront: Wavefront, table: dict[str, Any], name: str
             path, "eye.pupil_diameter_mm",
             f"viewing pupil {pupil:g} mm is larger than the measured {wavefront.pupil_diameter_mm:g} mm",
         )
-    focusing = table.get("focusing", "ideal")
-    if focusing not in FOCUSING_MODES:
-        raise _fail(path, "eye.focusing", f"must be one of {', '.join(FOCUSING_MODES)}, got {focusing!r}")
-    chromatic = table.get("chromatic", True)
-    if not isinstance(chromatic, bool):
-        raise _fail(path, "eye.chromatic", f"must be true or false, got {chromatic!r}")
+    try:
+        focusing = one_of(table.get("focusing", "ideal"), "eye.focusing", FOCUSING_MODES)
+        chromatic = boolean(table.get("chromatic", True), "eye.chromatic")
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
     try:
         return Eye(
             wavefront,
@@ -239,69 +224,47 @@ def _make_eye(path: Path, wavefront: Wavefront, table: dict[str, Any], name: str
 
 # --------------------------------------------------------------------------- CSV
 def _read_csv(path: Path, pupil_diameter_mm: float | None) -> Eye:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not a text CSV file") from None
+    table = read_csv_table(path, what="coefficient", columns="j,coefficient_um")
     header: dict[str, float] = {}
-    rows = []
-    for number, line in enumerate(text.splitlines(), start=1):
-        stripped = line.strip()
-        if not stripped:
-            continue
-        if stripped.startswith("#"):
-            match = re.fullmatch(r"#\s*(pupil_diameter_mm|wavelength_nm)\s*[=:,]\s*(\S+)\s*", stripped)
-            if match:
-                try:
-                    header[match.group(1)] = float(match.group(2))
-                except ValueError:
-                    raise ValueError(
-                        f"{path}: line {number}: {match.group(1)} must be a number, got {match.group(2)!r}"
-                    ) from None
-            continue
-        rows.append((number, stripped))
-    if not rows:
+    for number, text in table.comments:
+        match = re.fullmatch(r"(pupil_diameter_mm|wavelength_nm)\s*[=:,]\s*(\S+)", text)
+        if match:
+            header[match.group(1)] = table.number(number, match.group(2), match.group(1))
+    j_col, c_col = 0, 1
+    if table.header is not None:
+        j_col = table.column(("j", "ansi_j"))
+        if j_col is None:
+            raise ValueError(f"{path}: header row must name a 'j' column, got {list(table.header)!r}")
+        c_col = table.column(("coefficient_um", "mean_um", "c_um", "value_um"))
+        if c_col is None:
+            raise ValueError(
+                f"{path}: header row must name a 'coefficient_um' column, got {list(table.header)!r}"
+            )
+    if not table.rows:
         raise ValueError(f"{path}: no coefficient rows (expected 'j,coefficient_um' lines)")
-    reader = list(csv.reader(io.StringIO("\n".join(r for _, r in rows))))
-    j_col, c_col, start = 0, 1, 0
-    first = [cell.strip().lower() for cell in reader[0]]
-    if first and not re.fullmatch(r"[+-]?\d+", first[0]):
-        if "j" not in first and "ansi_j" not in first:
-            raise ValueError(f"{path}: header row must name a 'j' column, got {reader[0]!r}")
-        j_col = first.index("j") if "j" in first else first.index("ansi_j")
-        names = [n for n in ("coefficient_um", "mean_um", "c_um", "value_um") if n in first]
-        if not names:
-            raise ValueError(f"{path}: header row must name a 'coefficient_um' column, got {reader[0]!r}")
-        c_col, start = first.index(names[0]), 1
     coefficients: dict[int, float] = {}
-    for (number, _), cells in zip(rows[start:], reader[start:]):
+    for number, cells in table.rows:
         if len(cells) <= max(j_col, c_col):
-            raise ValueError(f"{path}: line {number}: expected 'j,coefficient_um', got {cells!r}")
-        j_text, c_text = cells[j_col].strip(), cells[c_col].strip()
+            raise ValueError(f"{path}: line {number}: expected 'j,coefficient_um', got {list(cells)!r}")
+        j_text = cells[j_col]
         if not re.fullmatch(r"\d+", j_text):
             raise ValueError(f"{path}: line {number}: j must be a whole number >= 0, got {j_text!r}")
         j = int(j_text)
         if j > _MAX_J:
             raise ValueError(f"{path}: line {number}: j out of range: at most {_MAX_J}")
-        try:
-            value = float(c_text)
-        except ValueError:
-            raise ValueError(f"{path}: line {number}: coefficient_um must be a number, got {c_text!r}") from None
-        if not math.isfinite(value):
-            raise ValueError(f"{path}: line {number}: coefficient_um must be finite, got {c_text!r}")
         if j in coefficients:
             raise ValueError(f"{path}: line {number}: j = {j} given twice")
-        coefficients[j] = value
+        coefficients[j] = table.number(number, cells[c_col], "coefficient_um")
     pupil = header.get("pupil_diameter_mm", pupil_diameter_mm)
     if pupil is None:
         raise ValueError(
             f"{path}: pupil_diameter_mm: missing; add a '# pupil_diameter_mm = 6.0' line or pass it"
         )
-    if not math.isfinite(pupil) or pupil <= 0:
-        raise ValueError(f"{path}: pupil_diameter_mm: must be > 0, got {pupil!r}")
-    wavelength = header.get("wavelength_nm", 555.0)
-    if not math.isfinite(wavelength) or wavelength <= 0:
-        raise ValueError(f"{path}: wavelength_nm: must be > 0, got {wavelength!r}")
+    try:
+        pupil = positive(pupil, "pupil_diameter_mm")
+        wavelength = positive(header.get("wavelength_nm", 555.0), "wavelength_nm")
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
     return Eye(Wavefront(coefficients, pupil, wavelength), name=path.stem)
 
 

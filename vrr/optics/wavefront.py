@@ -26,7 +26,7 @@ Vergence error
     ``c(2,0) -= Δ R^2 / (4 sqrt(3))`` (:func:`defocus_to_c20_um`).
 Slopes
     ``∂W/∂x, ∂W/∂y`` in radians (µm per mm times 1e-3). A point source's light lands at
-    object-space angles ``s = +∇W_tot(u)`` in the OSA axes (see :mod:`vrr.optics.psf`).
+    object-space angles ``s = +∇W_tot(u)`` in the OSA axes (see :mod:`vrr.pointspread`).
 """
 
 from __future__ import annotations
@@ -38,8 +38,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from vrr.checks import finite, positive
+from vrr.checks import finite, non_negative, positive
+from vrr.optics import prescription
 from vrr.optics import zernike as zk
+from vrr.optics.pupil import disk_quadrature
 
 __all__ = ["Wavefront", "defocus_to_c20_um", "c20_um_to_defocus"]
 
@@ -54,7 +56,8 @@ def defocus_to_c20_um(defocus_dpt: float, pupil_diameter_mm: float) -> float:
     """Change of ``c(2,0)`` (µm) caused by a vergence error ``Δ`` (D) over a pupil.
 
     ``Δc20 = -Δ R^2 / (4 sqrt(3))`` with ``R`` in mm, so a nearer object (``Δ > 0``) makes the
-    eye relatively hyperopic (``c(2,0)`` decreases).
+    eye relatively hyperopic (``c(2,0)`` decreases). The same relation turns a spherical
+    equivalent ``M`` into ``c(2,0)``.
     """
     radius = 0.5 * pupil_diameter_mm
     return -defocus_dpt * radius * radius / (4.0 * _SQRT3)
@@ -64,6 +67,18 @@ def c20_um_to_defocus(c20_um: float, pupil_diameter_mm: float) -> float:
     """Inverse of :func:`defocus_to_c20_um`: the vergence error equivalent to ``c(2,0)``."""
     radius = 0.5 * pupil_diameter_mm
     return -c20_um * 4.0 * _SQRT3 / (radius * radius)
+
+
+def _astigmatism_to_c22_um(j_dpt: float, pupil_diameter_mm: float) -> float:
+    """``c(2,±2)`` (µm) of a power-vector component ``J0`` or ``J45`` (D): ``-J R^2 / (2 sqrt 6)``."""
+    radius = 0.5 * pupil_diameter_mm
+    return -j_dpt * radius * radius / (2.0 * _SQRT6)
+
+
+def _c22_um_to_astigmatism(c22_um: float, pupil_diameter_mm: float) -> float:
+    """Inverse of :func:`_astigmatism_to_c22_um`."""
+    radius = 0.5 * pupil_diameter_mm
+    return -2.0 * _SQRT6 * c22_um / (radius * radius)
 
 
 def _pupil_coordinates(
@@ -316,28 +331,25 @@ class Wavefront:
         sphere = finite(sphere_dpt, "sphere_dpt")
         cylinder = finite(cylinder_dpt, "cylinder_dpt")
         axis = finite(axis_deg, "axis_deg")
-        vertex_m = finite(vertex_distance_mm, "vertex_distance_mm") * 1e-3
-        if vertex_m < 0.0:
-            raise ValueError(f"vertex_distance_mm must be >= 0, got {vertex_distance_mm!r}")
+        vertex_m = non_negative(vertex_distance_mm, "vertex_distance_mm") * 1e-3
         diameter = positive(pupil_diameter_mm, "pupil_diameter_mm")
-        m_dpt, j0, j45 = _prescription_to_power_vector(
-            *_move_meridians(sphere, cylinder, axis, vertex_m, toward_cornea=True)
+        m_dpt, j0, j45 = prescription.prescription_to_power_vector(
+            *prescription.move_meridians(sphere, cylinder, axis, vertex_m, toward_cornea=True)
         )
-        radius2 = (0.5 * diameter) ** 2
         coefficients = {
-            3: -j45 * radius2 / (2.0 * _SQRT6),
-            4: -m_dpt * radius2 / (4.0 * _SQRT3),
-            5: -j0 * radius2 / (2.0 * _SQRT6),
+            3: _astigmatism_to_c22_um(j45, diameter),
+            4: defocus_to_c20_um(m_dpt, diameter),
+            5: _astigmatism_to_c22_um(j0, diameter),
         }
         return cls(coefficients, diameter, wavelength_nm)
 
     def power_vector(self) -> tuple[float, float, float]:
         """Zernike refraction ``(M, J0, J45)`` in dioptres at the corneal plane."""
-        radius2 = self.pupil_radius_mm**2
+        diameter = self.pupil_diameter_mm
         return (
-            -4.0 * _SQRT3 * self.coefficient(2, 0) / radius2,
-            -2.0 * _SQRT6 * self.coefficient(2, 2) / radius2,
-            -2.0 * _SQRT6 * self.coefficient(2, -2) / radius2,
+            c20_um_to_defocus(self.coefficient(2, 0), diameter),
+            _c22_um_to_astigmatism(self.coefficient(2, 2), diameter),
+            _c22_um_to_astigmatism(self.coefficient(2, -2), diameter),
         )
 
     def to_prescription(self, vertex_distance_mm: float = 0.0) -> tuple[float, float, float]:
@@ -346,71 +358,9 @@ class Wavefront:
         Second-order (Zernike) refraction moved to a lens at ``vertex_distance_mm``; the axis is
         in (0, 180] TABO degrees (180 rather than 0). Inverse of :meth:`from_prescription`.
         """
-        vertex_m = finite(vertex_distance_mm, "vertex_distance_mm") * 1e-3
-        if vertex_m < 0.0:
-            raise ValueError(f"vertex_distance_mm must be >= 0, got {vertex_distance_mm!r}")
-        sphere, cylinder, axis = _power_vector_to_prescription(*self.power_vector())
-        sphere, cylinder, axis = _move_meridians(
+        vertex_m = non_negative(vertex_distance_mm, "vertex_distance_mm") * 1e-3
+        sphere, cylinder, axis = prescription.power_vector_to_prescription(*self.power_vector())
+        sphere, cylinder, axis = prescription.move_meridians(
             sphere, cylinder, axis, vertex_m, toward_cornea=False
         )
         return sphere, cylinder, axis
-
-
-# --------------------------------------------------------------------- prescription helpers
-def _prescription_to_power_vector(
-    sphere: float, cylinder: float, axis_deg: float
-) -> tuple[float, float, float]:
-    angle = math.radians(2.0 * axis_deg)
-    return (
-        sphere + 0.5 * cylinder,
-        -0.5 * cylinder * math.cos(angle),
-        -0.5 * cylinder * math.sin(angle),
-    )
-
-
-def _power_vector_to_prescription(m_dpt: float, j0: float, j45: float) -> tuple[float, float, float]:
-    j = math.hypot(j0, j45)
-    cylinder = -2.0 * j
-    sphere = m_dpt + j
-    axis = math.degrees(0.5 * math.atan2(j45, j0)) % 180.0 if j > 0.0 else 180.0
-    return sphere, cylinder, (axis if axis > 0.0 else 180.0)
-
-
-def _move_meridians(
-    sphere: float, cylinder: float, axis_deg: float, vertex_m: float, *, toward_cornea: bool
-) -> tuple[float, float, float]:
-    """Move a sphero-cylinder along the axis by ``vertex_m`` meridian by meridian."""
-    if vertex_m == 0.0:
-        return sphere, cylinder, axis_deg
-    # F_c = F_s / (1 - d F_s) moves a lens toward the eye; F_s = F_c / (1 + d F_c) back
-    sign = 1.0 if toward_cornea else -1.0
-    out = []
-    for power in (sphere, sphere + cylinder):
-        denominator = 1.0 - sign * vertex_m * power
-        if denominator <= 0.0:
-            raise ValueError(
-                f"a meridian of {power:+.2f} D at vertex distance {vertex_m * 1e3:g} mm has no "
-                "finite equivalent (its focal point lies at the other plane)"
-            )
-        out.append(power / denominator)
-    return out[0], out[1] - out[0], axis_deg
-
-
-# --------------------------------------------------------------------- quadrature
-def disk_quadrature(order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Points and weights on the unit disk, exact for polynomials of degree ``2 * order``.
-
-    Weights sum to 1 (they average over the disk). Gauss-Legendre in ``s = rho^2`` (the disk
-    area element is ``ds dtheta / 2``) times a uniform azimuthal rule.
-    """
-    n_radial = order + 2
-    n_angular = 2 * order + 2
-    nodes, weights = np.polynomial.legendre.leggauss(n_radial)
-    s = 0.5 * (nodes + 1.0)
-    w_s = 0.5 * weights
-    theta = (np.arange(n_angular) + 0.5) * (2.0 * np.pi / n_angular)
-    rho = np.sqrt(s)[:, None]
-    xs = (rho * np.cos(theta)[None, :]).ravel()
-    ys = (rho * np.sin(theta)[None, :]).ravel()
-    ws = np.repeat(w_s / n_angular, n_angular)
-    return xs, ys, ws

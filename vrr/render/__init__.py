@@ -1,8 +1,13 @@
 """Scenes and rendering with Mitsuba 3: HDR colour + exact depth, depth peeling, the ray-traced eye.
 
-The only part of vrr that imports ``mitsuba``/``drjit`` (on first use, not at import). Plugins:
-``vrr_eye`` (sensor, :mod:`vrr.render.eye_sensor`) and ``vrr_peel`` (integrator,
-:mod:`vrr.render.peel`), registered by :func:`use_variant`.
+The only part of vrr that imports ``mitsuba``/``drjit`` (on first use, not at import).
+:mod:`~vrr.render.scene` loads scenes (XML files, bundled scenes by name, dicts) and renders
+them (:func:`render_scene`), :mod:`~vrr.render.camera` builds vrr's own exact-pitch sensor and
+the pixel-centre depth, :mod:`~vrr.render.variant` picks Mitsuba's variant, and the plugins
+``vrr_eye`` (sensor, :mod:`~vrr.render.eye_sensor`, with :mod:`~vrr.render.monomials`) and
+``vrr_peel`` (integrator, :mod:`~vrr.render.peel`) are registered by :func:`use_variant`
+(:mod:`~vrr.render.plugins`). :mod:`~vrr.render.meshes` builds the letter meshes and
+:mod:`~vrr.render.compare` benchmarks ``vrr_eye`` against Mitsuba's ``thinlens``.
 """
 
 from vrr.render.scene import RenderResult, load_scene, render_scene, scene_defaults, targets

@@ -5,10 +5,14 @@ Helpers of :func:`vrr.render.scene.render_scene` (and the thinlens comparison).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["pose", "sensor_dict", "load_quietly", "pixel_rays", "depth_layers", "render_colour",
-           "SAMPLES_PER_CHUNK", "DEFAULT_NEAR_CLIP_M"]
+from vrr.units import ARCMIN_RAD
+
+__all__ = ["pose", "fov_x_for_pitch_deg", "sensor_dict", "load_quietly", "pixel_rays",
+           "depth_layers", "render_colour", "SAMPLES_PER_CHUNK", "DEFAULT_NEAR_CLIP_M"]
 
 #: Samples per render call when a render is split for the progress bar (about 2 s each in the
 #: llvm variant on 2 cores). One call per chunk costs a kernel launch, not a recompile; at
@@ -29,6 +33,15 @@ def pose(scene) -> tuple[np.ndarray, tuple[int, int], float]:
     size = sensor.film().size()
     near = float(sensor.near_clip()) if hasattr(sensor, "near_clip") else DEFAULT_NEAR_CLIP_M
     return matrix, (int(size[0]), int(size[1])), min(near, DEFAULT_NEAR_CLIP_M)
+
+
+def fov_x_for_pitch_deg(width_px: int, pitch_arcmin: float) -> float:
+    """Horizontal field (degrees) that makes a pixel exactly ``pitch_arcmin`` at the centre.
+
+    A rectilinear image of ``W`` columns spans ``tan`` linearly, so the centre pixel subtends
+    ``p`` when ``fov_x = 2 atan((W / 2) tan p)``.
+    """
+    return math.degrees(2.0 * math.atan(0.5 * width_px * math.tan(pitch_arcmin * ARCMIN_RAD)))
 
 
 def sensor_dict(pose, width, height, fov_x_deg, near_clip, spp, eye_options):

@@ -10,20 +10,14 @@ unaberrated eye against thinlens. Writes a CSV table and a PNG bar plot.
 from __future__ import annotations
 
 import csv
-import math
 import time
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["compare_thinlens", "psnr_db"]
+from vrr.quality import psnr_db
 
-
-def psnr_db(reference: np.ndarray, image: np.ndarray) -> float:
-    """PSNR in dB with the reference's maximum as the peak (``inf`` for identical images)."""
-    mse = float(np.mean((np.asarray(reference, np.float64) - np.asarray(image, np.float64)) ** 2))
-    peak = float(np.max(reference))
-    return math.inf if mse == 0.0 else 10.0 * math.log10(peak * peak / mse)
+__all__ = ["compare_thinlens"]
 
 
 def compare_thinlens(
@@ -44,14 +38,14 @@ def compare_thinlens(
     import drjit as dr
     import mitsuba as mi
 
-    from vrr.render.camera import pose as scene_pose, sensor_dict
+    from vrr.render.camera import fov_x_for_pitch_deg, pose as scene_pose, sensor_dict
     from vrr.render.scene import load_scene
     from vrr.render.variant import use_variant
 
     variant_name = use_variant(variant)
     scene = load_scene(scene_path)
     pose, _, near = scene_pose(scene)
-    fov_x = math.degrees(2.0 * math.atan(0.5 * width * math.tan(math.radians(pitch_arcmin / 60))))
+    fov_x = fov_x_for_pitch_deg(width, pitch_arcmin)
     base = sensor_dict(pose, width, height, fov_x, near, spp, None)
     thin = dict(base, type="thinlens", aperture_radius=0.5e-3 * pupil_diameter_mm,
                 focus_distance=focus_distance_m)

@@ -8,7 +8,7 @@ pinhole through that pixel), the traced ray leaves ``u`` with slopes
 
 (``f`` the focus distance; ``∇W`` the residual wavefront's slopes in radians). Reversed, light
 from a point source at angle ``θ`` reaches the pixel ``φ = θ + ∇W(u)``: it lands at
-``s = +∇W_tot(u)``, the sign chain of :mod:`vrr.optics.psf`. OSA +x is the camera's +x, which
+``s = +∇W_tot(u)``, the sign chain of :mod:`vrr.pointspread`. OSA +x is the camera's +x, which
 Mitsuba shows on the image's left, so the render is the patient's view.
 
 With no aberrations this is Mitsuba's ``thinlens`` (aperture radius = pupil radius,
@@ -30,7 +30,7 @@ Chromatic aberration (property ``chromatic``, default the eye's own setting; off
 is modelled as in the PSF engine's ``psf_rgb``: each ray carries one sRGB channel, chosen
 uniformly (weight 3 on that channel, 0 on the others), and one of :data:`CHROMATIC_NODES`
 equal-weight wavelengths of that channel's clipped colour-matching function
-(:func:`vrr.optics.psf_spectral.channel_wavelengths`). The eye's chromatic vergence shift
+(:func:`vrr.pointspread.spectral.channel_wavelengths`). The eye's chromatic vergence shift
 ``ΔRx(λ)`` (:meth:`Eye.chromatic_defocus_dpt`) changes ``c(2,0)`` by ``-ΔRx R²/(4√3)``, whose
 slope is ``-ΔRx u``: the traced slope gains ``+ΔRx(λ) u``. The channel and wavelength are drawn
 from the aperture sample's x (3 x 16 strata), which leaves 18 bits for the pupil position.
@@ -46,7 +46,8 @@ import math
 
 import numpy as np
 
-from vrr.render.pupil import slope_monomials, stiles_crawford_radius2
+from vrr.optics.pupil import stiles_crawford_radius2
+from vrr.render.monomials import slope_monomials
 
 __all__ = ["make_eye_sensor_class", "fov_x_deg"]
 
@@ -75,7 +76,7 @@ def fov_x_deg(fov_deg: float, axis: str, width: int, height: int) -> float:
 
 
 def _eye_from_props(props):
-    from vrr.optics.eye import load_eye
+    from vrr.optics.eyefile import load_eye
 
     pupil = float(props["pupil_diameter_mm"]) if "pupil_diameter_mm" in props else None
     if "eye" in props:
@@ -137,7 +138,7 @@ def make_eye_sensor_class():
                 raise ValueError("vrr_eye: chromatic=true needs an eye (its reference wavelength)")
             self.chromatic = chromatic
             if chromatic:
-                from vrr.optics.psf_spectral import channel_wavelengths
+                from vrr.pointspread.spectral import channel_wavelengths
 
                 wavelengths, _ = channel_wavelengths(CHROMATIC_NODES)
                 shifts = [eye.chromatic_defocus_dpt(float(lam)) for lam in wavelengths.ravel()]
@@ -176,7 +177,8 @@ def make_eye_sensor_class():
             disk = mi.warp.square_to_uniform_disk_concentric(aperture_sample)
             if self.stiles_crawford_rho > 0.0:
                 s_unit = dr.squared_norm(disk)
-                s_mm2 = stiles_crawford_radius2(s_unit, self.stiles_crawford_rho, radius_mm)
+                s_mm2 = stiles_crawford_radius2(s_unit, self.stiles_crawford_rho, radius_mm,
+                                                 log=dr.log)
                 scale = dr.select(s_unit > 0.0, dr.safe_sqrt(s_mm2 / s_unit), 0.0)
                 pupil_mm = disk * scale
             else:

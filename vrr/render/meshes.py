@@ -1,4 +1,4 @@
-"""Meshes for vrr's scenes, built with trimesh into ``assets/meshes/`` by one command.
+"""Meshes for vrr's scenes, built with trimesh into ``vrr/data/meshes/`` by one command.
 
     python -m vrr.render.meshes            # or: vrr render --make-assets
 
@@ -21,7 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["GLYPHS", "letter_mesh", "make_assets", "assets_dir", "DEPTH"]
+from vrr.resources import meshes_dir
+
+__all__ = ["GLYPHS", "letter_mesh", "make_assets", "DEPTH"]
 
 #: Letter thickness in units of its height.
 DEPTH = 0.04
@@ -45,11 +47,6 @@ GLYPHS: dict[str, list[tuple[int, int, int, int]]] = {
 }
 
 
-def assets_dir() -> Path:
-    """``assets/meshes/`` of the repository this package lives in."""
-    return Path(__file__).resolve().parents[2] / "assets" / "meshes"
-
-
 def letter_mesh(letter: str):
     """A ``trimesh.Trimesh`` of one glyph from :data:`GLYPHS` (unit height, see module notes)."""
     import trimesh
@@ -68,10 +65,10 @@ def letter_mesh(letter: str):
 
 
 def make_assets(folder: str | Path | None = None, *, letters: str = "".join(GLYPHS)) -> list[Path]:
-    """Write ``letter_<X>.ply`` for each letter into ``folder`` (default :func:`assets_dir`)."""
+    """Write ``letter_<X>.ply`` for each letter into ``folder`` (default the package's meshes)."""
     from vrr.io.atomic import atomic_path
 
-    out = Path(folder) if folder is not None else assets_dir()
+    out = Path(folder) if folder is not None else meshes_dir()
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for letter in letters:
@@ -86,7 +83,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m vrr.render.meshes", description="Build vrr's scene meshes with trimesh."
     )
-    parser.add_argument("--out", type=Path, default=None, help="folder (default assets/meshes)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="folder (default the package's vrr/data/meshes)")
     args = parser.parse_args(argv)
     for path in make_assets(args.out):
         print(path)

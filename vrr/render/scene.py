@@ -13,7 +13,6 @@ position, z-depth ``(p_hit - o) · forward`` along the optical axis, ``+inf`` on
 
 from __future__ import annotations
 
-import math
 import os
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping
@@ -24,8 +23,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from vrr.checks import integer, non_negative, positive
 from vrr.io.exr import format_targets, write_exr
 from vrr.render import camera
+from vrr.resources import scene_path
 
 __all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene"]
 
@@ -68,16 +69,18 @@ def scene_defaults(path: str | os.PathLike[str]) -> dict[str, str]:
 
 
 def load_scene(scene: str | os.PathLike[str] | Mapping, **scene_params: Any):
-    """Load a Mitsuba scene from an XML path or a dict (current variant), with parameters."""
+    """Load a Mitsuba scene (current variant) with parameters.
+
+    ``scene`` is an XML path, a bundled scene's name (``"road"``, ``"cubes"``, ``"chart"``;
+    :func:`vrr.resources.scene_path`) or a scene dict for ``mi.load_dict``.
+    """
     import mitsuba as mi
 
     if isinstance(scene, Mapping):
         if scene_params:
             raise ValueError("scene parameters apply to XML scenes only, not to a dict scene")
         return mi.load_dict(dict(scene), optimize=False)
-    path = Path(scene)
-    if not path.is_file():
-        raise FileNotFoundError(f"scene {str(path)!r} does not exist")
+    path = scene_path(scene)
     declared = scene_defaults(path)
     unknown = sorted(set(scene_params) - set(declared))
     if unknown:
@@ -133,17 +136,6 @@ def targets(scene: str | os.PathLike[str], *, variant: str = "auto", **scene_par
 
 
 # --------------------------------------------------------------------------- sensors
-def _check_positive(value: Any, name: str, *, allow_inf: bool = False) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if math.isnan(number) or number <= 0.0 or (math.isinf(number) and not allow_inf):
-        allowed = "> 0 (or inf)" if allow_inf else "a finite number > 0"
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
-    return number
-
-
 # --------------------------------------------------------------------------- rendering
 def _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, chromatic,
                  layers) -> dict[str, Any] | None:
@@ -156,20 +148,17 @@ def _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, 
     if layers > 1:
         raise ValueError("layers > 1 needs the pinhole sensor; drop eye/focus_distance_m")
     options: dict[str, Any] = {
-        "focus_distance_m": _check_positive(focus_distance_m, "focus_distance_m", allow_inf=True)
+        "focus_distance_m": positive(focus_distance_m, "focus_distance_m", allow_inf=True)
     }
     if eye is not None:
-        from vrr.optics.eye import load_eye
+        from vrr.optics.eyefile import load_eye
 
         load_eye(str(eye))  # a bad name or file fails here with a clear ValueError
         options["eye"] = str(eye)
     if pupil_diameter_mm is not None:
-        options["pupil_diameter_mm"] = _check_positive(pupil_diameter_mm, "pupil_diameter_mm")
+        options["pupil_diameter_mm"] = positive(pupil_diameter_mm, "pupil_diameter_mm")
     if stiles_crawford_rho is not None:
-        rho = float(stiles_crawford_rho)
-        if not math.isfinite(rho) or rho < 0.0:
-            raise ValueError(f"stiles_crawford_rho must be >= 0 (mm^-2), got {stiles_crawford_rho!r}")
-        options["stiles_crawford_rho"] = rho
+        options["stiles_crawford_rho"] = non_negative(stiles_crawford_rho, "stiles_crawford_rho")
     if chromatic is not None:
         if chromatic and eye is None:
             raise ValueError("chromatic=True needs an eye (its chromatic aberration)")
@@ -201,8 +190,9 @@ def render_scene(
 
     Parameters
     ----------
-    scene : path or dict
-        Mitsuba XML file, or a scene dict for ``mi.load_dict``.
+    scene : path, name or dict
+        Mitsuba XML file, a bundled scene's name (``"road"``, ``"cubes"``, ``"chart"``), or a
+        scene dict for ``mi.load_dict``.
     out : path, optional
         EXR to write (see :mod:`vrr.io.exr` for the layout); ``None`` writes nothing.
     width, height : int, optional
@@ -242,10 +232,10 @@ def render_scene(
     """
     from vrr.render.variant import use_variant
 
-    pitch = _check_positive(pitch_arcmin, "pitch_arcmin")
-    for name, value, low in (("spp", spp, 1), ("layers", layers, 1), ("overscan_px", overscan_px, 0)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    pitch = positive(pitch_arcmin, "pitch_arcmin")
+    spp = integer(spp, "spp", minimum=1)
+    layers = integer(layers, "layers", minimum=1)
+    overscan_px = integer(overscan_px, "overscan_px", minimum=0)
     eye_options = _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho,
                                chromatic, layers)
     variant_name = use_variant(variant)
@@ -253,14 +243,10 @@ def render_scene(
 
     loaded = load_scene(scene, **scene_params)
     pose, (film_w, film_h), near_clip = camera.pose(loaded)
-    frame_w = film_w if width is None else width
-    frame_h = film_h if height is None else height
-    for name, value in (("width", frame_w), ("height", frame_h)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    frame_w = integer(film_w if width is None else width, "width", minimum=1)
+    frame_h = integer(film_h if height is None else height, "height", minimum=1)
     full_w, full_h = frame_w + 2 * overscan_px, frame_h + 2 * overscan_px
-    half_tan = 0.5 * full_w * math.tan(math.radians(pitch / 60.0))
-    fov_x = math.degrees(2.0 * math.atan(half_tan))
+    fov_x = camera.fov_x_for_pitch_deg(full_w, pitch)
     if fov_x >= 179.0:
         raise ValueError(
             f"width {full_w} px at pitch_arcmin {pitch:g} needs a {fov_x:.0f}° field; at most 179°"

@@ -8,7 +8,7 @@ fit OSA/ANSI Zernike coefficients by modal least squares with lenslet-averaged g
 
 from vrr.shack_hartmann.fit import MAX_CONDITION, FitReport, fit_slopes, slope_matrix
 from vrr.shack_hartmann.images import fit_images, read_spot_image, write_spot_image
-from vrr.shack_hartmann.slopes_csv import read_slopes_csv, write_slopes_csv
+from vrr.shack_hartmann.slope_files import read_slopes_csv, write_slopes_csv
 from vrr.shack_hartmann.spots import centroid, find_spots
 from vrr.shack_hartmann.synth import lenslet_grid, lenslet_slopes, synthesize_spots
 

@@ -46,10 +46,11 @@ from typing import Literal, overload
 import numpy as np
 import numpy.typing as npt
 
+from vrr.checks import integer, positive
 from vrr.optics import zernike as zk
 from vrr.optics.wavefront import MAX_ORDER, Wavefront
 
-__all__ = ["FitReport", "fit_slopes", "slope_matrix", "MAX_CONDITION"]
+__all__ = ["FitReport", "fit_slopes", "slope_matrix", "median_spacing", "MAX_CONDITION"]
 
 #: Largest accepted condition number of the column-normalised design matrix. The relative
 #: error of the coefficients can be up to this factor times the relative slope noise; a
@@ -112,22 +113,8 @@ class FitReport:
         )
 
 
-def _positive(value: object, name: str) -> float:
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(number) or number <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return number
-
-
 def _check_order(max_order: object) -> int:
-    if isinstance(max_order, bool) or not isinstance(max_order, (int, np.integer)):
-        raise ValueError(f"max_order must be an integer, got {max_order!r}")
-    if not 1 <= int(max_order) <= MAX_ORDER:
-        raise ValueError(f"max_order must be between 1 and {MAX_ORDER}, got {max_order!r}")
-    return int(max_order)
+    return integer(max_order, "max_order", minimum=1, maximum=MAX_ORDER)
 
 
 def _vector(value: npt.ArrayLike, name: str) -> np.ndarray:
@@ -169,7 +156,7 @@ def slope_matrix(
     ndarray of float64, shape (2N, J)
         Rows ``0..N-1`` are ``∂W/∂x`` of each lenslet, rows ``N..2N-1`` are ``∂W/∂y``.
     """
-    radius = 0.5 * _positive(pupil_diameter_mm, "pupil_diameter_mm")
+    radius = 0.5 * positive(pupil_diameter_mm, "pupil_diameter_mm")
     max_order = _check_order(max_order)
     x = np.asarray(x_mm, dtype=np.float64).reshape(-1) / radius
     y = np.asarray(y_mm, dtype=np.float64).reshape(-1) / radius
@@ -183,7 +170,7 @@ def slope_matrix(
             matrix[: x.size, j] = gx * scale
             matrix[x.size :, j] = gy * scale
         return matrix
-    half = 0.5 * _positive(lenslet_pitch_mm, "lenslet_pitch_mm") / radius
+    half = 0.5 * positive(lenslet_pitch_mm, "lenslet_pitch_mm") / radius
     # Gauss-Legendre with k points is exact to degree 2k - 1 >= max_order
     nodes, weights = np.polynomial.legendre.leggauss(max_order // 2 + 1)
     # ∫_{-h}^{h} f(t) dt ≈ h Σ w f(h u); divided by the area (2h)^2 gives the mean
@@ -201,7 +188,8 @@ def slope_matrix(
     return matrix
 
 
-def _median_spacing(x: np.ndarray, y: np.ndarray) -> float:
+def median_spacing(x: np.ndarray, y: np.ndarray) -> float:
+    """Median distance from each lenslet centre to its nearest neighbour (NaN for one)."""
     if x.size < 2:
         return float("nan")
     d2 = (x[:, None] - x[None, :]) ** 2 + (y[:, None] - y[None, :]) ** 2
@@ -285,12 +273,11 @@ def fit_slopes(
     Weighted linear least squares (Cubalchini 1979; Southwell 1980 for the modal approach),
     solved by SVD of the column-normalised design matrix ``A``: ``c = argmin ||√w (A c - s)||``.
     """
-    diameter = _positive(pupil_diameter_mm, "pupil_diameter_mm")
+    diameter = positive(pupil_diameter_mm, "pupil_diameter_mm")
     max_order = _check_order(max_order)
     if lenslet_pitch_mm is not None:
-        lenslet_pitch_mm = _positive(lenslet_pitch_mm, "lenslet_pitch_mm")
-    if isinstance(n_missing, bool) or not isinstance(n_missing, (int, np.integer)) or n_missing < 0:
-        raise ValueError(f"n_missing must be an integer >= 0, got {n_missing!r}")
+        lenslet_pitch_mm = positive(lenslet_pitch_mm, "lenslet_pitch_mm")
+    n_missing = integer(n_missing, "n_missing", minimum=0)
     x, y, sx, sy, w = _lenslet_data(x_mm, y_mm, slope_x, slope_y, weights, diameter)
     radius = 0.5 * diameter
     n_modes = zk.num_terms(max_order) - 1
@@ -308,7 +295,7 @@ def fit_slopes(
     coefficients = np.concatenate([[0.0], solution])
     residual = np.concatenate([sx, sy]) - design @ solution
     residual_rad = float(np.sqrt(np.mean(residual**2)))
-    spacing = lenslet_pitch_mm if lenslet_pitch_mm is not None else _median_spacing(x, y)
+    spacing = lenslet_pitch_mm if lenslet_pitch_mm is not None else median_spacing(x, y)
     n_partial = 0
     if lenslet_pitch_mm is not None:
         h = 0.5 * lenslet_pitch_mm

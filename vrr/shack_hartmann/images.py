@@ -27,7 +27,8 @@ import numpy.typing as npt
 
 from vrr.io.atomic import atomic_path
 from vrr.optics.wavefront import Wavefront
-from vrr.shack_hartmann.fit import FitReport, _median_spacing, _positive, fit_slopes
+from vrr.checks import positive
+from vrr.shack_hartmann.fit import FitReport, fit_slopes, median_spacing
 from vrr.shack_hartmann.spots import as_image, centroid, find_spots, spot_sigma_px
 
 __all__ = ["fit_images", "read_spot_image", "write_spot_image"]
@@ -120,10 +121,10 @@ def fit_images(
         raise ValueError(
             f"spots and reference must have the same shape, got {image.shape} and {ref.shape}"
         )
-    pixel_um = _positive(pixel_pitch_um, "pixel_pitch_um")
-    focal_mm = _positive(focal_length_mm, "focal_length_mm")
-    pitch = _positive(lenslet_pitch_mm, "lenslet_pitch_mm")
-    diameter = _positive(pupil_diameter_mm, "pupil_diameter_mm")
+    pixel_um = positive(pixel_pitch_um, "pixel_pitch_um")
+    focal_mm = positive(focal_length_mm, "focal_length_mm")
+    pitch = positive(lenslet_pitch_mm, "lenslet_pitch_mm")
+    diameter = positive(pupil_diameter_mm, "pupil_diameter_mm")
     height, width = image.shape
     center_r, center_c = _pupil_center(pupil_center_px, image.shape)
     if flip_x:
@@ -203,7 +204,7 @@ def _reference_lenslets(
 def _check_spacing(ref_rc: np.ndarray, spacing_px: float) -> None:
     if ref_rc.shape[0] < 2:
         raise ValueError("reference: only one spot found; a lenslet grid needs more")
-    measured = _median_spacing(ref_rc[:, 0], ref_rc[:, 1])
+    measured = median_spacing(ref_rc[:, 0], ref_rc[:, 1])
     if abs(measured / spacing_px - 1.0) > _SPACING_TOLERANCE:
         raise ValueError(
             f"reference: spots are {measured:.3g} px apart but lenslet_pitch_mm / "

@@ -26,6 +26,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 from scipy import ndimage
+from skimage.feature import peak_local_max
 
 __all__ = ["as_image", "noise_sigma", "find_spots", "centroid", "spot_sigma_px"]
 
@@ -80,14 +81,12 @@ def _window(shape: tuple[int, int], center: np.ndarray, half: float) -> tuple[sl
 
 
 def _com(image: np.ndarray, window: tuple[slice, slice], level: float) -> np.ndarray | None:
-    patch = image[window] - level
-    np.maximum(patch, 0.0, out=patch)
-    total = patch.sum()
-    if total <= 0.0:
+    """Centre of mass of ``max(image - level, 0)`` in ``window`` (image pixels), or None."""
+    patch = np.maximum(image[window] - level, 0.0)
+    if not patch.sum() > 0.0:
         return None
-    rows = np.arange(window[0].start, window[0].stop, dtype=np.float64)
-    cols = np.arange(window[1].start, window[1].stop, dtype=np.float64)
-    return np.array([rows @ patch.sum(axis=1), patch.sum(axis=0) @ cols]) / total
+    offset = np.array([window[0].start, window[1].start], dtype=np.float64)
+    return offset + np.array(ndimage.center_of_mass(patch))
 
 
 def centroid(
@@ -245,8 +244,6 @@ def find_spots(
     if not math.isfinite(spacing) or spacing < 4.0:
         raise ValueError(f"spacing_px must be a finite number >= 4 px, got {spacing_px!r}")
     smooth = ndimage.gaussian_filter(data, _PEAK_SMOOTHING_PX)
-    size = max(3, round(0.5 * spacing) | 1)
-    is_peak = smooth == ndimage.maximum_filter(smooth, size=size, mode="nearest")
     background = float(np.median(data))
     sigma = noise_sigma(data)
     smooth_sigma = sigma / (2.0 * math.sqrt(math.pi) * _PEAK_SMOOTHING_PX)
@@ -256,17 +253,14 @@ def find_spots(
     if top <= 1e-9 * max(float(np.abs(data).max()), np.finfo(np.float64).tiny):
         raise ValueError("no spots found: the image is flat")
     level = max(detect_sigma * smooth_sigma, detect_fraction * top)
-    rows, cols = np.nonzero(is_peak & (heights > level))
-    if rows.size == 0:
+    # local maxima above the level, brightest first, none within half a spacing of a brighter
+    # one (flat-topped spots give one peak)
+    chosen = peak_local_max(
+        heights, min_distance=max(1, int(0.5 * spacing)), threshold_abs=level,
+        exclude_border=False, p_norm=2,
+    )
+    if chosen.size == 0:
         raise ValueError("no spots found: nothing stands out of the background")
-    values = heights[rows, cols]
-    # brightest first, drop peaks within half a spacing of a brighter one (flat-topped spots)
-    order = np.argsort(-values)
-    chosen: list[tuple[int, int]] = []
-    for k in order:
-        r, c = rows[k], cols[k]
-        if all((r - a) ** 2 + (c - b) ** 2 >= (0.5 * spacing) ** 2 for a, b in chosen):
-            chosen.append((r, c))
     guesses = np.array(chosen, dtype=np.float64)
     if window_px is None:
         sigma_px = spot_sigma_px(data, guesses, half_px=0.25 * spacing)

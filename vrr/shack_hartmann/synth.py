@@ -36,7 +36,8 @@ import numpy.typing as npt
 from scipy.special import erf
 
 from vrr.optics.wavefront import Wavefront
-from vrr.shack_hartmann.fit import _positive, slope_matrix
+from vrr.checks import fraction, non_negative, positive
+from vrr.shack_hartmann.fit import slope_matrix
 
 __all__ = ["synthesize_spots", "lenslet_grid", "lenslet_slopes", "SPOT_SHAPES"]
 
@@ -54,8 +55,8 @@ def lenslet_grid(
     The grid holds a lenslet at ``grid_offset_mm`` from the pupil centre; ``(p/2, p/2)``
     puts the pupil centre on a lenslet corner instead.
     """
-    radius = 0.5 * _positive(pupil_diameter_mm, "pupil_diameter_mm")
-    pitch = _positive(lenslet_pitch_mm, "lenslet_pitch_mm")
+    radius = 0.5 * positive(pupil_diameter_mm, "pupil_diameter_mm")
+    pitch = positive(lenslet_pitch_mm, "lenslet_pitch_mm")
     dx, dy = (float(v) for v in grid_offset_mm)
     if not (math.isfinite(dx) and math.isfinite(dy)):
         raise ValueError(f"grid_offset_mm must be finite, got {grid_offset_mm!r}")
@@ -194,15 +195,13 @@ def synthesize_spots(
         raise ValueError(f"shape_px must be (H, W), got {shape_px!r}") from None
     if height < 3 or width < 3:
         raise ValueError(f"shape_px must be at least (3, 3), got {shape_px!r}")
-    pixel_um = _positive(pixel_pitch_um, "pixel_pitch_um")
-    focal_mm = _positive(focal_length_mm, "focal_length_mm")
-    pitch = _positive(lenslet_pitch_mm, "lenslet_pitch_mm")
+    pixel_um = positive(pixel_pitch_um, "pixel_pitch_um")
+    focal_mm = positive(focal_length_mm, "focal_length_mm")
+    pitch = positive(lenslet_pitch_mm, "lenslet_pitch_mm")
     if spot not in SPOT_SHAPES:
         raise ValueError(f"spot must be one of {', '.join(SPOT_SHAPES)}, got {spot!r}")
-    if not 0.0 <= float(drop_fraction) < 1.0:
-        raise ValueError(f"drop_fraction must lie in [0, 1), got {drop_fraction!r}")
-    if not float(noise_sigma) >= 0.0 or not math.isfinite(float(noise_sigma)):
-        raise ValueError(f"noise_sigma must be a finite number >= 0, got {noise_sigma!r}")
+    drop_fraction = fraction(drop_fraction, "drop_fraction")
+    noise_sigma = non_negative(noise_sigma, "noise_sigma")
     generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     if pupil_center_px is None:
         center_r, center_c = 0.5 * (height - 1), 0.5 * (width - 1)
@@ -223,7 +222,7 @@ def synthesize_spots(
         rows, cols = rows[keep], cols[keep]
     image = np.full((height, width), float(background), dtype=np.float64)
     if spot == "gaussian":
-        profile = _gaussian_profiler(_positive(spot_sigma_px, "spot_sigma_px"))
+        profile = _gaussian_profiler(positive(spot_sigma_px, "spot_sigma_px"))
     else:
         zero_px = wavefront.wavelength_nm * 1e-6 * focal_mm / pitch * mm_to_px
         profile = _sinc2_profiler(zero_px, 0.5 * pitch * mm_to_px)

@@ -1,0 +1,99 @@
+"""Chromatic eye PSFs and the sRGB channel PSFs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vrr
+from vrr.pointspread import spectral
+from vrr.optics.chromatic import chromatic_difference_dpt
+from vrr.pointspread import psf, psf_rgb
+
+#: Thibos et al. (1992): relative to 550 nm the eye is about 0.80 D myopic at 450 nm.
+CHROMATIC_450_DPT = -0.80
+#: The chromatic eye's fit is quoted to two decimals.
+CHROMATIC_TOL_DPT = 0.02
+#: Two routes to the same wavefront must give the same PSF to round-off.
+SAME_PSF_TOL = 1e-12
+#: With spherical aberration, the opposite defocus sign must be clearly different (L1, 0..2).
+WRONG_SIGN_MIN_L1 = 0.2
+
+
+def _sa_eye(chromatic: bool) -> vrr.Eye:
+    return vrr.Eye(vrr.Wavefront({12: 0.15}, 6.0, 550.0), chromatic=chromatic)
+
+
+def test_eye_is_080_dpt_myopic_at_450_nm() -> None:
+    assert float(chromatic_difference_dpt(450.0, 550.0)) == pytest.approx(
+        CHROMATIC_450_DPT, abs=CHROMATIC_TOL_DPT
+    )
+
+
+@pytest.mark.parametrize("method", ["wave", "geometric"])
+def test_chromatic_eye_matches_non_chromatic_eye_with_that_defocus(method: str) -> None:
+    shift = float(chromatic_difference_dpt(450.0, 550.0))
+    chromatic = psf(_sa_eye(True), wavelength_nm=450.0, method=method)
+    n = chromatic.shape[0]
+    same = psf(_sa_eye(False), defocus_dpt=shift, wavelength_nm=450.0, method=method, size_px=n)
+    wrong = psf(_sa_eye(False), defocus_dpt=-shift, wavelength_nm=450.0, method=method, size_px=n)
+    assert np.abs(chromatic - same).max() < SAME_PSF_TOL
+    assert np.abs(chromatic - wrong).sum() > WRONG_SIGN_MIN_L1
+
+
+def test_reference_wavelength_has_no_chromatic_shift() -> None:
+    a = psf(_sa_eye(True), wavelength_nm=550.0)
+    b = psf(_sa_eye(False), wavelength_nm=550.0, size_px=a.shape[0])
+    assert np.abs(a - b).max() < SAME_PSF_TOL
+
+
+def test_wavefront_optics_get_no_chromatic_shift() -> None:
+    """A bare Wavefront is used exactly as given: the wavelength only changes diffraction."""
+    wf = vrr.Wavefront({12: 0.15}, 6.0, 550.0)
+    image = psf(wf, wavelength_nm=450.0, method="geometric")
+    reference = psf(wf, method="geometric", size_px=image.shape[0])
+    assert np.abs(image - reference).max() < SAME_PSF_TOL  # rays do not see λ
+
+
+def test_rgb_shapes_and_normalisation() -> None:
+    eye = vrr.load_eye("typical-6mm")
+    rgb, infos = psf_rgb(eye, defocus_dpt=0.5, n_wavelengths=3, return_info=True)
+    assert rgb.shape[0] == 3 and rgb.shape[1] == rgb.shape[2] and rgb.shape[1] % 2 == 1
+    assert np.all(rgb >= 0) and np.all(np.isfinite(rgb))
+    np.testing.assert_allclose(rgb.sum(axis=(1, 2)), 1.0, atol=1e-12)
+    assert [len(channel) for channel in infos] == [3, 3, 3]
+    # every wavelength has its own chromatic defocus: blue is the most myopic channel
+    blue = [info.wavelength_nm for info in infos[2]]
+    red = [info.wavelength_nm for info in infos[0]]
+    assert max(blue) < min(red)
+
+
+def test_rgb_simple_mode_is_700_510_440() -> None:
+    eye = vrr.load_eye("typical-6mm")
+    rgb = psf_rgb(eye, defocus_dpt=1.0, spectrum="simple")
+    n = rgb.shape[1]
+    for channel, wavelength in enumerate((700.0, 510.0, 440.0)):
+        single = psf(eye, defocus_dpt=1.0, wavelength_nm=wavelength, size_px=n)
+        assert np.abs(rgb[channel] - single).max() < SAME_PSF_TOL
+
+
+def test_spectral_weights() -> None:
+    # the Wyman-Sloan-Shirley fit of CIE 1931: ȳ(555) ≈ 1, x̄ peaks ≈ 1.06 near 600 nm
+    # (tabulated CIE 1931: ȳ(555) = 1.000, x̄(600) = 1.062; the fit is within ~2 %)
+    x, y, _ = spectral.cie_xyz(np.array([600.0, 555.0, 450.0]))
+    assert y[1] == pytest.approx(1.0, abs=0.02)
+    assert x[0] == pytest.approx(1.062, abs=0.03)
+    wavelengths, weights = spectral.channel_wavelengths(5)
+    assert wavelengths.shape == weights.shape == (3, 5)
+    np.testing.assert_allclose(weights.sum(axis=1), 1.0)
+    assert np.all(np.diff(wavelengths, axis=1) > 0)
+    means = wavelengths.mean(axis=1)
+    assert 590 < means[0] < 640 and 510 < means[1] < 560 and 430 < means[2] < 480
+    assert np.all(spectral.srgb_weights(np.linspace(380, 780, 81)) >= 0)
+
+
+def test_rgb_bad_spectrum() -> None:
+    with pytest.raises(ValueError, match="spectrum"):
+        psf_rgb(vrr.Wavefront({}, 3.0), spectrum="xyz")
+    with pytest.raises(ValueError, match="n_wavelengths"):
+        psf_rgb(vrr.Wavefront({}, 3.0), n_wavelengths=0)

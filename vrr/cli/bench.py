@@ -1,0 +1,33 @@
+"""``vrr bench NAME``: speed-against-error benchmarks (not tests).
+
+Each benchmark is a module ``vrr.bench.NAME`` defining ``DESCRIPTION``, ``add_arguments(parser)``
+and ``run(args) -> int``. Results are printed as a table and saved (CSV and PNG) under ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+__all__ = ["BENCHMARKS", "add_parser"]
+
+#: The benchmarks, each the module ``vrr.bench.NAME``.
+BENCHMARKS = ("psf", "simulate")
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "bench",
+        help="run a speed-against-error benchmark (tables + plots)",
+        description="Speed-against-error benchmarks. Each prints a table and saves CSV and PNG.",
+    )
+    inner = parser.add_subparsers(title="benchmarks", metavar="NAME")
+    for name in BENCHMARKS:
+        module = importlib.import_module(f"vrr.bench.{name}")
+        sub = inner.add_parser(name, help=module.DESCRIPTION, description=module.DESCRIPTION)
+        sub.add_argument(
+            "--out", default="out/bench", help="folder for the CSV table and PNG plot (default: out/bench)"
+        )
+        module.add_arguments(sub)
+        sub.set_defaults(func=module.run)
+    parser.set_defaults(func=lambda args: parser.print_help() or 0)

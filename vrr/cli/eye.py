@@ -1,0 +1,111 @@
+"""``vrr eye ...``: inspect eyes (presets and eye files)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from vrr.cli.options import add_eye, add_pupil
+from vrr.optics import zernike as zk
+
+__all__ = ["add_parser"]
+
+_MODE_NAMES = {
+    (0, 0): "piston", (1, -1): "vertical tilt", (1, 1): "horizontal tilt",
+    (2, -2): "oblique astigmatism", (2, 0): "defocus", (2, 2): "astigmatism 0/90",
+    (3, -3): "vertical trefoil", (3, -1): "vertical coma", (3, 1): "horizontal coma",
+    (3, 3): "oblique trefoil", (4, -4): "oblique quadrafoil", (4, -2): "oblique 2nd astig.",
+    (4, 0): "spherical aberration", (4, 2): "2nd astigmatism", (4, 4): "quadrafoil",
+    (6, 0): "2nd spherical",
+}
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "eye",
+        help="inspect an eye (preset or eye file)",
+        description="Inspect eyes: the bundled presets and TOML/CSV eye files.",
+    )
+    inner = parser.add_subparsers(title="eye commands", metavar="ACTION")
+    show = inner.add_parser(
+        "show",
+        help="coefficients, RMS, prescription and image quality of an eye",
+        description=(
+            "Print an eye's Zernike coefficients (OSA/ANSI, µm), total and higher-order RMS, the "
+            "equivalent prescription, pupil sizes, focusing, and its Strehl ratio."
+        ),
+    )
+    add_eye(show, positional=True)
+    add_pupil(show)
+    show.add_argument("--vertex", type=float, default=12.0, metavar="MM",
+                      help="vertex distance for the spectacle prescription, mm (default 12)")
+    show.set_defaults(func=_show)
+    listing = inner.add_parser("list", help="list the bundled eye presets",
+                               description="List the bundled eye presets with a one-line summary.")
+    listing.set_defaults(func=_list)
+    parser.set_defaults(func=lambda args: parser.print_help() or 0)
+
+
+def _list(args: argparse.Namespace) -> int:
+    import tomllib
+
+    from vrr.resources import preset_names, presets_dir
+
+    for name in preset_names():
+        data = tomllib.loads((presets_dir() / f"{name}.toml").read_text(encoding="utf-8"))
+        print(f"{name:14s} {data.get('description', '')}")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from vrr.optics.eyefile import load_eye
+    from vrr.optics.strehl import marechal_strehl, strehl_ratio
+
+    eye = load_eye(args.eye, pupil_diameter_mm=args.pupil)
+    measured = eye.wavefront
+    viewing = eye.viewing_wavefront
+    print(f"eye: {eye.name or args.eye}")
+    print(f"measured pupil {measured.pupil_diameter_mm:g} mm at {measured.wavelength_nm:g} nm; "
+          f"viewing pupil {eye.pupil_diameter_mm:g} mm")
+    focusing = eye.focusing
+    if focusing == "natural":
+        focusing += f" (accommodation amplitude {eye.amplitude_dpt:.2f} D"
+        focusing += f", age {eye.age_years:g})" if eye.age_years is not None else ")"
+    print(f"focusing: {focusing}; chromatic: {'yes' if eye.chromatic else 'no'}; "
+          f"Stiles-Crawford rho: {eye.stiles_crawford_rho:g} mm^-2")
+    print()
+    header = f"{'j':>3} {'n':>2} {'m':>3}  {'mode':22s} {'measured um':>12} {'viewing um':>11}"
+    print(header)
+    print("-" * len(header))
+    size = max(measured.coefficients_um.size, viewing.coefficients_um.size)
+    for j in range(size):
+        n, m = zk.ansi_to_nm(j)
+        a = measured.coefficient(n, m)
+        b = viewing.coefficient(n, m)
+        if j == 0 or (a == 0.0 and abs(b) < 5e-7):
+            continue  # piston changes nothing an eye sees
+        print(f"{j:3d} {n:2d} {m:3d}  {_MODE_NAMES.get((n, m), ''):22s} {a:12.4f} {b:11.4f}")
+    print()
+    for label, w in (("measured", measured), ("viewing", viewing)):
+        sphere, cylinder, axis = w.to_prescription(args.vertex)
+        m_dpt, j0, j45 = w.power_vector()
+        print(f"{label:8s} RMS {w.rms_um:.4f} um, higher-order RMS {w.higher_order_rms_um:.4f} um; "
+              f"Rx {sphere:+.2f} / {cylinder:+.2f} x {axis:.0f} at {args.vertex:g} mm "
+              f"(M {m_dpt:+.3f}, J0 {j0:+.3f}, J45 {j45:+.3f} D)")
+    if eye.focusing == "natural":
+        far = eye.in_focus_distance_m(math.inf)
+        near = eye.in_focus_distance_m(1e-3)
+        print(f"sharp range: {_distance(near)} to {_distance(far)}")
+    rho = eye.stiles_crawford_rho
+    cases = [("in focus (c(2,0) nulled)", eye.wavefront_at(0.0))]
+    if eye.focusing == "natural":
+        cases.append(("looking at infinity", eye.wavefront_at(eye.defocus_dpt(math.inf, math.inf))))
+    for label, w in cases:
+        strehl = strehl_ratio(w, stiles_crawford_rho=rho)
+        print(f"Strehl ratio {label}, {w.wavelength_nm:g} nm: {strehl:.4f} (exact pupil integral; "
+              f"Marechal estimate {marechal_strehl(w.rms_um, w.wavelength_nm):.4f})")
+    return 0
+
+
+def _distance(distance_m: float) -> str:
+    return "infinity" if math.isinf(distance_m) else f"{distance_m:.3g} m"

@@ -1,0 +1,152 @@
+"""``vrr render ...``: render a Mitsuba scene to an EXR of colour + exact depth (+ layers)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from vrr.checks import parse_focus
+from vrr.cli.options import add_eye, add_focus, add_output, add_pupil, output_path
+
+__all__ = ["add_parser"]
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "render",
+        help="render a scene to an EXR of HDR colour + exact depth",
+        description=(
+            "Render a Mitsuba scene (XML) at the eye's angular resolution to one EXR: linear "
+            "R, G, B and Z (z-depth in metres, inf for sky), plus layer1.* ... for depth "
+            "peeling. The eye's pose is the scene's first sensor; vrr sets the field so a "
+            "pixel is exactly --pitch arcmin at the centre. With --focus the scene is "
+            "ray-traced through the eye (vrr_eye sensor) instead of a pinhole."
+        ),
+        epilog=(
+            "examples:\n"
+            "  vrr render road -o road.exr\n"
+            "  vrr render chart -o chart.exr -D distance_m=0.4 -D letter_mm=1.164\n"
+            "  vrr render cubes -o cubes2.exr --layers 2 --overscan 32\n"
+            "  vrr render road -o seen.exr --eye astigmatic --focus 20/160\n"
+            "  vrr render road --targets\n"
+            "  vrr render my_scene.xml -o mine.exr\n"
+            "  vrr render --list"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("scene", nargs="?", metavar="SCENE",
+                        help="Mitsuba scene XML, or a bundled scene's name: "
+                             "road, cubes, chart ('vrr render --list')")
+    parser.add_argument("-D", dest="params", action="append", default=[], metavar="NAME=VALUE",
+                        help="value for one of the scene's <default> parameters (repeatable; "
+                        "as in Mitsuba's own command line)")
+    add_output(parser, suffixes=(".exr",), required=False, help="EXR file to write")
+    parser.add_argument("--width", type=int, default=None, help="frame width, px (default: scene)")
+    parser.add_argument("--height", type=int, default=None, help="frame height, px (default: scene)")
+    parser.add_argument("--pitch", type=float, default=0.5, metavar="ARCMIN",
+                        help="pixel pitch at the image centre, arcmin (default 0.5)")
+    parser.add_argument("--spp", type=int, default=64, help="samples per pixel (default 64)")
+    parser.add_argument("--layers", type=int, default=1,
+                        help="depth-peeled layers (2 adds what lies behind the first object)")
+    parser.add_argument("--overscan", type=int, default=0, metavar="PX",
+                        help="margin beyond the frame on every side, px (default 0)")
+    parser.add_argument("--variant", default="auto", choices=("auto", "llvm_ad_rgb", "scalar_rgb"),
+                        help="Mitsuba variant (default auto: llvm_ad_rgb if it works)")
+    parser.add_argument("--seed", type=int, default=0, help="sampler seed")
+    eye = parser.add_argument_group("ray-traced eye (vrr_eye sensor)")
+    add_focus(eye, help="focus distance: metres, a scene target name (e.g. 20/160) or inf")
+    add_eye(eye, help="eye preset or eye file (default: an aberration-free eye)")
+    add_pupil(eye, help="pupil diameter, mm (default: the eye's, or 3)")
+    eye.add_argument("--stiles-crawford", type=float, default=None, metavar="RHO",
+                     help="Stiles-Crawford rho, mm^-2 (default: the eye's, or 0)")
+    eye.add_argument("--no-chromatic", dest="chromatic", action="store_const", const=False,
+                     default=None, help="ignore the eye's chromatic aberration")
+    tools = parser.add_argument_group("other actions")
+    tools.add_argument("--targets", action="store_true", help="list the scene's named targets")
+    tools.add_argument("--list", action="store_true", help="list the bundled scenes and exit")
+    tools.add_argument("--make-assets", action="store_true",
+                       help="(re)build the letter meshes in vrr/data/meshes/ and exit")
+    tools.add_argument("--compare-thinlens", action="store_true",
+                       help="benchmark vrr_eye against Mitsuba's thinlens on SCENE")
+    tools.add_argument("--bench-out", default="out/bench", metavar="DIR",
+                       help="folder for --compare-thinlens CSV/PNG (default out/bench)")
+    parser.set_defaults(func=_run)
+
+
+def _scene_params(pairs: list[str]) -> dict[str, str]:
+    params = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        if not sep or not name:
+            raise ValueError(f"scene parameter must be NAME=VALUE, got {pair!r}")
+        params[name] = value
+    return params
+
+
+def _run(args: argparse.Namespace) -> int:
+    if args.make_assets:
+        from vrr.render.meshes import make_assets
+
+        for path in make_assets():
+            print(path)
+        return 0
+    if args.list:
+        from vrr.resources import scene_names, scenes_dir
+
+        for name in scene_names():
+            print(f"{name}\t{scenes_dir() / (name + '.xml')}")
+        return 0
+    if args.scene is None:
+        raise ValueError("SCENE is required (or use --list or --make-assets)")
+    params = _scene_params(args.params)
+    from vrr.render.scene import render_scene, targets
+
+    if args.targets:
+        for name, distance in targets(args.scene, variant=args.variant, **params).items():
+            print(f"{name}\t{distance:.6g} m\t{1.0 / distance:.4g} D")
+        return 0
+    if args.compare_thinlens:
+        return _compare(args)
+    if not args.output:
+        raise ValueError("-o/--output OUT.exr is required")
+    output = output_path(args.output, (".exr",))
+    focus = None
+    if args.focus is not None:
+        named = targets(args.scene, variant=args.variant, **params)
+        focus = parse_focus(args.focus, named)
+    elif args.eye is not None or args.pupil is not None or args.chromatic is not None:
+        raise ValueError("--eye/--pupil/--no-chromatic need --focus (metres, a target, or inf)")
+    result = render_scene(
+        args.scene, output, width=args.width, height=args.height, pitch_arcmin=args.pitch,
+        spp=args.spp, variant=args.variant, layers=args.layers, overscan_px=args.overscan,
+        eye=args.eye, pupil_diameter_mm=args.pupil, focus_distance_m=focus,
+        stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic, seed=args.seed,
+        **params,
+    )
+    height, width = result.rgb.shape[:2]
+    print(f"wrote {result.path} ({width}x{height} px incl. overscan {result.overscan_px}, "
+          f"{len(result.layers)} layer(s), {result.variant})", file=sys.stderr)
+    return 0
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from vrr.render.compare import compare_thinlens
+
+    focus = 0.3
+    if args.focus:
+        from vrr.render.scene import targets
+
+        focus = parse_focus(args.focus, targets(args.scene, variant=args.variant))
+    rows = compare_thinlens(
+        args.scene, width=args.width or 320, height=args.height or 240,
+        pitch_arcmin=args.pitch, spp=args.spp, variant=args.variant,
+        pupil_diameter_mm=args.pupil or 3.0,
+        focus_distance_m=focus,
+        eye=args.eye or "typical-6mm", out=args.bench_out,
+    )
+    print(f"{'sensor':24s} {'seconds':>8s} {'x thinlens':>10s} {'PSNR dB':>8s}")
+    for row in rows:
+        print(f"{row['sensor']:24s} {row['seconds']:8.3f} {row['relative_time']:10.2f} "
+              f"{row['psnr_vs_thinlens_db']:8.1f}")
+    print(f"saved {args.bench_out}/render_eye_vs_thinlens.csv and .png", file=sys.stderr)
+    return 0

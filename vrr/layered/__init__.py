@@ -1,0 +1,33 @@
+"""Layered vision-realistic simulation: stratify by vergence, blur each plane, composite.
+
+``vrr.simulate(rgb, depth_m, eye, focus_distance_m=...)`` is the entry point
+(:func:`vrr.layered.pipeline.simulate`). :mod:`~vrr.layered.planes` chooses the dioptric planes
+and splits each pixel between two of them, :mod:`~vrr.layered.domain` says where each plane
+lives in the image, :mod:`~vrr.layered.convolve` blurs a plane with its PSFs,
+:mod:`~vrr.layered.occlusion` composites the blurred planes back to front (or adds them, the RAYS
+sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground edges, and
+:mod:`~vrr.layered.pipeline` drives it all. :mod:`~vrr.layered.reference` holds the independent
+checks (analytic disk PSFs, a ray-gather eye).
+"""
+
+from vrr.layered.pipeline import (
+    COMPOSITING_MODES,
+    PlaneRecord,
+    composite,
+    estimate_memory_bytes,
+    planes_for,
+    sharp_vergence_dpt,
+    simulate,
+)
+from vrr.layered.planes import jnd_step_dpt
+
+__all__ = [
+    "simulate",
+    "composite",
+    "planes_for",
+    "sharp_vergence_dpt",
+    "jnd_step_dpt",
+    "estimate_memory_bytes",
+    "PlaneRecord",
+    "COMPOSITING_MODES",
+]

@@ -1,0 +1,170 @@
+"""Convolution of a plane's arrays with its three channel PSFs: FFT, or direct where tiny.
+
+All functions compute the 'same'-size linear convolution ``out(y) = Σ_x K(y − x) a(x)`` with the
+PSF centred on its middle pixel and zero outside the array (the caller pads the window so
+nothing it needs falls off the edge). A PSF holds the light a point sends to each offset, so
+this is a true convolution, not a correlation: an asymmetric PSF (coma) keeps its orientation.
+
+Precision
+---------
+The FFT's round-off is about ``ε · log N`` times the array's RMS, spread over every pixel. For
+an HDR plane with a few very bright pixels (RMS far above the mean) float32's ``ε ≈ 6e-8``
+would show as a faint noise floor in the dark parts, so an array whose RMS exceeds
+:data:`FLOAT32_MAX_RMS_OVER_MEAN` times its mean is transformed in float64; others in float32,
+which is about twice as fast. Values that must be non-negative are clipped at 0 by the caller
+(the round-off is the only source of negatives).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+import scipy.fft as sfft
+from scipy import ndimage
+
+__all__ = [
+    "DIRECT_MAX_PX",
+    "FLOAT32_MAX_RMS_OVER_MEAN",
+    "convolve_rgb",
+    "fft_shape",
+    "fft_convolve_cost_s",
+]
+
+#: PSFs up to this many pixels across are applied directly (``scipy.ndimage.convolve``), which
+#: beats a padded FFT on this size (measured with ``vrr bench simulate``'s FFT floor).
+DIRECT_MAX_PX = 5
+#: Above this ratio of RMS to mean an array is transformed in float64 (see module notes).
+FLOAT32_MAX_RMS_OVER_MEAN = 30.0
+
+
+def fft_shape(shape: tuple[int, int], n: int) -> tuple[int, int]:
+    """Fast real-FFT shape holding a full linear convolution of ``shape`` with an ``n × n`` PSF."""
+    return tuple(sfft.next_fast_len(s + n - 1, real=True) for s in shape)  # type: ignore[return-value]
+
+
+def _needs_float64(arrays: Sequence[np.ndarray]) -> bool:
+    for a in arrays:
+        mean = float(np.mean(np.abs(a)))
+        if mean == 0.0:
+            continue
+        rms = float(np.sqrt(np.mean(np.square(a, dtype=np.float64))))
+        if rms > FLOAT32_MAX_RMS_OVER_MEAN * mean:
+            return True
+    return False
+
+
+def _direct(a: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+    """``out(y) = Σ K(y − x) a(x)``, zero outside ``a``: :func:`scipy.ndimage.convolve`."""
+    return ndimage.convolve(np.asarray(a, dtype=np.float64), kernel, mode="constant", cval=0.0)
+
+
+def convolve_rgb(
+    shared: Sequence[npt.NDArray[np.floating]],
+    per_channel: npt.NDArray[np.floating] | None,
+    kernels: npt.NDArray[np.float64],
+) -> tuple[list[npt.NDArray[np.float32]], npt.NDArray[np.float32] | None]:
+    """Convolve arrays with the three channel PSFs of one plane.
+
+    Parameters
+    ----------
+    shared : sequence of (h, w) arrays
+        Arrays common to all channels (coverage); each is convolved with each channel's PSF.
+    per_channel : (h, w, 3k) array or None
+        Arrays per channel (premultiplied colour; ``k`` colour images side by side);
+        channel ``c`` with PSF ``c mod 3``.
+    kernels : (3, n, n) float64
+        The channel PSFs (odd ``n``, centred).
+
+    Returns
+    -------
+    shared_out : list of (h, w, 3) float32
+    per_channel_out : (h, w, 3k) float32 or None
+    """
+    kernels = np.asarray(kernels, dtype=np.float64)
+    n = kernels.shape[-1]
+    if per_channel is not None:
+        h, w = per_channel.shape[:2]
+    else:
+        h, w = shared[0].shape
+    if n == 1:
+        k = kernels[:, 0, 0].astype(np.float32)
+        shared_out = [a.astype(np.float32)[..., None] * k for a in shared]
+        pc = None
+        if per_channel is not None:
+            pc = (per_channel * np.tile(k, per_channel.shape[-1] // 3)).astype(np.float32)
+        return shared_out, pc
+    if n <= DIRECT_MAX_PX:
+        shared_out = [
+            np.stack([_direct(a, kernels[c]) for c in range(3)], axis=-1).astype(np.float32)
+            for a in shared
+        ]
+        pc = None
+        if per_channel is not None:
+            pc = np.stack(
+                [_direct(per_channel[..., c], kernels[c % 3]) for c in range(per_channel.shape[-1])],
+                axis=-1,
+            ).astype(np.float32)
+        return shared_out, pc
+    return _fft(shared, per_channel, kernels, (h, w))
+
+
+def _fft(shared, per_channel, kernels, hw):
+    h, w = hw
+    n = kernels.shape[-1]
+    r = n // 2
+    shape = fft_shape((h, w), n)
+    m = len(shared)
+    colour = 0 if per_channel is None else per_channel.shape[-1]
+    # coverage (shared) lies in [0, 1] and never needs float64; colour may be HDR
+    checked = [per_channel[..., c] for c in range(colour)] or list(shared)
+    dtype = np.float64 if _needs_float64(checked) else np.float32
+    stack = np.empty((m + colour, h, w), dtype=dtype)
+    for i, a in enumerate(shared):
+        stack[i] = a
+    for c in range(colour):
+        stack[m + c] = per_channel[..., c]
+    spectra = sfft.rfft2(stack, s=shape, workers=-1)
+    del stack
+    kspec = sfft.rfft2(kernels.astype(dtype), s=shape, workers=-1)
+    products = np.empty((3 * m + colour, *spectra.shape[1:]), dtype=spectra.dtype)
+    for i in range(m):
+        np.multiply(spectra[i], kspec, out=products[3 * i : 3 * i + 3])
+    for c in range(colour):
+        np.multiply(spectra[m + c], kspec[c % 3], out=products[3 * m + c])
+    del spectra
+    full = sfft.irfft2(products, s=shape, workers=-1, overwrite_x=True)
+    del products
+    # views into the inverse transform (channel-last); float32 without a copy
+    full = full[:, r : r + h, r : r + w].astype(np.float32, copy=False)
+    shared_out = [np.moveaxis(full[3 * i : 3 * i + 3], 0, -1) for i in range(m)]
+    pc = np.moveaxis(full[3 * m :], 0, -1) if colour else None
+    return shared_out, pc
+
+
+def fft_convolve_cost_s(
+    shape: tuple[int, int], n: int, *, shared: int, colour: int = 3, repeat: int = 3
+) -> float:
+    """Measured seconds of the FFTs alone for one plane's convolutions on this machine.
+
+    The floor of the layered method: forward transforms of ``shared + colour`` arrays and of
+    the three channel PSFs, the spectral products, and ``3 · shared + colour`` inverse
+    transforms at the padded fast shape, float32, best of ``repeat``.
+    """
+    import time
+
+    fshape = fft_shape(shape, n)
+    rng = np.random.default_rng(0)
+    stack = rng.random((shared + colour, *shape), dtype=np.float32)
+    kernel = rng.random((3, n, n), dtype=np.float32)
+    best = np.inf
+    for _ in range(repeat):
+        start = time.perf_counter()
+        spec = sfft.rfft2(stack, s=fshape, workers=-1)
+        kspec = sfft.rfft2(kernel, s=fshape, workers=-1)
+        products = [spec[i] * kspec[c] for i in range(shared) for c in range(3)]
+        products += [spec[shared + c] * kspec[c % 3] for c in range(colour)]
+        sfft.irfft2(np.stack(products), s=fshape, workers=-1)
+        best = min(best, time.perf_counter() - start)
+    return best

@@ -1,0 +1,110 @@
+"""Where each dioptric plane lives in the image: per-pixel plane weights and plane boxes.
+
+The image and its behind layers are split onto the planes (:func:`vrr.layered.planes.split`)
+and edge-padded by the largest PSF's radius (blur near the frame sees more of what is at the
+frame's edge; an overscan margin in the input does better). Each plane is then worked on only
+inside its bounding box grown by its PSF's radius, so the cost follows the area the plane
+covers, not the whole frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+__all__ = ["Domain", "plane_weight", "bounding_box", "grow_box", "used_planes"]
+
+
+def plane_weight(lower: np.ndarray, t: np.ndarray, j: int) -> np.ndarray:
+    """Weight of plane ``j`` at each pixel from the split ``(lower, t)``."""
+    return np.where(lower == j, 1.0 - t, 0.0) + np.where(lower + 1 == j, t, 0.0)
+
+
+def bounding_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
+    """``(r0, r1, c0, c1)`` of the true pixels of ``mask`` (``None`` if there are none)."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+
+
+def _plane_boxes(splits, n_planes: int) -> dict[int, tuple[int, int, int, int]]:
+    """Bounding box ``(r0, r1, c0, c1)`` of the pixels with weight on each plane."""
+    big = np.iinfo(np.int64).max
+    r0 = np.full(n_planes, big)
+    c0 = np.full(n_planes, big)
+    r1 = np.full(n_planes, -1)
+    c1 = np.full(n_planes, -1)
+    for lower, t in splits:
+        rows, cols = np.indices(lower.shape)
+        for plane, keep in ((lower, t < 1.0), (lower + 1, t > 0.0)):
+            p, r, c = plane[keep], rows[keep], cols[keep]
+            np.minimum.at(r0, p, r)
+            np.maximum.at(r1, p, r)
+            np.minimum.at(c0, p, c)
+            np.maximum.at(c1, p, c)
+    return {j: (int(r0[j]), int(r1[j]) + 1, int(c0[j]), int(c1[j]) + 1)
+            for j in range(n_planes) if r1[j] >= 0}
+
+
+def grow_box(box, margin: int, shape) -> tuple[slice, slice]:
+    """The box grown by ``margin`` on every side and clipped to ``shape``, as slices."""
+    r0, r1, c0, c1 = box
+    return (
+        slice(max(r0 - margin, 0), min(r1 + margin, shape[0])),
+        slice(max(c0 - margin, 0), min(c1 + margin, shape[1])),
+    )
+
+
+def used_planes(splits, n_planes: int) -> np.ndarray:
+    """Indices of the planes that receive weight from any pixel."""
+    used = np.zeros(n_planes, dtype=bool)
+    for lower, t in splits:
+        used[np.unique(lower[t < 1.0])] = True
+        used[np.unique(lower[t > 0.0]) + 1] = True
+    return np.flatnonzero(used)
+
+
+@dataclass
+class Domain:
+    """The image and its layers, edge-padded by ``margin``, split onto the planes."""
+
+    rgb: np.ndarray
+    vergence: np.ndarray
+    lower: np.ndarray
+    t: np.ndarray
+    layers: list
+    planes: np.ndarray
+    exempt_planes: int
+    margin: int
+    boxes: dict
+
+    @classmethod
+    def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin):
+        def pad(a):
+            widths = ((margin, margin), (margin, margin)) + ((0, 0),) * (a.ndim - 2)
+            return np.pad(a, widths, mode="edge") if margin else a
+
+        lower_p, t_p = pad(lower), pad(t)
+        layers_p = [(pad(b_rgb), pad(lo), pad(tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
+        boxes = _plane_boxes([(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p], planes.size)
+        return cls(pad(np.asarray(rgb, dtype=np.float32)), pad(vergence), lower_p, t_p, layers_p,
+                   planes, exempt_planes, margin, boxes)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.vergence.shape
+
+    def near_edge(self, j: int) -> float:
+        """``p_{j+m}``: front surfaces at or nearer than this hide plane ``j``."""
+        k = j + self.exempt_planes
+        return float(self.planes[k]) if k < self.planes.size else math.inf
+
+    def premultiplied(self, j: int, win) -> tuple[np.ndarray, np.ndarray]:
+        """Plane ``j``'s premultiplied front colour and coverage in window ``win``."""
+        w = plane_weight(self.lower[win], self.t[win], j)
+        return w[..., None] * self.rgb[win], w

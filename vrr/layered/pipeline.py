@@ -1,0 +1,372 @@
+"""``vrr.simulate``: an RGB-D image and an eye in, what that person sees out.
+
+Pipeline: depth → vergence ``1/Z`` (:mod:`.planes`) → dioptric planes on a lattice anchored at
+the sharp vergence → one PSF per plane and channel (``vrr.psf_rgb``, cached by the PSF engine)
+→ each plane blurred over its box (:mod:`.domain`, :mod:`.convolve`) → composited back to
+front (:mod:`.occlusion`; or the RAYS sum) → normalised by the accumulated coverage.
+
+Defocus sign: a plane at vergence ``v`` seen by an eye whose sharp vergence is ``v_s`` uses
+``psf_rgb(eye, defocus_dpt=v − v_s)``; ``v_s = −eye.defocus_dpt(inf, f)``, so for an "ideal"
+eye ``v − v_s = 1/d − 1/f`` and a "natural" eye focuses as its accommodation allows
+(:meth:`vrr.Eye.defocus_dpt`).
+
+Memory: the peak working memory is estimated from the image and the largest PSF
+(:func:`estimate_memory_bytes`) and checked against vrr's one budget (:mod:`vrr.memory`) before
+the planes are blurred.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from vrr.checks import integer, one_of, positive
+from vrr.layered.convolve import convolve_rgb, fft_shape
+from vrr.layered.domain import Domain, grow_box, used_planes
+from vrr.layered.occlusion import Occluders, exempt_planes_for, occlusion_plane
+from vrr.layered.planes import jnd_step_dpt, plane_vergences, split, vergence_from_depth
+from vrr.memory import require
+from vrr.optics.eye import Eye
+from vrr.pointspread import METHODS, psf_rgb
+
+__all__ = [
+    "simulate",
+    "composite",
+    "planes_for",
+    "sharp_vergence_dpt",
+    "estimate_memory_bytes",
+    "PlaneRecord",
+    "COMPOSITING_MODES",
+]
+
+COMPOSITING_MODES = ("occlusion", "sum")
+#: Below this accumulated coverage the normalisation is skipped (no surface reaches the pixel).
+_EPS_COVERAGE = 1e-6
+#: warnings from the depth conversion point at simulate()'s caller (planes, _prepare, simulate)
+_CALLER_OF_SIMULATE = 4
+
+KernelProvider = Callable[[float], npt.NDArray[np.float64]]
+KernelOfPlane = Callable[[int], npt.NDArray[np.float64]]
+
+
+@dataclass(frozen=True)
+class PlaneRecord:
+    """What one plane cost (passed to ``on_plane``; benchmarks compare it with the FFT floor)."""
+
+    plane: int  #: index into the plane vergences
+    vergence_dpt: float  #: the plane's vergence, D
+    window: tuple[int, int]  #: rows, columns of the window convolved
+    psf_px: int  #: the PSF's side, pixels
+    shared: int  #: coverage arrays convolved (each with the three channel PSFs)
+    colour: int  #: colour arrays convolved (each with its channel's PSF)
+    seconds: float  #: wall time of the plane's fill, convolution and compositing
+
+
+def sharp_vergence_dpt(eye: Eye, focus_distance_m: float) -> float:
+    """Vergence that is in focus when ``eye`` tries to focus at ``focus_distance_m``, D."""
+    return -eye.defocus_dpt(math.inf, focus_distance_m)
+
+
+def planes_for(
+    eye: Eye, focus_distance_m: float, *, step_dpt: float | str = 0.25, max_dpt: float = 10.0
+) -> npt.NDArray[np.float64]:
+    """The plane vergences :func:`simulate` uses for this eye and focus, D, ascending."""
+    step = _step(step_dpt, eye)
+    return plane_vergences(sharp_vergence_dpt(eye, focus_distance_m), step, max_dpt)
+
+
+def _step(step_dpt, eye: Eye) -> float:
+    if isinstance(step_dpt, str):
+        if step_dpt != "auto":
+            raise ValueError(f"step_dpt must be a number > 0 or 'auto', got {step_dpt!r}")
+        return jnd_step_dpt(eye.pupil_diameter_mm)
+    return positive(step_dpt, "step_dpt")
+
+
+def _engine_kernels(eye: Eye, pitch_arcmin: float, method: str) -> KernelProvider:
+    def kernels(defocus_dpt: float) -> npt.NDArray[np.float64]:
+        return np.asarray(
+            psf_rgb(eye, defocus_dpt=defocus_dpt, pitch_arcmin=pitch_arcmin, method=method),
+            dtype=np.float64,
+        )
+
+    return kernels
+
+
+def simulate(
+    rgb: npt.ArrayLike,
+    depth_m: npt.ArrayLike,
+    eye: Eye,
+    *,
+    focus_distance_m: float,
+    pitch_arcmin: float = 0.5,
+    step_dpt: float | str = 0.25,
+    max_dpt: float = 10.0,
+    compositing: str = "occlusion",
+    method: str = "auto",
+    behind: Sequence[tuple[npt.ArrayLike, npt.ArrayLike]] | None = None,
+    kernels: KernelProvider | None = None,
+    progress: bool | None = None,
+    on_plane: Callable[[PlaneRecord], None] | None = None,
+) -> npt.NDArray[np.float32]:
+    """What ``eye`` sees of a colour + depth image while focusing at ``focus_distance_m``.
+
+    Parameters
+    ----------
+    rgb : (H, W, 3) array
+        Linear HDR colour of the first visible surface (patient's view: columns to the
+        patient's right, rows down), finite.
+    depth_m : (H, W) array
+        Its z-depth, metres, > 0; ``+inf`` is the sky. NaN is rejected.
+    eye : vrr.Eye
+        The eye (its viewing pupil, focusing mode, chromatic aberration, Stiles-Crawford).
+    focus_distance_m : float
+        Distance the eye tries to focus at, m (> 0; ``inf`` for infinity).
+    pitch_arcmin : float, default 0.5
+        Angular size of a pixel, arcmin (RAYS: 0.5′, the 60 c/deg retinal limit).
+    step_dpt : float or "auto", default 0.25
+        Spacing of the dioptric planes, D. 0.25 is RAYS's choice for a 2.4 mm pupil;
+        ``"auto"`` derives it for the eye's pupil the same way
+        (:func:`vrr.layered.planes.jnd_step_dpt`).
+    max_dpt : float, default 10
+        Nearest vergence represented, D (RAYS: 10 D = 0.1 m). Nearer pixels are clamped to it,
+        with a warning.
+    compositing : {"occlusion", "sum"}, default "occlusion"
+        ``"sum"`` is the RAYS composite ``Σ PSF_k * layer_k``; ``"occlusion"`` composites the
+        blurred planes back to front with their blurred coverage (:mod:`vrr.layered.composite`).
+    method : {"auto", "wave", "geometric"}, default "auto"
+        PSF method, passed to ``vrr.psf_rgb``.
+    behind : list of (rgb, depth_m), optional
+        Surfaces behind the first visible one, front to back, as from
+        ``vrr.read_layers(path)[1:]``; used by ``"occlusion"`` to reveal the true background
+        behind blurred foreground edges (else it is filled by pull-push).
+    kernels : callable, optional
+        ``kernels(defocus_dpt) -> (3, n, n)`` PSFs replacing ``vrr.psf_rgb`` (for custom or
+        analytic PSFs).
+    progress : bool, optional
+        Progress bar over planes on stderr (default: only on a terminal).
+    on_plane : callable, optional
+        Called with a :class:`PlaneRecord` after each plane is composited (what it cost).
+
+    Returns
+    -------
+    (H, W, 3) float32
+        Linear HDR colour, same shape as ``rgb``; never NaN.
+
+    Raises
+    ------
+    ValueError
+        For a shape mismatch, a depth that is NaN, zero or negative, a non-positive focus,
+        pitch, step or max_dpt, or an unknown mode, naming the argument.
+    MemoryBudgetError
+        When the planned work would not fit in the memory budget (:mod:`vrr.memory`; also a
+        ``ValueError``), with sizes.
+    """
+    prepared = _prepare(
+        rgb, depth_m, eye, focus_distance_m=focus_distance_m, pitch_arcmin=pitch_arcmin,
+        step_dpt=step_dpt, max_dpt=max_dpt, compositing=compositing, method=method,
+        behind=behind, kernels=kernels,
+    )
+    return composite(**prepared, progress=progress, on_plane=on_plane)
+
+
+def _prepare(
+    rgb, depth_m, eye, *, focus_distance_m, pitch_arcmin=0.5, step_dpt=0.25, max_dpt=10.0,
+    compositing="occlusion", method="auto", behind=None, kernels=None,
+) -> dict:
+    """Validate :func:`simulate`'s arguments and return :func:`composite`'s."""
+    image = _image(rgb, "rgb")
+    depth = _depth(depth_m, image.shape[:2], "depth_m")
+    if not isinstance(eye, Eye):
+        raise ValueError(f"eye must be a vrr.Eye (see vrr.load_eye), got {type(eye).__name__}")
+    focus = positive(focus_distance_m, "focus_distance_m", allow_inf=True)
+    pitch = positive(pitch_arcmin, "pitch_arcmin")
+    max_v = positive(max_dpt, "max_dpt")
+    step = _step(step_dpt, eye)
+    one_of(compositing, "compositing", COMPOSITING_MODES)
+    one_of(method, "method", METHODS)
+    layers = []
+    for i, item in enumerate(behind or ()):
+        try:
+            b_rgb, b_depth = item
+        except (TypeError, ValueError):
+            raise ValueError(f"behind[{i}] must be an (rgb, depth_m) pair") from None
+        b_image = _image(b_rgb, f"behind[{i}] rgb")
+        if b_image.shape != image.shape:
+            raise ValueError(
+                f"behind[{i}] rgb must have the image's shape {image.shape}, got {b_image.shape}"
+            )
+        b_depth = _depth(b_depth, image.shape[:2], f"behind[{i}] depth_m")
+        layers.append((b_image, vergence_from_depth(
+            b_depth, max_v, name=f"behind[{i}] depth_m", stacklevel=_CALLER_OF_SIMULATE
+        )))
+    vergence = vergence_from_depth(depth, max_v, stacklevel=_CALLER_OF_SIMULATE)
+
+    sharp = sharp_vergence_dpt(eye, focus)
+    planes = plane_vergences(sharp, step, max_v)
+    provider = kernels if kernels is not None else _engine_kernels(eye, pitch, method)
+
+    def kernel_of_plane(j: int) -> npt.NDArray[np.float64]:
+        # rounded so that the same defocus hits the PSF cache from any focus distance
+        return provider(round(float(planes[j] - sharp), 9))
+
+    return dict(
+        rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
+        compositing=compositing, behind=layers, exempt_planes=exempt_planes_for(step),
+    )
+
+
+def composite(
+    rgb: npt.NDArray[np.float32],
+    vergence_dpt: npt.NDArray[np.float64],
+    planes_dpt: npt.NDArray[np.float64],
+    kernel_of_plane: KernelOfPlane,
+    *,
+    compositing: str = "occlusion",
+    behind: Sequence[tuple[np.ndarray, np.ndarray]] = (),
+    progress: bool | None = None,
+    on_plane: Callable[[PlaneRecord], None] | None = None,
+    exempt_planes: int = 1,
+) -> npt.NDArray[np.float32]:
+    """Blur and composite an RGB + vergence image plane by plane (:mod:`vrr.layered.occlusion`).
+
+    Parameters
+    ----------
+    rgb : (H, W, 3) float32
+        Linear colour of the first visible surface.
+    vergence_dpt : (H, W) float64
+        Its vergence ``1/Z``, D, within ``[planes_dpt[0], planes_dpt[-1]]``.
+    planes_dpt : (P,) float64
+        Plane vergences, ascending, ``P ≥ 2``.
+    kernel_of_plane : callable
+        ``kernel_of_plane(j) -> (3, n, n)`` PSFs of plane ``j`` (called once per plane used).
+    compositing : {"occlusion", "sum"}
+    behind : sequence of (rgb (H, W, 3), vergence (H, W))
+        Surfaces behind the first one, front to back (occlusion only; ignored by "sum").
+    progress : bool or None
+        Show a progress bar (None: only on a terminal).
+    on_plane : callable, optional
+        Called with a :class:`PlaneRecord` after each plane is composited.
+    exempt_planes : int, default 1
+        ``m`` of :mod:`vrr.layered.occlusion`: planes ``j+1 … j+m−1`` never block plane ``j``.
+
+    Returns
+    -------
+    (H, W, 3) float32
+    """
+    one_of(compositing, "compositing", COMPOSITING_MODES)
+    exempt_planes = integer(exempt_planes, "exempt_planes", minimum=1)
+    occlusion = compositing == "occlusion"
+    height, width = vergence_dpt.shape
+    lower, t = split(vergence_dpt, planes_dpt)
+    layers = [(np.asarray(b_rgb), *split(b_v, planes_dpt), b_v) for b_rgb, b_v in behind] \
+        if occlusion else []
+    used = used_planes([(lower, t)] + [(lo, tt) for _, lo, tt, _ in layers], planes_dpt.size)
+    kernels: dict[int, np.ndarray] = {}
+    with _progress(used.size, "vrr simulate: PSFs", progress) as bar:
+        for j in used:
+            kernels[int(j)] = _check_kernel(kernel_of_plane(int(j)), int(j))
+            bar.update()
+    n_max = max(k.shape[-1] for k in kernels.values())
+    require(
+        estimate_memory_bytes((height, width), n_max, compositing),
+        f"simulating a {width}x{height} image with PSFs up to {n_max} px across",
+        "use a smaller image, a smaller pupil or a smaller max_dpt",
+    )
+    domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
+                            margin=n_max // 2)
+    out_c = np.zeros((*domain.shape, 3), dtype=np.float32)
+    out_a = np.zeros((*domain.shape, 3), dtype=np.float32) if occlusion else None
+    states = (Occluders(domain.shape, exempt_planes), Occluders(domain.shape, 1)) \
+        if occlusion else ()
+
+    with _progress(used.size, "vrr simulate: planes", progress) as bar:
+        for j in range(planes_dpt.size - 1, -1, -1):  # nearest first
+            box = domain.boxes.get(j)
+            if j not in kernels or box is None:
+                for state in states:
+                    state.skip()
+                continue
+            kernel = kernels[j]
+            r = kernel.shape[-1] // 2
+            win = grow_box(box, r + (domain.margin if occlusion else 0), domain.shape)
+            started = time.perf_counter()
+            if occlusion:
+                counts = occlusion_plane(domain, j, kernel, win, out_c, out_a, states)
+            else:
+                out_c[win] += convolve_rgb([], domain.premultiplied(j, win)[0], kernel)[1]
+                counts = (0, 3)
+            if on_plane is not None:
+                on_plane(PlaneRecord(
+                    plane=j, vergence_dpt=float(planes_dpt[j]),
+                    window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
+                    psf_px=int(kernel.shape[-1]), shared=counts[0], colour=counts[1],
+                    seconds=time.perf_counter() - started,
+                ))
+            bar.update()
+
+    crop = (slice(domain.margin, domain.margin + height), slice(domain.margin, domain.margin + width))
+    result = out_c[crop]
+    if occlusion:
+        coverage = out_a[crop]
+        result = np.where(coverage > _EPS_COVERAGE,
+                          result / np.maximum(coverage, _EPS_COVERAGE), result)
+    if float(np.min(rgb)) >= 0.0:
+        # non-negative light through non-negative PSFs: negatives are FFT round-off
+        np.maximum(result, 0.0, out=result)
+    return np.ascontiguousarray(result, dtype=np.float32)
+
+
+def estimate_memory_bytes(shape: tuple[int, int], n_max: int, compositing: str) -> int:
+    """Rough peak memory (bytes) of :func:`composite` for an image ``shape`` and largest PSF ``n_max``."""
+    r = n_max // 2
+    padded = (shape[0] + 2 * r) * (shape[1] + 2 * r)
+    fast = math.prod(fft_shape((shape[0] + 2 * r, shape[1] + 2 * r), n_max))
+    # full-size float32 (H, W, 3) accumulators and per-plane results
+    images = 12 if compositing == "occlusion" else 4
+    # FFT work per pixel of the padded fast shape (complex128 half spectra, 8 B per pixel):
+    # occlusion 9 input spectra, 15 products, 15 real float64 outputs; sum 3 of each
+    fft = 9 * 8 + 15 * 8 + 15 * 8 if compositing == "occlusion" else 3 * 8 * 3
+    fill = 4 * 8 * 3 if compositing == "occlusion" else 0
+    return int(padded * (images * 12 + fill) + fast * fft)
+
+
+def _check_kernel(kernel: np.ndarray, j: int) -> np.ndarray:
+    k = np.asarray(kernel, dtype=np.float64)
+    if k.ndim != 3 or k.shape[0] != 3 or k.shape[1] != k.shape[2] or k.shape[1] % 2 == 0:
+        raise ValueError(f"plane {j}: PSF must be (3, n, n) with odd n, got shape {k.shape}")
+    if not np.all(np.isfinite(k)):
+        raise ValueError(f"plane {j}: PSF holds non-finite values")
+    return k
+
+
+def _image(rgb, name: str) -> np.ndarray:
+    array = np.asarray(rgb)
+    if array.ndim != 3 or array.shape[2] != 3:
+        raise ValueError(f"{name} must be an (H, W, 3) image, got shape {array.shape}")
+    if array.shape[0] < 1 or array.shape[1] < 1:
+        raise ValueError(f"{name} must not be empty, got shape {array.shape}")
+    array = array.astype(np.float32, copy=False)
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite (linear HDR colour); it holds NaN or inf")
+    return array
+
+
+def _depth(depth_m, shape, name: str) -> np.ndarray:
+    depth = np.asarray(depth_m)
+    if depth.shape != shape:
+        raise ValueError(f"{name} must have shape {shape} (the image's H, W), got {depth.shape}")
+    return depth
+
+
+def _progress(total: int, desc: str, enabled: bool | None):
+    from tqdm.auto import tqdm
+
+    disable = None if enabled is None else not enabled
+    return tqdm(total=total, desc=desc, unit="plane", file=sys.stderr, disable=disable, leave=False)

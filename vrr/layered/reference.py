@@ -1,0 +1,100 @@
+"""Independent references for planar layered scenes: analytic disk PSFs and a ray-gather eye.
+
+These are not how :func:`vrr.simulate` works; they are how it is checked. Both use the thin-lens
+geometry of an aberration-free eye: a ray through pupil point ``u`` (metres) toward pixel
+direction ``φ`` crosses the plane at distance ``z`` at angle ``φ + u (1/z − v_s)`` seen from the
+eye (``v_s`` the sharp vergence), so a point's light spreads over a disk of angular diameter
+``p · |Δ|`` (RAYS §6.1: the blur on the object has the pupil's diameter).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+from scipy import ndimage
+
+from vrr.layered.planes import blur_angle_rad
+from vrr.units import ARCMIN_RAD
+
+__all__ = ["disk_psf", "pupil_samples", "ray_gather"]
+
+
+def disk_psf(
+    defocus_dpt: float, pupil_diameter_mm: float, pitch_arcmin: float, *, supersample: int = 8
+) -> npt.NDArray[np.float64]:
+    """Geometric defocus PSF of an aberration-free eye: a uniform disk, pixel-integrated.
+
+    Diameter ``pupil · |Δ|`` radians; the area of the disk inside each pixel (``supersample²``
+    points per pixel), normalised to 1. A disk smaller than a pixel is a delta.
+    """
+    radius_px = 0.5 * blur_angle_rad(pupil_diameter_mm, defocus_dpt) / (pitch_arcmin * ARCMIN_RAD)
+    n = 2 * int(math.ceil(radius_px + 0.5)) + 1 if radius_px > 0.5 / supersample else 1
+    if n == 1:
+        return np.ones((1, 1))
+    x = (np.arange(n * supersample) + 0.5) / supersample - n / 2
+    inside = (x[:, None] ** 2 + x[None, :] ** 2) <= radius_px**2
+    kernel = inside.reshape(n, supersample, n, supersample).sum(axis=(1, 3)).astype(np.float64)
+    return kernel / kernel.sum()
+
+
+def pupil_samples(count: int, pupil_diameter_mm: float) -> npt.NDArray[np.float64]:
+    """``count`` evenly spread points on the pupil disk (Vogel sunflower), metres, (count, 2)."""
+    i = np.arange(count) + 0.5
+    r = np.sqrt(i / count) * 0.5 * pupil_diameter_mm * 1e-3
+    theta = i * math.pi * (3.0 - math.sqrt(5.0))
+    return np.stack([r * np.cos(theta), r * np.sin(theta)], axis=-1)
+
+
+def _bilinear(image: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """``image`` (H, W) or (H, W, C) sampled bilinearly at fractional pixels, edge-clamped."""
+    if image.ndim == 2:
+        return ndimage.map_coordinates(image, [rows, cols], order=1, mode="nearest")
+    return np.stack([_bilinear(image[..., c], rows, cols) for c in range(image.shape[2])], -1)
+
+
+def ray_gather(
+    layers: Sequence[tuple[float, np.ndarray, np.ndarray]],
+    *,
+    pupil_diameter_mm: float,
+    sharp_dpt: float,
+    pitch_arcmin: float,
+    samples: int = 1024,
+) -> npt.NDArray[np.float32]:
+    """Ray-traced view of fronto-parallel textured layers through an aberration-free eye.
+
+    Parameters
+    ----------
+    layers : sequence of (distance_m, rgb (H, W, 3), coverage (H, W))
+        Front to back; each layer's texture is given on the image's angular pixel grid as seen
+        from the pupil centre (bilinear between pixels, edge-clamped outside). The last layer
+        should cover everything (a wall).
+    pupil_diameter_mm, sharp_dpt, pitch_arcmin : float
+        Eye pupil, in-focus vergence (D) and pixel pitch.
+    samples : int
+        Pupil rays per pixel.
+
+    Returns
+    -------
+    (H, W, 3) float32
+        The pupil average of what each ray hits first (true partial occlusion).
+    """
+    h, w = layers[0][1].shape[:2]
+    rows, cols = np.mgrid[0:h, 0:w].astype(np.float64)
+    pitch = pitch_arcmin * ARCMIN_RAD
+    total = np.zeros((h, w, 3))
+    for ux, uy in pupil_samples(samples, pupil_diameter_mm):
+        transmitted = np.ones((h, w))
+        colour = np.zeros((h, w, 3))
+        for distance, rgb, coverage in layers:
+            delta = (0.0 if math.isinf(distance) else 1.0 / distance) - sharp_dpt
+            # pupil x (patient's left) and y (up) -> image columns (patient's right) and rows (down);
+            # the sign is irrelevant for a symmetric pupil but kept consistent
+            dc, dr = -ux * delta / pitch, -uy * delta / pitch
+            alpha = _bilinear(coverage, rows + dr, cols + dc)
+            colour += (transmitted * alpha)[..., None] * _bilinear(rgb, rows + dr, cols + dc)
+            transmitted *= 1.0 - alpha
+        total += colour
+    return (total / samples).astype(np.float32)

@@ -1,0 +1,277 @@
+"""The public PSF functions: :func:`psf` (one wavelength), :func:`psf_rgb` (sRGB channels).
+
+Both build :class:`~vrr.pointspread.request.PSFRequest` objects from the optics and options
+and evaluate them through :func:`compute_psf`, which looks them up in the cache
+(:mod:`~vrr.pointspread.cache`) before running the engine (:mod:`~vrr.pointspread.engine`).
+Conventions, methods and fields: :mod:`vrr.pointspread`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import os
+from typing import Any, Literal, overload
+
+import numpy as np
+import numpy.typing as npt
+
+from vrr.checks import one_of
+from vrr.optics.eye import Eye
+from vrr.optics.wavefront import Wavefront
+from vrr.pointspread import spectral
+from vrr.pointspread.cache import CacheStats, PSFCache, resolve_cache_dir
+from vrr.pointspread.engine import MAX_GROWTH, evaluate, grown_field_px, planned_field_px
+from vrr.pointspread.request import DEFAULT_TOLERANCE, PSFInfo, PSFRequest
+
+__all__ = ["psf", "psf_rgb", "compute_psf", "clear_cache", "cache_stats", "SPECTRA"]
+
+logger = logging.getLogger("vrr.psf")
+
+#: Spectral modes of :func:`psf_rgb`.
+SPECTRA = ("cie", "simple")
+
+_CACHE = PSFCache()
+
+
+def compute_psf(
+    request: PSFRequest,
+    *,
+    cache: bool = True,
+    cache_dir: str | os.PathLike[str] | None = None,
+) -> tuple[npt.NDArray[np.float64], PSFInfo]:
+    """The PSF of one request and how it was computed, from the cache when it holds it.
+
+    Parameters
+    ----------
+    request : PSFRequest
+        Everything that determines the PSF (:class:`~vrr.pointspread.request.PSFRequest`).
+    cache : bool, default True
+        Use the in-memory (and, with ``cache_dir`` or ``$VRR_PSF_CACHE``, on-disk) cache.
+    cache_dir : path, optional
+        Folder of the on-disk cache.
+
+    Returns
+    -------
+    psf : ndarray, shape (n, n), float64
+        As :func:`psf` returns it.
+    info : PSFInfo
+        ``info.from_cache`` says whether it was computed now.
+    """
+    if not isinstance(request, PSFRequest):
+        raise ValueError(f"request must be a PSFRequest, got {type(request).__name__}")
+    folder = resolve_cache_dir(cache_dir) if cache else None
+    key = request.key if cache else ""
+    if cache:
+        hit = _CACHE.get(key, folder)
+        if hit is not None:
+            image, info = hit
+            return image, PSFInfo(**{**info, "from_cache": True})
+    image, info = evaluate(request)
+    logger.info(
+        "psf: %s (%s) %d px at %g arcmin, %g nm, %.3g outside, %.3f s; %s",
+        info.method, info.engine, info.size_px, info.pitch_arcmin, info.wavelength_nm,
+        info.energy_outside, info.seconds, info.reason,
+    )
+    if cache:
+        _CACHE.put(key, image, dataclasses.asdict(info), folder)
+    return image, info
+
+
+@overload
+def psf(
+    optics: Wavefront | Eye,
+    *,
+    defocus_dpt: float = ...,
+    wavelength_nm: float | None = ...,
+    pitch_arcmin: float = ...,
+    method: str = ...,
+    size_px: int | None = ...,
+    tolerance: float = ...,
+    n_rays: int | None = ...,
+    cache: bool = ...,
+    cache_dir: Any = ...,
+    return_info: Literal[False] = ...,
+) -> npt.NDArray[np.float64]: ...
+@overload
+def psf(
+    optics: Wavefront | Eye,
+    *,
+    defocus_dpt: float = ...,
+    wavelength_nm: float | None = ...,
+    pitch_arcmin: float = ...,
+    method: str = ...,
+    size_px: int | None = ...,
+    tolerance: float = ...,
+    n_rays: int | None = ...,
+    cache: bool = ...,
+    cache_dir: Any = ...,
+    return_info: Literal[True],
+) -> tuple[npt.NDArray[np.float64], PSFInfo]: ...
+
+
+def psf(
+    optics: Wavefront | Eye,
+    *,
+    defocus_dpt: float = 0.0,
+    wavelength_nm: float | None = None,
+    pitch_arcmin: float = 0.5,
+    method: str = "auto",
+    size_px: int | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+    n_rays: int | None = None,
+    cache: bool = True,
+    cache_dir: Any = None,
+    return_info: bool = False,
+) -> npt.NDArray[np.float64] | tuple[npt.NDArray[np.float64], PSFInfo]:
+    """The object-space PSF of an eye for one wavelength, at the image's pixel pitch.
+
+    Parameters
+    ----------
+    optics : Wavefront or Eye
+        A :class:`Wavefront` is used exactly as given, over its pupil, with no chromatic shift
+        and no apodisation. An :class:`Eye` uses its viewing pupil and its chromatic shift
+        relative to its reference wavelength (:meth:`Eye.wavefront_at`) and its Stiles-Crawford
+        apodisation.
+    defocus_dpt : float, default 0
+        Vergence error ``Δ = 1/d − 1/f``, D. For an Eye this is the *effective* error relative to
+        the plane the eye is focused on (:meth:`Eye.defocus_dpt`).
+    wavelength_nm : float, optional
+        Defaults to the wavefront's (Eye: reference) wavelength.
+    pitch_arcmin : float, default 0.5
+        Angular size of one image pixel, arcmin.
+    method : {"auto", "wave", "geometric"}
+        See :mod:`vrr.pointspread`.
+    size_px : int, optional
+        Odd field side in pixels; computed over all of it. Default: fitted to the PSF.
+    tolerance : float, default 0.01
+        Largest fraction of the energy an automatic field may leave outside (HDR scenes with
+        bright lights want less: the halo is what makes glare).
+    n_rays : int, optional
+        Geometric method: pupil samples (default ``max(10⁶, 16 per pixel of the blur disk)``).
+    cache : bool, default True
+        Use the in-memory (and, with ``cache_dir`` or ``$VRR_PSF_CACHE``, on-disk) cache.
+    cache_dir : path, optional
+        Folder of the on-disk cache.
+    return_info : bool, default False
+        Also return a :class:`PSFInfo`.
+
+    Returns
+    -------
+    ndarray, shape (n, n), float64
+        Odd ``n``, centred on pixel ``(n // 2, n // 2)``, non-negative, summing to 1; columns
+        increase to the patient's right, rows downward. With ``return_info``, ``(psf, info)``.
+
+    Raises
+    ------
+    ValueError
+        For an invalid argument (naming it).
+    MemoryBudgetError
+        When the PSF would need more working memory than the budget (:mod:`vrr.memory`; also a
+        ``ValueError``); the message gives the size.
+
+    Examples
+    --------
+    >>> import vrr
+    >>> kernel = vrr.psf(vrr.load_eye("typical-6mm"), defocus_dpt=1.0)
+    >>> kernel.shape[0] % 2, round(float(kernel.sum()), 12)
+    (1, 1.0)
+    """
+    request = PSFRequest.from_optics(
+        optics, defocus_dpt=defocus_dpt, wavelength_nm=wavelength_nm, pitch_arcmin=pitch_arcmin,
+        method=method, size_px=size_px, tolerance=tolerance, n_rays=n_rays,
+    )
+    image, info = compute_psf(request, cache=cache, cache_dir=cache_dir)
+    return (image, info) if return_info else image
+
+
+# ------------------------------------------------------------------------ sRGB channels
+def psf_rgb(
+    optics: Wavefront | Eye,
+    *,
+    defocus_dpt: float = 0.0,
+    pitch_arcmin: float = 0.5,
+    method: str = "auto",
+    size_px: int | None = None,
+    spectrum: str = "cie",
+    n_wavelengths: int = 3,
+    tolerance: float = DEFAULT_TOLERANCE,
+    n_rays: int | None = None,
+    cache: bool = True,
+    cache_dir: Any = None,
+    return_info: bool = False,
+) -> npt.NDArray[np.float64] | tuple[npt.NDArray[np.float64], list[list[PSFInfo]]]:
+    """One PSF per sRGB channel (R, G, B), each integrated over the channel's spectral weight.
+
+    Parameters
+    ----------
+    spectrum : {"cie", "simple"}
+        ``"cie"``: ``n_wavelengths`` wavelengths per channel, weighted by the clipped sRGB
+        colour-matching functions (:mod:`vrr.pointspread.spectral`), each with its own chromatic
+        defocus when ``optics`` is a chromatic :class:`Eye`. ``"simple"``: one wavelength per
+        channel, 700 / 510 / 440 nm.
+    n_wavelengths : int, default 3
+        Wavelengths per channel for ``"cie"``.
+    Other parameters
+        As :func:`psf`; ``size_px`` (or the automatic field, the largest any wavelength needs)
+        is shared by the three channels.
+
+    Returns
+    -------
+    ndarray, shape (3, n, n), float64
+        Each channel odd, centred, non-negative and summing to 1, in the patient's view. With
+        ``return_info``, also ``infos[channel][k]`` for each wavelength.
+    """
+    if one_of(spectrum, "spectrum", SPECTRA) == "simple":
+        wavelengths = np.array(spectral.SIMPLE_WAVELENGTHS_NM)[:, None]
+        weights = np.ones((3, 1))
+    else:
+        wavelengths, weights = spectral.channel_wavelengths(n_wavelengths)
+    options = dict(
+        pitch_arcmin=pitch_arcmin, method=method, size_px=size_px, tolerance=tolerance,
+        n_rays=n_rays,
+    )
+    requests = [
+        PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam), **options)
+        for lam in wavelengths.ravel()
+    ]
+
+    def run(field: int) -> list[tuple[np.ndarray, PSFInfo]]:
+        return [
+            compute_psf(request.replace(size_px=field), cache=cache, cache_dir=cache_dir)
+            for request in requests
+        ]
+
+    if requests[0].size_px is not None:
+        results = run(requests[0].size_px)
+    else:
+        # the channels share one field: the largest any wavelength plans for, computed once
+        field = max(planned_field_px(request) for request in requests)
+        results = run(field)
+        tol = requests[0].tolerance
+        for _ in range(MAX_GROWTH):
+            worst = max(info.energy_outside for _, info in results)
+            if worst <= tol:
+                break
+            field = grown_field_px(field, worst, tol)
+            results = run(field)
+    n = results[0][0].shape[0]
+    out = np.zeros((3, n, n), dtype=np.float64)
+    infos: list[list[PSFInfo]] = [[], [], []]
+    for index, (image, info) in enumerate(results):
+        channel, k = divmod(index, wavelengths.shape[1])
+        out[channel] += weights[channel, k] * image
+        infos[channel].append(info)
+    out /= out.sum(axis=(1, 2), keepdims=True)
+    return (out, infos) if return_info else out
+
+
+# ------------------------------------------------------------------------ cache control
+def clear_cache() -> None:
+    """Empty the in-memory PSF cache and reset its counters (on-disk files stay)."""
+    _CACHE.clear()
+
+
+def cache_stats() -> CacheStats:
+    """A snapshot of the in-memory cache's counters (hits, disk hits, misses, entries, bytes)."""
+    return CacheStats(**dataclasses.asdict(_CACHE.stats))

@@ -1,0 +1,109 @@
+"""Geometric (ray) PSF kernel: the RAYS object-space PSF as a histogram of wavefront slopes.
+
+Each pupil sample ``u`` sends its ray to the object-space angle ``s = +∇W(u)`` (OSA axes; the
+sign chain is stated in :mod:`vrr.pointspread`), weighted by the apodisation's intensity
+``A(u)²``. The samples are stratified: the pupil square is cut into ``G × G`` cells and each
+cell gets one sample, jittered by a random offset per column (x) and per row (y). That keeps
+the samples on a (jittered) tensor grid, so the slopes are two small matrix products
+(:class:`vrr.pointspread.polynomial.TensorPolynomial`) rather than a per-ray Zernike sum, while the
+jitter breaks the moiré a regular lattice makes against the pixel grid. Rays are splatted
+bilinearly (each ray's weight shared among the four nearest pixel centres) with
+:func:`numpy.bincount`. Cells whose jittered sample falls outside the pupil are dropped
+(Barsky 2004, "Vision-realistic rendering", sec. 5.3, the object-space PSF).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vrr.optics.pupil import stiles_crawford_amplitude
+from vrr.pointspread.polynomial import TensorPolynomial
+
+__all__ = ["geometric_intensity", "grid_size"]
+
+#: Rows of the sample grid processed at once (bounds the working memory to ~100 MB).
+_ROWS_PER_CHUNK = 512
+
+
+def grid_size(n_samples: int) -> int:
+    """Cells per side so that about ``n_samples`` cells lie inside the disk."""
+    return max(8, math.ceil(math.sqrt(n_samples * 4.0 / math.pi)))
+
+
+def geometric_intensity(
+    poly: TensorPolynomial,
+    *,
+    n_px: int,
+    pitch_rad: float,
+    n_samples: int,
+    rho_per_mm2: float = 0.0,
+    seed: int = 0,
+) -> tuple[np.ndarray, float, int]:
+    """Ray histogram (``[s_y, s_x]``, OSA axes, unnormalised), inside fraction and ray count.
+
+    Pixel ``k`` is centred at ``s = (k - n_px // 2) * pitch``. The inside fraction is the
+    apodised weight landing in the field over the total weight.
+    """
+    radius = poly.radius_mm
+    cells = grid_size(n_samples)
+    cell = 2.0 * radius / cells
+    rng = np.random.default_rng(seed)
+    centres = -radius + (np.arange(cells) + 0.5) * cell
+    x = centres + rng.uniform(-0.5, 0.5, cells) * cell
+    y = centres + rng.uniform(-0.5, 0.5, cells) * cell
+    histogram = np.zeros(n_px * n_px, dtype=np.float64)
+    centre = n_px // 2
+    total = 0.0
+    rays = 0
+    for start in range(0, cells, _ROWS_PER_CHUNK):
+        yc = y[start : start + _ROWS_PER_CHUNK]
+        r2 = x[None, :] ** 2 + yc[:, None] ** 2
+        inside = r2 <= radius * radius
+        if not inside.any():
+            continue
+        gx, gy = poly.grid_slopes(x, yc)
+        if rho_per_mm2 > 0.0:
+            weight = stiles_crawford_amplitude(r2[inside], rho_per_mm2) ** 2
+        else:
+            weight = np.ones(int(inside.sum()))
+        rays += weight.size
+        total += float(weight.sum())
+        col = centre + gx[inside] / pitch_rad
+        row = centre + gy[inside] / pitch_rad
+        _splat(histogram, row, col, weight, n_px)
+    histogram = histogram.reshape(n_px, n_px)
+    inside_fraction = float(histogram.sum() / total) if total > 0 else 0.0
+    return histogram, min(inside_fraction, 1.0), rays
+
+
+def _splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray, n: int) -> None:
+    """Add ``weight`` bilinearly at fractional pixel positions into the flat ``n × n`` ``out``.
+
+    Hand-written on purpose: scipy and scikit-image interpolate *from* a grid
+    (``map_coordinates``), none scatters weighted samples *onto* one bilinearly. Four
+    :func:`numpy.bincount` calls on flat indices do it in about 10 ms per 10⁶ rays
+    (``np.add.at`` is as fast in numpy 2, slower in numpy 1).
+
+    Splats into a histogram padded by one pixel on each side (so the four neighbours of any ray
+    in the field are valid indices without per-corner masks), then drops the padding: a ray
+    within a pixel of the field's edge gives the part of its weight that falls outside away.
+    """
+    r0 = np.floor(row)
+    c0 = np.floor(col)
+    fr = row - r0
+    fc = col - c0
+    keep = (r0 >= -1) & (r0 < n) & (c0 >= -1) & (c0 < n)
+    if not keep.all():
+        r0, c0, fr, fc, weight = r0[keep], c0[keep], fr[keep], fc[keep], weight[keep]
+    width = n + 2
+    index = (r0.astype(np.int64) + 1) * width + (c0.astype(np.int64) + 1)
+    size = width * width + width + 2
+    wr1 = weight * fr
+    wr0 = weight - wr1
+    padded = np.bincount(index, wr0 * (1.0 - fc), minlength=size)
+    padded += np.bincount(index + 1, wr0 * fc, minlength=size)
+    padded += np.bincount(index + width, wr1 * (1.0 - fc), minlength=size)
+    padded += np.bincount(index + width + 1, wr1 * fc, minlength=size)
+    out += padded[: width * width].reshape(width, width)[1:-1, 1:-1].ravel()

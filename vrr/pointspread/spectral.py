@@ -1,0 +1,85 @@
+"""Spectral weights of the three sRGB channels, for :func:`vrr.pointspread.psf_rgb`.
+
+A linear-sRGB channel value of an equal-energy spectrum ``S`` is ``∫ S(λ) r̄_c(λ) dλ``, where
+``r̄_c`` are the sRGB colour-matching functions: the CIE 1931 2° functions ``x̄, ȳ, z̄`` combined
+by the XYZ -> linear sRGB matrix of IEC 61966-2-1. The blurred channel is then
+``∫ S r̄_c PSF_λ dλ``, so for a spectrum flat across the channel's band the channel's PSF is the
+``r̄_c``-weighted mean of the monochromatic PSFs. vrr uses
+
+    w_c(λ) = max(0, r̄_c(λ)),   380 nm ≤ λ ≤ 780 nm,
+
+clipping the negative lobes (which no physical light makes; the red channel's lobe near 440-540
+nm is what clipping removes), with ``x̄, ȳ, z̄`` from the multi-lobe Gaussian fit of Wyman, Sloan &
+Shirley (2013, JCGT 2(2):1-11), within a few % of the tabulated CIE 1931 functions. The
+wavelengths of a channel are ``n`` equal-weight nodes: the midpoints in cumulative weight of
+``n`` bands that each hold ``1/n`` of the channel's weight (a quadrature of the weighted mean).
+
+The simple mode uses one wavelength per channel: 700, 510 and 440 nm (one representative
+wavelength per channel; the centroids of the clipped weights above are about 601, 541 and
+452 nm, see :func:`channel_wavelengths`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from vrr.checks import integer
+
+__all__ = ["SIMPLE_WAVELENGTHS_NM", "channel_wavelengths", "cie_xyz", "srgb_weights"]
+
+#: One wavelength per channel (R, G, B) for ``spectrum="simple"``, nm.
+SIMPLE_WAVELENGTHS_NM = (700.0, 510.0, 440.0)
+#: Wavelength range the weights are integrated over, nm.
+RANGE_NM = (380.0, 780.0)
+
+#: XYZ -> linear sRGB (IEC 61966-2-1:1999, D65 white).
+XYZ_TO_SRGB = np.array(
+    [
+        [3.2406, -1.5372, -0.4986],
+        [-0.9689, 1.8758, 0.0415],
+        [0.0557, -0.2040, 1.0570],
+    ]
+)
+
+
+def _lobe(wavelength_nm: np.ndarray, mu: float, sigma_low: float, sigma_high: float) -> np.ndarray:
+    sigma = np.where(wavelength_nm < mu, sigma_low, sigma_high)
+    return np.exp(-0.5 * ((wavelength_nm - mu) / sigma) ** 2)
+
+
+def cie_xyz(wavelength_nm: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """CIE 1931 2° colour-matching functions ``(x̄, ȳ, z̄)``, shape ``(3, ...)`` (Wyman 2013 fit)."""
+    lam = np.asarray(wavelength_nm, dtype=np.float64)
+    x = (
+        1.056 * _lobe(lam, 599.8, 37.9, 31.0)
+        + 0.362 * _lobe(lam, 442.0, 16.0, 26.7)
+        - 0.065 * _lobe(lam, 501.1, 20.4, 26.2)
+    )
+    y = 0.821 * _lobe(lam, 568.8, 46.9, 40.5) + 0.286 * _lobe(lam, 530.9, 16.3, 31.1)
+    z = 1.217 * _lobe(lam, 437.0, 11.8, 36.0) + 0.681 * _lobe(lam, 459.0, 26.0, 13.8)
+    return np.stack([x, y, z])
+
+
+def srgb_weights(wavelength_nm: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """Clipped sRGB colour-matching functions ``w_c(λ)``, shape ``(3, ...)``, each >= 0."""
+    xyz = cie_xyz(wavelength_nm)
+    rgb = np.tensordot(XYZ_TO_SRGB, xyz, axes=1)
+    return np.maximum(rgb, 0.0)
+
+
+def channel_wavelengths(n_per_channel: int) -> tuple[np.ndarray, np.ndarray]:
+    """Wavelengths (nm) and weights for each channel, both of shape ``(3, n_per_channel)``.
+
+    Weights of a channel sum to 1.
+    """
+    n_per_channel = integer(n_per_channel, "n_wavelengths", minimum=1)
+    grid = np.linspace(*RANGE_NM, 4001)
+    weights = srgb_weights(grid)
+    targets = (np.arange(n_per_channel) + 0.5) / n_per_channel
+    wavelengths = np.empty((3, n_per_channel))
+    for c in range(3):
+        cdf = np.concatenate([[0.0], np.cumsum(0.5 * (weights[c, 1:] + weights[c, :-1]))])
+        cdf /= cdf[-1]
+        wavelengths[c] = np.interp(targets, cdf, grid)
+    return np.round(wavelengths, 3), np.full((3, n_per_channel), 1.0 / n_per_channel)

@@ -1,0 +1,201 @@
+"""Wave-optics PSF kernel: ``|F{A exp(i 2π W / λ)}|²``, pixel-integrated at the image pitch.
+
+Pure numerics on primitives (the public entry point is :func:`vrr.pointspread.psf`;
+:mod:`vrr.pointspread` states the sign chain). Angles ``s`` are in radians in the OSA axes,
+pupil coordinates ``u`` in mm; the arrays returned here are indexed ``[s_y, s_x]`` with both increasing, and
+:mod:`vrr.pointspread.engine` flips them into the patient's view.
+
+Sampling (all chosen from the wavefront, see :func:`plan_wave`)
+-----------------------------------------------------------------
+* Angular sub-pitch ``ds = pitch / q`` with ``q = ceil(2 D ds_0 / λ)`` so that the intensity,
+  whose spectrum (the OTF) is cut off at ``D / λ`` cycles per radian, is Nyquist sampled.
+* Pupil step ``du``: at most ``λ / (2 max|∇W|)`` (phase step below π per sample, so the pupil
+  phase never aliases), and small enough that the DFT's angular period ``λ / du`` is
+  :data:`PERIOD_FACTOR` times the computed field (the periodic replicas of the PSF stay outside).
+  At least :data:`MIN_PUPIL_SAMPLES` across the pupil. Edge samples are weighted by the fraction
+  of their cell inside the pupil (anti-aliased rim), so small pupil grids still have the right
+  area and centroid.
+* Transform: a zero-padded FFT of size ``N = λ / (du ds)`` or a matrix Fourier transform
+  ``U = E P E^T`` (``E_jk = exp(-2πi s_j u_k / λ)``, Soummer et al. 2007, Opt. Express 15:15935)
+  that evaluates only the field's samples; :func:`plan_wave` picks the cheaper by an operation
+  count.
+* Pixel integration: the Nyquist-sampled intensity is band limited, so its box-filtered version
+  (the pixel-integrated PSF) is obtained exactly by multiplying its spectrum by
+  ``sinc(pitch ν_x) sinc(pitch ν_y)`` and sampling at the pixel centres (Goodman, Introduction
+  to Fourier Optics, ch. 6, on the OTF of a detector aperture).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft as sfft
+
+from vrr.optics.pupil import stiles_crawford_amplitude
+from vrr.pointspread.polynomial import TensorPolynomial
+
+__all__ = ["WavePlan", "plan_wave", "wave_intensity"]
+
+#: The DFT period λ/du is at least this times the computed field, so replicas stay outside it.
+PERIOD_FACTOR = 1.25
+#: Fewest pupil samples across the diameter (keeps the rim and the halo well formed).
+MIN_PUPIL_SAMPLES = 48
+#: Cost of one complex multiply-add of the MFT (with its share of the kernel's exp) relative to
+#: one ``n log2 n`` unit of the pruned FFT. Timed on the 2-core CI machine: the pruned FFT wins
+#: nearly everywhere, the MFT only for tiny fields (a few tens of pixels), hence the high value.
+_MFT_COST_PER_MAC = 0.4
+#: Field-sized arrays alive at once (field, intensity, filtered spectrum).
+_FFT_ARRAYS = 3.0
+
+
+@dataclass(frozen=True)
+class WavePlan:
+    """Sampling of one wave PSF (all lengths in samples)."""
+
+    n_px: int  #: output field, pixels (odd)
+    q: int  #: angular sub-samples per pixel
+    ds_rad: float  #: angular sub-pitch
+    du_mm: float  #: pupil sample step
+    n_pupil: int  #: pupil samples across the diameter
+    n_fft: int  #: FFT size (period of the DFT in sub-samples)
+    engine: str  #: "fft" or "mft"
+    bytes_needed: int  #: peak working memory estimate
+
+
+def plan_wave(
+    *,
+    n_px: int,
+    pitch_rad: float,
+    pupil_diameter_mm: float,
+    wavelength_mm: float,
+    max_slope_rad: float,
+    pupil_oversample: float = 1.0,
+    engine: str | None = None,
+) -> WavePlan:
+    """Sampling for a wave PSF of ``n_px`` pixels; see the module notes for the rules."""
+    q = max(1, math.ceil(2.0 * pupil_diameter_mm * pitch_rad / wavelength_mm - 1e-9))
+    ds = pitch_rad / q
+    margin = q  # extra sub-samples on each side, for the periodic pixel filter
+    fine = n_px * q + 2 * margin
+    du_limits = [
+        wavelength_mm / (PERIOD_FACTOR * fine * ds),
+        pupil_diameter_mm / MIN_PUPIL_SAMPLES,
+    ]
+    if max_slope_rad > 0.0:
+        du_limits.append(wavelength_mm / (2.0 * max_slope_rad))
+    du = min(du_limits) / pupil_oversample
+    n_fft = sfft.next_fast_len(max(fine, math.ceil(wavelength_mm / (du * ds))))
+    du_fft = wavelength_mm / (n_fft * ds)
+    n_pupil_fft = math.ceil(pupil_diameter_mm / du_fft) + 2
+    n_pupil_mft = math.ceil(pupil_diameter_mm / du) + 2
+    # pruned 2-D FFT: n_pupil rows along x, then `fine` columns along y, plus the pixel filter
+    cost_fft = (n_pupil_fft + fine) * n_fft * max(math.log2(n_fft), 1.0) + fine * fine * math.log2(fine)
+    cost_mft = _MFT_COST_PER_MAC * n_pupil_mft * fine * (n_pupil_mft + fine) + fine * fine * math.log2(
+        fine
+    )
+    bytes_fft = int(16 * (n_pupil_fft * n_fft + 2 * n_fft * fine + _FFT_ARRAYS * fine * fine))
+    bytes_mft = int(16 * (2 * n_pupil_mft * fine + n_pupil_mft**2 + 2 * fine * fine + fine * n_pupil_mft))
+    if engine is None:
+        engine = "mft" if cost_mft < cost_fft else "fft"
+    if engine == "fft":
+        return WavePlan(n_px, q, ds, du_fft, n_pupil_fft, n_fft, "fft", bytes_fft)
+    return WavePlan(n_px, q, ds, du, n_pupil_mft, 0, "mft", bytes_mft)
+
+
+def _pupil_field(
+    poly: TensorPolynomial,
+    u_mm: np.ndarray,
+    *,
+    wavelength_nm: float,
+    rho_per_mm2: float,
+) -> tuple[np.ndarray, float]:
+    """Pupil function ``A exp(i 2π W / λ)`` on the grid ``u × u`` ([iy, ix]) and its light."""
+    radius = poly.radius_mm
+    du = float(u_mm[1] - u_mm[0]) if u_mm.size > 1 else 2.0 * radius
+    r = np.hypot(u_mm[None, :], u_mm[:, None])
+    # fraction of each square cell inside the rim, to first order in the rim's curvature
+    coverage = np.clip((radius - r) / du + 0.5, 0.0, 1.0)
+    transmission = np.ones_like(r)
+    if rho_per_mm2 > 0.0:
+        # the Stiles-Crawford amplitude, as Eye.pupil_amplitude (rim cells use the rim value
+        # rather than 0 so that the coverage weight alone shapes the edge)
+        transmission = stiles_crawford_amplitude(np.minimum(r, radius) ** 2, rho_per_mm2)
+    # The light through the pupil is sum(coverage * transmission^2), not sum(|P|^2): a partly
+    # covered rim cell sends the rest of its light to angles beyond the DFT period (the sharp
+    # rim's far halo), which is outside any field. Counting it keeps the reported energy
+    # outside honest and the core's share exact (else the core is ~0.67/n_pupil too bright).
+    energy = float(np.sum(coverage * transmission**2))
+    phase = (2.0 * np.pi * 1e3 / wavelength_nm) * poly.grid(u_mm, u_mm)
+    return coverage * transmission * np.exp(1j * phase), energy
+
+
+def wave_intensity(
+    poly: TensorPolynomial,
+    plan: WavePlan,
+    *,
+    wavelength_nm: float,
+    rho_per_mm2: float = 0.0,
+) -> tuple[np.ndarray, float]:
+    """Pixel-integrated PSF (``[s_y, s_x]``, OSA axes, unnormalised) and its energy fraction.
+
+    Returns
+    -------
+    psf : ndarray, shape (n_px, n_px)
+        Pixel-integrated intensity, pixel ``k`` centred at ``s = (k - n_px // 2) * pitch``.
+    inside : float
+        Fraction of the pupil's total energy (Parseval) that falls inside the field.
+    """
+    wavelength_mm = wavelength_nm * 1e-6
+    q, ds, n_px = plan.q, plan.ds_rad, plan.n_px
+    fine = n_px * q + 2 * q
+    half = math.ceil(poly.radius_mm / plan.du_mm) + 1
+    u = np.arange(-half, half + 1) * plan.du_mm
+    pupil, pupil_energy = _pupil_field(
+        poly, u, wavelength_nm=wavelength_nm, rho_per_mm2=rho_per_mm2
+    )
+    s = (np.arange(fine) - fine // 2) * ds
+    if plan.engine == "fft":
+        field = _pruned_fft(pupil, plan.n_fft, fine)
+        total = pupil_energy * plan.n_fft * plan.n_fft
+    else:
+        kernel = np.exp((-2j * np.pi / wavelength_mm) * np.outer(s, u))
+        field = kernel @ pupil @ kernel.T
+        total = pupil_energy * (wavelength_mm / (plan.du_mm * ds)) ** 2
+    del pupil
+    intensity = field.real**2 + field.imag**2
+    del field
+    inside = float(np.sum(intensity[q:-q, q:-q]) / total) if total > 0 else 0.0
+    # exact pixel (box) integration of the band-limited intensity: spectrum x sinc, resample
+    spectrum = sfft.rfft2(intensity, workers=-1)
+    nu_y = sfft.fftfreq(fine, d=ds) * (ds * q)  # cycles per pixel
+    nu_x = sfft.rfftfreq(fine, d=ds) * (ds * q)
+    spectrum *= np.sinc(nu_y)[:, None] * np.sinc(nu_x)[None, :]
+    filtered = sfft.irfft2(spectrum, s=intensity.shape, workers=-1)
+    first = fine // 2 - q * (n_px // 2)
+    pixels = filtered[first :: q, first :: q][:n_px, :n_px] * q * q
+    return np.ascontiguousarray(pixels), min(inside, 1.0)
+
+
+def _pruned_fft(pupil: np.ndarray, n: int, fine: int) -> np.ndarray:
+    """Central ``fine × fine`` samples of the size-``n`` DFT of a centred ``pupil`` (odd side).
+
+    Equivalent to ``fftshift(fft2(ifftshift(zero-padded pupil)))`` cropped, but transforms only
+    the pupil's non-zero rows along x and only the wanted columns along y, and places the data
+    at wrapped indices instead of rolling (``fftshift`` on a 3000² array costs more than the FFT).
+    """
+    m = pupil.shape[0]
+    half = m // 2
+    rows = np.zeros((m, n), dtype=np.complex128)
+    rows[:, : m - half] = pupil[:, half:]  # u >= 0 at indices 0, 1, ...
+    rows[:, n - half :] = pupil[:, :half]  # u < 0 wrapped to the end
+    rows = sfft.fft(rows, axis=1, workers=-1, overwrite_x=True)
+    low = fine // 2  # wanted output angles: -low .. fine-low-1, wrapped modulo n
+    cols = np.zeros((n, fine), dtype=np.complex128)
+    for dst, src in ((slice(0, m - half), slice(half, m)), (slice(n - half, n), slice(0, half))):
+        cols[dst, :low] = rows[src, n - low :]
+        cols[dst, low:] = rows[src, : fine - low]
+    del rows
+    cols = sfft.fft(cols, axis=0, workers=-1, overwrite_x=True)
+    return np.concatenate([cols[n - low :], cols[: fine - low]])
