@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import importlib
 
+from vrr.cli.options import add_actions, add_command
+
 __all__ = ["BENCHMARKS", "add_parser"]
 
 #: The benchmarks, each the module ``vrr.bench.NAME``.
@@ -16,18 +18,17 @@ BENCHMARKS = ("psf", "simulate")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "bench",
-        help="run a speed-against-error benchmark (tables + plots)",
+    parser = add_command(
+        subparsers, "bench", help="run a speed-against-error benchmark (tables + plots)",
         description="Speed-against-error benchmarks. Each prints a table and saves CSV and PNG.",
+        examples=("vrr bench psf --quick", "vrr bench simulate --quick --out out/bench"),
     )
-    inner = parser.add_subparsers(title="benchmarks", metavar="NAME")
+    inner = add_actions(parser, "benchmarks")
     for name in BENCHMARKS:
         module = importlib.import_module(f"vrr.bench.{name}")
-        sub = inner.add_parser(name, help=module.DESCRIPTION, description=module.DESCRIPTION)
+        sub = add_command(inner, name, help=module.DESCRIPTION, description=module.DESCRIPTION,
+                          func=module.run)
         sub.add_argument(
             "--out", default="out/bench", help="folder for the CSV table and PNG plot (default: out/bench)"
         )
         module.add_arguments(sub)
-        sub.set_defaults(func=module.run)
-    parser.set_defaults(func=lambda args: parser.print_help() or 0)

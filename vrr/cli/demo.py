@@ -14,6 +14,7 @@ import warnings
 from pathlib import Path
 
 from vrr.checks import parse_focus
+from vrr.cli.options import add_command
 from vrr.io.atomic import atomic_path
 from vrr.resources import scenes_dir
 
@@ -32,15 +33,16 @@ DEFAULT_VIEWS = (
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "demo",
+    parser = add_command(
+        subparsers, "demo",
         help="render the road scene and show it through several eyes (the main job)",
         description=(
-            "Render the bundled road scene with exact depth and a second depth-peeled layer, simulate "
-            "what several preset eyes see (each focusing on one of the road's letter-E "
+            "Render the bundled road scene with exact depth and a second depth-peeled layer, "
+            "simulate what several preset eyes see (each focusing on one of the road's letter-E "
             "targets), and write one PNG per eye plus a labelled contact sheet demo.png."
         ),
-        epilog="Example: vrr demo --quick -o out/demo",
+        examples=("vrr demo --quick -o out/demo", "vrr demo --view lasik-night@inf --view myope-2d@0.5"),
+        func=_run,
     )
     parser.add_argument("-o", "--out", default="out/demo", help="output folder (default out/demo)")
     parser.add_argument("--width", type=int, default=1024, help="frame width, px (default 1024)")
@@ -55,7 +57,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="an eye and where it focuses, e.g. 'lasik-night@inf' or 'myope-2d@0.5' "
              "(repeatable; default: seven preset eyes)",
     )
-    parser.set_defaults(func=_run)
 
 
 def _parse_view(text: str) -> tuple[str, str]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from vrr.cli.options import add_eye, add_pupil
+from vrr.cli.options import add_actions, add_command, add_eye, add_pupil
 from vrr.optics import zernike as zk
 
 __all__ = ["add_parser"]
@@ -21,29 +21,27 @@ _MODE_NAMES = {
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "eye",
-        help="inspect an eye (preset or eye file)",
+    parser = add_command(
+        subparsers, "eye", help="inspect an eye (preset or eye file)",
         description="Inspect eyes: the bundled presets and TOML/CSV eye files.",
+        examples=("vrr eye list", "vrr eye show typical-6mm --pupil 4", "vrr eye show my-eye.toml"),
     )
-    inner = parser.add_subparsers(title="eye commands", metavar="ACTION")
-    show = inner.add_parser(
-        "show",
-        help="coefficients, RMS, prescription and image quality of an eye",
+    inner = add_actions(parser, "eye commands")
+    show = add_command(
+        inner, "show", help="coefficients, RMS, prescription and image quality of an eye",
         description=(
             "Print an eye's Zernike coefficients (OSA/ANSI, µm), total and higher-order RMS, the "
             "equivalent prescription, pupil sizes, focusing, and its Strehl ratio."
         ),
+        examples=("vrr eye show typical-6mm", "vrr eye show myope-2d --pupil 3 --vertex 14"),
+        func=_show,
     )
     add_eye(show, positional=True)
     add_pupil(show)
     show.add_argument("--vertex", type=float, default=12.0, metavar="MM",
                       help="vertex distance for the spectacle prescription, mm (default 12)")
-    show.set_defaults(func=_show)
-    listing = inner.add_parser("list", help="list the bundled eye presets",
-                               description="List the bundled eye presets with a one-line summary.")
-    listing.set_defaults(func=_list)
-    parser.set_defaults(func=lambda args: parser.print_help() or 0)
+    add_command(inner, "list", help="list the bundled eye presets",
+                description="List the bundled eye presets with a one-line summary.", func=_list)
 
 
 def _list(args: argparse.Namespace) -> int:

@@ -5,46 +5,49 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from vrr.cli.options import add_eye, add_output, add_pupil, output_path
+from vrr.cli.options import add_actions, add_command, add_eye, add_output, add_pupil, output_path
 
 __all__ = ["add_parser"]
 
+_FIT_EXAMPLES = (
+    "vrr hs fit spots.png --reference ref.png --pitch 0.4 --focal 24 --pixel 9 --pupil 6 "
+    "-o eye.toml",
+    "vrr hs fit slopes.csv --pitch 0.4 --pupil 6 -o eye.toml",
+)
+_SYNTH_EXAMPLE = (
+    "vrr hs synth typical-6mm -o spots.png --reference-out ref.png --pitch 0.4 --focal 24 --pixel 9"
+)
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "hs",
+    parser = add_command(
+        subparsers, "hs",
         help="Hartmann-Shack aberrometry: fit spot images or slopes to an eye file",
         description=(
             "Hartmann-Shack aberrometry input: centroid spot images against a reference, fit "
             "OSA/ANSI Zernike coefficients by modal least squares with lenslet-averaged "
             "slopes, and write an eye TOML file."
         ),
+        examples=(_FIT_EXAMPLES[0], _SYNTH_EXAMPLE),
     )
-    inner = parser.add_subparsers(title="hs commands", metavar="ACTION")
+    inner = add_actions(parser, "hs commands")
     _add_fit(inner)
     _add_synth(inner)
-    parser.set_defaults(func=lambda args: parser.print_help() or 0)
 
 
 def _add_fit(inner: argparse._SubParsersAction) -> None:
-    fit = inner.add_parser(
-        "fit",
-        help="fit a spot image (PNG) or a slope CSV and write an eye file",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+    fit = add_command(
+        inner, "fit", help="fit a spot image (PNG) or a slope CSV and write an eye file",
         description=(
-            "Fit Zernike coefficients to a Hartmann-Shack measurement and write an eye TOML file;\n"
+            "Fit Zernike coefficients to a Hartmann-Shack measurement and write an eye TOML file; "
             "prints the fit report (lenslets, missing spots, condition number, residual).\n\n"
-            "Spot images: 8/16-bit grayscale; columns are OSA +x, rows run downward (OSA -y);\n"
-            "a spot moves f*dW/dx toward +x. Use --flip-x/--flip-y for mirrored sensors.\n"
-            "Slope CSV (INPUT ending in .csv): columns x_mm,y_mm,slope_x,slope_y[,weight],\n"
+            "Spot images: 8/16-bit grayscale; columns are OSA +x, rows run downward (OSA -y); "
+            "a spot moves f*dW/dx toward +x. Use --flip-x/--flip-y for mirrored sensors.\n\n"
+            "Slope CSV (INPUT ending in .csv): columns x_mm,y_mm,slope_x,slope_y[,weight], "
             "lenslet centres relative to the pupil centre (mm, OSA axes), slopes in radians."
         ),
-        epilog=(
-            "examples:\n"
-            "  vrr hs fit spots.png --reference ref.png --pitch 0.4 --focal 24 --pixel 9 "
-            "--pupil 6 -o eye.toml\n"
-            "  vrr hs fit slopes.csv --pitch 0.4 --pupil 6 -o eye.toml"
-        ),
+        examples=_FIT_EXAMPLES,
+        func=_fit,
     )
     fit.add_argument("input", metavar="SPOTS.png|SLOPES.csv", help="spot image or slope CSV")
     fit.add_argument("--reference", metavar="REF.png",
@@ -69,22 +72,18 @@ def _add_fit(inner: argparse._SubParsersAction) -> None:
                      help="measurement wavelength written to the eye file, nm (default 555)")
     fit.add_argument("--name", help="eye name in the file (default the output file's stem)")
     add_output(fit, suffixes=(".toml",), help="eye file to write (.toml)")
-    fit.set_defaults(func=_fit)
 
 
 def _add_synth(inner: argparse._SubParsersAction) -> None:
-    synth = inner.add_parser(
-        "synth",
+    synth = add_command(
+        inner, "synth",
         help="render the spot image (and reference) of an eye, for demos and tests",
         description=(
             "Render a synthetic Hartmann-Shack spot image of an eye (preset or eye file) with "
             "lenslet-averaged slopes, and optionally its reference image and slope CSV."
         ),
-        epilog=(
-            "example:\n  vrr hs synth typical-6mm -o spots.png --reference-out ref.png "
-            "--pitch 0.4 --focal 24 --pixel 9"
-        ),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        examples=(_SYNTH_EXAMPLE,),
+        func=_synth,
     )
     add_eye(synth, positional=True)
     add_output(synth, suffixes=(".png",), help="spot image to write (16-bit grayscale PNG)")
@@ -112,7 +111,6 @@ def _add_synth(inner: argparse._SubParsersAction) -> None:
     synth.add_argument("--drop", type=float, default=0.0, metavar="FRACTION",
                        help="fraction of spots left out at random (default 0)")
     synth.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    synth.set_defaults(func=_synth)
 
 
 def _fit(args: argparse.Namespace) -> int:

@@ -1,9 +1,11 @@
-"""Options several ``vrr`` commands share, each written once: eye, pupil, focus, output.
+"""What the ``vrr`` commands share, each written once: the command layout and common options.
 
-Every command module calls these to add its options, so ``--eye``, ``--pupil``, ``--focus`` and
-``-o`` read and behave alike everywhere; :func:`output_path` checks an output's suffix and
-folder before any work starts, and :func:`warnings_as_lines` prints Python warnings as one
-``vrr: warning:`` line each.
+Every command module builds its parser with :func:`add_command` (help, a wrapped description,
+an ``examples:`` list) and :func:`add_actions` (for commands with actions, ``vrr eye show``),
+and adds ``--eye``, ``--pupil``, ``--focus`` and ``-o`` with the functions here, so they read
+and behave alike everywhere; :func:`output_path` checks an output's suffix and folder before
+any work starts, and :func:`warnings_as_lines` prints Python warnings as one ``vrr: warning:``
+line each.
 """
 
 from __future__ import annotations
@@ -11,11 +13,14 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
+import textwrap
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 __all__ = [
+    "add_command",
+    "add_actions",
     "add_eye",
     "add_pupil",
     "add_focus",
@@ -23,6 +28,41 @@ __all__ = [
     "output_path",
     "warnings_as_lines",
 ]
+
+#: Width the command descriptions are wrapped to.
+_WIDTH = 90
+
+
+def add_command(
+    subparsers: argparse._SubParsersAction,
+    name: str,
+    *,
+    help: str,
+    description: str,
+    examples: Sequence[str] = (),
+    func: Callable[[argparse.Namespace], int] | None = None,
+) -> argparse.ArgumentParser:
+    """A command (or an action of one): ``help`` for the list, a description, examples.
+
+    ``description`` is wrapped paragraph by paragraph (blank lines separate paragraphs);
+    ``examples`` are full command lines, listed under ``examples:``.
+    """
+    paragraphs = [textwrap.fill(" ".join(p.split()), _WIDTH) for p in description.split("\n\n")]
+    epilog = "examples:\n" + "\n".join(f"  {line}" for line in examples) if examples else None
+    parser = subparsers.add_parser(
+        name, help=help, description="\n\n".join(paragraphs), epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    if func is not None:
+        parser.set_defaults(func=func)
+    return parser
+
+
+def add_actions(parser: argparse.ArgumentParser, title: str) -> argparse._SubParsersAction:
+    """The actions of a command (``vrr eye show``); the command alone prints its help."""
+    parser.set_defaults(func=lambda args: parser.print_help() or 0)
+    return parser.add_subparsers(title=title, metavar="ACTION")
+
 
 EYE_HELP = "eye preset name ('vrr eye list') or eye file (TOML or aberrometer CSV)"
 FOCUS_HELP = "focus distance: metres, 'inf', or a target name the scene or EXR stores (e.g. 20/160)"

@@ -6,15 +6,14 @@ import argparse
 import sys
 
 from vrr.checks import parse_focus
-from vrr.cli.options import add_eye, add_focus, add_output, add_pupil, output_path
+from vrr.cli import options
 
 __all__ = ["add_parser"]
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "render",
-        help="render a scene to an EXR of HDR colour + exact depth",
+    parser = options.add_command(
+        subparsers, "render", help="render a scene to an EXR of HDR colour + exact depth",
         description=(
             "Render a Mitsuba scene (XML) at the eye's angular resolution to one EXR: linear "
             "R, G, B and Z (z-depth in metres, inf for sky), plus layer1.* ... for depth "
@@ -22,17 +21,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
             "pixel is exactly --pitch arcmin at the centre. With --focus the scene is "
             "ray-traced through the eye (vrr_eye sensor) instead of a pinhole."
         ),
-        epilog=(
-            "examples:\n"
-            "  vrr render road -o road.exr\n"
-            "  vrr render chart -o chart.exr -D distance_m=0.4 -D letter_mm=1.164\n"
-            "  vrr render cubes -o cubes2.exr --layers 2 --overscan 32\n"
-            "  vrr render road -o seen.exr --eye astigmatic --focus 20/160\n"
-            "  vrr render road --targets\n"
-            "  vrr render my_scene.xml -o mine.exr\n"
-            "  vrr render --list"
+        examples=(
+            "vrr render road -o road.exr",
+            "vrr render chart -o chart.exr -D distance_m=0.4 -D letter_mm=1.164",
+            "vrr render cubes -o cubes2.exr --layers 2 --overscan 32",
+            "vrr render road -o seen.exr --eye astigmatic --focus 20/160",
+            "vrr render road --targets",
+            "vrr render my_scene.xml -o mine.exr",
+            "vrr render --list",
         ),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        func=_run,
     )
     parser.add_argument("scene", nargs="?", metavar="SCENE",
                         help="Mitsuba scene XML, or a bundled scene's name: "
@@ -40,7 +38,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("-D", dest="params", action="append", default=[], metavar="NAME=VALUE",
                         help="value for one of the scene's <default> parameters (repeatable; "
                         "as in Mitsuba's own command line)")
-    add_output(parser, suffixes=(".exr",), required=False, help="EXR file to write")
+    options.add_output(parser, suffixes=(".exr",), required=False, help="EXR file to write")
     parser.add_argument("--width", type=int, default=None, help="frame width, px (default: scene)")
     parser.add_argument("--height", type=int, default=None, help="frame height, px (default: scene)")
     parser.add_argument("--pitch", type=float, default=0.5, metavar="ARCMIN",
@@ -54,9 +52,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="Mitsuba variant (default auto: llvm_ad_rgb if it works)")
     parser.add_argument("--seed", type=int, default=0, help="sampler seed")
     eye = parser.add_argument_group("ray-traced eye (vrr_eye sensor)")
-    add_focus(eye, help="focus distance: metres, a scene target name (e.g. 20/160) or inf")
-    add_eye(eye, help="eye preset or eye file (default: an aberration-free eye)")
-    add_pupil(eye, help="pupil diameter, mm (default: the eye's, or 3)")
+    options.add_focus(eye, help="focus distance: metres, a scene target name (e.g. 20/160) or inf")
+    options.add_eye(eye, help="eye preset or eye file (default: an aberration-free eye)")
+    options.add_pupil(eye, help="pupil diameter, mm (default: the eye's, or 3)")
     eye.add_argument("--stiles-crawford", type=float, default=None, metavar="RHO",
                      help="Stiles-Crawford rho, mm^-2 (default: the eye's, or 0)")
     eye.add_argument("--no-chromatic", dest="chromatic", action="store_const", const=False,
@@ -70,7 +68,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                        help="benchmark vrr_eye against Mitsuba's thinlens on SCENE")
     tools.add_argument("--bench-out", default="out/bench", metavar="DIR",
                        help="folder for --compare-thinlens CSV/PNG (default out/bench)")
-    parser.set_defaults(func=_run)
 
 
 def _scene_params(pairs: list[str]) -> dict[str, str]:
@@ -109,7 +106,7 @@ def _run(args: argparse.Namespace) -> int:
         return _compare(args)
     if not args.output:
         raise ValueError("-o/--output OUT.exr is required")
-    output = output_path(args.output, (".exr",))
+    output = options.output_path(args.output, (".exr",))
     focus = None
     if args.focus is not None:
         named = targets(args.scene, variant=args.variant, **params)

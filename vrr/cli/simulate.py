@@ -7,14 +7,7 @@ import sys
 from pathlib import Path
 
 from vrr.checks import parse_focus
-from vrr.cli.options import (
-    add_eye,
-    add_focus,
-    add_output,
-    add_pupil,
-    output_path,
-    warnings_as_lines,
-)
+from vrr.cli import options
 
 __all__ = ["add_parser", "run"]
 
@@ -31,8 +24,8 @@ def _step(text: str) -> float | str:
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "simulate",
+    parser = options.add_command(
+        subparsers, "simulate",
         help="what a person sees of a colour + depth EXR (layered, occlusion-aware)",
         description=(
             "Blur a rendered colour + depth EXR as the given eye sees it while focusing at "
@@ -41,17 +34,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
             "overscan margin the EXR holds. PNG output is sRGB-encoded from linear; EXR output "
             "stays linear HDR."
         ),
-        epilog=(
-            "Examples:\n"
-            "  vrr simulate road.exr --eye typical-6mm --focus 20/160 -o road_160.png\n"
-            "  vrr simulate cubes.exr --eye myope-2d --focus inf --pupil 3 -o cubes.exr\n"
+        examples=(
+            "vrr simulate road.exr --eye typical-6mm --focus 20/160 -o road_160.png",
+            "vrr simulate cubes.exr --eye myope-2d --focus inf --pupil 3 -o cubes_myope.exr",
         ),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        func=run,
     )
     parser.add_argument("input", help="EXR with R, G, B and depth (as written by 'vrr render')")
-    add_eye(parser, required=True)
-    add_focus(parser, required=True)
-    add_pupil(parser)
+    options.add_eye(parser, required=True)
+    options.add_focus(parser, required=True)
+    options.add_pupil(parser)
     parser.add_argument("--step", type=_step, default=0.25, metavar="D",
                         help="dioptric plane spacing, D, or 'auto' for the pupil (default 0.25)")
     parser.add_argument("--max-dpt", type=float, default=10.0, metavar="D",
@@ -71,13 +63,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                              "or compressed by x/(1+x) (default clip)")
     parser.add_argument("--bits", type=int, choices=(8, 16), default=8,
                         help="PNG only: bits per channel (default 8)")
-    add_output(parser, suffixes=_OUTPUT_SUFFIXES)
-    parser.set_defaults(func=run)
+    options.add_output(parser, suffixes=_OUTPUT_SUFFIXES)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``vrr simulate`` (warnings become one ``vrr: warning:`` line each)."""
-    with warnings_as_lines():
+    with options.warnings_as_lines():
         return _run(args)
 
 
@@ -86,7 +77,7 @@ def _run(args: argparse.Namespace) -> int:
     from vrr.io.exr import read_exr_attributes, read_exr_targets, read_layers, write_exr
     from vrr.io.png import write_png
 
-    output = output_path(args.output, _OUTPUT_SUFFIXES)
+    output = options.output_path(args.output, _OUTPUT_SUFFIXES)
     source = Path(args.input)
     if not source.is_file():
         raise FileNotFoundError(f"input {args.input!r} does not exist")

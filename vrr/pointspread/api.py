@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import os
-from typing import Any, Literal, overload
+from typing import Literal, TypedDict, Unpack, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -78,35 +78,27 @@ def compute_psf(
     return image, info
 
 
+class _PSFOptions(TypedDict, total=False):
+    """The keyword arguments of :func:`psf` other than ``return_info`` (for the overloads)."""
+
+    defocus_dpt: float
+    wavelength_nm: float | None
+    pitch_arcmin: float
+    method: str
+    size_px: int | None
+    tolerance: float
+    n_rays: int | None
+    cache: bool
+    cache_dir: str | os.PathLike[str] | None
+
+
 @overload
 def psf(
-    optics: Wavefront | Eye,
-    *,
-    defocus_dpt: float = ...,
-    wavelength_nm: float | None = ...,
-    pitch_arcmin: float = ...,
-    method: str = ...,
-    size_px: int | None = ...,
-    tolerance: float = ...,
-    n_rays: int | None = ...,
-    cache: bool = ...,
-    cache_dir: Any = ...,
-    return_info: Literal[False] = ...,
+    optics: Wavefront | Eye, *, return_info: Literal[False] = ..., **options: Unpack[_PSFOptions]
 ) -> npt.NDArray[np.float64]: ...
 @overload
 def psf(
-    optics: Wavefront | Eye,
-    *,
-    defocus_dpt: float = ...,
-    wavelength_nm: float | None = ...,
-    pitch_arcmin: float = ...,
-    method: str = ...,
-    size_px: int | None = ...,
-    tolerance: float = ...,
-    n_rays: int | None = ...,
-    cache: bool = ...,
-    cache_dir: Any = ...,
-    return_info: Literal[True],
+    optics: Wavefront | Eye, *, return_info: Literal[True], **options: Unpack[_PSFOptions]
 ) -> tuple[npt.NDArray[np.float64], PSFInfo]: ...
 
 
@@ -121,7 +113,7 @@ def psf(
     tolerance: float = DEFAULT_TOLERANCE,
     n_rays: int | None = None,
     cache: bool = True,
-    cache_dir: Any = None,
+    cache_dir: str | os.PathLike[str] | None = None,
     return_info: bool = False,
 ) -> npt.NDArray[np.float64] | tuple[npt.NDArray[np.float64], PSFInfo]:
     """The object-space PSF of an eye for one wavelength, at the image's pixel pitch.
@@ -198,7 +190,7 @@ def psf_rgb(
     tolerance: float = DEFAULT_TOLERANCE,
     n_rays: int | None = None,
     cache: bool = True,
-    cache_dir: Any = None,
+    cache_dir: str | os.PathLike[str] | None = None,
     return_info: bool = False,
 ) -> npt.NDArray[np.float64] | tuple[npt.NDArray[np.float64], list[list[PSFInfo]]]:
     """One PSF per sRGB channel (R, G, B), each integrated over the channel's spectral weight.

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Literal, overload
+from typing import Literal, TypedDict, Unpack, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -40,23 +40,28 @@ _SPACING_TOLERANCE = 0.15
 _INSIDE_SLACK_PX = 0.25
 
 
+class _FitImageOptions(TypedDict, total=False):
+    """The optional keyword arguments of :func:`fit_images` (for the overloads)."""
+
+    max_order: int
+    pupil_center_px: tuple[float, float] | None
+    flip_x: bool
+    flip_y: bool
+    window_px: float | None
+    wavelength_nm: float
+
+
 @overload
 def fit_images(
     spots: npt.ArrayLike, reference: npt.ArrayLike, *, pixel_pitch_um: float,
     focal_length_mm: float, lenslet_pitch_mm: float, pupil_diameter_mm: float,
-    max_order: int = ..., pupil_center_px: tuple[float, float] | None = ...,
-    flip_x: bool = ..., flip_y: bool = ..., window_px: float | None = ...,
-    wavelength_nm: float = ..., return_report: Literal[False] = ...,
+    return_report: Literal[False] = ..., **options: Unpack[_FitImageOptions],
 ) -> Wavefront: ...
-
-
 @overload
 def fit_images(
     spots: npt.ArrayLike, reference: npt.ArrayLike, *, pixel_pitch_um: float,
     focal_length_mm: float, lenslet_pitch_mm: float, pupil_diameter_mm: float,
-    max_order: int = ..., pupil_center_px: tuple[float, float] | None = ...,
-    flip_x: bool = ..., flip_y: bool = ..., window_px: float | None = ...,
-    wavelength_nm: float = ..., return_report: Literal[True],
+    return_report: Literal[True], **options: Unpack[_FitImageOptions],
 ) -> tuple[Wavefront, FitReport]: ...
 
 
