@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from vrr import _moved
 from vrr.optics.eye import Eye
 from vrr.optics.eyefile import load_eye
 from vrr.optics.wavefront import Wavefront
@@ -46,6 +47,8 @@ _LAZY = {
 }
 
 __all__ = ["Eye", "Wavefront", "load_eye", "__version__", *_LAZY]
+
+_moved.install()  # an import of a vrr 0.1 module path names its new home
 
 
 def __getattr__(name: str) -> Any:

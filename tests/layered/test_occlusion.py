@@ -11,17 +11,15 @@ planes, true partial occlusion; fast, numpy) and, when Mitsuba and the renderer 
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
 
+from tests.helpers import PITCH_ARCMIN, PUPIL_MM, disk_kernels, psnr
 from vrr import Eye, Wavefront
 from vrr.layered import simulate
-from vrr.layered.reference import disk_psf, ray_gather
+from vrr.layered.reference import ray_gather
 
-PUPIL_MM = 3.0
-PITCH = 0.5
 CARD_M, WALL_M = 0.5, 1.0
 SIZE = 96
 #: columns within this many pixels of the card edge form the band where occlusion matters
@@ -32,11 +30,6 @@ OCCLUSION_GAIN_DB = 5.0
 #: with the true background behind the card the layered result matches the ray-traced eye up
 #: to the disk PSF's pixel binning vs the gather's bilinear lookup
 BEHIND_PSNR_DB = 40.0
-
-
-def psnr(a, b):
-    mse = float(np.mean((np.asarray(a, np.float64) - b) ** 2))
-    return 10 * math.log10(1.0 / mse)
 
 
 def blocks(rng, scale):
@@ -57,7 +50,7 @@ def scene():
     behind = [(np.where(on_card, wall, 0).astype(np.float32),
                np.where(coverage > 0, WALL_M, np.inf).astype(np.float32))]
     truth = ray_gather([(CARD_M, card, coverage), (WALL_M, wall, np.ones((SIZE, SIZE)))],
-                       pupil_diameter_mm=PUPIL_MM, sharp_dpt=1 / WALL_M, pitch_arcmin=PITCH,
+                       pupil_diameter_mm=PUPIL_MM, sharp_dpt=1 / WALL_M, pitch_arcmin=PITCH_ARCMIN,
                        samples=1024)
     return front, depth, behind, truth
 
@@ -79,8 +72,7 @@ def run_modes(scene, kernels, eye, step_dpt=0.25):
 @pytest.mark.parametrize("step_dpt", [0.25, 0.125])
 def test_occlusion_beats_sum_and_behind_matches_ray_gather(scene, step_dpt):
     eye = Eye(Wavefront({}, PUPIL_MM), chromatic=False)
-    scores = run_modes(scene, lambda d: np.stack([disk_psf(d, PUPIL_MM, PITCH)] * 3), eye,
-                       step_dpt)
+    scores = run_modes(scene, disk_kernels, eye, step_dpt)
     assert scores["occlusion"] > scores["sum"] + OCCLUSION_GAIN_DB, scores
     assert scores["behind"] > BEHIND_PSNR_DB, scores
 
@@ -159,11 +151,10 @@ def test_against_the_ray_traced_vrr_eye(mitsuba_renders):
     edge = card_cols[-1] + 1
     band = (slice(BAND_PX, SIZE - BAND_PX), slice(edge - BAND_PX, edge + BAND_PX))
     eye = Eye(Wavefront({}, PUPIL_MM), chromatic=False)
-    kernels = lambda d: np.stack([disk_psf(d, PUPIL_MM, PITCH)] * 3)  # noqa: E731
     scores = {}
     for name, kwargs in (("sum", dict(compositing="sum")), ("occlusion", {}),
                          ("behind", dict(behind=[(behind_rgb, behind_depth)]))):
-        out = simulate(front, depth, eye, focus_distance_m=WALL_M, kernels=kernels, **kwargs)
+        out = simulate(front, depth, eye, focus_distance_m=WALL_M, kernels=disk_kernels, **kwargs)
         scores[name] = psnr(out[crop][band], truth[band])
     assert scores["occlusion"] > scores["sum"] + OCCLUSION_GAIN_DB, scores
     assert scores["behind"] > MITSUBA_BEHIND_PSNR_DB, scores

@@ -1,4 +1,5 @@
-"""vrr.simulate: stratification, convolution, compositing against physical truth.
+"""vrr.simulate end to end against physical truth: in-focus identity, plain convolution at a
+single defocus, energy conservation, continuity in depth, robustness and clear errors.
 
 Most tests use analytic kernels (delta, uniform disk) through the ``kernels=`` hook so they test
 the layering itself; the ones that name the PSF engine use ``vrr.psf_rgb``.
@@ -13,35 +14,13 @@ import pytest
 from scipy.signal import fftconvolve
 
 import vrr
+from tests.helpers import PITCH_ARCMIN, PUPIL_MM, ROUND_OFF, disk_kernels, psnr, texture
 from vrr import Eye, Wavefront
-from vrr.layered import jnd_step_dpt, planes_for, simulate
-from vrr.layered import composite
-from vrr.layered.convolve import DIRECT_MAX_PX, convolve_rgb
-from vrr.layered.fill import pull_push
+from vrr.layered import composite, simulate
 from vrr.layered.reference import disk_psf
-from vrr.layered.planes import plane_vergences, split
 
-#: float32 images through float32 FFTs: ~1e-6 relative round-off, far below any physical effect.
-ROUND_OFF = 2e-5
 #: "Unchanged" in the issue's sense: PSNR above 60 dB for unit-range images.
 UNCHANGED_PSNR_DB = 60.0
-
-PUPIL_MM = 3.0
-PITCH = 0.5
-
-
-def psnr(a, b, peak=1.0):
-    mse = float(np.mean((np.asarray(a, np.float64) - np.asarray(b, np.float64)) ** 2))
-    return math.inf if mse == 0 else 10 * math.log10(peak**2 / mse)
-
-
-def disk_kernels(defocus_dpt):
-    return np.stack([disk_psf(defocus_dpt, PUPIL_MM, PITCH)] * 3)
-
-
-@pytest.fixture
-def rng():
-    return np.random.default_rng(20261213)
 
 
 @pytest.fixture
@@ -49,124 +28,6 @@ def clear_eye():
     return Eye(Wavefront({}, PUPIL_MM), chromatic=False)
 
 
-def texture(rng, shape, scale=3):
-    h, w = shape
-    coarse = rng.random((h // scale + 1, w // scale + 1, 3))
-    return np.kron(coarse, np.ones((scale, scale, 1)))[:h, :w].astype(np.float32)
-
-
-# ------------------------------------------------------------------ stratification
-class TestStratify:
-    def test_rays_default_is_41_planes_0_to_10_dpt(self, clear_eye):
-        planes = planes_for(clear_eye, math.inf)
-        np.testing.assert_allclose(planes, np.arange(41) * 0.25, atol=1e-12)
-
-    def test_jnd_step_reproduces_rays_and_scales_with_pupil(self):
-        # RAYS: 1' over a 2.4 mm pupil is 0.12 D; twice that, rounded, is their 0.25 D
-        assert jnd_step_dpt(2.4) == 0.25
-        assert jnd_step_dpt(6.0) == 0.125
-        assert jnd_step_dpt(7.0) == 0.0625
-        # a larger pupil never gets a coarser step
-        steps = [jnd_step_dpt(p) for p in np.linspace(1.0, 8.0, 30)]
-        assert all(a >= b for a, b in zip(steps, steps[1:]))
-
-    def test_auto_step_follows_the_pupil(self):
-        eye = Eye(Wavefront({}, 6.0), chromatic=False)
-        planes = planes_for(eye, math.inf, step_dpt="auto")
-        np.testing.assert_allclose(np.diff(planes), jnd_step_dpt(6.0))
-
-    def test_lattice_holds_the_sharp_vergence(self):
-        planes = plane_vergences(2.22, 0.25, 10.0)
-        assert np.any(np.abs(planes - 2.22) < 1e-12)
-        assert planes[0] == 0.0 and planes[-1] == 10.0
-        assert np.all(np.diff(planes) <= 0.25 + 1e-12) and np.all(np.diff(planes) > 0)
-
-    def test_split_is_linear_and_sums_to_one(self, rng):
-        planes = plane_vergences(0.3, 0.25, 4.0)
-        v = rng.uniform(0, 4.0, 1000)
-        lower, t = split(v, planes)
-        recon = (1 - t) * planes[lower] + t * planes[lower + 1]
-        np.testing.assert_allclose(recon, v, atol=1e-12)
-
-    def test_natural_eye_plane_at_its_sharp_distance_is_unblurred(self):
-        # an uncorrected -2 D myope focusing at infinity sees 0.5 m sharply: that plane's
-        # defocus must be 0, the sky's -2 D
-        eye = Eye(Wavefront.from_prescription(-2.0, pupil_diameter_mm=4.0), focusing="natural",
-                  age_years=70, chromatic=False)
-        asked = []
-
-        def kernels(d):
-            asked.append(d)
-            return np.ones((3, 1, 1))
-
-        depth = np.full((8, 8), 0.5)
-        depth[:, :4] = np.inf
-        simulate(np.ones((8, 8, 3)), depth, eye, focus_distance_m=math.inf, kernels=kernels)
-        assert min(abs(d) for d in asked) < 1e-9
-        assert any(abs(d + 2.0) < 0.13 for d in asked)
-        assert all(d > -2.0 - 1e-9 for d in asked)
-
-    def test_only_planes_holding_pixels_are_computed(self, clear_eye):
-        asked = []
-
-        def kernels(d):
-            asked.append(d)
-            return np.ones((3, 1, 1))
-
-        depth = np.full((8, 8), 1.0)
-        depth[:, 4:] = 0.25  # 1 D and 4 D, both on the lattice anchored at 1 D
-        simulate(np.ones((8, 8, 3)), depth, clear_eye, focus_distance_m=1.0, kernels=kernels)
-        assert sorted(asked) == [0.0, 3.0]
-
-
-# ------------------------------------------------------------------ convolution
-class TestConvolve:
-    def test_fft_and_direct_agree_and_keep_orientation(self, rng):
-        a = rng.random((20, 24))
-        kernel = np.zeros((3, DIRECT_MAX_PX, DIRECT_MAX_PX))
-        kernel[:, 0, DIRECT_MAX_PX - 1] = 1.0  # all light to the upper right
-        (direct,), _ = convolve_rgb([a], None, kernel)
-        big = np.zeros((3, DIRECT_MAX_PX + 2, DIRECT_MAX_PX + 2))
-        big[:, 1:-1, 1:-1] = kernel
-        (via_fft,), _ = convolve_rgb([a], None, big)
-        np.testing.assert_allclose(direct, via_fft, atol=ROUND_OFF)
-        r = DIRECT_MAX_PX // 2
-        # a point at (10, 10) lands at (10 - r, 10 + r): convolution, not correlation
-        np.testing.assert_allclose(direct[5:15, 5:15, 0], a[5 + r : 15 + r, 5 - r : 15 - r],
-                                   atol=ROUND_OFF)
-
-    def test_per_channel_kernels_match_scipy(self, rng):
-        a = rng.random((30, 25, 3))
-        kernels = rng.random((3, 9, 9))
-        _, out = convolve_rgb([], a, kernels)
-        for c in range(3):
-            ref = fftconvolve(a[..., c], kernels[c], mode="same")
-            np.testing.assert_allclose(out[..., c], ref, atol=ROUND_OFF * ref.max())
-
-
-# ------------------------------------------------------------------ pull-push
-class TestPullPush:
-    def test_known_pixels_unchanged_and_constant_filled_exactly(self, rng):
-        values = np.full((40, 50, 4), 0.7)
-        known = rng.random((40, 50)) > 0.6
-        known[10:30, 10:40] = False
-        filled = pull_push(values, known)
-        np.testing.assert_allclose(filled, 0.7, atol=1e-12)
-        noisy = rng.random((40, 50, 2))
-        np.testing.assert_array_equal(pull_push(noisy, known)[known], noisy[known])
-
-    def test_fill_is_between_its_neighbours(self):
-        values = np.zeros((32, 32, 1))
-        values[:, 16:] = 1.0
-        known = np.ones((32, 32), bool)
-        known[8:24, 12:20] = False
-        filled = pull_push(values, known)[..., 0]
-        assert filled.min() >= 0.0 and filled.max() <= 1.0
-        row = filled[16, 12:20]
-        assert np.all(np.diff(row) >= -1e-12)  # monotone from the dark side to the bright side
-
-
-# ------------------------------------------------------------------ physics of simulate
 class TestPhysics:
     @pytest.mark.parametrize("compositing", ["sum", "occlusion"])
     def test_in_focus_plane_unchanged_geometric(self, rng, clear_eye, compositing):
@@ -231,7 +92,7 @@ class TestPhysics:
         out = simulate(rgb, depth, clear_eye, focus_distance_m=2.0, kernels=disk_kernels,
                        compositing=compositing)
         np.testing.assert_allclose(out.sum(axis=(0, 1)), rgb.sum(axis=(0, 1)), rtol=1e-4)
-        expected = disk_psf(1.5, PUPIL_MM, PITCH)
+        expected = disk_psf(1.5, PUPIL_MM, PITCH_ARCMIN)
         r = expected.shape[0] // 2
         np.testing.assert_allclose(out[30 - r : 31 + r, 30 - r : 31 + r, 1], expected, atol=1e-5)
 

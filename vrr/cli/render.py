@@ -61,7 +61,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                      default=None, help="ignore the eye's chromatic aberration")
     tools = parser.add_argument_group("other actions")
     tools.add_argument("--targets", action="store_true", help="list the scene's named targets")
-    tools.add_argument("--list", action="store_true", help="list the bundled scenes and exit")
+    tools.add_argument("--list", action="store_true",
+                       help="list the bundled scenes (and the meshes folder) and exit")
     tools.add_argument("--make-assets", action="store_true",
                        help="(re)build the letter meshes in vrr/data/meshes/ and exit")
     tools.add_argument("--compare-thinlens", action="store_true",
@@ -88,10 +89,11 @@ def _run(args: argparse.Namespace) -> int:
             print(path)
         return 0
     if args.list:
-        from vrr.resources import scene_names, scenes_dir
+        from vrr.resources import meshes_dir, scene_names, scenes_dir
 
         for name in scene_names():
             print(f"{name}\t{scenes_dir() / (name + '.xml')}")
+        print(f"meshes\t{meshes_dir()}")
         return 0
     if args.scene is None:
         raise ValueError("SCENE is required (or use --list or --make-assets)")

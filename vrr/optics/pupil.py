@@ -41,8 +41,10 @@ def stiles_crawford_amplitude(
 
     Examples
     --------
-    >>> float(stiles_crawford_amplitude(4.0, 0.05) ** 2)  # 2 mm from the centre, ρ = 0.05
-    0.630957344480193
+    2 mm from the centre with ρ = 0.05 the retina takes ``10^(-0.2)`` of the light:
+
+    >>> round(float(stiles_crawford_amplitude(4.0, 0.05)) ** 2, 6)
+    0.630957
     """
     return 10.0 ** (-0.5 * rho_per_mm2 * np.asarray(r2_mm2, dtype=np.float64))
 

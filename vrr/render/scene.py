@@ -26,7 +26,7 @@ import numpy.typing as npt
 from vrr.checks import integer, non_negative, positive
 from vrr.io.exr import format_targets, write_exr
 from vrr.render import camera
-from vrr.resources import scene_path
+from vrr.resources import meshes_dir, scene_path
 
 __all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene"]
 
@@ -81,6 +81,7 @@ def load_scene(scene: str | os.PathLike[str] | Mapping, **scene_params: Any):
             raise ValueError("scene parameters apply to XML scenes only, not to a dict scene")
         return mi.load_dict(dict(scene), optimize=False)
     path = scene_path(scene)
+    _search_bundled_meshes(mi)
     declared = scene_defaults(path)
     unknown = sorted(set(scene_params) - set(declared))
     if unknown:
@@ -95,6 +96,19 @@ def load_scene(scene: str | os.PathLike[str] | Mapping, **scene_params: Any):
         return mi.load_file(str(path), optimize=False, **params)
     except RuntimeError as exc:
         raise ValueError(f"Mitsuba cannot load {str(path)!r}: {exc}") from None
+
+
+def _search_bundled_meshes(mi) -> None:
+    """Put vrr's meshes folder on Mitsuba's file search path (once), after the scene's own folder.
+
+    A scene of your own, anywhere, can then name a letter mesh by its file name alone
+    (``<string name="filename" value="letter_E.ply"/>``); plain ``mitsuba`` finds it with
+    ``-a`` and the folder ``vrr render --list`` prints.
+    """
+    resolver = mi.file_resolver()
+    folder = str(meshes_dir())
+    if folder not in [str(entry) for entry in resolver]:
+        resolver.append(folder)
 
 
 def _targets_of(scene, pose: np.ndarray) -> dict[str, float]:
