@@ -30,14 +30,18 @@ __all__ = [
 ]
 
 
-def finite(value: object, name: str) -> float:
-    """``value`` as a finite float; strings and booleans are not numbers here."""
+def _as_float(value: object, name: str) -> float:
     if isinstance(value, (str, bytes, bool, np.bool_)):
         raise ValueError(f"{name} must be a number, got {value!r}")
     try:
-        number = float(value)  # type: ignore[arg-type]
+        return float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, got {value!r}") from None
+
+
+def finite(value: object, name: str) -> float:
+    """``value`` as a finite float; strings and booleans are not numbers here."""
+    number = _as_float(value, name)
     if not math.isfinite(number):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return number
@@ -45,16 +49,14 @@ def finite(value: object, name: str) -> float:
 
 def positive(value: object, name: str, *, allow_inf: bool = False) -> float:
     """``value`` as a float > 0: finite, or also ``inf`` with ``allow_inf`` (a distance)."""
-    if allow_inf and not isinstance(value, (str, bytes, bool, np.bool_)):
-        try:
-            if math.isinf(float(value)) and float(value) > 0:  # type: ignore[arg-type]
-                return math.inf
-        except (TypeError, ValueError):
-            pass
+    if allow_inf:
+        number = _as_float(value, name)
+        if not number > 0.0:  # also refuses NaN
+            raise ValueError(f"{name} must be > 0 (inf allowed), got {value!r}")
+        return number
     number = finite(value, name)
     if number <= 0.0:
-        allowed = "> 0 (inf allowed)" if allow_inf else "a finite number > 0"
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return number
 
 

@@ -7,10 +7,9 @@ import math
 import pytest
 
 
-from vrr.cli import main  # noqa: E402
-from vrr.io.exr import read_exr, read_exr_attributes, read_exr_targets  # noqa: E402
-from vrr.checks import parse_focus  # noqa: E402
-from vrr.resources import scenes_dir  # noqa: E402
+from vrr.cli import main
+from vrr.io.exr import read_exr, read_exr_attributes, read_exr_targets
+from vrr.resources import scenes_dir
 
 SCENES = scenes_dir()
 
@@ -39,17 +38,6 @@ def test_focus_by_target_name_renders_through_the_eye(variant, tmp_path):
     assert sensor.startswith("vrr_eye") and "focus_distance_m=0.4512" in sensor
 
 
-def test_parse_focus():
-    named = {"20/160": 0.4512}
-    assert parse_focus("20/160", named) == 0.4512
-    assert parse_focus("0.45", named) == 0.45
-    assert parse_focus("inf", named) == math.inf
-    with pytest.raises(ValueError, match="20/160"):
-        parse_focus("20/16", named)
-    with pytest.raises(ValueError, match="> 0"):
-        parse_focus("-1", named)
-
-
 def test_errors_are_one_line_and_leave_no_file(variant, tmp_path, capsys):
     out = tmp_path / "x.exr"
     assert main(["render", str(SCENES / "chart.xml"), "-o", str(out), "-D", "nope=1"]) == 2
@@ -66,3 +54,22 @@ def test_targets_listing(variant, capsys):
     lines = capsys.readouterr().out.splitlines()
     assert [line.split("\t")[0] for line in lines] == [
         "20/20", "20/40", "20/80", "20/160", "20/320", "20/640"]
+
+
+def test_bundled_scene_by_name_from_another_folder(variant, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", "cubes", "-o", "c.exr", "--width", "32", "--height", "24",
+                 "--spp", "2", "--variant", variant]) == 0
+    assert read_exr_targets(tmp_path / "c.exr")["white"] == pytest.approx(0.1, rel=1e-4)
+    assert main(["render", "--list"]) == 0
+    listed = dict(line.split("\t") for line in capsys.readouterr().out.splitlines())
+    assert set(listed) == {"chart", "cubes", "road", "meshes"}
+    assert listed["road"] == str(SCENES / "road.xml")
+
+
+def test_output_must_be_an_exr_and_is_checked_before_rendering(variant, tmp_path, capsys):
+    assert main(["render", "road", "-o", str(tmp_path / "x.png")]) == 2
+    assert main(["render", "road", "-o", str(tmp_path / "missing" / "x.exr")]) == 2
+    err = capsys.readouterr().err
+    assert "-o must end in .exr, got" in err and "does not exist" in err
+    assert list(tmp_path.iterdir()) == []

@@ -9,10 +9,10 @@ import pytest
 
 import mitsuba as mi
 
-from vrr.io.exr import read_exr_targets  # noqa: E402
-from vrr.render import render_scene, targets  # noqa: E402
-from vrr.render.meshes import DEPTH, GLYPHS, letter_mesh, make_assets  # noqa: E402
-from vrr.resources import meshes_dir, scenes_dir  # noqa: E402
+from vrr.io.exr import read_exr_targets
+from vrr.render import render_scene, targets
+from vrr.render.meshes import DEPTH, GLYPHS, letter_mesh, make_assets
+from vrr.resources import meshes_dir, scenes_dir
 
 SCENES = scenes_dir()
 ARCMIN = math.radians(1.0 / 60.0)
@@ -22,8 +22,6 @@ ACUITY = {"20/20": 1, "20/40": 2, "20/80": 4, "20/160": 8, "20/320": 16, "20/640
 HEIGHT_TOL_PX = 1
 #: Distances are authored to 0.1 mm in the XML (3.6096 m for 3.60963...): 1e-4 relative.
 DISTANCE_RTOL = 1e-4
-
-
 
 
 def _rows_span(mask):
@@ -146,3 +144,23 @@ def test_letter_meshes_are_unit_glyphs_and_assets_are_current(tmp_path):
         committed = meshes_dir() / path.name
         assert path.stat().st_size < 4096
         assert committed.read_bytes() == path.read_bytes(), "rerun python -m vrr.render.meshes"
+
+
+def test_a_scene_of_your_own_names_a_bundled_mesh_by_file_name(variant, tmp_path, monkeypatch):
+    """vrr puts its meshes folder on Mitsuba's search path: a scene anywhere finds letter_E.ply."""
+    scene = tmp_path / "card.xml"
+    scene.write_text("""<scene version="3.0.0">
+        <sensor type="perspective"><float name="fov" value="2"/>
+            <transform name="to_world"><lookat origin="0,0,0" target="0,0,1" up="0,1,0"/></transform>
+            <film type="hdrfilm"><integer name="width" value="64"/><integer name="height" value="48"/></film>
+        </sensor>
+        <shape type="ply" id="target:E">
+            <string name="filename" value="letter_E.ply"/>
+            <transform name="to_world"><scale value="0.01"/><translate z="0.5"/></transform>
+        </shape>
+    </scene>""")
+    monkeypatch.chdir(tmp_path)
+    assert targets("card.xml", variant=variant) == {"E": pytest.approx(0.5, rel=DISTANCE_RTOL)}
+    depth = render_scene("card.xml", spp=1, variant=variant).depth_m
+    # the E, 10 mm tall at 0.5 m, spans 69′ = 138 px at 0.5′: it fills the 64 × 48 frame
+    assert np.isfinite(depth).mean() > 0.3 and np.nanmin(depth) == pytest.approx(0.5, rel=1e-3)

@@ -1,1 +1,8 @@
-"""Benchmarks: ``vrr bench NAME`` commands that print and save tables and plots."""
+"""Benchmarks: ``vrr bench NAME`` commands that print and save tables and plots (not tests).
+
+:mod:`~vrr.bench.psf` times each PSF method against its error to a converged reference;
+:mod:`~vrr.bench.simulate` scores the layered simulation against the ray-traced eye and times
+it against the FFT floor of the same work. The command is :mod:`vrr.cli.bench`.
+"""
+
+__all__: list[str] = []

@@ -3,7 +3,9 @@
 The pipeline of RAYS (Barsky et al.): centroid each lenslet's spot against a reference image
 of a flat wavefront (:mod:`~vrr.shack_hartmann.spots`), turn the displacements into slopes,
 fit OSA/ANSI Zernike coefficients by modal least squares with lenslet-averaged gradients
-(:mod:`~vrr.shack_hartmann.fit`); :mod:`~vrr.shack_hartmann.synth` is the forward model.
+(:mod:`~vrr.shack_hartmann.fit`); :mod:`~vrr.shack_hartmann.images` runs the whole chain on a
+spot image and its reference, :mod:`~vrr.shack_hartmann.slope_files` reads and writes slope CSV
+files, and :mod:`~vrr.shack_hartmann.synth` is the forward model.
 """
 
 from vrr.shack_hartmann.fit import MAX_CONDITION, FitReport, fit_slopes, slope_matrix

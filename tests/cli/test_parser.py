@@ -1,0 +1,70 @@
+"""The ``vrr`` parser: exactly the commands there are, help everywhere, one-line errors."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+import vrr.cli.parser
+from vrr.cli import build_parser, main
+
+#: Every command and action; a new one must be added here (and documented in the README).
+COMMANDS = {
+    ("eye",), ("eye", "show"), ("eye", "list"),
+    ("render",),
+    ("simulate",),
+    ("hs",), ("hs", "fit"), ("hs", "synth"),
+    ("bench",), ("bench", "psf"), ("bench", "simulate"),
+    ("demo",),
+}
+
+
+def subcommands(parser, prefix=()):
+    for action in parser._actions:
+        if action.__class__.__name__ == "_SubParsersAction":
+            for name, sub in action.choices.items():
+                yield (*prefix, name)
+                yield from subcommands(sub, (*prefix, name))
+
+
+def test_the_commands_are_exactly_these():
+    assert set(subcommands(build_parser())) == COMMANDS
+
+
+def test_every_command_has_useful_help(capsys):
+    for command in [(), *sorted(COMMANDS)]:
+        with pytest.raises(SystemExit) as exit_info:
+            main([*command, "--help"])
+        assert exit_info.value.code == 0
+        text = capsys.readouterr().out
+        assert "usage: vrr" in text and len(text) > 120, command
+
+
+def test_a_command_that_fails_to_import_is_an_error_not_a_missing_command(monkeypatch):
+    real = vrr.cli.parser.importlib.import_module
+
+    def broken(name, *args):
+        if name == "vrr.cli.hs":
+            raise ModuleNotFoundError("No module named 'scipy'", name="scipy")
+        return real(name, *args)
+
+    monkeypatch.setattr(vrr.cli.parser.importlib, "import_module", broken)
+    with pytest.raises(ModuleNotFoundError, match="scipy"):
+        build_parser()
+
+
+def test_a_command_alone_prints_its_actions(capsys):
+    assert main(["eye"]) == 0
+    assert "show" in capsys.readouterr().out
+
+
+def test_errors_are_one_line_without_traceback(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[wavefront]\npupil_diameter_mm = -1\n")
+    for args in (["eye", "show", "nobody"], ["eye", "show", str(bad)], ["eye", "show", "typical-6mm", "--pupil", "9"]):
+        result = subprocess.run([sys.executable, "-m", "vrr", *args], capture_output=True, text=True)
+        assert result.returncode == 2, args
+        assert result.stderr.startswith("vrr: error: ") and result.stderr.count("\n") == 1
+        assert "Traceback" not in result.stderr
