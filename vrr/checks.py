@@ -22,6 +22,7 @@ __all__ = [
     "finite",
     "positive",
     "non_negative",
+    "at_least",
     "fraction",
     "integer",
     "one_of",
@@ -62,9 +63,14 @@ def positive(value: object, name: str, *, allow_inf: bool = False) -> float:
 
 def non_negative(value: object, name: str) -> float:
     """``value`` as a finite float >= 0."""
+    return at_least(value, name, 0.0)
+
+
+def at_least(value: object, name: str, minimum: float) -> float:
+    """``value`` as a finite float >= ``minimum``."""
     number = finite(value, name)
-    if number < 0.0:
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    if number < minimum:
+        raise ValueError(f"{name} must be a finite number >= {minimum:g}, got {value!r}")
     return number
 
 

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from vrr.checks import finite, one_of
 from vrr.io.atomic import atomic_path
 
 __all__ = ["TONES", "srgb_encode", "srgb_decode", "to_display", "write_png", "read_png"]
@@ -64,10 +65,8 @@ def to_display(
         raise ValueError(f"rgb must be an (H, W, 3) image, got shape {image.shape}")
     if np.isnan(image).any():
         raise ValueError("rgb must not contain NaN")
-    if not isinstance(exposure_ev, (int, float)) or not np.isfinite(exposure_ev):
-        raise ValueError(f"exposure_ev must be a finite number of stops, got {exposure_ev!r}")
-    if tone not in TONES:
-        raise ValueError(f"tone must be one of {TONES}, got {tone!r}")
+    exposure_ev = finite(exposure_ev, "exposure_ev")
+    one_of(tone, "tone", TONES)
     if bits not in (8, 16):
         raise ValueError(f"bits must be 8 or 16, got {bits!r}")
     scaled = np.maximum(image * 2.0**exposure_ev, 0.0)

@@ -32,6 +32,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from vrr.checks import integer
+
 __all__ = [
     "ansi_to_nm",
     "nm_to_ansi",
@@ -46,9 +48,7 @@ __all__ = [
 
 
 def _check_int(value: object, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer, got {value!r}")
-    return int(value)
+    return integer(value, name)
 
 
 def _check_nm(n: object, m: object) -> tuple[int, int]:

@@ -46,6 +46,7 @@ import math
 
 import numpy as np
 
+from vrr.checks import non_negative, positive
 from vrr.optics.pupil import stiles_crawford_radius2
 from vrr.render.monomials import slope_monomials
 
@@ -82,9 +83,7 @@ def _eye_from_props(props):
     if "eye" in props:
         eye = load_eye(str(props["eye"]), pupil_diameter_mm=pupil)
         return eye, eye.pupil_diameter_mm, eye.stiles_crawford_rho
-    pupil = DEFAULT_PUPIL_MM if pupil is None else pupil
-    if not math.isfinite(pupil) or pupil <= 0.0:
-        raise ValueError(f"pupil_diameter_mm must be a finite number > 0, got {pupil!r}")
+    pupil = DEFAULT_PUPIL_MM if pupil is None else positive(pupil, "vrr_eye: pupil_diameter_mm")
     return None, pupil, 0.0
 
 
@@ -113,19 +112,17 @@ def make_eye_sensor_class():
             mi.Sensor.__init__(self, props)
             if "focus_distance_m" not in props:
                 raise ValueError("vrr_eye: focus_distance_m is required (metres, or inf)")
-            focus = float(props["focus_distance_m"])
-            if math.isnan(focus) or focus <= 0.0:
-                raise ValueError(f"vrr_eye: focus_distance_m must be > 0 (or inf), got {focus!r}")
-            self.focus_distance_m = focus
+            self.focus_distance_m = positive(
+                float(props["focus_distance_m"]), "vrr_eye: focus_distance_m", allow_inf=True)
             eye, pupil_mm, rho = _eye_from_props(props)
             if "stiles_crawford_rho" in props:
-                rho = float(props["stiles_crawford_rho"])
-                if not math.isfinite(rho) or rho < 0.0:
-                    raise ValueError(f"vrr_eye: stiles_crawford_rho must be >= 0, got {rho!r}")
+                rho = non_negative(float(props["stiles_crawford_rho"]),
+                                   "vrr_eye: stiles_crawford_rho")
             self.eye = eye
             self.pupil_diameter_mm = pupil_mm
             self.stiles_crawford_rho = rho
             if eye is not None:
+                focus = self.focus_distance_m
                 residual = eye.wavefront_at(eye.defocus_dpt(focus, focus))
                 self.slope_x, self.slope_y = slope_monomials(residual)
             else:

@@ -28,6 +28,8 @@ import numpy.typing as npt
 from scipy import ndimage
 from skimage.feature import peak_local_max
 
+from vrr.checks import at_least
+
 __all__ = ["as_image", "noise_sigma", "find_spots", "centroid", "spot_sigma_px"]
 
 #: Smoothing (Gaussian sigma, px) used only to locate peaks, never for the centroid itself.
@@ -131,12 +133,8 @@ def centroid(
     guesses = np.asarray(guesses_rc, dtype=np.float64).reshape(-1, 2)
     if not np.all(np.isfinite(guesses)):
         raise ValueError("guesses_rc must be finite (row, col) positions")
-    window_px = float(window_px)
-    if not math.isfinite(window_px) or window_px < 1.0:
-        raise ValueError(f"window_px must be a finite number >= 1, got {window_px!r}")
-    search = 2.0 * window_px if search_px is None else float(search_px)
-    if not math.isfinite(search) or search < window_px:
-        raise ValueError(f"search_px must be >= window_px ({window_px:g}), got {search_px!r}")
+    window_px = at_least(window_px, "window_px", 1.0)
+    search = 2.0 * window_px if search_px is None else at_least(search_px, "search_px", window_px)
     sigma = noise_sigma(data)
     smooth = ndimage.gaussian_filter(data, _PEAK_SMOOTHING_PX)
     # noise of a Gaussian-smoothed white-noise image: sigma / (2 sqrt(pi) s)
@@ -240,9 +238,7 @@ def find_spots(
         If the image is malformed or no spot stands out of the background.
     """
     data = as_image(image)
-    spacing = float(spacing_px)
-    if not math.isfinite(spacing) or spacing < 4.0:
-        raise ValueError(f"spacing_px must be a finite number >= 4 px, got {spacing_px!r}")
+    spacing = at_least(spacing_px, "spacing_px", 4.0)
     smooth = ndimage.gaussian_filter(data, _PEAK_SMOOTHING_PX)
     background = float(np.median(data))
     sigma = noise_sigma(data)
