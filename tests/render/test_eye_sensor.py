@@ -9,12 +9,12 @@ import pytest
 
 import mitsuba as mi
 
-from vrr.pointspread import psf  # noqa: E402
-from vrr.optics.wavefront import Wavefront  # noqa: E402
-from vrr.render import render_scene  # noqa: E402
-from vrr.quality import psnr_db  # noqa: E402
+from vrr.pointspread import psf
+from vrr.optics.wavefront import Wavefront
+from vrr.render import render_scene
+from vrr.quality import psnr_db
 from vrr.optics.pupil import stiles_crawford_radius2
-from vrr.render.monomials import eval_monomials, slope_monomials  # noqa: E402
+from vrr.render.monomials import eval_monomials, slope_monomials
 
 ARCMIN = math.radians(1.0 / 60.0)
 #: The issue's bar for "no aberrations = thinlens" at equal spp.

@@ -9,9 +9,9 @@ import pytest
 
 import mitsuba as mi
 
-import vrr  # noqa: E402
-from vrr.render import render_scene, use_variant  # noqa: E402
-from vrr.render import variant as variant_module  # noqa: E402
+import vrr
+from vrr.render import render_scene, use_variant
+from vrr.render import variant as variant_module
 
 ARCMIN = math.radians(1.0 / 60.0)
 #: Depth is one float32 ray intersection per pixel: relative error ~1e-7; 1e-4 is the spec.
