@@ -9,7 +9,7 @@
   Units: metres (letter_mm in millimetres). Eye at the origin looking along +z, +y up.
   Named focus target: chart (the plate, at distance_m).
 
-  vrr render scenes/chart.xml -o chart.exr -D distance_m=0.4 -D letter_mm=1.164
+  vrr render chart -o chart.exr -D distance_m=0.4 -D letter_mm=1.164
 -->
 <scene version="3.0.0">
     <default name="width" value="640"/>

@@ -8,7 +8,7 @@
   (image left). Named focus targets: white, red, green, blue, backdrop (id="target:NAME").
 
   Plain Mitsuba: mitsuba -o cubes.exr scenes/cubes.xml   (fov matches 0.5' at width 640)
-  vrr:           vrr render scenes/cubes.xml -o cubes.exr
+  vrr:           vrr render cubes -o cubes.exr   (from any folder)
 -->
 <scene version="3.0.0">
     <default name="width" value="640"/>

@@ -11,7 +11,7 @@
   id="target:NAME" (vrr.render.targets, vrr render stores them in the EXR).
 
   Plain Mitsuba: mitsuba -o road.exr scenes/road.xml   (fov matches 0.5' at width 1024)
-  vrr:           vrr render scenes/road.xml -o road.exr
+  vrr:           vrr render road -o road.exr   (from any folder)
 -->
 <scene version="3.0.0">
     <default name="width" value="1024"/>
