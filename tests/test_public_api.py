@@ -52,3 +52,16 @@ def test_every_old_module_path_names_its_new_home():
     assert result.stdout.splitlines() == expected
     for new in MOVED.values():  # and each new home exists
         importlib.import_module(new.split()[0])
+
+
+def test_a_stale_folder_of_an_old_package_does_not_shadow_the_message(tmp_path):
+    """An updated 0.1 checkout keeps vrr/simulate/__pycache__: still the clear error, not a module."""
+    (tmp_path / "vrr" / "simulate" / "__pycache__").mkdir(parents=True)
+    code = (
+        f"import vrr\nvrr.__path__.append({str(tmp_path / 'vrr')!r})\n"
+        "try:\n    import vrr.simulate.core\nexcept ModuleNotFoundError as exc:\n    print(exc)\n"
+        "print(callable(vrr.simulate))\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.splitlines() == [
+        "vrr.simulate moved in vrr 0.2: use vrr.layered (vrr.simulate is the function)", "True"]

@@ -39,7 +39,11 @@ MOVED = {
 
 
 class _MovedFinder(importlib.abc.MetaPathFinder):
-    """Last on ``sys.meta_path``: only asked for modules no other finder has."""
+    """First on ``sys.meta_path``, but it answers only for the old paths, which no longer exist.
+
+    Being first matters: a checkout updated from 0.1 keeps ``vrr/simulate/__pycache__`` (git
+    leaves untracked files), which the path finder would import as a namespace package.
+    """
 
     def find_spec(self, fullname, path=None, target=None):  # noqa: D102 (importlib protocol)
         new = MOVED.get(fullname)
@@ -49,6 +53,6 @@ class _MovedFinder(importlib.abc.MetaPathFinder):
 
 
 def install() -> None:
-    """Add the finder to ``sys.meta_path`` (once)."""
+    """Put the finder on ``sys.meta_path`` (once)."""
     if not any(isinstance(finder, _MovedFinder) for finder in sys.meta_path):
-        sys.meta_path.append(_MovedFinder())
+        sys.meta_path.insert(0, _MovedFinder())
