@@ -75,7 +75,7 @@ def test_targets_and_attributes_in_header(tmp_path, rng):
     assert exr.read_exr_attributes(path)["vrr.targets"].startswith("20/160=")
 
 
-@pytest.mark.parametrize("name", ["depth", "depth.V", "dd.y.T", "Z"])
+@pytest.mark.parametrize("name", ["depth", "depth.V", "Z", "Depth.Z"])
 def test_other_renderers_depth_channels_zero_means_no_hit(tmp_path, rng, name):
     rgb, depth = _random_layer(rng)
     depth[0, 0] = 0.0  # aov-style "no hit"
@@ -137,3 +137,152 @@ def test_parse_targets_rejects_malformed():
         exr.parse_targets("20/160=-1")
     with pytest.raises(ValueError, match="target name"):
         exr.format_targets({"a=b": 1.0})
+
+
+# --------------------------------------------------------------------------- other renderers
+#: float32 relative round-off of the radial -> z conversion (a sqrt and a division of
+#: float32 values, each within half an ulp: 2 x 6e-8, with margin).
+RADIAL_TOL = 5e-7
+
+
+def _blender_channels(rgb, depth, layer="ViewLayer"):
+    """Channels as Blender/Cycles writes a multilayer EXR: half colour + alpha, float Z."""
+    channels = {f"{layer}.Combined.{c}": rgb[..., k].astype(np.float16) for k, c in enumerate("RGB")}
+    channels[f"{layer}.Combined.A"] = np.ones(rgb.shape[:2], np.float16)
+    channels[f"{layer}.Depth.Z"] = depth.astype(np.float32)
+    return channels
+
+
+def test_blender_multilayer_half_colour_and_sky(tmp_path, rng):
+    rgb, depth = _random_layer(rng)
+    depth[0, 0] = 1e10  # Blender's sky
+    _write_raw(tmp_path / "b.exr", _blender_channels(rgb, depth))
+    rgb2, depth2 = vrr.read_exr(tmp_path / "b.exr")
+    np.testing.assert_array_equal(rgb2, rgb.astype(np.float16).astype(np.float32))
+    assert depth2[0, 0] == np.inf
+    np.testing.assert_array_equal(depth2.ravel()[1:], depth.ravel()[1:])
+    # the depth channel by its full name, or after the layer's prefix, reads the same
+    for name in ("ViewLayer.Depth.Z", "Depth.Z"):
+        np.testing.assert_array_equal(vrr.read_exr(tmp_path / "b.exr", depth_channel=name)[1], depth2)
+
+
+def test_several_view_layers_need_a_choice(tmp_path, rng):
+    front, back = _random_layer(rng), _random_layer(rng)
+    _write_raw(tmp_path / "b2.exr", {**_blender_channels(*front, "ViewLayer"),
+                                     **_blender_channels(*back, "RenderLayer")})
+    with pytest.raises(ValueError, match=r"2 layers .*'RenderLayer', 'ViewLayer'.*layer=NAME"):
+        vrr.read_exr(tmp_path / "b2.exr")
+    np.testing.assert_array_equal(vrr.read_exr(tmp_path / "b2.exr", layer="RenderLayer")[1], back[1])
+    np.testing.assert_array_equal(vrr.read_exr(tmp_path / "b2.exr", layer="ViewLayer")[1], front[1])
+    with pytest.raises(ValueError, match="no layer 'Nope'"):
+        vrr.read_exr(tmp_path / "b2.exr", layer="Nope")
+
+
+def test_multipart_colour_and_depth_in_separate_parts(tmp_path, rng):
+    rgb, depth = _random_layer(rng)
+    def header():
+        return {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+
+    parts = [OpenEXR.Part(header(), {c: rgb[..., k].copy() for k, c in enumerate("RGB")},
+                          name="colour"),
+             OpenEXR.Part(header(), {"Z": depth}, name="depth")]
+    OpenEXR.File(parts).write(str(tmp_path / "mp.exr"))
+    rgb2, depth2 = vrr.read_exr(tmp_path / "mp.exr")
+    np.testing.assert_array_equal(rgb2, rgb)
+    np.testing.assert_array_equal(depth2, depth)
+
+
+def _windowed(path, rng, data, display):
+    (x0, y0), (x1, y1) = data
+    shape = (y1 - y0 + 1, x1 - x0 + 1)
+    grey = rng.uniform(0.1, 1.0, shape).astype(np.float32)
+    _write_raw(path, {"R": grey, "G": grey, "B": grey, "Z": np.full(shape, 2.0, np.float32)}, {
+        "dataWindow": (np.array([x0, y0], np.int32), np.array([x1, y1], np.int32)),
+        "displayWindow": (np.array(display[0], np.int32), np.array(display[1], np.int32)),
+    })
+    return grey
+
+
+@pytest.mark.parametrize("data", [((48, 36), (207, 155)), ((16, 16), (79, 63))])
+def test_uncovered_frame_pixels_are_refused_or_filled(tmp_path, rng, data):
+    display = ((0, 0), (63, 47)) if data[0][0] == 16 else ((0, 0), (255, 191))
+    grey = _windowed(tmp_path / "w.exr", rng, data, display)
+    with pytest.raises(ValueError, match="does not cover its display window"):
+        vrr.read_exr(tmp_path / "w.exr")
+    rgb, depth, window = vrr.read_exr(tmp_path / "w.exr", uncovered="fill", with_window=True)
+    (x0, y0), (x1, y1) = data
+    # the arrays cover display and data; the frame is the display window
+    assert (window.width, window.height) == (display[1][0] + 1, display[1][1] + 1)
+    assert (window.x, window.y) == (0, 0)
+    np.testing.assert_array_equal(rgb[y0 : y1 + 1, x0 : x1 + 1, 1], grey)
+    frame_rgb, frame_depth = window.crop(rgb), window.crop(depth)
+    assert frame_rgb[0, 0].tolist() == [0.0, 0.0, 0.0] and frame_depth[0, 0] == np.inf
+    covered = np.zeros(depth.shape, bool)
+    covered[y0 : y1 + 1, x0 : x1 + 1] = True
+    assert np.all(np.isinf(depth[~covered])) and np.all(depth[covered] == 2.0)
+
+
+def test_integer_depth_needs_a_scale(tmp_path, rng):
+    rgb, _ = _random_layer(rng)
+    channels = {c: rgb[..., k].copy() for k, c in enumerate("RGB")}
+    channels["Z"] = np.full(rgb.shape[:2], 2000, np.uint32)
+    channels["Z"][0, 0] = 0
+    _write_raw(tmp_path / "mm.exr", channels)
+    with pytest.raises(ValueError, match="holds integers.*depth_scale="):
+        vrr.read_exr(tmp_path / "mm.exr")
+    depth = vrr.read_exr(tmp_path / "mm.exr", depth_scale=0.001)[1]
+    assert depth[0, 0] == np.inf and np.all(depth.ravel()[1:] == np.float32(2000 * np.float32(0.001)))
+
+
+@pytest.mark.parametrize("name", ["distance.Y", "dd.y.T"])
+def test_radial_distance_becomes_z_depth(tmp_path, name):
+    """A wall at z = 2 m: radial distance 2 sqrt(1 + tx^2 + ty^2) reads back as z = 2."""
+    height, width, pitch = 6, 8, 30.0  # coarse pitch: a 4° field, so the ray angles matter
+    step = np.tan(np.radians(pitch / 60.0))
+    tx = (np.arange(width) + 0.5 - width / 2) * step
+    ty = (np.arange(height) + 0.5 - height / 2) * step
+    radial = (2.0 * np.sqrt(1.0 + tx[None, :] ** 2 + ty[:, None] ** 2)).astype(np.float32)
+    assert radial.max() > 2.001  # the conversion is not a no-op
+    grey = np.ones((height, width), np.float32)
+    _write_raw(tmp_path / "r.exr", {"Y": grey, name: radial}, {"vrr.pitch_arcmin": repr(pitch)})
+    depth = vrr.read_exr(tmp_path / "r.exr")[1]
+    np.testing.assert_allclose(depth, 2.0, rtol=RADIAL_TOL)
+    # read as z-depth when told so; without a pitch the conversion is refused
+    np.testing.assert_array_equal(vrr.read_exr(tmp_path / "r.exr", depth_kind="z")[1], radial)
+    _write_raw(tmp_path / "r2.exr", {"Y": grey, name: radial})
+    with pytest.raises(ValueError, match="radial distance.*pitch_arcmin="):
+        vrr.read_exr(tmp_path / "r2.exr")
+    np.testing.assert_allclose(vrr.read_exr(tmp_path / "r2.exr", pitch_arcmin=pitch)[1], 2.0,
+                               rtol=RADIAL_TOL)
+
+
+@pytest.mark.parametrize("cut", [10, 0.5, -7])
+def test_truncated_files_give_one_clear_error(tmp_path, rng, capfd, cut):
+    rgb, depth = _random_layer(rng, 32, 40)
+    data = vrr.write_exr(tmp_path / "a.exr", rgb, depth).read_bytes()
+    size = cut if isinstance(cut, int) and cut > 0 else int(len(data) * cut) if cut < 1 and cut > 0 else len(data) + cut
+    (tmp_path / "cut.exr").write_bytes(data[:size])
+    capfd.readouterr()
+    with pytest.raises(ValueError, match=r"'.*cut\.exr': truncated or not a readable OpenEXR file"):
+        vrr.read_exr(tmp_path / "cut.exr")
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""  # OpenEXR's own chatter is in the message, not on the terminal
+
+
+def test_size_is_refused_from_the_header_before_reading_pixels(tmp_path, rng, monkeypatch):
+    rgb, depth = _random_layer(rng, 64, 64)
+    data = vrr.write_exr(tmp_path / "a.exr", rgb, depth).read_bytes()
+    # cut the pixel data off: a refusal that comes before any pixel is read still says "memory"
+    (tmp_path / "head.exr").write_bytes(data[: len(data) // 3])
+    monkeypatch.setenv("VRR_MEMORY_GB", str(64 * 64 * 4 * 4 / 2**30))  # less than the pixels
+    with pytest.raises(vrr.memory.MemoryBudgetError, match=r"reading '.*head\.exr' \(64x64 px"):
+        vrr.read_exr(tmp_path / "head.exr")
+
+
+def test_outputs_format_follows_the_suffix(tmp_path, rng):
+    rgb, depth = _random_layer(rng)
+    with pytest.raises(ValueError, match=r"must end in \.exr"):
+        vrr.write_exr(tmp_path / "x.png", rgb, depth)
+    with pytest.raises(ValueError, match="is a folder"):
+        vrr.write_exr(tmp_path, rgb, depth)
+    assert list(tmp_path.iterdir()) == []

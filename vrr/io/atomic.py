@@ -5,29 +5,56 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-__all__ = ["atomic_path"]
+__all__ = ["atomic_path", "check_output"]
+
+
+def check_output(path: str | os.PathLike[str], suffixes: Sequence[str] = ()) -> Path:
+    """``path`` as a :class:`~pathlib.Path`, once it can be an output file of that format.
+
+    A file's format follows its name, so the suffix must be one of ``suffixes`` (when given);
+    the path must not be a folder, and its folder must exist.
+
+    Raises
+    ------
+    ValueError
+        Wrong suffix, or the path is a folder.
+    FileNotFoundError
+        If the folder does not exist.
+    """
+    target = Path(path)
+    if target.is_dir():
+        raise ValueError(f"output {str(target)!r} is a folder; give a file name"
+                         + (f" ending in {' or '.join(suffixes)}" if suffixes else ""))
+    if suffixes and target.suffix.lower() not in suffixes:
+        raise ValueError(f"output {str(target)!r} must end in {' or '.join(suffixes)} "
+                         f"(the format follows the name)")
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise FileNotFoundError(f"output folder {str(folder)!r} does not exist")
+    return target
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+def atomic_path(path: str | os.PathLike[str], suffixes: Sequence[str] = ()) -> Iterator[Path]:
     """Yield a temporary path in the target's folder; rename it onto ``path`` on success.
 
     On any exception the temporary file is removed and ``path`` is left as it was, so a failed
     run never leaves a half-written output. The temporary name keeps the target's suffix
-    (writers such as Mitsuba and Pillow choose the format from it).
+    (writers such as Mitsuba and Pillow choose the format from it). The target is checked
+    first with :func:`check_output` (``suffixes``: the formats the writer makes).
 
     Raises
     ------
+    ValueError
+        Wrong suffix, or the target is a folder.
     FileNotFoundError
         If the target's folder does not exist.
     """
-    target = Path(path)
+    target = check_output(path, suffixes)
     folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise FileNotFoundError(f"output folder {str(folder)!r} does not exist")
     handle, temp_name = tempfile.mkstemp(
         prefix=f".{target.stem}.", suffix=f".tmp{target.suffix}", dir=folder
     )

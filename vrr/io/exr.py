@@ -16,67 +16,48 @@ Layout written by :func:`write_exr` (and ``vrr render``)
 
 Reading other renderers' files
 ------------------------------
-Colour from ``R, G, B`` (or a single ``Y``, repeated). Depth from the first channel present of
-:data:`DEPTH_CHANNELS` (``Z``, ``depth``, ``depth.V``, ``depth.Z``, Mitsuba's ``dd.y.T``) or the
-one named by ``depth_channel``. Renderers write 0 for "no hit" in such channels; a depth of
-exactly 0 is read as ``+inf`` (nothing is at zero distance from the eye). Negative or NaN depth
-and NaN colour are errors, never passed on.
+Colour and depth are found by name (:mod:`vrr.io.exr_channels`): plain ``R, G, B`` (or ``Y``)
+with ``Z``, ``depth``, ...; Blender/Cycles multilayer ``<ViewLayer>.Combined.R/G/B`` with
+``<ViewLayer>.Depth.Z`` (a file with several view layers asks for ``layer=``); multipart files
+(all parts); half, float, or (for depth, with ``depth_scale=``) integer channels. Depth is
+turned into z-depth in metres by :mod:`vrr.io.exr_depth` (0 and Blender's ~1e10 sky read as
+``+inf``; radial distance converted with the pitch). Negative or NaN depth and non-finite
+colour are errors, never passed on.
+
+Windows: where the data window does not cover the display window (a render region, a shifted
+window), the uncovered frame pixels have no data: the readers refuse the file, or with
+``uncovered="fill"`` read those pixels as black at infinite depth. OpenEXR's own failures
+become ``'<file>': truncated or not a readable OpenEXR file`` (:mod:`vrr.io.exr_file`), and
+the size is checked against the memory budget from the header, before any pixel is read.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 
-from vrr.io.atomic import atomic_path
+from vrr.io.exr_channels import DEPTH_CHANNELS, ExrLayer, choose_layer, find_layers
+from vrr.io.exr_depth import depth_kind_of, depth_metres
+from vrr.io.exr_file import Box, ExrHeader, ExrWindow, read_header, read_pixels
+from vrr.io.exr_write import write_exr
+from vrr.memory import require
 
 __all__ = [
     "read_exr", "read_layers", "write_exr", "read_exr_window", "read_exr_targets",
-    "read_exr_attributes", "ExrWindow", "DEPTH_CHANNELS", "format_targets", "parse_targets",
+    "read_exr_attributes", "read_exr_plan", "ExrPlan", "ExrWindow", "DEPTH_CHANNELS",
+    "UNCOVERED_MODES", "format_targets", "parse_targets", "file_pitch_arcmin",
 ]
 
-#: Depth channel names tried in order when ``depth_channel`` is not given.
-DEPTH_CHANNELS = ("Z", "depth", "depth.V", "depth.Z", "dd.y.T", "distance.Y")
+#: What to do with frame pixels outside the data window: refuse the file, or fill them.
+UNCOVERED_MODES = ("refuse", "fill")
 
 Layer = tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]
 
-
-@dataclass(frozen=True)
-class ExrWindow:
-    """Where the display window (the frame) sits inside the data-window arrays.
-
-    Rows ``y : y + height`` and columns ``x : x + width`` of an array returned by
-    :func:`read_exr` are the frame; ``x``/``y`` are the left/top margins (the overscan, in
-    pixels; 0 without overscan). ``data_width``/``data_height`` are the arrays' full size.
-    """
-
-    x: int
-    y: int
-    width: int
-    height: int
-    data_width: int
-    data_height: int
-
-    @property
-    def overscan_px(self) -> int:
-        """The smallest margin on any side (0 without overscan)."""
-        return min(self.x, self.y, self.data_width - self.x - self.width,
-                   self.data_height - self.y - self.height)
-
-    def crop(self, array: npt.NDArray) -> npt.NDArray:
-        """The frame part of a data-window array (``(H, W)`` or ``(H, W, C)``)."""
-        if array.shape[:2] != (self.data_height, self.data_width):
-            raise ValueError(
-                f"array of shape {array.shape} does not match the data window "
-                f"{self.data_height}x{self.data_width}"
-            )
-        return array[self.y : self.y + self.height, self.x : self.x + self.width]
 
 
 # --------------------------------------------------------------------------- targets
@@ -106,141 +87,258 @@ def parse_targets(text: str) -> dict[str, float]:
 
 
 # --------------------------------------------------------------------------- reading
-def _open(path: str | os.PathLike[str]):
-    import OpenEXR
+@dataclass(frozen=True)
+class ExrPlan:
+    """What reading a file will do, known from its header alone (:func:`read_exr_plan`).
 
-    file = Path(path)
-    if not file.is_file():
-        raise FileNotFoundError(f"EXR file {str(file)!r} does not exist")
-    if not OpenEXR.isOpenExrFile(str(file)):
-        raise ValueError(f"{str(file)!r} is not an OpenEXR file")
-    return OpenEXR.File(str(file), separate_channels=True)
+    ``layer`` names the channels used; ``window`` is where the frame lies in the arrays the
+    readers return, which cover ``arrays`` (EXR pixel coordinates); ``depth_kind`` is what
+    the depth channel measures (``"z"`` or ``"radial"``); ``bytes_needed`` is the estimated
+    peak memory of the read.
+    """
 
+    header: ExrHeader
+    layer: ExrLayer
+    window: ExrWindow
+    arrays: Box
+    depth_kind: str
+    fill: bool
+    bytes_needed: int
 
-def _window(header: Mapping) -> ExrWindow:
-    (dx0, dy0), (dx1, dy1) = (tuple(int(v) for v in corner) for corner in header["dataWindow"])
-    (wx0, wy0), (wx1, wy1) = (
-        tuple(int(v) for v in corner) for corner in header["displayWindow"]
-    )
-    return ExrWindow(
-        x=wx0 - dx0, y=wy0 - dy0, width=wx1 - wx0 + 1, height=wy1 - wy0 + 1,
-        data_width=dx1 - dx0 + 1, data_height=dy1 - dy0 + 1,
-    )
+    @property
+    def file(self) -> str:
+        return self.header.file
 
+    @property
+    def attributes(self) -> dict[str, str]:
+        return dict(self.header.attributes)
 
-def read_exr_window(path: str | os.PathLike[str]) -> ExrWindow:
-    """The frame's position in the data-window arrays of ``path`` (see :class:`ExrWindow`)."""
-    with _open(path) as exr:
-        return _window(exr.header())
-
-
-def read_exr_attributes(path: str | os.PathLike[str]) -> dict[str, str]:
-    """The ``vrr.*`` string attributes of an EXR header (empty for other renderers' files)."""
-    with _open(path) as exr:
-        return {
-            k: v for k, v in exr.header().items() if k.startswith("vrr.") and isinstance(v, str)
-        }
+    def describe(self) -> str:
+        """One line for the command line: what is read from where."""
+        name = f"layer {self.layer.name!r}: " if self.layer.name else ""
+        colour = "/".join(self.layer.colour)
+        depth = f"{self.layer.depth} ({'radial distance' if self.depth_kind == 'radial' else 'z-depth'})"
+        return f"{name}colour {colour}, depth {depth}, {1 + len(self.layer.peeled)} layer(s)"
 
 
-def read_exr_targets(path: str | os.PathLike[str]) -> dict[str, float]:
-    """Named focus targets stored by ``vrr render`` (``{"20/160": 0.4512, ...}``, metres)."""
-    text = read_exr_attributes(path).get("vrr.targets", "")
-    return parse_targets(text)
+def _channels_of(layer: ExrLayer, peeled: bool) -> list[str]:
+    names = list(layer.colour) + ([layer.depth] if layer.depth else [])
+    for colour, depth in layer.peeled if peeled else ():
+        names += list(colour) + ([depth] if depth else [])
+    return names
 
 
-def _rgb(channels: Mapping, prefix: str, path: str) -> npt.NDArray[np.float32]:
-    names = [prefix + c for c in "RGB"]
-    if all(name in channels for name in names):
-        rgb = np.stack([channels[name].pixels for name in names], axis=-1)
-    elif prefix + "Y" in channels:
-        rgb = np.repeat(channels[prefix + "Y"].pixels[..., None], 3, axis=-1)
-    else:
+def read_exr_plan(
+    path: str | os.PathLike[str],
+    depth_channel: str | None = None,
+    *,
+    layer: str | None = None,
+    depth_kind: str | None = None,
+    uncovered: str = "refuse",
+    peeled: bool = True,
+) -> ExrPlan:
+    """Plan a read from the header alone: the channels, the windows, the memory it needs.
+
+    Parameters as for :func:`read_layers`; ``peeled=False`` plans the front layer only.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        Missing file; not an EXR; no colour or depth channel; an ambiguous or unknown
+        ``layer``; a subsampled channel; uncovered frame pixels with ``uncovered="refuse"``.
+    """
+    if uncovered not in UNCOVERED_MODES:
+        raise ValueError(f"uncovered must be one of {', '.join(map(repr, UNCOVERED_MODES))}, "
+                         f"got {uncovered!r}")
+    header = read_header(path)
+    file = header.file
+    chosen = choose_layer(find_layers(header.channels, depth_channel), layer, file,
+                          header.channels)
+    if chosen.depth is None:
+        tried = depth_channel if depth_channel is not None else ", ".join(DEPTH_CHANNELS)
         raise ValueError(
-            f"{path!r} has no colour channels {', '.join(names)} (or {prefix}Y); "
-            f"channels are {sorted(channels)}"
+            f"{file!r} has no depth channel {tried!r} for {chosen.label}"
+            + ("" if depth_channel else "; name one with depth_channel=")
+            + f"; channels are {sorted(header.channels)}"
         )
-    rgb = np.ascontiguousarray(rgb, dtype=np.float32)
-    if np.isnan(rgb).any():
-        raise ValueError(f"{path!r}: colour channels {prefix}R/G/B contain NaN")
+    kind = depth_kind_of(chosen.depth, depth_kind)
+    names = _channels_of(chosen, peeled)
+    covered = None
+    for name in names:
+        _, _, box, xs, ys = header.channels[name]
+        if (xs, ys) != (1, 1):
+            raise ValueError(f"{file!r}: channel {name!r} is subsampled ({xs}x{ys}); "
+                             f"vrr reads full-resolution channels only")
+        covered = box if covered is None else covered.intersection(box)
+    display = header.display
+    fill = False
+    if covered.pixels == 0 or not covered.contains(display):
+        if uncovered == "refuse":
+            raise ValueError(
+                f"{file!r}: its data window {covered} does not cover its display window "
+                f"(the frame) {display}: those frame pixels have no data; pass "
+                f"uncovered='fill' to read them as black at infinite depth"
+            )
+        fill = True
+    arrays = covered
+    if fill:
+        arrays = display
+        for name in names:
+            arrays = arrays.union(header.channels[name][2])
+    # OpenEXR reads every channel of every part; then each used channel becomes float32
+    # (twice while converting), plus the colour stack
+    needed = header.stored_bytes + arrays.pixels * 4 * (2 * len(names) + 3)
+    require(needed, f"reading {file!r} ({arrays.width}x{arrays.height} px, {len(names)} of "
+                    f"{len(header.channels)} channels)",
+            "use a smaller image, or set VRR_MEMORY_GB if more memory is free")
+    return ExrPlan(header=header, layer=chosen, window=ExrWindow.of(display, arrays),
+                   arrays=arrays, depth_kind=kind, fill=fill, bytes_needed=int(needed))
+
+
+def _placed(plan: ExrPlan, name: str, pixels: np.ndarray, fill_value: float) -> np.ndarray:
+    box = plan.header.channels[name][2]
+    arrays = plan.arrays
+    if box == arrays:
+        return pixels
+    out = np.full((arrays.height, arrays.width), fill_value, dtype=pixels.dtype)
+    part = box.intersection(arrays)
+    out[part.y0 - arrays.y0 : part.y1 - arrays.y0 + 1, part.x0 - arrays.x0 : part.x1 - arrays.x0 + 1] = \
+        pixels[part.y0 - box.y0 : part.y1 - box.y0 + 1, part.x0 - box.x0 : part.x1 - box.x0 + 1]
+    return out
+
+
+def _colour(plan: ExrPlan, names: tuple[str, ...], pixels: Mapping) -> npt.NDArray[np.float32]:
+    planes = []
+    for name in names:
+        values = pixels[name]
+        if np.issubdtype(values.dtype, np.integer):
+            raise ValueError(f"{plan.file!r}: colour channel {name!r} holds integers; vrr reads "
+                             f"linear colour from half or float channels")
+        planes.append(_placed(plan, name, values, 0.0))
+    rgb = np.stack(planes * (3 if len(planes) == 1 else 1), axis=-1).astype(np.float32)
+    if not np.isfinite(rgb).all():
+        raise ValueError(f"{plan.file!r}: colour channels {'/'.join(names)} hold NaN or "
+                         f"infinite values")
     return rgb
 
 
-def _depth(
-    channels: Mapping, prefix: str, depth_channel: str | None, path: str
-) -> npt.NDArray[np.float32]:
-    if depth_channel is not None:
-        name = depth_channel if prefix == "" else prefix + depth_channel
-        if name not in channels:
-            raise ValueError(
-                f"{path!r} has no depth channel {name!r}; channels are {sorted(channels)}"
-            )
-    else:
-        candidates = [prefix + c for c in DEPTH_CHANNELS]
-        name = next((c for c in candidates if c in channels), None)
-        if name is None:
-            raise ValueError(
-                f"{path!r} has no depth channel (tried {', '.join(candidates)}; pass "
-                f"depth_channel=...); channels are {sorted(channels)}"
-            )
-    depth = np.array(channels[name].pixels, dtype=np.float32)
-    if np.isnan(depth).any() or (depth < 0).any():
-        raise ValueError(f"{path!r}: depth channel {name!r} holds NaN or negative values")
-    depth[depth == 0.0] = np.inf
-    return depth
+def _depth(plan: ExrPlan, name: str, pixels: Mapping, depth_scale, pitch_arcmin):
+    values = _placed(plan, name, pixels[name], 0)
+    window = plan.window
+    return depth_metres(
+        values, channel=name, file=plan.file, kind=plan.depth_kind, depth_scale=depth_scale,
+        pitch_arcmin=pitch_arcmin if pitch_arcmin is not None else file_pitch_arcmin(plan.header.attributes, plan.file),
+        centre_px=(window.x + 0.5 * window.width, window.y + 0.5 * window.height),
+    )
 
 
-def _layer_prefixes(channels: Mapping) -> list[str]:
-    prefixes = [""]
-    k = 1
-    while any(name.startswith(f"layer{k}.") for name in channels):
-        prefixes.append(f"layer{k}.")
-        k += 1
-    return prefixes
+def file_pitch_arcmin(attributes: Mapping[str, str], file: str = "") -> float | None:
+    """The pitch a file's ``vrr.pitch_arcmin`` attribute states, or ``None`` without one.
+
+    Raises
+    ------
+    ValueError
+        If the attribute is there but is not a number > 0.
+    """
+    text = attributes.get("vrr.pitch_arcmin")
+    if text is None:
+        return None
+    try:
+        pitch = float(text)
+    except ValueError:
+        pitch = math.nan
+    if not (math.isfinite(pitch) and pitch > 0.0):
+        raise ValueError(f"{file!r}: attribute vrr.pitch_arcmin must be a number > 0, "
+                         f"got {text[:40]!r}")
+    return pitch
+
+
+def _read(path, depth_channel, *, layer, depth_kind, depth_scale, pitch_arcmin, uncovered,
+          peeled) -> tuple[list[Layer], ExrPlan]:
+    plan = read_exr_plan(path, depth_channel, layer=layer, depth_kind=depth_kind,
+                         uncovered=uncovered, peeled=peeled)
+    pixels = read_pixels(plan.header, _channels_of(plan.layer, peeled))
+    groups = [(plan.layer.colour, plan.layer.depth)] + list(plan.layer.peeled if peeled else ())
+    layers: list[Layer] = []
+    for colour, depth in groups:
+        if depth is None:
+            raise ValueError(f"{plan.file!r}: peeled layer with colour {'/'.join(colour)} has "
+                             f"no depth channel")
+        layers.append((_colour(plan, colour, pixels),
+                       _depth(plan, depth, pixels, depth_scale, pitch_arcmin)))
+    return layers, plan
+
+
+_READ_PARAMETERS = """
+    Parameters
+    ----------
+    path : path-like
+        The EXR file.
+    depth_channel : str, optional
+        Depth channel name (full, or after the layer's prefix: ``Depth.Z``); default the
+        first of :data:`DEPTH_CHANNELS` present.
+    layer : str, optional
+        The layer to read (a Blender view layer: ``"ViewLayer"``); needed only when several
+        layers have colour and depth.
+    depth_kind : {"z", "radial"}, optional
+        What the depth measures; default by channel name (:mod:`vrr.io.exr_depth`).
+    depth_scale : float, optional
+        Metres per stored depth unit (default 1; required for integer channels).
+    pitch_arcmin : float, optional
+        Pixel pitch, for radial depth when the file has no ``vrr.pitch_arcmin``.
+    uncovered : {"refuse", "fill"}, default "refuse"
+        Frame pixels outside the data window: refuse the file, or read them as black at
+        infinite depth.
+    with_window : bool, default False
+        Also return the :class:`ExrWindow` (where the frame lies in the arrays).
+"""
 
 
 def read_exr(
     path: str | os.PathLike[str],
     depth_channel: str | None = None,
     *,
+    layer: str | None = None,
+    depth_kind: str | None = None,
+    depth_scale: float | None = None,
+    pitch_arcmin: float | None = None,
+    uncovered: str = "refuse",
     with_window: bool = False,
 ):
     """Colour and depth of an EXR (the front layer).
-
-    Parameters
-    ----------
-    path : path-like
-        The EXR file.
-    depth_channel : str, optional
-        Depth channel name; default the first of :data:`DEPTH_CHANNELS` present.
-    with_window : bool, default False
-        Also return the :class:`ExrWindow` (where the frame lies in the arrays).
-
+    {parameters}
     Returns
     -------
     rgb : ndarray, float32, (H, W, 3)
         Linear colour over the whole data window (frame plus any overscan margin).
     depth_m : ndarray, float32, (H, W)
-        Depth, metres, ``+inf`` where nothing was hit.
+        z-depth, metres, ``+inf`` where nothing was hit.
     window : ExrWindow
         Only with ``with_window=True``.
 
     Raises
     ------
     FileNotFoundError, ValueError
-        Missing file, not an EXR, missing colour or depth channel, NaN or negative values.
+        Missing file; not a readable EXR; missing or ambiguous colour or depth channels; NaN
+        or negative depth, non-finite colour; uncovered pixels; too big for the memory budget
+        (:class:`vrr.memory.MemoryBudgetError`, a ``ValueError``).
     """
-    with _open(path) as exr:
-        channels = exr.channels()
-        rgb = _rgb(channels, "", str(path))
-        depth = _depth(channels, "", depth_channel, str(path))
-        window = _window(exr.header())
-    return (rgb, depth, window) if with_window else (rgb, depth)
+    layers, plan = _read(path, depth_channel, layer=layer, depth_kind=depth_kind,
+                         depth_scale=depth_scale, pitch_arcmin=pitch_arcmin,
+                         uncovered=uncovered, peeled=False)
+    rgb, depth = layers[0]
+    return (rgb, depth, plan.window) if with_window else (rgb, depth)
 
 
 def read_layers(
     path: str | os.PathLike[str],
     depth_channel: str | None = None,
     *,
+    layer: str | None = None,
+    depth_kind: str | None = None,
+    depth_scale: float | None = None,
+    pitch_arcmin: float | None = None,
+    uncovered: str = "refuse",
     with_window: bool = False,
 ):
     """All depth-peeled layers of an EXR, front to back: ``[(rgb, depth_m), ...]``.
@@ -248,106 +346,28 @@ def read_layers(
     Layer 0 is ``R, G, B, Z`` (as :func:`read_exr`); layer ``k`` is ``layerK.R/G/B/Z``. A file
     without layer channels gives a list of one. With ``with_window=True`` returns
     ``(layers, window)``.
-    """
-    with _open(path) as exr:
-        channels = exr.channels()
-        layers: list[Layer] = [
-            (_rgb(channels, prefix, str(path)), _depth(channels, prefix, depth_channel, str(path)))
-            for prefix in _layer_prefixes(channels)
-        ]
-        window = _window(exr.header())
-    return (layers, window) if with_window else layers
+    {parameters}"""
+    layers, plan = _read(path, depth_channel, layer=layer, depth_kind=depth_kind,
+                         depth_scale=depth_scale, pitch_arcmin=pitch_arcmin,
+                         uncovered=uncovered, peeled=True)
+    return (layers, plan.window) if with_window else layers
 
 
-# --------------------------------------------------------------------------- writing
-def _check_layer(rgb: npt.ArrayLike, depth_m: npt.ArrayLike | None, k: int):
-    rgb = np.asarray(rgb, dtype=np.float32)
-    if rgb.ndim != 3 or rgb.shape[2] != 3:
-        raise ValueError(f"rgb of layer {k} must have shape (H, W, 3), got {rgb.shape}")
-    if np.isnan(rgb).any():
-        raise ValueError(f"rgb of layer {k} contains NaN")
-    if depth_m is None:
-        return rgb, None
-    depth = np.asarray(depth_m, dtype=np.float32)
-    if depth.shape != rgb.shape[:2]:
-        raise ValueError(f"depth_m of layer {k} must have shape {rgb.shape[:2]}, got {depth.shape}")
-    if np.isnan(depth).any() or (depth <= 0).any():
-        raise ValueError(f"depth_m of layer {k} must be > 0 (+inf for sky), without NaN")
-    return rgb, depth
+read_exr.__doc__ = read_exr.__doc__.replace("{parameters}", _READ_PARAMETERS)
+read_layers.__doc__ = read_layers.__doc__.replace("{parameters}", _READ_PARAMETERS)
 
 
-def write_exr(
-    path: str | os.PathLike[str],
-    rgb: npt.ArrayLike,
-    depth_m: npt.ArrayLike | None = None,
-    *,
-    layers: Sequence[tuple[npt.ArrayLike, npt.ArrayLike]] = (),
-    overscan_px: int = 0,
-    attributes: Mapping[str, str] | None = None,
-) -> Path:
-    """Write colour (+ depth, + peeled layers) to a float32 EXR, atomically.
+def read_exr_window(path: str | os.PathLike[str], **options) -> ExrWindow:
+    """The frame's position in the arrays the readers return (options as :func:`read_exr`)."""
+    return read_exr_plan(path, **options).window
 
-    Parameters
-    ----------
-    path : path-like
-        Output file (``.exr``).
-    rgb : array (H, W, 3)
-        Linear colour of the front layer (``R, G, B``).
-    depth_m : array (H, W), optional
-        Depth in metres (``Z``), > 0, ``+inf`` for sky.
-    layers : sequence of (rgb, depth_m)
-        Layers behind the front one, written as ``layer1.*``, ``layer2.*``, ...
-    overscan_px : int, default 0
-        Margin included in the arrays on every side: the display window is the inner
-        ``(H - 2m) x (W - 2m)`` frame, the data window starts at ``(-m, -m)``.
-    attributes : mapping str -> str, optional
-        Extra string header attributes (vrr uses ``vrr.*`` names).
 
-    Returns
-    -------
-    Path
-        The written file.
-    """
-    import OpenEXR
+def read_exr_attributes(path: str | os.PathLike[str]) -> dict[str, str]:
+    """The ``vrr.*`` string attributes of an EXR header (empty for other renderers' files)."""
+    return {k: v for k, v in read_header(path).attributes.items() if k.startswith("vrr.")}
 
-    front, depth = _check_layer(rgb, depth_m, 0)
-    height, width = front.shape[:2]
-    margin = int(overscan_px)
-    if margin != overscan_px or margin < 0 or 2 * margin >= min(height, width):
-        raise ValueError(
-            f"overscan_px must be an integer >= 0 leaving a frame inside {width}x{height}, "
-            f"got {overscan_px!r}"
-        )
-    channels: dict[str, np.ndarray] = {}
-    all_layers = [(front, depth)] + [
-        _check_layer(r, d, k + 1) for k, (r, d) in enumerate(layers)
-    ]
-    for k, (layer_rgb, layer_depth) in enumerate(all_layers):
-        if layer_rgb.shape != front.shape:
-            raise ValueError(f"layer {k} has shape {layer_rgb.shape}, expected {front.shape}")
-        prefix = f"layer{k}." if k else ""
-        for c, name in enumerate("RGB"):
-            channels[prefix + name] = np.ascontiguousarray(layer_rgb[..., c])
-        if layer_depth is not None:
-            channels[prefix + "Z"] = np.ascontiguousarray(layer_depth)
-    header = {
-        "compression": OpenEXR.ZIP_COMPRESSION,
-        "type": OpenEXR.scanlineimage,
-        "dataWindow": (
-            np.array([-margin, -margin], dtype=np.int32),
-            np.array([width - 1 - margin, height - 1 - margin], dtype=np.int32),
-        ),
-        "displayWindow": (
-            np.array([0, 0], dtype=np.int32),
-            np.array([width - 1 - 2 * margin, height - 1 - 2 * margin], dtype=np.int32),
-        ),
-    }
-    for key, value in (attributes or {}).items():
-        if not isinstance(value, str):
-            raise ValueError(f"attribute {key!r} must be a string, got {type(value).__name__}")
-        header[key] = value
-    target = Path(path)
-    with atomic_path(target) as temp:
-        with OpenEXR.File(header, channels) as exr:
-            exr.write(str(temp))
-    return target
+
+def read_exr_targets(path: str | os.PathLike[str]) -> dict[str, float]:
+    """Named focus targets stored by ``vrr render`` (``{"20/160": 0.4512, ...}``, metres)."""
+    text = read_exr_attributes(path).get("vrr.targets", "")
+    return parse_targets(text)

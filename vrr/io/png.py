@@ -26,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.checks import finite, one_of
-from vrr.io.atomic import atomic_path
+from vrr.io.atomic import atomic_path, check_output
 
 __all__ = ["TONES", "srgb_encode", "srgb_decode", "to_display", "write_png", "read_png"]
 
@@ -98,9 +98,9 @@ def write_png(
     """Write a linear HDR image as an sRGB PNG, atomically (see the module notes)."""
     from PIL import Image
 
+    target = check_output(path, (".png",))  # before any work
     pixels = to_display(rgb, exposure_ev=exposure_ev, tone=tone, bits=bits)
-    target = Path(path)
-    with atomic_path(target) as temp:
+    with atomic_path(target, (".png",)) as temp:
         if bits == 8:
             Image.fromarray(pixels, mode="RGB").save(temp, format="PNG")
         else:
