@@ -8,7 +8,9 @@ The pipeline, one package per step: :mod:`vrr.optics` (Zernike, wavefronts, eyes
 → :mod:`vrr.pointspread` (the PSF engine) → :mod:`vrr.render` (Mitsuba scenes to colour +
 depth) → :mod:`vrr.layered` (planes, convolution, occlusion-aware compositing); with
 :mod:`vrr.shack_hartmann` (aberrometer input), :mod:`vrr.io` (files), :mod:`vrr.cli` (the
-``vrr`` command) and :mod:`vrr.bench` (speed against error).
+``vrr`` command) and :mod:`vrr.bench` (speed against error). Beside them: :mod:`vrr.checks`
+(validators), :mod:`vrr.memory` (the one memory guard), :mod:`vrr.progress` (progress on
+stderr), :mod:`vrr.fuzz` (the readers' contract and their fuzzer).
 
 The short public API is re-exported here. Importing :mod:`vrr` never imports Mitsuba; the
 names below other than ``Eye``, ``Wavefront`` and ``load_eye`` load their module on first use.

@@ -66,7 +66,8 @@ class TestCommand:
         (["--focus", "nowhere"], "target name"),
         (["--focus", "-1"], "--focus"),
         (["--focus", "1", "--eye", "no-such-eye"], "no-such-eye"),
-        (["--focus", "1", "--step", "0"], "step_dpt"),
+        (["--focus", "1", "--step", "0"], "--step must be"),
+        (["--focus", "1", "--step", "1e-6"], "more than the 1002 vrr allows"),
     ])
     def test_errors_are_one_line_and_leave_no_file(self, scene_exr, tmp_path, capsys, argv, message):
         path, _, _ = scene_exr

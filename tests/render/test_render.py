@@ -215,8 +215,9 @@ def test_probe_result_is_cached_per_mitsuba_and_libllvm(monkeypatch, tmp_path):
 
 
 def test_reads_mitsubas_own_aov_depth_output(variant, tmp_path):
-    # Mitsuba's aov integrator names its depth channel dd.y.T; read_exr finds it (the values
-    # are Mitsuba's: near-clip relative and filter-smeared, which is why vrr renders its own)
+    # Mitsuba's aov integrator names its depth channel dd.y.T; read_exr finds it. Mitsuba's
+    # depth is the ray length from the near-clip plane: t = (z - n) / cos(angle), so read as
+    # radial distance and converted with the field it is z - n everywhere on a flat wall
     scene = mi.load_dict({
         "type": "scene",
         "integrator": {"type": "aov", "aovs": "dd.y:depth", "img": {"type": "path"}},
@@ -226,9 +227,18 @@ def test_reads_mitsubas_own_aov_depth_output(variant, tmp_path):
     })
     mi.render(scene)
     scene.sensors()[0].film().bitmap().write(str(tmp_path / "aov.exr"))
-    rgb, depth = vrr.read_exr(tmp_path / "aov.exr")
+    from vrr.render.camera import pitch_arcmin_for_fov_x
+
+    with pytest.raises(ValueError, match="radial distance"):
+        vrr.read_exr(tmp_path / "aov.exr")  # the file does not say its field
+    rgb, depth = vrr.read_exr(tmp_path / "aov.exr", pitch_arcmin=pitch_arcmin_for_fov_x(8, 30.0))
     assert rgb.shape == (6, 8, 3)
-    np.testing.assert_allclose(depth[2:4, 3:5], 2.0, rtol=5e-3)  # ray length, near-clip and off-axis
+    # corners are 17 degrees off-axis: without the conversion they would read 4.6 % deeper.
+    # Mitsuba's depth is averaged over its filter footprint (a pixel is 3.8 degrees here, over
+    # which 1/cos changes by up to 1.2 %, half of it either side): 0.6 % allowed
+    np.testing.assert_allclose(depth, 2.0 - 0.01, rtol=6e-3)
+    radial = vrr.read_exr(tmp_path / "aov.exr", depth_kind="z")[1]
+    assert radial[0, 0] / depth[0, 0] > 1.04
 
 
 def test_progress_bar_path_renders(variant, capsys):

@@ -12,7 +12,10 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
+import re
 import sys
+import tempfile
 import textwrap
 import warnings
 from collections.abc import Callable, Iterator, Sequence
@@ -26,6 +29,8 @@ __all__ = [
     "add_focus",
     "add_output",
     "output_path",
+    "in_flags",
+    "PARAMETER_FLAGS",
     "warnings_as_lines",
 ]
 
@@ -53,6 +58,7 @@ def add_command(
         name, help=help, description="\n\n".join(paragraphs), epilog=epilog,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.set_defaults(command_parser=parser)  # for in_flags: the options this command has
     if func is not None:
         parser.set_defaults(func=func)
     return parser
@@ -116,23 +122,81 @@ def add_output(
                         help=help or f"file to write ({', '.join(suffixes)})")
 
 
-def output_path(text: str, suffixes: Sequence[str], *, option: str = "-o") -> Path:
-    """The output path, once its suffix and folder are known to be fine.
+def output_path(
+    text: str, suffixes: Sequence[str], *, option: str = "-o", inputs: Sequence[str] = ()
+) -> Path:
+    """The output path, once it is known to be writable, of a known format, and no input.
+
+    Checked before any work starts: the suffix (the format follows it), that it is not a
+    folder, that its folder exists and takes a new file, and that it is none of ``inputs``
+    (an output never overwrites what the command reads).
 
     Raises
     ------
     ValueError
-        If the suffix is not one of ``suffixes``.
+        Wrong suffix; a folder; one of the inputs.
     FileNotFoundError
         If the folder does not exist.
+    PermissionError
+        If the folder does not take a new file.
     """
-    path = Path(text)
-    if path.suffix.lower() not in suffixes:
-        raise ValueError(f"{option} must end in {' or '.join(suffixes)}, got {text!r}")
+    from vrr.io.atomic import check_output
+
+    path = check_output(text, suffixes, name=option)
+    for source in inputs:
+        if _same_file(Path(source), path):
+            raise ValueError(f"{option} {text!r} is the input {source!r}; write to another file "
+                             f"(an output never overwrites its input)")
     folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise FileNotFoundError(f"output folder {str(folder)!r} does not exist")
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".vrr-probe-"):
+            pass
+    except OSError as exc:
+        raise PermissionError(f"{option} {text!r}: cannot write in folder {str(folder)!r} "
+                              f"({exc.strerror or exc})") from None
     return path
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        if a.exists() and b.exists():
+            return os.path.samefile(a, b)
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False
+
+
+#: Python parameter names and the flags that set them, for :func:`in_flags`.
+PARAMETER_FLAGS = {
+    "pitch_arcmin": "--pitch", "overscan_px": "--overscan", "pupil_diameter_mm": "--pupil",
+    "focus_distance_m": "--focus", "step_dpt": "--step", "max_dpt": "--max-dpt",
+    "exposure_ev": "--exposure", "stiles_crawford_rho": "--stiles-crawford",
+    "depth_channel": "--depth-channel", "depth_kind": "--depth-kind",
+    "depth_scale": "--depth-scale", "tone": "--tone", "method": "--method", "bits": "--bits",
+    "width": "--width", "height": "--height", "spp": "--spp", "layers": "--layers",
+    "layer": "--layer", "tolerance": "--tolerance", "uncovered": "--uncovered",
+    "compositing": "--compositing", "seed": "--seed", "eye": "--eye",
+}
+
+
+def in_flags(message: str, parser: argparse.ArgumentParser | None) -> str:
+    """A library message reworded for the command line: ``tone='reinhard'`` -> ``--tone reinhard``.
+
+    Only names of :data:`PARAMETER_FLAGS` whose flag ``parser`` has are changed:
+    ``name='value'`` and ``name=value`` become ``--flag value``, ``name=`` becomes ``--flag``,
+    and a bare name with an underscore (``pitch_arcmin``) becomes its flag.
+    """
+    if parser is None:
+        return message
+    known = {flag for action in parser._actions for flag in action.option_strings}
+    for name, flag in PARAMETER_FLAGS.items():
+        if flag not in known:
+            continue
+        message = re.sub(rf"(?<![\w.-]){name}=(['\"]?)([^'\",;)\s]*)\1(?=[\s,;).]|$)",
+                         lambda m, flag=flag: f"{flag} {m.group(2)}".rstrip(), message)
+        if "_" in name:
+            message = re.sub(rf"(?<![\w.-]){name}(?![\w=])", flag, message)
+    return message
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

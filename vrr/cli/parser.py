@@ -6,15 +6,22 @@ commands, so ``vrr --help`` stays fast and never imports Mitsuba. A command modu
 to import is an error, never a command silently missing from ``vrr --help``.
 
 Errors a user can fix (``ValueError``, ``FileNotFoundError``, ...) become one line on stderr and
-exit status 2; no traceback.
+exit status 2, reworded in flags (:func:`vrr.cli.options.in_flags`); no traceback. A closed
+pipe on stdout (``vrr eye show ... | head``) ends the command quietly.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
 import sys
 from collections.abc import Sequence
+
+from vrr.cli.options import in_flags
+
+SIGPIPE = 13  # signal.SIGPIPE, which Windows lacks
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
@@ -51,9 +58,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         result = func(args)
     except (ValueError, FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        print(f"vrr: error: {exc}", file=sys.stderr)
+        message = in_flags(str(exc), getattr(args, "command_parser", None))
+        print(f"vrr: error: {message}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("vrr: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        return _pipe_closed()
+    try:
+        sys.stdout.flush()  # a reader that went away (`| head`) shows here at the latest
+    except BrokenPipeError:
+        return _pipe_closed()
     return int(result or 0)
+
+
+def _pipe_closed() -> int:
+    """The reader of stdout went away (``vrr eye show ... | head``): stop quietly.
+
+    Python would report the unflushed rest at exit; stdout goes to /dev/null first. The
+    status is a SIGPIPE death's, as for any Unix tool in a pipe.
+    """
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    return 128 + SIGPIPE

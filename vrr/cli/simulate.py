@@ -3,15 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
-from vrr.checks import parse_focus
+from vrr.checks import non_negative, parse_focus, positive
 from vrr.cli import options
+from vrr.io.exr import UNCOVERED_MODES
+from vrr.io.exr_channels import DEPTH_KINDS
 
-__all__ = ["add_parser", "run"]
+__all__ = ["add_parser", "run", "check_work", "MAX_PLANES"]
 
 _OUTPUT_SUFFIXES = (".png", ".exr")
+#: Most dioptric planes one simulation may use: 0.01 D over 0-10 D, six times finer than the
+#: finest step vrr chooses itself (--step auto: 0.0625 D for a 9 mm pupil); RAYS used 41.
+MAX_PLANES = 1002
 
 
 def _step(text: str) -> float | str:
@@ -37,10 +43,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         examples=(
             "vrr simulate road.exr --eye typical-6mm --focus 20/160 -o road_160.png",
             "vrr simulate cubes.exr --eye myope-2d --focus inf --pupil 3 -o cubes_myope.exr",
+            "vrr simulate blender.exr --fov 39.6 --eye astigmatic --focus 2 -o seen.png",
+            "vrr simulate two_layers.exr --layer ViewLayer --pitch 1 --eye myope-2d --focus 1 "
+            "-o seen.png",
         ),
         func=run,
     )
-    parser.add_argument("input", help="EXR with R, G, B and depth (as written by 'vrr render')")
+    parser.add_argument("input", help="EXR with colour and depth: vrr render's, Blender's "
+                                      "multilayer (ViewLayer.Combined + Depth.Z), or others'")
     options.add_eye(parser, required=True)
     options.add_focus(parser, required=True)
     options.add_pupil(parser)
@@ -52,17 +62,47 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="occlusion-aware 'over' (default) or the RAYS sum")
     parser.add_argument("--method", choices=("auto", "wave", "geometric"), default="auto",
                         help="PSF method (default auto)")
-    parser.add_argument("--pitch", type=float, default=None, metavar="ARCMIN",
-                        help="pixel pitch, arcmin (default: the EXR's vrr.pitch_arcmin, else 0.5)")
     parser.add_argument("--no-layers", action="store_true",
                         help="ignore depth-peeled layers (fill hidden background by pull-push)")
-    parser.add_argument("--exposure", type=float, default=0.0, metavar="EV",
-                        help="PNG only: exposure in stops applied before encoding (default 0)")
-    parser.add_argument("--tone", choices=("clip", "reinhard"), default="clip",
-                        help="PNG only: highlights above white are clipped (with a warning) "
-                             "or compressed by x/(1+x) (default clip)")
-    parser.add_argument("--bits", type=int, choices=(8, 16), default=8,
-                        help="PNG only: bits per channel (default 8)")
+    parser.add_argument("--tolerance", type=float, default=None, metavar="TOL",
+                        help="PSF accuracy: energy error allowed per PSF (default the PSF "
+                             "engine's, 0.01)")
+    parser.add_argument("--stiles-crawford", type=float, default=None, metavar="RHO",
+                        help="Stiles-Crawford rho, mm^-2 (default: the eye's)")
+    source = parser.add_argument_group(
+        "input EXR (vrr's own, Blender/Cycles multilayer, multipart, other renderers')")
+    field = source.add_mutually_exclusive_group()
+    field.add_argument("--pitch", type=float, default=None, metavar="ARCMIN",
+                       help="pixel pitch at the image centre, arcmin (default: the EXR's "
+                            "vrr.pitch_arcmin; required for files without it, or --fov)")
+    field.add_argument("--fov", type=float, default=None, metavar="DEG",
+                       help="the camera's horizontal field of view over the frame, degrees "
+                            "(Blender: the camera's Field of View with sensor fit Horizontal, "
+                            "or Auto on a landscape frame)")
+    source.add_argument("--layer", default=None, metavar="NAME",
+                        help="layer to read, e.g. a Blender view layer (needed only when "
+                             "several have colour and depth)")
+    source.add_argument("--depth-channel", default=None, metavar="NAME",
+                        help="depth channel, full name or after the layer's prefix "
+                             "(default: Z, Depth.Z, depth, ...)")
+    source.add_argument("--depth-kind", choices=DEPTH_KINDS, default=None,
+                        help="z: along the optical axis; radial: along each ray, converted "
+                             "with the field (default by channel name: distance.Y and dd.y.T "
+                             "are radial)")
+    source.add_argument("--depth-scale", type=float, default=None, metavar="M",
+                        help="metres per stored depth unit (default 1; required for integer "
+                             "channels, e.g. 0.001 for millimetres)")
+    source.add_argument("--uncovered", choices=UNCOVERED_MODES, default="refuse",
+                        help="frame pixels outside the data window: refuse the file "
+                             "(default) or fill them with black at infinite depth")
+    png = parser.add_argument_group("PNG output")
+    png.add_argument("--exposure", type=float, default=None, metavar="EV",
+                     help="exposure in stops applied before encoding (default 0)")
+    png.add_argument("--tone", choices=("clip", "reinhard"), default=None,
+                     help="highlights above white are clipped (with a warning) or compressed "
+                          "by x/(1+x) (default clip)")
+    png.add_argument("--bits", type=int, choices=(8, 16), default=None,
+                     help="bits per channel (default 8)")
     options.add_output(parser, suffixes=_OUTPUT_SUFFIXES)
 
 
@@ -73,33 +113,54 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    import dataclasses
+
     import vrr
-    from vrr.io.exr import read_exr_attributes, read_exr_targets, read_layers, write_exr
+    from vrr.io.exr import read_exr_plan, read_layers, write_exr
     from vrr.io.png import write_png
 
-    output = options.output_path(args.output, _OUTPUT_SUFFIXES)
     source = Path(args.input)
     if not source.is_file():
         raise FileNotFoundError(f"input {args.input!r} does not exist")
-
-    layers, window = read_layers(source, with_window=True)
-    attributes = read_exr_attributes(source)
-    focus = parse_focus(args.focus, read_exr_targets(source))
-    pitch = args.pitch
-    if pitch is None:
-        pitch = float(attributes.get("vrr.pitch_arcmin", 0.5))
+    output = options.output_path(args.output, _OUTPUT_SUFFIXES, inputs=(args.input,))
+    png = output.suffix.lower() == ".png"
+    if not png:
+        given = [flag for flag, value in (("--exposure", args.exposure), ("--tone", args.tone),
+                                          ("--bits", args.bits)) if value is not None]
+        if given:
+            raise ValueError(f"{', '.join(given)} apply to PNG output only; EXR output stays "
+                             f"linear HDR (drop {'them' if len(given) > 1 else 'it'} or write .png)")
+    # everything that can be refused is refused before any pixel is read
+    plan = read_exr_plan(source, args.depth_channel, layer=args.layer,
+                         depth_kind=args.depth_kind, uncovered=args.uncovered,
+                         peeled=not args.no_layers)
+    pitch = _pitch(args, plan)
+    focus = parse_focus(args.focus, read_exr_targets_of(plan))
     eye = vrr.load_eye(args.eye, pupil_diameter_mm=args.pupil)
+    if args.stiles_crawford is not None:
+        eye = dataclasses.replace(eye, stiles_crawford_rho=non_negative(
+            args.stiles_crawford, "--stiles-crawford"))
+    step = check_work(plan, eye, args)
+    kernels = None if args.tolerance is None else _kernels(
+        eye, pitch, args.method, positive(args.tolerance, "--tolerance"))
+    print(f"vrr simulate: {source}: {plan.describe()}, pitch {pitch:g} arcmin", file=sys.stderr)
+
+    layers, window = read_layers(
+        source, args.depth_channel, layer=args.layer, depth_kind=args.depth_kind,
+        depth_scale=args.depth_scale, pitch_arcmin=pitch, uncovered=args.uncovered,
+        with_window=True)
     rgb, depth = layers[0]
     behind = [] if args.no_layers else layers[1:]
     result = vrr.simulate(
         rgb, depth, eye,
-        focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=args.step,
+        focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=step,
         max_dpt=args.max_dpt, compositing=args.compositing, method=args.method,
-        behind=behind, progress=None,
+        behind=behind, kernels=kernels, progress=None,
     )
     frame = window.crop(result)
-    if output.suffix.lower() == ".png":
-        write_png(output, frame, exposure_ev=args.exposure, tone=args.tone, bits=args.bits)
+    if png:
+        write_png(output, frame, exposure_ev=args.exposure or 0.0, tone=args.tone or "clip",
+                  bits=args.bits or 8)
     else:
         # Z is the input's first-surface depth, so the file reads back with vrr.read_exr and
         # can be simulated again; the simulated colour itself has no single depth
@@ -111,3 +172,78 @@ def _run(args: argparse.Namespace) -> int:
     print(f"wrote {output} ({frame.shape[1]}x{frame.shape[0]}, eye {args.eye}, "
           f"focus {focus:g} m, {args.compositing})", file=sys.stderr)
     return 0
+
+
+def read_exr_targets_of(plan) -> dict[str, float]:
+    """The named focus targets the file stores (none for other renderers' files)."""
+    from vrr.io.exr import parse_targets
+
+    return parse_targets(plan.attributes.get("vrr.targets", ""))
+
+
+def _pitch(args: argparse.Namespace, plan) -> float:
+    """``--pitch``, else from ``--fov`` over the frame width, else the file's; else an error."""
+    from vrr.io.exr import file_pitch_arcmin
+    from vrr.render.camera import pitch_arcmin_for_fov_x
+
+    if args.pitch is not None:
+        return positive(args.pitch, "--pitch")
+    if args.fov is not None:
+        fov = positive(args.fov, "--fov")
+        if fov >= 180.0:
+            raise ValueError(f"--fov must be < 180 degrees, got {args.fov!r}")
+        return pitch_arcmin_for_fov_x(plan.window.width, fov)
+    pitch = file_pitch_arcmin(plan.attributes, plan.file)
+    if pitch is None:
+        raise ValueError(
+            f"{plan.file!r} does not say its pixel pitch (no vrr.pitch_arcmin attribute, as "
+            f"files from other renderers); give --pitch ARCMIN or the camera's horizontal "
+            f"field --fov DEG"
+        )
+    return pitch
+
+
+def check_work(plan, eye, args: argparse.Namespace) -> float:
+    """The plane step, once the planes and the frame are known to fit (before any pixel is read).
+
+    Raises
+    ------
+    ValueError
+        If ``--step`` and ``--max-dpt`` make more than :data:`MAX_PLANES` planes, or the
+        simulation's memory (:func:`vrr.layered.estimate_memory_bytes` for the smallest PSF)
+        exceeds the budget.
+    """
+    from vrr.layered.pipeline import estimate_memory_bytes
+    from vrr.layered.planes import jnd_step_dpt
+    from vrr.memory import require
+
+    max_dpt = positive(args.max_dpt, "--max-dpt")
+    step = jnd_step_dpt(eye.pupil_diameter_mm) if args.step == "auto" else positive(args.step, "--step")
+    planes = math.floor(max_dpt / step) + 2
+    if planes > MAX_PLANES:
+        raise ValueError(
+            f"--step {step:g} D over --max-dpt {max_dpt:g} D makes about {planes} dioptric "
+            f"planes (a PSF and a blur each), more than the {MAX_PLANES} vrr allows; use "
+            f"--step {max_dpt / (MAX_PLANES - 2):.2g} or more, or --step auto "
+            f"({jnd_step_dpt(eye.pupil_diameter_mm):g} D for this pupil)"
+        )
+    height, width = plan.arrays.height, plan.arrays.width
+    require(
+        plan.bytes_needed + estimate_memory_bytes((height, width), 1, args.compositing),
+        f"simulating {plan.file!r} ({width}x{height} px, {planes} planes)",
+        "use a smaller image (or crop it), or --compositing sum",
+    )
+    return step
+
+
+def _kernels(eye, pitch: float, method: str, tolerance: float):
+    """PSFs of the planes at ``--tolerance`` (the pipeline's own use the engine's default)."""
+    import numpy as np
+
+    from vrr.pointspread import psf_rgb
+
+    def kernels(defocus_dpt: float):
+        return np.asarray(psf_rgb(eye, defocus_dpt=defocus_dpt, pitch_arcmin=pitch,
+                                  method=method, tolerance=tolerance), dtype=np.float64)
+
+    return kernels

@@ -11,11 +11,14 @@ from pathlib import Path
 __all__ = ["atomic_path", "check_output"]
 
 
-def check_output(path: str | os.PathLike[str], suffixes: Sequence[str] = ()) -> Path:
+def check_output(
+    path: str | os.PathLike[str], suffixes: Sequence[str] = (), *, name: str = "output"
+) -> Path:
     """``path`` as a :class:`~pathlib.Path`, once it can be an output file of that format.
 
     A file's format follows its name, so the suffix must be one of ``suffixes`` (when given);
-    the path must not be a folder, and its folder must exist.
+    the path must not be a folder, and its folder must exist. ``name`` words the messages
+    (the command line passes its option, ``-o``).
 
     Raises
     ------
@@ -26,10 +29,10 @@ def check_output(path: str | os.PathLike[str], suffixes: Sequence[str] = ()) -> 
     """
     target = Path(path)
     if target.is_dir():
-        raise ValueError(f"output {str(target)!r} is a folder; give a file name"
+        raise ValueError(f"{name} {str(target)!r} is a folder; give a file name"
                          + (f" ending in {' or '.join(suffixes)}" if suffixes else ""))
     if suffixes and target.suffix.lower() not in suffixes:
-        raise ValueError(f"output {str(target)!r} must end in {' or '.join(suffixes)} "
+        raise ValueError(f"{name} must end in {' or '.join(suffixes)}, got {str(target)!r} "
                          f"(the format follows the name)")
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():

@@ -18,7 +18,6 @@ the planes are blurred.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -366,7 +365,6 @@ def _depth(depth_m, shape, name: str) -> np.ndarray:
 
 
 def _progress(total: int, desc: str, enabled: bool | None):
-    from tqdm.auto import tqdm
+    from vrr.progress import progress_bar
 
-    disable = None if enabled is None else not enabled
-    return tqdm(total=total, desc=desc, unit="plane", file=sys.stderr, disable=disable, leave=False)
+    return progress_bar(total, desc, unit="plane", enabled=enabled)

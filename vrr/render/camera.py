@@ -11,7 +11,8 @@ import numpy as np
 
 from vrr.units import ARCMIN_RAD
 
-__all__ = ["pose", "fov_x_for_pitch_deg", "sensor_dict", "load_quietly", "pixel_rays",
+__all__ = ["pose", "fov_x_for_pitch_deg", "pitch_arcmin_for_fov_x", "estimate_render_bytes",
+           "samples_per_call", "MAX_SAMPLES_PER_CALL", "sensor_dict", "load_quietly", "pixel_rays",
            "depth_layers", "render_colour", "SAMPLES_PER_CHUNK", "DEFAULT_NEAR_CLIP_M"]
 
 #: Samples per render call when a render is split for the progress bar (about 2 s each in the
@@ -21,6 +22,15 @@ __all__ = ["pose", "fov_x_for_pitch_deg", "sensor_dict", "load_quietly", "pixel_
 SAMPLES_PER_CHUNK = 1 << 24
 #: Near clip of vrr's own sensor when the scene's sensor does not say (metres).
 DEFAULT_NEAR_CLIP_M = 1e-3
+#: Working memory of a render per pixel, bytes, and per pixel of each layer. Measured as
+#: peak RSS on the 2-core machine (cubes, llvm_ad_rgb): 143 MiB at 256x192, 402 MiB at
+#: 2048x1536 with one layer, 442 MiB with two, i.e. ~86 B/px and ~13 B/px per extra layer;
+#: the same at 1 and 64 spp (Dr.Jit keeps the samples of a call inside one kernel, the film
+#: accumulates them). Rounded up by half for other scenes and integrators.
+BYTES_PER_PIXEL = 128
+BYTES_PER_PIXEL_LAYER = 24
+#: Most samples Dr.Jit takes in one array (32-bit sizes).
+MAX_SAMPLES_PER_CALL = (1 << 32) - 1
 
 
 def pose(scene) -> tuple[np.ndarray, tuple[int, int], float]:
@@ -31,7 +41,9 @@ def pose(scene) -> tuple[np.ndarray, tuple[int, int], float]:
     sensor = sensors[0]
     matrix = np.array(sensor.world_transform().matrix, dtype=np.float64).reshape(4, 4)
     size = sensor.film().size()
-    near = float(sensor.near_clip()) if hasattr(sensor, "near_clip") else DEFAULT_NEAR_CLIP_M
+    near = getattr(sensor, "near_clip", DEFAULT_NEAR_CLIP_M)
+    # Mitsuba's sensors have a near_clip() method; a Python plugin (vrr_eye) a float attribute
+    near = float(near() if callable(near) else near)
     return matrix, (int(size[0]), int(size[1])), min(near, DEFAULT_NEAR_CLIP_M)
 
 
@@ -42,6 +54,15 @@ def fov_x_for_pitch_deg(width_px: int, pitch_arcmin: float) -> float:
     ``p`` when ``fov_x = 2 atan((W / 2) tan p)``.
     """
     return math.degrees(2.0 * math.atan(0.5 * width_px * math.tan(pitch_arcmin * ARCMIN_RAD)))
+
+
+def pitch_arcmin_for_fov_x(width_px: int, fov_x_deg: float) -> float:
+    """Centre pixel pitch (arcmin) of a rectilinear image ``width_px`` wide over ``fov_x_deg``.
+
+    The inverse of :func:`fov_x_for_pitch_deg`: ``p = atan(tan(fov_x / 2) / (W / 2))``.
+    """
+    half = math.tan(math.radians(fov_x_deg) / 2.0)
+    return math.atan(half / (0.5 * width_px)) / ARCMIN_RAD
 
 
 def sensor_dict(pose, width, height, fov_x_deg, near_clip, spp, eye_options):
@@ -128,18 +149,33 @@ def depth_layers(scene, sensor, pose, width, height, n_layers, peel_class):
     return list(depth)
 
 
+def samples_per_call(width: int, height: int, spp: int) -> int:
+    """Samples in one :func:`render_colour` call: whole passes of ``SAMPLES_PER_CHUNK`` or one spp."""
+    pixels = width * height
+    return pixels * min(spp, max(1, SAMPLES_PER_CHUNK // max(1, pixels)))
+
+
+def estimate_render_bytes(width: int, height: int, layers: int) -> int:
+    """Peak working memory (bytes) of rendering ``layers`` layers of a ``width x height`` image.
+
+    ``pixels x (BYTES_PER_PIXEL + layers x BYTES_PER_PIXEL_LAYER)``; the samples per pixel
+    do not add memory (measured, see :data:`BYTES_PER_PIXEL`), only time, and one call's
+    sample count is bounded by :data:`MAX_SAMPLES_PER_CALL`.
+    """
+    return width * height * (BYTES_PER_PIXEL + layers * BYTES_PER_PIXEL_LAYER)
+
+
 def render_colour(scene, sensor, integrator, spp, seed, progress):
     import drjit as dr
     import mitsuba as mi
 
-    from tqdm.auto import tqdm
+    from vrr.progress import progress_bar
 
     size = sensor.film().crop_size()
-    per_chunk = max(1, SAMPLES_PER_CHUNK // max(1, int(size[0]) * int(size[1])))
+    per_chunk = samples_per_call(int(size[0]), int(size[1]), spp) // (int(size[0]) * int(size[1]))
     chunks = [min(per_chunk, spp - start) for start in range(0, spp, per_chunk)]
     total = None
-    with tqdm(total=spp, unit="spp", desc="render", disable=None if progress is None else not progress,
-              leave=False) as bar:
+    with progress_bar(spp, "vrr render: samples", unit="spp", enabled=progress) as bar:
         for k, n in enumerate(chunks):
             image = mi.render(scene, sensor=sensor, integrator=integrator, spp=n,
                               seed=(seed * 65537 + k) % (1 << 32))

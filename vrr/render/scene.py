@@ -24,11 +24,13 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.checks import integer, non_negative, positive
+from vrr.io.atomic import check_output
 from vrr.io.exr import format_targets, write_exr
 from vrr.render import camera
 from vrr.resources import meshes_dir, scene_path
 
-__all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene"]
+__all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene",
+           "check_render_work"]
 
 TARGET_PREFIX = "target:"
 
@@ -56,6 +58,13 @@ class RenderResult:
     @property
     def depth_m(self) -> npt.NDArray[np.float32]:
         return self.layers[0][1]
+
+    def __repr__(self) -> str:
+        height, width = self.rgb.shape[:2]
+        return (f"RenderResult({width}x{height} px incl. overscan_px={self.overscan_px}, "
+                f"{len(self.layers)} layer(s), pitch_arcmin={self.pitch_arcmin:g}, "
+                f"variant={self.variant!r}, targets={list(self.targets)!r}, "
+                f"path={None if self.path is None else str(self.path)!r})")
 
 
 # --------------------------------------------------------------------------- scene loading
@@ -153,7 +162,13 @@ def targets(scene: str | os.PathLike[str], *, variant: str = "auto", **scene_par
 # --------------------------------------------------------------------------- rendering
 def _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, chromatic,
                  layers) -> dict[str, Any] | None:
-    """Validated ``vrr_eye`` properties, or ``None`` for the pinhole."""
+    """Validated ``vrr_eye`` properties, or ``None`` for the pinhole.
+
+    ``eye`` is an :class:`~vrr.optics.eye.Eye`, a preset name or an eye file; an ``Eye`` is
+    kept as it is (:func:`_eye_sensor` hands it to the sensor as a temporary eye file).
+    """
+    from vrr.optics.eye import Eye
+
     wanted = (eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, chromatic)
     if all(value is None for value in wanted):
         return None
@@ -164,9 +179,14 @@ def _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, 
     options: dict[str, Any] = {
         "focus_distance_m": positive(focus_distance_m, "focus_distance_m", allow_inf=True)
     }
-    if eye is not None:
+    if isinstance(eye, Eye):
+        options["eye"] = eye
+    elif eye is not None:
         from vrr.optics.eyefile import load_eye
 
+        if not isinstance(eye, (str, os.PathLike)):
+            raise ValueError(f"eye must be a vrr.Eye, a preset name or an eye file, got "
+                             f"{type(eye).__name__}")
         load_eye(str(eye))  # a bad name or file fails here with a clear ValueError
         options["eye"] = str(eye)
     if pupil_diameter_mm is not None:
@@ -180,6 +200,76 @@ def _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, 
     return options
 
 
+def _scene_eye(loaded) -> dict[str, Any]:
+    """The eye settings of a scene whose first sensor is ``vrr_eye`` (else ``{}``).
+
+    vrr always builds its own sensor (for the exact pitch); a scene written with the
+    ``vrr_eye`` sensor keeps its eye, focus, pupil, rho and chromatic setting that way.
+    """
+    from vrr.render.plugins import plugin_class
+
+    sensors = loaded.sensors()
+    if not sensors or not isinstance(sensors[0], plugin_class("vrr_eye")):
+        return {}
+    sensor = sensors[0]
+    found = {"focus_distance_m": sensor.focus_distance_m,
+             "pupil_diameter_mm": sensor.pupil_diameter_mm,
+             "stiles_crawford_rho": sensor.stiles_crawford_rho, "chromatic": sensor.chromatic}
+    if sensor.eye is not None:
+        found["eye"] = sensor.eye
+    return found
+
+
+def _eye_sensor(description: dict[str, Any]):
+    """Load a ``vrr_eye`` sensor dict; an ``Eye`` object goes in as a temporary eye file."""
+    from vrr.optics.eye import Eye
+
+    eye = description.get("eye")
+    if not isinstance(eye, Eye):
+        return camera.load_quietly(description)
+    import tempfile
+
+    from vrr.optics.eyefile import write_eye_file
+
+    with tempfile.TemporaryDirectory(prefix="vrr-eye-") as folder:
+        path = write_eye_file(eye, Path(folder) / "eye.toml")
+        return camera.load_quietly({**description, "eye": str(path)})
+
+
+def _sensor_text(options: dict[str, Any] | None) -> str:
+    if options is None:
+        return "pinhole"
+    shown = {k: (getattr(v, "name", None) or "<Eye>") if k == "eye" and not isinstance(v, str)
+             else v for k, v in options.items()}
+    return "vrr_eye " + " ".join(f"{k}={v}" for k, v in shown.items())
+
+
+def check_render_work(width: int, height: int, overscan_px: int, layers: int, spp: int) -> None:
+    """Refuse a render that Mitsuba cannot take or that exceeds the memory budget.
+
+    The estimate is :func:`vrr.render.camera.estimate_render_bytes` (pixels x layers), and
+    the samples of one render call (pixels x spp per call) must fit Dr.Jit; checked before Mitsuba allocates anything, because a
+    render too big for memory ends the whole Python process (SIGSEGV), not in an exception.
+
+    Raises
+    ------
+    ValueError
+        Naming width, height, overscan_px, layers and spp, with the estimate and the limit
+        (:class:`vrr.memory.MemoryBudgetError` for memory).
+    """
+    from vrr.memory import require
+
+    full_w, full_h = width + 2 * overscan_px, height + 2 * overscan_px
+    what = (f"rendering {full_w}x{full_h} px (width={width}, height={height}, "
+            f"overscan_px={overscan_px}) x {layers} layer(s) at spp={spp}")
+    samples = camera.samples_per_call(full_w, full_h, spp)
+    if samples > camera.MAX_SAMPLES_PER_CALL:
+        raise ValueError(f"{what} needs {samples:.3g} samples in one Mitsuba call, more than "
+                         f"its limit of 2^32; use a smaller width, height or overscan_px")
+    require(camera.estimate_render_bytes(full_w, full_h, layers), what,
+            "use a smaller width, height, overscan_px or layers")
+
+
 def render_scene(
     scene: str | os.PathLike[str] | Mapping,
     out: str | os.PathLike[str] | None = None,
@@ -191,7 +281,7 @@ def render_scene(
     variant: str = "auto",
     layers: int = 1,
     overscan_px: int = 0,
-    eye: str | None = None,
+    eye: Any = None,
     pupil_diameter_mm: float | None = None,
     focus_distance_m: float | None = None,
     stiles_crawford_rho: float | None = None,
@@ -223,9 +313,10 @@ def render_scene(
         Margin rendered beyond the frame on every side (EXR data window > display window).
     eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, chromatic : optional
         Render through the ray-traced eye (``vrr_eye`` sensor) instead of a pinhole: give
-        ``focus_distance_m`` (and optionally an ``eye`` preset/file, pupil, ρ, and whether to
-        model chromatic aberration: default the eye's setting). Depth stays the pinhole's
-        pixel-centre depth.
+        ``focus_distance_m`` (and optionally an ``eye``: a :class:`vrr.Eye`, a preset name or
+        an eye file; pupil, ρ, and whether to model chromatic aberration: default the eye's
+        setting). Depth stays the pinhole's pixel-centre depth. With none of these, a scene
+        whose first sensor is ``vrr_eye`` renders through the eye its sensor describes.
     seed : int, default 0
         Sampler seed.
     progress : bool, optional
@@ -241,24 +332,34 @@ def render_scene(
     Raises
     ------
     ValueError
-        For bad sizes, pitch, spp, layers, overscan, unknown scene parameters, or layers
-        combined with the eye sensor.
+        For bad sizes, pitch, spp, layers, overscan, unknown scene parameters, layers
+        combined with the eye sensor, an output that is not ``.exr``, or work beyond the
+        machine (:func:`check_render_work`: refused before Mitsuba allocates anything).
     """
     from vrr.render.variant import use_variant
 
+    if out is not None:
+        check_output(out, (".exr",))
     pitch = positive(pitch_arcmin, "pitch_arcmin")
     spp = integer(spp, "spp", minimum=1)
     layers = integer(layers, "layers", minimum=1)
     overscan_px = integer(overscan_px, "overscan_px", minimum=0)
-    eye_options = _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho,
-                               chromatic, layers)
+    if width is not None and height is not None:  # refuse before loading anything
+        check_render_work(integer(width, "width", minimum=1),
+                          integer(height, "height", minimum=1), overscan_px, layers, spp)
     variant_name = use_variant(variant)
     import mitsuba as mi
 
     loaded = load_scene(scene, **scene_params)
+    given = dict(eye=eye, pupil_diameter_mm=pupil_diameter_mm, focus_distance_m=focus_distance_m,
+                 stiles_crawford_rho=stiles_crawford_rho, chromatic=chromatic)
+    if all(value is None for value in given.values()):
+        given.update(_scene_eye(loaded))
+    eye_options = _eye_options(**given, layers=layers)
     pose, (film_w, film_h), near_clip = camera.pose(loaded)
     frame_w = integer(film_w if width is None else width, "width", minimum=1)
     frame_h = integer(film_h if height is None else height, "height", minimum=1)
+    check_render_work(frame_w, frame_h, overscan_px, layers, spp)
     full_w, full_h = frame_w + 2 * overscan_px, frame_h + 2 * overscan_px
     fov_x = camera.fov_x_for_pitch_deg(full_w, pitch)
     if fov_x >= 179.0:
@@ -266,7 +367,7 @@ def render_scene(
             f"width {full_w} px at pitch_arcmin {pitch:g} needs a {fov_x:.0f}° field; at most 179°"
         )
     pinhole = mi.load_dict(camera.sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, None))
-    sensor = pinhole if eye_options is None else camera.load_quietly(
+    sensor = pinhole if eye_options is None else _eye_sensor(
         camera.sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, eye_options))
     base = loaded.integrator() or mi.load_dict({"type": "path"})
     from vrr.render.plugins import plugin_class
@@ -281,8 +382,7 @@ def render_scene(
             camera.render_colour(loaded, sensor, integrator, spp, seed + 7919 * k, progress))
     depths = camera.depth_layers(loaded, pinhole, pose, full_w, full_h, layers, peel_class)
     found = _targets_of(loaded, pose)
-    sensor_text = "pinhole" if eye_options is None else "vrr_eye " + " ".join(
-        f"{k}={v}" for k, v in eye_options.items())
+    sensor_text = _sensor_text(eye_options)
     attributes = {
         "vrr.targets": format_targets(found),
         "vrr.pitch_arcmin": repr(pitch),
