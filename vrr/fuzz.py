@@ -23,6 +23,7 @@ found (libFuzzer stops at the first crash and saves the input as ``crash-*``).
 from __future__ import annotations
 
 import atexit
+import functools
 import os
 import sys
 import tempfile
@@ -112,10 +113,11 @@ def check(reader: str, data: bytes, folder: str | os.PathLike[str]) -> None:
             raise AssertionError(f"{reader}: the result holds NaN")
 
 
-def seeds(reader: str) -> list[bytes]:
+@functools.cache
+def seeds(reader: str) -> tuple[bytes, ...]:
     """Valid files for ``reader`` (the fuzzer's corpus, the property tests' starting points)."""
     with tempfile.TemporaryDirectory() as folder:
-        return [path.read_bytes() for path in _write_seeds(reader, Path(folder))]
+        return tuple(path.read_bytes() for path in _write_seeds(reader, Path(folder)))
 
 
 def _write_seeds(reader: str, folder: Path) -> list[Path]:

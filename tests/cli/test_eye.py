@@ -24,3 +24,17 @@ def test_eye_list_names_every_preset(capsys):
     assert main(["eye", "list"]) == 0
     listed = [line.split()[0] for line in capsys.readouterr().out.splitlines()]
     assert listed == preset_names()
+
+
+def test_a_closed_pipe_ends_quietly():
+    """``vrr eye show NAME | head -1``: no BrokenPipeError traceback, a SIGPIPE-like status."""
+    import os
+    import subprocess
+    import sys
+
+    read, write = os.pipe()
+    os.close(read)  # the reader is gone before the first line
+    process = subprocess.run([sys.executable, "-m", "vrr", "eye", "show", "myope-2d"],
+                             stdout=write, stderr=subprocess.PIPE, text=True, timeout=60)
+    os.close(write)
+    assert process.stderr == "" and process.returncode == 141

@@ -68,3 +68,19 @@ def test_errors_are_one_line_without_traceback(tmp_path):
         assert result.returncode == 2, args
         assert result.stderr.startswith("vrr: error: ") and result.stderr.count("\n") == 1
         assert "Traceback" not in result.stderr
+
+
+def test_library_messages_are_reworded_in_flags():
+    from vrr.cli.options import in_flags
+
+    simulate = build_parser().parse_args(
+        ["simulate", "x.exr", "--eye", "e", "--focus", "1", "-o", "y.png"]).command_parser
+    assert in_flags("use tone='reinhard' to compress", simulate) == "use --tone reinhard to compress"
+    assert in_flags("a coarser pitch_arcmin, or method='geometric'", simulate) == \
+        "a coarser --pitch, or --method geometric"
+    assert in_flags("give depth_scale= in metres", simulate) == "give --depth-scale in metres"
+    assert in_flags("step_dpt must be > 0", simulate) == "--step must be > 0"
+    # only flags the command has; prose words stay
+    eye = build_parser().parse_args(["eye", "show", "x"]).command_parser
+    assert in_flags("use tone='reinhard'", eye) == "use tone='reinhard'"
+    assert in_flags("with 2 layers", simulate) == "with 2 layers"

@@ -43,3 +43,18 @@ def test_missing_folder(tmp_path):
     with pytest.raises(FileNotFoundError, match="does not exist"):
         with atomic_path(tmp_path / "nope" / "x.txt"):
             pass
+
+
+def test_outputs_are_checked_for_format_and_folder(tmp_path):
+    from vrr.io.atomic import check_output
+
+    assert check_output(tmp_path / "a.png", (".png",)) == tmp_path / "a.png"
+    with pytest.raises(ValueError, match=r"output must end in \.exr, got .*a\.png"):
+        check_output(tmp_path / "a.png", (".exr",))
+    with pytest.raises(ValueError, match="is a folder"):
+        check_output(tmp_path, (".exr",))
+    with pytest.raises(FileNotFoundError):
+        check_output(tmp_path / "nope" / "a.exr", (".exr",))
+    with pytest.raises(ValueError, match="must end in"), atomic_path(tmp_path / "a.txt", (".png",)):
+        pass
+    assert list(tmp_path.iterdir()) == []

@@ -247,3 +247,55 @@ def test_progress_bar_path_renders(variant, capsys):
                           progress=True)
     np.testing.assert_allclose(result.rgb, 1.0, rtol=1e-5)  # the sky's radiance, exactly
     assert "render" in capsys.readouterr().err
+
+
+def test_impossible_work_is_refused_before_mitsuba_allocates(monkeypatch, tmp_path):
+    # refused before a variant is even set: 20000^2 px would end the process (SIGSEGV)
+    monkeypatch.setenv("VRR_MEMORY_GB", "8")
+    with pytest.raises(vrr.memory.MemoryBudgetError,
+                       match=r"rendering 20000x20000 px \(width=20000, height=20000, overscan_px=0\)"
+                             r" x 1 layer\(s\) at spp=64 needs about 5\d\.\d GiB.*8\.0 GiB budget"):
+        render_scene("cubes", width=20000, height=20000)
+    with pytest.raises(ValueError, match=r"200640x200480 px .* limit of 2\^32"):
+        render_scene("cubes", width=640, height=480, overscan_px=100000)
+    with pytest.raises(ValueError, match=r"must end in \.exr"):
+        render_scene("cubes", tmp_path / "x.png", width=8, height=6)
+    from vrr.render.camera import BYTES_PER_PIXEL, BYTES_PER_PIXEL_LAYER, estimate_render_bytes
+
+    assert estimate_render_bytes(20000, 20000, 1) == 20000**2 * (BYTES_PER_PIXEL + BYTES_PER_PIXEL_LAYER)
+
+
+def _eye_scene(sensor_type, **sensor):
+    return {
+        "type": "scene",
+        "sensor": {"type": sensor_type, "fov": 2.0, "film": {"type": "hdrfilm", "width": 16,
+                                                             "height": 12}, **sensor,
+                   "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 0], target=[0, 0, 1],
+                                                               up=[0, 1, 0])},
+        "light": {"type": "constant"},
+        "wall": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 0, 1.0])
+                 .rotate([0, 1, 0], 180).scale(0.1),
+                 "bsdf": {"type": "diffuse", "reflectance": {
+                     "type": "checkerboard", "to_uv": mi.ScalarTransform4f().scale(40)}}},
+    }
+
+
+def test_a_scene_whose_sensor_is_vrr_eye_renders_through_that_eye(variant):
+    """The scene's vrr_eye (README snippet) = the same eye passed to render_scene; not the pinhole."""
+    options = dict(width=16, height=12, pitch_arcmin=1.0, spp=16, variant=variant, progress=False)
+    from vrr.render.plugins import register
+
+    register()
+    in_scene = render_scene(_eye_scene("vrr_eye", focus_distance_m=0.45, pupil_diameter_mm=4.0,
+                                       eye="astigmatic"), **options)
+    passed = render_scene(_eye_scene("perspective"), eye="astigmatic", pupil_diameter_mm=4.0,
+                          focus_distance_m=0.45, **options)
+    as_object = render_scene(_eye_scene("perspective"), eye=vrr.load_eye("astigmatic"),
+                             pupil_diameter_mm=4.0, focus_distance_m=0.45, **options)
+    pinhole = render_scene(_eye_scene("perspective"), **options)
+    np.testing.assert_array_equal(in_scene.rgb, passed.rgb)
+    np.testing.assert_array_equal(as_object.rgb, passed.rgb)
+    assert np.abs(passed.rgb - pinhole.rgb).max() > 0.05  # the eye blurs the checkerboard
+    assert "eye=astigmatic" in in_scene.attributes["vrr.sensor"]
+    text = repr(in_scene)
+    assert text.startswith("RenderResult(16x12 px") and len(text) < 300

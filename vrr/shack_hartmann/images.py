@@ -224,26 +224,43 @@ def read_spot_image(path: str | Path) -> npt.NDArray[np.float64]:
     Raises
     ------
     ValueError
-        If the file is not a grayscale image (colour, palette, or with alpha).
+        If the file is not a readable grayscale image (colour, palette, or with alpha), or too
+        big for the memory budget (:class:`vrr.memory.MemoryBudgetError`).
     FileNotFoundError
         If it does not exist.
     """
-    from PIL import Image, UnidentifiedImageError
+    import warnings
+
+    from PIL import Image
+
+    from vrr.memory import require
 
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"spot image {str(path)!r} does not exist")
     try:
-        with Image.open(path) as img:
-            mode = img.mode
-            if mode not in ("L", "I;16", "I;16B", "I;16L", "I", "F"):
-                raise ValueError(
-                    f"{path}: spot images must be 8- or 16-bit grayscale, got mode {mode!r}; "
-                    "convert to grayscale first"
-                )
-            array = np.array(img)
-    except UnidentifiedImageError:
-        raise ValueError(f"{path}: not an image file Pillow can read") from None
+        with warnings.catch_warnings():
+            # vrr's own memory budget decides what is too big (below), not Pillow's pixel count
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as img:
+                mode = img.mode
+                if mode not in ("L", "I;16", "I;16B", "I;16L", "I", "F"):
+                    raise ValueError(
+                        f"{path}: spot images must be 8- or 16-bit grayscale, got mode {mode!r}; "
+                        "convert to grayscale first"
+                    )
+                width, height = img.size
+                # the decoded image, its float64 copy and the spot finder's work arrays
+                require(width * height * 8 * 4, f"reading spot image {str(path)!r} "
+                        f"({width}x{height} px)", "use a smaller image")
+                array = np.array(img)
+    except ValueError:
+        raise
+    except (OSError, SyntaxError, EOFError, IndexError, TypeError, KeyError, ZeroDivisionError,
+            Image.DecompressionBombError) as exc:
+        # Pillow's decoders fail in many ways on a damaged file (UnidentifiedImageError is an
+        # OSError): all of them mean the same to the user
+        raise ValueError(f"{path}: not an image file Pillow can read ({exc})") from None
     return as_image(array, str(path))
 
 
