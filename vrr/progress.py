@@ -22,7 +22,7 @@ from typing import TextIO
 __all__ = ["LINE_INTERVAL_S", "PlainProgress", "progress_bar"]
 
 #: Seconds between two plain progress lines (the first comes after this long, too).
-LINE_INTERVAL_S = 5.0
+LINE_INTERVAL_S = 2.0
 
 
 class PlainProgress:

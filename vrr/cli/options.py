@@ -199,13 +199,15 @@ def in_flags(message: str, parser: argparse.ArgumentParser | None) -> str:
     return message
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    print(f"vrr: warning: {message}", file=sys.stderr)
-
-
 @contextlib.contextmanager
-def warnings_as_lines() -> Iterator[None]:
-    """Within the block, each warning is printed as one ``vrr: warning: ...`` line on stderr."""
+def warnings_as_lines(parser: argparse.ArgumentParser | None = None) -> Iterator[None]:
+    """Within the block, each warning is one ``vrr: warning: ...`` line on stderr.
+
+    With the command's ``parser`` the line speaks in its flags (:func:`in_flags`).
+    """
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        print(f"vrr: warning: {in_flags(str(message), parser)}", file=sys.stderr)
+
     with warnings.catch_warnings():
-        warnings.showwarning = _show_warning
+        warnings.showwarning = show
         yield

@@ -108,7 +108,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``vrr simulate`` (warnings become one ``vrr: warning:`` line each)."""
-    with options.warnings_as_lines():
+    with options.warnings_as_lines(getattr(args, "command_parser", None)):
         return _run(args)
 
 
