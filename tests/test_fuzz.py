@@ -110,3 +110,9 @@ def test_text_files_with_tokens_spliced_in(reader, folder, choice, tokens, at):
     text = seeds[choice % len(seeds)]
     at %= len(text) + 1
     fuzz.check(reader, text[:at] + "".join(tokens).encode("utf-8") + text[at:], folder)
+
+
+def test_fuzz_command_names_its_readers(capsys):
+    assert fuzz.main([]) == 2 and fuzz.main(["no-such-reader"]) == 2
+    err = capsys.readouterr().err
+    assert "usage: python -m vrr.fuzz {exr,eye-toml,eye-csv,slope-csv,spot-image}" in err
