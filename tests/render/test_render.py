@@ -315,3 +315,12 @@ def test_the_readmes_vrr_eye_snippet_in_my_card_renders(variant, repo_root, tmp_
                           progress=False)
     assert "vrr_eye" in result.attributes["vrr.sensor"] and "eye=astigmatic" in result.attributes["vrr.sensor"]
     assert np.isfinite(result.rgb).all()
+
+
+def test_a_vrr_eye_scene_cannot_peel_layers(variant):
+    from vrr.render.plugins import register
+
+    register()
+    with pytest.raises(ValueError, match="scene's sensor is vrr_eye.*perspective sensor"):
+        render_scene(_eye_scene("vrr_eye", focus_distance_m=0.45), width=8, height=6, spp=1,
+                     layers=2, variant=variant)

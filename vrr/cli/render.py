@@ -124,7 +124,8 @@ def _run(args: argparse.Namespace) -> int:
     )
     height, width = result.rgb.shape[:2]
     print(f"wrote {result.path} ({width}x{height} px incl. overscan {result.overscan_px}, "
-          f"{len(result.layers)} layer(s), {result.variant})", file=sys.stderr)
+          f"{len(result.layers)} layer(s), {result.variant}, "
+          f"{result.attributes.get('vrr.sensor', 'pinhole')})", file=sys.stderr)
     return 0
 
 
