@@ -12,7 +12,7 @@ from vrr.cli import build_parser, main
 
 #: Every command and action; a new one must be added here (and documented in the README).
 COMMANDS = {
-    ("eye",), ("eye", "show"), ("eye", "list"),
+    ("eye",), ("eye", "show"), ("eye", "list"), ("eye", "population"),
     ("render",),
     ("simulate",),
     ("hs",), ("hs", "fit"), ("hs", "synth"),

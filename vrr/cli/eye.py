@@ -42,6 +42,25 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                       help="vertex distance for the spectacle prescription, mm (default 12)")
     add_command(inner, "list", help="list the bundled eye presets",
                 description="List the bundled eye presets with a one-line summary.", func=_list)
+    population = add_command(
+        inner, "population", help="write N eye files sampled from a normal population",
+        description=(
+            "Write N eye files (TOML) sampled from the Thibos et al. (2002) statistics of 200 "
+            "normal eyes (mean and SD of each Zernike coefficient, 6 mm pupil): independent "
+            "normal coefficients, since the table holds no covariance. With --pupil each "
+            "sampled eye is rescaled exactly to that smaller pupil. The same seed gives the "
+            "same eyes, and eye i is the same for any N."
+        ),
+        examples=("vrr eye population 100 --seed 1 -o pop/",
+                  "vrr eye population 2000 --seed 7 --pupil 4 -o pop4mm/"),
+        func=_population,
+    )
+    population.add_argument("count", type=int, metavar="N", help="number of eyes (>= 1)")
+    population.add_argument("--seed", type=int, required=True, metavar="S",
+                            help="random seed (an integer >= 0)")
+    add_pupil(population, help="pupil of the written eyes, mm, at most 6 (default 6)")
+    population.add_argument("-o", "--output", required=True, metavar="DIR",
+                            help="folder for the eye files (created if missing)")
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -102,6 +121,36 @@ def _show(args: argparse.Namespace) -> int:
         strehl = strehl_ratio(w, stiles_crawford_rho=rho)
         print(f"Strehl ratio {label}, {w.wavelength_nm:g} nm: {strehl:.4f} (exact pupil integral; "
               f"Marechal estimate {marechal_strehl(w.rms_um, w.wavelength_nm):.4f})")
+    return 0
+
+
+def _population(args: argparse.Namespace) -> int:
+    import sys
+    from pathlib import Path
+
+    from vrr.optics.eyefile import write_eye_file
+    from vrr.optics.population import THIBOS2002_PUPIL_MM, sample_population
+
+    wavefronts = sample_population(args.count, seed=args.seed, pupil_diameter_mm=args.pupil)
+    folder = Path(args.output)
+    digits = len(str(args.count))
+    names = [f"eye{i:0{digits}d}" for i in range(1, args.count + 1)]
+    if folder.is_dir():
+        # a sweep over the folder would take every eye file in it, ours or not
+        others = sorted(p.name for p in folder.iterdir()
+                        if p.suffix.lower() in (".toml", ".csv") and p.stem not in set(names))
+        if others:
+            raise ValueError(f"-o folder {str(folder)!r} already holds other eye files "
+                             f"({', '.join(others[:3])}{', ...' if len(others) > 3 else ''}); "
+                             "give an empty or new folder")
+    folder.mkdir(parents=True, exist_ok=True)
+    pupil = wavefronts[0].pupil_diameter_mm
+    for i, (name, wavefront) in enumerate(zip(names, wavefronts), start=1):
+        description = (f"eye {i} of {args.count}, seed {args.seed}, sampled from Thibos et al. "
+                       f"2002 (JOSA A 19:2329) at {THIBOS2002_PUPIL_MM:g} mm, independent normal "
+                       f"coefficients" + (f"; rescaled to {pupil:g} mm" if pupil != 6.0 else ""))
+        write_eye_file(wavefront, folder / f"{name}.toml", name=name, description=description)
+    print(f"wrote {args.count} eye files ({pupil:g} mm pupil) to {folder}", file=sys.stderr)
     return 0
 
 

@@ -7,7 +7,8 @@ The first step of the pipeline; the PSF engine (:mod:`vrr.pointspread`) builds o
 pupil, focusing, chromatic aberration), :mod:`~vrr.optics.chromatic` (Thibos's chromatic eye),
 :mod:`~vrr.optics.pupil` (Stiles-Crawford apodisation, disk quadrature),
 :mod:`~vrr.optics.strehl` (the Strehl ratio from the pupil integral) and
-:mod:`~vrr.optics.eyefile` (TOML/CSV eye files and the presets).
+:mod:`~vrr.optics.eyefile` (TOML/CSV eye files and the presets) and
+:mod:`~vrr.optics.population` (virtual eyes sampled from Thibos et al. 2002's statistics).
 """
 
 from vrr.optics.chromatic import chromatic_difference_dpt, chromatic_refraction_dpt
