@@ -7,8 +7,8 @@ functions that blur a rendered HDR colour + depth image layer by layer.
 The pipeline, one package per step: :mod:`vrr.optics` (Zernike, wavefronts, eyes, eye files)
 → :mod:`vrr.pointspread` (the PSF engine) → :mod:`vrr.render` (Mitsuba scenes to colour +
 depth) → :mod:`vrr.layered` (planes, convolution, occlusion-aware compositing); with
-:mod:`vrr.shack_hartmann` (aberrometer input), :mod:`vrr.io` (files), :mod:`vrr.cli` (the
-``vrr`` command) and :mod:`vrr.bench` (speed against error).
+:mod:`vrr.shack_hartmann` (aberrometer input), :mod:`vrr.io` (files), :mod:`vrr.sweeps` (many
+frames on Dask), :mod:`vrr.cli` (the ``vrr`` command) and :mod:`vrr.bench` (speed against error).
 
 The short public API is re-exported here. Importing :mod:`vrr` never imports Mitsuba; the
 names below other than ``Eye``, ``Wavefront`` and ``load_eye`` load their module on first use.
@@ -37,6 +37,7 @@ _LAZY = {
     "read_layers": ("vrr.io", "read_layers"),
     "write_exr": ("vrr.io", "write_exr"),
     "simulate": ("vrr.layered", "simulate"),
+    "sweep": ("vrr.sweeps", "sweep"),
     "zernike": ("vrr.optics.zernike", None),
     "optics": ("vrr.optics", None),
     "pointspread": ("vrr.pointspread", None),
@@ -44,6 +45,7 @@ _LAZY = {
     "render": ("vrr.render", None),
     "shack_hartmann": ("vrr.shack_hartmann", None),
     "io": ("vrr.io", None),
+    "sweeps": ("vrr.sweeps", None),
 }
 
 __all__ = ["Eye", "Wavefront", "load_eye", "__version__", *_LAZY]

@@ -15,6 +15,7 @@ COMMANDS = {
     ("eye",), ("eye", "show"), ("eye", "list"), ("eye", "population"),
     ("render",),
     ("simulate",),
+    ("sweep",),
     ("hs",), ("hs", "fit"), ("hs", "synth"),
     ("bench",), ("bench", "psf"), ("bench", "simulate"),
     ("demo",),
