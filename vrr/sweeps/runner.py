@@ -178,6 +178,7 @@ def _connected(client: Any, workers: int | None) -> Iterator[Any]:
         from distributed import Client
 
         address = str(client)
+        _reachable(address)
         try:
             connection = Client(address, timeout=WORKER_WAIT_S)
         except (OSError, TimeoutError) as exc:
@@ -187,6 +188,27 @@ def _connected(client: Any, workers: int | None) -> Iterator[Any]:
             yield connection
         return
     yield client
+
+
+def _reachable(address: str) -> None:
+    """Fail at once, not after Dask's connect timeout, where nothing listens at ``address``."""
+    import socket
+
+    from distributed.comm import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        host, port = parse_host_port(location)
+    except ValueError as exc:
+        raise ValueError(f"--scheduler must be an address like tcp://HOST:8786, got "
+                         f"{address!r}: {exc}") from None
+    if scheme not in ("tcp", "tls"):
+        return  # other transports (inproc, ucx) are left to Dask
+    try:
+        socket.create_connection((host, port), timeout=10).close()
+    except OSError as exc:
+        raise ValueError(f"could not connect to the Dask scheduler at {address!r}: {exc}") \
+            from None
 
 
 def _vrr_version() -> str:
