@@ -17,7 +17,7 @@ COMMANDS = {
     ("simulate",),
     ("sweep",),
     ("hs",), ("hs", "fit"), ("hs", "synth"),
-    ("bench",), ("bench", "psf"), ("bench", "simulate"),
+    ("bench",), ("bench", "psf"), ("bench", "simulate"), ("bench", "sweep"),
     ("demo",),
 }
 

@@ -1,0 +1,213 @@
+"""``vrr bench sweep``: frames per second against the number of Dask workers, and Dask's overhead.
+
+A synthetic input (a ``--size`` texture in four depth bands, 0.4 to 3.2 m, with named targets)
+is swept over four eyes × four focus distances (16 frames at one pupil; ``--quick``: 2 × 4 at
+a smaller size). The PSFs come from an on-disk cache in a temporary folder, filled once first
+(its cold time is on its own row), so every timed path does the same work: simulate, score,
+encode, write.
+
+* ``loop``: the plain loop in this process, no Dask (plan, then ``render_frame`` and
+  ``store_frame`` one task after the other).
+* ``dask N``: :func:`vrr.sweep` on an embedded local cluster of ``N`` single-thread worker
+  processes (started before timing; its start time is a column), from the same plan.
+
+Columns: wall ``seconds`` and ``frames_per_s``; ``speedup_vs_loop`` (against the loop of the
+same run); ``frame_s_mean``, the mean of the frames' own times (``seconds`` in metrics.csv,
+measured inside the worker); ``outside_frames_ms``, wall time per frame not spent inside
+frames (``(wall − Σ frame / workers) / frames``: planning, scheduling, sending the input and
+the frames back, the client's writes); and for the Dask rows ``overhead_ms_per_task``,
+``(t_dask1 − t_loop) / frames``, which also holds any slowdown of the work itself in a worker
+process. vrr's FFTs already use every core (``scipy.fft`` ``workers=-1``), so the loop is not
+single-core, and each worker's FFT threads compete with the other workers'. On a shared
+machine other processes take cores too: the CPU count is printed, and more workers than free
+cores only add contention.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+DESCRIPTION = "sweeps on Dask: frames per second against workers, and overhead per task"
+
+EYES = ("emmetrope", "myope-2d", "typical-6mm", "astigmatic")
+FOCUS = (0.5, 1.0, "inf", "far")
+DEPTHS_M = (0.4, 0.8, 1.6, 3.2)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quick", action="store_true",
+                        help="2 eyes x 4 focus at 64x48 (default 4 x 4 at 128x96)")
+    parser.add_argument("--workers", default=None, metavar="N,N,...",
+                        help="worker counts to time (default 1 to the CPU count)")
+    parser.add_argument("--pupil", type=float, default=3.0, metavar="MM",
+                        help="viewing pupil, mm (default 3)")
+
+
+def _input(folder: Path, width: int, height: int) -> Path:
+    import vrr
+    from vrr.io.exr import format_targets
+
+    rng = np.random.default_rng(1)
+    coarse = rng.random((height // 4 + 1, width // 4 + 1, 3))
+    rgb = 0.8 * np.kron(coarse, np.ones((4, 4, 1)))[:height, :width]
+    band = np.minimum(np.arange(width) * len(DEPTHS_M) // width, len(DEPTHS_M) - 1)
+    depth = np.broadcast_to(np.asarray(DEPTHS_M)[band], (height, width))
+    return vrr.write_exr(folder / "bench.exr", rgb.astype(np.float32), depth.astype(np.float32),
+                         attributes={"vrr.targets": format_targets({"far": DEPTHS_M[-1]})})
+
+
+def _spec(folder: Path, eyes: tuple[str, ...], pupil_mm: float):
+    from vrr.sweeps import SweepSpec
+
+    return SweepSpec.from_dict({"inputs": ["bench.exr"], "eyes": list(eyes),
+                                "focus": list(FOCUS), "pupils_mm": [pupil_mm],
+                                "format": "png"}, folder)
+
+
+def _loop(spec, out: Path) -> tuple[float, int]:
+    from vrr.sweeps import plan_sweep
+    from vrr.sweeps.frame import render_frame
+    from vrr.sweeps.records import store_frame, write_metrics
+
+    start = time.perf_counter()
+    plan = plan_sweep(spec, out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [store_frame(out, task, render_frame(plan.scenes[task.input_index], task))
+            for task in plan.pending]
+    write_metrics(out, rows)
+    return time.perf_counter() - start, rows
+
+
+def _warm_imports() -> None:
+    """Import in a worker what a frame uses, so the first timed frame pays no imports."""
+    import importlib
+
+    for name in ("vrr.layered", "vrr.pointspread", "vrr.quality", "vrr.io.png", "vrr.io.exr",
+                 "vrr.sweeps.frame", "scipy.fft", "skimage.metrics", "PIL.Image", "png"):
+        importlib.import_module(name)
+
+
+def run(args: argparse.Namespace) -> int:
+    from vrr.io.atomic import atomic_path
+    from vrr.pointspread import clear_cache
+    from vrr.pointspread.cache import ENV_CACHE_DIR
+    from vrr.sweeps import local_cluster, sweep
+
+    cores = os.cpu_count() or 1
+    counts = (list(range(1, cores + 1)) if args.workers is None
+              else [int(n) for n in str(args.workers).split(",") if n.strip()])
+    if not counts or min(counts) < 1:
+        raise ValueError(f"--workers must list counts >= 1, got {args.workers!r}")
+    width, height = (64, 48) if args.quick else (128, 96)
+    eyes = EYES[:2] if args.quick else EYES
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"machine: {platform.machine()}, {cores} CPUs, Python {platform.python_version()}; "
+          f"{len(eyes)} eyes x {len(FOCUS)} focus at {width}x{height}, pupil {args.pupil:g} mm")
+    rows: list[dict] = []
+    previous = os.environ.get(ENV_CACHE_DIR)
+    with tempfile.TemporaryDirectory(prefix="vrr-bench-sweep-") as scratch:
+        folder = Path(scratch)
+        _input(folder, width, height)
+        spec = _spec(folder, eyes, args.pupil)
+        os.environ[ENV_CACHE_DIR] = str(folder / "psf-cache")  # the workers inherit it
+        try:
+            clear_cache()
+            _warm_imports()
+            cold, done = _loop(spec, folder / "cold")
+            frames = len(done)
+            rows.append(_row("loop, cold PSF cache (fills it)", 0, cold, done, None, None))
+            clear_cache()  # from here on every path reads its PSFs from the disk cache
+            loop, done = _loop(spec, folder / "loop")
+            rows.append(_row("loop", 0, loop, done, loop, None))
+            for count in counts:
+                start = time.perf_counter()
+                with local_cluster(count) as client:
+                    client.run(_warm_imports)
+                    started = time.perf_counter() - start
+                    begin = time.perf_counter()
+                    result = sweep(spec, folder / f"dask{count}", client, progress=False)
+                    seconds = time.perf_counter() - begin
+                if result.computed != frames:
+                    raise RuntimeError(f"dask {count}: {result.computed} of {frames} frames made")
+                rows.append(_row(f"dask {count}", count, seconds, result.rows, loop, started))
+                print(_line(rows[-1]), flush=True)
+        finally:
+            if previous is None:
+                os.environ.pop(ENV_CACHE_DIR, None)
+            else:
+                os.environ[ENV_CACHE_DIR] = previous
+    one = next((r for r in rows if r["workers"] == 1), None)
+    for row in rows:
+        if one is not None and row["workers"]:
+            row["overhead_ms_per_task"] = round(1e3 * (one["seconds"] - loop) / frames, 1)
+    print()
+    for row in rows:
+        print(_line(row))
+    table = out / "sweep.csv"
+    with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    _plot(rows, out / "sweep.png", cores)
+    print(f"wrote {table} and {out / 'sweep.png'}")
+    return 0
+
+
+def _row(path: str, workers: int, seconds: float, frames: list[dict], loop: float | None,
+         started: float | None) -> dict:
+    count = len(frames)
+    work = sum(float(r["seconds"]) for r in frames)
+    return {"path": path, "workers": workers, "frames": count, "seconds": round(seconds, 3),
+            "frames_per_s": round(count / seconds, 3),
+            "frame_s_mean": round(work / count, 4),
+            # wall time not spent inside the frames' own work (per frame, over the workers)
+            "outside_frames_ms": round(1e3 * (seconds - work / max(workers, 1)) / count, 1),
+            "speedup_vs_loop": round(loop / seconds, 3) if loop else "",
+            "cluster_start_s": round(started, 2) if started is not None else "",
+            "overhead_ms_per_task": ""}
+
+
+def _line(row: dict) -> str:
+    extra = f"  x{row['speedup_vs_loop']} vs loop" if row["speedup_vs_loop"] != "" else ""
+    if row["cluster_start_s"] != "":
+        extra += f"  (cluster start {row['cluster_start_s']} s)"
+    if row["overhead_ms_per_task"] != "":
+        extra += f"  overhead {row['overhead_ms_per_task']} ms/task"
+    return (f"  {row['path']:34s} {row['frames']:3d} frames {row['seconds']:8.2f} s "
+            f"{row['frames_per_s']:7.2f} frames/s  frame {row['frame_s_mean']:.3f} s, outside "
+            f"{row['outside_frames_ms']:6.1f} ms/frame{extra}")
+
+
+def _plot(rows: list[dict], path: Path, cores: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from vrr.io.atomic import atomic_path
+
+    dask = [r for r in rows if r["workers"]]
+    loop = next(r for r in rows if r["path"] == "loop")
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot([r["workers"] for r in dask], [r["frames_per_s"] for r in dask], "o-",
+            label="vrr sweep on a local Dask cluster")
+    ax.axhline(loop["frames_per_s"], color="grey", ls="--", label="plain loop, one process")
+    ax.axvline(cores, color="tab:red", lw=0.8, ls=":", label=f"{cores} CPUs")
+    ax.set_xlabel("worker processes")
+    ax.set_ylabel("frames per second")
+    ax.set_title(f"{loop['frames']} frames, warm on-disk PSF cache")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as temp:
+        fig.savefig(temp, dpi=110)
+    plt.close(fig)
