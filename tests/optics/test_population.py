@@ -10,7 +10,11 @@ import pytest
 
 from vrr.cli import main
 from vrr.optics import load_eye
-from vrr.optics.population import THIBOS2002_FILE, sample_population, thibos2002_statistics
+from vrr.optics.population import (
+    THIBOS2002_FILE,
+    sample_population,
+    thibos2002_statistics,
+)
 from vrr.resources import data_dir
 
 N_EYES = 2000

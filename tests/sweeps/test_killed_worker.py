@@ -19,6 +19,7 @@ def test_a_worker_killed_during_a_sweep_loses_no_frame(tiny_spec, tmp_path):
             if killed:
                 return
             busy = {address: keys for address, keys in client.processing().items() if keys}
+            assert busy, "no worker was running a frame when the first one arrived"
             address = max(busy, key=lambda a: len(busy[a]))
             pid = client.run(os.getpid, workers=[address])[address]
             os.kill(pid, signal.SIGKILL)  # no clean-up at all, as a crash or the OOM killer

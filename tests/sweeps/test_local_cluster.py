@@ -10,6 +10,7 @@ import numpy as np
 import vrr
 from tests.sweeps.conftest import FRAMES, TARGETS
 from vrr.io.exr import format_targets
+from vrr.memory import budget_bytes
 from vrr.sweeps import local_cluster, sweep
 from vrr.sweeps.records import COLUMNS
 
@@ -17,8 +18,10 @@ from vrr.sweeps.records import COLUMNS
 NO_CLUSTER = "tcp://127.0.0.1:9"
 
 
-def test_two_worker_processes_make_every_frame_and_a_rerun_skips_them(tiny_spec, tmp_path):
+def test_two_worker_processes_make_every_frame_and_a_rerun_skips_them(tiny_spec, tmp_path,
+                                                                      monkeypatch):
     """The first run makes all; reruns (same or renamed content) compute nothing."""
+    monkeypatch.setenv("VRR_MEMORY_GB", "6")
     out = tmp_path / "out"
     seen = []
     with local_cluster(2) as client:
@@ -26,7 +29,21 @@ def test_two_worker_processes_make_every_frame_and_a_rerun_skips_them(tiny_spec,
         assert len(workers) == 2 and {w["nthreads"] for w in workers.values()} == {1}
         pids = set(client.run(__import__("os").getpid).values())
         assert len(pids) == 2  # two processes, not threads
-        first = sweep(tiny_spec, out, client, on_frame=seen.append)
+        # side by side, the two workers' memory budgets add up to this process's one
+        budgets = list(client.run(budget_bytes).values())
+        assert budgets == [budget_bytes() / 2] * 2
+        held = []
+
+        def look(row: dict) -> None:
+            seen.append(row)
+            if len(seen) == 1:
+                held.append(client.has_what())
+
+        first = sweep(tiny_spec, out, client, on_frame=look)
+    # the input was scattered once to every worker (one key each), not sent with each task
+    inputs = {w: [k for k in keys if str(k).startswith("SceneInput-")] for w, keys in held[0].items()}
+    assert len(inputs) == 2 and all(len(k) == 1 for k in inputs.values())
+    assert len({k[0] for k in inputs.values()}) == 1
     assert (first.planned, first.computed, first.skipped, first.failed) == (FRAMES, FRAMES, 0, 0)
     assert len(seen) == FRAMES
     frames = sorted(p.relative_to(out).as_posix() for p in (out / "frames").rglob("*.exr"))

@@ -1,21 +1,24 @@
 """``vrr bench sweep``: frames per second against the number of Dask workers, and Dask's overhead.
 
-A synthetic input (a ``--size`` texture in four depth bands, 0.4 to 3.2 m, with named targets)
-is swept over four eyes × four focus distances (16 frames at one pupil; ``--quick``: 2 × 4 at
-a smaller size). The PSFs come from an on-disk cache in a temporary folder, filled once first
+A synthetic 128 × 96 input (a texture in four depth bands, 0.4 to 3.2 m, with a named target)
+is swept over four eyes × four focus distances at one pupil (16 frames; ``--quick``: 2 × 4 at
+64 × 48). The PSFs come from an on-disk cache in a temporary folder, filled once first
 (its cold time is on its own row), so every timed path does the same work: simulate, score,
 encode, write.
 
-* ``loop``: the plain loop in this process, no Dask (plan, then ``render_frame`` and
-  ``store_frame`` one task after the other).
+* ``loop``: the plain loop, no Dask (plan, then ``render_frame`` and ``store_frame`` one task
+  after the other), in a fresh process with its imports done, as each Dask worker starts: the
+  baseline. ``loop, this process (warm)`` is the same loop where everything ran before (its
+  module-level caches warm), for scale.
 * ``dask N``: :func:`vrr.sweep` on an embedded local cluster of ``N`` single-thread worker
   processes (started before timing; its start time is a column), from the same plan.
 
-Columns: wall ``seconds`` and ``frames_per_s``; ``speedup_vs_loop`` (against the loop of the
-same run); ``frame_s_mean``, the mean of the frames' own times (``seconds`` in metrics.csv,
+Each timed path runs ``--repeat`` times (the loop in one fresh process, each cluster size on
+one cluster) and the fastest is kept. Columns: wall ``seconds`` and ``frames_per_s``;
+``speedup_vs_loop`` (against the loop of the same run); ``frame_s_mean``, the mean of the frames' own times (``seconds`` in metrics.csv,
 measured inside the worker); ``outside_frames_ms``, wall time per frame not spent inside
 frames (``(wall − Σ frame / workers) / frames``: planning, scheduling, sending the input and
-the frames back, the client's writes); and for the Dask rows ``overhead_ms_per_task``,
+the frames back, the client's writes); and on the one-worker row ``overhead_ms_per_task``,
 ``(t_dask1 − t_loop) / frames``, which also holds any slowdown of the work itself in a worker
 process. vrr's FFTs already use every core (``scipy.fft`` ``workers=-1``), so the loop is not
 single-core, and each worker's FFT threads compete with the other workers'. On a shared
@@ -27,10 +30,12 @@ from __future__ import annotations
 
 import argparse
 import csv
+import multiprocessing
 import os
 import platform
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +54,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="worker counts to time (default 1 to the CPU count)")
     parser.add_argument("--pupil", type=float, default=3.0, metavar="MM",
                         help="viewing pupil, mm (default 3)")
+    parser.add_argument("--repeat", type=int, default=2, metavar="R",
+                        help="timed runs per path, the fastest kept (default 2; quick 1)")
 
 
 def _input(folder: Path, width: int, height: int) -> Path:
@@ -86,6 +93,13 @@ def _loop(spec, out: Path) -> tuple[float, int]:
     return time.perf_counter() - start, rows
 
 
+def _fresh_loop(spec, out: Path, repeat: int) -> tuple[float, list[dict]]:
+    """The fastest of ``repeat`` :func:`_loop` runs in a new process, its imports done first
+    (as a Dask worker's are)."""
+    _warm_imports()
+    return min((_loop(spec, out / f"run{k}") for k in range(repeat)), key=lambda r: r[0])
+
+
 def _warm_imports() -> None:
     """Import in a worker what a frame uses, so the first timed frame pays no imports."""
     import importlib
@@ -106,12 +120,16 @@ def run(args: argparse.Namespace) -> int:
               else [int(n) for n in str(args.workers).split(",") if n.strip()])
     if not counts or min(counts) < 1:
         raise ValueError(f"--workers must list counts >= 1, got {args.workers!r}")
+    repeat = 1 if args.quick else args.repeat
+    if repeat < 1:
+        raise ValueError(f"--repeat must be >= 1, got {args.repeat!r}")
     width, height = (64, 48) if args.quick else (128, 96)
     eyes = EYES[:2] if args.quick else EYES
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"machine: {platform.machine()}, {cores} CPUs, Python {platform.python_version()}; "
-          f"{len(eyes)} eyes x {len(FOCUS)} focus at {width}x{height}, pupil {args.pupil:g} mm")
+          f"{len(eyes)} eyes x {len(FOCUS)} focus at {width}x{height}, pupil {args.pupil:g} mm, "
+          f"best of {repeat}")
     rows: list[dict] = []
     previous = os.environ.get(ENV_CACHE_DIR)
     with tempfile.TemporaryDirectory(prefix="vrr-bench-sweep-") as scratch:
@@ -126,18 +144,27 @@ def run(args: argparse.Namespace) -> int:
             frames = len(done)
             rows.append(_row("loop, cold PSF cache (fills it)", 0, cold, done, None, None))
             clear_cache()  # from here on every path reads its PSFs from the disk cache
-            loop, done = _loop(spec, folder / "loop")
+            warm, done = _loop(spec, folder / "warm")
+            rows.append(_row("loop, this process (warm)", 0, warm, done, None, None))
+            # the baseline: a fresh process, like each Dask worker (no caches of this one)
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(1, mp_context=context) as pool:
+                loop, done = pool.submit(_fresh_loop, spec, folder / "loop", repeat).result()
             rows.append(_row("loop", 0, loop, done, loop, None))
             for count in counts:
                 start = time.perf_counter()
                 with local_cluster(count) as client:
                     client.run(_warm_imports)
                     started = time.perf_counter() - start
-                    begin = time.perf_counter()
-                    result = sweep(spec, folder / f"dask{count}", client, progress=False)
-                    seconds = time.perf_counter() - begin
-                if result.computed != frames:
-                    raise RuntimeError(f"dask {count}: {result.computed} of {frames} frames made")
+                    runs = []
+                    for k in range(repeat):
+                        begin = time.perf_counter()
+                        result = sweep(spec, folder / f"dask{count}-{k}", client, progress=False)
+                        runs.append((time.perf_counter() - begin, result))
+                        if result.computed != frames:
+                            raise RuntimeError(f"dask {count}: {result.computed} of {frames} "
+                                               "frames made")
+                seconds, result = min(runs, key=lambda r: r[0])
                 rows.append(_row(f"dask {count}", count, seconds, result.rows, loop, started))
                 print(_line(rows[-1]), flush=True)
         finally:
@@ -145,10 +172,9 @@ def run(args: argparse.Namespace) -> int:
                 os.environ.pop(ENV_CACHE_DIR, None)
             else:
                 os.environ[ENV_CACHE_DIR] = previous
-    one = next((r for r in rows if r["workers"] == 1), None)
     for row in rows:
-        if one is not None and row["workers"]:
-            row["overhead_ms_per_task"] = round(1e3 * (one["seconds"] - loop) / frames, 1)
+        if row["workers"] == 1:
+            row["overhead_ms_per_task"] = round(1e3 * (row["seconds"] - loop) / frames, 1)
     print()
     for row in rows:
         print(_line(row))

@@ -155,15 +155,22 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
     """A client of an embedded cluster of ``workers`` single-threaded worker processes.
 
     One thread per process: vrr's FFTs and PSFs are numpy work that holds the GIL in parts, so
-    processes, not threads, use the cores. No dashboard (it needs bokeh, and a port). Dask's
-    own log lines below ERROR are silenced; the cluster is closed when the block ends.
+    processes, not threads, use the cores. Each worker's memory budget (:mod:`vrr.memory`,
+    ``VRR_MEMORY_GB`` in its environment) is this process's budget divided by ``workers``, so
+    frames running side by side never plan more than the machine has. No dashboard (it needs
+    bokeh, and a port). Dask's own log lines below ERROR are silenced; the cluster is closed
+    when the block ends.
     """
     from distributed import Client, LocalCluster
 
+    from vrr.memory import ENV_BUDGET_GB, budget_bytes
+
     count = integer(workers if workers is not None else (os.cpu_count() or 1), "workers",
                     minimum=1)
+    share_gib = budget_bytes() / count / float(1 << 30)
     with LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+                      dashboard_address=None, silence_logs=logging.ERROR,
+                      env={ENV_BUDGET_GB: f"{share_gib:.6g}"}) as cluster, \
             Client(cluster) as client:
         yield client
 
