@@ -16,7 +16,10 @@ encode, write.
 Each timed path runs ``--repeat`` times (the loop in one fresh process, each cluster size on
 one cluster) and the fastest is kept. Columns: wall ``seconds`` and ``frames_per_s``;
 ``speedup_vs_loop`` (against the loop of the same run); ``frame_s_mean``, the mean of the frames' own times (``seconds`` in metrics.csv,
-measured inside the worker); ``outside_frames_ms``, wall time per frame not spent inside
+measured inside the worker); ``cpu_s_per_frame``, CPU seconds per frame of every process
+involved (this one, with the embedded scheduler and the client's writes, plus every worker:
+Dask's own work included), the comparison that contention from other jobs distorts least;
+``outside_frames_ms``, wall time per frame not spent inside
 frames (``(wall − Σ frame / workers) / frames``: planning, scheduling, sending the input and
 the frames back, the client's writes); and on the one-worker row ``overhead_ms_per_task``,
 ``(t_dask1 − t_loop) / frames``, which also holds any slowdown of the work itself in a worker
@@ -79,21 +82,23 @@ def _spec(folder: Path, eyes: tuple[str, ...], pupil_mm: float):
                                 "format": "png"}, folder)
 
 
-def _loop(spec, out: Path) -> tuple[float, int]:
+def _loop(spec, out: Path) -> tuple[float, list[dict], float]:
+    """Wall seconds, rows and this process's CPU seconds of the plain loop."""
     from vrr.sweeps import plan_sweep
     from vrr.sweeps.frame import render_frame
     from vrr.sweeps.records import store_frame, write_metrics
 
+    cpu = time.process_time()
     start = time.perf_counter()
     plan = plan_sweep(spec, out)
     out.mkdir(parents=True, exist_ok=True)
     rows = [store_frame(out, task, render_frame(plan.scenes[task.input_index], task))
             for task in plan.pending]
     write_metrics(out, rows)
-    return time.perf_counter() - start, rows
+    return time.perf_counter() - start, rows, time.process_time() - cpu
 
 
-def _fresh_loop(spec, out: Path, repeat: int) -> tuple[float, list[dict]]:
+def _fresh_loop(spec, out: Path, repeat: int) -> tuple[float, list[dict], float]:
     """The fastest of ``repeat`` :func:`_loop` runs in a new process, its imports done first
     (as a Dask worker's are)."""
     _warm_imports()
@@ -140,17 +145,18 @@ def run(args: argparse.Namespace) -> int:
         try:
             clear_cache()
             _warm_imports()
-            cold, done = _loop(spec, folder / "cold")
+            cold, done, cpu = _loop(spec, folder / "cold")
             frames = len(done)
-            rows.append(_row("loop, cold PSF cache (fills it)", 0, cold, done, None, None))
+            rows.append(_row("loop, cold PSF cache (fills it)", 0, cold, done, None, None, cpu))
             clear_cache()  # from here on every path reads its PSFs from the disk cache
-            warm, done = _loop(spec, folder / "warm")
-            rows.append(_row("loop, this process (warm)", 0, warm, done, None, None))
+            warm, done, cpu = _loop(spec, folder / "warm")
+            rows.append(_row("loop, this process (warm)", 0, warm, done, None, None, cpu))
             # the baseline: a fresh process, like each Dask worker (no caches of this one)
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(1, mp_context=context) as pool:
-                loop, done = pool.submit(_fresh_loop, spec, folder / "loop", repeat).result()
-            rows.append(_row("loop", 0, loop, done, loop, None))
+                loop, done, cpu = pool.submit(_fresh_loop, spec, folder / "loop",
+                                              repeat).result()
+            rows.append(_row("loop", 0, loop, done, loop, None, cpu))
             for count in counts:
                 start = time.perf_counter()
                 with local_cluster(count) as client:
@@ -158,14 +164,16 @@ def run(args: argparse.Namespace) -> int:
                     started = time.perf_counter() - start
                     runs = []
                     for k in range(repeat):
+                        cpu = _cpu_seconds(client)
                         begin = time.perf_counter()
                         result = sweep(spec, folder / f"dask{count}-{k}", client, progress=False)
-                        runs.append((time.perf_counter() - begin, result))
+                        seconds = time.perf_counter() - begin
+                        runs.append((seconds, result, _cpu_seconds(client) - cpu))
                         if result.computed != frames:
                             raise RuntimeError(f"dask {count}: {result.computed} of {frames} "
                                                "frames made")
-                seconds, result = min(runs, key=lambda r: r[0])
-                rows.append(_row(f"dask {count}", count, seconds, result.rows, loop, started))
+                seconds, result, cpu = min(runs, key=lambda r: r[0])
+                rows.append(_row(f"dask {count}", count, seconds, result.rows, loop, started, cpu))
                 print(_line(rows[-1]), flush=True)
         finally:
             if previous is None:
@@ -188,13 +196,19 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cpu_seconds(client) -> float:
+    """CPU seconds used so far by this process (client and scheduler) and every worker."""
+    return time.process_time() + sum(client.run(time.process_time).values())
+
+
 def _row(path: str, workers: int, seconds: float, frames: list[dict], loop: float | None,
-         started: float | None) -> dict:
+         started: float | None, cpu: float) -> dict:
     count = len(frames)
     work = sum(float(r["seconds"]) for r in frames)
     return {"path": path, "workers": workers, "frames": count, "seconds": round(seconds, 3),
             "frames_per_s": round(count / seconds, 3),
             "frame_s_mean": round(work / count, 4),
+            "cpu_s_per_frame": round(cpu / count, 4),
             # wall time not spent inside the frames' own work (per frame, over the workers)
             "outside_frames_ms": round(1e3 * (seconds - work / max(workers, 1)) / count, 1),
             "speedup_vs_loop": round(loop / seconds, 3) if loop else "",
@@ -209,7 +223,8 @@ def _line(row: dict) -> str:
     if row["overhead_ms_per_task"] != "":
         extra += f"  overhead {row['overhead_ms_per_task']} ms/task"
     return (f"  {row['path']:34s} {row['frames']:3d} frames {row['seconds']:8.2f} s "
-            f"{row['frames_per_s']:7.2f} frames/s  frame {row['frame_s_mean']:.3f} s, outside "
+            f"{row['frames_per_s']:7.2f} frames/s  frame {row['frame_s_mean']:.3f} s, "
+            f"CPU {row['cpu_s_per_frame']:.3f} s/frame, outside "
             f"{row['outside_frames_ms']:6.1f} ms/frame{extra}")
 
 
