@@ -42,9 +42,20 @@ def write_tiny_input(path: Path, rng: np.random.Generator) -> Path:
     return vrr.write_exr(path, rgb, depth, attributes={"vrr.targets": format_targets(TARGETS)})
 
 
+@pytest.fixture(scope="session")
+def tiny_psf_cache(tmp_path_factory) -> Path:
+    """One on-disk PSF cache for every sweep test: the tiny frames need the same few PSFs."""
+    return tmp_path_factory.mktemp("psf-cache")
+
+
 @pytest.fixture
-def tiny_spec(tmp_path, rng) -> Path:
-    """The tiny spec file, with its input and eye file beside it."""
+def tiny_spec(tmp_path, rng, tiny_psf_cache, monkeypatch) -> Path:
+    """The tiny spec file, with its input and eye file beside it.
+
+    ``VRR_PSF_CACHE`` points at the shared cache (worker processes inherit it), so only the
+    first test pays for the PSFs; what each test checks does not depend on where PSFs come from.
+    """
+    monkeypatch.setenv("VRR_PSF_CACHE", str(tiny_psf_cache))
     write_tiny_input(tmp_path / "tiny.exr", rng)
     write_text(tmp_path, SA_EYE, "sa.toml")
     return write_text(tmp_path, SPEC, "spec.toml")

@@ -37,3 +37,22 @@ def test_a_worker_killed_during_a_sweep_loses_no_frame(tiny_spec, tmp_path):
         assert frame.shape == (24, 32, 3)
     leftovers = [p.name for p in out.rglob(".*")]
     assert leftovers == []  # only the client writes, through temporary names it renames
+
+
+def test_the_input_is_sent_again_when_every_worker_holding_it_dies(tiny_spec, tmp_path):
+    two_frames = tiny_spec.parent / "two.toml"
+    two_frames.write_text('inputs = ["tiny.exr"]\neyes = ["emmetrope"]\nfocus = [1.0, "inf"]\n',
+                          encoding="utf-8")
+    out = tmp_path / "out"
+    killed = []
+    with local_cluster(1) as client:
+        def kill_the_only_worker(row: dict) -> None:
+            if not killed:
+                pid = next(iter(client.run(os.getpid).values()))
+                os.kill(pid, signal.SIGKILL)  # the scattered input dies with it
+                killed.append(pid)
+
+        result = sweep(two_frames, out, client, on_frame=kill_the_only_worker)
+    assert killed
+    assert (result.computed, result.failed) == (2, 0)
+    assert all((out / row["output"]).is_file() for row in result.rows)

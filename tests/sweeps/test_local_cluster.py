@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import shutil
+import socket
 
 import numpy as np
 
@@ -24,7 +26,13 @@ def test_two_worker_processes_make_every_frame_and_a_rerun_skips_them(tiny_spec,
     monkeypatch.setenv("VRR_MEMORY_GB", "6")
     out = tmp_path / "out"
     seen = []
-    with local_cluster(2) as client:
+    # Dask's default HTTP port taken (as by another cluster on the machine) must not matter:
+    # with warnings as errors, Dask's "Port 8787 is already in use" would fail the start
+    blocker = socket.socket()
+    with contextlib.suppress(OSError):  # already held by someone else: the same situation
+        blocker.bind(("127.0.0.1", 8787))
+        blocker.listen()
+    with blocker, local_cluster(2) as client:
         workers = client.scheduler_info()["workers"]
         assert len(workers) == 2 and {w["nthreads"] for w in workers.values()} == {1}
         pids = set(client.run(__import__("os").getpid).values())

@@ -157,9 +157,9 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
     One thread per process: vrr's FFTs and PSFs are numpy work that holds the GIL in parts, so
     processes, not threads, use the cores. Each worker's memory budget (:mod:`vrr.memory`,
     ``VRR_MEMORY_GB`` in its environment) is this process's budget divided by ``workers``, so
-    frames running side by side never plan more than the machine has. No dashboard (it needs
-    bokeh, and a port). Dask's own log lines below ERROR are silenced; the cluster is closed
-    when the block ends.
+    frames running side by side never plan more than the machine has. The scheduler's HTTP
+    server (the dashboard, where bokeh is installed) listens on a free port of 127.0.0.1.
+    Dask's own log lines below ERROR are silenced; the cluster is closed when the block ends.
     """
     from distributed import Client, LocalCluster
 
@@ -168,8 +168,10 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
     count = integer(workers if workers is not None else (os.cpu_count() or 1), "workers",
                     minimum=1)
     share_gib = budget_bytes() / count / float(1 << 30)
+    # the scheduler's HTTP routes on a free local port: with dashboard_address=None Dask still
+    # binds them to 8787, and warns when another cluster on the machine holds that port
     with LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR,
+                      dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
                       env={ENV_BUDGET_GB: f"{share_gib:.6g}"}) as cluster, \
             Client(cluster) as client:
         yield client
@@ -268,8 +270,10 @@ def _run(client: Any, plan: SweepPlan, pending: list[FrameTask], rows: dict[int,
             if future.status == "finished":
                 row = store_frame(plan.out_dir, task, future.result())
             else:
-                error = future.exception()
-                lost = isinstance(error, CancelledError) or scenes[task.input_index].status != "finished"
+                # a task whose scattered input was lost is cancelled, without an exception
+                error = future.exception() if future.status == "error" else None
+                lost = (future.status != "error" or isinstance(error, CancelledError)
+                        or scenes[task.input_index].status != "finished")
                 if lost and resent[task.input_index] < _RESCATTERS:
                     # the scattered input died with every worker holding it: send it again
                     fresh = scenes[task.input_index].status != "finished"
@@ -279,7 +283,9 @@ def _run(client: Any, plan: SweepPlan, pending: list[FrameTask], rows: dict[int,
                     queue.add(retry)
                     future.release()
                     continue
-                row = row_of(task, None, f"failed: {type(error).__name__}: {error}")
+                reason = (f"{type(error).__name__}: {error}" if error is not None else
+                          f"its input was lost {_RESCATTERS + 1} times with the workers holding it")
+                row = row_of(task, None, f"failed: {reason}")
             future.release()
             rows[task.index] = row
             bar.update()
