@@ -23,7 +23,8 @@ Dask's own work included), the comparison that contention from other jobs distor
 frames (``(wall − Σ frame / workers) / frames``: planning, scheduling, sending the input and
 the frames back, the client's writes); and on the one-worker row ``overhead_ms_per_task``,
 ``(t_dask1 − t_loop) / frames``, which also holds any slowdown of the work itself in a worker
-process. vrr's FFTs already use every core (``scipy.fft`` ``workers=-1``), so the loop is not
+process and the noise of other jobs, and ``cpu_overhead_ms_per_task``, the same from CPU
+seconds. vrr's FFTs already use every core (``scipy.fft`` ``workers=-1``), so the loop is not
 single-core, and each worker's FFT threads compete with the other workers'. On a shared
 machine other processes take cores too: the CPU count is printed, and more workers than free
 cores only add contention.
@@ -180,9 +181,12 @@ def run(args: argparse.Namespace) -> int:
                 os.environ.pop(ENV_CACHE_DIR, None)
             else:
                 os.environ[ENV_CACHE_DIR] = previous
+    base = next(r for r in rows if r["path"] == "loop")
     for row in rows:
         if row["workers"] == 1:
             row["overhead_ms_per_task"] = round(1e3 * (row["seconds"] - loop) / frames, 1)
+            row["cpu_overhead_ms_per_task"] = round(
+                1e3 * (row["cpu_s_per_frame"] - base["cpu_s_per_frame"]), 1)
     print()
     for row in rows:
         print(_line(row))
@@ -213,7 +217,7 @@ def _row(path: str, workers: int, seconds: float, frames: list[dict], loop: floa
             "outside_frames_ms": round(1e3 * (seconds - work / max(workers, 1)) / count, 1),
             "speedup_vs_loop": round(loop / seconds, 3) if loop else "",
             "cluster_start_s": round(started, 2) if started is not None else "",
-            "overhead_ms_per_task": ""}
+            "overhead_ms_per_task": "", "cpu_overhead_ms_per_task": ""}
 
 
 def _line(row: dict) -> str:
@@ -221,7 +225,8 @@ def _line(row: dict) -> str:
     if row["cluster_start_s"] != "":
         extra += f"  (cluster start {row['cluster_start_s']} s)"
     if row["overhead_ms_per_task"] != "":
-        extra += f"  overhead {row['overhead_ms_per_task']} ms/task"
+        extra += (f"  overhead {row['overhead_ms_per_task']} ms/task wall, "
+                  f"{row['cpu_overhead_ms_per_task']} ms/task CPU")
     return (f"  {row['path']:34s} {row['frames']:3d} frames {row['seconds']:8.2f} s "
             f"{row['frames_per_s']:7.2f} frames/s  frame {row['frame_s_mean']:.3f} s, "
             f"CPU {row['cpu_s_per_frame']:.3f} s/frame, outside "

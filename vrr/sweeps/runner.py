@@ -161,6 +161,7 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
     server (the dashboard, where bokeh is installed) listens on a free port of 127.0.0.1.
     Dask's own log lines below ERROR are silenced; the cluster is closed when the block ends.
     """
+    import dask
     from distributed import Client, LocalCluster
 
     from vrr.memory import ENV_BUDGET_GB, budget_bytes
@@ -168,13 +169,21 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
     count = integer(workers if workers is not None else (os.cpu_count() or 1), "workers",
                     minimum=1)
     share_gib = budget_bytes() / count / float(1 << 30)
-    # the scheduler's HTTP routes on a free local port: with dashboard_address=None Dask still
-    # binds them to 8787, and warns when another cluster on the machine holds that port
-    with LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                      dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
-                      env={ENV_BUDGET_GB: f"{share_gib:.6g}"}) as cluster, \
-            Client(cluster) as client:
-        yield client
+    # Dask sets MALLOC_TRIM_THRESHOLD_=65536 in each worker to return memory to the system
+    # sooner; setting it at all turns off glibc's adaptive mmap threshold, and vrr's many large
+    # temporary arrays then cost about 30 % more CPU (measured: 3.1 s against 2.4 s for the
+    # same 8 frames in one process). None leaves glibc's default.
+    with contextlib.ExitStack() as stack:
+        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+            # (the nannies read it once, when they start; a restarted worker reuses theirs)
+            # the scheduler's HTTP routes on a free local port: with dashboard_address=None
+            # Dask still binds them to 8787, and warns when another cluster holds that port
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=count, threads_per_worker=1, processes=True,
+                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
+                env={ENV_BUDGET_GB: f"{share_gib:.6g}"},
+            ))
+        yield stack.enter_context(Client(cluster))
 
 
 @contextlib.contextmanager
