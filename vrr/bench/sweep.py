@@ -117,9 +117,7 @@ def _warm_imports() -> None:
 
 def run(args: argparse.Namespace) -> int:
     from vrr.io.atomic import atomic_path
-    from vrr.pointspread import clear_cache
     from vrr.pointspread.cache import ENV_CACHE_DIR
-    from vrr.sweeps import local_cluster, sweep
 
     cores = os.cpu_count() or 1
     counts = (list(range(1, cores + 1)) if args.workers is None
@@ -144,44 +142,17 @@ def run(args: argparse.Namespace) -> int:
         spec = _spec(folder, eyes, args.pupil)
         os.environ[ENV_CACHE_DIR] = str(folder / "psf-cache")  # the workers inherit it
         try:
-            clear_cache()
-            _warm_imports()
-            cold, done, cpu = _loop(spec, folder / "cold")
-            frames = len(done)
-            rows.append(_row("loop, cold PSF cache (fills it)", 0, cold, done, None, None, cpu))
-            clear_cache()  # from here on every path reads its PSFs from the disk cache
-            warm, done, cpu = _loop(spec, folder / "warm")
-            rows.append(_row("loop, this process (warm)", 0, warm, done, None, None, cpu))
-            # the baseline: a fresh process, like each Dask worker (no caches of this one)
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(1, mp_context=context) as pool:
-                loop, done, cpu = pool.submit(_fresh_loop, spec, folder / "loop",
-                                              repeat).result()
-            rows.append(_row("loop", 0, loop, done, loop, None, cpu))
+            rows, loop = _time_loops(spec, folder, repeat)
+            frames = rows[-1]["frames"]
             for count in counts:
-                start = time.perf_counter()
-                with local_cluster(count) as client:
-                    client.run(_warm_imports)
-                    started = time.perf_counter() - start
-                    runs = []
-                    for k in range(repeat):
-                        cpu = _cpu_seconds(client)
-                        begin = time.perf_counter()
-                        result = sweep(spec, folder / f"dask{count}-{k}", client, progress=False)
-                        seconds = time.perf_counter() - begin
-                        runs.append((seconds, result, _cpu_seconds(client) - cpu))
-                        if result.computed != frames:
-                            raise RuntimeError(f"dask {count}: {result.computed} of {frames} "
-                                               "frames made")
-                seconds, result, cpu = min(runs, key=lambda r: r[0])
-                rows.append(_row(f"dask {count}", count, seconds, result.rows, loop, started, cpu))
+                rows.append(_time_cluster(spec, folder, count, repeat, loop))
                 print(_line(rows[-1]), flush=True)
         finally:
             if previous is None:
                 os.environ.pop(ENV_CACHE_DIR, None)
             else:
                 os.environ[ENV_CACHE_DIR] = previous
-    base = next(r for r in rows if r["path"] == "loop")
+    base = rows[-len(counts) - 1]  # the fresh-process loop
     for row in rows:
         if row["workers"] == 1:
             row["overhead_ms_per_task"] = round(1e3 * (row["seconds"] - loop) / frames, 1)
@@ -198,6 +169,45 @@ def run(args: argparse.Namespace) -> int:
     _plot(rows, out / "sweep.png", cores)
     print(f"wrote {table} and {out / 'sweep.png'}")
     return 0
+
+
+def _time_loops(spec, folder: Path, repeat: int) -> tuple[list[dict], float]:
+    """The loop's rows (cold, warm in this process, fresh process) and the baseline's seconds."""
+    from vrr.pointspread import clear_cache
+
+    clear_cache()
+    _warm_imports()
+    cold, done, cpu = _loop(spec, folder / "cold")
+    rows = [_row("loop, cold PSF cache (fills it)", 0, cold, done, None, None, cpu)]
+    clear_cache()  # from here on every path reads its PSFs from the disk cache
+    warm, done, cpu = _loop(spec, folder / "warm")
+    rows.append(_row("loop, this process (warm)", 0, warm, done, None, None, cpu))
+    # the baseline: a fresh process, like each Dask worker (no caches of this one)
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        loop, done, cpu = pool.submit(_fresh_loop, spec, folder / "loop", repeat).result()
+    rows.append(_row("loop", 0, loop, done, loop, None, cpu))
+    return rows, loop
+
+
+def _time_cluster(spec, folder: Path, count: int, repeat: int, loop: float) -> dict:
+    """The row of the fastest of ``repeat`` sweeps on one embedded cluster of ``count``."""
+    from vrr.sweeps import local_cluster, sweep
+
+    start = time.perf_counter()
+    with local_cluster(count) as client:
+        client.run(_warm_imports)
+        started = time.perf_counter() - start
+        runs = []
+        for k in range(repeat):
+            cpu = _cpu_seconds(client)
+            begin = time.perf_counter()
+            result = sweep(spec, folder / f"dask{count}-{k}", client, progress=False)
+            seconds = time.perf_counter() - begin
+            if not result.ok:
+                raise RuntimeError(f"dask {count}: {result.computed} of {result.planned} made")
+            runs.append((seconds, result, _cpu_seconds(client) - cpu))
+    seconds, result, cpu = min(runs, key=lambda r: r[0])
+    return _row(f"dask {count}", count, seconds, result.rows, loop, started, cpu)
 
 
 def _cpu_seconds(client) -> float:
