@@ -91,13 +91,17 @@ def _run(args: argparse.Namespace) -> int:
     eye = vrr.load_eye(args.eye, pupil_diameter_mm=args.pupil)
     rgb, depth = layers[0]
     behind = [] if args.no_layers else layers[1:]
+    # the EXR's margin: simulate warns (one line) of the border it leaves approximate and
+    # returns the data window less it on every side, in which the frame sits at (y, x) − margin
+    margin = window.overscan_px
     result = vrr.simulate(
         rgb, depth, eye,
         focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=args.step,
         max_dpt=args.max_dpt, compositing=args.compositing, method=args.method,
-        behind=behind, progress=None,
+        behind=behind, progress=None, overscan_px=margin,
     )
-    frame = window.crop(result)
+    frame = result[window.y - margin : window.y - margin + window.height,
+                   window.x - margin : window.x - margin + window.width]
     if output.suffix.lower() == ".png":
         write_png(output, frame, exposure_ev=args.exposure, tone=args.tone, bits=args.bits)
     else:

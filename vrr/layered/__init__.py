@@ -5,7 +5,9 @@
 and splits each pixel between two of them, :mod:`~vrr.layered.domain` says where each plane
 lives in the image, :mod:`~vrr.layered.convolve` blurs a plane with its PSFs,
 :mod:`~vrr.layered.occlusion` composites the blurred planes back to front (or adds them, the RAYS
-sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground edges, and
+sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground edges,
+:mod:`~vrr.layered.border` extends the image beyond the frame's edges (and says how wide a border
+that leaves approximate), and
 :mod:`~vrr.layered.pipeline` drives it all. :mod:`~vrr.layered.reference` holds the independent
 checks (analytic disk PSFs, a ray-gather eye).
 """

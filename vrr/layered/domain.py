@@ -1,8 +1,8 @@
 """Where each dioptric plane lives in the image: per-pixel plane weights and plane boxes.
 
 The image and its behind layers are split onto the planes (:func:`vrr.layered.planes.split`)
-and edge-padded by the largest PSF's radius (blur near the frame sees more of what is at the
-frame's edge; an overscan margin in the input does better). Each plane is then worked on only
+and extended beyond the frame's edges by the largest PSF's radius (:mod:`vrr.layered.border`;
+an overscan margin in the input does better). Each plane is then worked on only
 inside its bounding box grown by its PSF's radius, so the cost follows the area the plane
 covers, not the whole frame.
 """
@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vrr.layered.border import EDGE_MODE, extend_frame
+from vrr.layered.planes import split
 
 __all__ = ["Domain", "plane_weight", "bounding_box", "grow_box", "used_planes"]
 
@@ -71,7 +73,7 @@ def used_planes(splits, n_planes: int) -> np.ndarray:
 
 @dataclass
 class Domain:
-    """The image and its layers, edge-padded by ``margin``, split onto the planes."""
+    """The image and its layers, extended by ``margin`` beyond the frame, split onto the planes."""
 
     rgb: np.ndarray
     vergence: np.ndarray
@@ -84,16 +86,15 @@ class Domain:
     boxes: dict
 
     @classmethod
-    def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin):
-        def pad(a):
-            widths = ((margin, margin), (margin, margin)) + ((0, 0),) * (a.ndim - 2)
-            return np.pad(a, widths, mode="edge") if margin else a
-
-        lower_p, t_p = pad(lower), pad(t)
-        layers_p = [(pad(b_rgb), pad(lo), pad(tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
+    def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin,
+               edge=EDGE_MODE):
+        # the frame's edges extended by `edge` (vrr.layered.border), then split again
+        rgb_p, vergence_p, behind_p = extend_frame(
+            rgb, vergence, [(b_rgb, bv) for b_rgb, _, _, bv in layers], margin=margin, mode=edge)
+        lower_p, t_p = split(vergence_p, planes) if margin else (lower, t)
+        layers_p = [(b_rgb, *split(bv, planes), bv) for b_rgb, bv in behind_p] if margin else layers
         boxes = _plane_boxes([(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p], planes.size)
-        return cls(pad(np.asarray(rgb, dtype=np.float32)), pad(vergence), lower_p, t_p, layers_p,
-                   planes, exempt_planes, margin, boxes)
+        return cls(rgb_p, vergence_p, lower_p, t_p, layers_p, planes, exempt_planes, margin, boxes)
 
     @property
     def shape(self) -> tuple[int, int]:

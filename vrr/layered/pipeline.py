@@ -27,6 +27,9 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.checks import integer, one_of, positive
+from vrr.layered.border import (
+    EDGE_MODE, EDGE_MODES, approximate_border_px, warn_approximate_border,
+)
 from vrr.layered.convolve import convolve_rgb, fft_shape
 from vrr.layered.domain import Domain, grow_box, used_planes
 from vrr.layered.occlusion import Occluders, exempt_planes_for, occlusion_plane
@@ -114,6 +117,8 @@ def simulate(
     kernels: KernelProvider | None = None,
     progress: bool | None = None,
     on_plane: Callable[[PlaneRecord], None] | None = None,
+    overscan_px: int = 0,
+    edge: str = EDGE_MODE,
 ) -> npt.NDArray[np.float32]:
     """What ``eye`` sees of a colour + depth image while focusing at ``focus_distance_m``.
 
@@ -153,27 +158,47 @@ def simulate(
         Progress bar over planes on stderr (default: only on a terminal).
     on_plane : callable, optional
         Called with a :class:`PlaneRecord` after each plane is composited (what it cost).
+    overscan_px : int, default 0
+        Margin the input holds beyond the frame on every side, px (an EXR rendered with
+        ``vrr render --overscan``: ``vrr.read_exr_window(path).overscan_px``); the result is
+        cropped to the frame.
+    edge : {"clamp", "mirror", "fill"}
+        How the image is extended beyond the input (:mod:`vrr.layered.border`).
 
     Returns
     -------
-    (H, W, 3) float32
-        Linear HDR colour, same shape as ``rgb``; never NaN.
+    (H − 2 overscan_px, W − 2 overscan_px, 3) float32
+        Linear HDR colour of the frame; never NaN.
 
     Raises
     ------
     ValueError
         For a shape mismatch, a depth that is NaN, zero or negative, a non-positive focus,
-        pitch, step or max_dpt, or an unknown mode, naming the argument.
+        pitch, step or max_dpt, an unknown mode, or an overscan that leaves no frame, naming
+        the argument.
     MemoryBudgetError
         When the planned work would not fit in the memory budget (:mod:`vrr.memory`; also a
         ``ValueError``), with sizes.
+
+    Warns
+    -----
+    ApproximateBorderWarning
+        Once, with the width of the frame's border where the blur reaches beyond the input
+        (:func:`vrr.layered.border.approximate_border_px`).
     """
+    margin = integer(overscan_px, "overscan_px", minimum=0)
+    shape = np.shape(rgb)[:2]
+    if len(shape) == 2 and 2 * margin >= min(shape):
+        raise ValueError(f"overscan_px must leave a frame inside the {shape[1]}x{shape[0]} "
+                         f"input, got {overscan_px!r}")
     prepared = _prepare(
         rgb, depth_m, eye, focus_distance_m=focus_distance_m, pitch_arcmin=pitch_arcmin,
         step_dpt=step_dpt, max_dpt=max_dpt, compositing=compositing, method=method,
         behind=behind, kernels=kernels,
     )
-    return composite(**prepared, progress=progress, on_plane=on_plane)
+    result = composite(**prepared, progress=progress, on_plane=on_plane, overscan_px=margin,
+                       edge=edge, stacklevel=3)
+    return result[margin:result.shape[0] - margin, margin:result.shape[1] - margin]
 
 
 def _prepare(
@@ -233,6 +258,9 @@ def composite(
     progress: bool | None = None,
     on_plane: Callable[[PlaneRecord], None] | None = None,
     exempt_planes: int = 1,
+    overscan_px: int = 0,
+    edge: str = EDGE_MODE,
+    stacklevel: int = 2,
 ) -> npt.NDArray[np.float32]:
     """Blur and composite an RGB + vergence image plane by plane (:mod:`vrr.layered.occlusion`).
 
@@ -255,6 +283,10 @@ def composite(
         Called with a :class:`PlaneRecord` after each plane is composited.
     exempt_planes : int, default 1
         ``m`` of :mod:`vrr.layered.occlusion`: planes ``j+1 … j+m−1`` never block plane ``j``.
+    overscan_px, edge
+        As for :func:`simulate` (the result is not cropped here).
+    stacklevel : int, default 2
+        Of the :class:`~vrr.layered.border.ApproximateBorderWarning`, counted from the caller.
 
     Returns
     -------
@@ -262,6 +294,8 @@ def composite(
     """
     one_of(compositing, "compositing", COMPOSITING_MODES)
     exempt_planes = integer(exempt_planes, "exempt_planes", minimum=1)
+    one_of(edge, "edge", EDGE_MODES)
+    overscan_px = integer(overscan_px, "overscan_px", minimum=0)
     occlusion = compositing == "occlusion"
     height, width = vergence_dpt.shape
     lower, t = split(vergence_dpt, planes_dpt)
@@ -279,8 +313,10 @@ def composite(
         f"simulating a {width}x{height} image with PSFs up to {n_max} px across",
         "use a smaller image, a smaller pupil or a smaller max_dpt",
     )
+    warn_approximate_border(approximate_border_px(kernels, lower, t, overscan_px=overscan_px),
+                            overscan_px=overscan_px, mode=edge, stacklevel=stacklevel)
     domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
-                            margin=n_max // 2)
+                            margin=n_max // 2, edge=edge)
     out_c = np.zeros((*domain.shape, 3), dtype=np.float32)
     out_a = np.zeros((*domain.shape, 3), dtype=np.float32) if occlusion else None
     states = (Occluders(domain.shape, exempt_planes), Occluders(domain.shape, 1)) \

@@ -1,0 +1,213 @@
+"""The frame's edges: what the layered engine assumes beyond them, and how wide a border that makes approximate.
+
+A ray through the rim of the pupil looks past a pixel by that pixel's blur radius, so near the
+frame's edge the blurred image depends on what lies beyond it. An input rendered with a margin
+(``vrr render --overscan``, the EXR's data window) says what is there; without one (or beyond
+it) the engine must assume something. :func:`extend_frame` extends the colour and vergence
+images (and the behind layers) by ``margin`` pixels on every side in one of :data:`EDGE_MODES`:
+
+``"clamp"``
+    Each edge pixel repeated outwards (``numpy.pad(mode="edge")``): what vrr 0.2 did.
+``"mirror"``
+    The frame reflected at its edges (``numpy.pad(mode="symmetric")``).
+``"fill"``
+    The pull-push pyramid (:func:`vrr.layered.fill.pull_push`) with the frame as the known
+    pixels and the margin unknown: a pixel at distance ``d`` beyond the edge gets a smooth
+    average of the frame at the scale ``d``; colour and vergence are filled together.
+
+The default :data:`EDGE_MODE` is the one that erred least against the ray-traced eye
+(``vrr bench border``; the numbers are in its notes).
+
+Pixels within the blur's reach of an edge are approximate whatever the mode:
+:func:`approximate_border_px` says how wide that band is, for each side, from the PSFs of the
+planes found near that side: the distance ``d`` from the edge inside which more than
+:data:`BORDER_ENERGY_TOL` of a PSF's light comes from beyond the input, less the input's own
+margin. :func:`warn_approximate_border` turns it into one :class:`ApproximateBorderWarning`.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from vrr.checks import integer, one_of
+from vrr.layered.fill import pull_push
+
+__all__ = [
+    "EDGE_MODES",
+    "EDGE_MODE",
+    "BORDER_ENERGY_TOL",
+    "ApproximateBorderWarning",
+    "extend_frame",
+    "approximate_border_px",
+    "warn_approximate_border",
+]
+
+EDGE_MODES = ("clamp", "mirror", "fill")
+#: The edge extension :func:`vrr.simulate` uses by default (see the module notes).
+EDGE_MODE = "clamp"
+#: A pixel is approximate when more than this fraction of a PSF's light reaches it from beyond
+#: the input: 1 % of the local contrast is about 2.5 levels of an 8-bit display at mid-grey,
+#: the smallest step that can show as a band.
+BORDER_ENERGY_TOL = 0.01
+#: Sides in the order :func:`approximate_border_px` returns them.
+SIDES = ("top", "bottom", "left", "right")
+
+Layer = tuple[npt.NDArray[np.float32], npt.NDArray[np.float64]]
+
+
+class ApproximateBorderWarning(UserWarning):
+    """The blur near the frame's edge reaches beyond the input (see :mod:`vrr.layered.border`)."""
+
+
+def _pad(array: np.ndarray, margin: int, mode: str) -> np.ndarray:
+    widths = ((margin, margin), (margin, margin)) + ((0, 0),) * (array.ndim - 2)
+    return np.pad(array, widths, mode="edge" if mode == "clamp" else "symmetric")
+
+
+def extend_frame(
+    rgb: npt.NDArray[np.float32],
+    vergence_dpt: npt.NDArray[np.float64],
+    layers: Sequence[Layer] = (),
+    *,
+    margin: int,
+    mode: str = EDGE_MODE,
+) -> tuple[np.ndarray, np.ndarray, list[Layer]]:
+    """The colour, vergence and behind layers extended by ``margin`` px on every side.
+
+    Parameters
+    ----------
+    rgb : (H, W, 3) float32
+        Linear colour.
+    vergence_dpt : (H, W) float64
+        Its vergence, D (finite: the sky is 0 D).
+    layers : sequence of (rgb (H, W, 3), vergence (H, W))
+        Behind layers, extended the same way.
+    margin : int
+        Pixels added on every side (>= 0).
+    mode : {"clamp", "mirror", "fill"}
+        How (see the module notes).
+
+    Returns
+    -------
+    rgb, vergence_dpt, layers
+        The same dtypes, each ``2 * margin`` larger in both directions; the frame's own pixels
+        unchanged.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``mode`` or a negative ``margin``.
+    """
+    one_of(mode, "edge", EDGE_MODES)
+    margin = integer(margin, "margin", minimum=0)
+    items = [(np.asarray(rgb, dtype=np.float32), np.asarray(vergence_dpt, dtype=np.float64))]
+    items += [(np.asarray(c, dtype=np.float32), np.asarray(v, dtype=np.float64)) for c, v in layers]
+    if margin == 0:
+        return items[0][0], items[0][1], items[1:]
+    out = []
+    for colour, vergence in items:
+        if mode == "fill":
+            height, width = vergence.shape
+            stacked = np.concatenate([colour, vergence[..., None].astype(np.float32)], axis=-1)
+            known = np.zeros((height + 2 * margin, width + 2 * margin), dtype=bool)
+            known[margin:margin + height, margin:margin + width] = True
+            wide = np.zeros((*known.shape, 4), dtype=np.float32)
+            wide[known] = stacked.reshape(-1, 4)
+            filled = pull_push(wide, known)
+            # the frame's vergence kept in float64 (the fill runs in float32)
+            new_v = _pad(vergence, margin, "clamp")
+            outside = ~known
+            new_v[outside] = filled[outside, 3]
+            out.append((filled[..., :3], new_v))
+        else:
+            out.append((_pad(colour, margin, mode), _pad(vergence, margin, mode)))
+    return out[0][0], out[0][1], out[1:]
+
+
+def _reach_px(kernel: np.ndarray, tol: float) -> tuple[int, int]:
+    """Rows and columns from a PSF's centre within which all but ``tol`` of its light falls.
+
+    The largest ``d`` such that more than ``tol`` of the light lies beyond ``d`` on one side
+    (a half-plane), over the channels and both sides of each axis.
+    """
+    k = np.asarray(kernel, dtype=np.float64)
+    total = k.sum(axis=(-2, -1))[..., None]
+    reach = []
+    for axis in (-1, -2):  # rows: sum over columns, then columns: sum over rows
+        profile = k.sum(axis=axis) / np.where(total > 0.0, total, 1.0)  # (C, n)
+        c = profile.shape[-1] // 2
+        # beyond[d] = light at offsets > d on the upper side, d = 0 … c; likewise below
+        upper = np.cumsum(profile[..., ::-1], axis=-1)[..., ::-1][..., c + 1:]
+        lower = np.cumsum(profile, axis=-1)[..., :c][..., ::-1]
+        beyond = np.maximum(upper, lower).max(axis=0)  # (c,): offsets > d for d = 0 … c−1
+        over = np.flatnonzero(beyond > tol)
+        reach.append(int(over[-1]) + 1 if over.size else 0)
+    return reach[0], reach[1]
+
+
+def approximate_border_px(
+    kernels: Mapping[int, npt.NDArray[np.float64]],
+    lower: npt.NDArray[np.intp],
+    t: npt.NDArray[np.float64],
+    *,
+    overscan_px: int = 0,
+    tol: float = BORDER_ENERGY_TOL,
+) -> dict[str, int]:
+    """Width of the frame's approximate border on each side, px (see the module notes).
+
+    Parameters
+    ----------
+    kernels : mapping plane index -> (C, n, n) PSF
+        The PSFs of the planes used.
+    lower, t : (H, W) arrays
+        The input's split onto the planes (:func:`vrr.layered.planes.split`), margin included.
+    overscan_px : int, default 0
+        Margin the input holds beyond the frame on every side, px.
+    tol : float
+        Fraction of a PSF's light from beyond the input that makes a pixel approximate.
+
+    Returns
+    -------
+    dict
+        ``{"top": px, "bottom": px, "left": px, "right": px}``, each ``>= 0``.
+    """
+    from vrr.layered.domain import used_planes  # here: domain extends its frame with this module
+
+    reach = {j: _reach_px(kernel, tol) for j, kernel in kernels.items()}
+    strip = max((max(r) for r in reach.values()), default=0) + 1
+    height, width = lower.shape
+    windows = {
+        "top": (slice(0, strip), slice(None)), "bottom": (slice(max(height - strip, 0), height), slice(None)),
+        "left": (slice(None), slice(0, strip)), "right": (slice(None), slice(max(width - strip, 0), width)),
+    }
+    n_planes = max(kernels, default=0) + 2
+    widths = {}
+    for side in SIDES:
+        win = windows[side]
+        axis = 0 if side in ("top", "bottom") else 1
+        near = [int(j) for j in used_planes([(lower[win], t[win])], n_planes) if int(j) in reach]
+        widest = max((reach[j][axis] for j in near), default=0)
+        widths[side] = max(0, widest - overscan_px)
+    return widths
+
+
+def warn_approximate_border(
+    widths: Mapping[str, int], *, overscan_px: int, mode: str, stacklevel: int = 2
+) -> None:
+    """One :class:`ApproximateBorderWarning` naming the widths, when any side has a border."""
+    widest = max(widths.values(), default=0)
+    if widest <= 0:
+        return
+    sides = ", ".join(f"{side} {widths[side]}" for side in SIDES)
+    warnings.warn(
+        f"the outer {widest} px of the frame are approximate ({sides} px): the blur there "
+        f"reaches beyond the input's {overscan_px}-px margin, and vrr extends the image by "
+        f"'{mode}'; render with a margin ('vrr render --overscan auto', the default) to make "
+        f"them exact",
+        ApproximateBorderWarning,
+        stacklevel=stacklevel + 1,
+    )
