@@ -46,8 +46,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--spp", type=int, default=64, help="samples per pixel (default 64)")
     parser.add_argument("--layers", type=int, default=1,
                         help="depth-peeled layers (2 adds what lies behind the first object)")
-    parser.add_argument("--overscan", type=int, default=0, metavar="PX",
-                        help="margin beyond the frame on every side, px (default 0)")
+    parser.add_argument("--overscan", type=_overscan, default="auto", metavar="PX|auto",
+                        help="margin beyond the frame on every side, px, or 'auto' (default): "
+                             "what the largest blur the scene can need requires (0 through "
+                             "the eye)")
+    parser.add_argument("--max-pupil", type=float, default=None, metavar="MM",
+                        help="largest pupil --overscan auto sizes the margin for, mm (default 8)")
     parser.add_argument("--variant", default="auto", choices=("auto", "llvm_ad_rgb", "scalar_rgb"),
                         help="Mitsuba variant (default auto: llvm_ad_rgb if it works)")
     parser.add_argument("--seed", type=int, default=0, help="sampler seed")
@@ -69,6 +73,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                        help="benchmark vrr_eye against Mitsuba's thinlens on SCENE")
     tools.add_argument("--bench-out", default="out/bench", metavar="DIR",
                        help="folder for --compare-thinlens CSV/PNG (default out/bench)")
+
+
+def _overscan(text: str) -> int | str:
+    if text == "auto":
+        return text
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a number of pixels >= 0 or 'auto', got {text!r}")
+    return value
 
 
 def _scene_params(pairs: list[str]) -> dict[str, str]:
@@ -115,15 +131,20 @@ def _run(args: argparse.Namespace) -> int:
         focus = parse_focus(args.focus, named)
     elif args.eye is not None or args.pupil is not None or args.chromatic is not None:
         raise ValueError("--eye/--pupil/--no-chromatic need --focus (metres, a target, or inf)")
-    result = render_scene(
-        args.scene, output, width=args.width, height=args.height, pitch_arcmin=args.pitch,
-        spp=args.spp, variant=args.variant, layers=args.layers, overscan_px=args.overscan,
-        eye=args.eye, pupil_diameter_mm=args.pupil, focus_distance_m=focus,
-        stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic, seed=args.seed,
-        **params,
-    )
+    if args.max_pupil is not None and args.overscan != "auto":
+        raise ValueError("--max-pupil sizes --overscan auto; drop it or use --overscan auto")
+    margin = {} if args.max_pupil is None else {"max_pupil_diameter_mm": args.max_pupil}
+    with options.warnings_as_lines():  # a capped automatic margin says so in one line
+        result = render_scene(
+            args.scene, output, width=args.width, height=args.height, pitch_arcmin=args.pitch,
+            spp=args.spp, variant=args.variant, layers=args.layers, overscan_px=args.overscan,
+            eye=args.eye, pupil_diameter_mm=args.pupil, focus_distance_m=focus,
+            stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic, seed=args.seed,
+            **margin, **params,
+        )
     height, width = result.rgb.shape[:2]
-    print(f"wrote {result.path} ({width}x{height} px incl. overscan {result.overscan_px}, "
+    how = result.attributes.get("vrr.overscan", f"{result.overscan_px} px")
+    print(f"wrote {result.path} ({width}x{height} px incl. overscan {how}, "
           f"{len(result.layers)} layer(s), {result.variant})", file=sys.stderr)
     return 0
 

@@ -6,7 +6,8 @@ them (:func:`render_scene`), :mod:`~vrr.render.camera` builds vrr's own exact-pi
 the pixel-centre depth, :mod:`~vrr.render.variant` picks Mitsuba's variant, and the plugins
 ``vrr_eye`` (sensor, :mod:`~vrr.render.eye_sensor`, with :mod:`~vrr.render.monomials`) and
 ``vrr_peel`` (integrator, :mod:`~vrr.render.peel`) are registered by :func:`use_variant`
-(:mod:`~vrr.render.plugins`). :mod:`~vrr.render.meshes` builds the letter meshes and
+(:mod:`~vrr.render.plugins`). :mod:`~vrr.render.margin` sizes the margin rendered beyond the frame
+(``overscan_px="auto"``), :mod:`~vrr.render.meshes` builds the letter meshes and
 :mod:`~vrr.render.compare` benchmarks ``vrr_eye`` against Mitsuba's ``thinlens``.
 """
 

@@ -26,6 +26,7 @@ import numpy.typing as npt
 from vrr.checks import integer, non_negative, positive
 from vrr.io.exr import format_targets, write_exr
 from vrr.render import camera
+from vrr.render.margin import DEFAULT_MAX_PUPIL_MM, auto_margin
 from vrr.resources import meshes_dir, scene_path
 
 __all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene"]
@@ -190,7 +191,8 @@ def render_scene(
     spp: int = 64,
     variant: str = "auto",
     layers: int = 1,
-    overscan_px: int = 0,
+    overscan_px: int | str = 0,
+    max_pupil_diameter_mm: float = DEFAULT_MAX_PUPIL_MM,
     eye: str | None = None,
     pupil_diameter_mm: float | None = None,
     focus_distance_m: float | None = None,
@@ -219,8 +221,13 @@ def render_scene(
         Mitsuba variant (:func:`vrr.render.use_variant`).
     layers : int, default 1
         Depth-peeled layers to render (2 adds the surface behind the first object seen).
-    overscan_px : int, default 0
+    overscan_px : int or "auto", default 0
         Margin rendered beyond the frame on every side (EXR data window > display window).
+        ``"auto"``: the margin the largest blur the scene can need requires
+        (:func:`vrr.render.margin.auto_margin`; 0 through the ray-traced eye, which sees
+        beyond the frame itself), recorded in the ``vrr.overscan`` attribute.
+    max_pupil_diameter_mm : float, default 8
+        Largest pupil ``overscan_px="auto"`` sizes the margin for, mm.
     eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, chromatic : optional
         Render through the ray-traced eye (``vrr_eye`` sensor) instead of a pinhole: give
         ``focus_distance_m`` (and optionally an ``eye`` preset/file, pupil, ρ, and whether to
@@ -249,7 +256,13 @@ def render_scene(
     pitch = positive(pitch_arcmin, "pitch_arcmin")
     spp = integer(spp, "spp", minimum=1)
     layers = integer(layers, "layers", minimum=1)
-    overscan_px = integer(overscan_px, "overscan_px", minimum=0)
+    auto_overscan = isinstance(overscan_px, str)
+    if auto_overscan:
+        if overscan_px != "auto":
+            raise ValueError(f"overscan_px must be an integer >= 0 or 'auto', got {overscan_px!r}")
+        max_pupil = positive(max_pupil_diameter_mm, "max_pupil_diameter_mm")
+    else:
+        overscan_px = integer(overscan_px, "overscan_px", minimum=0)
     eye_options = _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho,
                                chromatic, layers)
     variant_name = use_variant(variant)
@@ -259,6 +272,13 @@ def render_scene(
     pose, (film_w, film_h), near_clip = camera.pose(loaded)
     frame_w = integer(film_w if width is None else width, "width", minimum=1)
     frame_h = integer(film_h if height is None else height, "height", minimum=1)
+    margin_note = None
+    if auto_overscan and eye_options is not None:
+        overscan_px, margin_note = 0, "auto: 0 px (the ray-traced eye sees beyond the frame)"
+    elif auto_overscan:
+        plan = auto_margin(loaded, pose, frame_w, frame_h, pitch, near_clip,
+                           max_pupil_diameter_mm=max_pupil, stacklevel=2)
+        overscan_px, margin_note = plan.overscan_px, plan.describe()
     full_w, full_h = frame_w + 2 * overscan_px, frame_h + 2 * overscan_px
     fov_x = camera.fov_x_for_pitch_deg(full_w, pitch)
     if fov_x >= 179.0:
@@ -291,6 +311,8 @@ def render_scene(
         "vrr.sensor": sensor_text,
         "vrr.scene": str(scene) if not isinstance(scene, Mapping) else "<dict>",
     }
+    if margin_note is not None:
+        attributes["vrr.overscan"] = margin_note
     result = RenderResult(
         layers=list(zip(colours, depths, strict=True)), overscan_px=int(overscan_px),
         pitch_arcmin=pitch,
