@@ -16,7 +16,7 @@ COMMANDS = {
     ("render",),
     ("simulate",),
     ("hs",), ("hs", "fit"), ("hs", "synth"),
-    ("bench",), ("bench", "psf"), ("bench", "simulate"),
+    ("bench",), ("bench", "psf"), ("bench", "simulate"), ("bench", "border"),
     ("demo",),
 }
 
