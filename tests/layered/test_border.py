@@ -72,6 +72,18 @@ class TestExtendFrame:
         assert image.min() - 1e-6 <= rgb.min() and rgb.max() <= image.max() + 1e-6
         assert v.min() - 1e-6 <= vergence.min() and vergence.max() <= v.max() + 1e-6
 
+    def test_extrapolate_continues_a_plane_exactly(self):
+        # a plane's vergence is affine in the image coordinates: continued without error,
+        # corners included, and never below 0 D
+        rows, cols = np.mgrid[0:10, 0:12]
+        plane = 0.3 * rows - 0.1 * cols + 0.5
+        _, vergence, _ = extend_frame(np.zeros((10, 12, 3), np.float32), plane, margin=6,
+                                      mode="extrapolate")
+        rows, cols = np.mgrid[-6:16, -6:18]
+        np.testing.assert_allclose(vergence, np.maximum(0.3 * rows - 0.1 * cols + 0.5, 0.0),
+                                   atol=1e-12)
+        assert vergence.min() == 0.0
+
     def test_bad_mode_and_margin(self, rng):
         rgb, v = texture(rng, (4, 4)), np.zeros((4, 4))
         with pytest.raises(ValueError, match="edge"):

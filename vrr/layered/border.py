@@ -14,6 +14,12 @@ images (and the behind layers) by ``margin`` pixels on every side in one of :dat
     The pull-push pyramid (:func:`vrr.layered.fill.pull_push`) with the frame as the known
     pixels and the margin unknown: a pixel at distance ``d`` beyond the edge gets a smooth
     average of the frame at the scale ``d``; colour and vergence are filled together.
+``"extrapolate"``
+    Colour clamped; vergence continued along its slope at the edge (over the last
+    :data:`SLOPE_BASE_PX` pixels), never below 0 D. The vergence of a plane is an affine function
+    of the tangent-plane image coordinates (``1/z = (n · (x, y, 1)) / d`` for the plane
+    ``n · X = d``), so a ground plane or a wall that crosses the edge continues exactly: the
+    road's ground keeps coming nearer below the frame, as it does.
 
 The default :data:`EDGE_MODE` is the one that erred least against the ray-traced eye
 (``vrr bench border``; the numbers are in its notes).
@@ -40,19 +46,22 @@ __all__ = [
     "EDGE_MODES",
     "EDGE_MODE",
     "BORDER_ENERGY_TOL",
+    "SLOPE_BASE_PX",
     "ApproximateBorderWarning",
     "extend_frame",
     "approximate_border_px",
     "warn_approximate_border",
 ]
 
-EDGE_MODES = ("clamp", "mirror", "fill")
+EDGE_MODES = ("clamp", "mirror", "fill", "extrapolate")
 #: The edge extension :func:`vrr.simulate` uses by default (see the module notes).
 EDGE_MODE = "clamp"
 #: A pixel is approximate when more than this fraction of a PSF's light reaches it from beyond
 #: the input: 1 % of the local contrast is about 2.5 levels of an 8-bit display at mid-grey,
 #: the smallest step that can show as a band.
 BORDER_ENERGY_TOL = 0.01
+#: Pixels over which ``"extrapolate"`` measures the vergence's slope at an edge.
+SLOPE_BASE_PX = 8
 #: Sides in the order :func:`approximate_border_px` returns them.
 SIDES = ("top", "bottom", "left", "right")
 
@@ -66,6 +75,29 @@ class ApproximateBorderWarning(UserWarning):
 def _pad(array: np.ndarray, margin: int, mode: str) -> np.ndarray:
     widths = ((margin, margin), (margin, margin)) + ((0, 0),) * (array.ndim - 2)
     return np.pad(array, widths, mode="edge" if mode == "clamp" else "symmetric")
+
+
+def _extrapolate(vergence: np.ndarray, margin: int) -> np.ndarray:
+    """Vergence continued affinely beyond each edge (rows first, then columns), >= 0."""
+    out = vergence
+    for axis in (0, 1):
+        n = out.shape[axis]
+        base = min(SLOPE_BASE_PX, n - 1)
+        first = np.take(out, [0], axis=axis)
+        last = np.take(out, [n - 1], axis=axis)
+        if base > 0:
+            slope_first = (first - np.take(out, [base], axis=axis)) / base
+            slope_last = (last - np.take(out, [n - 1 - base], axis=axis)) / base
+        else:
+            slope_first = slope_last = np.zeros_like(first)
+        steps = np.arange(1, margin + 1, dtype=np.float64)
+        shape = [1, 1]
+        shape[axis] = margin
+        steps = steps.reshape(shape)
+        before = np.flip(first + slope_first * steps, axis=axis)
+        after = last + slope_last * steps
+        out = np.concatenate([before, out, after], axis=axis)
+    return np.maximum(out, 0.0)
 
 
 def extend_frame(
@@ -88,7 +120,7 @@ def extend_frame(
         Behind layers, extended the same way.
     margin : int
         Pixels added on every side (>= 0).
-    mode : {"clamp", "mirror", "fill"}
+    mode : {"clamp", "mirror", "fill", "extrapolate"}
         How (see the module notes).
 
     Returns
@@ -123,6 +155,8 @@ def extend_frame(
             outside = ~known
             new_v[outside] = filled[outside, 3]
             out.append((filled[..., :3], new_v))
+        elif mode == "extrapolate":
+            out.append((_pad(colour, margin, "clamp"), _extrapolate(vergence, margin)))
         else:
             out.append((_pad(colour, margin, mode), _pad(vergence, margin, mode)))
     return out[0][0], out[0][1], out[1:]

@@ -162,7 +162,7 @@ def simulate(
         Margin the input holds beyond the frame on every side, px (an EXR rendered with
         ``vrr render --overscan``: ``vrr.read_exr_window(path).overscan_px``); the result is
         cropped to the frame.
-    edge : {"clamp", "mirror", "fill"}
+    edge : {"clamp", "mirror", "fill", "extrapolate"}
         How the image is extended beyond the input (:mod:`vrr.layered.border`).
 
     Returns
