@@ -142,7 +142,7 @@ class TestRenderScene:
                               spp=1, overscan_px="auto", variant=variant)
         m = margin_px(1.5, DEFAULT_MAX_PUPIL_MM, 4.0)
         assert result.overscan_px == m and result.rgb.shape == (12 + 2 * m, 16 + 2 * m, 3)
-        rgb, _, window = read_exr(tmp_path / "a.exr", with_window=True)
+        _, _, window = read_exr(tmp_path / "a.exr", with_window=True)
         assert (window.x, window.y, window.width, window.height) == (m, m, 16, 12)
         assert read_exr_attributes(tmp_path / "a.exr")["vrr.overscan"].startswith(f"auto: {m} px")
         seen = render_scene(scene, width=16, height=12, pitch_arcmin=4.0, spp=1, overscan_px="auto",

@@ -184,8 +184,8 @@ def _timing(args, rows: list[dict]) -> None:
 
     from vrr.layered import estimate_memory_bytes
     from vrr.render.margin import MAX_DPT
-    from vrr.resources import scene_path
     from vrr.render.scene import scene_defaults
+    from vrr.resources import scene_path
 
     print("[bundled scenes at their default sizes, 64 spp; a fresh process per render]", flush=True)
     context = multiprocessing.get_context("spawn")

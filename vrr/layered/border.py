@@ -43,13 +43,13 @@ from vrr.checks import integer, one_of
 from vrr.layered.fill import pull_push
 
 __all__ = [
-    "EDGE_MODES",
-    "EDGE_MODE",
     "BORDER_ENERGY_TOL",
+    "EDGE_MODE",
+    "EDGE_MODES",
     "SLOPE_BASE_PX",
     "ApproximateBorderWarning",
-    "extend_frame",
     "approximate_border_px",
+    "extend_frame",
     "warn_approximate_border",
 ]
 
@@ -209,7 +209,9 @@ def approximate_border_px(
     dict
         ``{"top": px, "bottom": px, "left": px, "right": px}``, each ``>= 0``.
     """
-    from vrr.layered.domain import used_planes  # here: domain extends its frame with this module
+    from vrr.layered.domain import (
+        used_planes,  # here: domain extends its frame with this module
+    )
 
     reach = {j: _reach_px(kernel, tol) for j, kernel in kernels.items()}
     strip = max((max(r) for r in reach.values()), default=0) + 1

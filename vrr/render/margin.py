@@ -40,8 +40,15 @@ from vrr.layered.planes import blur_angle_rad
 from vrr.memory import budget_bytes
 from vrr.units import ARCMIN_RAD
 
-__all__ = ["DEFAULT_MAX_PUPIL_MM", "PROBE_STRIDE_PX", "MAX_DPT", "Margin", "margin_px", "auto_margin",
-           "fitting_margin_px"]
+__all__ = [
+    "DEFAULT_MAX_PUPIL_MM",
+    "MAX_DPT",
+    "PROBE_STRIDE_PX",
+    "Margin",
+    "auto_margin",
+    "fitting_margin_px",
+    "margin_px",
+]
 
 #: Pupil the automatic margin is sized for, mm: the widest a young dark-adapted pupil opens.
 DEFAULT_MAX_PUPIL_MM = 8.0
