@@ -127,6 +127,11 @@ class TestApproximateBorder:
         widths = approximate_border_px(kernels, lower, t)
         assert widths["bottom"] == 0
         assert widths["top"] > 5 and widths["left"] == widths["right"] == widths["top"]
+        # a blurred patch away from every edge (edges in focus) leaves no approximate border:
+        # what lies beyond an edge is taken to be at the depths along it
+        t = np.ones((120, 100))
+        t[40:80, 30:70] = 0.0
+        assert approximate_border_px(kernels, lower, t) == dict.fromkeys(widths, 0)
 
 
 class TestSimulateBorder:

@@ -14,7 +14,7 @@ Each is scored against the ``vrr_eye`` render at ``--truth-spp`` (16384) on the 
 (sRGB, clipped to white; :mod:`vrr.quality`): PSNR over the whole frame and over the band of
 ``--band`` (64) px along its four edges, with the width of the border ``vrr.simulate`` warned
 was approximate. The truth and the pinhole input are cached under ``--cache`` (minutes of CPU
-each), keyed by everything that makes them.
+each), and so are the simulations (keyed by their input and a hash of the code they run).
 
 ``--timing`` adds render time and peak memory (resident set of a fresh process per render)
 of the bundled scenes at their default sizes with the automatic margin and without one, in the
@@ -67,6 +67,20 @@ def _cached(path: Path, make) -> dict:
     with atomic_path(path) as temp, open(temp, "wb") as handle:
         np.savez(handle, **arrays)
     return arrays
+
+
+def _source_hash() -> str:
+    """Short hash of the code a simulation depends on, so a cached one is never stale."""
+    import hashlib
+
+    import vrr
+
+    digest = hashlib.sha1()
+    root = Path(vrr.__file__).parent
+    for package in ("layered", "pointspread", "optics"):
+        for path in sorted((root / package).glob("*.py")):
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:10]
 
 
 def band_mask(height: int, width: int, band: int) -> np.ndarray:
@@ -123,6 +137,7 @@ def _road_case(args, rows: list[dict]) -> None:
                           overscan_px=wide, variant=args.variant).layers[0])))
     eye = dataclasses.replace(vrr.load_eye(args.eye), chromatic=False)
     mask = band_mask(height, width, args.band)
+    source = _source_hash()
     cases = [(f"no margin, edge {mode}" + (" (vrr 0.2)" if mode == "clamp" else "")
               + (" [default]" if mode == EDGE_MODE else ""), 0, mode) for mode in EDGE_MODES]
     cases += [(f"--overscan {FIXED_MARGIN_PX}", FIXED_MARGIN_PX, EDGE_MODE),
@@ -132,21 +147,28 @@ def _road_case(args, rows: list[dict]) -> None:
         cut = wide - margin
         rgb = pinhole["rgb"][cut:pinhole["rgb"].shape[0] - cut, cut:pinhole["rgb"].shape[1] - cut]
         depth = pinhole["depth"][cut:pinhole["depth"].shape[0] - cut, cut:pinhole["depth"].shape[1] - cut]
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            start = time.perf_counter()
-            image = vrr.simulate(rgb, depth, eye, focus_distance_m=focus, method="geometric",
-                                 overscan_px=margin, edge=mode, progress=False)
-            seconds = time.perf_counter() - start
-        border = [str(w.message).split(" px of")[0].split()[-1] for w in caught
-                  if issubclass(w.category, ApproximateBorderWarning)]
+        def run_case(rgb=rgb, depth=depth, margin=margin, mode=mode) -> dict:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                start = time.perf_counter()
+                image = vrr.simulate(rgb, depth, eye, focus_distance_m=focus, method="geometric",
+                                     overscan_px=margin, edge=mode, progress=False)
+                seconds = time.perf_counter() - start
+            border = [int(str(w.message).split(" px of")[0].split()[-1]) for w in caught
+                      if issubclass(w.category, ApproximateBorderWarning)]
+            return {"image": image, "seconds": seconds, "border": border[0] if border else 0}
+
+        # the simulation too is cached, keyed by its input and the code it runs
+        done = _cached(cache / f"sim_{tag}_m{wide}_{args.input_spp}spp_{args.eye}_"
+                               f"{args.focus.replace('/', '-')}_{margin}_{mode}_{source}.npz", run_case)
+        image, seconds, border = done["image"], float(done["seconds"]), [int(done["border"])]
         images[label] = image
         whole, edge_band = _scores(image, truth, mask)
         rows.append({"case": label, "margin_px": margin, "edge": mode,
-                     "approximate_border_px": border[0] if border else 0,
+                     "approximate_border_px": border[0],
                      "psnr_frame_db": round(whole, 2), f"psnr_band{args.band}_db": round(edge_band, 2),
                      "simulate_s": round(seconds, 2)})
-        print(f"  {label:34s} border {rows[-1]['approximate_border_px']!s:>4s} px  "
+        print(f"  {label:34s} border {rows[-1]['approximate_border_px']:4d} px  "
               f"frame {whole:6.2f} dB  band {edge_band:6.2f} dB  ({seconds:.1f} s)", flush=True)
     # the border's own error, apart from the engine's: each case against the margined result
     reference = images[cases[-1][0]]

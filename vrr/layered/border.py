@@ -25,10 +25,13 @@ The default :data:`EDGE_MODE` is the one that erred least against the ray-traced
 (``vrr bench border``; the numbers are in its notes).
 
 Pixels within the blur's reach of an edge are approximate whatever the mode:
-:func:`approximate_border_px` says how wide that band is, for each side, from the PSFs of the
-planes found near that side: the distance ``d`` from the edge inside which more than
-:data:`BORDER_ENERGY_TOL` of a PSF's light comes from beyond the input, less the input's own
-margin. :func:`warn_approximate_border` turns it into one :class:`ApproximateBorderWarning`.
+:func:`approximate_border_px` says how wide that band is, for each side, assuming that what lies
+beyond an edge is at the depths found along it (the planes of the pixels within
+:data:`EDGE_STRIP_PX` of it): the distance ``d`` from the edge inside which more than
+:data:`BORDER_ENERGY_TOL` of those planes' PSF light comes from beyond the input, less the
+input's own margin. Something nearer just beyond the frame (a sign whose post is outside it)
+reaches further; only a margin shows it. :func:`warn_approximate_border` turns the widths into
+one :class:`ApproximateBorderWarning`.
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ __all__ = [
     "EDGE_MODE",
     "EDGE_MODES",
     "SLOPE_BASE_PX",
+    "EDGE_STRIP_PX",
     "ApproximateBorderWarning",
     "approximate_border_px",
     "extend_frame",
@@ -60,6 +64,8 @@ EDGE_MODE = "clamp"
 #: the input: 1 % of the local contrast is about 2.5 levels of an 8-bit display at mid-grey,
 #: the smallest step that can show as a band.
 BORDER_ENERGY_TOL = 0.01
+#: Pixels along an edge whose planes stand for what lies beyond it (in the border estimate).
+EDGE_STRIP_PX = 8
 #: Pixels over which ``"extrapolate"`` measures the vergence's slope at an edge.
 SLOPE_BASE_PX = 8
 #: Sides in the order :func:`approximate_border_px` returns them.
@@ -198,7 +204,8 @@ def approximate_border_px(
     kernels : mapping plane index -> (C, n, n) PSF
         The PSFs of the planes used.
     lower, t : (H, W) arrays
-        The input's split onto the planes (:func:`vrr.layered.planes.split`), margin included.
+        The input's split onto the planes (:func:`vrr.layered.planes.split`), margin included;
+        the planes of its outer :data:`EDGE_STRIP_PX` pixels on each side count there.
     overscan_px : int, default 0
         Margin the input holds beyond the frame on every side, px.
     tol : float
@@ -214,7 +221,7 @@ def approximate_border_px(
     )
 
     reach = {j: _reach_px(kernel, tol) for j, kernel in kernels.items()}
-    strip = max((max(r) for r in reach.values()), default=0) + 1
+    strip = EDGE_STRIP_PX
     height, width = lower.shape
     windows = {
         "top": (slice(0, strip), slice(None)), "bottom": (slice(max(height - strip, 0), height), slice(None)),
