@@ -22,7 +22,11 @@ images (and the behind layers) by ``margin`` pixels on every side in one of :dat
     road's ground keeps coming nearer below the frame, as it does.
 
 The default :data:`EDGE_MODE` is the one that erred least against the ray-traced eye
-(``vrr bench border``; the numbers are in its notes).
+(``vrr bench border``: the road at 512 × 384, ``keratoconus`` focused on 20/80, no margin,
+against ``vrr_eye`` at 16384 spp; display PSNR of the whole frame / of its 64-px edge band):
+``clamp`` 30.70 / 30.42 dB, ``extrapolate`` 30.71 / 30.43, ``fill`` 30.29 / 29.38, ``mirror``
+30.08 / 29.27. ``extrapolate`` ties with ``clamp`` (it is worse on the bottom band, 33.3
+against 33.6 dB, where it was meant to help), so the simpler ``clamp`` stays.
 
 Pixels within the blur's reach of an edge are approximate whatever the mode:
 :func:`approximate_border_px` says how wide that band is, for each side, assuming that what lies
