@@ -118,6 +118,12 @@ class TestApproximateBorder:
         less = approximate_border_px({0: kernel}, lower, t, overscan_px=4)
         assert less == {side: max(0, w - 4) for side, w in widths.items()}
 
+    def test_never_wider_than_the_frame(self):
+        # an 87-px border in a 30 x 40 frame is the whole frame, no more
+        widths = approximate_border_px({0: disk_kernels(9.0)}, np.zeros((30, 40), np.intp),
+                                       np.zeros((30, 40)))
+        assert widths == {"top": 30, "bottom": 30, "left": 40, "right": 40}
+
     def test_each_side_sees_its_own_planes(self):
         # top half on a blurred plane 0, bottom half in focus on plane 1 (a delta)
         lower = np.zeros((120, 100), np.intp)

@@ -16,12 +16,6 @@ from vrr.render.margin import (
     margin_px,
 )
 
-#: Probe rays sit on pixel centres one PROBE_STRIDE_PX apart, with the outermost on the field's
-#: edge; the nearest depth they see can differ from the exact edge ray's by one probe step,
-#: which moves a margin of ~10-20 px by at most one pixel.
-PROBE_TOL_PX = 1
-
-
 def _rectangle(z: float, half: float, *, y: float = 0.0, ground: bool = False) -> dict:
     import mitsuba as mi
 
@@ -81,48 +75,45 @@ class TestMarginPx:
 
 class TestAutoMargin:
     def test_card_over_wall(self, variant):
-        # a card at 0.5 m over a wall at 2 m: the eye may focus on either, the blur of the
-        # other is 1.5 D through 8 mm
+        # a card at 0.5 m (2 D) over a wall at 2 m (0.5 D); the eye's sharp vergence may lie
+        # anywhere in 0 … 10 D, so the largest defocus is max(2, 10 − 0.5) = 9.5 D through 8 mm
         scene = _scene(_rectangle(0.5, 0.002), _rectangle(2.0, 5.0))
         plan = _plan(scene, 40, 30, 2.0)
         assert plan.near_dpt == pytest.approx(2.0, rel=1e-5)
         assert plan.far_dpt == pytest.approx(0.5, rel=1e-5)
-        assert plan.overscan_px == plan.needed_px == margin_px(1.5, DEFAULT_MAX_PUPIL_MM, 2.0)
+        assert plan.overscan_px == plan.needed_px == margin_px(9.5, DEFAULT_MAX_PUPIL_MM, 2.0)
         assert plan.reason == "" and plan.describe().startswith(f"auto: {plan.overscan_px} px")
         smaller = _plan(scene, 40, 30, 2.0, max_pupil_diameter_mm=4.0)
-        assert smaller.overscan_px == margin_px(1.5, 4.0, 2.0) < plan.overscan_px
+        assert smaller.overscan_px == margin_px(9.5, 4.0, 2.0) < plan.overscan_px
 
-    def test_one_wall_needs_no_margin_and_near_is_clamped(self, variant):
-        assert _plan(_scene(_rectangle(1.0, 5.0)), 40, 30, 2.0).overscan_px == 0
+    def test_one_wall_and_a_wall_nearer_than_max_dpt(self, variant):
+        # a chart-like wall at 1 m seen by an eye focused at 0.1 m: 9 D of defocus
+        wall = _plan(_scene(_rectangle(1.0, 5.0)), 40, 30, 2.0)
+        assert wall.overscan_px == margin_px(MAX_DPT - 1.0, DEFAULT_MAX_PUPIL_MM, 2.0)
         near = _plan(_scene(_rectangle(0.05, 5.0)), 20, 16, 30.0)  # 20 D, nearer than 0.1 m
-        assert near.near_dpt == MAX_DPT
+        assert near.near_dpt == near.far_dpt == MAX_DPT
+        assert near.overscan_px == margin_px(MAX_DPT, DEFAULT_MAX_PUPIL_MM, 30.0)
 
-    def test_ground_below_the_frame_is_probed_to_the_fixed_point(self, variant):
-        # the eye 1 cm above a ground plane, sky above: a pixel row k below the centre sees the
-        # ground at vergence tan(θ_k)/h with tan(θ_k) = k · tan(pitch), nearer below the frame.
-        # The margin m must hold the blur of the nearest ground it shows: m = need(m).
-        h, pitch, width, height = 0.01, 2.0, 60, 40
-        scene = _scene(_rectangle(5.0, 10.0, y=-h, ground=True))
-        plan = _plan(scene, width, height, pitch)
-        tan_pitch = math.tan(pitch * math.pi / 10800)
-
-        def need(m: int) -> int:
-            vergence = (height / 2 + m) * tan_pitch / h
-            return math.ceil(0.5 * 8e-3 * vergence / (pitch * math.pi / 10800)) + 1
-
-        frame_only = need(0)
-        fixed = frame_only
-        while need(fixed) > fixed:
-            fixed = need(fixed)
-        assert plan.far_dpt == 0.0  # the sky
-        assert plan.overscan_px > frame_only + PROBE_TOL_PX  # it looked below the frame
-        assert abs(plan.overscan_px - fixed) <= PROBE_TOL_PX
+    def test_ground_below_the_frame_is_probed(self, variant):
+        # the eye 1 cm above a ground plane that meets a wall at 0.12 m (8.33 D): the wall
+        # fills the view above 4.76° below the axis, the ground below it comes nearer. A frame
+        # 300 rows of 1′ high below the centre shows ground down to tan θ = 300 tan 1′, 8.73 D;
+        # that blur (122 px) reaches rows whose ground is nearer than 0.1 m, so the probe of
+        # frame + margin finds the 10 D bound and the margin holds 10 D (139 px at 1′)
+        h, pitch = 0.01, 1.0
+        scene = _scene(_rectangle(0.5, 1.0, y=-h, ground=True), _rectangle(0.12, 1.0))
+        plan = _plan(scene, 40, 600, pitch)
+        frame_only = (300 * math.tan(pitch * math.pi / 10800)) / h
+        assert plan.far_dpt == pytest.approx(1 / 0.12, rel=1e-4)
+        assert margin_px(frame_only, DEFAULT_MAX_PUPIL_MM, pitch) == 122
+        assert plan.near_dpt == MAX_DPT
+        assert plan.overscan_px == margin_px(MAX_DPT, DEFAULT_MAX_PUPIL_MM, pitch) == 139
 
     def test_capped_by_the_memory_budget_with_a_warning(self, variant, monkeypatch):
         from vrr.layered import estimate_memory_bytes
 
         scene = _scene(_rectangle(0.5, 0.002), _rectangle(2.0, 5.0))
-        needed = margin_px(1.5, DEFAULT_MAX_PUPIL_MM, 2.0)
+        needed = margin_px(9.5, DEFAULT_MAX_PUPIL_MM, 2.0)
         # a budget that holds the simulation with half the margin, not with all of it
         half = estimate_memory_bytes((30 + needed, 40 + needed), 2 * needed + 1, "occlusion")
         monkeypatch.setenv("VRR_MEMORY_GB", repr(half / 2**30))
@@ -140,7 +131,7 @@ class TestRenderScene:
         scene = _scene(_rectangle(0.5, 0.002), _rectangle(2.0, 5.0))
         result = render_scene(scene, tmp_path / "a.exr", width=16, height=12, pitch_arcmin=4.0,
                               spp=1, overscan_px="auto", variant=variant)
-        m = margin_px(1.5, DEFAULT_MAX_PUPIL_MM, 4.0)
+        m = margin_px(9.5, DEFAULT_MAX_PUPIL_MM, 4.0)
         assert result.overscan_px == m and result.rgb.shape == (12 + 2 * m, 16 + 2 * m, 3)
         _, _, window = read_exr(tmp_path / "a.exr", with_window=True)
         assert (window.x, window.y, window.width, window.height) == (m, m, 16, 12)
@@ -163,8 +154,8 @@ class TestCommandLine:
         assert main(["render", "cubes", "-o", "auto.exr", *common]) == 0
         assert "overscan auto:" in capsys.readouterr().err
         _, _, window = read_exr(tmp_path / "auto.exr", with_window=True)
-        # the cubes: nearest face at 0.1 m (10 D), back wall at 0.6 m
-        assert window.x == margin_px(10.0 - 1.0 / 0.6, DEFAULT_MAX_PUPIL_MM, 4.0)
+        # the cubes: nearest face at 0.1 m (10 D), so the whole 0 … 10 D of defocus
+        assert window.x == margin_px(10.0, DEFAULT_MAX_PUPIL_MM, 4.0)
         assert main(["render", "cubes", "-o", "small.exr", "--max-pupil", "4", *common]) == 0
         assert read_exr(tmp_path / "small.exr", with_window=True)[2].x < window.x
         assert main(["render", "cubes", "-o", "none.exr", "--overscan", "0", *common]) == 0

@@ -218,7 +218,8 @@ def approximate_border_px(
     Returns
     -------
     dict
-        ``{"top": px, "bottom": px, "left": px, "right": px}``, each ``>= 0``.
+        ``{"top": px, "bottom": px, "left": px, "right": px}``, each ``>= 0`` and at most the
+        frame's height (top, bottom) or width (left, right).
     """
     from vrr.layered.domain import (
         used_planes,  # here: domain extends its frame with this module
@@ -238,7 +239,8 @@ def approximate_border_px(
         axis = 0 if side in ("top", "bottom") else 1
         near = [int(j) for j in used_planes([(lower[win], t[win])], n_planes) if int(j) in reach]
         widest = max((reach[j][axis] for j in near), default=0)
-        widths[side] = max(0, widest - overscan_px)
+        frame = (height if axis == 0 else width) - 2 * overscan_px
+        widths[side] = min(max(0, widest - overscan_px), max(frame, 0))
     return widths
 
 

@@ -9,9 +9,11 @@ holds the largest such radius.
 :func:`auto_margin` finds it for a scene: the nearest and farthest vergences it shows
 (``v_near`` clamped to the simulation's ``max_dpt``, ``v_far`` 0 D where the sky is seen) from
 a depth probe (one pinhole ray per :data:`PROBE_STRIDE_PX` × :data:`PROBE_STRIDE_PX` pixels,
-:func:`vrr.render.camera.depth_layers`), an eye focused anywhere in that range (the largest
-defocus is ``v_near − v_far``), and a pupil of :data:`DEFAULT_MAX_PUPIL_MM` (the largest a
-dark-adapted young eye opens to; ``--max-pupil``). The probe covers the frame plus the margin
+:func:`vrr.render.camera.depth_layers`), the focus range of the simulation (the eye's sharp
+vergence anywhere in ``[0, max_dpt]``: focused from infinity to 0.1 m, or a refractive error
+that puts it there), so the largest defocus is ``max(v_near, max_dpt − v_far)``, and a pupil of
+:data:`DEFAULT_MAX_PUPIL_MM` (the largest a dark-adapted young eye opens to; ``--max-pupil``).
+A scene at one distance (a chart) still gets the margin a blurred view of it needs. The probe covers the frame plus the margin
 found so far, and is repeated until the margin stops growing, so a ground plane that comes
 nearer below the frame is seen as it is. ``margin = ceil(radius / pitch) + 1`` px (one pixel for
 the bilinear splat of the geometric PSF).
@@ -21,7 +23,7 @@ budget (:func:`vrr.layered.estimate_memory_bytes` against :func:`vrr.memory.budg
 a warning that names the sizes. The ray-traced eye (``vrr_eye``) sees beyond the frame by itself
 and needs no margin.
 
-Focusing outside the scene's depth range (a hyperope, or an eye focused at infinity in a room)
+A sharp vergence below 0 D (an uncorrected hyperope focused at infinity) or a larger ``max_dpt``
 needs more; :func:`vrr.simulate` then warns with the width of the border that stays approximate.
 """
 
@@ -192,10 +194,11 @@ def auto_margin(
                                     pitch_arcmin, near_clip)
         near = min(near, MAX_DPT)
         far = min(far, near)
-        needed = margin_px(near - far, pupil, pitch_arcmin)
+        # the eye's sharp vergence anywhere in [0, MAX_DPT] (see the module notes)
+        needed = margin_px(max(near, MAX_DPT - far), pupil, pitch_arcmin)
         rounds += 1
         # nothing can need more than the whole 0 … MAX_DPT range
-        if needed <= margin or rounds >= _MAX_ROUNDS or (near >= MAX_DPT and far == 0.0):
+        if needed <= margin or rounds >= _MAX_ROUNDS or near >= MAX_DPT or far == 0.0:
             needed = max(needed, margin)
             break
         margin = needed
