@@ -3,7 +3,8 @@
 The road at 512 × 384 (0.5′/px, the centre of the full frame), ``keratoconus`` focused on 20/80,
 chromatic aberration off, geometric PSFs (occlusion compositing, 0.25 D planes), from one
 pinhole render with a wide margin that every case is cropped from (the crops are the same
-pixels a render with that margin would give: the pitch is exact at the centre):
+pixels a render with that margin would give: the pitch is exact at the centre), with one layer
+as ``vrr render`` gives by default or (``--layers 2``) the surface behind as well:
 
 * no margin, the frame extended by each of :data:`vrr.layered.border.EDGE_MODES` (``clamp`` is
   what vrr 0.2 did);
@@ -46,6 +47,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--truth-spp", type=int, default=16384, help="truth spp (default 16384)")
     parser.add_argument("--input-spp", type=int, default=256, help="pinhole input spp (default 256)")
     parser.add_argument("--band", type=int, default=64, help="edge band scored on its own, px")
+    parser.add_argument("--layers", type=int, choices=(1, 2), default=1,
+                        help="pinhole layers: 2 adds the surface behind (default 1, as vrr render)")
     parser.add_argument("--max-pupil", type=float, default=8.0, metavar="MM",
                         help="pupil the automatic margin is sized for, mm (default 8)")
     parser.add_argument("--cache", default="out/bench/border-cache",
@@ -119,9 +122,9 @@ def _road_case(args, rows: list[dict]) -> None:
     started = time.perf_counter()
     plan = auto_margin(loaded, pose, width, height, 0.5, near_clip,
                        max_pupil_diameter_mm=args.max_pupil)
-    print(f"[road {width}x{height}] focus {args.focus} = {focus:.4g} m, eye {args.eye} "
-          f"(chromatic off); --overscan {plan.describe()} (probe {time.perf_counter() - started:.2f} s)",
-          flush=True)
+    print(f"[road {width}x{height}, {args.layers} layer(s)] focus {args.focus} = {focus:.4g} m, "
+          f"eye {args.eye} (chromatic off); --overscan {plan.describe()} "
+          f"(probe {time.perf_counter() - started:.2f} s)", flush=True)
     cache = Path(args.cache)
     tag = f"road_{width}x{height}"
     truth = _cached(cache / f"truth_{tag}_{args.eye}_{args.focus.replace('/', '-')}_nochrom_"
@@ -131,10 +134,17 @@ def _road_case(args, rows: list[dict]) -> None:
                         eye=args.eye, focus_distance_m=focus, chromatic=False,
                         variant=args.variant).rgb})["rgb"]
     wide = max(plan.overscan_px, FIXED_MARGIN_PX)
-    pinhole = _cached(cache / f"pinhole_{tag}_m{wide}_{args.input_spp}spp.npz",
-                      lambda: dict(zip(("rgb", "depth"), render_scene(
-                          "road", width=width, height=height, spp=args.input_spp, seed=5,
-                          overscan_px=wide, variant=args.variant).layers[0])))
+    layered = "" if args.layers == 1 else f"_layers{args.layers}"
+
+    def render_input() -> dict:
+        result = render_scene("road", width=width, height=height, spp=args.input_spp, seed=5,
+                              overscan_px=wide, layers=args.layers, variant=args.variant)
+        arrays = dict(zip(("rgb", "depth"), result.layers[0]))
+        if args.layers > 1:
+            arrays.update(zip(("behind_rgb", "behind_depth"), result.layers[1]))
+        return arrays
+
+    pinhole = _cached(cache / f"pinhole_{tag}_m{wide}_{args.input_spp}spp{layered}.npz", render_input)
     eye = dataclasses.replace(vrr.load_eye(args.eye), chromatic=False)
     mask = band_mask(height, width, args.band)
     source = _source_hash()
@@ -145,21 +155,23 @@ def _road_case(args, rows: list[dict]) -> None:
     images = {}
     for label, margin, mode in cases:
         cut = wide - margin
-        rgb = pinhole["rgb"][cut:pinhole["rgb"].shape[0] - cut, cut:pinhole["rgb"].shape[1] - cut]
-        depth = pinhole["depth"][cut:pinhole["depth"].shape[0] - cut, cut:pinhole["depth"].shape[1] - cut]
-        def run_case(rgb=rgb, depth=depth, margin=margin, mode=mode) -> dict:
+        crop = {name: array[cut:array.shape[0] - cut, cut:array.shape[1] - cut]
+                for name, array in pinhole.items()}
+        rgb, depth = crop["rgb"], crop["depth"]
+        behind = [(crop["behind_rgb"], crop["behind_depth"])] if args.layers > 1 else None
+        def run_case(rgb=rgb, depth=depth, behind=behind, margin=margin, mode=mode) -> dict:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 start = time.perf_counter()
                 image = vrr.simulate(rgb, depth, eye, focus_distance_m=focus, method="geometric",
-                                     overscan_px=margin, edge=mode, progress=False)
+                                     behind=behind, overscan_px=margin, edge=mode, progress=False)
                 seconds = time.perf_counter() - start
             border = [int(str(w.message).split(" px of")[0].split()[-1]) for w in caught
                       if issubclass(w.category, ApproximateBorderWarning)]
             return {"image": image, "seconds": seconds, "border": border[0] if border else 0}
 
         # the simulation too is cached, keyed by its input and the code it runs
-        done = _cached(cache / f"sim_{tag}_m{wide}_{args.input_spp}spp_{args.eye}_"
+        done = _cached(cache / f"sim_{tag}_m{wide}_{args.input_spp}spp{layered}_{args.eye}_"
                                f"{args.focus.replace('/', '-')}_{margin}_{mode}_{source}.npz", run_case)
         image, seconds, border = done["image"], float(done["seconds"]), [int(done["border"])]
         images[label] = image
