@@ -26,7 +26,10 @@ The default :data:`EDGE_MODE` is the one that erred least against the ray-traced
 against ``vrr_eye`` at 16384 spp; display PSNR of the whole frame / of its 64-px edge band):
 ``clamp`` 30.70 / 30.42 dB, ``extrapolate`` 30.71 / 30.43, ``fill`` 30.29 / 29.38, ``mirror``
 30.08 / 29.27. ``extrapolate`` ties with ``clamp`` (it is worse on the bottom band, 33.3
-against 33.6 dB, where it was meant to help), so the simpler ``clamp`` stays.
+against 33.6 dB, where it was meant to help) and, with the layer behind (``behind=``), loses
+6 dB on the frame (27.3 against 33.2 dB: the nearer ground it invents hides more of the plane
+behind it, which the behind layer fills with sky), so ``clamp`` stays. A margin does better
+than any mode: with the layer behind, ``--overscan 192`` scores 36.1 / 38.5 dB.
 
 Pixels within the blur's reach of an edge are approximate whatever the mode:
 :func:`approximate_border_px` says how wide that band is, for each side, assuming that what lies
