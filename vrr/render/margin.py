@@ -78,8 +78,8 @@ class Margin:
 
     def describe(self) -> str:
         """One line for the EXR's ``vrr.overscan`` attribute and the command line."""
-        text = (f"auto: {self.overscan_px} px for {self.max_pupil_diameter_mm:g} mm pupil over "
-                f"{self.far_dpt:.3g}-{self.near_dpt:.3g} D")
+        text = (f"auto: {self.overscan_px} px for pupil {self.max_pupil_diameter_mm:g} mm, scene "
+                f"{self.far_dpt:.3g}-{self.near_dpt:.3g} D, focus 0-{MAX_DPT:g} D")
         return text + (f" ({self.reason})" if self.reason else "")
 
 
