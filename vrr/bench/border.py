@@ -17,6 +17,14 @@ Each is scored against the ``vrr_eye`` render at ``--truth-spp`` (16384) on the 
 was approximate. The truth and the pinhole input are cached under ``--cache`` (minutes of CPU
 each), and so are the simulations (keyed by their input and a hash of the code they run).
 
+Measured on the shared 2-core machine (16384-spp truth, 256-spp input; display PSNR of the
+frame / of its 64-px band): with one layer, no margin 30.70 / 30.42 dB (clamp; mirror 30.08 /
+29.27, fill 30.29 / 29.38, extrapolate 30.71 / 30.43), ``--overscan 192`` 30.67 / 31.20, auto
+(277 px) 30.06 / 30.85: the margin mends the bottom and right bands but shows the layered
+engine the whole of the near 20/640 sign beyond the left edge, whose one-layer fill costs more
+than the border gains. With ``--layers 2``: no margin 33.20 / 32.19 dB, 192 px and auto 36.09 /
+38.49.
+
 ``--timing`` adds render time and peak memory (resident set of a fresh process per render)
 of the bundled scenes at their default sizes with the automatic margin and without one, in the
 same run, with the probe's own time and the simulation's planned memory at that margin.
