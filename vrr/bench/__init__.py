@@ -3,7 +3,8 @@
 :mod:`~vrr.bench.psf` times each PSF method against its error to a converged reference;
 :mod:`~vrr.bench.simulate` scores the layered simulation against the ray-traced eye and times
 it against the FFT floor of the same work; :mod:`~vrr.bench.sweep` times sweeps on Dask against
-the number of workers and a plain loop. The command is :mod:`vrr.cli.bench`.
+the number of workers and a plain loop; :mod:`~vrr.bench.border` scores the frame's edge band
+with and without a margin. The command is :mod:`vrr.cli.bench`.
 """
 
 __all__: list[str] = []

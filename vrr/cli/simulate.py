@@ -151,13 +151,17 @@ def _run(args: argparse.Namespace) -> int:
         with_window=True)
     rgb, depth = layers[0]
     behind = [] if args.no_layers else layers[1:]
+    # the EXR's margin: simulate warns (one line) of the border it leaves approximate and
+    # returns the data window less it on every side, in which the frame sits at (y, x) − margin
+    margin = window.overscan_px
     result = vrr.simulate(
         rgb, depth, eye,
         focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=step,
         max_dpt=args.max_dpt, compositing=args.compositing, method=args.method,
-        behind=behind, kernels=kernels, progress=None,
+        behind=behind, kernels=kernels, progress=None, overscan_px=margin,
     )
-    frame = window.crop(result)
+    frame = result[window.y - margin : window.y - margin + window.height,
+                   window.x - margin : window.x - margin + window.width]
     if png:
         write_png(output, frame, exposure_ev=args.exposure or 0.0, tone=args.tone or "clip",
                   bits=args.bits or 8)
