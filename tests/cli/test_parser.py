@@ -15,6 +15,8 @@ COMMANDS = {
     ("eye",), ("eye", "show"), ("eye", "list"),
     ("render",),
     ("simulate",),
+    ("psf",),
+    ("figure",),
     ("hs",), ("hs", "fit"), ("hs", "synth"),
     ("bench",), ("bench", "psf"), ("bench", "simulate"),
     ("demo",),

@@ -1,7 +1,8 @@
 """The ``vrr`` command line: one module per command, the shared options written once.
 
 ``vrr eye`` (:mod:`~vrr.cli.eye`), ``vrr render`` (:mod:`~vrr.cli.render`), ``vrr simulate``
-(:mod:`~vrr.cli.simulate`), ``vrr hs`` (:mod:`~vrr.cli.hs`), ``vrr bench``
+(:mod:`~vrr.cli.simulate`), ``vrr psf`` (:mod:`~vrr.cli.psf`), ``vrr figure``
+(:mod:`~vrr.cli.figure`), ``vrr hs`` (:mod:`~vrr.cli.hs`), ``vrr bench``
 (:mod:`~vrr.cli.bench`) and ``vrr demo`` (:mod:`~vrr.cli.demo`, the main job);
 :mod:`~vrr.cli.options` holds ``--eye``, ``--pupil``, ``--focus`` and ``-o``, and
 :mod:`~vrr.cli.parser` builds the parser and dispatches.

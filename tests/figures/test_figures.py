@@ -1,0 +1,183 @@
+"""``vrr figure all`` on a fresh folder makes every figure; each shows what it claims, in pixels.
+
+One run at the ``tiny`` size (a quarter of each scene's frame at 2′ per pixel, 1 D planes)
+makes all figures through the command line; each test then reads the PNGs it wrote. The
+content checks are physical, measured from the pixels: a focused object keeps the most edge
+(gradient) energy, defocus lowers a chart's similarity to the sharp chart monotonically, and
+occlusion-aware compositing is nearer the ray-traced eye than the RAYS sum.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from scipy import ndimage
+
+import vrr
+from vrr.cli import main
+from vrr.figures import FIGURES, SIZES
+from vrr.figures.context import NATIVE_FRAMES
+
+TINY = SIZES["tiny"]
+
+
+@pytest.fixture(scope="module")
+def figures(tmp_path_factory) -> Path:
+    """All figures at the tiny size in a fresh folder; a trimmed real ``vrr bench psf`` first."""
+    import vrr.bench.psf as bench_psf
+
+    out = tmp_path_factory.mktemp("figures")
+    bench = tmp_path_factory.mktemp("bench")
+    with pytest.MonkeyPatch.context() as patch:
+        # the benchmark's own code on two cases and two methods (its --quick takes ~30 s)
+        patch.setattr(bench_psf, "QUICK_DEFOCUS_DPT", (0.0, 3.0))
+        patch.setattr(bench_psf, "PUPILS_MM", (3.0,))
+        patch.setattr(bench_psf, "METHODS", bench_psf.METHODS[:1] + bench_psf.METHODS[3:4])
+        assert main(["bench", "psf", "--quick", "--out", str(bench)]) == 0
+        patch.setenv("VRR_BENCH_DIR", str(bench))
+        assert main(["figure", "all", "--size", "tiny", "-o", str(out)]) == 0
+    return out
+
+
+def pixels(path: Path) -> np.ndarray:
+    with Image.open(path) as image:
+        return np.asarray(image.convert("RGB"), dtype=np.float64) / 255.0
+
+
+def gradient_energy(image: np.ndarray, mask: np.ndarray) -> float:
+    """Mean squared gradient of the luminance over ``mask``."""
+    luminance = image @ np.array([0.2126, 0.7152, 0.0722])
+    gy, gx = np.gradient(luminance)
+    return float(np.mean((gx * gx + gy * gy)[mask]))
+
+
+def pinhole_layers(out: Path, scene: str):
+    """The pinhole render a figure used, from the figure cache (the one with a layer behind)."""
+    for path in sorted((out / ".cache" / "renders").glob(f"{scene}-*.exr")):
+        layers = vrr.read_layers(path)
+        if len(layers) > 1 or scene == "chart":
+            from vrr.io.exr import read_exr_targets
+
+            return layers, read_exr_targets(path)
+    raise AssertionError(f"no cached {scene} render")
+
+
+def test_every_figure_has_its_sheet_and_panels(figures):
+    for name in FIGURES:
+        sheet = figures / f"{name}.png"
+        assert sheet.is_file() and sheet.stat().st_size > 10_000, name
+        with Image.open(sheet) as image:
+            assert image.width >= 600 and image.height >= 300, name
+        assert any((figures / name).glob("*.png")), name
+
+
+@pytest.mark.parametrize("name", ["cubes", "road", "chart", "before-after"])
+def test_scene_panels_have_one_pixel_per_rendered_pixel(figures, name):
+    scene = "road" if name == "before-after" else name
+    width, height = TINY.frame(NATIVE_FRAMES[scene])
+    panels = sorted((figures / name).glob("*.png"))
+    assert len(panels) >= 5
+    for path in panels:
+        assert pixels(path).shape == (height, width, 3), path.name
+
+
+def test_cubes_each_cube_is_sharpest_where_the_eye_focuses_on_it(figures):
+    (rgb, depth), *_ = pinhole_layers(figures, "cubes")[0]
+    targets = pinhole_layers(figures, "cubes")[1]
+    cubes = ("white", "red", "green", "blue")
+    for cube in cubes:
+        near = targets[cube]
+        face = (depth >= near * 0.995) & (depth <= near * (1 + 1 / 40) * 1.005)
+        region = ndimage.binary_dilation(face, iterations=2)
+        energy = {f: gradient_energy(pixels(figures / "cubes" / f"emmetrope_3mm_{f}.png"), region)
+                  for f in cubes}
+        assert max(energy, key=energy.get) == cube, (cube, energy)
+
+
+def post_region(depth: np.ndarray, distance_m: float, pitch_arcmin: float) -> np.ndarray:
+    """The pixels of a road sign's 6 mm plate at ``distance_m`` (centred on the horizon row)."""
+    half_rows = 0.003 / distance_m / (pitch_arcmin * np.pi / 10800)
+    rows = np.abs(np.arange(depth.shape[0]) - (depth.shape[0] - 1) / 2) <= half_rows + 1
+    plate = rows[:, None] & (np.abs(depth - distance_m) <= 0.02 * distance_m)
+    return ndimage.binary_dilation(plate, iterations=1)
+
+
+def test_road_the_fixated_20_640_post_is_sharper_than_the_20_20_post(figures):
+    (rgb, depth), *_ = pinhole_layers(figures, "road")[0]
+    targets = pinhole_layers(figures, "road")[1]
+    sharp = pixels(figures / "road" / "pinhole.png")
+    seen = pixels(figures / "road" / "emmetrope_3mm_20-640.png")
+    kept = {}
+    for post in ("20/640", "20/20"):
+        region = post_region(depth, targets[post], TINY.pitch_arcmin)
+        assert region.sum() > 0, post
+        kept[post] = gradient_energy(seen, region) / gradient_energy(sharp, region)
+    # focused on it, the 20/640 post keeps most of its edges; the 20/20 post, 8.6 D away, few
+    assert kept["20/640"] > 0.5 > kept["20/20"], kept
+    assert kept["20/640"] > 3 * kept["20/20"], kept
+
+
+def test_chart_similarity_falls_monotonically_with_defocus(figures):
+    from skimage.metrics import structural_similarity
+
+    sharp = pixels(figures / "chart" / "sharp.png")
+    measured = {}
+    for delta in (-4, -3, -2, -1, 1, 2, 3, 4):
+        seen = pixels(figures / "chart" / f"defocus_{delta:+d}D.png")
+        measured[delta] = structural_similarity(sharp, seen, channel_axis=-1, data_range=1.0)
+    for side in (-1, 1):
+        values = [measured[side * k] for k in (1, 2, 3, 4)]
+        assert all(a > b for a, b in zip(values, values[1:])), (side, values)
+    with open(figures / "chart" / "scores.csv", newline="") as handle:
+        table = {float(row["defocus_dpt"]): float(row["ssim"]) for row in csv.DictReader(handle)
+                 if row["eye"] == "emmetrope"}
+    # the table is computed from the linear images; 8-bit PNGs agree to quantisation
+    for delta, ssim in measured.items():
+        assert table[delta] == pytest.approx(ssim, abs=0.02)
+
+
+def test_occlusion_vrr_is_nearer_the_ray_traced_eye_than_the_rays_sum(figures):
+    from vrr.quality import psnr_db
+
+    truth = pixels(figures / "occlusion" / "ray_traced.png")
+    summed = psnr_db(truth, pixels(figures / "occlusion" / "sum.png"), peak=1.0)
+    layered = psnr_db(truth, pixels(figures / "occlusion" / "occlusion.png"), peak=1.0)
+    assert layered > summed + 0.5, (layered, summed)
+
+
+def test_before_after_glasses_sharpen_the_post_the_myope_reads(figures):
+    (rgb, depth), *_ = pinhole_layers(figures, "road")[0]
+    targets = pinhole_layers(figures, "road")[1]
+    region = post_region(depth, targets["20/40"], TINY.pitch_arcmin)
+    energy = {name: gradient_energy(pixels(figures / "before-after" / f"{name}.png"), region)
+              for name in ("uncorrected", "glasses", "lasik_day")}
+    assert energy["glasses"] > 2 * energy["uncorrected"], energy
+    assert energy["lasik_day"] > 2 * energy["uncorrected"], energy
+
+
+def test_psf_sheet_has_every_preset_and_defocus_spreads_the_light(figures):
+    from vrr.resources import preset_names
+
+    for name in preset_names():
+        assert (figures / "psf" / f"{name}.png").is_file(), name
+        with open(figures / "psf" / f"{name}.csv", newline="") as handle:
+            rows = [r for r in csv.reader(line for line in handle if not line.startswith("#"))]
+        ee = {float(r[1]): float(r[4]) for r in rows[1:] if r[0] == "ee"}
+        assert ee[0.0] > ee[3.0], (name, ee)
+
+
+def test_speed_sheet_shows_the_bench_plots(figures):
+    assert (figures / "speed" / "psf.png").is_file()
+    assert (figures / "speed" / "simulate.png").is_file()  # the "run this" panel at tiny size
+
+
+def test_a_second_run_renders_nothing_and_computes_no_psf(figures, capsys):
+    psfs = sorted((figures / ".cache" / "psf").iterdir())
+    assert main(["figure", "chart", "--size", "tiny", "-o", str(figures)]) == 0
+    err = capsys.readouterr().err
+    assert "from the cache" in err and "spp:" not in err.replace("spp: from the cache", "")
+    assert sorted((figures / ".cache" / "psf").iterdir()) == psfs

@@ -1,0 +1,77 @@
+"""``chart``: a letter chart through −4…−1 and +1…+4 D of defocus and an astigmatic prescription.
+
+After Krueger et al.'s validation of low-order aberrations. The bundled chart is placed at
+25 cm (4 D, letters scaled so its rows stay 20/40 … 20/20) and an aberration-free 3 mm eye
+focuses at ``f = 1 / (4 − Δ)`` m, so every defocus ``Δ = 1/d − 1/f`` from −4 D (focused at
+12.5 cm, nearer than the chart: myopic blur) to +4 D (focused at infinity, beyond the chart:
+hyperopic blur without accommodation) is a real focus distance. Each panel's PSNR and SSIM
+against the sharp chart (as displayed, :func:`vrr.quality.display_scores`) are in its title,
+printed and written to ``chart/scores.csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+from vrr.figures.context import FigureContext, view_label
+from vrr.figures.sheet import Panel, contact_sheet, write_panel
+from vrr.io.atomic import atomic_path
+
+__all__ = ["TITLE", "DEFOCUS_DPT", "CHART_DISTANCE_M", "make", "panel_name"]
+
+TITLE = "a letter chart through ±1…4 D of defocus and astigmatism, with PSNR and SSIM"
+#: The defocus values shown, D (negative: myopic blur).
+DEFOCUS_DPT = (-4.0, -3.0, -2.0, -1.0, 1.0, 2.0, 3.0, 4.0)
+#: Chart distance, m, and its letter height there (the chart's default 2.909 mm at 1 m, scaled).
+CHART_DISTANCE_M = 0.25
+_LETTER_MM = 2.909 * CHART_DISTANCE_M
+_PUPIL_MM = 3.0
+
+
+def panel_name(defocus_dpt: float) -> str:
+    """The file name of the panel at ``defocus_dpt``."""
+    return f"defocus_{defocus_dpt:+g}D.png"
+
+
+def make(context: FigureContext) -> list[Path]:
+    import vrr
+    from vrr.quality import display_scores
+
+    render = context.render("chart", layers=1, distance_m=CHART_DISTANCE_M, letter_mm=_LETTER_MM)
+    folder = context.folder()
+    panels = [Panel(f"sharp chart at {CHART_DISTANCE_M:g} m\nno eye, pinhole",
+                    write_panel(folder / "sharp.png", render.rgb))]
+    rows = []
+    eye = vrr.load_eye("emmetrope", pupil_diameter_mm=_PUPIL_MM)
+    views = [(eye, d) for d in DEFOCUS_DPT] + [(vrr.load_eye("astigmatic"), 0.0)]
+    for viewer, delta in views:
+        proximity = 1.0 / CHART_DISTANCE_M - delta
+        focus = "inf" if proximity <= 0.0 else repr(1.0 / proximity)
+        seen = context.see(render, viewer, focus)
+        psnr, ssim = display_scores(seen, render.rgb)
+        name = panel_name(delta) if viewer is eye else "astigmatic.png"
+        what = f"Δ={delta:+g} D" if viewer is eye else "plano/−2.00×180, least confusion"
+        where = "inf" if math.isinf(float(focus)) else f"{float(focus):.3g} m"
+        panels.append(Panel(
+            view_label(viewer, f"{where} ({what})", "vrr") + f"\nPSNR {psnr:.1f} dB, SSIM {ssim:.3f}",
+            write_panel(folder / name, seen)))
+        rows.append({"panel": name, "eye": viewer.name, "pupil_mm": viewer.pupil_diameter_mm,
+                     "defocus_dpt": delta, "focus_m": float(focus), "psnr_db": round(psnr, 4),
+                     "ssim": round(ssim, 6)})
+    table = folder / "scores.csv"
+    with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    context.say("panel              defocus D   PSNR dB    SSIM")
+    for row in rows:
+        context.say(f"{row['panel']:<18s} {row['defocus_dpt']:+9g} {row['psnr_db']:9.2f} "
+                    f"{row['ssim']:7.3f}")
+    sheet = contact_sheet(
+        panels, context.out / "chart.png", title=f"chart: {TITLE}", columns=5,
+        footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; rows 20/40 … 20/20. "
+               "Scores against the sharp chart as displayed (sRGB). Optics only, not neural "
+               "processing.")
+    return [sheet, table, *(p.path for p in panels)]
