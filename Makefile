@@ -1,10 +1,11 @@
 # Two set-up commands for a fresh machine (see README):
-#   make demo   installs vrr and runs the main job
+#   make demo   installs vrr and runs the main job (every figure at the small size)
 #   make test   installs what the tests need and runs them
+# and one for maintainers: make gallery regenerates the README's images (assets/gallery/)
 PYTHON ?= python3
 PIP ?= $(PYTHON) -m pip
 
-.PHONY: demo test install llvm
+.PHONY: demo test install llvm gallery gallery-check
 
 # Mitsuba's fast CPU variant needs libLLVM >= 17; Debian 12 ships 14/15. Install Debian's
 # libllvm19 when we can (root + apt-get); vrr falls back to the scalar variant without it.
@@ -22,8 +23,13 @@ install: llvm
 	$(PIP) install -q -e .
 
 demo: install
-	$(PYTHON) -m vrr eye show typical-6mm
-	$(PYTHON) -m vrr demo -o out/demo
+	$(PYTHON) -m vrr figure all --size small -o out/demo
+
+gallery:
+	$(PYTHON) -m vrr.figures.gallery --out assets/gallery
+
+gallery-check:
+	$(PYTHON) -m vrr.figures.gallery --out assets/gallery --check
 
 test: llvm
 	$(PIP) install -q -e ".[test]"

@@ -1,30 +1,40 @@
-"""The main job end to end, on a tiny frame: render, simulate, write PNGs and a contact sheet."""
+"""``vrr demo`` is ``vrr figure all`` at the small size (``--quick``: tiny) and says where to look.
+
+Making the figures themselves is tested in ``tests/figures/test_figures.py`` (at the tiny
+size); here only that the alias asks for exactly that, and reports every sheet.
+"""
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
-from PIL import Image
+from pathlib import Path
 
-from vrr.cli.demo import run_demo
-
-
-@pytest.mark.slow
-def test_demo_runs_end_to_end(tmp_path):
-    paths = run_demo(tmp_path, [("myope-2d", "inf")], width=96, height=72, spp=4)
-    assert [p.name for p in paths] == ["road_sharp.png", "road_myope-2d_inf.png", "demo.png"]
-    sharp = np.asarray(Image.open(paths[0]), dtype=np.float64)
-    seen = np.asarray(Image.open(paths[1]), dtype=np.float64)
-    assert sharp.shape == seen.shape == (72, 96, 3)
-    # a -2 D myope looking at the distant road blurs it: less local contrast than the render
-    def contrast(image):
-        return np.abs(np.diff(image, axis=1)).mean()
-    assert contrast(seen) < 0.8 * contrast(sharp)
-    assert (tmp_path / "road.exr").stat().st_size > 0
+import vrr.figures
+from vrr.cli import main
+from vrr.figures import FIGURES, FigureRun
 
 
-def test_demo_rejects_bad_views():
-    from vrr.cli import main
+def fake_run(calls):
+    def make_figures(names, out, *, size, **options):
+        calls.append((names, Path(out), size, options))
+        return FigureRun(files={name: [Path(out) / f"{name}.png"] for name in FIGURES})
 
-    assert main(["demo", "--view", "typical-6mm"]) == 2
-    assert main(["demo", "--view", "nobody@inf", "-o", "/nonexistent/x"]) == 2
+    return make_figures
+
+
+def test_demo_makes_every_figure_at_the_small_size_and_lists_them(tmp_path, monkeypatch, capsys):
+    calls = []
+    monkeypatch.setattr(vrr.figures, "make_figures", fake_run(calls))
+    assert main(["demo", "-o", str(tmp_path / "d")]) == 0
+    assert main(["demo", "--quick", "-o", str(tmp_path / "q")]) == 0
+    assert [(c[0], c[1].name, c[2]) for c in calls] == [("all", "d", "small"), ("all", "q", "tiny")]
+    out = capsys.readouterr().out
+    for name in FIGURES:
+        assert f"{name}.png" in out
+    assert "not neural processing" in out
+
+
+def test_demo_refuses_a_file_as_its_folder(tmp_path, capsys):
+    file = tmp_path / "x"
+    file.write_text("keep")
+    assert main(["demo", "-o", str(file)]) == 2
+    assert "must be a folder" in capsys.readouterr().err and file.read_text() == "keep"

@@ -33,9 +33,8 @@ def figures(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("figures")
     bench = tmp_path_factory.mktemp("bench")
     with pytest.MonkeyPatch.context() as patch:
-        # the benchmark's own code on two cases and two methods (its --quick takes ~30 s)
-        patch.setattr(bench_psf, "QUICK_DEFOCUS_DPT", (0.0, 3.0))
-        patch.setattr(bench_psf, "PUPILS_MM", (3.0,))
+        # the benchmark's own code at one defocus and two methods (its --quick takes ~30 s)
+        patch.setattr(bench_psf, "QUICK_DEFOCUS_DPT", (0.0,))
         patch.setattr(bench_psf, "METHODS", bench_psf.METHODS[:1] + bench_psf.METHODS[3:4])
         assert main(["bench", "psf", "--quick", "--out", str(bench)]) == 0
         patch.setenv("VRR_BENCH_DIR", str(bench))
@@ -92,7 +91,9 @@ def test_cubes_each_cube_is_sharpest_where_the_eye_focuses_on_it(figures):
     for cube in cubes:
         near = targets[cube]
         face = (depth >= near * 0.995) & (depth <= near * (1 + 1 / 40) * 1.005)
-        region = ndimage.binary_dilation(face, iterations=2)
+        # the face's inside: its border pixels hold the nearer cube's occluding edge
+        region = ndimage.binary_erosion(face, iterations=2)
+        assert region.sum() > 100, cube
         energy = {f: gradient_energy(pixels(figures / "cubes" / f"emmetrope_3mm_{f}.png"), region)
                   for f in cubes}
         assert max(energy, key=energy.get) == cube, (cube, energy)
@@ -181,3 +182,25 @@ def test_a_second_run_renders_nothing_and_computes_no_psf(figures, capsys):
     err = capsys.readouterr().err
     assert "from the cache" in err and "spp:" not in err.replace("spp: from the cache", "")
     assert sorted((figures / ".cache" / "psf").iterdir()) == psfs
+
+
+def test_the_gallery_is_the_same_bytes_at_the_same_seed(figures, tmp_path, monkeypatch):
+    """Two regenerations from fresh renders (same seed) give byte-identical gallery files.
+
+    Why the committed gallery itself is not regenerated here: it is the small size, minutes
+    of rendering and PSFs, and its bytes are those of one Mitsuba variant (``llvm_ad_rgb`` and
+    ``scalar_rgb`` draw different samples); ``make gallery-check`` compares them, and
+    ``test_the_committed_gallery_matches_its_manifest`` checks what is committed.
+    """
+    from vrr.figures.gallery import GALLERY, write_gallery
+
+    # PSFs from this module's run (their keys are the engine's); renders and blur afresh
+    monkeypatch.setenv("VRR_PSF_CACHE", str(figures / ".cache" / "psf"))
+    cubes = tuple(image for image in GALLERY if image.figure == "cubes")
+    first = write_gallery(tmp_path / "a", size="tiny", work=tmp_path / "wa", images=cubes,
+                          stream=None)
+    second = write_gallery(tmp_path / "b", size="tiny", work=tmp_path / "wb", images=cubes,
+                           stream=None)
+    assert [p.name for p in first] == [image.name for image in cubes]
+    for a, b in zip(first, second):
+        assert a.read_bytes() == b.read_bytes(), a.name

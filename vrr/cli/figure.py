@@ -8,7 +8,7 @@ from pathlib import Path
 
 from vrr.cli import options
 
-__all__ = ["add_parser", "run"]
+__all__ = ["add_parser", "run", "make_and_report"]
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -46,7 +46,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vrr.figures import FIGURES, figure_title, make_figures
+    from vrr.figures import FIGURES, figure_title
 
     if args.list:
         for name in FIGURES:
@@ -55,15 +55,23 @@ def run(args: argparse.Namespace) -> int:
     if args.name is None:
         raise ValueError("name a figure (" + ", ".join(FIGURES) + ") or 'all'; "
                          "'vrr figure --list' says what each shows")
-    names = "all" if args.name == "all" else [args.name]
-    if names != "all" and args.name not in FIGURES:
+    if args.name != "all" and args.name not in FIGURES:
         raise ValueError(f"NAME must be one of {', '.join(FIGURES)} or 'all'; got {args.name!r}")
-    out = Path(args.out)
+    return make_and_report(args.name, Path(args.out), size=args.size, cache_dir=args.cache,
+                           use_cache=not args.no_cache, seed=args.seed)
+
+
+def make_and_report(name: str, out: Path, *, size: str, **options) -> int:
+    """Make figure ``name`` (or ``"all"``) and say where each sheet is and what it shows."""
+    from vrr.figures import figure_title, make_figures
+
     if out.exists() and not out.is_dir():
-        raise ValueError(f"-o must be a folder, got the file {args.out!r}")
-    result = make_figures(names, out, size=args.size, cache_dir=args.cache,
-                          use_cache=not args.no_cache, seed=args.seed)
-    print(f"vrr figure: {len(result.files)} figure(s) in {out}/ "
-          f"({', '.join(str(files[0].name) for files in result.files.values())}); "
-          f"{result.total.line()}", file=sys.stderr)
+        raise ValueError(f"-o must be a folder, got the file {str(out)!r}")
+    result = make_figures("all" if name == "all" else [name], out, size=size, **options)
+    print(f"vrr figure: {result.total.line()}", file=sys.stderr)
+    print(f"\nLook at the contact sheets in {out}/ (each figure's panels are in a folder beside it):")
+    for figure, files in result.files.items():
+        print(f"  {str(files[0]):<40s} {figure_title(figure)}")
+    print("The images show the eye's optics, not neural processing; view a panel from the "
+          "picture-width distance in its sheet's footer so each pixel subtends its pitch.")
     return 0

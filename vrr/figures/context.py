@@ -182,6 +182,8 @@ class FigureContext:
         self.timings.blur_s += sum(blur)
         self.timings.psf_s += seconds - sum(blur)
         shown = "inf" if math.isinf(focus_m) else f"{focus_m:.3g} m"
-        self.say(f"{eye.name}, {eye.pupil_diameter_mm:g} mm, focus {focus} ({shown}), "
+        if focus in render.targets:
+            shown = f"{focus} ({shown})"
+        self.say(f"{eye.name}, {eye.pupil_diameter_mm:g} mm, focus {shown}, "
                  f"{compositing}: {seconds:.1f} s (blur {sum(blur):.1f} s)")
         return seen

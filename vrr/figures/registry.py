@@ -66,7 +66,7 @@ def make_figures(
     cache_dir: str | os.PathLike[str] | None = None,
     use_cache: bool = True,
     seed: int = 0,
-    stream: TextIO | None = sys.stderr,
+    stream: TextIO | None | str = "stderr",
     progress: bool | None = None,
 ) -> FigureRun:
     """Make the figures ``names`` (or ``"all"``) into ``out/NAME/`` and ``out/NAME.png``.
@@ -85,8 +85,8 @@ def make_figures(
         ``False`` renders and computes everything afresh and keeps nothing.
     seed : int, default 0
         Render sampler seed (same seed, same machine and variant: the same images).
-    stream : text stream or None
-        Progress lines (default stderr; ``None``: silent).
+    stream : text stream, None or "stderr"
+        Progress lines (default: ``sys.stderr`` at the time of the call; ``None``: silent).
     progress : bool, optional
         Progress bars of renders and simulations (default: when stderr is a terminal).
 
@@ -95,6 +95,8 @@ def make_figures(
     ValueError
         For an unknown figure or size (naming the allowed values).
     """
+    if stream == "stderr":
+        stream = sys.stderr
     chosen = list(FIGURES) if names == "all" or names == ["all"] else list(names)
     modules = {name: _module(name) for name in chosen}  # unknown names fail before any work
     folder = Path(out)
