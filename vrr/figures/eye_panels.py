@@ -146,5 +146,5 @@ def eye_figure(numbers: EyeNumbers, path: Path) -> Path:
     draw_through_focus(figure.add_subplot(grid[1, 3:]), numbers)
     figure.suptitle(f"vrr psf: {eye_title(numbers)}, {numbers.pitch_arcmin:g}′ pixels "
                     "(patient's view: OSA +x on the left, +y up)", fontsize=10)
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0, 1, 0.96))
     return save_figure(figure, path)

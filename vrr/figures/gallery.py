@@ -114,6 +114,9 @@ def main(argv: list[str] | None = None) -> int:
                                      description="Regenerate (or --check) the README gallery.")
     parser.add_argument("--out", default="assets/gallery", help="gallery folder")
     parser.add_argument("--size", default="small", help="figure size (default small)")
+    parser.add_argument("--work", default="out/gallery",
+                        help="folder the figures are made in, with their cache (default "
+                             "out/gallery; out/demo reuses make demo's renders and PSFs)")
     parser.add_argument("--check", action="store_true",
                         help="regenerate in a scratch folder and compare bytes")
     args = parser.parse_args(argv)
@@ -121,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         different = check_gallery(args.out)
         print("gallery: byte-identical" if not different else f"gallery differs: {different}")
         return 1 if different else 0
-    for path in write_gallery(args.out, size=args.size):
+    for path in write_gallery(args.out, size=args.size, work=args.work):
         print(f"wrote {path} ({path.stat().st_size} bytes)")
     return 0
 

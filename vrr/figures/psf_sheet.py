@@ -65,6 +65,6 @@ def make(context: FigureContext) -> list[Path]:
         files.append(write_numbers_csv(numbers, folder / f"{name}.csv"))
     sheet_figure.suptitle(f"psf: {TITLE} ({pitch:g}′ pixels; patient's view: OSA +x on the "
                           "left, +y up)", fontsize=11)
-    sheet_figure.tight_layout()
+    sheet_figure.tight_layout(rect=(0, 0, 1, 0.985))
     sheet = save_figure(sheet_figure, context.out / "psf.png", dpi=80)
     return [sheet, *files]
