@@ -16,6 +16,8 @@ COMMANDS = {
     ("render",),
     ("simulate",),
     ("sweep",),
+    ("psf",),
+    ("figure",),
     ("hs",), ("hs", "fit"), ("hs", "synth"),
     ("bench",), ("bench", "psf"), ("bench", "simulate"), ("bench", "sweep"), ("bench", "border"),
     ("demo",),

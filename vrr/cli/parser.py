@@ -26,7 +26,7 @@ SIGPIPE = 13  # signal.SIGPIPE, which Windows lacks
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The commands, in the order ``vrr --help`` lists them; each is the module ``vrr.cli.NAME``.
-COMMANDS = ("eye", "render", "simulate", "sweep", "hs", "bench", "demo")
+COMMANDS = ("eye", "render", "simulate", "sweep", "psf", "figure", "hs", "bench", "demo")
 
 
 def build_parser() -> argparse.ArgumentParser:
