@@ -28,7 +28,9 @@ def test_a_frame_is_what_vrr_simulate_gives_and_its_row_says_so(tiny_spec, tmp_p
     assert task.focus_m == 0.5 and task.output == "frames/tiny/sa/3mm/near.exr"
     scene = plan.scenes[task.input_index]
     result = render_frame(scene, task)
-    assert result.error is None and result.warnings == ()
+    assert result.error is None
+    # the tiny input has no margin, so the only warning a frame may record is the border's
+    assert all(w.startswith("the outer ") and "are approximate" in w for w in result.warnings)
     row = store_frame(plan.out_dir, task, result)
     assert row["status"] == "done"
 
