@@ -15,6 +15,13 @@ Quadrature
 element is ``ds dθ / 2``) times a uniform azimuthal rule; :func:`disk_quadrature` picks the node
 counts that make it exact for polynomials of degree ``2 · order`` (products of two Zernike
 polynomials of that order).
+
+Sampled rim
+-----------
+:func:`disk_cell_coverage` gives, for each square cell of a pupil grid, the exact fraction of its
+area inside the pupil (the circle-rectangle intersection in closed form), so a sampled pupil
+has the disk's exact area and centroid and is the disk convolved with one cell, sampled: the
+wave PSF divides that cell's transform back out (:mod:`vrr.pointspread.wave`).
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ __all__ = [
     "stiles_crawford_radius2",
     "disk_rule",
     "disk_quadrature",
+    "disk_cell_coverage",
 ]
 
 
@@ -87,3 +95,64 @@ def disk_rule(n_radial: int, n_angular: int) -> tuple[np.ndarray, np.ndarray, np
 def disk_quadrature(order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`disk_rule` exact for polynomials of degree ``2 * order`` on the unit disk."""
     return disk_rule(order + 2, 2 * order + 2)
+
+
+def _quadrant_area(
+    x0: np.ndarray, x1: np.ndarray, y0: np.ndarray, y1: np.ndarray, radius: float
+) -> np.ndarray:
+    """Area of ``[x0, x1] × [y0, y1]`` inside the disk of ``radius`` (all bounds >= 0)."""
+    r2 = radius * radius
+
+    def primitive(x: np.ndarray) -> np.ndarray:  # ∫ sqrt(R² - x²) dx
+        x = np.minimum(x, radius)
+        return 0.5 * (x * np.sqrt(np.maximum(r2 - x * x, 0.0)) + r2 * np.arcsin(x / radius))
+
+    xa = np.sqrt(np.maximum(r2 - y1 * y1, 0.0))  # the rim leaves the top edge here
+    xb = np.sqrt(np.maximum(r2 - y0 * y0, 0.0))  # ... and the bottom edge here
+    full = np.maximum(np.minimum(x1, xa) - x0, 0.0) * (y1 - y0)
+    lo = np.maximum(x0, xa)
+    hi = np.maximum(np.minimum(x1, xb), lo)
+    arc = primitive(hi) - primitive(lo) - y0 * (hi - lo)
+    return full + arc
+
+
+def _halves(lo: np.ndarray, hi: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    """``[lo, hi]`` as its non-negative part and its mirrored negative part (either may be empty)."""
+    return (
+        (np.maximum(lo, 0.0), np.maximum(hi, 0.0)),
+        (np.maximum(-hi, 0.0), np.maximum(-lo, 0.0)),
+    )
+
+
+def disk_cell_coverage(
+    x_mm: npt.ArrayLike, y_mm: npt.ArrayLike, radius_mm: float
+) -> npt.NDArray[np.float64]:
+    """Fraction of each grid cell inside the disk ``x² + y² <= R²``, exactly; shape ``[iy, ix]``.
+
+    The cells are centred on the tensor grid of the equally spaced 1-D coordinates ``x_mm`` and
+    ``y_mm`` (mm, same step). Cells wholly inside are 1, wholly outside 0; cells the rim
+    crosses get the circle-rectangle intersection area in closed form.
+
+    Examples
+    --------
+    The coverage sums to the disk's area in cells:
+
+    >>> u = (np.arange(41) - 20) * 0.1
+    >>> round(float(disk_cell_coverage(u, u, 1.5).sum()) * 0.01 / (np.pi * 1.5**2), 12)
+    1.0
+    """
+    x = np.asarray(x_mm, dtype=np.float64)
+    y = np.asarray(y_mm, dtype=np.float64)
+    step = float(x[1] - x[0]) if x.size > 1 else 2.0 * radius_mm
+    r = np.hypot(x[None, :], y[:, None])
+    half_diagonal = step / math.sqrt(2.0)
+    coverage = (r <= radius_mm - half_diagonal).astype(np.float64)
+    rim = np.nonzero(np.abs(r - radius_mm) < half_diagonal)
+    if rim[0].size:
+        xc, yc = x[rim[1]], y[rim[0]]
+        area = np.zeros(xc.shape)
+        for xs in _halves(xc - 0.5 * step, xc + 0.5 * step):
+            for ys in _halves(yc - 0.5 * step, yc + 0.5 * step):
+                area += _quadrant_area(xs[0], xs[1], ys[0], ys[1], radius_mm)
+        coverage[rim] = np.clip(area / (step * step), 0.0, 1.0)
+    return coverage

@@ -12,9 +12,14 @@ Sampling (all chosen from the wavefront, see :func:`plan_wave`)
 * Pupil step ``du``: at most ``λ / (2 max|∇W|)`` (phase step below π per sample, so the pupil
   phase never aliases), and small enough that the DFT's angular period ``λ / du`` is
   :data:`PERIOD_FACTOR` times the computed field (the periodic replicas of the PSF stay outside).
-  At least :data:`MIN_PUPIL_SAMPLES` across the pupil. Edge samples are weighted by the fraction
-  of their cell inside the pupil (anti-aliased rim), so small pupil grids still have the right
-  area and centroid.
+  At least :data:`MIN_PUPIL_SAMPLES` across the pupil. Each sample is the pupil function
+  averaged over its cell: the exact area of the cell inside the rim
+  (:func:`vrr.optics.pupil.disk_cell_coverage`) times the cell average of the locally linear
+  phase. The sampled pupil is then the true pupil convolved with one cell, so the transform is
+  divided by the cell's response ``sinc(s_x du/λ) sinc(s_y du/λ)``; what remains is the halo
+  beyond the DFT period folding back, which the minimum sample count bounds. Against the exact
+  pixel-integrated Airy pattern this gives L1 ≈ 4e-4 at 2, 3 and 6 mm (a point-sampled rim
+  with a linear ramp gave 5e-3: the ramp is a blur the halo pays for).
 * Transform: a zero-padded FFT of size ``N = λ / (du ds)`` or a matrix Fourier transform
   ``U = E P E^T`` (``E_jk = exp(-2πi s_j u_k / λ)``, Soummer et al. 2007, Opt. Express 15:15935)
   that evaluates only the field's samples; :func:`plan_wave` picks the cheaper by an operation
@@ -33,15 +38,17 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft as sfft
 
-from vrr.optics.pupil import stiles_crawford_amplitude
+from vrr.optics.pupil import disk_cell_coverage, stiles_crawford_amplitude
 from vrr.pointspread.polynomial import TensorPolynomial
 
 __all__ = ["WavePlan", "plan_wave", "wave_intensity"]
 
 #: The DFT period λ/du is at least this times the computed field, so replicas stay outside it.
 PERIOD_FACTOR = 1.25
-#: Fewest pupil samples across the diameter (keeps the rim and the halo well formed).
-MIN_PUPIL_SAMPLES = 48
+#: Fewest pupil samples across the diameter. The DFT period is then at least this many λ/D,
+#: and the Airy halo beyond half of it (``≈ (2/π²) · 2 / MIN_PUPIL_SAMPLES`` of the light)
+#: folds back thinly: 58 samples left L1 3e-3 against the exact Airy, 110 leave 4e-4.
+MIN_PUPIL_SAMPLES = 110
 #: Cost of one complex multiply-add of the MFT (with its share of the kernel's exp) relative to
 #: one ``n log2 n`` unit of the pruned FFT. Timed on the 2-core CI machine: the pruned FFT wins
 #: nearly everywhere, the MFT only for tiny fields (a few tens of pixels), hence the high value.
@@ -111,24 +118,34 @@ def _pupil_field(
     wavelength_nm: float,
     rho_per_mm2: float,
 ) -> tuple[np.ndarray, float]:
-    """Pupil function ``A exp(i 2π W / λ)`` on the grid ``u × u`` ([iy, ix]) and its light."""
+    """The pupil function averaged over each grid cell ([iy, ix]) and the light through it.
+
+    Each sample is ``∫_cell A exp(i 2π W / λ) / du²``: the exact fraction of the cell inside
+    the rim (:func:`vrr.optics.pupil.disk_cell_coverage`) times the phasor at the centre times
+    ``sinc(∂W/∂x du/λ) sinc(∂W/∂y du/λ)``, the cell average of a locally linear phase. The
+    samples are then those of the pupil convolved with one cell, whose transform
+    :func:`wave_intensity` divides back out.
+    """
     radius = poly.radius_mm
     du = float(u_mm[1] - u_mm[0]) if u_mm.size > 1 else 2.0 * radius
-    r = np.hypot(u_mm[None, :], u_mm[:, None])
-    # fraction of each square cell inside the rim, to first order in the rim's curvature
-    coverage = np.clip((radius - r) / du + 0.5, 0.0, 1.0)
-    transmission = np.ones_like(r)
+    coverage = disk_cell_coverage(u_mm, u_mm, radius)
+    transmission = 1.0
     if rho_per_mm2 > 0.0:
         # the Stiles-Crawford amplitude, as Eye.pupil_amplitude (rim cells use the rim value
         # rather than 0 so that the coverage weight alone shapes the edge)
-        transmission = stiles_crawford_amplitude(np.minimum(r, radius) ** 2, rho_per_mm2)
-    # The light through the pupil is sum(coverage * transmission^2), not sum(|P|^2): a partly
-    # covered rim cell sends the rest of its light to angles beyond the DFT period (the sharp
-    # rim's far halo), which is outside any field. Counting it keeps the reported energy
-    # outside honest and the core's share exact (else the core is ~0.67/n_pupil too bright).
+        r2 = np.minimum(u_mm[None, :] ** 2 + u_mm[:, None] ** 2, radius * radius)
+        transmission = stiles_crawford_amplitude(r2, rho_per_mm2)
     energy = float(np.sum(coverage * transmission**2))
     phase = (2.0 * np.pi * 1e3 / wavelength_nm) * poly.grid(u_mm, u_mm)
-    return coverage * transmission * np.exp(1j * phase), energy
+    gx, gy = poly.grid_slopes(u_mm, u_mm)
+    scale = du / (wavelength_nm * 1e-6)
+    amplitude = coverage * transmission * np.sinc(gx * scale) * np.sinc(gy * scale)
+    return amplitude * np.exp(1j * phase), energy
+
+
+def _cell_response(s_rad: np.ndarray, du_mm: float, wavelength_mm: float) -> np.ndarray:
+    """Transform of one pupil cell at the angles ``s`` (1-D; the 2-D response is its outer)."""
+    return np.sinc(s_rad * (du_mm / wavelength_mm))
 
 
 def wave_intensity(
@@ -164,6 +181,10 @@ def wave_intensity(
         field = kernel @ pupil @ kernel.T
         total = pupil_energy * (wavelength_mm / (plan.du_mm * ds)) ** 2
     del pupil
+    # the samples are the cell-averaged pupil: divide the cell's transform out
+    response = 1.0 / _cell_response(s, plan.du_mm, wavelength_mm)
+    field *= response[:, None]
+    field *= response[None, :]
     intensity = field.real**2 + field.imag**2
     del field
     inside = float(np.sum(intensity[q:-q, q:-q]) / total) if total > 0 else 0.0
