@@ -171,3 +171,38 @@ def test_stiles_crawford_weights_the_rays() -> None:
     uniform_px2 = defocus**2 * (radius**2 / 2.0) * 1e-6 / (pitch * ARCMIN) ** 2
     assert expected_px2 < 0.9 * uniform_px2  # the apodisation matters here
     assert measured_px2 == pytest.approx(expected_px2, rel=SC_MOMENT_REL_TOL)
+
+
+def _airy_pixels(n: int, pitch_arcmin: float, diameter_mm: float) -> np.ndarray:
+    """The Airy pattern ``(2 J1(v)/v)²`` integrated over each pixel (16² Gauss-Legendre nodes)."""
+    nodes, weights = np.polynomial.legendre.leggauss(16)
+    pitch = pitch_arcmin * ARCMIN
+    axis = ((np.arange(n) - n // 2)[:, None] * pitch + 0.5 * pitch * nodes[None, :]).ravel()
+    v = math.pi * diameter_mm / (WAVELENGTH_NM * 1e-6) * np.hypot(axis[:, None], axis[None, :])
+    safe = np.where(v > 0.0, v, 1.0)
+    intensity = np.where(v > 0.0, (2.0 * j1(safe) / safe) ** 2, 1.0).reshape(n, 16, n, 16)
+    return np.einsum("ijnm,j,m->in", intensity, 0.5 * weights, 0.5 * weights)
+
+
+#: L1 against the exact pixel-integrated Airy pattern (both normalised on vrr's field). The
+#: quadrature is exact to ~1e-9; what is left is vrr's halo beyond the DFT period folding back
+#: (measured 3e-4). The issue's floor is 1.5e-3; the old point-sampled rim gave 5e-3.
+AIRY_L1_TOL = 1.5e-3
+#: energy_outside against the Airy light outside the same field, absolute (0.1 % asked).
+AIRY_OUTSIDE_TOL = 1e-3
+
+
+@pytest.mark.parametrize("diameter", [2.0, 3.0, 6.0])
+def test_pixel_integrated_airy(diameter: float) -> None:
+    """Default field and sampling: the whole PSF and the light outside match the exact Airy."""
+    pitch = 0.5
+    image, info = psf(
+        vrr.Wavefront({}, diameter, WAVELENGTH_NM), pitch_arcmin=pitch, method="wave",
+        cache=False, return_info=True,
+    )
+    truth = _airy_pixels(image.shape[0], pitch, diameter)
+    # the whole plane's Airy light in these pixel units: (4/π) (λ/D)² / pitch²
+    plane = 4.0 / math.pi * (WAVELENGTH_NM * 1e-6 / diameter) ** 2 / (pitch * ARCMIN) ** 2
+    assert np.abs(image - truth / truth.sum()).sum() <= AIRY_L1_TOL
+    assert info.energy_outside == pytest.approx(1.0 - truth.sum() / plane, abs=AIRY_OUTSIDE_TOL)
+    assert info.energy_outside <= info.tolerance
