@@ -32,7 +32,7 @@ def test_good_toml(tmp_path):
     eye = vrr.load_eye(write(tmp_path, GOOD))
     assert eye.name == "test eye" and eye.pupil_diameter_mm == 4.0 and eye.focusing == "natural"
     assert eye.wavefront.coefficient(2, 0) == 0.12 and eye.wavefront.coefficient(4, 0) == 0.05
-    assert eye.age_years == 40 and eye.stiles_crawford_rho == 0.05 and eye.chromatic is False
+    assert eye.age_years == 40 and eye.stiles_crawford_rho == 0.05 and eye.chromatic == "none"
 
 
 def test_prescription_table(tmp_path):
@@ -139,3 +139,28 @@ def test_failed_write_leaves_existing_file(tmp_path, monkeypatch):
     assert target.read_text(encoding="utf-8") == GOOD
     assert sorted(p.name for p in tmp_path.iterdir()) == ["eye.toml"]
     assert "coefficients_um" in eye_to_toml(vrr.Wavefront({4: 0.1}, 6.0))
+
+
+@pytest.mark.parametrize(
+    "line, mode",
+    [('chromatic = "luminance"', "luminance"), ('chromatic = "retinal"', "retinal"),
+     ('chromatic = "none"', "none"), ("chromatic = true", "retinal"),
+     ("chromatic = false", "none"), ("", "luminance")],
+)
+def test_chromatic_modes_in_eye_files(tmp_path, line, mode):
+    text = f"[wavefront]\npupil_diameter_mm = 5\n[eye]\n{line}\n"
+    eye = vrr.load_eye(write(tmp_path, text))
+    assert eye.chromatic == mode
+    assert read_eye_file(write_eye_file(eye, tmp_path / "again.toml")).chromatic == mode
+
+
+def test_bad_chromatic_mode_names_the_field_and_the_modes(tmp_path):
+    text = '[wavefront]\npupil_diameter_mm = 5\n[eye]\nchromatic = "colour"\n'
+    with pytest.raises(ValueError, match=r"eye\.chromatic.*'luminance', 'retinal', 'none'"):
+        vrr.load_eye(write(tmp_path, text))
+
+
+def test_load_eye_overrides_the_chromatic_mode():
+    assert vrr.load_eye("emmetrope").chromatic == "luminance"
+    assert vrr.load_eye("emmetrope", chromatic="retinal").chromatic == "retinal"
+    assert vrr.load_eye("emmetrope", chromatic=False).chromatic == "none"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -56,7 +58,7 @@ def test_wavefront_optics_get_no_chromatic_shift() -> None:
 
 
 def test_rgb_shapes_and_normalisation() -> None:
-    eye = vrr.load_eye("typical-6mm")
+    eye = vrr.load_eye("typical-6mm", chromatic="retinal")
     rgb, infos = psf_rgb(eye, defocus_dpt=0.5, n_wavelengths=3, return_info=True)
     assert rgb.shape[0] == 3 and rgb.shape[1] == rgb.shape[2] and rgb.shape[1] % 2 == 1
     assert np.all(rgb >= 0) and np.all(np.isfinite(rgb))
@@ -69,7 +71,7 @@ def test_rgb_shapes_and_normalisation() -> None:
 
 
 def test_rgb_simple_mode_is_700_510_440() -> None:
-    eye = vrr.load_eye("typical-6mm")
+    eye = vrr.load_eye("typical-6mm", chromatic="retinal")
     rgb = psf_rgb(eye, defocus_dpt=1.0, spectrum="simple")
     n = rgb.shape[1]
     for channel, wavelength in enumerate((700.0, 510.0, 440.0)):
@@ -97,3 +99,61 @@ def test_rgb_bad_spectrum() -> None:
         psf_rgb(vrr.Wavefront({}, 3.0), spectrum="xyz")
     with pytest.raises(ValueError, match="n_wavelengths"):
         psf_rgb(vrr.Wavefront({}, 3.0), n_wavelengths=0)
+
+
+#: The luminance PSF is the V(λ)-weighted sum of the engine's monochromatic PSFs on one field:
+#: the same arithmetic in another order, so round-off only.
+LUMINANCE_SUM_TOL = 1e-12
+#: A grey image blurred by the three channels of a luminance eye stays grey (float32 images).
+GREY_TOL = 1e-6
+
+
+@pytest.mark.parametrize("defocus", [0.0, 1.5])
+def test_luminance_psf_is_the_photopic_sum_of_monochromatic_psfs(defocus: float) -> None:
+    from vrr.pointspread.spectral import cie_xyz, luminance_wavelengths
+
+    eye = vrr.Eye(vrr.Wavefront({12: 0.1, 7: 0.05}, 4.0), chromatic="luminance")
+    kernels = vrr.psf_rgb(eye, defocus_dpt=defocus, n_wavelengths=2, cache=False)
+    n = kernels.shape[1]
+    wavelengths, weights = luminance_wavelengths(6)
+    # independent check of the nodes: equal V(λ) mass between consecutive band edges
+    assert np.all(np.diff(wavelengths) > 0) and np.isclose(weights.sum(), 1.0)
+    assert 540 < float(np.sum(wavelengths * weights)) < 575  # V(λ)'s centroid is near 560 nm
+    assert float(cie_xyz(wavelengths)[1].min()) > 0.1
+    expected = sum(
+        w * psf(eye, defocus_dpt=defocus, wavelength_nm=float(lam), size_px=n, cache=False)
+        for lam, w in zip(wavelengths, weights)
+    )
+    for channel in range(3):
+        assert np.abs(kernels[channel] - expected / expected.sum()).max() < LUMINANCE_SUM_TOL
+    # and it really is polychromatic: not the reference wavelength's PSF
+    mono = psf(eye, defocus_dpt=defocus, size_px=n, cache=False)
+    assert np.abs(mono - kernels[0]).sum() > 0.05
+
+
+def test_grey_scene_stays_grey_through_a_luminance_eye(rng) -> None:
+    from scipy.signal import fftconvolve
+
+    eye = vrr.load_eye("typical-6mm", chromatic="luminance")
+    kernels = vrr.psf_rgb(eye, defocus_dpt=1.0, cache=False).astype(np.float32)
+    grey = rng.uniform(0.0, 1.0, (48, 48)).astype(np.float32)
+    image = np.stack([grey] * 3, axis=-1)
+    out = np.stack([fftconvolve(image[..., c], kernels[c], mode="same") for c in range(3)], -1)
+    assert np.abs(out[..., 0] - out[..., 1]).max() <= GREY_TOL
+    assert np.abs(out[..., 0] - out[..., 2]).max() <= GREY_TOL
+    # the retinal eye, by contrast, colours it
+    retinal = vrr.psf_rgb(dataclasses.replace(eye, chromatic="retinal"), defocus_dpt=1.0,
+                          cache=False)
+    assert np.abs(retinal[0] - retinal[2]).sum() > 0.1
+
+
+def test_chromatic_modes_and_their_booleans() -> None:
+    wf = vrr.Wavefront({}, 4.0)
+    assert vrr.Eye(wf).chromatic == "luminance"
+    assert vrr.Eye(wf, chromatic=True).chromatic == "retinal"
+    assert vrr.Eye(wf, chromatic=False).chromatic == "none"
+    assert vrr.Eye(wf, chromatic="none").chromatic_defocus_dpt(450.0) == 0.0
+    assert vrr.Eye(wf, chromatic="luminance").chromatic_defocus_dpt(450.0) == pytest.approx(
+        float(chromatic_difference_dpt(450.0, 555.0)))
+    with pytest.raises(ValueError, match="chromatic must be one of 'luminance', 'retinal', 'none'"):
+        vrr.Eye(wf, chromatic="yes")

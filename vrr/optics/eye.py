@@ -20,8 +20,25 @@ plus the chromatic shift, keeping every other coefficient as measured.
     ``age_years``, Hofstetter's average ``18.5 − 0.3 · age`` (never below 0). Focusing at
     infinity with no accommodation reproduces the measured wavefront.
 
-Chromatic aberration (``chromatic=True``) adds the Thibos et al. (1992) chromatic-eye refraction
-difference relative to the wavefront's wavelength (:mod:`vrr.optics.chromatic`) to ``Δ_eff``.
+Chromatic aberration
+--------------------
+``chromatic`` is one of :data:`CHROMATIC_MODES`:
+
+``"luminance"`` (default)
+    What a person perceives: the eye's longitudinal chromatic aberration (Thibos et al. 1992,
+    :mod:`vrr.optics.chromatic`) blurs the image, but the PSF engine puts one polychromatic,
+    photopic-weighted (CIE V(λ)) PSF in all three colour channels, so a grey scene stays grey
+    and only the sharpness loss the LCA causes is shown. People do not see their own LCA as
+    colour fringes (sparse short-wavelength cones and neural compensation).
+``"retinal"``
+    The physical retinal image: each sRGB channel gets its own PSF through its wavelengths,
+    with their chromatic defocus (the colour fringes of the optical image, for scientists).
+``"none"``
+    No chromatic aberration: every wavelength focuses as the reference wavelength.
+
+``True`` means ``"retinal"`` and ``False`` means ``"none"`` (vrr 0.2's boolean). With
+``"luminance"`` or ``"retinal"`` :meth:`Eye.wavefront_at` adds the chromatic-eye refraction
+difference relative to the wavefront's wavelength to ``Δ_eff``.
 
 Stiles-Crawford: the retina accepts light through pupil radius ``r`` (mm) with relative
 efficiency ``10^(-ρ r^2)`` (:mod:`vrr.optics.pupil`); :meth:`Eye.pupil_amplitude` is the
@@ -37,14 +54,32 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from vrr.checks import boolean, finite, non_negative, one_of, positive
+from vrr.checks import finite, non_negative, one_of, positive
 from vrr.optics.chromatic import chromatic_difference_dpt
 from vrr.optics.pupil import stiles_crawford_amplitude
 from vrr.optics.wavefront import Wavefront, c20_um_to_defocus, defocus_to_c20_um
 
-__all__ = ["Eye", "FOCUSING_MODES", "hofstetter_amplitude_dpt"]
+__all__ = ["Eye", "FOCUSING_MODES", "CHROMATIC_MODES", "chromatic_mode", "hofstetter_amplitude_dpt"]
 
 FOCUSING_MODES = ("ideal", "natural")
+#: How the eye's chromatic aberration is shown; see the module notes.
+CHROMATIC_MODES = ("luminance", "retinal", "none")
+
+
+def chromatic_mode(value: object, name: str = "chromatic") -> str:
+    """``value`` as one of :data:`CHROMATIC_MODES` (``True`` -> ``"retinal"``, ``False`` -> ``"none"``).
+
+    Examples
+    --------
+    >>> chromatic_mode(True), chromatic_mode("luminance")
+    ('retinal', 'luminance')
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return "retinal" if value else "none"
+    if isinstance(value, str) and value in CHROMATIC_MODES:
+        return value
+    allowed = ", ".join(repr(mode) for mode in CHROMATIC_MODES)
+    raise ValueError(f"{name} must be one of {allowed} (or true/false), got {value!r}")
 
 
 def hofstetter_amplitude_dpt(age_years: float) -> float:
@@ -76,8 +111,9 @@ class Eye:
         Accommodation amplitude, D (overrides the age estimate).
     stiles_crawford_rho : float, default 0
         Stiles-Crawford coefficient ρ, mm⁻² (intensity ``10^(-ρ r^2)``); 0 disables it.
-    chromatic : bool, default True
-        Whether the eye has longitudinal chromatic aberration.
+    chromatic : {"luminance", "retinal", "none"} or bool, default "luminance"
+        How its longitudinal chromatic aberration is shown (module notes); ``True`` is
+        ``"retinal"``, ``False`` ``"none"``.
     name : str, optional
         A label (preset or file name).
     """
@@ -88,7 +124,7 @@ class Eye:
     age_years: float | None = None
     accommodation_amplitude_dpt: float | None = None
     stiles_crawford_rho: float = 0.0
-    chromatic: bool = True
+    chromatic: str = "luminance"
     name: str = ""
     _viewing: Wavefront = field(init=False, repr=False, compare=False)
 
@@ -123,7 +159,7 @@ class Eye:
             )
         rho = non_negative(self.stiles_crawford_rho, "stiles_crawford_rho")
         object.__setattr__(self, "stiles_crawford_rho", rho)
-        object.__setattr__(self, "chromatic", boolean(self.chromatic, "chromatic"))
+        object.__setattr__(self, "chromatic", chromatic_mode(self.chromatic))
         object.__setattr__(self, "_viewing", self.wavefront.rescaled(pupil))
 
     # ----------------------------------------------------------------- constructors
@@ -197,7 +233,7 @@ class Eye:
 
     def chromatic_defocus_dpt(self, wavelength_nm: float | None = None) -> float:
         """Chromatic vergence shift at ``wavelength_nm`` relative to the reference, D."""
-        if wavelength_nm is None or not self.chromatic:
+        if wavelength_nm is None or self.chromatic == "none":
             return 0.0
         return float(chromatic_difference_dpt(wavelength_nm, self.reference_wavelength_nm))
 
@@ -212,7 +248,8 @@ class Eye:
             Effective vergence error (as from :meth:`defocus_dpt`), D.
         wavelength_nm : float, optional
             Wavelength to simulate; defaults to the reference wavelength. The returned
-            wavefront is labelled with it and carries the chromatic shift when ``chromatic``.
+            wavefront is labelled with it and carries the chromatic shift unless ``chromatic``
+            is ``"none"``.
 
         Returns
         -------

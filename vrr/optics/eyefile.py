@@ -21,7 +21,7 @@ TOML schema (every key below; any other key is an error)::
     age_years = 30
     accommodation_amplitude_dpt = 8.0
     stiles_crawford_rho = 0.05      # mm^-2
-    chromatic = true
+    chromatic = "luminance"         # "luminance" (default), "retinal" or "none"; true = "retinal"
 
 Aberrometer CSV (read by :func:`vrr.io.csv_table.read_csv_table`): one ``j,coefficient_um`` row
 per mode (a header row naming the columns is allowed; extra columns are ignored; ``mean_um`` is
@@ -34,16 +34,17 @@ number > 0, got -6``), with the wording of :mod:`vrr.checks`.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import tomllib
 from pathlib import Path
 from typing import Any
 
-from vrr.checks import boolean, finite, non_negative, one_of, positive
+from vrr.checks import finite, non_negative, one_of, positive
 from vrr.io.csv_table import read_csv_table
 from vrr.optics import zernike as zk
-from vrr.optics.eye import FOCUSING_MODES, Eye
+from vrr.optics.eye import FOCUSING_MODES, Eye, chromatic_mode
 from vrr.optics.wavefront import MAX_ORDER, Wavefront
 from vrr.resources import preset_names, presets_dir
 
@@ -62,8 +63,22 @@ _EYE_KEYS = {
 _MAX_J = zk.num_terms(MAX_ORDER) - 1
 
 
-def load_eye(name_or_path: str | Path, *, pupil_diameter_mm: float | None = None) -> Eye:
-    """An :class:`Eye` from a preset name or a file path (TOML or CSV)."""
+def load_eye(
+    name_or_path: str | Path,
+    *,
+    pupil_diameter_mm: float | None = None,
+    chromatic: str | bool | None = None,
+) -> Eye:
+    """An :class:`Eye` from a preset name or a file path (TOML or CSV).
+
+    ``chromatic`` (``"luminance"``, ``"retinal"``, ``"none"``; default the file's) overrides
+    how the eye's chromatic aberration is shown (:mod:`vrr.optics.eye`).
+    """
+    if chromatic is not None:
+        mode = chromatic_mode(chromatic)
+        return dataclasses.replace(
+            load_eye(name_or_path, pupil_diameter_mm=pupil_diameter_mm), chromatic=mode
+        )
     text = str(name_or_path)
     path = Path(text)
     if path.suffix.lower() in (".toml", ".csv") or os.sep in text or path.exists():
@@ -200,7 +215,7 @@ def _make_eye(path: Path, wavefront: Wavefront, table: dict[str, Any], name: str
         )
     try:
         focusing = one_of(table.get("focusing", "ideal"), "eye.focusing", FOCUSING_MODES)
-        chromatic = boolean(table.get("chromatic", True), "eye.chromatic")
+        chromatic = chromatic_mode(table.get("chromatic", "luminance"), "eye.chromatic")
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
     try:

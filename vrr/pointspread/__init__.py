@@ -7,10 +7,10 @@ PSF completely; it is the engine's input and its cache key (:func:`compute_psf`)
 
 Modules: :mod:`~vrr.pointspread.api` (the public functions), :mod:`~vrr.pointspread.request`
 (:class:`PSFRequest`, :class:`PSFInfo`), :mod:`~vrr.pointspread.engine` (method, field, memory,
-normalisation), :mod:`~vrr.pointspread.wave` and :mod:`~vrr.pointspread.geometric` (the two
-kernels), :mod:`~vrr.pointspread.polynomial` (fast exact wavefront evaluation),
+normalisation), :mod:`~vrr.pointspread.wave`, :mod:`~vrr.pointspread.geometric` and
+:mod:`~vrr.pointspread.hybrid` (the kernels), :mod:`~vrr.pointspread.polynomial` (fast exact wavefront evaluation),
 :mod:`~vrr.pointspread.cache` (memory + disk) and :mod:`~vrr.pointspread.spectral` (sRGB
-channel weights).
+channel weights and the photopic V(λ) of the luminance mode).
 
 Sign chain (stated here once; tested in ``tests/pointspread/test_orientation.py``)
 ---------------------------------------------------------------------------------
@@ -35,6 +35,11 @@ Methods
 ``"geometric"``
     The RAYS ray-slope histogram over ≥ 10⁶ stratified pupil samples,
     :mod:`vrr.pointspread.geometric`. It has no diffraction: no Airy core and no halo.
+``"hybrid"``
+    The ray histogram convolved with the clear pupil's diffraction pattern,
+    :mod:`vrr.pointspread.hybrid`: diffraction's core and halo, but not the Fresnel ringing of
+    the blur's edge. ``vrr bench psf`` measures it at L1 ≈ 0.1 against the converged wave PSF
+    (that ringing, and the rays' noise), so ``auto`` does not choose it.
 ``"auto"``
     Geometric when diffraction is negligible at this pitch, wave otherwise. The criterion
     (:func:`choose_method`): the diffraction scale ``λ/D`` is below

@@ -9,6 +9,7 @@ Conventions, methods and fields: :mod:`vrr.pointspread`.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import logging
 import os
 from typing import Literal, TypedDict, Unpack, overload
@@ -197,6 +198,13 @@ def psf_rgb(
 
     Parameters
     ----------
+    optics : Wavefront or Eye
+        As :func:`psf`. An :class:`Eye`'s ``chromatic`` mode decides the channels:
+        ``"retinal"`` and ``"none"`` give each channel its own PSF; ``"luminance"`` gives all
+        three the same PSF, the photopic ``V(λ)``-weighted mean over ``3 n_wavelengths``
+        wavelengths (3 for ``"simple"``), each with its chromatic defocus
+        (:mod:`vrr.optics.eye`). A :class:`Wavefront` is treated as ``"retinal"`` without
+        chromatic defocus.
     spectrum : {"cie", "simple"}
         ``"cie"``: ``n_wavelengths`` wavelengths per channel, weighted by the clipped sRGB
         colour-matching functions (:mod:`vrr.pointspread.spectral`), each with its own chromatic
@@ -214,11 +222,17 @@ def psf_rgb(
         Each channel odd, centred, non-negative and summing to 1, in the patient's view. With
         ``return_info``, also ``infos[channel][k]`` for each wavelength.
     """
+    mode = optics.chromatic if isinstance(optics, Eye) else "retinal"
     if one_of(spectrum, "spectrum", SPECTRA) == "simple":
         wavelengths = np.array(spectral.SIMPLE_WAVELENGTHS_NM)[:, None]
         weights = np.ones((3, 1))
     else:
         wavelengths, weights = spectral.channel_wavelengths(n_wavelengths)
+    if mode == "luminance":
+        # one photopic-weighted PSF for all three channels, from as many wavelengths as the
+        # three channels would use together
+        nodes, node_weights = spectral.luminance_wavelengths(wavelengths.size)
+        wavelengths, weights = nodes[None, :], node_weights[None, :]
     options = dict(
         pitch_arcmin=pitch_arcmin, method=method, size_px=size_px, tolerance=tolerance,
         n_rays=n_rays,
@@ -227,12 +241,25 @@ def psf_rgb(
         PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam), **options)
         for lam in wavelengths.ravel()
     ]
+    # the whole set is one cache entry, found before any field is planned
+    set_key = ""
+    folder = resolve_cache_dir(cache_dir) if cache else None
+    if cache:
+        set_key = _set_key(mode, requests, weights)
+        hit = _CACHE.get(set_key, folder)
+        if hit is not None:
+            image, stored = hit
+            if return_info:
+                infos = [
+                    [PSFInfo(**{**info, "from_cache": True}) for info in channel]
+                    for channel in stored["infos"]
+                ]
+                return image, infos
+            return image
 
     def run(field: int) -> list[tuple[np.ndarray, PSFInfo]]:
-        return [
-            compute_psf(request.replace(size_px=field), cache=cache, cache_dir=cache_dir)
-            for request in requests
-        ]
+        # the set is cached as a whole (below); its wavelengths are not stored on their own
+        return [compute_psf(request.replace(size_px=field), cache=False) for request in requests]
 
     if requests[0].size_px is not None:
         results = run(requests[0].size_px)
@@ -248,14 +275,27 @@ def psf_rgb(
             field = grown_field_px(field, worst, tol)
             results = run(field)
     n = results[0][0].shape[0]
-    out = np.zeros((3, n, n), dtype=np.float64)
-    infos: list[list[PSFInfo]] = [[], [], []]
+    channels = wavelengths.shape[0]
+    out = np.zeros((channels, n, n), dtype=np.float64)
+    infos: list[list[PSFInfo]] = [[] for _ in range(channels)]
     for index, (image, info) in enumerate(results):
         channel, k = divmod(index, wavelengths.shape[1])
         out[channel] += weights[channel, k] * image
         infos[channel].append(info)
     out /= out.sum(axis=(1, 2), keepdims=True)
+    if channels == 1:  # luminance: the same PSF in R, G and B, exactly
+        out = np.repeat(out, 3, axis=0)
+        infos = infos * 3
+    if cache:
+        stored = {"infos": [[dataclasses.asdict(info) for info in channel] for channel in infos]}
+        _CACHE.put(set_key, out, stored, folder)
     return (out, infos) if return_info else out
+
+
+def _set_key(mode: str, requests: list[PSFRequest], weights: np.ndarray) -> str:
+    """Cache key of a whole :func:`psf_rgb` result: its mode, requests and weights."""
+    text = repr(("psf_rgb", mode, [r.key for r in requests], weights.tolist()))
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 # ------------------------------------------------------------------------ cache control

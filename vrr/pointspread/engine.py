@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from vrr.memory import require
+from vrr.pointspread import hybrid
 from vrr.pointspread.geometric import geometric_intensity, grid_size
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import (
@@ -198,6 +199,49 @@ def _geometric(
     return image, details
 
 
+def _hybrid(
+    request: PSFRequest, poly: TensorPolynomial, *, pitch_rad: float, max_slope: float
+) -> tuple[np.ndarray, dict[str, Any]]:
+    wf = request.wavefront
+    kernel, kernel_outside = hybrid.diffraction_kernel(
+        wf.pupil_diameter_mm, request.wavelength_nm, request.stiles_crawford_rho,
+        request.pitch_arcmin, request.tolerance,
+    )
+    side = _auto_field_px(request, poly, "geometric", max_slope)
+    if request.size_px is not None:
+        side = max(1, request.size_px - kernel.shape[0] + 1)
+    n_px = side + kernel.shape[0] - 1
+    _check_memory(n_px * n_px * 8 * 8, f"hybrid, {n_px} px field")
+    n_rays = request.n_rays
+    if n_rays is None:
+        disk_px = math.pi * (max_slope / pitch_rad) ** 2
+        n_rays = int(min(MAX_RAYS, max(hybrid.MIN_RAYS, hybrid.RAYS_PER_PIXEL * disk_px)))
+    image, inside, rays = hybrid.hybrid_intensity(
+        poly, n_px=n_px, pitch_rad=pitch_rad, n_samples=n_rays, kernel=kernel,
+        rho_per_mm2=request.stiles_crawford_rho,
+    )
+    if request.size_px is not None and n_px > request.size_px:
+        cut = (n_px - request.size_px) // 2
+        kept = image[cut : cut + request.size_px, cut : cut + request.size_px]
+        inside *= float(kept.sum() / image.sum()) if image.sum() > 0 else 0.0
+        image, n_px = kept, request.size_px
+    else:
+        inside *= 1.0 - kernel_outside
+    details = {
+        "engine": "rays+fft",
+        "size_px": n_px,
+        "energy_outside": max(0.0, 1.0 - inside),
+        "pupil_samples": grid_size(n_rays),
+        "oversample": 1,
+        "fft_size": 0,
+        "rays": rays,
+    }
+    return image, details
+
+
+_KERNELS = {"wave": _wave, "geometric": _geometric, "hybrid": _hybrid}
+
+
 def evaluate(request: PSFRequest) -> tuple[np.ndarray, PSFInfo]:
     """The normalised patient's-view PSF of ``request`` and how it was computed.
 
@@ -215,7 +259,7 @@ def evaluate(request: PSFRequest) -> tuple[np.ndarray, PSFInfo]:
     poly = TensorPolynomial(wf)
     max_slope = poly.max_slope_rad()
     chosen, reason = _resolve_method(request)
-    kernel = _wave if chosen == "wave" else _geometric
+    kernel = _KERNELS[chosen]
     image, details = kernel(request, poly, pitch_rad=pitch_rad, max_slope=max_slope)
     # OSA-ordered [s_y, s_x] -> patient's view (OSA +x left, +y up): flip both axes
     image = image[::-1, ::-1]

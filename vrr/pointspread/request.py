@@ -33,7 +33,7 @@ __all__ = [
 ]
 
 #: The methods a request may ask for; ``auto`` picks one (:func:`vrr.pointspread.choose_method`).
-METHODS = ("auto", "wave", "geometric")
+METHODS = ("auto", "wave", "geometric", "hybrid")
 #: Transforms of the wave method: ``None`` lets the planner pick the cheaper.
 ENGINES = ("fft", "mft")
 #: Default bound on the energy falling outside an automatic field.
@@ -60,7 +60,7 @@ class PSFRequest:
         Stiles-Crawford apodisation ρ, mm⁻² (:mod:`vrr.optics.pupil`).
     pitch_arcmin : float, default 0.5
         Angular size of one image pixel, arcmin.
-    method : {"auto", "wave", "geometric"}
+    method : {"auto", "wave", "geometric", "hybrid"}
         See :mod:`vrr.pointspread`.
     size_px : int, optional
         Odd field side, pixels; default fitted to the PSF.
@@ -216,10 +216,10 @@ def _engine_version() -> tuple[str, str]:
 class PSFInfo:
     """How a PSF was computed (returned with ``return_info=True``)."""
 
-    method: str  #: "wave" or "geometric"
+    method: str  #: "wave", "geometric" or "hybrid"
     requested: str  #: the method asked for ("auto", "wave", "geometric")
     reason: str  #: why this method (the auto criterion's numbers)
-    engine: str  #: "fft", "mft" or "rays"
+    engine: str  #: "fft", "mft", "rays" or "rays+fft" (hybrid)
     size_px: int  #: field side, pixels
     pitch_arcmin: float
     wavelength_nm: float

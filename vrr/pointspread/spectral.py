@@ -14,6 +14,10 @@ Shirley (2013, JCGT 2(2):1-11), within a few % of the tabulated CIE 1931 functio
 wavelengths of a channel are ``n`` equal-weight nodes: the midpoints in cumulative weight of
 ``n`` bands that each hold ``1/n`` of the channel's weight (a quadrature of the weighted mean).
 
+The luminance mode weights by the photopic luminous efficiency ``V(λ) = ȳ(λ)`` (CIE 1924, the
+``ȳ`` of the 1931 observer) with the same equal-weight nodes (:func:`luminance_wavelengths`):
+one polychromatic PSF, as the achromatic (luminance) pathway sees the retinal image.
+
 The simple mode uses one wavelength per channel: 700, 510 and 440 nm (one representative
 wavelength per channel; the centroids of the clipped weights above are about 601, 541 and
 452 nm, see :func:`channel_wavelengths`).
@@ -26,7 +30,13 @@ import numpy.typing as npt
 
 from vrr.checks import integer
 
-__all__ = ["SIMPLE_WAVELENGTHS_NM", "channel_wavelengths", "cie_xyz", "srgb_weights"]
+__all__ = [
+    "SIMPLE_WAVELENGTHS_NM",
+    "channel_wavelengths",
+    "luminance_wavelengths",
+    "cie_xyz",
+    "srgb_weights",
+]
 
 #: One wavelength per channel (R, G, B) for ``spectrum="simple"``, nm.
 SIMPLE_WAVELENGTHS_NM = (700.0, 510.0, 440.0)
@@ -68,6 +78,14 @@ def srgb_weights(wavelength_nm: npt.ArrayLike) -> npt.NDArray[np.float64]:
     return np.maximum(rgb, 0.0)
 
 
+def _equal_weight_nodes(weights: np.ndarray, grid: np.ndarray, n: int) -> np.ndarray:
+    """Midpoints in cumulative weight of ``n`` bands holding ``1/n`` of ``weights`` each, nm."""
+    targets = (np.arange(n) + 0.5) / n
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (weights[1:] + weights[:-1]))])
+    cdf /= cdf[-1]
+    return np.round(np.interp(targets, cdf, grid), 3)
+
+
 def channel_wavelengths(n_per_channel: int) -> tuple[np.ndarray, np.ndarray]:
     """Wavelengths (nm) and weights for each channel, both of shape ``(3, n_per_channel)``.
 
@@ -76,10 +94,19 @@ def channel_wavelengths(n_per_channel: int) -> tuple[np.ndarray, np.ndarray]:
     n_per_channel = integer(n_per_channel, "n_wavelengths", minimum=1)
     grid = np.linspace(*RANGE_NM, 4001)
     weights = srgb_weights(grid)
-    targets = (np.arange(n_per_channel) + 0.5) / n_per_channel
-    wavelengths = np.empty((3, n_per_channel))
-    for c in range(3):
-        cdf = np.concatenate([[0.0], np.cumsum(0.5 * (weights[c, 1:] + weights[c, :-1]))])
-        cdf /= cdf[-1]
-        wavelengths[c] = np.interp(targets, cdf, grid)
-    return np.round(wavelengths, 3), np.full((3, n_per_channel), 1.0 / n_per_channel)
+    wavelengths = np.stack([_equal_weight_nodes(weights[c], grid, n_per_channel) for c in range(3)])
+    return wavelengths, np.full((3, n_per_channel), 1.0 / n_per_channel)
+
+
+def luminance_wavelengths(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` equal-weight wavelengths (nm) of the photopic ``V(λ)`` and their weights (sum 1).
+
+    Examples
+    --------
+    >>> wavelengths, weights = luminance_wavelengths(1)
+    >>> 555 < float(wavelengths[0]) < 565, float(weights.sum())
+    (True, 1.0)
+    """
+    n = integer(n, "n_wavelengths", minimum=1)
+    grid = np.linspace(*RANGE_NM, 4001)
+    return _equal_weight_nodes(cie_xyz(grid)[1], grid, n), np.full(n, 1.0 / n)
