@@ -11,10 +11,18 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(autouse=True)
-def _no_user_settings(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A developer's own memory budget or PSF cache folder never changes what a test sees."""
+def _no_user_settings(monkeypatch: pytest.MonkeyPatch, tmp_path_factory) -> None:
+    """A developer's own memory budget or PSF cache never changes what a test sees.
+
+    The on-disk PSF cache is off in every test (and in the commands tests start, which inherit
+    the environment); the user's cache folder points into the test session's temporary
+    folder, so nothing is ever written to the real one. Tests of the disk cache set
+    ``VRR_PSF_CACHE`` or pass ``cache_dir`` themselves.
+    """
     monkeypatch.delenv("VRR_MEMORY_GB", raising=False)
-    monkeypatch.delenv("VRR_PSF_CACHE", raising=False)
+    monkeypatch.delenv("VRR_PSF_CACHE_MB", raising=False)
+    monkeypatch.setenv("VRR_PSF_CACHE", "off")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg-cache"))
 
 
 @pytest.fixture

@@ -18,6 +18,7 @@ COMMANDS = {
     ("hs",), ("hs", "fit"), ("hs", "synth"),
     ("bench",), ("bench", "psf"), ("bench", "simulate"),
     ("demo",),
+    ("cache",), ("cache", "info"), ("cache", "clear"),
 }
 
 

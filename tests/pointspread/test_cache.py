@@ -20,7 +20,7 @@ POLY_TOL_RAD = 1e-12
 
 @pytest.fixture(autouse=True)
 def _fresh_cache(monkeypatch: pytest.MonkeyPatch):
-    monkeypatch.delenv("VRR_PSF_CACHE", raising=False)
+    monkeypatch.setenv("VRR_PSF_CACHE", "off")
     clear_cache()
     yield
     clear_cache()

@@ -2,8 +2,9 @@
 
 ``vrr eye`` (:mod:`~vrr.cli.eye`), ``vrr render`` (:mod:`~vrr.cli.render`), ``vrr simulate``
 (:mod:`~vrr.cli.simulate`), ``vrr hs`` (:mod:`~vrr.cli.hs`), ``vrr bench``
-(:mod:`~vrr.cli.bench`) and ``vrr demo`` (:mod:`~vrr.cli.demo`, the main job);
-:mod:`~vrr.cli.options` holds ``--eye``, ``--pupil``, ``--focus`` and ``-o``, and
+(:mod:`~vrr.cli.bench`), ``vrr demo`` (:mod:`~vrr.cli.demo`, the main job) and ``vrr cache``
+(:mod:`~vrr.cli.cache`);
+:mod:`~vrr.cli.options` holds ``--eye`` (with ``--chromatic``), ``--pupil``, ``--focus`` and ``-o``, and
 :mod:`~vrr.cli.parser` builds the parser and dispatches.
 """
 

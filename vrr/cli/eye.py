@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from vrr.cli.options import add_actions, add_command, add_eye, add_pupil
+from vrr.cli.options import add_actions, add_command, add_eye, add_pupil, load_eye_arg
 from vrr.optics import zernike as zk
 
 __all__ = ["add_parser"]
@@ -56,10 +56,9 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
-    from vrr.optics.eyefile import load_eye
     from vrr.optics.strehl import marechal_strehl, strehl_ratio
 
-    eye = load_eye(args.eye, pupil_diameter_mm=args.pupil)
+    eye = load_eye_arg(args)
     measured = eye.wavefront
     viewing = eye.viewing_wavefront
     print(f"eye: {eye.name or args.eye}")
@@ -69,7 +68,7 @@ def _show(args: argparse.Namespace) -> int:
     if focusing == "natural":
         focusing += f" (accommodation amplitude {eye.amplitude_dpt:.2f} D"
         focusing += f", age {eye.age_years:g})" if eye.age_years is not None else ")"
-    print(f"focusing: {focusing}; chromatic: {'yes' if eye.chromatic else 'no'}; "
+    print(f"focusing: {focusing}; chromatic: {eye.chromatic}; "
           f"Stiles-Crawford rho: {eye.stiles_crawford_rho:g} mm^-2")
     print()
     header = f"{'j':>3} {'n':>2} {'m':>3}  {'mode':22s} {'measured um':>12} {'viewing um':>11}"

@@ -17,11 +17,13 @@ import textwrap
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 __all__ = [
     "add_command",
     "add_actions",
     "add_eye",
+    "load_eye_arg",
     "add_pupil",
     "add_focus",
     "add_output",
@@ -75,11 +77,34 @@ def add_eye(
     positional: bool = False,
     help: str = EYE_HELP,
 ) -> None:
-    """``--eye NAME|FILE`` (or a positional ``NAME|FILE``)."""
+    """``--eye NAME|FILE`` (or a positional ``NAME|FILE``) and ``--chromatic MODE``.
+
+    Commands load the eye with :func:`load_eye_arg`, which applies both (and ``--pupil``).
+    """
     if positional:
         parser.add_argument("eye", metavar="NAME|FILE", help=help)
     else:
         parser.add_argument("--eye", required=required, metavar="NAME|FILE", help=help)
+    from vrr.optics.eye import CHROMATIC_MODES
+
+    parser.add_argument(
+        "--chromatic", dest="chromatic_mode", choices=CHROMATIC_MODES, default=None,
+        metavar="MODE",
+        help="the eye's chromatic aberration: luminance (what a person perceives: one "
+             "photopic PSF in all channels, grey stays grey), retinal (the optical image, "
+             "colour fringes and all) or none (default: the eye file's, else luminance)",
+    )
+
+
+def load_eye_arg(args: argparse.Namespace, name: str | None = None) -> Any:
+    """The eye of ``args.eye`` (or ``name``) with ``--pupil`` and ``--chromatic`` applied."""
+    from vrr.optics.eyefile import load_eye
+
+    return load_eye(
+        args.eye if name is None else name,
+        pupil_diameter_mm=getattr(args, "pupil", None),
+        chromatic=getattr(args, "chromatic_mode", None),
+    )
 
 
 def add_pupil(

@@ -19,7 +19,7 @@ from collections.abc import Sequence
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The commands, in the order ``vrr --help`` lists them; each is the module ``vrr.cli.NAME``.
-COMMANDS = ("eye", "render", "simulate", "hs", "bench", "demo")
+COMMANDS = ("eye", "render", "simulate", "hs", "bench", "demo", "cache")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -88,7 +88,7 @@ def _run(args: argparse.Namespace) -> int:
     pitch = args.pitch
     if pitch is None:
         pitch = float(attributes.get("vrr.pitch_arcmin", 0.5))
-    eye = vrr.load_eye(args.eye, pupil_diameter_mm=args.pupil)
+    eye = options.load_eye_arg(args)
     rgb, depth = layers[0]
     behind = [] if args.no_layers else layers[1:]
     result = vrr.simulate(

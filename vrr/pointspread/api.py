@@ -48,7 +48,8 @@ def compute_psf(
     request : PSFRequest
         Everything that determines the PSF (:class:`~vrr.pointspread.request.PSFRequest`).
     cache : bool, default True
-        Use the in-memory (and, with ``cache_dir`` or ``$VRR_PSF_CACHE``, on-disk) cache.
+        Use the in-memory and the on-disk cache (``cache_dir``, else ``$VRR_PSF_CACHE``, else
+        the user's cache folder; :mod:`vrr.pointspread.cache`).
     cache_dir : path, optional
         Folder of the on-disk cache.
 
@@ -143,7 +144,8 @@ def psf(
     n_rays : int, optional
         Geometric method: pupil samples (default ``max(10⁶, 16 per pixel of the blur disk)``).
     cache : bool, default True
-        Use the in-memory (and, with ``cache_dir`` or ``$VRR_PSF_CACHE``, on-disk) cache.
+        Use the in-memory and the on-disk cache (``cache_dir``, else ``$VRR_PSF_CACHE``, else
+        the user's cache folder; :mod:`vrr.pointspread.cache`).
     cache_dir : path, optional
         Folder of the on-disk cache.
     return_info : bool, default False
