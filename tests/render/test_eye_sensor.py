@@ -36,7 +36,7 @@ def _eye_file(tmp_path, coefficients, pupil_mm, rho=0.0):
         "coefficients_um = { " + ", ".join(f'"{j}" = {c}' for j, c in coefficients.items()) + " }",
         "[eye]",
         f"stiles_crawford_rho = {rho}",
-        "chromatic = false",
+        "chromatic = \"none\"",
     ])
     path = tmp_path / "eye.toml"
     path.write_text(text + "\n")
@@ -185,7 +185,7 @@ def test_chromatic_blur_per_channel_matches_the_eyes_chromatic_defocus(variant, 
     from vrr.pointspread.spectral import channel_wavelengths
     from vrr.render.eye_sensor import CHROMATIC_NODES
 
-    path = _eye_file(tmp_path, {4: 0.0}, 6.0).read_text().replace("chromatic = false",
+    path = _eye_file(tmp_path, {4: 0.0}, 6.0).read_text().replace("chromatic = \"none\"",
                                                                     "chromatic = true")
     (tmp_path / "chromatic.toml").write_text(path)
     eye_path = tmp_path / "chromatic.toml"
@@ -225,3 +225,44 @@ def test_vrr_eye_works_in_plain_mitsuba_xml(variant):
     assert "pupil_diameter_mm=4" in str(sensor)
     image = np.array(mi.render(scene, spp=8))
     np.testing.assert_allclose(image.mean(), 1.0, rtol=1e-5)
+
+
+def test_luminance_mode_blurs_by_v_lambda_and_keeps_grey_grey(variant, tmp_path):
+    # the same perfect chromatic eye in luminance mode: every ray carries all three channels,
+    # so a white dot stays exactly grey, and its blur is the V(λ)-weighted mix of defocus disks
+    from vrr.optics.eyefile import load_eye
+    from vrr.pointspread.spectral import luminance_wavelengths
+    from vrr.render.eye_sensor import CHROMATIC_NODES
+
+    text = _eye_file(tmp_path, {4: 0.0}, 6.0).read_text().replace(
+        "chromatic = \"none\"", 'chromatic = "luminance"')
+    eye_path = tmp_path / "luminance.toml"
+    eye_path.write_text(text)
+    eye = load_eye(eye_path)
+    size, dot_px = 96, 3.0
+    kwargs = dict(width=size, height=size, spp=1024, variant=variant, focus_distance_m=1.0)
+    image = render_scene(_dot_scene(size, 1.0, radius_px=dot_px), eye=eye_path, **kwargs).rgb
+    np.testing.assert_array_equal(image[..., 0], image[..., 1])
+    np.testing.assert_array_equal(image[..., 0], image[..., 2])
+    wavelengths, _ = luminance_wavelengths(CHROMATIC_NODES)
+    shifts = np.array([eye.chromatic_defocus_dpt(float(lam)) for lam in wavelengths])
+    pitch_rad = math.tan(0.5 * ARCMIN)
+    expected = np.mean((3e-3 * shifts / pitch_rad) ** 2) / 4.0 + dot_px**2 / 4.0 + 1 / 12
+    *_, var_r, var_c = _moments(image[..., :1])
+    assert 0.5 * (var_r + var_c) == pytest.approx(expected, rel=BLUR_MOMENT_RTOL)
+    # much less than the retinal blue channel's, more than an achromatic eye's
+    assert expected > 1.5 * (dot_px**2 / 4.0 + 1 / 12)
+
+
+def test_chromatic_property_takes_the_modes(variant):
+    def sensor(value):
+        return mi.load_dict({
+            "type": "vrr_eye", "focus_distance_m": 1.0, "eye": "emmetrope", "chromatic": value,
+            "film": {"type": "hdrfilm", "width": 4, "height": 4},
+        })
+
+    assert "chromatic=luminance" in str(sensor("luminance"))
+    assert "chromatic=retinal" in str(sensor(True))
+    assert "chromatic=none" in str(sensor(False))
+    with pytest.raises(Exception, match="chromatic must be one of"):
+        sensor("rainbow")

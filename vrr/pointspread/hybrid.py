@@ -20,7 +20,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-import scipy.signal
 
 from vrr.pointspread.geometric import geometric_intensity
 from vrr.pointspread.polynomial import TensorPolynomial
@@ -81,5 +80,7 @@ def hybrid_intensity(
     histogram, inside, rays = geometric_intensity(
         poly, n_px=side, pitch_rad=pitch_rad, n_samples=n_samples, rho_per_mm2=rho_per_mm2
     )
+    import scipy.signal  # ~1 s to import; only this kernel needs it
+
     image = scipy.signal.fftconvolve(histogram, kernel[::-1, ::-1], mode="full")
     return image, inside, rays

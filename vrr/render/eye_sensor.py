@@ -18,7 +18,8 @@ Properties
 ----------
 ``focus_distance_m`` (float, required; ``inf`` allowed), ``pupil_diameter_mm`` (float;
 default the eye's viewing pupil, or 3 mm with no eye), ``eye`` (string: preset name or eye
-file, loaded with :func:`vrr.load_eye`), ``chromatic`` (boolean), ``stiles_crawford_rho`` (float, mm⁻²; default the
+file, loaded with :func:`vrr.load_eye`), ``chromatic`` (string ``luminance``, ``retinal`` or
+``none``, or a boolean: true = retinal), ``stiles_crawford_rho`` (float, mm⁻²; default the
 eye's), ``to_world``, ``fov`` (degrees), ``fov_axis`` (``x``, ``y``, ``diagonal``,
 ``smaller``, ``larger``), ``near_clip``, ``far_clip``, plus ``film`` and ``sampler`` children.
 
@@ -26,15 +27,27 @@ The residual wavefront for an eye focused at ``f`` is
 ``eye.wavefront_at(eye.defocus_dpt(f, f))``: the thin-lens term ``u / f`` carries the
 ``1/d − 1/f`` dependence on object distance.
 
-Chromatic aberration (property ``chromatic``, default the eye's own setting; off without an eye)
-is modelled as in the PSF engine's ``psf_rgb``: each ray carries one sRGB channel, chosen
-uniformly (weight 3 on that channel, 0 on the others), and one of :data:`CHROMATIC_NODES`
-equal-weight wavelengths of that channel's clipped colour-matching function
-(:func:`vrr.pointspread.spectral.channel_wavelengths`). The eye's chromatic vergence shift
-``ΔRx(λ)`` (:meth:`Eye.chromatic_defocus_dpt`) changes ``c(2,0)`` by ``-ΔRx R²/(4√3)``, whose
-slope is ``-ΔRx u``: the traced slope gains ``+ΔRx(λ) u``. The channel and wavelength are drawn
-from the aperture sample's x (3 x 16 strata), which leaves 18 bits for the pupil position.
-Cost: a gather per ray; colour noise grows about √3-fold at equal spp.
+Chromatic aberration (property ``chromatic``, default the eye's own mode; ``none`` without an
+eye) follows the PSF engine's modes (:mod:`vrr.optics.eye`). In every mode but ``none`` the
+eye's chromatic vergence shift ``ΔRx(λ)`` (:meth:`Eye.chromatic_defocus_dpt`) changes
+``c(2,0)`` by ``-ΔRx R²/(4√3)``, whose slope is ``-ΔRx u``: the traced slope gains
+``+ΔRx(λ) u``.
+
+``retinal``
+    As ``psf_rgb``'s retinal mode: each ray carries one sRGB channel, chosen uniformly (weight
+    3 on that channel, 0 on the others), and one of :data:`CHROMATIC_NODES` equal-weight
+    wavelengths of that channel's clipped colour-matching function
+    (:func:`vrr.pointspread.spectral.channel_wavelengths`). The channel and wavelength are
+    drawn from the aperture sample's x (3 x 16 strata), which leaves 18 bits for the pupil
+    position. Colour noise grows about √3-fold at equal spp.
+``luminance``
+    As ``psf_rgb``'s luminance mode: a ray's wavelength is one of :data:`CHROMATIC_NODES`
+    equal-weight nodes of the photopic ``V(λ)``
+    (:func:`vrr.pointspread.spectral.luminance_wavelengths`), drawn from the aperture sample's
+    x (16 strata), and the ray carries all three channels (weight 1): a grey scene stays grey
+    and the blur is the V(λ)-weighted one.
+
+Cost: a gather per ray.
 
 Stiles-Crawford apodisation is importance-sampled (weight 1 per ray), so it reshapes the blur
 without darkening the image, as a PSF normalised to unit sum does.
@@ -47,6 +60,7 @@ import math
 import numpy as np
 
 from vrr.checks import non_negative, positive
+from vrr.optics.eye import chromatic_mode
 from vrr.optics.pupil import stiles_crawford_radius2
 from vrr.render.monomials import slope_monomials
 
@@ -128,16 +142,20 @@ def make_eye_sensor_class():
             else:
                 self.slope_x = self.slope_y = np.zeros((1, 1))
             self.aberrated = bool(np.any(self.slope_x) or np.any(self.slope_y))
-            chromatic = bool(eye.chromatic) if eye is not None else False
+            mode = eye.chromatic if eye is not None else "none"
             if "chromatic" in props:
-                chromatic = bool(props["chromatic"])
-            if chromatic and eye is None:
-                raise ValueError("vrr_eye: chromatic=true needs an eye (its reference wavelength)")
-            self.chromatic = chromatic
-            if chromatic:
-                from vrr.pointspread.spectral import channel_wavelengths
+                mode = chromatic_mode(props["chromatic"], "vrr_eye: chromatic")
+            if mode != "none" and eye is None:
+                raise ValueError(
+                    f"vrr_eye: chromatic={mode!r} needs an eye (its reference wavelength)")
+            self.chromatic = mode
+            if mode != "none":
+                from vrr.pointspread import spectral
 
-                wavelengths, _ = channel_wavelengths(CHROMATIC_NODES)
+                if mode == "retinal":
+                    wavelengths, _ = spectral.channel_wavelengths(CHROMATIC_NODES)
+                else:
+                    wavelengths, _ = spectral.luminance_wavelengths(CHROMATIC_NODES)
                 shifts = [eye.chromatic_defocus_dpt(float(lam)) for lam in wavelengths.ravel()]
                 self.chromatic_dpt = mi.Float(np.array(shifts, dtype=np.float32))
 
@@ -158,7 +176,14 @@ def make_eye_sensor_class():
                        active=True):
             radius_mm = 0.5 * self.pupil_diameter_mm
             weight = mi.Spectrum(1.0)
-            if self.chromatic:
+            if self.chromatic == "luminance":
+                # peel a V(λ) wavelength node (16 strata) off the sample's x; all channels
+                x16 = aperture_sample.x * CHROMATIC_NODES
+                node = dr.minimum(mi.UInt32(x16), CHROMATIC_NODES - 1)
+                aperture_sample = mi.Point2f(dr.clip(x16 - mi.Float(node), 0.0, 1.0),
+                                             aperture_sample.y)
+                shift_dpt = dr.gather(mi.Float, self.chromatic_dpt, node)
+            elif self.chromatic == "retinal":
                 # peel a channel (3 strata) and a wavelength node (16) off the sample's x
                 x3 = aperture_sample.x * 3.0
                 channel = dr.minimum(mi.UInt32(x3), 2)
@@ -189,7 +214,7 @@ def make_eye_sensor_class():
             if math.isfinite(self.focus_distance_m):
                 slope_x -= u.x / self.focus_distance_m
                 slope_y -= u.y / self.focus_distance_m
-            if self.chromatic:
+            if self.chromatic != "none":
                 slope_x += shift_dpt * u.x
                 slope_y += shift_dpt * u.y
             if self.aberrated:
