@@ -136,7 +136,7 @@ def _radius_enclosing(image: np.ndarray, pitch_arcmin: float, fraction: float) -
     return float(np.interp(fraction, cumulative, radii[order]))
 
 
-@pytest.mark.parametrize("method", ["wave", "geometric"])
+@pytest.mark.parametrize("method", ["wave", "geometric", "hybrid"])
 @pytest.mark.parametrize("diameter, defocus", [(6.0, 2.0), (3.0, -5.0), (7.0, 1.0)])
 def test_geometric_blur_diameter(method: str, diameter: float, defocus: float) -> None:
     """A defocused pupil blurs a point into a disk of angular diameter pupil × |Δ|."""
@@ -206,3 +206,30 @@ def test_pixel_integrated_airy(diameter: float) -> None:
     assert np.abs(image - truth / truth.sum()).sum() <= AIRY_L1_TOL
     assert info.energy_outside == pytest.approx(1.0 - truth.sum() / plane, abs=AIRY_OUTSIDE_TOL)
     assert info.energy_outside <= info.tolerance
+
+
+#: The polychromatic hybrid's shared ray set against the mean of per-wavelength hybrid PSFs:
+#: the same physics by two routes; each has the stratified rays' noise (~1e-2 in L1 at 16 rays
+#: per pixel), so twice that bounds an error in the per-ray defocus term, which moves a
+#: 6 D, 6 mm blur disk's edge by its chromatic spread (L1 ~ 0.1 for a wrong sign).
+HYBRID_SET_L1_TOL = 0.05
+
+
+def test_polychromatic_hybrid_is_the_mean_of_its_wavelengths() -> None:
+    from vrr.pointspread.hybrid import POLYCHROMATIC_NODES
+    from vrr.pointspread.spectral import luminance_wavelengths
+
+    eye = vrr.Eye(vrr.Wavefront({12: 0.1}, 6.0), chromatic="luminance")
+    kernels = vrr.psf_rgb(eye, defocus_dpt=6.0, method="hybrid", cache=False)
+    assert np.array_equal(kernels[0], kernels[2])
+    n = kernels.shape[1]
+    wavelengths, weights = luminance_wavelengths(POLYCHROMATIC_NODES)
+    mean = sum(
+        w * psf(eye, defocus_dpt=6.0, wavelength_nm=float(lam), method="hybrid", size_px=n,
+                cache=False)
+        for lam, w in zip(wavelengths, weights)
+    )
+    assert np.abs(kernels[0] - mean).sum() < HYBRID_SET_L1_TOL
+    flipped = vrr.psf_rgb(vrr.Eye(vrr.Wavefront({12: 0.1}, 6.0), chromatic="none"),
+                          defocus_dpt=6.0, method="hybrid", size_px=n, cache=False)
+    assert np.abs(flipped[0] - mean).sum() > 2 * HYBRID_SET_L1_TOL  # the LCA is visible

@@ -12,6 +12,7 @@ import dataclasses
 import hashlib
 import logging
 import os
+import time
 from typing import Literal, TypedDict, Unpack, overload
 
 import numpy as np
@@ -20,10 +21,12 @@ import numpy.typing as npt
 from vrr.checks import one_of
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
-from vrr.pointspread import spectral
+from vrr.pointspread import hybrid, spectral
 from vrr.pointspread.cache import CacheStats, PSFCache, resolve_cache_dir
 from vrr.pointspread.engine import MAX_GROWTH, evaluate, grown_field_px, planned_field_px
+from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import DEFAULT_TOLERANCE, PSFInfo, PSFRequest
+from vrr.units import ARCMIN_RAD
 
 __all__ = ["psf", "psf_rgb", "compute_psf", "clear_cache", "cache_stats", "SPECTRA"]
 
@@ -243,6 +246,15 @@ def psf_rgb(
         PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam), **options)
         for lam in wavelengths.ravel()
     ]
+    hybrid_set = method == "hybrid" and isinstance(optics, Eye) and spectrum == "cie"
+    if hybrid_set:
+        # one shared ray set per channel integrates many wavelengths (vrr.pointspread.hybrid)
+        wavelengths, weights = _hybrid_nodes(mode)
+        requests = [
+            PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam),
+                                   **options)
+            for lam in wavelengths.ravel()
+        ]
     # the whole set is one cache entry, found before any field is planned
     set_key = ""
     folder = resolve_cache_dir(cache_dir) if cache else None
@@ -258,6 +270,13 @@ def psf_rgb(
                 ]
                 return image, infos
             return image
+
+    if hybrid_set:
+        out, infos = _hybrid_channels(requests, weights, size_px)
+        if cache:
+            stored = {"infos": [[dataclasses.asdict(i) for i in channel] for channel in infos]}
+            _CACHE.put(set_key, out, stored, folder)
+        return (out, infos) if return_info else out
 
     def run(field: int) -> list[tuple[np.ndarray, PSFInfo]]:
         # the set is cached as a whole (below); its wavelengths are not stored on their own
@@ -292,6 +311,75 @@ def psf_rgb(
         stored = {"infos": [[dataclasses.asdict(info) for info in channel] for channel in infos]}
         _CACHE.put(set_key, out, stored, folder)
     return (out, infos) if return_info else out
+
+
+def _hybrid_nodes(mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """Wavelengths and weights, ``(channels, K)``, of the polychromatic hybrid's channels."""
+    k = hybrid.POLYCHROMATIC_NODES
+    if mode == "luminance":
+        nodes, node_weights = spectral.luminance_wavelengths(k)
+        return nodes[None, :], node_weights[None, :]
+    return spectral.channel_wavelengths(k)
+
+
+def _hybrid_channels(
+    requests: list[PSFRequest], weights: np.ndarray, size_px: int | None
+) -> tuple[np.ndarray, list[list[PSFInfo]]]:
+    """psf_rgb's channels by the polychromatic hybrid (requests ordered channel-major)."""
+    start = time.perf_counter()
+    first = requests[0]
+    wf = first.wavefront
+    base = TensorPolynomial(wf.replace({4: 0.0}))
+    channels, k = weights.shape
+    images, details = [], []
+    for c in range(channels):
+        chunk = requests[c * k : (c + 1) * k]
+        c20 = np.array([r.wavefront.coefficient(2, 0) for r in chunk])
+        lams = np.array([r.wavelength_nm for r in chunk])
+        image, outside, rays = hybrid.polychromatic_hybrid(
+            base, c20, weights[c], lams, pupil_diameter_mm=wf.pupil_diameter_mm,
+            pitch_arcmin=first.pitch_arcmin, tolerance=first.tolerance,
+            rho_per_mm2=first.stiles_crawford_rho, n_samples=first.n_rays, seed=c,
+        )
+        images.append(image)
+        details.append((outside, rays, float(np.sum(lams * weights[c]))))
+    n = size_px if size_px is not None else max(image.shape[0] for image in images)
+    out = np.zeros((channels, n, n))
+    for c, image in enumerate(images):
+        out[c] = _fit(image, n)
+        if size_px is not None:
+            kept = float(out[c].sum())
+            details[c] = (1.0 - kept * (1.0 - details[c][0]), *details[c][1:])
+    out /= out.sum(axis=(1, 2), keepdims=True)
+    seconds = (time.perf_counter() - start) / channels
+    infos = []
+    for c in range(channels):
+        outside, rays, mean_nm = details[c]
+        infos.append([PSFInfo(
+            method="hybrid", requested=first.method, reason="requested (polychromatic set)",
+            engine="rays+fft", size_px=n, pitch_arcmin=first.pitch_arcmin,
+            wavelength_nm=mean_nm, pupil_diameter_mm=wf.pupil_diameter_mm,
+            energy_outside=outside, tolerance=first.tolerance, pupil_samples=0, oversample=1,
+            fft_size=0, rays=rays, geometric_radius_arcmin=0.0,
+            diffraction_arcmin=mean_nm * 1e-6 / wf.pupil_diameter_mm / ARCMIN_RAD,
+            rms_waves=wf.rms_um * 1e3 / mean_nm, negative_clipped=0.0, seconds=seconds,
+        )])
+    if channels == 1:
+        out = np.repeat(out, 3, axis=0)
+        infos = infos * 3
+    return out, infos
+
+
+def _fit(image: np.ndarray, n: int) -> np.ndarray:
+    """``image`` (odd side) centred in an ``n × n`` field, cropped or zero-padded."""
+    m = image.shape[0]
+    if m >= n:
+        lo = (m - n) // 2
+        return image[lo : lo + n, lo : lo + n]
+    out = np.zeros((n, n))
+    lo = (n - m) // 2
+    out[lo : lo + m, lo : lo + m] = image
+    return out
 
 
 def _set_key(mode: str, requests: list[PSFRequest], weights: np.ndarray) -> str:

@@ -21,7 +21,7 @@ import numpy as np
 from vrr.optics.pupil import stiles_crawford_amplitude
 from vrr.pointspread.polynomial import TensorPolynomial
 
-__all__ = ["geometric_intensity", "grid_size"]
+__all__ = ["geometric_intensity", "grid_size", "splat"]
 
 #: Rows of the sample grid processed at once (bounds the working memory to ~100 MB).
 _ROWS_PER_CHUNK = 512
@@ -72,13 +72,13 @@ def geometric_intensity(
         total += float(weight.sum())
         col = centre + gx[inside] / pitch_rad
         row = centre + gy[inside] / pitch_rad
-        _splat(histogram, row, col, weight, n_px)
+        splat(histogram, row, col, weight, n_px)
     histogram = histogram.reshape(n_px, n_px)
     inside_fraction = float(histogram.sum() / total) if total > 0 else 0.0
     return histogram, min(inside_fraction, 1.0), rays
 
 
-def _splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray, n: int) -> None:
+def splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray, n: int) -> None:
     """Add ``weight`` bilinearly at fractional pixel positions into the flat ``n × n`` ``out``.
 
     Hand-written on purpose: scipy and scikit-image interpolate *from* a grid

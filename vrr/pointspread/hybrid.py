@@ -13,6 +13,14 @@ the square of the pupil sampling.
 The diffraction pattern is a wave PSF of the aberration-free pupil (:func:`diffraction_kernel`),
 memoised per pupil, wavelength, apodisation, pitch and tolerance: every plane of an eye shares
 it.
+
+Polychromatic (:func:`polychromatic_hybrid`, used by :func:`vrr.pointspread.psf_rgb`): the
+wavelengths of one channel differ only in their chromatic defocus, and the slope field is
+affine in the defocus, ``∇W = ∇W₀ + 4√3 c₂₀ u / R²``. So one stratified ray set serves them all:
+each ray is given one wavelength node (a seeded random assignment, so every node sees the
+whole pupil), its slope is ``∇W₀`` (evaluated once) plus its node's defocus term, and one
+histogram of all rays is convolved with the nodes' weighted diffraction patterns. The cost of
+a channel is that of one monochromatic hybrid PSF however many wavelengths it integrates.
 """
 
 from __future__ import annotations
@@ -24,13 +32,26 @@ import numpy as np
 from vrr.pointspread.geometric import geometric_intensity
 from vrr.pointspread.polynomial import TensorPolynomial
 
-__all__ = ["RAYS_PER_PIXEL", "MIN_RAYS", "diffraction_kernel", "hybrid_intensity"]
+__all__ = [
+    "RAYS_PER_PIXEL",
+    "MIN_RAYS",
+    "POLYCHROMATIC_NODES",
+    "diffraction_kernel",
+    "hybrid_intensity",
+    "polychromatic_hybrid",
+]
 
-#: Rays per pixel of the blur disk. The stratified (jittered-grid) histogram's noise at 4 rays
-#: per pixel is about 1e-2 in L1 once the diffraction pattern smooths it (``vrr bench psf``).
-RAYS_PER_PIXEL = 4
+#: Rays per pixel of the blur disk. Against the converged polychromatic wave PSF the
+#: polychromatic hybrid's L1 error is 0.19 (emmetrope, 6 D) at 4 rays per pixel and 0.12 at 32:
+#: the rest is the physics it leaves out (the Fresnel rings), not noise.
+RAYS_PER_PIXEL = 16
 #: Fewest rays (a small blur still gets a well-filled histogram).
 MIN_RAYS = 20_000
+#: Wavelength nodes per channel of the polychromatic hybrid (they share one ray set, so more
+#: nodes cost almost nothing; 16 leaves the node spacing's own error near 1e-3).
+POLYCHROMATIC_NODES = 16
+#: Rows of the ray grid processed at once (bounds the working memory).
+_ROWS_PER_CHUNK = 256
 
 
 @lru_cache(maxsize=64)
@@ -84,3 +105,143 @@ def hybrid_intensity(
 
     image = scipy.signal.fftconvolve(histogram, kernel[::-1, ::-1], mode="full")
     return image, inside, rays
+
+
+def _node_pattern(cells: int, weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Node of each pupil cell: every ``b × b`` block holds each node in proportion to its weight.
+
+    A random assignment puts a node's rays in clumps and gaps (noise of the order of the
+    chromatic spread); tiling the pupil with one shuffled block of ``b² >= K`` slots, whose
+    slots are dealt to the nodes by weight, gives every node an even share of every part of
+    the pupil (stratified in the pupil and in wavelength).
+    """
+    k = len(weights)
+    b = max(2, int(np.ceil(np.sqrt(k))))
+    slots = b * b
+    cumulative = np.cumsum(weights / weights.sum())
+    deal = np.searchsorted(cumulative, (np.arange(slots) + 0.5) / slots)
+    block = rng.permutation(np.minimum(deal, k - 1)).reshape(b, b)
+    index = np.arange(cells)
+    return block[(index % b)[:, None], (index % b)[None, :]]
+
+
+def _combined_kernel(
+    pupil_diameter_mm: float,
+    wavelengths_nm: np.ndarray,
+    weights: np.ndarray,
+    rho_per_mm2: float,
+    pitch_arcmin: float,
+    tolerance: float,
+) -> tuple[np.ndarray, float]:
+    """``Σ w_k Airy_k`` on one odd field and its weighted light outside (weights sum to 1)."""
+    kernels = [
+        diffraction_kernel(pupil_diameter_mm, float(lam), rho_per_mm2, pitch_arcmin, tolerance)
+        for lam in wavelengths_nm
+    ]
+    side = max(image.shape[0] for image, _ in kernels)
+    combined = np.zeros((side, side))
+    outside = 0.0
+    for (image, out), weight in zip(kernels, weights):
+        lo = (side - image.shape[0]) // 2
+        combined[lo : lo + image.shape[0], lo : lo + image.shape[0]] += weight * image
+        outside += weight * out
+    return combined, outside
+
+
+def polychromatic_hybrid(
+    base: TensorPolynomial,
+    c20_um: np.ndarray,
+    weights: np.ndarray,
+    wavelengths_nm: np.ndarray,
+    *,
+    pupil_diameter_mm: float,
+    pitch_arcmin: float,
+    tolerance: float,
+    rho_per_mm2: float = 0.0,
+    n_samples: int | None = None,
+    seed: int = 0,
+) -> tuple[np.ndarray, float, int]:
+    """The weighted mean over wavelength nodes of hybrid PSFs, from one shared ray set.
+
+    Parameters
+    ----------
+    base : TensorPolynomial
+        The wavefront without its ``c(2,0)`` term (µm).
+    c20_um, weights, wavelengths_nm : ndarray, shape (K,)
+        Each node's total ``c(2,0)`` (defocus and chromatic shift), weight (sum 1) and
+        wavelength.
+
+    Returns
+    -------
+    psf : ndarray
+        Odd-sized, patient's view, summing to 1.
+    outside : float
+        Fraction of the light outside the field.
+    rays : int
+        Rays traced.
+    """
+    from vrr.pointspread.geometric import splat, grid_size
+    from vrr.units import ARCMIN_RAD
+
+    radius = base.radius_mm
+    pitch_rad = pitch_arcmin * ARCMIN_RAD
+    rate = 4.0 * np.sqrt(3.0) * 1e-3 / radius**2  # rad of slope per mm of u per µm of c(2,0)
+    # |∇W| is convex in c(2,0) at every u: the extreme nodes bound the largest slope
+    u = np.linspace(-radius, radius, 129)
+    gx0, gy0 = base.grid_slopes(u, u)
+    disk = (u[None, :] ** 2 + u[:, None] ** 2) <= radius * radius
+    max_slope = 0.0
+    for c20 in (float(c20_um.min()), float(c20_um.max())):
+        gx = gx0 + c20 * rate * u[None, :]
+        gy = gy0 + c20 * rate * u[:, None]
+        max_slope = max(max_slope, float(np.sqrt(np.max((gx * gx + gy * gy)[disk]))))
+    half = int(np.ceil(max_slope / pitch_rad + 1.5 - 1e-9))
+    side = 2 * max(half, 1) + 1
+    if n_samples is None:
+        disk_px = np.pi * (max_slope / pitch_rad) ** 2
+        n_samples = int(max(MIN_RAYS, RAYS_PER_PIXEL * disk_px))
+    cells = grid_size(n_samples)
+    cell = 2.0 * radius / cells
+    rng = np.random.default_rng(seed)
+    centres = -radius + (np.arange(cells) + 0.5) * cell
+    x = centres + rng.uniform(-0.5, 0.5, cells) * cell
+    y = centres + rng.uniform(-0.5, 0.5, cells) * cell
+    node = _node_pattern(cells, weights, rng)
+    term = c20_um[node] * rate  # per ray: slope per mm of u
+    histogram = np.zeros(side * side)
+    centre = side // 2
+    total = 0.0
+    rays = 0
+    for start in range(0, cells, _ROWS_PER_CHUNK):
+        yc = y[start : start + _ROWS_PER_CHUNK]
+        r2 = x[None, :] ** 2 + yc[:, None] ** 2
+        inside = r2 <= radius * radius
+        if not inside.any():
+            continue
+        gx, gy = base.grid_slopes(x, yc)
+        k = term[start : start + _ROWS_PER_CHUNK]
+        gx = gx + k * x[None, :]
+        gy = gy + k * yc[:, None]
+        if rho_per_mm2 > 0.0:
+            from vrr.optics.pupil import stiles_crawford_amplitude
+
+            weight = stiles_crawford_amplitude(r2[inside], rho_per_mm2) ** 2
+        else:
+            weight = np.ones(int(inside.sum()))
+        rays += weight.size
+        total += float(weight.sum())
+        splat(histogram, centre + gy[inside] / pitch_rad, centre + gx[inside] / pitch_rad,
+               weight, side)
+    histogram = histogram.reshape(side, side)
+    inside_fraction = float(histogram.sum() / total) if total > 0 else 0.0
+    kernel, kernel_outside = _combined_kernel(
+        pupil_diameter_mm, wavelengths_nm, weights, rho_per_mm2, pitch_arcmin, tolerance
+    )
+    import scipy.signal  # ~1 s to import; only this kernel needs it
+
+    # OSA order [s_y, s_x] -> patient's view (flip both axes), then blur by diffraction
+    image = scipy.signal.fftconvolve(histogram[::-1, ::-1], kernel, mode="full")
+    image = np.maximum(image, 0.0)
+    image /= image.sum()
+    outside = max(0.0, 1.0 - inside_fraction * (1.0 - kernel_outside))
+    return image, outside, rays

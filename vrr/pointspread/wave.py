@@ -84,8 +84,7 @@ def plan_wave(
     """Sampling for a wave PSF of ``n_px`` pixels; see the module notes for the rules."""
     q = max(1, math.ceil(2.0 * pupil_diameter_mm * pitch_rad / wavelength_mm - 1e-9))
     ds = pitch_rad / q
-    margin = q  # extra sub-samples on each side, for the periodic pixel filter
-    fine = n_px * q + 2 * margin
+    fine = fine_samples(n_px, q)
     du_limits = [
         wavelength_mm / (PERIOD_FACTOR * fine * ds),
         pupil_diameter_mm / MIN_PUPIL_SAMPLES,
@@ -109,6 +108,38 @@ def plan_wave(
     if engine == "fft":
         return WavePlan(n_px, q, ds, du_fft, n_pupil_fft, n_fft, "fft", bytes_fft)
     return WavePlan(n_px, q, ds, du, n_pupil_mft, 0, "mft", bytes_mft)
+
+
+def fine_samples(n_px: int, q: int) -> int:
+    """Angular samples per axis: a fast FFT length of whole pixels, at least one spare each side.
+
+    Whole pixels (``m q`` samples) let the pixel filter fold the spectrum onto the pixel grid
+    (:func:`_pixel_integrate`); the spare pixels keep the periodic filter's wrap outside.
+    """
+    return sfft.next_fast_len(n_px + 2) * q
+
+
+def _pixel_integrate(intensity: np.ndarray, q: int, first: int, n_px: int) -> np.ndarray:
+    """Box integrals over the pixels of a Nyquist-sampled intensity, at every ``q``-th sample.
+
+    Per axis: the DFT (length ``m q``) times ``sinc(ν pitch)``, folded modulo ``m`` (sampling
+    every ``q``-th point of the inverse aliases the spectrum onto ``m`` bins), then an inverse
+    DFT of length ``m``. Exactly the full-size filter sampled at the pixel centres, at about a
+    third of its cost: the second axis and both inverses run on ``q`` times fewer points.
+    """
+    n = intensity.shape[0]
+    m = n // q
+    rolled = np.roll(intensity, (-first, -first), axis=(0, 1))  # pixel 0's centre at index 0
+    nu = sfft.fftfreq(n, d=1.0 / q)  # cycles per pixel
+    weight = np.sinc(nu)
+    spectrum = sfft.fft(rolled, axis=1, workers=-1)
+    spectrum *= weight[None, :]
+    rows = sfft.ifft(spectrum.reshape(n, q, m).sum(axis=1), axis=1, workers=-1)
+    del spectrum
+    columns = sfft.fft(rows, axis=0, workers=-1)
+    columns *= weight[:, None]
+    pixels = sfft.ifft(columns.reshape(q, m, m).sum(axis=0), axis=0, workers=-1)
+    return np.ascontiguousarray(pixels.real[:n_px, :n_px])
 
 
 def _pupil_field(
@@ -166,7 +197,7 @@ def wave_intensity(
     """
     wavelength_mm = wavelength_nm * 1e-6
     q, ds, n_px = plan.q, plan.ds_rad, plan.n_px
-    fine = n_px * q + 2 * q
+    fine = fine_samples(n_px, q)
     half = math.ceil(poly.radius_mm / plan.du_mm) + 1
     u = np.arange(-half, half + 1) * plan.du_mm
     pupil, pupil_energy = _pupil_field(
@@ -187,16 +218,13 @@ def wave_intensity(
     field *= response[None, :]
     intensity = field.real**2 + field.imag**2
     del field
-    inside = float(np.sum(intensity[q:-q, q:-q]) / total) if total > 0 else 0.0
+    first = fine // 2 - q * (n_px // 2)  # sample of pixel 0's centre
+    lo = first - q // 2
+    box = intensity[lo : lo + n_px * q, lo : lo + n_px * q]
+    inside = float(np.sum(box) / total) if total > 0 else 0.0
     # exact pixel (box) integration of the band-limited intensity: spectrum x sinc, resample
-    spectrum = sfft.rfft2(intensity, workers=-1)
-    nu_y = sfft.fftfreq(fine, d=ds) * (ds * q)  # cycles per pixel
-    nu_x = sfft.rfftfreq(fine, d=ds) * (ds * q)
-    spectrum *= np.sinc(nu_y)[:, None] * np.sinc(nu_x)[None, :]
-    filtered = sfft.irfft2(spectrum, s=intensity.shape, workers=-1)
-    first = fine // 2 - q * (n_px // 2)
-    pixels = filtered[first :: q, first :: q][:n_px, :n_px] * q * q
-    return np.ascontiguousarray(pixels), min(inside, 1.0)
+    pixels = _pixel_integrate(intensity, q, first, n_px)
+    return pixels, min(inside, 1.0)
 
 
 def _pruned_fft(pupil: np.ndarray, n: int, fine: int) -> np.ndarray:
