@@ -7,6 +7,18 @@ tolerance of 0.002. The error is the L1 distance ``Σ |p − p_ref|`` (0 = ident
 over the reference's field, the method's PSF placed at its centre (light it leaves outside its
 own field counts as error). Each method is timed with the cache off; the time is the best of
 ``--repeat`` runs.
+
+Two more tables:
+
+* **Airy**: the default wave PSF of a clear 2, 3 and 6 mm pupil against the exact
+  pixel-integrated Airy pattern (16² Gauss-Legendre nodes per pixel), L1 and the light outside
+  the field against the truth.
+* **Sets** (``psf_rgb``, what a simulation asks for): a preset eye per chromatic mode
+  (``luminance``, ``retinal``) and method (``auto``, ``hybrid``), against a converged
+  polychromatic reference: the wave method over :data:`REFERENCE_NODES` wavelengths per channel
+  (V(λ) nodes for luminance, the channel's clipped colour-matching function for retinal). The
+  error is the mean over channels of the L1 distance; it includes the spectral quadrature of
+  the method's own wavelength nodes, which is what the modes and node counts trade.
 """
 
 from __future__ import annotations
@@ -18,9 +30,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.special import j1
 
+from vrr.optics.eyefile import load_eye
 from vrr.optics.wavefront import Wavefront
-from vrr.pointspread import PSFRequest, compute_psf, psf
+from vrr.pointspread import PSFRequest, compute_psf, psf, psf_rgb, spectral
+from vrr.units import ARCMIN_RAD
 
 DESCRIPTION = "PSF engine: time per PSF and error vs a converged reference, per method"
 
@@ -29,6 +44,7 @@ METHODS = (
     ("auto", {"method": "auto"}),
     ("wave", {"method": "wave"}),
     ("wave-tol1e-3", {"method": "wave", "tolerance": 1e-3}),
+    ("hybrid", {"method": "hybrid"}),
     ("geometric-1e5", {"method": "geometric", "n_rays": 100_000}),
     ("geometric", {"method": "geometric"}),
     ("geometric-4e6", {"method": "geometric", "n_rays": 4_000_000}),
@@ -39,6 +55,20 @@ PUPILS_MM = (3.0, 7.0)
 PITCH_ARCMIN = 0.5
 WAVELENGTH_NM = 555.0
 REFERENCE_TOLERANCE = 2e-3
+#: Airy table: pupils, mm.
+AIRY_PUPILS_MM = (2.0, 3.0, 6.0)
+#: Sets table: eyes, defocus values (D) and (label, mode, method).
+SET_EYES = ("emmetrope", "keratoconus")
+SET_DEFOCUS_DPT = (0.0, 1.0, 3.0, 6.0)
+QUICK_SET_DEFOCUS_DPT = (0.0, 3.0)
+SET_VARIANTS = (
+    ("luminance auto", "luminance", "auto"),
+    ("luminance hybrid", "luminance", "hybrid"),
+    ("retinal auto", "retinal", "auto"),
+    ("retinal hybrid", "retinal", "hybrid"),
+)
+#: Wavelength nodes per channel of the polychromatic reference.
+REFERENCE_NODES = 24
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -115,13 +145,130 @@ def run(args: argparse.Namespace) -> int:
                 }
             )
     _print(rows)
-    with open(out / "psf.csv", "w", newline="") as handle:
+    _write(rows, out / "psf.csv")
+    _plot(rows, out / "psf.png")
+    airy = _airy_rows()
+    _print_airy(airy)
+    _write(airy, out / "psf_airy.csv")
+    sets = _set_rows(QUICK_SET_DEFOCUS_DPT if args.quick else SET_DEFOCUS_DPT, repeat)
+    _print_sets(sets)
+    _write(sets, out / "psf_sets.csv")
+    print(f"wrote {out / 'psf.csv'}, {out / 'psf.png'}, {out / 'psf_airy.csv'} and "
+          f"{out / 'psf_sets.csv'}")
+    return 0
+
+
+def _write(rows: list[dict], path: Path) -> None:
+    from vrr.io.atomic import atomic_path
+
+    with atomic_path(path) as temp, open(temp, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    _plot(rows, out / "psf.png")
-    print(f"wrote {out / 'psf.csv'} and {out / 'psf.png'}")
-    return 0
+
+
+def _airy_pixels(n: int, diameter_mm: float) -> np.ndarray:
+    """The Airy pattern integrated over each pixel (16² Gauss-Legendre nodes)."""
+    nodes, weights = np.polynomial.legendre.leggauss(16)
+    pitch = PITCH_ARCMIN * ARCMIN_RAD
+    axis = ((np.arange(n) - n // 2)[:, None] * pitch + 0.5 * pitch * nodes[None, :]).ravel()
+    v = math.pi * diameter_mm / (WAVELENGTH_NM * 1e-6) * np.hypot(axis[:, None], axis[None, :])
+    safe = np.where(v > 0.0, v, 1.0)
+    intensity = np.where(v > 0.0, (2.0 * j1(safe) / safe) ** 2, 1.0).reshape(n, 16, n, 16)
+    return np.einsum("ijnm,j,m->in", intensity, 0.5 * weights, 0.5 * weights)
+
+
+def _airy_rows() -> list[dict]:
+    rows = []
+    pitch = PITCH_ARCMIN * ARCMIN_RAD
+    for diameter in AIRY_PUPILS_MM:
+        start = time.perf_counter()
+        image, info = psf(Wavefront({}, diameter, WAVELENGTH_NM), pitch_arcmin=PITCH_ARCMIN,
+                          method="wave", cache=False, return_info=True)
+        seconds = time.perf_counter() - start
+        truth = _airy_pixels(image.shape[0], diameter)
+        plane = 4.0 / math.pi * (WAVELENGTH_NM * 1e-6 / diameter) ** 2 / pitch**2
+        rows.append({
+            "pupil_mm": diameter, "size_px": info.size_px, "seconds": seconds,
+            "l1_error": float(np.abs(image - truth / truth.sum()).sum()),
+            "energy_outside": info.energy_outside,
+            "true_outside": 1.0 - float(truth.sum()) / plane,
+            "peak_rel_error": float(image[image.shape[0] // 2, image.shape[0] // 2]
+                                    / (truth / truth.sum())[truth.shape[0] // 2,
+                                                            truth.shape[0] // 2] - 1.0),
+        })
+    return rows
+
+
+def _print_airy(rows: list[dict]) -> None:
+    print()
+    print("Airy: default wave PSF of a clear pupil vs the exact pixel-integrated Airy")
+    print(f"{'pupil':>5} {'px':>4} {'ms':>7} {'L1 err':>9} {'outside':>8} {'truth':>8} {'peak':>9}")
+    for r in rows:
+        print(f"{r['pupil_mm']:5.1f} {r['size_px']:4d} {1e3 * r['seconds']:7.1f} "
+              f"{r['l1_error']:9.2e} {r['energy_outside']:8.4%} {r['true_outside']:8.4%} "
+              f"{r['peak_rel_error']:+9.1e}")
+
+
+def _reference_set(eye, mode: str, defocus: float) -> np.ndarray:
+    """The converged polychromatic reference, ``(channels, n, n)``."""
+    if mode == "luminance":
+        nodes, weights = spectral.luminance_wavelengths(REFERENCE_NODES)
+        nodes, weights = nodes[None, :], weights[None, :]
+    else:
+        nodes, weights = spectral.channel_wavelengths(REFERENCE_NODES)
+    channels = []
+    for lams, ws in zip(nodes, weights):
+        images = [
+            compute_psf(PSFRequest.from_optics(eye, defocus_dpt=defocus, wavelength_nm=float(lam),
+                                               method="wave", pitch_arcmin=PITCH_ARCMIN),
+                        cache=False)[0]
+            for lam in lams
+        ]
+        n = max(image.shape[0] for image in images)
+        channels.append(sum(w * _embed(image, n) for w, image in zip(ws, images)))
+    n = max(channel.shape[0] for channel in channels)
+    return np.stack([_embed(channel, n) for channel in channels])
+
+
+def _set_rows(defocus_values: tuple[float, ...], repeat: int) -> list[dict]:
+    from tqdm import tqdm
+
+    rows = []
+    cases = [(name, d) for name in SET_EYES for d in defocus_values]
+    for name, defocus in tqdm(cases, desc="psf set bench", disable=None):
+        references = {}
+        for label, mode, method in SET_VARIANTS:
+            eye = load_eye(name, chromatic=mode)
+            if mode not in references:
+                references[mode] = _reference_set(eye, mode, defocus)
+            reference = references[mode]
+            best = math.inf
+            for _ in range(repeat):
+                start = time.perf_counter()
+                kernels = psf_rgb(eye, defocus_dpt=defocus, method=method,
+                                  pitch_arcmin=PITCH_ARCMIN, cache=False)
+                best = min(best, time.perf_counter() - start)
+            n = max(kernels.shape[1], reference.shape[1])
+            channels = range(reference.shape[0])
+            error = float(np.mean([
+                np.abs(_embed(kernels[c], n) - _embed(reference[c], n)).sum() for c in channels
+            ]))
+            rows.append({"eye": name, "defocus_dpt": defocus, "variant": label,
+                         "size_px": kernels.shape[1], "seconds": best, "l1_error": error})
+    return rows
+
+
+def _print_sets(rows: list[dict]) -> None:
+    print()
+    print(f"Sets: psf_rgb against {REFERENCE_NODES} wave wavelengths per channel (mean L1 over "
+          "channels)")
+    header = f"{'eye':<12} {'D':>5} {'variant':<17} {'px':>5} {'ms':>9} {'L1 err':>8}"
+    print(header)
+    print("-" * len(header))
+    for r in rows:
+        print(f"{r['eye']:<12} {r['defocus_dpt']:5.2f} {r['variant']:<17} {r['size_px']:5d} "
+              f"{1e3 * r['seconds']:9.1f} {r['l1_error']:8.4f}")
 
 
 def _print(rows: list[dict]) -> None:
@@ -152,7 +299,8 @@ def _plot(rows: list[dict], path: Path) -> None:
     from vrr.io.atomic import atomic_path
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
-    markers = {"auto": "*", "wave": "o", "wave-tol1e-3": "s", "geometric-1e5": "v", "geometric": "^", "geometric-4e6": "D"}
+    markers = {"auto": "*", "wave": "o", "wave-tol1e-3": "s", "hybrid": "P", "geometric-1e5": "v",
+               "geometric": "^", "geometric-4e6": "D"}
     for ax, pupil in zip(axes, PUPILS_MM):
         for label, _ in METHODS:
             sel = [r for r in rows if r["method"] == label and r["pupil_mm"] == pupil]
