@@ -108,14 +108,17 @@ LUMINANCE_SUM_TOL = 1e-12
 GREY_TOL = 1e-6
 
 
-@pytest.mark.parametrize("defocus", [0.0, 1.5])
+@pytest.mark.parametrize("defocus", [0.0, 1.5, 5.0])
 def test_luminance_psf_is_the_photopic_sum_of_monochromatic_psfs(defocus: float) -> None:
     from vrr.pointspread.spectral import cie_xyz, luminance_wavelengths
 
     eye = vrr.Eye(vrr.Wavefront({12: 0.1, 7: 0.05}, 4.0), chromatic="luminance")
     kernels = vrr.psf_rgb(eye, defocus_dpt=defocus, n_wavelengths=2, cache=False)
     n = kernels.shape[1]
-    wavelengths, weights = luminance_wavelengths(6)
+    from vrr.pointspread.spectral import luminance_node_count
+
+    wavelengths, weights = luminance_wavelengths(luminance_node_count(6, defocus))
+    assert wavelengths.size == {0.0: 6, 1.5: 5, 5.0: 3}[defocus]
     # independent check of the nodes: equal V(λ) mass between consecutive band edges
     assert np.all(np.diff(wavelengths) > 0) and np.isclose(weights.sum(), 1.0)
     assert 540 < float(np.sum(wavelengths * weights)) < 575  # V(λ)'s centroid is near 560 nm
@@ -157,3 +160,27 @@ def test_chromatic_modes_and_their_booleans() -> None:
         float(chromatic_difference_dpt(450.0, 555.0)))
     with pytest.raises(ValueError, match="chromatic must be one of 'luminance', 'retinal', 'none'"):
         vrr.Eye(wf, chromatic="yes")
+
+
+#: Fewer luminance nodes at large defocus: the luminance PSF stays within this L1 of a
+#: 24-node one. Measured 0.018 (4 mm, 3 nodes at 6 D); one node (V(λ)'s median) is 0.063 off,
+#: so the bound tells too few nodes apart.
+FEW_NODES_L1_TOL = 0.03
+
+
+def test_fewer_luminance_nodes_at_large_defocus_stay_accurate() -> None:
+    from vrr.pointspread.spectral import luminance_wavelengths
+
+    eye = vrr.Eye(vrr.Wavefront({}, 4.0), chromatic="luminance")
+    kernels, infos = vrr.psf_rgb(eye, defocus_dpt=6.0, cache=False, return_info=True)
+    assert len(infos[0]) == 3
+    n = kernels.shape[1]
+    wavelengths, weights = luminance_wavelengths(24)
+    reference = sum(
+        w * psf(eye, defocus_dpt=6.0, wavelength_nm=float(lam), size_px=n, cache=False)
+        for lam, w in zip(wavelengths, weights)
+    )
+    assert np.abs(kernels[0] - reference / reference.sum()).sum() < FEW_NODES_L1_TOL
+    single = psf(eye, defocus_dpt=6.0, wavelength_nm=float(wavelengths[12]), size_px=n,
+                 cache=False)
+    assert np.abs(single - reference / reference.sum()).sum() > FEW_NODES_L1_TOL

@@ -206,8 +206,9 @@ def psf_rgb(
     optics : Wavefront or Eye
         As :func:`psf`. An :class:`Eye`'s ``chromatic`` mode decides the channels:
         ``"retinal"`` and ``"none"`` give each channel its own PSF; ``"luminance"`` gives all
-        three the same PSF, the photopic ``V(λ)``-weighted mean over ``3 n_wavelengths``
-        wavelengths (3 for ``"simple"``), each with its chromatic defocus
+        three the same PSF, the photopic ``V(λ)``-weighted mean over up to ``3 n_wavelengths``
+        wavelengths (3 for ``"simple"``; fewer beyond 1.25 D of defocus,
+        :func:`~vrr.pointspread.spectral.luminance_node_count`), each with its chromatic defocus
         (:mod:`vrr.optics.eye`). A :class:`Wavefront` is treated as ``"retinal"`` without
         chromatic defocus.
     spectrum : {"cie", "simple"}
@@ -236,7 +237,8 @@ def psf_rgb(
     if mode == "luminance":
         # one photopic-weighted PSF for all three channels, from as many wavelengths as the
         # three channels would use together
-        nodes, node_weights = spectral.luminance_wavelengths(wavelengths.size)
+        count = spectral.luminance_node_count(wavelengths.size, defocus_dpt)
+        nodes, node_weights = spectral.luminance_wavelengths(count)
         wavelengths, weights = nodes[None, :], node_weights[None, :]
     options = dict(
         pitch_arcmin=pitch_arcmin, method=method, size_px=size_px, tolerance=tolerance,
