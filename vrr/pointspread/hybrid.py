@@ -29,8 +29,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from vrr.pointspread.geometric import geometric_intensity
+from vrr.memory import require
+from vrr.optics.pupil import stiles_crawford_amplitude
+from vrr.pointspread.geometric import geometric_intensity, grid_size, splat
 from vrr.pointspread.polynomial import TensorPolynomial
+from vrr.pointspread.request import MAX_RAYS, MAX_SIZE_PX
+from vrr.units import ARCMIN_RAD
 
 __all__ = [
     "RAYS_PER_PIXEL",
@@ -180,9 +184,6 @@ def polychromatic_hybrid(
     rays : int
         Rays traced.
     """
-    from vrr.pointspread.geometric import splat, grid_size
-    from vrr.units import ARCMIN_RAD
-
     radius = base.radius_mm
     pitch_rad = pitch_arcmin * ARCMIN_RAD
     rate = 4.0 * np.sqrt(3.0) * 1e-3 / radius**2  # rad of slope per mm of u per µm of c(2,0)
@@ -197,9 +198,20 @@ def polychromatic_hybrid(
         max_slope = max(max_slope, float(np.sqrt(np.max((gx * gx + gy * gy)[disk]))))
     half = int(np.ceil(max_slope / pitch_rad + 1.5 - 1e-9))
     side = 2 * max(half, 1) + 1
+    if side > MAX_SIZE_PX:
+        raise ValueError(
+            f"the hybrid PSF's field would be {side} px wide (at most {MAX_SIZE_PX}); use a "
+            "coarser pitch_arcmin"
+        )
     if n_samples is None:
         disk_px = np.pi * (max_slope / pitch_rad) ** 2
-        n_samples = int(max(MIN_RAYS, RAYS_PER_PIXEL * disk_px))
+        n_samples = int(min(MAX_RAYS, max(MIN_RAYS, RAYS_PER_PIXEL * disk_px)))
+    # histogram + padded splat + the convolution's transforms: about ten field-sized arrays
+    require(
+        10 * 16 * (side + 64) ** 2 + 8 * 24 * _ROWS_PER_CHUNK * grid_size(n_samples),
+        f"this hybrid PSF ({side} px field, {n_samples} rays)",
+        "use a coarser pitch_arcmin or method='wave'",
+    )
     cells = grid_size(n_samples)
     cell = 2.0 * radius / cells
     rng = np.random.default_rng(seed)
@@ -223,8 +235,6 @@ def polychromatic_hybrid(
         gx = gx + k * x[None, :]
         gy = gy + k * yc[:, None]
         if rho_per_mm2 > 0.0:
-            from vrr.optics.pupil import stiles_crawford_amplitude
-
             weight = stiles_crawford_amplitude(r2[inside], rho_per_mm2) ** 2
         else:
             weight = np.ones(int(inside.sum()))
