@@ -69,3 +69,28 @@ def test_errors_are_one_line_without_traceback(tmp_path):
         assert result.returncode == 2, args
         assert result.stderr.startswith("vrr: error: ") and result.stderr.count("\n") == 1
         assert "Traceback" not in result.stderr
+
+
+def _parsers(parser, prefix=()):
+    for action in parser._actions:
+        if action.__class__.__name__ == "_SubParsersAction":
+            for name, sub in action.choices.items():
+                yield (*prefix, name), sub
+                yield from _parsers(sub, (*prefix, name))
+
+
+def test_every_command_that_takes_an_eye_takes_chromatic(capsys):
+    found = []
+    for command, sub in _parsers(build_parser()):
+        dests = {action.dest for action in sub._actions}
+        if "eye" in dests:
+            found.append(command)
+            assert "chromatic_mode" in dests, command
+    assert ("simulate",) in found and ("eye", "show") in found
+    assert main(["eye", "show", "emmetrope", "--chromatic", "retinal"]) == 0
+    assert "chromatic: retinal" in capsys.readouterr().out
+    assert main(["eye", "show", "emmetrope"]) == 0
+    assert "chromatic: luminance" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["eye", "show", "emmetrope", "--chromatic", "colour"])
+    assert "'luminance', 'retinal', 'none'" in capsys.readouterr().err
