@@ -72,7 +72,7 @@ def test_eviction_keeps_the_folder_under_its_bound_least_recent_first(monkeypatc
     names = {path.name for path in tmp_path.glob("*.npz")}
     assert f"{keys[-1]}.npz" in names and f"{keys[0]}.npz" not in names
     # a read refreshes an entry: it survives the next eviction, older ones go
-    survivor = sorted(names)[0][:64]
+    survivor = min(names)[:64]
     fresh = disk.PSFCache()
     assert fresh.get(survivor, tmp_path) is not None
     disk.evict(tmp_path, int(0.5 * disk.limit_bytes()))

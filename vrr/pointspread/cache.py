@@ -218,10 +218,12 @@ def _entries(folder: Path) -> list[tuple[float, int, Path]]:
             continue  # removed by another process meanwhile
         if _ENTRY.match(entry.name):
             found.append((stat.st_mtime, stat.st_size, Path(entry.path)))
-        elif entry.name.startswith(".") and ".tmp" in entry.name:
-            if now - stat.st_mtime > _STALE_TEMP_S:  # a crashed writer's temporary file
-                with contextlib.suppress(OSError):
-                    os.unlink(entry.path)
+        elif (
+            entry.name.startswith(".") and ".tmp" in entry.name
+            and now - stat.st_mtime > _STALE_TEMP_S  # a crashed writer's temporary file
+        ):
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
     return found
 
 
