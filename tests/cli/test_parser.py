@@ -21,6 +21,7 @@ COMMANDS = {
     ("hs",), ("hs", "fit"), ("hs", "synth"),
     ("bench",), ("bench", "psf"), ("bench", "simulate"), ("bench", "sweep"), ("bench", "border"),
     ("demo",),
+    ("cache",), ("cache", "info"), ("cache", "clear"),
 }
 
 
@@ -87,3 +88,26 @@ def test_library_messages_are_reworded_in_flags():
     eye = build_parser().parse_args(["eye", "show", "x"]).command_parser
     assert in_flags("use tone='reinhard'", eye) == "use tone='reinhard'"
     assert in_flags("with 2 layers", simulate) == "with 2 layers"
+def _parsers(parser, prefix=()):
+    for action in parser._actions:
+        if action.__class__.__name__ == "_SubParsersAction":
+            for name, sub in action.choices.items():
+                yield (*prefix, name), sub
+                yield from _parsers(sub, (*prefix, name))
+
+
+def test_every_command_that_takes_an_eye_takes_chromatic(capsys):
+    found = []
+    for command, sub in _parsers(build_parser()):
+        dests = {action.dest for action in sub._actions}
+        if "eye" in dests:
+            found.append(command)
+            assert "chromatic_mode" in dests, command
+    assert ("simulate",) in found and ("eye", "show") in found
+    assert main(["eye", "show", "emmetrope", "--chromatic", "retinal"]) == 0
+    assert "chromatic: retinal" in capsys.readouterr().out
+    assert main(["eye", "show", "emmetrope"]) == 0
+    assert "chromatic: luminance" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["eye", "show", "emmetrope", "--chromatic", "colour"])
+    assert "'luminance', 'retinal', 'none'" in capsys.readouterr().err

@@ -136,7 +136,7 @@ def _run(args: argparse.Namespace) -> int:
                          peeled=not args.no_layers)
     pitch = _pitch(args, plan)
     focus = parse_focus(args.focus, read_exr_targets_of(plan))
-    eye = vrr.load_eye(args.eye, pupil_diameter_mm=args.pupil)
+    eye = options.load_eye_arg(args)
     if args.stiles_crawford is not None:
         eye = dataclasses.replace(eye, stiles_crawford_rho=non_negative(
             args.stiles_crawford, "--stiles-crawford"))

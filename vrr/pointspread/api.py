@@ -9,8 +9,10 @@ Conventions, methods and fields: :mod:`vrr.pointspread`.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import logging
 import os
+import time
 from typing import Literal, TypedDict, Unpack, overload
 
 import numpy as np
@@ -19,10 +21,12 @@ import numpy.typing as npt
 from vrr.checks import one_of
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
-from vrr.pointspread import spectral
+from vrr.pointspread import hybrid, spectral
 from vrr.pointspread.cache import CacheStats, PSFCache, resolve_cache_dir
 from vrr.pointspread.engine import MAX_GROWTH, evaluate, grown_field_px, planned_field_px
+from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import DEFAULT_TOLERANCE, PSFInfo, PSFRequest
+from vrr.units import ARCMIN_RAD
 
 __all__ = ["psf", "psf_rgb", "compute_psf", "clear_cache", "cache_stats", "SPECTRA"]
 
@@ -47,7 +51,8 @@ def compute_psf(
     request : PSFRequest
         Everything that determines the PSF (:class:`~vrr.pointspread.request.PSFRequest`).
     cache : bool, default True
-        Use the in-memory (and, with ``cache_dir`` or ``$VRR_PSF_CACHE``, on-disk) cache.
+        Use the in-memory and the on-disk cache (``cache_dir``, else ``$VRR_PSF_CACHE``, else
+        the user's cache folder; :mod:`vrr.pointspread.cache`).
     cache_dir : path, optional
         Folder of the on-disk cache.
 
@@ -142,7 +147,8 @@ def psf(
     n_rays : int, optional
         Geometric method: pupil samples (default ``max(10⁶, 16 per pixel of the blur disk)``).
     cache : bool, default True
-        Use the in-memory (and, with ``cache_dir`` or ``$VRR_PSF_CACHE``, on-disk) cache.
+        Use the in-memory and the on-disk cache (``cache_dir``, else ``$VRR_PSF_CACHE``, else
+        the user's cache folder; :mod:`vrr.pointspread.cache`).
     cache_dir : path, optional
         Folder of the on-disk cache.
     return_info : bool, default False
@@ -197,6 +203,14 @@ def psf_rgb(
 
     Parameters
     ----------
+    optics : Wavefront or Eye
+        As :func:`psf`. An :class:`Eye`'s ``chromatic`` mode decides the channels:
+        ``"retinal"`` and ``"none"`` give each channel its own PSF; ``"luminance"`` gives all
+        three the same PSF, the photopic ``V(λ)``-weighted mean over up to ``3 n_wavelengths``
+        wavelengths (3 for ``"simple"``; fewer beyond 1.25 D of defocus,
+        :func:`~vrr.pointspread.spectral.luminance_node_count`), each with its chromatic defocus
+        (:mod:`vrr.optics.eye`). A :class:`Wavefront` is treated as ``"retinal"`` without
+        chromatic defocus.
     spectrum : {"cie", "simple"}
         ``"cie"``: ``n_wavelengths`` wavelengths per channel, weighted by the clipped sRGB
         colour-matching functions (:mod:`vrr.pointspread.spectral`), each with its own chromatic
@@ -214,11 +228,18 @@ def psf_rgb(
         Each channel odd, centred, non-negative and summing to 1, in the patient's view. With
         ``return_info``, also ``infos[channel][k]`` for each wavelength.
     """
+    mode = optics.chromatic if isinstance(optics, Eye) else "retinal"
     if one_of(spectrum, "spectrum", SPECTRA) == "simple":
         wavelengths = np.array(spectral.SIMPLE_WAVELENGTHS_NM)[:, None]
         weights = np.ones((3, 1))
     else:
         wavelengths, weights = spectral.channel_wavelengths(n_wavelengths)
+    if mode == "luminance":
+        # one photopic-weighted PSF for all three channels, from as many wavelengths as the
+        # three channels would use together
+        count = spectral.luminance_node_count(wavelengths.size, defocus_dpt)
+        nodes, node_weights = spectral.luminance_wavelengths(count)
+        wavelengths, weights = nodes[None, :], node_weights[None, :]
     options = dict(
         pitch_arcmin=pitch_arcmin, method=method, size_px=size_px, tolerance=tolerance,
         n_rays=n_rays,
@@ -227,12 +248,41 @@ def psf_rgb(
         PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam), **options)
         for lam in wavelengths.ravel()
     ]
+    hybrid_set = method == "hybrid" and isinstance(optics, Eye) and spectrum == "cie"
+    if hybrid_set:
+        # one shared ray set per channel integrates many wavelengths (vrr.pointspread.hybrid)
+        wavelengths, weights = _hybrid_nodes(mode)
+        requests = [
+            PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam),
+                                   **options)
+            for lam in wavelengths.ravel()
+        ]
+    # the whole set is one cache entry, found before any field is planned
+    set_key = ""
+    folder = resolve_cache_dir(cache_dir) if cache else None
+    if cache:
+        set_key = _set_key(mode, requests, weights)
+        hit = _CACHE.get(set_key, folder)
+        if hit is not None:
+            image, stored = hit
+            if return_info:
+                infos = [
+                    [PSFInfo(**{**info, "from_cache": True}) for info in channel]
+                    for channel in stored["infos"]
+                ]
+                return image, infos
+            return image
+
+    if hybrid_set:
+        out, infos = _hybrid_channels(requests, weights, size_px)
+        if cache:
+            stored = {"infos": [[dataclasses.asdict(i) for i in channel] for channel in infos]}
+            _CACHE.put(set_key, out, stored, folder)
+        return (out, infos) if return_info else out
 
     def run(field: int) -> list[tuple[np.ndarray, PSFInfo]]:
-        return [
-            compute_psf(request.replace(size_px=field), cache=cache, cache_dir=cache_dir)
-            for request in requests
-        ]
+        # the set is cached as a whole (below); its wavelengths are not stored on their own
+        return [compute_psf(request.replace(size_px=field), cache=False) for request in requests]
 
     if requests[0].size_px is not None:
         results = run(requests[0].size_px)
@@ -248,14 +298,96 @@ def psf_rgb(
             field = grown_field_px(field, worst, tol)
             results = run(field)
     n = results[0][0].shape[0]
-    out = np.zeros((3, n, n), dtype=np.float64)
-    infos: list[list[PSFInfo]] = [[], [], []]
+    channels = wavelengths.shape[0]
+    out = np.zeros((channels, n, n), dtype=np.float64)
+    infos: list[list[PSFInfo]] = [[] for _ in range(channels)]
     for index, (image, info) in enumerate(results):
         channel, k = divmod(index, wavelengths.shape[1])
         out[channel] += weights[channel, k] * image
         infos[channel].append(info)
     out /= out.sum(axis=(1, 2), keepdims=True)
+    if channels == 1:  # luminance: the same PSF in R, G and B, exactly
+        out = np.repeat(out, 3, axis=0)
+        infos = infos * 3
+    if cache:
+        stored = {"infos": [[dataclasses.asdict(info) for info in channel] for channel in infos]}
+        _CACHE.put(set_key, out, stored, folder)
     return (out, infos) if return_info else out
+
+
+def _hybrid_nodes(mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """Wavelengths and weights, ``(channels, K)``, of the polychromatic hybrid's channels."""
+    k = hybrid.POLYCHROMATIC_NODES
+    if mode == "luminance":
+        nodes, node_weights = spectral.luminance_wavelengths(k)
+        return nodes[None, :], node_weights[None, :]
+    return spectral.channel_wavelengths(k)
+
+
+def _hybrid_channels(
+    requests: list[PSFRequest], weights: np.ndarray, size_px: int | None
+) -> tuple[np.ndarray, list[list[PSFInfo]]]:
+    """psf_rgb's channels by the polychromatic hybrid (requests ordered channel-major)."""
+    start = time.perf_counter()
+    first = requests[0]
+    wf = first.wavefront
+    base = TensorPolynomial(wf.replace({4: 0.0}))
+    channels, k = weights.shape
+    images, details = [], []
+    for c in range(channels):
+        chunk = requests[c * k : (c + 1) * k]
+        c20 = np.array([r.wavefront.coefficient(2, 0) for r in chunk])
+        lams = np.array([r.wavelength_nm for r in chunk])
+        image, outside, rays = hybrid.polychromatic_hybrid(
+            base, c20, weights[c], lams, pupil_diameter_mm=wf.pupil_diameter_mm,
+            pitch_arcmin=first.pitch_arcmin, tolerance=first.tolerance,
+            rho_per_mm2=first.stiles_crawford_rho, n_samples=first.n_rays, seed=c,
+        )
+        images.append(image)
+        details.append((outside, rays, float(np.sum(lams * weights[c]))))
+    n = size_px if size_px is not None else max(image.shape[0] for image in images)
+    out = np.zeros((channels, n, n))
+    for c, image in enumerate(images):
+        out[c] = _fit(image, n)
+        if size_px is not None:
+            kept = float(out[c].sum())
+            details[c] = (1.0 - kept * (1.0 - details[c][0]), *details[c][1:])
+    out /= out.sum(axis=(1, 2), keepdims=True)
+    seconds = (time.perf_counter() - start) / channels
+    infos = []
+    for c in range(channels):
+        outside, rays, mean_nm = details[c]
+        infos.append([PSFInfo(
+            method="hybrid", requested=first.method, reason="requested (polychromatic set)",
+            engine="rays+fft", size_px=n, pitch_arcmin=first.pitch_arcmin,
+            wavelength_nm=mean_nm, pupil_diameter_mm=wf.pupil_diameter_mm,
+            energy_outside=outside, tolerance=first.tolerance, pupil_samples=0, oversample=1,
+            fft_size=0, rays=rays, geometric_radius_arcmin=0.0,
+            diffraction_arcmin=mean_nm * 1e-6 / wf.pupil_diameter_mm / ARCMIN_RAD,
+            rms_waves=wf.rms_um * 1e3 / mean_nm, negative_clipped=0.0, seconds=seconds,
+        )])
+    if channels == 1:
+        out = np.repeat(out, 3, axis=0)
+        infos = infos * 3
+    return out, infos
+
+
+def _fit(image: np.ndarray, n: int) -> np.ndarray:
+    """``image`` (odd side) centred in an ``n × n`` field, cropped or zero-padded."""
+    m = image.shape[0]
+    if m >= n:
+        lo = (m - n) // 2
+        return image[lo : lo + n, lo : lo + n]
+    out = np.zeros((n, n))
+    lo = (n - m) // 2
+    out[lo : lo + m, lo : lo + m] = image
+    return out
+
+
+def _set_key(mode: str, requests: list[PSFRequest], weights: np.ndarray) -> str:
+    """Cache key of a whole :func:`psf_rgb` result: its mode, requests and weights."""
+    text = repr(("psf_rgb", mode, [r.key for r in requests], weights.tolist()))
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 # ------------------------------------------------------------------------ cache control
