@@ -96,11 +96,15 @@ def _parsers(parser, prefix=()):
                 yield from _parsers(sub, (*prefix, name))
 
 
+#: Benchmarks scored against the geometric, chromatic-off ray-traced eye: their mode is fixed.
+FIXED_CHROMATIC = {("bench", "border")}
+
+
 def test_every_command_that_takes_an_eye_takes_chromatic(capsys):
     found = []
     for command, sub in _parsers(build_parser()):
         dests = {action.dest for action in sub._actions}
-        if "eye" in dests:
+        if "eye" in dests and command not in FIXED_CHROMATIC:
             found.append(command)
             assert "chromatic_mode" in dests, command
     assert ("simulate",) in found and ("eye", "show") in found

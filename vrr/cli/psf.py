@@ -83,7 +83,7 @@ def _run(args: argparse.Namespace) -> int:
     from vrr.io.atomic import atomic_path
 
     output = options.output_path(args.output, _OUTPUT_SUFFIXES)
-    eye = vrr.load_eye(args.eye, pupil_diameter_mm=args.pupil)
+    eye = options.load_eye_arg(args)
     values = _defocus_values(args, eye)
     suffix = output.suffix.lower()
     numbers = eye_numbers(eye, values, wavelength_nm=args.wavelength, pitch_arcmin=args.pitch,

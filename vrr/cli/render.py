@@ -61,8 +61,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     options.add_pupil(eye, help="pupil diameter, mm (default: the eye's, or 3)")
     eye.add_argument("--stiles-crawford", type=float, default=None, metavar="RHO",
                      help="Stiles-Crawford rho, mm^-2 (default: the eye's, or 0)")
-    eye.add_argument("--no-chromatic", dest="chromatic", action="store_const", const=False,
-                     default=None, help="ignore the eye's chromatic aberration")
+    eye.add_argument("--no-chromatic", dest="chromatic_mode", action="store_const", const="none",
+                     help="ignore the eye's chromatic aberration (the same as --chromatic none)")
     tools = parser.add_argument_group("other actions")
     tools.add_argument("--targets", action="store_true", help="list the scene's named targets")
     tools.add_argument("--list", action="store_true",
@@ -129,8 +129,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.focus is not None:
         named = targets(args.scene, variant=args.variant, **params)
         focus = parse_focus(args.focus, named)
-    elif args.eye is not None or args.pupil is not None or args.chromatic is not None:
-        raise ValueError("--eye/--pupil/--no-chromatic need --focus (metres, a target, or inf)")
+    elif args.eye is not None or args.pupil is not None or args.chromatic_mode is not None:
+        raise ValueError("--eye/--pupil/--chromatic need --focus (metres, a target, or inf)")
     if args.max_pupil is not None and args.overscan != "auto":
         raise ValueError("--max-pupil sizes --overscan auto; drop it or use --overscan auto")
     margin = {} if args.max_pupil is None else {"max_pupil_diameter_mm": args.max_pupil}
@@ -139,7 +139,7 @@ def _run(args: argparse.Namespace) -> int:
             args.scene, output, width=args.width, height=args.height, pitch_arcmin=args.pitch,
             spp=args.spp, variant=args.variant, layers=args.layers, overscan_px=args.overscan,
             eye=args.eye, pupil_diameter_mm=args.pupil, focus_distance_m=focus,
-            stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic, seed=args.seed,
+            stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic_mode, seed=args.seed,
             **margin, **params,
         )
     height, width = result.rgb.shape[:2]

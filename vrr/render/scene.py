@@ -195,9 +195,12 @@ def _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, 
     if stiles_crawford_rho is not None:
         options["stiles_crawford_rho"] = non_negative(stiles_crawford_rho, "stiles_crawford_rho")
     if chromatic is not None:
-        if chromatic and eye is None:
-            raise ValueError("chromatic=True needs an eye (its chromatic aberration)")
-        options["chromatic"] = bool(chromatic)
+        from vrr.optics.eye import chromatic_mode
+
+        mode = chromatic_mode(chromatic, "chromatic")
+        if mode != "none" and eye is None:
+            raise ValueError(f"chromatic={mode!r} needs an eye (its chromatic aberration)")
+        options["chromatic"] = mode
     return options
 
 
@@ -287,7 +290,7 @@ def render_scene(
     pupil_diameter_mm: float | None = None,
     focus_distance_m: float | None = None,
     stiles_crawford_rho: float | None = None,
-    chromatic: bool | None = None,
+    chromatic: str | bool | None = None,
     seed: int = 0,
     progress: bool | None = None,
     **scene_params: Any,
