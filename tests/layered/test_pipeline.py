@@ -59,7 +59,8 @@ class TestPhysics:
         size = 160
         rgb = texture(rng, (size, size), scale=2)
         depth = np.full((size, size), distance, np.float32)
-        out = simulate(rgb, depth, eye, focus_distance_m=focus, compositing=compositing)
+        out = simulate(rgb, depth, eye, focus_distance_m=focus, compositing=compositing,
+                       level_tolerance=0.0)
         kernels = vrr.psf_rgb(eye, defocus_dpt=delta)
         r = kernels.shape[-1] // 2
         interior = (slice(r, size - r), slice(r, size - r))
@@ -73,6 +74,14 @@ class TestPhysics:
         assert error < 1e-4
         for wrong in (vrr.psf_rgb(eye, defocus_dpt=-delta), kernels[:, ::-1, ::-1]):
             assert np.abs(out[interior] - convolved(wrong)[interior]).max() > 50 * max(error, 1e-6)
+        # on a coarser pyramid level the error stays within the level's reported bound
+        records = []
+        coarse = simulate(rgb, depth, eye, focus_distance_m=focus, compositing=compositing,
+                          level_tolerance=0.1, on_plane=records.append)
+        (record,) = [r for r in records if r.psf_px == kernels.shape[-1]]
+        assert record.level >= 1
+        coarse_error = np.abs(coarse[interior] - expected[interior]).max()
+        assert coarse_error <= record.level_error * np.ptp(rgb), (coarse_error, record)
 
     @pytest.mark.parametrize("compositing", ["sum", "occlusion"])
     @pytest.mark.parametrize("distance", [0.3, 0.7, 1.0, math.inf])
@@ -89,9 +98,12 @@ class TestPhysics:
         rgb = np.zeros((61, 61, 3), np.float32)
         rgb[30, 30] = [1e4, 1.0, 3.0]  # HDR point source
         depth = np.full((61, 61), 0.5)
+        for tolerance in (0.0, 0.1):  # full resolution, and a coarser pyramid level
+            out = simulate(rgb, depth, clear_eye, focus_distance_m=2.0, kernels=disk_kernels,
+                           compositing=compositing, level_tolerance=tolerance)
+            np.testing.assert_allclose(out.sum(axis=(0, 1)), rgb.sum(axis=(0, 1)), rtol=1e-4)
         out = simulate(rgb, depth, clear_eye, focus_distance_m=2.0, kernels=disk_kernels,
-                       compositing=compositing)
-        np.testing.assert_allclose(out.sum(axis=(0, 1)), rgb.sum(axis=(0, 1)), rtol=1e-4)
+                       compositing=compositing, level_tolerance=0.0)
         expected = disk_psf(1.5, PUPIL_MM, PITCH_ARCMIN)
         r = expected.shape[0] // 2
         np.testing.assert_allclose(out[30 - r : 31 + r, 30 - r : 31 + r, 1], expected, atol=1e-5)
@@ -133,12 +145,12 @@ class TestRobustness:
         rgb[0] = 0.0
         depth = rng.choice([0.05, 0.1, 0.35, 1.0, 1e6, np.inf], size=(33, 17))
         with pytest.warns(UserWarning, match="nearer than"):
-            out = simulate(rgb, depth, clear_eye, focus_distance_m=0.2, kernels=disk_kernels)
+            out = simulate(rgb, depth, clear_eye, focus_distance_m=0.2, kernels=disk_kernels,
+                           max_dpt=10.0)
         assert np.all(np.isfinite(out)) and out.min() >= 0
         behind = [(rgb[::-1].copy(), np.full((33, 17), np.inf))]
-        with pytest.warns(UserWarning):
-            out = simulate(rgb, depth, clear_eye, focus_distance_m=0.2, kernels=disk_kernels,
-                           behind=behind)
+        out = simulate(rgb, depth, clear_eye, focus_distance_m=0.2, kernels=disk_kernels,
+                       behind=behind)  # max_dpt "auto": the nearest depth, nothing clamped
         assert np.all(np.isfinite(out))
 
     @pytest.mark.parametrize("shape", [(1, 1), (1, 9), (9, 1)])

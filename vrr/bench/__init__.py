@@ -2,7 +2,8 @@
 
 :mod:`~vrr.bench.psf` times each PSF method against its error to a converged reference;
 :mod:`~vrr.bench.simulate` scores the layered simulation against the ray-traced eye and times
-it against the FFT floor of the same work. The command is :mod:`vrr.cli.bench`.
+it against the FFT floor of the same work, on the cases of :mod:`~vrr.bench.simulate_cases`
+whose renders :mod:`~vrr.bench.render_cache` keeps on disk. The command is :mod:`vrr.cli.bench`.
 """
 
 __all__: list[str] = []

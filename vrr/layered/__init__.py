@@ -3,7 +3,8 @@
 ``vrr.simulate(rgb, depth_m, eye, focus_distance_m=...)`` is the entry point
 (:func:`vrr.layered.pipeline.simulate`). :mod:`~vrr.layered.planes` chooses the dioptric planes
 and splits each pixel between two of them, :mod:`~vrr.layered.domain` says where each plane
-lives in the image, :mod:`~vrr.layered.convolve` blurs a plane with its PSFs,
+lives in the image, :mod:`~vrr.layered.convolve` blurs a plane with its PSFs (on a coarser level of
+:mod:`~vrr.layered.pyramid` when its blur allows),
 :mod:`~vrr.layered.occlusion` composites the blurred planes back to front (or adds them, the RAYS
 sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground edges, and
 :mod:`~vrr.layered.pipeline` drives it all. :mod:`~vrr.layered.reference` holds the independent

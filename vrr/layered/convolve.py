@@ -26,6 +26,7 @@ from scipy import ndimage
 
 __all__ = [
     "DIRECT_MAX_PX",
+    "convolve_pairs",
     "FLOAT32_MAX_RMS_OVER_MEAN",
     "convolve_rgb",
     "fft_shape",
@@ -141,6 +142,44 @@ def _fft(shared, per_channel, kernels, hw):
     shared_out = [np.moveaxis(full[3 * i : 3 * i + 3], 0, -1) for i in range(m)]
     pc = np.moveaxis(full[3 * m :], 0, -1) if colour else None
     return shared_out, pc
+
+
+def convolve_pairs(
+    arrays: npt.NDArray[np.float32],
+    pairs: Sequence[tuple[int, int]],
+    kernels: npt.NDArray[np.float64],
+) -> npt.NDArray[np.float32]:
+    """``out[p] = kernels[c] * arrays[i]`` for each ``(i, c)`` of ``pairs``, 'same' size, float32.
+
+    Each array is transformed once however many PSFs it meets, and each distinct PSF once.
+
+    Parameters
+    ----------
+    arrays : (a, h, w) float32
+    pairs : sequence of (array index, PSF index)
+    kernels : (k, n, n) float64
+        Odd ``n``, centred.
+    """
+    kernels = np.asarray(kernels, dtype=np.float64)
+    n = kernels.shape[-1]
+    a, h, w = arrays.shape
+    if n == 1:
+        return np.stack([arrays[i] * np.float32(kernels[c, 0, 0]) for i, c in pairs])
+    if n <= DIRECT_MAX_PX:
+        return np.stack([_direct(arrays[i], kernels[c]) for i, c in pairs]).astype(np.float32)
+    r = n // 2
+    shape = fft_shape((h, w), n)
+    colour = sorted({i for i, _ in pairs})
+    dtype = np.float64 if _needs_float64([arrays[i] for i in colour]) else np.float32
+    spectra = sfft.rfft2(arrays.astype(dtype, copy=False), s=shape, workers=-1)
+    used = sorted({c for _, c in pairs})
+    kspec = dict(zip(used, sfft.rfft2(kernels[used].astype(dtype), s=shape, workers=-1)))
+    products = np.empty((len(pairs), *spectra.shape[1:]), dtype=spectra.dtype)
+    for p, (i, c) in enumerate(pairs):
+        np.multiply(spectra[i], kspec[c], out=products[p])
+    del spectra
+    full = sfft.irfft2(products, s=shape, workers=-1, overwrite_x=True)
+    return full[:, r : r + h, r : r + w].astype(np.float32)
 
 
 def fft_convolve_cost_s(

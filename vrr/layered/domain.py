@@ -15,12 +15,24 @@ from dataclasses import dataclass
 import numpy as np
 
 
-__all__ = ["Domain", "plane_weight", "bounding_box", "grow_box", "used_planes"]
+__all__ = ["Domain", "plane_weight", "upper_weight", "bounding_box", "grow_box", "used_planes"]
 
 
 def plane_weight(lower: np.ndarray, t: np.ndarray, j: int) -> np.ndarray:
-    """Weight of plane ``j`` at each pixel from the split ``(lower, t)``."""
-    return np.where(lower == j, 1.0 - t, 0.0) + np.where(lower + 1 == j, t, 0.0)
+    """Weight of plane ``j`` at each pixel from the split ``(lower, t)`` (``t``'s dtype)."""
+    zero = t.dtype.type(0)
+    return np.where(lower == j, 1 - t, np.where(lower == j - 1, t, zero))
+
+
+def upper_weight(lower: np.ndarray, t: np.ndarray, j: int) -> np.ndarray:
+    """The part of plane ``j``'s weight from vergences at or nearer than the plane itself.
+
+    That is the share of the pixels with ``lower == j`` (``v`` in ``[p_j, p_{j+1})``) and of
+    those exactly on ``p_j`` from below (``t == 1``: only the nearest plane, where vergences
+    are clamped).
+    """
+    zero = t.dtype.type(0)
+    return np.where(lower == j, 1 - t, np.where((lower == j - 1) & (t >= 1), t, zero))
 
 
 def bounding_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
@@ -89,11 +101,17 @@ class Domain:
             widths = ((margin, margin), (margin, margin)) + ((0, 0),) * (a.ndim - 2)
             return np.pad(a, widths, mode="edge") if margin else a
 
-        lower_p, t_p = pad(lower), pad(t)
-        layers_p = [(pad(b_rgb), pad(lo), pad(tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
+        def planar(colour):  # (H, W, 3) -> (3, H, W) float32, the layout the planes work in
+            return np.ascontiguousarray(np.moveaxis(np.asarray(colour, np.float32), -1, 0))
+
+        def compact(lo, tt):
+            return pad(lo.astype(np.int32)), pad(tt.astype(np.float32))
+
+        lower_p, t_p = compact(lower, t)
+        layers_p = [(planar(pad(b_rgb)), *compact(lo, tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
         boxes = _plane_boxes([(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p], planes.size)
-        return cls(pad(np.asarray(rgb, dtype=np.float32)), pad(vergence), lower_p, t_p, layers_p,
-                   planes, exempt_planes, margin, boxes)
+        return cls(planar(pad(np.asarray(rgb, dtype=np.float32))), pad(vergence), lower_p, t_p,
+                   layers_p, planes, exempt_planes, margin, boxes)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -105,6 +123,6 @@ class Domain:
         return float(self.planes[k]) if k < self.planes.size else math.inf
 
     def premultiplied(self, j: int, win) -> tuple[np.ndarray, np.ndarray]:
-        """Plane ``j``'s premultiplied front colour and coverage in window ``win``."""
+        """Plane ``j``'s premultiplied front colour ``(3, h, w)`` and coverage in window ``win``."""
         w = plane_weight(self.lower[win], self.t[win], j)
-        return w[..., None] * self.rgb[win], w
+        return w * self.rgb[(slice(None), *win)], w

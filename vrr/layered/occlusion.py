@@ -46,16 +46,26 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 
 import numpy as np
 
-from vrr.layered.convolve import convolve_rgb
-from vrr.layered.domain import Domain, bounding_box, grow_box, plane_weight
+from vrr.layered.convolve import convolve_pairs
+from vrr.layered.domain import Domain, bounding_box, grow_box, plane_weight, upper_weight
 from vrr.layered.fill import pull_push
+from vrr.layered.pyramid import coarse_kernels, downsample, upsample
 
-__all__ = ["SELF_OCCLUSION_DPT", "FILL_MARGIN_PX", "exempt_planes_for", "Occluders", "occlusion_plane"]
+__all__ = [
+    "SELF_OCCLUSION_DPT",
+    "FILL_MARGIN_PX",
+    "exempt_planes_for",
+    "PlaneBlur",
+    "Occluders",
+    "occlusion_plane",
+    "sum_plane",
+]
 
-#: Known pixels around the hidden ones that the pull-push fill draws on, px.
+#: Known pixels around the hidden ones that the pull-push fill draws on, px (fine pixels).
 FILL_MARGIN_PX = 32
 #: Surfaces nearer than this (D) do not block a plane (see the module notes).
 SELF_OCCLUSION_DPT = 0.5
@@ -66,76 +76,141 @@ def exempt_planes_for(step_dpt: float) -> int:
     return max(1, round(SELF_OCCLUSION_DPT / step_dpt))
 
 
-def occlusion_plane(domain: Domain, j, kernel, win, out_c, out_a, states) -> tuple[int, int]:
+@dataclass(frozen=True)
+class PlaneBlur:
+    """One plane's PSFs and the pyramid level it is convolved on (:mod:`vrr.layered.pyramid`)."""
+
+    kernels: np.ndarray  #: (distinct, n, n) float64, the fine PSFs
+    level: int = 0  #: convolve at 1 / 2**level resolution
+    distinct: int = 3  #: 1 when the three channel PSFs are equal (coverage blurred once)
+
+    @property
+    def scale(self) -> int:
+        return 2**self.level
+
+    def apply(self, arrays: np.ndarray, pairs, shape) -> np.ndarray:
+        """``kernels[c] * arrays[i]`` for each ``(i, c)``, at the level, returned at ``shape``."""
+        if self.distinct == 1:  # one PSF serves the three channels
+            pairs = [(i, 0) for i, _ in pairs]
+        if self.level == 0:
+            return convolve_pairs(arrays, pairs, self.kernels)
+        s = self.scale
+        coarse = convolve_pairs(arrays, pairs, coarse_kernels(self.kernels, s))
+        return upsample(coarse, s, shape)
+
+
+def _coverage_pairs(first: int, count: int, distinct: int) -> list[tuple[int, int]]:
+    return [(first + i, c) for i in range(count) for c in range(distinct)]
+
+
+def sum_plane(domain: Domain, j: int, blur: PlaneBlur, win, out_c) -> tuple[int, int]:
+    """The RAYS sum's share of plane ``j``: ``out += K_j * (w_j c)``."""
+    premult, _ = domain.premultiplied(j, win)
+    shape = premult.shape[1:]
+    if blur.level:
+        premult = downsample(premult, blur.scale)
+    out_c[(slice(None), *win)] += blur.apply(premult, [(c, c) for c in range(3)], shape)
+    return 0, 3
+
+
+def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, out_c, out_a, states) -> tuple[int, int]:
     """Complete plane ``j`` behind its occluders, blur it, and add what they let through.
 
     The plane's own pixels pass the blurred coverage of what lies at least ``m`` planes nearer
     (``states[0]``); what was completed behind an occluder passes only what lies at least one
     plane nearer (``states[1]``): it is behind the occluding surface whatever its distance.
+    Arrays are channel-first; coverage has one channel when the plane's PSFs are equal.
     Returns the numbers of coverage and colour arrays convolved.
     """
     premult, w = domain.premultiplied(j, win)
-    v_win = domain.vergence[win]
-    w_plus = w * (v_win >= domain.planes[j])
+    shape = w.shape
+    upper = upper_weight(domain.lower[win], domain.t[win], j)
+    own = np.concatenate([premult, w[None], upper[None]])  # (5, h, w): colour, w, w⁺
     near_edge = domain.near_edge(j)
-    hidden = v_win >= near_edge
-    own, behind = states
-    fill_w = None
-    if hidden.any():
-        fill_c, fill_w, fill_plus = _complete(
-            premult, w, w_plus, hidden, domain.planes, j, win, domain.layers, near_edge
-        )
-    if fill_w is not None and fill_w.any():  # behind layers may say "nothing here"
-        (cov_own, cov_fill, upper), both = convolve_rgb(
-            [w, fill_w, w_plus + fill_plus], np.concatenate([premult, fill_c], axis=-1), kernel
-        )
-        blurred, blurred_fill = both[..., :3], both[..., 3:]
-        t_own, t_fill = own.transmittance(win), behind.transmittance(win)
-        out_c[win] += t_own * blurred + t_fill * blurred_fill
-        out_a[win] += t_own * cov_own + t_fill * cov_fill
+    hidden = domain.vergence[win] >= near_edge
+    fill = _behind(domain, j, win, hidden, near_edge) if hidden.any() else None
+    s = blur.scale
+    if fill is not None:
+        fill, unknown = fill
+        if blur.level:
+            own, fill = downsample(own, s), downsample(fill, s)
+            unknown = downsample(unknown[None].astype(np.float32), s)[0]
+        else:
+            unknown = unknown.astype(np.float32)
+        fill = _pull_push(own, fill, unknown, max(2, FILL_MARGIN_PX // s))
+        if not fill[3].any():
+            fill = None
+    elif blur.level:
+        own = downsample(own, s)
+    own_t, fill_t = states
+    d = blur.distinct
+    target = (slice(None), *win)
+    if fill is not None:
+        # arrays: w, w_fill, w⁺ + w⁺_fill, colour (3), colour_fill (3)
+        arrays = np.concatenate([own[3:4], fill[3:4], own[4:5] + fill[4:5], own[:3], fill[:3]])
+        pairs = _coverage_pairs(0, 3, d) + [(3 + c, c) for c in range(3)] + \
+            [(6 + c, c) for c in range(3)]
+        out = blur.apply(arrays, pairs, shape)
+        cov_own, cov_fill, cov_upper = out[:d], out[d : 2 * d], out[2 * d : 3 * d]
+        colour, colour_fill = out[3 * d : 3 * d + 3], out[3 * d + 3 :]
+        t_own, t_fill = own_t.transmittance(win), fill_t.transmittance(win)
+        out_c[target] += t_own * colour + t_fill * colour_fill
+        out_a[target] += t_own * cov_own + t_fill * cov_fill
         coverage = cov_own + cov_fill
         counts = (3, 6)
     else:
-        (coverage, upper), blurred = convolve_rgb([w, w_plus], premult, kernel)
-        transmit = own.transmittance(win)
-        out_c[win] += transmit * blurred
-        out_a[win] += transmit * coverage
+        arrays = np.concatenate([own[3:5], own[:3]])
+        out = blur.apply(arrays, _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)], shape)
+        coverage, cov_upper, colour = out[:d], out[d : 2 * d], out[2 * d :]
+        transmit = own_t.transmittance(win)
+        out_c[target] += transmit * colour
+        out_a[target] += transmit * coverage
         counts = (2, 3)
     for state in states:
-        state.push(win, coverage, upper)
+        state.push(win, coverage, cov_upper)
     return counts
 
 
-def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p, near_edge):
-    """Plane ``j``'s colour, coverage and upper-half coverage behind its occluders (only there).
+def _behind(domain: Domain, j, win, hidden, near_edge):
+    """What the ``behind`` layers say plane ``j`` holds at its hidden pixels, and what they don't.
 
-    Inside ``hidden`` (front surface at or nearer than ``p_{j+1}``) the plane holds the first
-    ``behind`` surface at or behind its range; what no layer tells is filled by pull-push.
+    Returns ``(fill (5, h, w), unknown (h, w) bool)``: at each hidden pixel the first behind
+    surface at or behind the plane's range (colour, weight, upper weight), and the hidden pixels
+    no layer tells.
     """
-    stacked = np.concatenate(
-        [premult.astype(np.float32), w[..., None], w_plus[..., None]], axis=-1
-    ).astype(np.float32)
+    fill = np.zeros((5, *hidden.shape), dtype=np.float32)
     unknown = hidden.copy()
-    for b_rgb, lo, tt, bv in layers_p:
-        if not unknown.any():
-            break
-        v_b = bv[win]
-        take = unknown & (v_b < near_edge)
-        if take.any():
-            wb = plane_weight(lo[win], tt[win], j)[take]
-            stacked[take, :3] = wb[:, None] * b_rgb[win][take]
-            stacked[take, 3] = wb
-            stacked[take, 4] = wb * (v_b[take] >= planes_dpt[j])
-            unknown &= ~take
-    box = bounding_box(unknown)
-    if box is not None:
-        # pull-push around the unknown pixels only: the fill draws on the known pixels nearest
-        # to them, and a margin of FILL_MARGIN_PX holds those for every hidden pixel that a
-        # blurred edge can reveal
-        rows, cols = grow_box(box, FILL_MARGIN_PX, unknown.shape)
-        stacked[rows, cols] = pull_push(stacked[rows, cols], ~unknown[rows, cols])
-    stacked[~hidden] = 0.0  # the plane's own pixels are kept apart from what fills behind
-    return stacked[..., :3], stacked[..., 3], stacked[..., 4]
+    for b_rgb, lo, tt, bv in domain.layers:
+        take = unknown & (bv[win] < near_edge)
+        if not take.any():
+            continue
+        lo_w, tt_w = lo[win], tt[win]
+        wb = np.where(take, plane_weight(lo_w, tt_w, j), np.float32(0))
+        fill[:3] += wb * b_rgb[(slice(None), *win)]
+        fill[3] += wb
+        fill[4] += np.where(take, upper_weight(lo_w, tt_w, j), np.float32(0))
+        unknown &= ~take
+    return fill, unknown
+
+
+def _pull_push(own, fill, unknown, margin: int):
+    """``fill`` plus, at the unknown fraction of each pixel, pull-push of the known values.
+
+    Known values are the plane's own arrays and what the layers told, per known area (a coarse
+    pixel partly unknown averages only its known part); the unknown pixels get the pull-push
+    interpolation of them (:mod:`.fill`) over the box of the unknown pixels grown by ``margin``.
+    """
+    box = bounding_box(unknown > 0)
+    if box is None:
+        return fill
+    rows, cols = grow_box(box, margin, unknown.shape)
+    u = unknown[rows, cols]
+    known_area = 1.0 - u
+    known = known_area > 0
+    values = (own[:, rows, cols] + fill[:, rows, cols]) / np.where(known, known_area, 1.0)
+    filled = pull_push(np.moveaxis(values, 0, -1), known)
+    fill[:, rows, cols] += u * np.moveaxis(filled, -1, 0)
+    return fill
 
 
 class Occluders:
@@ -143,28 +218,30 @@ class Occluders:
 
     With ``m`` exempt planes, for plane ``j`` it holds ``S = Σ_{k ≥ j+m+1} K_k * w̃_k`` (full
     size) and planes ``j+1 … j+m``'s blurred coverage and upper-half coverage (windows), so that
-    ``T_j = clip(1 − S − K_{j+m} * w̃⁺_{j+m}, 0, 1)``.
+    ``T_j = clip(1 − S − K_{j+m} * w̃⁺_{j+m}, 0, 1)``. Channel-first: ``channels`` is 1 when
+    every plane's PSFs are equal across channels, else 3.
     """
 
-    def __init__(self, shape: tuple[int, int], exempt_planes: int = 1) -> None:
-        self.total = np.zeros((*shape, 3), dtype=np.float32)
+    def __init__(self, shape: tuple[int, int], exempt_planes: int = 1, channels: int = 3) -> None:
+        self.total = np.zeros((channels, *shape), dtype=np.float32)
         self.lag = int(exempt_planes)
         # planes j+1 … j+m, nearest to plane j first; None for a plane without pixels
         self.queue: list = []
 
     def transmittance(self, win: tuple[slice, slice]) -> np.ndarray:
-        blocked = self.total[win].copy()
+        blocked = self.total[(slice(None), *win)].copy()
         if len(self.queue) == self.lag and self.queue[-1] is not None:
             pwin, _, upper = self.queue[-1]
             rows = slice(max(win[0].start, pwin[0].start), min(win[0].stop, pwin[0].stop))
             cols = slice(max(win[1].start, pwin[1].start), min(win[1].stop, pwin[1].stop))
             if rows.start < rows.stop and cols.start < cols.stop:
-                blocked[rows.start - win[0].start : rows.stop - win[0].start,
+                blocked[:, rows.start - win[0].start : rows.stop - win[0].start,
                         cols.start - win[1].start : cols.stop - win[1].start] += upper[
-                    rows.start - pwin[0].start : rows.stop - pwin[0].start,
+                    :, rows.start - pwin[0].start : rows.stop - pwin[0].start,
                     cols.start - pwin[1].start : cols.stop - pwin[1].start,
                 ]
-        return np.clip(1.0 - blocked, 0.0, 1.0)
+        np.subtract(np.float32(1), blocked, out=blocked)
+        return np.clip(blocked, 0.0, 1.0, out=blocked)
 
     def push(self, win, coverage, upper) -> None:
         self._advance((win, coverage, upper))
@@ -177,5 +254,5 @@ class Occluders:
             oldest = self.queue.pop()
             if oldest is not None:
                 pwin, coverage, _ = oldest
-                self.total[pwin] += coverage
+                self.total[(slice(None), *pwin)] += coverage
         self.queue.insert(0, entry)

@@ -21,15 +21,22 @@ import math
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
 
-from vrr.checks import integer, one_of, positive
-from vrr.layered.convolve import convolve_rgb, fft_shape
+from vrr.checks import at_least, integer, one_of, positive
+from vrr.layered.convolve import fft_shape
 from vrr.layered.domain import Domain, grow_box, used_planes
-from vrr.layered.occlusion import Occluders, exempt_planes_for, occlusion_plane
+from vrr.layered.occlusion import (
+    Occluders,
+    PlaneBlur,
+    exempt_planes_for,
+    occlusion_plane,
+    sum_plane,
+)
+from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level, level_error
 from vrr.layered.planes import jnd_step_dpt, plane_vergences, split, vergence_from_depth
 from vrr.memory import require
 from vrr.optics.eye import Eye
@@ -66,6 +73,8 @@ class PlaneRecord:
     shared: int  #: coverage arrays convolved (each with the three channel PSFs)
     colour: int  #: colour arrays convolved (each with its channel's PSF)
     seconds: float  #: wall time of the plane's fill, convolution and compositing
+    level: int = 0  #: pyramid level the plane was convolved on (:mod:`vrr.layered.pyramid`)
+    level_error: float = 0.0  #: the level's error bound (relative, per frequency)
 
 
 def sharp_vergence_dpt(eye: Eye, focus_distance_m: float) -> float:
@@ -79,6 +88,12 @@ def planes_for(
     """The plane vergences :func:`simulate` uses for this eye and focus, D, ascending."""
     step = _step(step_dpt, eye)
     return plane_vergences(sharp_vergence_dpt(eye, focus_distance_m), step, max_dpt)
+
+
+def nearest_vergence_dpt(vergences: Sequence[np.ndarray], step_dpt: float) -> float:
+    """``max_dpt`` of ``"auto"``: the largest finite vergence present (``step_dpt`` if all is sky)."""
+    nearest = max(float(np.max(v)) for v in vergences)
+    return nearest if nearest > 0.0 else float(step_dpt)
 
 
 def _step(step_dpt, eye: Eye) -> float:
@@ -107,13 +122,14 @@ def simulate(
     focus_distance_m: float,
     pitch_arcmin: float = 0.5,
     step_dpt: float | str = 0.25,
-    max_dpt: float = 10.0,
+    max_dpt: float | str = "auto",
     compositing: str = "occlusion",
     method: str = "auto",
     behind: Sequence[tuple[npt.ArrayLike, npt.ArrayLike]] | None = None,
     kernels: KernelProvider | None = None,
     progress: bool | None = None,
     on_plane: Callable[[PlaneRecord], None] | None = None,
+    level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
 ) -> npt.NDArray[np.float32]:
     """What ``eye`` sees of a colour + depth image while focusing at ``focus_distance_m``.
 
@@ -134,9 +150,10 @@ def simulate(
         Spacing of the dioptric planes, D. 0.25 is RAYS's choice for a 2.4 mm pupil;
         ``"auto"`` derives it for the eye's pupil the same way
         (:func:`vrr.layered.planes.jnd_step_dpt`).
-    max_dpt : float, default 10
-        Nearest vergence represented, D (RAYS: 10 D = 0.1 m). Nearer pixels are clamped to it,
-        with a warning.
+    max_dpt : float or "auto", default "auto"
+        Nearest vergence represented, D. ``"auto"``: the nearest depth present (in ``depth_m``
+        and the ``behind`` layers), so nothing is clamped and planes lie only where the scene
+        is. A number (RAYS: 10 D = 0.1 m) clamps nearer pixels to it, with a warning.
     compositing : {"occlusion", "sum"}, default "occlusion"
         ``"sum"`` is the RAYS composite ``Σ PSF_k * layer_k``; ``"occlusion"`` composites the
         blurred planes back to front with their blurred coverage (:mod:`vrr.layered.composite`).
@@ -153,6 +170,10 @@ def simulate(
         Progress bar over planes on stderr (default: only on a terminal).
     on_plane : callable, optional
         Called with a :class:`PlaneRecord` after each plane is composited (what it cost).
+    level_tolerance : float, default 0.05
+        Largest error bound (relative, per spatial frequency) a plane may take by being
+        convolved on a coarser pyramid level (:mod:`vrr.layered.pyramid`); 0 convolves every
+        plane at full resolution.
 
     Returns
     -------
@@ -173,11 +194,12 @@ def simulate(
         step_dpt=step_dpt, max_dpt=max_dpt, compositing=compositing, method=method,
         behind=behind, kernels=kernels,
     )
-    return composite(**prepared, progress=progress, on_plane=on_plane)
+    return composite(**prepared, progress=progress, on_plane=on_plane,
+                     level_tolerance=at_least(level_tolerance, "level_tolerance", 0.0))
 
 
 def _prepare(
-    rgb, depth_m, eye, *, focus_distance_m, pitch_arcmin=0.5, step_dpt=0.25, max_dpt=10.0,
+    rgb, depth_m, eye, *, focus_distance_m, pitch_arcmin=0.5, step_dpt=0.25, max_dpt="auto",
     compositing="occlusion", method="auto", behind=None, kernels=None,
 ) -> dict:
     """Validate :func:`simulate`'s arguments and return :func:`composite`'s."""
@@ -187,7 +209,10 @@ def _prepare(
         raise ValueError(f"eye must be a vrr.Eye (see vrr.load_eye), got {type(eye).__name__}")
     focus = positive(focus_distance_m, "focus_distance_m", allow_inf=True)
     pitch = positive(pitch_arcmin, "pitch_arcmin")
-    max_v = positive(max_dpt, "max_dpt")
+    auto_max = isinstance(max_dpt, str)
+    if auto_max and max_dpt != "auto":
+        raise ValueError(f"max_dpt must be a number > 0 or 'auto', got {max_dpt!r}")
+    max_v = math.inf if auto_max else positive(max_dpt, "max_dpt")
     step = _step(step_dpt, eye)
     one_of(compositing, "compositing", COMPOSITING_MODES)
     one_of(method, "method", METHODS)
@@ -207,6 +232,8 @@ def _prepare(
             b_depth, max_v, name=f"behind[{i}] depth_m", stacklevel=_CALLER_OF_SIMULATE
         )))
     vergence = vergence_from_depth(depth, max_v, stacklevel=_CALLER_OF_SIMULATE)
+    if auto_max:
+        max_v = nearest_vergence_dpt([vergence] + [v for _, v in layers], step)
 
     sharp = sharp_vergence_dpt(eye, focus)
     planes = plane_vergences(sharp, step, max_v)
@@ -233,6 +260,7 @@ def composite(
     progress: bool | None = None,
     on_plane: Callable[[PlaneRecord], None] | None = None,
     exempt_planes: int = 1,
+    level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
 ) -> npt.NDArray[np.float32]:
     """Blur and composite an RGB + vergence image plane by plane (:mod:`vrr.layered.occlusion`).
 
@@ -279,39 +307,49 @@ def composite(
         f"simulating a {width}x{height} image with PSFs up to {n_max} px across",
         "use a smaller image, a smaller pupil or a smaller max_dpt",
     )
+    blurs = {j: _plane_blur(k, level_tolerance) for j, k in kernels.items()}
+    # a plane's light reaches its PSF's radius, plus two coarse pixels on a coarse level (the
+    # coarse PSF's rounding and the bilinear interpolation)
+    radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0) for j, b in blurs.items()}
     domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
-                            margin=n_max // 2)
-    out_c = np.zeros((*domain.shape, 3), dtype=np.float32)
-    out_a = np.zeros((*domain.shape, 3), dtype=np.float32) if occlusion else None
-    states = (Occluders(domain.shape, exempt_planes), Occluders(domain.shape, 1)) \
+                            margin=max(radius.values()))
+    channels = max(b.distinct for b in blurs.values())
+    out_c = np.zeros((3, *domain.shape), dtype=np.float32)
+    out_a = np.zeros((channels, *domain.shape), dtype=np.float32) if occlusion else None
+    states = (Occluders(domain.shape, exempt_planes, channels), Occluders(domain.shape, 1, channels)) \
         if occlusion else ()
 
     with _progress(used.size, "vrr simulate: planes", progress) as bar:
+        reach = 0  # largest blur radius of the planes nearer than the current one
         for j in range(planes_dpt.size - 1, -1, -1):  # nearest first
             box = domain.boxes.get(j)
             if j not in kernels or box is None:
                 for state in states:
                     state.skip()
                 continue
-            kernel = kernels[j]
-            r = kernel.shape[-1] // 2
-            win = grow_box(box, r + (domain.margin if occlusion else 0), domain.shape)
+            blur = blurs[j]
+            # a plane's light spreads over its PSF's radius; what it holds behind a nearer
+            # surface shows only within that surface's blur radius of the surface's edge
+            win = grow_box(box, radius[j] + (reach if occlusion else 0), domain.shape)
+            blur, win = _fit_level(blur, win, domain.shape)
             started = time.perf_counter()
             if occlusion:
-                counts = occlusion_plane(domain, j, kernel, win, out_c, out_a, states)
+                counts = occlusion_plane(domain, j, blur, win, out_c, out_a, states)
             else:
-                out_c[win] += convolve_rgb([], domain.premultiplied(j, win)[0], kernel)[1]
-                counts = (0, 3)
+                counts = sum_plane(domain, j, blur, win, out_c)
+            reach = max(reach, radius[j])
             if on_plane is not None:
                 on_plane(PlaneRecord(
                     plane=j, vergence_dpt=float(planes_dpt[j]),
                     window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
-                    psf_px=int(kernel.shape[-1]), shared=counts[0], colour=counts[1],
-                    seconds=time.perf_counter() - started,
+                    psf_px=int(blur.kernels.shape[-1]), shared=counts[0], colour=counts[1],
+                    seconds=time.perf_counter() - started, level=blur.level,
+                    level_error=level_error(blur.kernels, blur.level),
                 ))
             bar.update()
 
-    crop = (slice(domain.margin, domain.margin + height), slice(domain.margin, domain.margin + width))
+    crop = (slice(None), slice(domain.margin, domain.margin + height),
+            slice(domain.margin, domain.margin + width))
     result = out_c[crop]
     if occlusion:
         coverage = out_a[crop]
@@ -320,7 +358,38 @@ def composite(
     if float(np.min(rgb)) >= 0.0:
         # non-negative light through non-negative PSFs: negatives are FFT round-off
         np.maximum(result, 0.0, out=result)
-    return np.ascontiguousarray(result, dtype=np.float32)
+    return np.ascontiguousarray(np.moveaxis(result, 0, -1), dtype=np.float32)
+
+
+def _fit_level(blur: PlaneBlur, win, shape) -> tuple[PlaneBlur, tuple[slice, slice]]:
+    """Grow ``win`` to whole blocks of the level (within ``shape``), or take a finer level.
+
+    A block cut by the window's edge would average real pixels with the zeros beyond it and
+    move their light; the window is grown into the domain instead.
+    """
+    level = blur.level
+    while level:
+        s = 2**level
+        fitted = [_whole_blocks(w, s, n) for w, n in zip(win, shape)]
+        if all(f is not None for f in fitted):
+            return (blur if level == blur.level else replace(blur, level=level)), tuple(fitted)
+        level -= 1
+    return (replace(blur, level=0) if blur.level else blur), win
+
+
+def _whole_blocks(window: slice, s: int, n: int) -> slice | None:
+    size = -(-(window.stop - window.start) // s) * s
+    if size > n:
+        return None
+    start = min(window.start, n - size)
+    return slice(start, start + size)
+
+
+def _plane_blur(kernel: np.ndarray, tolerance: float) -> PlaneBlur:
+    distinct = 1 if np.array_equal(kernel[0], kernel[1]) and np.array_equal(kernel[0], kernel[2]) \
+        else 3
+    level, _ = choose_level(kernel[:distinct], tolerance)
+    return PlaneBlur(kernel[:distinct] if distinct == 1 else kernel, level, distinct)
 
 
 def estimate_memory_bytes(shape: tuple[int, int], n_max: int, compositing: str) -> int:

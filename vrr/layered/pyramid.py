@@ -1,0 +1,160 @@
+"""Coarse pyramid levels for heavily blurred planes: convolve at ``1/s`` resolution, bring back up.
+
+A plane blurred over ``B`` pixels holds no detail much finer than ``B``, so it can be box-averaged
+by ``s = 2^L`` (:func:`downsample`), convolved with the PSF resampled onto the coarse grid
+(:func:`coarse_kernels`: each fine tap splatted bilinearly at ``d / s``, which keeps the PSF's sum
+and centroid), and interpolated back bilinearly (:func:`upsample`, coarse pixel ``I`` centred at
+fine ``s·I + (s − 1)/2``).
+
+Error bound (:func:`level_error`)
+    Per axis the three resampling steps act on the blurred result as the transfer function
+    ``H_s(f) = sinc(s f) · sinc²(s f) · sinc²(s f)`` (box average, bilinear splat of the PSF,
+    bilinear interpolation), and what the PSF passes above the coarse Nyquist ``1/(2s)`` is
+    aliased. With the PSF's MTF ``M(f)`` the relative error of a sinusoid of any frequency is at
+    most ``max(max_{f in band} M(f) |1 − H_s(f)|, max_{f out of band} M(f))``: a plane is
+    convolved at the coarsest level whose bound is within the tolerance
+    (:func:`choose_level`), and the bound is reported with it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "DEFAULT_LEVEL_TOLERANCE",
+    "MAX_LEVEL",
+    "level_error",
+    "choose_level",
+    "downsample",
+    "coarse_kernels",
+    "upsample",
+]
+
+#: Default bound on a level's relative error per frequency (see the module notes); measured
+#: with ``vrr bench simulate`` (levels row): 0.05 costs < 0.1 dB against the ray-traced eye.
+DEFAULT_LEVEL_TOLERANCE = 0.05
+#: Coarsest level considered (s = 32).
+MAX_LEVEL = 5
+#: A coarse PSF narrower than this (px) is never used: the bilinear steps would dominate it.
+_MIN_COARSE_PX = 5
+
+
+def _mtf(kernels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """|OTF| of each channel (max over channels), with frequency grids (cycles / fine px)."""
+    n = kernels.shape[-1]
+    size = max(64, 2 * n)
+    spectrum = np.abs(np.fft.rfft2(kernels, s=(size, size))).max(axis=0)
+    fy = np.fft.fftfreq(size)[:, None]
+    fx = np.fft.rfftfreq(size)[None, :]
+    return spectrum, fy, fx
+
+
+def level_error(kernels: npt.ArrayLike, level: int) -> float:
+    """Bound on the relative error of convolving at ``level`` (module notes), 0 for level 0."""
+    if level == 0:
+        return 0.0
+    k = np.asarray(kernels, dtype=np.float64)
+    spectrum, fy, fx = _mtf(k)
+    return _bound(spectrum, fy, fx, 2**level)
+
+
+def _bound(spectrum, fy, fx, s: int) -> float:
+    def h(f):
+        return np.sinc(s * f) ** 5
+
+    band = (np.abs(fy) <= 0.5 / s) & (np.abs(fx) <= 0.5 / s)
+    inside = spectrum * np.abs(1.0 - h(fy) * h(fx))
+    return float(max(np.max(np.where(band, inside, 0.0)), np.max(np.where(band, 0.0, spectrum))))
+
+
+def choose_level(kernels: npt.ArrayLike, tolerance: float) -> tuple[int, float]:
+    """Coarsest level whose error bound is ``≤ tolerance``, and that bound (``(0, 0.0)`` if none)."""
+    k = np.asarray(kernels, dtype=np.float64)
+    if tolerance <= 0.0 or k.shape[-1] < 2 * _MIN_COARSE_PX:
+        return 0, 0.0
+    spectrum, fy, fx = _mtf(k)
+    best = (0, 0.0)
+    for level in range(1, MAX_LEVEL + 1):
+        s = 2**level
+        if k.shape[-1] / s < _MIN_COARSE_PX:
+            break
+        bound = _bound(spectrum, fy, fx, s)
+        if bound > tolerance:
+            break
+        best = (level, bound)
+    return best
+
+
+def downsample(stack: np.ndarray, s: int) -> np.ndarray:
+    """Box average of ``(m, h, w)`` by ``s`` (zero-padded to a multiple of ``s``), float32."""
+    m, h, w = stack.shape
+    hc, wc = -(-h // s), -(-w // s)
+    if (hc * s, wc * s) != (h, w):
+        padded = np.zeros((m, hc * s, wc * s), dtype=np.float32)
+        padded[:, :h, :w] = stack
+        stack = padded
+    coarse = stack.reshape(m, hc, s, wc, s).sum(axis=(2, 4), dtype=np.float32)
+    coarse *= 1.0 / (s * s)
+    return coarse
+
+
+def coarse_kernels(kernels: np.ndarray, s: int) -> np.ndarray:
+    """The PSFs on the grid ``s`` times coarser: fine tap at offset ``d`` splatted at ``d / s``."""
+    n = kernels.shape[-1]
+    r = n // 2
+    rc = int(math.ceil(r / s)) + 1
+    nc = 2 * rc + 1
+    pos = np.arange(-r, r + 1) / s + rc
+    i0 = np.floor(pos).astype(int)
+    f = pos - i0
+    # (n, nc) matrix taking a fine axis to the coarse one with bilinear weights
+    splat = np.zeros((n, nc))
+    splat[np.arange(n), i0] += 1.0 - f
+    splat[np.arange(n), np.minimum(i0 + 1, nc - 1)] += f
+    return np.einsum("ia,cij,jb->cab", splat, kernels, splat, optimize=True)
+
+
+def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
+    """Bilinear interpolation along ``axis`` (1 or 2) onto ``n_fine`` fine pixels.
+
+    Fine pixel ``s k + φ`` lies at coarse position ``k + δ_φ``, ``δ_φ = (φ − (s − 1)/2) / s``
+    in ``(−½, ½)``: it mixes coarse pixel ``k`` with its neighbour on ``δ_φ``'s side. Each
+    phase ``φ`` is one strided slice, so the work is a few passes over the output.
+    """
+    n = coarse.shape[axis]
+    widths = [(0, 0)] * coarse.ndim
+    widths[axis] = (1, 1)
+    padded = np.pad(coarse, widths, mode="edge")
+
+    def take(start):
+        index = [slice(None)] * coarse.ndim
+        index[axis] = slice(start, start + n)
+        return padded[tuple(index)]
+
+    shape = list(coarse.shape)
+    shape[axis] = n * s
+    out = np.empty(shape, dtype=np.float32)
+    centre = take(1)
+    for phase in range(s):
+        delta = (phase - (s - 1) / 2.0) / s
+        index = [slice(None)] * coarse.ndim
+        index[axis] = slice(phase, None, s)
+        side = take(2 if delta >= 0 else 0)
+        a = np.float32(abs(delta))
+        out[tuple(index)] = centre + a * (side - centre)
+    index = [slice(None)] * coarse.ndim
+    index[axis] = slice(0, n_fine)
+    return out[tuple(index)]
+
+
+def upsample(coarse: np.ndarray, s: int, shape: tuple[int, int]) -> np.ndarray:
+    """Bilinear interpolation of ``(m, hc, wc)`` back to ``(m, *shape)``, float32.
+
+    Coarse pixel ``I`` is centred on fine ``s I + (s − 1)/2`` (the box of :func:`downsample`);
+    beyond the outermost centres the edge value is held.
+    """
+    rows = _up_axis(np.asarray(coarse, dtype=np.float32), s, shape[0], 1)
+    return _up_axis(rows, s, shape[1], 2)
