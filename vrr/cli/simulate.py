@@ -46,8 +46,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     options.add_pupil(parser)
     parser.add_argument("--step", type=_step, default=0.25, metavar="D",
                         help="dioptric plane spacing, D, or 'auto' for the pupil (default 0.25)")
-    parser.add_argument("--max-dpt", type=float, default=10.0, metavar="D",
-                        help="nearest vergence represented, D (default 10 = 0.1 m)")
+    parser.add_argument("--max-dpt", type=float, default=None, metavar="D",
+                        help="nearest vergence represented, D; nearer pixels are clamped "
+                             "(default: the nearest depth in the input, nothing clamped)")
     parser.add_argument("--compositing", choices=("occlusion", "sum"), default="occlusion",
                         help="occlusion-aware 'over' (default) or the RAYS sum")
     parser.add_argument("--method", choices=("auto", "wave", "geometric"), default="auto",
@@ -94,7 +95,7 @@ def _run(args: argparse.Namespace) -> int:
     result = vrr.simulate(
         rgb, depth, eye,
         focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=args.step,
-        max_dpt=args.max_dpt, compositing=args.compositing, method=args.method,
+        max_dpt="auto" if args.max_dpt is None else args.max_dpt, compositing=args.compositing, method=args.method,
         behind=behind, progress=None,
     )
     frame = window.crop(result)
