@@ -5,7 +5,8 @@
 and splits each pixel between two of them, :mod:`~vrr.layered.domain` says where each plane
 lives in the image, :mod:`~vrr.layered.convolve` blurs a plane with its PSFs (on a coarser level of
 :mod:`~vrr.layered.pyramid` when its blur allows),
-:mod:`~vrr.layered.occlusion` composites the blurred planes back to front (or adds them, the RAYS
+:mod:`~vrr.layered.occlusion` composites the blurred planes (into the accumulators of
+:mod:`~vrr.layered.canvas`, kept as coarse as the blur allows) back to front (or adds them, the RAYS
 sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground edges, and
 :mod:`~vrr.layered.pipeline` drives it all. :mod:`~vrr.layered.reference` holds the independent
 checks (analytic disk PSFs, a ray-gather eye).

@@ -96,10 +96,15 @@ class Domain:
     boxes: dict
 
     @classmethod
-    def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin):
+    def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin, block=1):
+        # the frame's edges: extended by ``margin``, and on the bottom and right up to a whole
+        # number of ``block`` pixels (the coarsest pyramid level's blocks)
+        rows, cols = np.shape(vergence)
+        extra = (-(rows + 2 * margin) % block, -(cols + 2 * margin) % block)
+
         def pad(a):
-            widths = ((margin, margin), (margin, margin)) + ((0, 0),) * (a.ndim - 2)
-            return np.pad(a, widths, mode="edge") if margin else a
+            widths = ((margin, margin + extra[0]), (margin, margin + extra[1]))
+            return np.pad(a, widths + ((0, 0),) * (a.ndim - 2), mode="edge")
 
         def planar(colour):  # (H, W, 3) -> (3, H, W) float32, the layout the planes work in
             return np.ascontiguousarray(np.moveaxis(np.asarray(colour, np.float32), -1, 0))

@@ -50,6 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vrr.layered.canvas import Canvas
 from vrr.layered.convolve import convolve_pairs
 from vrr.layered.domain import Domain, bounding_box, grow_box, plane_weight, upper_weight
 from vrr.layered.fill import pull_push
@@ -60,7 +61,6 @@ __all__ = [
     "FILL_MARGIN_PX",
     "exempt_planes_for",
     "PlaneBlur",
-    "Occluders",
     "occlusion_plane",
     "sum_plane",
 ]
@@ -88,32 +88,34 @@ class PlaneBlur:
     def scale(self) -> int:
         return 2**self.level
 
-    def apply(self, arrays: np.ndarray, pairs, shape) -> np.ndarray:
-        """``kernels[c] * arrays[i]`` for each ``(i, c)``, at the level, returned at ``shape``."""
+    def apply(self, arrays: np.ndarray, pairs, out_level: int) -> np.ndarray:
+        """``kernels[c] * arrays[i]`` for each ``(i, c)``; ``arrays`` on the plane's level,
+        the result on ``out_level`` (at most the plane's)."""
         if self.distinct == 1:  # one PSF serves the three channels
             pairs = [(i, 0) for i, _ in pairs]
-        if self.level == 0:
-            return convolve_pairs(arrays, pairs, self.kernels)
-        s = self.scale
-        coarse = convolve_pairs(arrays, pairs, coarse_kernels(self.kernels, s))
-        return upsample(coarse, s, shape)
+        kernels = self.kernels if self.level == 0 else coarse_kernels(self.kernels, self.scale)
+        out = convolve_pairs(arrays, pairs, kernels)
+        ratio = 2 ** (self.level - out_level)
+        if ratio == 1:
+            return out
+        return upsample(out, ratio, (out.shape[1] * ratio, out.shape[2] * ratio))
 
 
 def _coverage_pairs(first: int, count: int, distinct: int) -> list[tuple[int, int]]:
     return [(first + i, c) for i in range(count) for c in range(distinct)]
 
 
-def sum_plane(domain: Domain, j: int, blur: PlaneBlur, win, out_c) -> tuple[int, int]:
+def sum_plane(domain: Domain, j: int, blur: PlaneBlur, win, canvas: Canvas) -> tuple[int, int]:
     """The RAYS sum's share of plane ``j``: ``out += K_j * (w_j c)``."""
     premult, _ = domain.premultiplied(j, win)
-    shape = premult.shape[1:]
     if blur.level:
         premult = downsample(premult, blur.scale)
-    out_c[(slice(None), *win)] += blur.apply(premult, [(c, c) for c in range(3)], shape)
+    target = (slice(None), *canvas.window(win))
+    canvas.colour[target] += blur.apply(premult, [(c, c) for c in range(3)], canvas.level)
     return 0, 3
 
 
-def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, out_c, out_a, states) -> tuple[int, int]:
+def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> tuple[int, int]:
     """Complete plane ``j`` behind its occluders, blur it, and add what they let through.
 
     The plane's own pixels pass the blurred coverage of what lies at least ``m`` planes nearer
@@ -123,7 +125,6 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, out_c, out_a, state
     Returns the numbers of coverage and colour arrays convolved.
     """
     premult, w = domain.premultiplied(j, win)
-    shape = w.shape
     upper = upper_weight(domain.lower[win], domain.t[win], j)
     own = np.concatenate([premult, w[None], upper[None]])  # (5, h, w): colour, w, w⁺
     near_edge = domain.near_edge(j)
@@ -142,32 +143,36 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, out_c, out_a, state
             fill = None
     elif blur.level:
         own = downsample(own, s)
+    states = canvas.states
     own_t, fill_t = states
     d = blur.distinct
-    target = (slice(None), *win)
+    cwin = canvas.window(win)
+    target = (slice(None), *cwin)
+    out_c, out_a = canvas.colour, canvas.coverage
     if fill is not None:
         # arrays: w, w_fill, w⁺ + w⁺_fill, colour (3), colour_fill (3)
         arrays = np.concatenate([own[3:4], fill[3:4], own[4:5] + fill[4:5], own[:3], fill[:3]])
         pairs = _coverage_pairs(0, 3, d) + [(3 + c, c) for c in range(3)] + \
             [(6 + c, c) for c in range(3)]
-        out = blur.apply(arrays, pairs, shape)
+        out = blur.apply(arrays, pairs, canvas.level)
         cov_own, cov_fill, cov_upper = out[:d], out[d : 2 * d], out[2 * d : 3 * d]
         colour, colour_fill = out[3 * d : 3 * d + 3], out[3 * d + 3 :]
-        t_own, t_fill = own_t.transmittance(win), fill_t.transmittance(win)
+        t_own, t_fill = own_t.transmittance(cwin), fill_t.transmittance(cwin)
         out_c[target] += t_own * colour + t_fill * colour_fill
         out_a[target] += t_own * cov_own + t_fill * cov_fill
         coverage = cov_own + cov_fill
         counts = (3, 6)
     else:
         arrays = np.concatenate([own[3:5], own[:3]])
-        out = blur.apply(arrays, _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)], shape)
+        out = blur.apply(arrays, _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)],
+                         canvas.level)
         coverage, cov_upper, colour = out[:d], out[d : 2 * d], out[2 * d :]
-        transmit = own_t.transmittance(win)
+        transmit = own_t.transmittance(cwin)
         out_c[target] += transmit * colour
         out_a[target] += transmit * coverage
         counts = (2, 3)
     for state in states:
-        state.push(win, coverage, cov_upper)
+        state.push(cwin, coverage, cov_upper)
     return counts
 
 
@@ -211,48 +216,3 @@ def _pull_push(own, fill, unknown, margin: int):
     filled = pull_push(np.moveaxis(values, 0, -1), known)
     fill[:, rows, cols] += u * np.moveaxis(filled, -1, 0)
     return fill
-
-
-class Occluders:
-    """Running blurred coverage of the planes nearer than the current one (nearest first).
-
-    With ``m`` exempt planes, for plane ``j`` it holds ``S = Σ_{k ≥ j+m+1} K_k * w̃_k`` (full
-    size) and planes ``j+1 … j+m``'s blurred coverage and upper-half coverage (windows), so that
-    ``T_j = clip(1 − S − K_{j+m} * w̃⁺_{j+m}, 0, 1)``. Channel-first: ``channels`` is 1 when
-    every plane's PSFs are equal across channels, else 3.
-    """
-
-    def __init__(self, shape: tuple[int, int], exempt_planes: int = 1, channels: int = 3) -> None:
-        self.total = np.zeros((channels, *shape), dtype=np.float32)
-        self.lag = int(exempt_planes)
-        # planes j+1 … j+m, nearest to plane j first; None for a plane without pixels
-        self.queue: list = []
-
-    def transmittance(self, win: tuple[slice, slice]) -> np.ndarray:
-        blocked = self.total[(slice(None), *win)].copy()
-        if len(self.queue) == self.lag and self.queue[-1] is not None:
-            pwin, _, upper = self.queue[-1]
-            rows = slice(max(win[0].start, pwin[0].start), min(win[0].stop, pwin[0].stop))
-            cols = slice(max(win[1].start, pwin[1].start), min(win[1].stop, pwin[1].stop))
-            if rows.start < rows.stop and cols.start < cols.stop:
-                blocked[:, rows.start - win[0].start : rows.stop - win[0].start,
-                        cols.start - win[1].start : cols.stop - win[1].start] += upper[
-                    :, rows.start - pwin[0].start : rows.stop - pwin[0].start,
-                    cols.start - pwin[1].start : cols.stop - pwin[1].start,
-                ]
-        np.subtract(np.float32(1), blocked, out=blocked)
-        return np.clip(blocked, 0.0, 1.0, out=blocked)
-
-    def push(self, win, coverage, upper) -> None:
-        self._advance((win, coverage, upper))
-
-    def skip(self) -> None:
-        self._advance(None)
-
-    def _advance(self, entry) -> None:
-        if len(self.queue) == self.lag:
-            oldest = self.queue.pop()
-            if oldest is not None:
-                pwin, coverage, _ = oldest
-                self.total[(slice(None), *pwin)] += coverage
-        self.queue.insert(0, entry)

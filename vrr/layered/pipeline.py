@@ -21,7 +21,7 @@ import math
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -29,8 +29,8 @@ import numpy.typing as npt
 from vrr.checks import at_least, integer, one_of, positive
 from vrr.layered.convolve import fft_shape
 from vrr.layered.domain import Domain, grow_box, used_planes
+from vrr.layered.canvas import Canvas
 from vrr.layered.occlusion import (
-    Occluders,
     PlaneBlur,
     exempt_planes_for,
     occlusion_plane,
@@ -312,31 +312,31 @@ def composite(
     # coarse PSF's rounding and the bilinear interpolation)
     radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0) for j, b in blurs.items()}
     domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
-                            margin=max(radius.values()))
+                            margin=max(radius.values()),
+                            block=max(b.scale for b in blurs.values()))
     channels = max(b.distinct for b in blurs.values())
-    out_c = np.zeros((3, *domain.shape), dtype=np.float32)
-    out_a = np.zeros((channels, *domain.shape), dtype=np.float32) if occlusion else None
-    states = (Occluders(domain.shape, exempt_planes, channels), Occluders(domain.shape, 1, channels)) \
-        if occlusion else ()
+    # the nearest plane's level first (see vrr.layered.canvas)
+    nearest = max(blurs)
+    canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes)
 
     with _progress(used.size, "vrr simulate: planes", progress) as bar:
         reach = 0  # largest blur radius of the planes nearer than the current one
         for j in range(planes_dpt.size - 1, -1, -1):  # nearest first
             box = domain.boxes.get(j)
             if j not in kernels or box is None:
-                for state in states:
-                    state.skip()
+                canvas.skip()
                 continue
             blur = blurs[j]
             # a plane's light spreads over its PSF's radius; what it holds behind a nearer
             # surface shows only within that surface's blur radius of the surface's edge
-            win = grow_box(box, radius[j] + (reach if occlusion else 0), domain.shape)
-            blur, win = _fit_level(blur, win, domain.shape)
+            win = _whole_blocks(grow_box(box, radius[j] + (reach if occlusion else 0),
+                                         domain.shape), blur.scale)
             started = time.perf_counter()
+            canvas.refine(blur.level)
             if occlusion:
-                counts = occlusion_plane(domain, j, blur, win, out_c, out_a, states)
+                counts = occlusion_plane(domain, j, blur, win, canvas)
             else:
-                counts = sum_plane(domain, j, blur, win, out_c)
+                counts = sum_plane(domain, j, blur, win, canvas)
             reach = max(reach, radius[j])
             if on_plane is not None:
                 on_plane(PlaneRecord(
@@ -348,11 +348,12 @@ def composite(
                 ))
             bar.update()
 
+    canvas.refine(0)
     crop = (slice(None), slice(domain.margin, domain.margin + height),
             slice(domain.margin, domain.margin + width))
-    result = out_c[crop]
+    result = canvas.colour[crop]
     if occlusion:
-        coverage = out_a[crop]
+        coverage = canvas.coverage[crop]
         result = np.where(coverage > _EPS_COVERAGE,
                           result / np.maximum(coverage, _EPS_COVERAGE), result)
     if float(np.min(rgb)) >= 0.0:
@@ -361,28 +362,9 @@ def composite(
     return np.ascontiguousarray(np.moveaxis(result, 0, -1), dtype=np.float32)
 
 
-def _fit_level(blur: PlaneBlur, win, shape) -> tuple[PlaneBlur, tuple[slice, slice]]:
-    """Grow ``win`` to whole blocks of the level (within ``shape``), or take a finer level.
-
-    A block cut by the window's edge would average real pixels with the zeros beyond it and
-    move their light; the window is grown into the domain instead.
-    """
-    level = blur.level
-    while level:
-        s = 2**level
-        fitted = [_whole_blocks(w, s, n) for w, n in zip(win, shape)]
-        if all(f is not None for f in fitted):
-            return (blur if level == blur.level else replace(blur, level=level)), tuple(fitted)
-        level -= 1
-    return (replace(blur, level=0) if blur.level else blur), win
-
-
-def _whole_blocks(window: slice, s: int, n: int) -> slice | None:
-    size = -(-(window.stop - window.start) // s) * s
-    if size > n:
-        return None
-    start = min(window.start, n - size)
-    return slice(start, start + size)
+def _whole_blocks(win, s: int) -> tuple[slice, slice]:
+    """``win`` grown to whole blocks of ``s`` pixels (the domain is a whole number of them)."""
+    return tuple(slice(w.start // s * s, -(-w.stop // s) * s) for w in win)  # type: ignore
 
 
 def _plane_blur(kernel: np.ndarray, tolerance: float) -> PlaneBlur:

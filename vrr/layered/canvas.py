@@ -1,0 +1,115 @@
+"""The composite's accumulators, kept at the coarsest pyramid level the planes so far allow.
+
+Planes are composited nearest first. In front of the focus the blur grows with nearness, so the
+nearest planes are the most blurred: their colour, coverage and blocking are smooth at their
+level's scale, and the accumulators start on that level (:mod:`vrr.layered.pyramid`). When a
+plane on a finer level comes, the accumulators are interpolated once onto it
+(:meth:`Canvas.refine`) and stay there; a plane on a coarser level than the canvas is brought up
+to it. Compositing a plane therefore costs its area at the resolution its blur or its occluders
+need, not the frame's. The blocking that a plane meets is the blurred coverage of nearer
+planes, all on levels at least as coarse as the canvas, so nothing sharper is lost.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vrr.layered.pyramid import upsample
+
+__all__ = ["Canvas", "Occluders"]
+
+
+class Occluders:
+    """Running blurred coverage of the planes nearer than the current one (nearest first).
+
+    With ``m`` exempt planes, for plane ``j`` it holds ``S = Σ_{k ≥ j+m+1} K_k * w̃_k`` (full
+    size) and planes ``j+1 … j+m``'s blurred coverage and upper-half coverage (windows), so that
+    ``T_j = clip(1 − S − K_{j+m} * w̃⁺_{j+m}, 0, 1)``. Channel-first: ``channels`` is 1 when
+    every plane's PSFs are equal across channels, else 3.
+    """
+
+    def __init__(self, shape: tuple[int, int], exempt_planes: int = 1, channels: int = 3) -> None:
+        self.total = np.zeros((channels, *shape), dtype=np.float32)
+        self.lag = int(exempt_planes)
+        # planes j+1 … j+m, nearest to plane j first; None for a plane without pixels
+        self.queue: list = []
+
+    def transmittance(self, win: tuple[slice, slice]) -> np.ndarray:
+        blocked = self.total[(slice(None), *win)].copy()
+        if len(self.queue) == self.lag and self.queue[-1] is not None:
+            pwin, _, upper = self.queue[-1]
+            rows = slice(max(win[0].start, pwin[0].start), min(win[0].stop, pwin[0].stop))
+            cols = slice(max(win[1].start, pwin[1].start), min(win[1].stop, pwin[1].stop))
+            if rows.start < rows.stop and cols.start < cols.stop:
+                blocked[:, rows.start - win[0].start : rows.stop - win[0].start,
+                        cols.start - win[1].start : cols.stop - win[1].start] += upper[
+                    :, rows.start - pwin[0].start : rows.stop - pwin[0].start,
+                    cols.start - pwin[1].start : cols.stop - pwin[1].start,
+                ]
+        np.subtract(np.float32(1), blocked, out=blocked)
+        return np.clip(blocked, 0.0, 1.0, out=blocked)
+
+    def push(self, win, coverage, upper) -> None:
+        self._advance((win, coverage, upper))
+
+    def skip(self) -> None:
+        self._advance(None)
+
+    def refine(self, ratio: int) -> None:
+        """Interpolate onto the level ``ratio`` times finer."""
+        self.total = _up(self.total, ratio)
+        self.queue = [None if e is None else (_scale(e[0], ratio), _up(e[1], ratio), _up(e[2], ratio))
+                      for e in self.queue]
+
+    def _advance(self, entry) -> None:
+        if len(self.queue) == self.lag:
+            oldest = self.queue.pop()
+            if oldest is not None:
+                pwin, coverage, _ = oldest
+                self.total[(slice(None), *pwin)] += coverage
+        self.queue.insert(0, entry)
+
+
+def _up(a: np.ndarray, ratio: int) -> np.ndarray:
+    return upsample(a, ratio, (a.shape[1] * ratio, a.shape[2] * ratio))
+
+
+def _scale(win, ratio: int) -> tuple[slice, slice]:
+    return tuple(slice(w.start * ratio, w.stop * ratio) for w in win)  # type: ignore[return-value]
+
+
+class Canvas:
+    """Colour and coverage accumulators and the two blocking states, at ``level``.
+
+    ``shape`` (the padded domain, pixels) is a whole number of blocks of the coarsest level.
+    """
+
+    def __init__(self, shape, level: int, channels: int, occlusion: bool, exempt_planes: int):
+        self.level = int(level)
+        s = 2**self.level
+        coarse = (shape[0] // s, shape[1] // s)
+        self.colour = np.zeros((3, *coarse), dtype=np.float32)
+        self.coverage = np.zeros((channels, *coarse), dtype=np.float32) if occlusion else None
+        self.states = (Occluders(coarse, exempt_planes, channels), Occluders(coarse, 1, channels)) \
+            if occlusion else ()
+
+    def refine(self, level: int) -> None:
+        """Interpolate everything onto the finer ``level`` (no-op if not finer)."""
+        if level >= self.level:
+            return
+        ratio = 2 ** (self.level - level)
+        self.colour = _up(self.colour, ratio)
+        if self.coverage is not None:
+            self.coverage = _up(self.coverage, ratio)
+        for state in self.states:
+            state.refine(ratio)
+        self.level = level
+
+    def window(self, win) -> tuple[slice, slice]:
+        """A fine window (whole blocks of the canvas level) on the canvas grid."""
+        s = 2**self.level
+        return tuple(slice(w.start // s, w.stop // s) for w in win)  # type: ignore[return-value]
+
+    def skip(self) -> None:
+        for state in self.states:
+            state.skip()
