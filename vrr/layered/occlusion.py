@@ -12,7 +12,8 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     Back-to-front "over" of premultiplied colour with blurred coverage, normalised::
 
         out = Σ_j [T_j^m · K_j * (w_j c) + T_j^1 · K_j * (h_j c_h)]  /  (the same with c = 1)
-        T_j^n = clip(1 − Σ_{k > j+n} K_k * w̃_k − K_{j+n} * w̃⁺_{j+n}, 0, 1)
+        T_j^n = clip(1 − Σ_{k > j+n} A_k − A⁺_{j+n}, 0, 1)
+        A_k = T_k^m · K_k * w_k + T_k^1 · K_k * h_k     (what is seen of plane k's coverage)
 
     ``w_j c`` is plane ``j``'s own premultiplied colour; ``h_j c_h`` is what the plane holds
     *behind its occluders*, where the front surface lies at or nearer than ``p_{j+m}`` (the
@@ -22,7 +23,11 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     part from surfaces at or nearer than ``p_k`` (the upper half of the plane's range).
 
     ``T_j^n`` is the light from plane ``j`` not blocked by the blurred coverage of what lies
-    at least ``n`` planes nearer. The shares of one pixel on neighbouring planes never block
+    at least ``n`` planes nearer, counted as far as it is itself seen (``A_k``, front-to-back
+    "over"; ``A⁺_k`` the same for the upper half). Adding the raw blurred coverages instead
+    counts twice where a nearer blur overlaps a sharp edge, the clip at 1 then leaves the
+    normalisation short, and a bright rim shows along the edge (the cubes at 0.5′, 5 mm
+    astigmatic eye: 40.1 → 46.8 dB against the ray-traced eye with the behind layer). The shares of one pixel on neighbouring planes never block
     each other, so an in-focus scene is reproduced exactly and a surface that crosses planes is
     not darkened; coverages of different pixels partition the image, so blocking adds (clipped
     where blurred coverages overlap). Dividing by the accumulated coverage removes the dimming
@@ -150,18 +155,19 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
     target = (slice(None), *cwin)
     out_c, out_a = canvas.colour, canvas.coverage
     if fill is not None:
-        # arrays: w, w_fill, w⁺ + w⁺_fill, colour (3), colour_fill (3)
-        arrays = np.concatenate([own[3:4], fill[3:4], own[4:5] + fill[4:5], own[:3], fill[:3]])
-        pairs = _coverage_pairs(0, 3, d) + [(3 + c, c) for c in range(3)] + \
-            [(6 + c, c) for c in range(3)]
+        # arrays: w, w_fill, w⁺, w⁺_fill, colour (3), colour_fill (3)
+        arrays = np.concatenate([own[3:4], fill[3:4], own[4:5], fill[4:5], own[:3], fill[:3]])
+        pairs = _coverage_pairs(0, 4, d) + [(4 + c, c) for c in range(3)] + \
+            [(7 + c, c) for c in range(3)]
         out = blur.apply(arrays, pairs, canvas.level)
-        cov_own, cov_fill, cov_upper = out[:d], out[d : 2 * d], out[2 * d : 3 * d]
-        colour, colour_fill = out[3 * d : 3 * d + 3], out[3 * d + 3 :]
+        cov_own, cov_fill = out[:d], out[d : 2 * d]
+        up_own, up_fill = out[2 * d : 3 * d], out[3 * d : 4 * d]
+        colour, colour_fill = out[4 * d : 4 * d + 3], out[4 * d + 3 :]
         t_own, t_fill = own_t.transmittance(cwin), fill_t.transmittance(cwin)
         out_c[target] += t_own * colour + t_fill * colour_fill
-        out_a[target] += t_own * cov_own + t_fill * cov_fill
-        coverage = cov_own + cov_fill
-        counts = (3, 6)
+        seen = t_own * cov_own + t_fill * cov_fill
+        seen_upper = t_own * up_own + t_fill * up_fill
+        counts = (4, 6)
     else:
         arrays = np.concatenate([own[3:5], own[:3]])
         out = blur.apply(arrays, _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)],
@@ -169,10 +175,16 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
         coverage, cov_upper, colour = out[:d], out[d : 2 * d], out[2 * d :]
         transmit = own_t.transmittance(cwin)
         out_c[target] += transmit * colour
-        out_a[target] += transmit * coverage
+        seen = transmit * coverage
+        seen_upper = transmit * cov_upper
         counts = (2, 3)
+    out_a[target] += seen
+    # what blocks the planes behind is the coverage that is itself seen (front-to-back
+    # "over"): adding raw blurred coverages counts twice where they overlap, and the clip at
+    # full blocking then left the normalisation short (a bright rim along a sharp edge under
+    # a nearer blurred one)
     for state in states:
-        state.push(cwin, coverage, cov_upper)
+        state.push(cwin, seen, seen_upper)
     return counts
 
 
