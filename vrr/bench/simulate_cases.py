@@ -71,12 +71,14 @@ class Case:
     pupil_mm: float
     focus: str | float  #: a named target of the scene, or a distance in m
     margin_px: int  #: overscan of the input: at least the largest blur radius
+    input_spp: int  #: samples of the pinhole input (its noise below the method's error)
 
 
 CASES = {
-    "cubes": Case("cubes", "cubes", "astigmatic", 5.0, 0.2, 112),
-    "road": Case("road", "road", "emmetrope", 4.0, "20/160", 100),
-    "card": Case("card", "card", "astigmatic", 5.0, "wall", 48),
+    "cubes": Case("cubes", "cubes", "astigmatic", 5.0, 0.2, 112, 2048),
+    "road": Case("road", "road", "emmetrope", 4.0, "20/160", 100, 1024),
+    # emissive planes: no lighting noise, the input needs fewer samples
+    "card": Case("card", "card", "astigmatic", 5.0, "wall", 48, 1024),
 }
 
 
@@ -95,8 +97,10 @@ def _frame(variant: str) -> dict:
     return dict(width=WIDTH, height=HEIGHT, pitch_arcmin=0.5, variant=variant)
 
 
-def input_render(case: Case, cache_dir, *, spp: int, variant: str = "auto") -> CachedRender:
+def input_render(case: Case, cache_dir, *, spp: int | None = None,
+                 variant: str = "auto") -> CachedRender:
     """Pinhole colour + depth and the surface behind (2 peeled layers) with overscan."""
+    spp = case.input_spp if spp is None else spp
     return cached_render(cache_dir, f"{case.name}-input-{spp}spp", scene_file(case, cache_dir),
                          spp=spp, layers=2, overscan_px=case.margin_px, **_frame(variant))
 

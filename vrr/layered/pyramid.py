@@ -33,8 +33,10 @@ __all__ = [
     "upsample",
 ]
 
-#: Default bound on a level's relative error per frequency (see the module notes); measured
-#: with ``vrr bench simulate`` (levels row): 0.05 costs < 0.1 dB against the ray-traced eye.
+#: Default bound on a level's relative error per frequency (see the module notes). Measured with
+#: ``vrr bench simulate`` on the cubes at 0.5′ (astigmatic 5 mm eye, behind layer): 48.6 dB
+#: at full resolution, 46.8 dB at 0.05, 41.8 dB at 0.1, at 10.6 / 4.4 / 6.1 s on a loaded
+#: 2-core machine.
 DEFAULT_LEVEL_TOLERANCE = 0.05
 #: Coarsest level considered (s = 32).
 MAX_LEVEL = 5
