@@ -1,6 +1,8 @@
 """Independent references for planar layered scenes: analytic disk PSFs and a ray-gather eye.
 
-These are not how :func:`vrr.simulate` works; they are how it is checked. Both use the thin-lens
+These are not how :func:`vrr.simulate` works; they are how it is checked. :func:`wave_edge_lines`
+is the wave-optics truth for the same kind of scene (a card edge over a wall, diffraction
+included). Both use the thin-lens
 geometry of an aberration-free eye: a ray through pupil point ``u`` (metres) toward pixel
 direction ``φ`` crosses the plane at distance ``z`` at angle ``φ + u (1/z − v_s)`` seen from the
 eye (``v_s`` the sharp vergence), so a point's light spreads over a disk of angular diameter
@@ -19,7 +21,7 @@ from scipy import ndimage
 from vrr.layered.planes import blur_angle_rad
 from vrr.units import ARCMIN_RAD
 
-__all__ = ["disk_psf", "pupil_samples", "ray_gather"]
+__all__ = ["disk_psf", "pupil_samples", "ray_gather", "wave_edge_lines"]
 
 
 def disk_psf(
@@ -98,3 +100,82 @@ def ray_gather(
             transmitted *= 1.0 - alpha
         total += colour
     return (total / samples).astype(np.float32)
+
+
+def wave_edge_lines(
+    card_cols: np.ndarray,
+    *,
+    width: int,
+    card_m: float,
+    wall_m: float,
+    pupil_diameter_mm: float,
+    wavelength_nm: float,
+    pitch_arcmin: float,
+    grid: int = 256,
+    oversample: int = 3,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exact pupil integral for a straight vertical card edge over a wall, focused on the wall.
+
+    An aberration-free eye focused on the wall (``v_s = 1/wall_m``) looks at a card at
+    ``card_m`` covering the columns ``card_cols`` (a boolean ``(width,)`` mask, one contiguous
+    run touching a frame edge) and at a wall behind it. Each object point radiates a spherical
+    wave; through pupil point ``u`` (metres) a wall point at column ``φ'`` passes the card plane
+    at the angle ``φ' + u_x (1/card_m − 1/wall_m)`` (the thin-lens geometry of
+    :func:`ray_gather`), so the card blocks the pupil where that angle falls on the card: the
+    wall point's PSF is ``|FT(P · M_φ' · e^{ikW})|²`` with the pupil ``P``, that shadow mask
+    ``M_φ'`` and ``W`` zero (in focus), normalised by the *unmasked* pupil's energy (blocked
+    light is lost, not redistributed). A card point has the full pupil and the defocus
+    ``W = Δ |u|² / 2``, ``Δ = 1/card_m − 1/wall_m``. The card is treated as a thin screen whose
+    shadow on the pupil is geometric (its Fresnel number ``a² / (λ z)`` is about 20 for a 3 mm
+    pupil at 0.5 m), which is the approximation every layered method shares.
+
+    For textures that vary only along the columns the image of a row is
+    ``Σ_φ' wall(φ') L_wall,φ'(φ − φ') + Σ_φ' card(φ') L_card(φ − φ')`` with the line-spread
+    functions ``L`` (PSFs summed over rows); this returns them.
+
+    Returns
+    -------
+    wall_lines : (width, n) float64
+        ``wall_lines[φ']``: line-spread function of the wall point at column ``φ'`` (centre at
+        index ``n // 2``), summing to the fraction of its light the card lets through.
+    card_line : (n,) float64
+        The card's line-spread function (sums to 1).
+    """
+    pitch = pitch_arcmin * ARCMIN_RAD
+    wavelength = wavelength_nm * 1e-9
+    fine = pitch / oversample
+    du = wavelength / (grid * fine)  # pupil sampling giving a PSF pitch of ``fine``
+    radius = 0.5 * pupil_diameter_mm * 1e-3
+    if oversample % 2 == 0:
+        raise ValueError(f"oversample must be odd, got {oversample}")
+    if grid * du < 2.2 * radius:
+        raise ValueError("grid too small for the pupil at this pitch; raise grid")
+    u = (np.arange(grid) - grid // 2) * du
+    ux, uy = np.meshgrid(u, u)
+    pupil = (ux**2 + uy**2) <= radius**2
+    k = 2.0 * math.pi / wavelength
+    delta = 1.0 / card_m - 1.0 / wall_m
+
+    def line(field: np.ndarray) -> np.ndarray:
+        amplitude = np.fft.fftshift(np.fft.fft2(np.fft.ifftshift(field)))
+        intensity = np.abs(amplitude) ** 2
+        # rows summed (a line), fine columns binned into pixels around the centre pixel (an
+        # odd ``oversample`` keeps the centre fine column in the middle of the centre pixel)
+        profile = intensity.sum(axis=0)
+        n = grid // oversample
+        centre = grid // 2
+        start = centre - (n // 2) * oversample - oversample // 2
+        idx = (np.arange(n * oversample) + start) % grid
+        return profile[idx].reshape(n, oversample).sum(axis=1)
+
+    energy = line(pupil.astype(complex)).sum()
+    card_line = line(pupil * np.exp(1j * k * 0.5 * delta * (ux**2 + uy**2))) / energy
+    cols = np.flatnonzero(card_cols)
+    card_on_left = cols[0] == 0
+    edge = (cols[-1] + 0.5) if card_on_left else (cols[0] - 0.5)  # column of the edge
+    wall_lines = np.empty((width, card_line.size))
+    for col in range(width):
+        crossing = col + ux * delta / pitch  # column where the ray crosses the card plane
+        blocked = crossing < edge if card_on_left else crossing > edge
+        wall_lines[col] = line((pupil & ~blocked).astype(complex)) / energy
+    return wall_lines, card_line
