@@ -328,9 +328,12 @@ def composite(
                 continue
             blur = blurs[j]
             # a plane's light spreads over its PSF's radius; what it holds behind a nearer
-            # surface shows only within that surface's blur radius of the surface's edge
-            win = _whole_blocks(grow_box(box, radius[j] + (reach if occlusion else 0),
-                                         domain.shape), blur.scale)
+            # surface shows only within that surface's blur radius of the surface's edge, and
+            # the pull-push fill is carried at most one radius of its own beyond the plane's
+            # box (further it is a guess: on the cubes at 0.5' it changed "occlusion" without
+            # behind layers by under 0.8 dB either way and nothing with them)
+            grow = radius[j] + (min(reach, radius[j]) if occlusion else 0)
+            win = _whole_blocks(grow_box(box, grow, domain.shape), blur.scale)
             started = time.perf_counter()
             canvas.refine(blur.level)
             if occlusion:

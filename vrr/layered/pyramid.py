@@ -98,8 +98,13 @@ def downsample(stack: np.ndarray, s: int) -> np.ndarray:
         padded = np.zeros((m, hc * s, wc * s), dtype=np.float32)
         padded[:, :h, :w] = stack
         stack = padded
-    coarse = stack.reshape(m, hc, s, wc, s).sum(axis=(2, 4), dtype=np.float32)
-    coarse *= 1.0 / (s * s)
+    # rows first (the reduced axis has the contiguous rows inside it), then the columns as a
+    # sum of ``s`` strided slices: both stream through memory, unlike one 5-d reduction
+    rows = stack.reshape(m, hc, s, wc * s).sum(axis=2, dtype=np.float32)
+    coarse = rows[..., 0::s].copy()
+    for phase in range(1, s):
+        coarse += rows[..., phase::s]
+    coarse *= np.float32(1.0 / (s * s))
     return coarse
 
 
