@@ -158,3 +158,30 @@ def test_against_the_ray_traced_vrr_eye(mitsuba_renders):
         scores[name] = psnr(out[crop][band], truth[band])
     assert scores["occlusion"] > scores["sum"] + OCCLUSION_GAIN_DB, scores
     assert scores["behind"] > MITSUBA_BEHIND_PSNR_DB, scores
+
+
+#: splitting the pupil into 2 × 2 sub-apertures lets the wall's visibility at the card edge
+#: follow where in the pupil a ray passes: measured 55.9 → 62.7 dB in the band (3 × 3 and
+#: 4 × 4 add nothing more on this scene); 3 dB is well clear of ray-histogram noise
+SUBAPERTURE_GAIN_DB = 3.0
+
+
+def test_subapertures_approach_exact_partial_occlusion(scene):
+    front, depth, behind, truth = scene
+    eye = Eye(Wavefront({}, PUPIL_MM), chromatic=False)
+    scores = {}
+    for grid in (1, 2):
+        out = simulate(front, depth, eye, focus_distance_m=WALL_M, method="geometric",
+                       subapertures=grid, behind=behind)
+        scores[grid] = psnr(out[BAND], truth[BAND])
+    assert scores[2] > scores[1] + SUBAPERTURE_GAIN_DB, scores
+
+
+def test_subapertures_refuse_what_they_cannot_do(scene):
+    front, depth, _, _ = scene
+    with pytest.raises(ValueError, match="subapertures"):
+        simulate(front, depth, Eye(Wavefront({}, PUPIL_MM), chromatic=True),
+                 focus_distance_m=WALL_M, method="geometric", subapertures=2)
+    with pytest.raises(ValueError, match="subapertures"):
+        simulate(front, depth, Eye(Wavefront({}, PUPIL_MM), chromatic=False),
+                 focus_distance_m=WALL_M, method="wave", subapertures=2)

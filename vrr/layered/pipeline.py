@@ -130,6 +130,7 @@ def simulate(
     progress: bool | None = None,
     on_plane: Callable[[PlaneRecord], None] | None = None,
     level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
+    subapertures: int = 1,
 ) -> npt.NDArray[np.float32]:
     """What ``eye`` sees of a colour + depth image while focusing at ``focus_distance_m``.
 
@@ -174,6 +175,12 @@ def simulate(
         Largest error bound (relative, per spatial frequency) a plane may take by being
         convolved on a coarser pyramid level (:mod:`vrr.layered.pyramid`); 0 convolves every
         plane at full resolution.
+    subapertures : int, default 1
+        ``g > 1`` splits the pupil into ``g × g`` cells, composites once per cell with that
+        sub-aperture's geometric PSFs (:mod:`vrr.pointspread.subaperture`) and sums them with
+        the cells' shares of the light: partial occlusion at a blurred edge then follows where
+        in the pupil each ray passes (the cost grows with the number of cells). Needs
+        ``method="geometric"``, no ``kernels`` and an eye without chromatic aberration.
 
     Returns
     -------
@@ -194,8 +201,39 @@ def simulate(
         step_dpt=step_dpt, max_dpt=max_dpt, compositing=compositing, method=method,
         behind=behind, kernels=kernels,
     )
+    grid = integer(subapertures, "subapertures", minimum=1)
+    weights = None
+    if grid > 1:
+        prepared["kernel_of_plane"], weights = _subaperture_kernels(
+            eye, grid, prepared["planes_dpt"], sharp_vergence_dpt(eye, focus_distance_m),
+            pitch_arcmin, method, kernels)
     return composite(**prepared, progress=progress, on_plane=on_plane,
-                     level_tolerance=at_least(level_tolerance, "level_tolerance", 0.0))
+                     level_tolerance=at_least(level_tolerance, "level_tolerance", 0.0),
+                     aperture_weights=weights)
+
+
+def _subaperture_kernels(eye: Eye, grid: int, planes, sharp: float, pitch: float, method: str,
+                         kernels) -> tuple[Callable[[int], np.ndarray], np.ndarray]:
+    """Plane ``j`` -> ``(K, 3, n, n)`` sub-aperture PSFs, and the sub-apertures' weights."""
+    from vrr.pointspread import psf
+    from vrr.pointspread.subaperture import subaperture_psfs
+
+    if method != "geometric" or kernels is not None or eye.chromatic:
+        raise ValueError("subapertures > 1 needs method='geometric', no kernels and an eye "
+                         f"with chromatic=False; got method={method!r}, "
+                         f"kernels={'given' if kernels is not None else None}, "
+                         f"chromatic={eye.chromatic}")
+    weights, _ = subaperture_psfs(eye, defocus_dpt=0.0, grid=grid, size_px=1,
+                                  pitch_arcmin=pitch)
+
+    def kernel_of_plane(j: int) -> np.ndarray:
+        defocus = round(float(planes[j] - sharp), 9)
+        n = psf(eye, defocus_dpt=defocus, method="geometric", pitch_arcmin=pitch).shape[-1]
+        _, psfs = subaperture_psfs(eye, defocus_dpt=defocus, grid=grid, size_px=n,
+                                   pitch_arcmin=pitch)
+        return np.repeat(psfs[:, None], 3, axis=1)
+
+    return kernel_of_plane, weights
 
 
 def _prepare(
@@ -261,6 +299,7 @@ def composite(
     on_plane: Callable[[PlaneRecord], None] | None = None,
     exempt_planes: int = 1,
     level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
+    aperture_weights: Sequence[float] | None = None,
 ) -> npt.NDArray[np.float32]:
     """Blur and composite an RGB + vergence image plane by plane (:mod:`vrr.layered.occlusion`).
 
@@ -299,7 +338,9 @@ def composite(
     kernels: dict[int, np.ndarray] = {}
     with _progress(used.size, "vrr simulate: PSFs", progress) as bar:
         for j in used:
-            kernels[int(j)] = _check_kernel(kernel_of_plane(int(j)), int(j))
+            given = kernel_of_plane(int(j))
+            kernels[int(j)] = _check_kernel(given, int(j)) if aperture_weights is None else \
+                np.stack([_check_kernel(k, int(j)) for k in given])
             bar.update()
     n_max = max(k.shape[-1] for k in kernels.values())
     require(
@@ -307,6 +348,31 @@ def composite(
         f"simulating a {width}x{height} image with PSFs up to {n_max} px across",
         "use a smaller image, a smaller pupil or a smaller max_dpt",
     )
+    args = (rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes, occlusion,
+            level_tolerance, progress, on_plane)
+    if aperture_weights is None:
+        colour, coverage = _accumulate(kernels, *args)
+    else:
+        # one composite per sub-aperture with its own PSFs, summed with the apertures' weights
+        colour = coverage = 0.0
+        for a, weight in enumerate(aperture_weights):
+            c, w = _accumulate({j: k[a] for j, k in kernels.items()}, *args)
+            colour = colour + weight * c
+            coverage = coverage + weight * w if occlusion else None
+    result = colour
+    if occlusion:
+        result = np.where(coverage > _EPS_COVERAGE,
+                          result / np.maximum(coverage, _EPS_COVERAGE), result)
+    if float(np.min(rgb)) >= 0.0:
+        # non-negative light through non-negative PSFs: negatives are FFT round-off
+        np.maximum(result, 0.0, out=result)
+    return np.ascontiguousarray(np.moveaxis(result, 0, -1), dtype=np.float32)
+
+
+def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
+                occlusion, level_tolerance, progress, on_plane):
+    """Blur and composite every plane; the frame's colour sum and coverage, channel-first."""
+    height, width = vergence_dpt.shape
     blurs = {j: _plane_blur(k, level_tolerance) for j, k in kernels.items()}
     # a plane's light reaches its PSF's radius, plus two coarse pixels on a coarse level (the
     # coarse PSF's rounding and the bilinear interpolation)
@@ -319,7 +385,7 @@ def composite(
     nearest = max(blurs)
     canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes)
 
-    with _progress(used.size, "vrr simulate: planes", progress) as bar:
+    with _progress(len(kernels), "vrr simulate: planes", progress) as bar:
         reach = 0  # largest blur radius of the planes nearer than the current one
         for j in range(planes_dpt.size - 1, -1, -1):  # nearest first
             box = domain.boxes.get(j)
@@ -354,15 +420,7 @@ def composite(
     canvas.refine(0)
     crop = (slice(None), slice(domain.margin, domain.margin + height),
             slice(domain.margin, domain.margin + width))
-    result = canvas.colour[crop]
-    if occlusion:
-        coverage = canvas.coverage[crop]
-        result = np.where(coverage > _EPS_COVERAGE,
-                          result / np.maximum(coverage, _EPS_COVERAGE), result)
-    if float(np.min(rgb)) >= 0.0:
-        # non-negative light through non-negative PSFs: negatives are FFT round-off
-        np.maximum(result, 0.0, out=result)
-    return np.ascontiguousarray(np.moveaxis(result, 0, -1), dtype=np.float32)
+    return canvas.colour[crop], (canvas.coverage[crop] if occlusion else None)
 
 
 def _whole_blocks(win, s: int) -> tuple[slice, slice]:

@@ -11,6 +11,7 @@ normalisation), :mod:`~vrr.pointspread.wave` and :mod:`~vrr.pointspread.geometri
 kernels), :mod:`~vrr.pointspread.polynomial` (fast exact wavefront evaluation),
 :mod:`~vrr.pointspread.cache` (memory + disk) and :mod:`~vrr.pointspread.spectral` (sRGB
 channel weights).
+:mod:`~vrr.pointspread.subaperture` splits a geometric PSF by pupil cell (for the layered engine).
 
 Sign chain (stated here once; tested in ``tests/pointspread/test_orientation.py``)
 ---------------------------------------------------------------------------------
