@@ -160,21 +160,29 @@ def test_against_the_ray_traced_vrr_eye(mitsuba_renders):
     assert scores["behind"] > MITSUBA_BEHIND_PSNR_DB, scores
 
 
-#: splitting the pupil into 2 × 2 sub-apertures lets the wall's visibility at the card edge
-#: follow where in the pupil a ray passes: measured 55.9 → 62.7 dB in the band (3 × 3 and
-#: 4 × 4 add nothing more on this scene); 3 dB is well clear of ray-histogram noise
+#: Focused between card and wall both are blurred, and blocking by the card's blurred coverage
+#: treats what hides a wall point as independent of where in the pupil the ray passes; 3 × 3
+#: sub-apertures let the visibility follow the ray: measured 34.9 (1) → 39.1 (2 × 2) → 40.5 dB
+#: (3 × 3) in the band. (Focused on the wall the blurred-coverage composite is already exact.)
 SUBAPERTURE_GAIN_DB = 3.0
+BETWEEN_M = 0.7
 
 
 def test_subapertures_approach_exact_partial_occlusion(scene):
-    front, depth, behind, truth = scene
+    front, depth, behind, _ = scene
+    card = np.where(depth[..., None] < WALL_M, front, 0.0)
+    wall = np.where(depth[..., None] < WALL_M, behind[0][0], front)
+    coverage = (depth < WALL_M).astype(float)
+    truth = ray_gather([(CARD_M, card, coverage), (WALL_M, wall, np.ones_like(coverage))],
+                       pupil_diameter_mm=PUPIL_MM, sharp_dpt=1 / BETWEEN_M,
+                       pitch_arcmin=PITCH_ARCMIN, samples=1024)
     eye = Eye(Wavefront({}, PUPIL_MM), chromatic=False)
     scores = {}
-    for grid in (1, 2):
-        out = simulate(front, depth, eye, focus_distance_m=WALL_M, method="geometric",
+    for grid in (1, 3):
+        out = simulate(front, depth, eye, focus_distance_m=BETWEEN_M, method="geometric",
                        subapertures=grid, behind=behind)
         scores[grid] = psnr(out[BAND], truth[BAND])
-    assert scores[2] > scores[1] + SUBAPERTURE_GAIN_DB, scores
+    assert scores[3] > scores[1] + SUBAPERTURE_GAIN_DB, scores
 
 
 def test_subapertures_refuse_what_they_cannot_do(scene):

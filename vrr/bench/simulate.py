@@ -5,12 +5,13 @@ Cases (:mod:`vrr.bench.simulate_cases`, 512 × 384 at 0.5′ per pixel, chromati
 the same eye focused on the wall) and ``road`` (emmetrope, 4 mm, focused on the 20/160 sign).
 For each:
 
-* ground truth: the ray-traced ``vrr_eye`` at ``--truth-spp`` (16384); a second render with
-  another seed at ``--floor-spp`` gives the truth's own noise floor;
+* ground truth: the ray-traced ``vrr_eye`` at ``--truth-spp`` (16384); optionally a second
+  render with another seed at ``--floor-spp`` gives the truth's own noise floor;
 * vrr with geometric PSFs (the truth's physics) from the pinhole input (colour, depth and the
   surface behind): compositing ``sum`` / ``occlusion`` / ``occlusion`` + the behind layer, and
   for the last the pyramid-level tolerance (:mod:`vrr.layered.pyramid`; 0 = every plane at full
-  resolution) and the plane step — the levers, each with its seconds and its error;
+  resolution), the plane step and the sub-apertures ``K = g × g`` (``subapertures=g``; their
+  PSFs are computed inside the timed call) — the levers, each with its seconds and its error;
 * the ray-traced eye at ``--eye-spp`` (what a user would run instead), and the speed-up of vrr
   over it at equal error (the fewest samples whose PSNR reaches vrr's).
 
@@ -37,12 +38,14 @@ from pathlib import Path
 
 import numpy as np
 
+from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE
 from vrr.quality import display_scores
 
 DESCRIPTION = "layered simulation at 0.5': PSNR/SSIM vs seconds against the ray-traced eye"
 
 STEPS_DPT = (0.5, 0.25, 0.125)
-TOLERANCES = (0.0, 0.02, 0.05, 0.1, 0.2)
+TOLERANCES = (0.0, 0.02, 0.05, 0.1)
+SUBAPERTURES = (2, 3)
 EYE_SPP = (64, 256, 1024)
 MODES = (("sum", "sum", False), ("occlusion", "occlusion", False), ("behind", "occlusion", True))
 FIELDS = ("case", "method", "step_dpt", "level_tolerance", "spp", "planes", "seconds", "psnr_db",
@@ -54,8 +57,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cache", default=None,
                         help="folder of cached renders (default: <out>/cache)")
     parser.add_argument("--truth-spp", type=int, default=16384, help="truth spp (default 16384)")
-    parser.add_argument("--floor-spp", type=int, default=4096,
-                        help="spp of the second-seed truth giving the noise floor (default 4096)")
+    parser.add_argument("--floor-spp", type=int, default=0,
+                        help="spp of a second-seed truth giving the noise floor (default 0: "
+                             "skipped; the eye sweep's top point bounds it)")
     parser.add_argument("--eye-spp", default=",".join(map(str, EYE_SPP)),
                         help="ray-traced eye sweep, comma list (default 64,256,1024)")
     parser.add_argument("--full-size", action=argparse.BooleanOptionalAction, default=True,
@@ -109,8 +113,9 @@ def _bench_case(name: str, args, rows: list[dict]) -> None:
               f"{seconds:9.2f} s {psnr:7.2f} dB  SSIM {ssim:.4f}", flush=True)
         return psnr
 
-    floor = eye_render(case, cache, spp=args.floor_spp, seed=2, **view)
-    add("truth, other seed", floor.seconds, floor.rgb, spp=args.floor_spp)
+    if args.floor_spp > 0:
+        floor = eye_render(case, cache, spp=args.floor_spp, seed=2, **view)
+        add("truth, other seed", floor.seconds, floor.rgb, spp=args.floor_spp)
     add("pinhole input", source.seconds, front[crop], spp=case.input_spp)
     eye_points = []
     for spp in args.eye_spp:
@@ -129,16 +134,18 @@ def _bench_case(name: str, args, rows: list[dict]) -> None:
                  "psnr_db": "", "ssim": "", "truth": ""})
     print(f"  geometric PSFs for every plane at {min(STEPS_DPT)} D (cold): {cold:.2f} s")
 
-    def run(label, compositing, use_behind, step, tol):
+    def run(label, compositing, use_behind, step, tol, grid=1):
         record: list = []
+        psfs = dict(kernels=kernels) if grid == 1 else dict(method="geometric", subapertures=grid)
         image, seconds = _timed(
             vrr.simulate, front, depth, eye, focus_distance_m=focus, step_dpt=step,
             compositing=compositing, behind=[(behind_rgb, behind_depth)] if use_behind else None,
-            kernels=kernels, progress=False, on_plane=record.append, level_tolerance=tol)
-        return add(f"vrr {label}", seconds, image[crop], step=step, tol=tol,
-                   planes=len(record)), seconds
+            progress=False, on_plane=record.append, level_tolerance=tol, **psfs)
+        method = f"vrr {label}" if grid == 1 else f"vrr {label}, K = {grid}x{grid}"
+        return add(method, seconds, image[crop], step=step, tol=tol,
+                   planes=len(record) // grid**2), seconds
 
-    default_tol = 0.05
+    default_tol = DEFAULT_LEVEL_TOLERANCE
     for label, compositing, use_behind in MODES:
         result = run(label, compositing, use_behind, 0.25, default_tol)
         if label == "behind":
@@ -149,6 +156,8 @@ def _bench_case(name: str, args, rows: list[dict]) -> None:
     for step in STEPS_DPT:
         if step != 0.25:
             run("behind", "occlusion", True, step, default_tol)
+    for grid in SUBAPERTURES:  # (the sub-aperture PSFs are computed inside, cold)
+        run("behind", "occlusion", True, 0.25, default_tol, grid)
     psnr, seconds = best
     reached = [(spp, s) for spp, s, p in eye_points if p >= psnr]
     if reached:
@@ -256,7 +265,8 @@ def _plot(rows: list[dict], path: Path, names: list[str]) -> None:
         for r in eye:
             ax.annotate(str(r["spp"]), (r["seconds"], r["psnr_db"]), fontsize=7)
         for method, colour in (("vrr sum", "tab:red"), ("vrr occlusion", "tab:orange"),
-                               ("vrr behind", "tab:green")):
+                               ("vrr behind", "tab:green"), ("vrr behind, K = 2x2", "tab:purple"),
+                               ("vrr behind, K = 3x3", "tab:brown")):
             sel = [r for r in mine if r["method"] == method]
             ax.plot([max(r["seconds"], 1e-3) for r in sel], [r["psnr_db"] for r in sel], "o",
                     color=colour, label=f"{method} (labels: step D / level tolerance)")

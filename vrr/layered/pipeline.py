@@ -171,7 +171,7 @@ def simulate(
         Progress bar over planes on stderr (default: only on a terminal).
     on_plane : callable, optional
         Called with a :class:`PlaneRecord` after each plane is composited (what it cost).
-    level_tolerance : float, default 0.05
+    level_tolerance : float, default 0.02
         Largest error bound (relative, per spatial frequency) a plane may take by being
         convolved on a coarser pyramid level (:mod:`vrr.layered.pyramid`); 0 convolves every
         plane at full resolution.

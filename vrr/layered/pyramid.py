@@ -34,10 +34,9 @@ __all__ = [
 ]
 
 #: Default bound on a level's relative error per frequency (see the module notes). Measured with
-#: ``vrr bench simulate`` on the cubes at 0.5′ (astigmatic 5 mm eye, behind layer): 48.6 dB
-#: at full resolution, 46.8 dB at 0.05, 41.8 dB at 0.1, at 10.6 / 4.4 / 6.1 s on a loaded
-#: 2-core machine.
-DEFAULT_LEVEL_TOLERANCE = 0.05
+#: ``vrr bench simulate`` against the ray-traced eye at 0.5′ (behind layer): the card over a
+#: wall 52.4 dB at full resolution, 52.0 at 0.02, 48.8 at 0.05; the cubes 48.6, 46.8 at 0.05.
+DEFAULT_LEVEL_TOLERANCE = 0.02
 #: Coarsest level considered (s = 32).
 MAX_LEVEL = 5
 #: A coarse PSF narrower than this (px) is never used: the bilinear steps would dominate it.
