@@ -164,9 +164,14 @@ def _bench_case(name: str, args, rows: list[dict]) -> None:
         spp, s = reached[0]
         print(f"  at equal error the ray-traced eye needs {spp} spp, {s:.1f} s: vrr is "
               f"{s / seconds:.0f}x faster (input render not counted)")
-    else:
-        print(f"  the ray-traced eye does not reach vrr's {psnr:.1f} dB at up to "
-              f"{max(args.eye_spp)} spp")
+    elif eye_points:
+        # Monte Carlo: the eye's squared error falls as 1/spp (10 dB a decade) and its time
+        # grows as spp, so extrapolate from its best point
+        spp, s, p = eye_points[-1]
+        factor = 10.0 ** ((psnr - p) / 10.0)
+        print(f"  the ray-traced eye does not reach vrr's {psnr:.1f} dB at up to {spp} spp; "
+              f"extrapolated (10 dB a decade) it needs ~{spp * factor:.0f} spp, ~{s * factor:.0f}"
+              f" s: vrr is ~{s * factor / seconds:.0f}x faster (input render not counted)")
 
 
 # ------------------------------------------------------------------------------ full size
