@@ -12,8 +12,9 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     Back-to-front "over" of premultiplied colour with blurred coverage, normalised::
 
         out = Σ_j [T_j^m · K_j * (w_j c) + T_j^1 · K_j * (h_j c_h)]  /  (the same with c = 1)
-        T_j^n = clip(1 − Σ_{k > j+n} A_k − A⁺_{j+n}, 0, 1)
+        T_j^m = clip(1 − Σ_{k > j+m} A_k − A⁺_{j+m}, 0, 1)
         A_k = T_k^m · K_k * w_k + T_k^1 · K_k * h_k     (what is seen of plane k's coverage)
+        T_j^1 = clip(1 − Σ_{k > j+1} K_k * w̃_k − K_{j+1} * w̃⁺_{j+1}, 0, 1)
 
     ``w_j c`` is plane ``j``'s own premultiplied colour; ``h_j c_h`` is what the plane holds
     *behind its occluders*, where the front surface lies at or nearer than ``p_{j+m}`` (the
@@ -26,8 +27,12 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     at least ``n`` planes nearer, counted as far as it is itself seen (``A_k``, front-to-back
     "over"; ``A⁺_k`` the same for the upper half). Adding the raw blurred coverages instead
     counts twice where a nearer blur overlaps a sharp edge, the clip at 1 then leaves the
-    normalisation short, and a bright rim shows along the edge (the cubes at 0.5′, 5 mm
-    astigmatic eye: 40.1 → 46.8 dB against the ray-traced eye with the behind layer). The shares of one pixel on neighbouring planes never block
+    normalisation short, and a bright rim shows along the edge. That holds for the plane's own
+    pixels (``T^m``); what a plane holds behind its occluders (``T^1``) is blocked by the raw
+    blurred coverages, whose sum over the pieces of one continuous surface split across planes
+    (a ground) is 1 where the seen ones leave a gap for the sky to leak through. Against the
+    ray-traced eye at 0.5′ with the behind layer: cubes 40.1 → 42.6 dB (seen everywhere: 48.3,
+    but the road falls from 41.7 to 30.7), road 41.7 → 41.8. The shares of one pixel on neighbouring planes never block
     each other, so an in-focus scene is reproduced exactly and a surface that crosses planes is
     not darkened; coverages of different pixels partition the image, so blocking adds (clipped
     where blurred coverages overlap). Dividing by the accumulated coverage removes the dimming
@@ -167,6 +172,7 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
         out_c[target] += t_own * colour + t_fill * colour_fill
         seen = t_own * cov_own + t_fill * cov_fill
         seen_upper = t_own * up_own + t_fill * up_fill
+        raw, raw_upper = cov_own + cov_fill, up_own + up_fill
         counts = (4, 6)
     else:
         arrays = np.concatenate([own[3:5], own[:3]])
@@ -177,14 +183,18 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
         out_c[target] += transmit * colour
         seen = transmit * coverage
         seen_upper = transmit * cov_upper
+        raw, raw_upper = coverage, cov_upper
         counts = (2, 3)
     out_a[target] += seen
     # what blocks the planes behind is the coverage that is itself seen (front-to-back
     # "over"): adding raw blurred coverages counts twice where they overlap, and the clip at
     # full blocking then left the normalisation short (a bright rim along a sharp edge under
     # a nearer blurred one)
-    for state in states:
-        state.push(cwin, seen, seen_upper)
+    # (only for the plane's own pixels: what a plane holds behind its occluders is blocked by
+    # the raw coverages, whose sum over the pieces of one continuous surface — a ground split
+    # across planes — is 1 where their seen coverages would leave a gap for the sky to leak)
+    own_t.push(cwin, seen, seen_upper)
+    fill_t.push(cwin, raw, raw_upper)
     return counts
 
 
