@@ -53,6 +53,8 @@ FIELDS = ("case", "method", "step_dpt", "level_tolerance", "spp", "planes", "sec
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quick", action="store_true",
+                        help="card only, truth 1024 spp, eye sweep 64,256, no full-size timing")
     parser.add_argument("--cases", default="cubes,card,road", help="comma list (default all)")
     parser.add_argument("--cache", default=None,
                         help="folder of cached renders (default: <out>/cache)")
@@ -227,6 +229,8 @@ def run(args: argparse.Namespace) -> int:
     from vrr.bench.simulate_cases import CASES
     from vrr.io.atomic import atomic_path
 
+    if args.quick:
+        args.cases, args.truth_spp, args.eye_spp, args.full_size = "card", 1024, "64,256", False
     names = [s.strip() for s in args.cases.split(",") if s.strip()]
     unknown = sorted(set(names) - set(CASES))
     if unknown:
