@@ -79,19 +79,25 @@ def _scale(win, ratio: int) -> tuple[slice, slice]:
 
 
 class Canvas:
-    """Colour and coverage accumulators and the two blocking states, at ``level``.
+    """Colour and coverage accumulators and the three blocking states, at ``level``.
+
+    The states block a plane's own pixels (``exempt_planes`` nearer are exempt), what it holds
+    behind its occluders (1), and measure what is shown of each plane's coverage for the
+    others (``separate_planes``; :mod:`vrr.layered.occlusion`).
 
     ``shape`` (the padded domain, pixels) is a whole number of blocks of the coarsest level.
     """
 
-    def __init__(self, shape, level: int, channels: int, occlusion: bool, exempt_planes: int):
+    def __init__(self, shape, level: int, channels: int, occlusion: bool, exempt_planes: int,
+                 separate_planes: int = 1):
         self.level = int(level)
         s = 2**self.level
         coarse = (shape[0] // s, shape[1] // s)
         self.colour = np.zeros((3, *coarse), dtype=np.float32)
         self.coverage = np.zeros((channels, *coarse), dtype=np.float32) if occlusion else None
-        self.states = (Occluders(coarse, exempt_planes, channels), Occluders(coarse, 1, channels)) \
-            if occlusion else ()
+        separate = max(exempt_planes, separate_planes)
+        self.states = (Occluders(coarse, exempt_planes, channels), Occluders(coarse, 1, channels),
+                       Occluders(coarse, separate, channels)) if occlusion else ()
 
     def refine(self, level: int) -> None:
         """Interpolate everything onto the finer ``level`` (no-op if not finer)."""

@@ -12,9 +12,8 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     Back-to-front "over" of premultiplied colour with blurred coverage, normalised::
 
         out = Σ_j [T_j^m · K_j * (w_j c) + T_j^1 · K_j * (h_j c_h)]  /  (the same with c = 1)
-        T_j^m = clip(1 − Σ_{k > j+m} A_k − A⁺_{j+m}, 0, 1)
-        A_k = T_k^m · K_k * w_k + T_k^1 · K_k * h_k     (what is seen of plane k's coverage)
-        T_j^1 = clip(1 − Σ_{k > j+1} K_k * w̃_k − K_{j+1} * w̃⁺_{j+1}, 0, 1)
+        T_j^n = clip(1 − Σ_{k > j+n} A_k − A⁺_{j+n}, 0, 1)
+        A_k = T_k^N · K_k * w̃_k      (what plane k shows past separate occluders, N ≥ 2 D)
 
     ``w_j c`` is plane ``j``'s own premultiplied colour; ``h_j c_h`` is what the plane holds
     *behind its occluders*, where the front surface lies at or nearer than ``p_{j+m}`` (the
@@ -27,12 +26,13 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     at least ``n`` planes nearer, counted as far as it is itself seen (``A_k``, front-to-back
     "over"; ``A⁺_k`` the same for the upper half). Adding the raw blurred coverages instead
     counts twice where a nearer blur overlaps a sharp edge, the clip at 1 then leaves the
-    normalisation short, and a bright rim shows along the edge. That holds for the plane's own
-    pixels (``T^m``); what a plane holds behind its occluders (``T^1``) is blocked by the raw
-    blurred coverages, whose sum over the pieces of one continuous surface split across planes
-    (a ground) is 1 where the seen ones leave a gap for the sky to leak through. Against the
-    ray-traced eye at 0.5′ with the behind layer: cubes 40.1 → 42.6 dB (seen everywhere: 48.3,
-    but the road falls from 41.7 to 30.7), road 41.7 → 41.8. The shares of one pixel on neighbouring planes never block
+    normalisation short, and a bright rim shows along the edge. But the pieces of one
+    continuous surface split across planes (a ground) must not discount each other, or the sky
+    completed behind them leaks through the gap: so what plane ``k`` shows to the planes behind
+    is its blurred coverage past the occluders at least :data:`SEPARATE_SURFACE_DPT` nearer
+    (``A_k = T_k^n · K_k * w̃_k``, ``n`` = 2 D in planes). Against the ray-traced eye at 0.5′
+    with the behind layer: cubes 40.1 → 43.4 dB, road 41.7 → 42.9, card 52.4 → 52.0 (whose
+    0.4 dB is the pyramid levels'); with the seen coverage everywhere the road fell to 30.7. The shares of one pixel on neighbouring planes never block
     each other, so an in-focus scene is reproduced exactly and a surface that crosses planes is
     not darkened; coverages of different pixels partition the image, so blocking adds (clipped
     where blurred coverages overlap). Dividing by the accumulated coverage removes the dimming
@@ -70,6 +70,8 @@ __all__ = [
     "SELF_OCCLUSION_DPT",
     "FILL_MARGIN_PX",
     "exempt_planes_for",
+    "separate_planes_for",
+    "SEPARATE_SURFACE_DPT",
     "PlaneBlur",
     "occlusion_plane",
     "sum_plane",
@@ -79,11 +81,19 @@ __all__ = [
 FILL_MARGIN_PX = 32
 #: Surfaces nearer than this (D) do not block a plane (see the module notes).
 SELF_OCCLUSION_DPT = 0.5
+#: Surfaces at least this much nearer (D) count as separate occluders: what they hide of a
+#: plane does not block the planes behind it again (see the module notes).
+SEPARATE_SURFACE_DPT = 2.0
 
 
 def exempt_planes_for(step_dpt: float) -> int:
     """``m = max(1, round(SELF_OCCLUSION_DPT / step_dpt))`` (see the module notes)."""
     return max(1, round(SELF_OCCLUSION_DPT / step_dpt))
+
+
+def separate_planes_for(step_dpt: float) -> int:
+    """``n = max(1, round(SEPARATE_SURFACE_DPT / step_dpt))`` (see the module notes)."""
+    return max(1, round(SEPARATE_SURFACE_DPT / step_dpt))
 
 
 @dataclass(frozen=True)
@@ -154,7 +164,7 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
     elif blur.level:
         own = downsample(own, s)
     states = canvas.states
-    own_t, fill_t = states
+    own_t, fill_t, apart_t = states
     d = blur.distinct
     cwin = canvas.window(win)
     target = (slice(None), *cwin)
@@ -190,11 +200,14 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
     # "over"): adding raw blurred coverages counts twice where they overlap, and the clip at
     # full blocking then left the normalisation short (a bright rim along a sharp edge under
     # a nearer blurred one)
-    # (only for the plane's own pixels: what a plane holds behind its occluders is blocked by
-    # the raw coverages, whose sum over the pieces of one continuous surface — a ground split
-    # across planes — is 1 where their seen coverages would leave a gap for the sky to leak)
+    # what blocks the planes behind: the coverage shown past separate occluders (at least
+    # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes
+    # (a ground) do not discount each other, or the sky behind would leak between them
+    t_apart = apart_t.transmittance(cwin)
+    shown, shown_upper = t_apart * raw, t_apart * raw_upper
     own_t.push(cwin, seen, seen_upper)
-    fill_t.push(cwin, raw, raw_upper)
+    fill_t.push(cwin, shown, shown_upper)
+    apart_t.push(cwin, shown, shown_upper)
     return counts
 
 

@@ -34,6 +34,7 @@ from vrr.layered.occlusion import (
     PlaneBlur,
     exempt_planes_for,
     occlusion_plane,
+    separate_planes_for,
     sum_plane,
 )
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level, level_error
@@ -284,6 +285,7 @@ def _prepare(
     return dict(
         rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
         compositing=compositing, behind=layers, exempt_planes=exempt_planes_for(step),
+        separate_planes=separate_planes_for(step),
     )
 
 
@@ -300,6 +302,7 @@ def composite(
     exempt_planes: int = 1,
     level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
     aperture_weights: Sequence[float] | None = None,
+    separate_planes: int = 1,
 ) -> npt.NDArray[np.float32]:
     """Blur and composite an RGB + vergence image plane by plane (:mod:`vrr.layered.occlusion`).
 
@@ -322,6 +325,9 @@ def composite(
         Called with a :class:`PlaneRecord` after each plane is composited.
     exempt_planes : int, default 1
         ``m`` of :mod:`vrr.layered.occlusion`: planes ``j+1 … j+m−1`` never block plane ``j``.
+    separate_planes : int, default 1
+        ``N`` of :mod:`vrr.layered.occlusion`: a plane shows the planes behind its coverage past
+        the occluders at least ``N`` planes nearer.
 
     Returns
     -------
@@ -349,7 +355,7 @@ def composite(
         "use a smaller image, a smaller pupil or a smaller max_dpt",
     )
     args = (rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes, occlusion,
-            level_tolerance, progress, on_plane)
+            level_tolerance, progress, on_plane, separate_planes)
     if aperture_weights is None:
         colour, coverage = _accumulate(kernels, *args)
     else:
@@ -370,7 +376,7 @@ def composite(
 
 
 def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
-                occlusion, level_tolerance, progress, on_plane):
+                occlusion, level_tolerance, progress, on_plane, separate_planes):
     """Blur and composite every plane; the frame's colour sum and coverage, channel-first."""
     height, width = vergence_dpt.shape
     blurs = {j: _plane_blur(k, level_tolerance) for j, k in kernels.items()}
@@ -383,7 +389,8 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     channels = max(b.distinct for b in blurs.values())
     # the nearest plane's level first (see vrr.layered.canvas)
     nearest = max(blurs)
-    canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes)
+    canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes,
+                    separate_planes)
 
     with _progress(len(kernels), "vrr simulate: planes", progress) as bar:
         reach = 0  # largest blur radius of the planes nearer than the current one
