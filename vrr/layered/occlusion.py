@@ -9,7 +9,7 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     a blurred foreground edge spreads over the background without dimming it, and the
     background hidden behind it is missing.
 ``"occlusion"``
-    Back-to-front "over" of premultiplied colour with blurred coverage, normalised::
+    Front-to-back "over" of premultiplied colour with blurred coverage, normalised::
 
         out = Σ_j [T_j^m · K_j * (w_j c) + T_j^1 · K_j * (h_j c_h)]  /  (the same with c = 1)
         T_j^n = clip(1 − Σ_{k > j+n} A_k − A⁺_{j+n}, 0, 1)
@@ -30,10 +30,11 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     continuous surface split across planes (a ground) must not discount each other, or the sky
     completed behind them leaks through the gap: so what plane ``k`` shows to the planes behind
     is its blurred coverage past the occluders at least :data:`SEPARATE_SURFACE_DPT` nearer
-    (``A_k = T_k^n · K_k * w̃_k``, ``n`` = 2 D in planes). Against the ray-traced eye at 0.5′
-    with the behind layer: cubes 40.1 → 43.4 dB, road 41.7 → 42.9, card 52.4 → 52.0 (whose
-    0.4 dB is the pyramid levels'); with the seen coverage everywhere the road fell to 30.7. The shares of one pixel on neighbouring planes never block
-    each other, so an in-focus scene is reproduced exactly and a surface that crosses planes is
+    (``A_k = T_k^N · K_k * w̃_k``, ``N = max(m, round(2 D / step))`` planes). Against the
+    ray-traced eye at 0.5′ with the behind layer: cubes 40.1 → 43.4 dB, road 41.7 → 42.9,
+    card 52.4 → 52.0 (whose 0.4 dB is the pyramid levels'); with the seen coverage everywhere
+    the road fell to 30.7. The shares of one pixel on neighbouring planes never block each
+    other, so an in-focus scene is reproduced exactly and a surface that crosses planes is
     not darkened; coverages of different pixels partition the image, so blocking adds (clipped
     where blurred coverages overlap). Dividing by the accumulated coverage removes the dimming
     where the partition is imperfect, so a uniform colour stays exactly uniform whatever the
