@@ -171,8 +171,9 @@ class TestSimulateBorder:
         # margin that holds the radius reproduces the result of the whole, larger image
         big = texture(rng, (120, 140))
         depth = np.where(np.arange(140)[None, :] < 70, 1.0, 0.5).repeat(120, 0).astype(np.float32)
+        # level_tolerance=0: every plane at full resolution, so the two differ by round-off only
         common = dict(focus_distance_m=math.inf, kernels=_disk_provider, compositing="sum",
-                      progress=False)
+                      progress=False, level_tolerance=0)
         truth = vrr.simulate(big, depth, _eye(), **common)[40:80, 40:100]
         radius = disk_psf(2.0, PUPIL_MM, PITCH_ARCMIN).shape[0] // 2
         margin = radius

@@ -158,3 +158,38 @@ def test_against_the_ray_traced_vrr_eye(mitsuba_renders):
         scores[name] = psnr(out[crop][band], truth[band])
     assert scores["occlusion"] > scores["sum"] + OCCLUSION_GAIN_DB, scores
     assert scores["behind"] > MITSUBA_BEHIND_PSNR_DB, scores
+
+
+#: Focused between card and wall both are blurred, and blocking by the card's blurred coverage
+#: treats what hides a wall point as independent of where in the pupil the ray passes; 3 × 3
+#: sub-apertures let the visibility follow the ray: measured 34.9 (1) → 39.1 (2 × 2) → 40.5 dB
+#: (3 × 3) in the band. (Focused on the wall the blurred-coverage composite is already exact.)
+SUBAPERTURE_GAIN_DB = 3.0
+BETWEEN_M = 0.7
+
+
+def test_subapertures_approach_exact_partial_occlusion(scene):
+    front, depth, behind, _ = scene
+    card = np.where(depth[..., None] < WALL_M, front, 0.0)
+    wall = np.where(depth[..., None] < WALL_M, behind[0][0], front)
+    coverage = (depth < WALL_M).astype(float)
+    truth = ray_gather([(CARD_M, card, coverage), (WALL_M, wall, np.ones_like(coverage))],
+                       pupil_diameter_mm=PUPIL_MM, sharp_dpt=1 / BETWEEN_M,
+                       pitch_arcmin=PITCH_ARCMIN, samples=1024)
+    eye = Eye(Wavefront({}, PUPIL_MM), chromatic=False)
+    scores = {}
+    for grid in (1, 3):
+        out = simulate(front, depth, eye, focus_distance_m=BETWEEN_M, method="geometric",
+                       subapertures=grid, behind=behind)
+        scores[grid] = psnr(out[BAND], truth[BAND])
+    assert scores[3] > scores[1] + SUBAPERTURE_GAIN_DB, scores
+
+
+def test_subapertures_refuse_what_they_cannot_do(scene):
+    front, depth, _, _ = scene
+    with pytest.raises(ValueError, match="subapertures"):
+        simulate(front, depth, Eye(Wavefront({}, PUPIL_MM), chromatic=True),
+                 focus_distance_m=WALL_M, method="geometric", subapertures=2)
+    with pytest.raises(ValueError, match="subapertures"):
+        simulate(front, depth, Eye(Wavefront({}, PUPIL_MM), chromatic=False),
+                 focus_distance_m=WALL_M, method="wave", subapertures=2)

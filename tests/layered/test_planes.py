@@ -79,3 +79,17 @@ class TestStratify:
         depth[:, 4:] = 0.25  # 1 D and 4 D, both on the lattice anchored at 1 D
         simulate(np.ones((8, 8, 3)), depth, clear_eye, focus_distance_m=1.0, kernels=kernels)
         assert sorted(asked) == [0.0, 3.0]
+
+
+def test_a_step_that_would_make_too_many_planes_is_refused_before_any_work(clear_eye):
+    from vrr.layered.planes import MAX_PLANES
+
+    # 0.01 D over 10 D is the finest allowed: with the sharp vergence off the 0.01 D lattice,
+    # 0, 0.005, 0.015, ..., 9.995 and 10 are exactly MAX_PLANES planes
+    assert plane_vergences(0.005, 0.01, 10.0).size == MAX_PLANES
+    with pytest.raises(ValueError, match=r"step_dpt 1e-06 D over max_dpt 10 D .* more than the 1002"):
+        plane_vergences(0.0, 1e-6, 10.0)
+    rgb = np.zeros((8, 8, 3), np.float32)
+    with pytest.raises(ValueError, match="step_dpt"):  # the Python API too, not only the CLI
+        simulate(rgb, np.ones((8, 8), np.float32), clear_eye, focus_distance_m=1.0,
+                 step_dpt=1e-6, max_dpt=10.0, progress=False)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
@@ -12,12 +11,9 @@ from vrr.cli import options
 from vrr.io.exr import UNCOVERED_MODES
 from vrr.io.exr_channels import DEPTH_KINDS
 
-__all__ = ["add_parser", "run", "check_work", "MAX_PLANES"]
+__all__ = ["add_parser", "run", "check_work"]
 
 _OUTPUT_SUFFIXES = (".png", ".exr")
-#: Most dioptric planes one simulation may use: 0.01 D over 0-10 D, six times finer than the
-#: finest step vrr chooses itself (--step auto: 0.0625 D for a 9 mm pupil); RAYS used 41.
-MAX_PLANES = 1002
 
 
 def _step(text: str) -> float | str:
@@ -56,8 +52,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     options.add_pupil(parser)
     parser.add_argument("--step", type=_step, default=0.25, metavar="D",
                         help="dioptric plane spacing, D, or 'auto' for the pupil (default 0.25)")
-    parser.add_argument("--max-dpt", type=float, default=10.0, metavar="D",
-                        help="nearest vergence represented, D (default 10 = 0.1 m)")
+    parser.add_argument("--max-dpt", type=float, default=None, metavar="D",
+                        help="nearest vergence represented, D; nearer pixels are clamped "
+                             "(default: the nearest depth in the input, nothing clamped)")
     parser.add_argument("--compositing", choices=("occlusion", "sum"), default="occlusion",
                         help="occlusion-aware 'over' (default) or the RAYS sum")
     parser.add_argument("--method", choices=("auto", "wave", "geometric"), default="auto",
@@ -157,8 +154,8 @@ def _run(args: argparse.Namespace) -> int:
     result = vrr.simulate(
         rgb, depth, eye,
         focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=step,
-        max_dpt=args.max_dpt, compositing=args.compositing, method=args.method,
-        behind=behind, kernels=kernels, progress=None, overscan_px=margin,
+        max_dpt="auto" if args.max_dpt is None else args.max_dpt, compositing=args.compositing,
+        method=args.method, behind=behind, kernels=kernels, progress=None, overscan_px=margin,
     )
     frame = result[window.y - margin : window.y - margin + window.height,
                    window.x - margin : window.x - margin + window.width]
@@ -213,24 +210,19 @@ def check_work(plan, eye, args: argparse.Namespace) -> float:
     Raises
     ------
     ValueError
-        If ``--step`` and ``--max-dpt`` make more than :data:`MAX_PLANES` planes, or the
+        If ``--step`` and ``--max-dpt`` make more than :data:`vrr.layered.planes.MAX_PLANES` planes, or the
         simulation's memory (:func:`vrr.layered.estimate_memory_bytes` for the smallest PSF)
         exceeds the budget.
     """
     from vrr.layered.pipeline import estimate_memory_bytes
-    from vrr.layered.planes import jnd_step_dpt
+    from vrr.layered.planes import jnd_step_dpt, plane_vergences
     from vrr.memory import require
 
-    max_dpt = positive(args.max_dpt, "--max-dpt")
+    # with --max-dpt auto the nearest depth is not known before the pixels are read: the plane
+    # count is checked here for the usual 10 D, and exactly by the simulation itself
+    max_dpt = 10.0 if args.max_dpt is None else positive(args.max_dpt, "--max-dpt")
     step = jnd_step_dpt(eye.pupil_diameter_mm) if args.step == "auto" else positive(args.step, "--step")
-    planes = math.floor(max_dpt / step) + 2
-    if planes > MAX_PLANES:
-        raise ValueError(
-            f"--step {step:g} D over --max-dpt {max_dpt:g} D makes about {planes} dioptric "
-            f"planes (a PSF and a blur each), more than the {MAX_PLANES} vrr allows; use "
-            f"--step {max_dpt / (MAX_PLANES - 2):.2g} or more, or --step auto "
-            f"({jnd_step_dpt(eye.pupil_diameter_mm):g} D for this pupil)"
-        )
+    planes = plane_vergences(0.0, step, max_dpt).size  # refuses more than MAX_PLANES
     height, width = plan.arrays.height, plan.arrays.width
     require(
         plan.bytes_needed + estimate_memory_bytes((height, width), 1, args.compositing),

@@ -3,8 +3,10 @@
 ``vrr.simulate(rgb, depth_m, eye, focus_distance_m=...)`` is the entry point
 (:func:`vrr.layered.pipeline.simulate`). :mod:`~vrr.layered.planes` chooses the dioptric planes
 and splits each pixel between two of them, :mod:`~vrr.layered.domain` says where each plane
-lives in the image, :mod:`~vrr.layered.convolve` blurs a plane with its PSFs,
-:mod:`~vrr.layered.occlusion` composites the blurred planes back to front (or adds them, the RAYS
+lives in the image, :mod:`~vrr.layered.convolve` blurs a plane with its PSFs (on a coarser level of
+:mod:`~vrr.layered.pyramid` when its blur allows),
+:mod:`~vrr.layered.occlusion` composites the blurred planes (into the accumulators of
+:mod:`~vrr.layered.canvas`, kept as coarse as the blur allows) back to front (or adds them, the RAYS
 sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground edges,
 :mod:`~vrr.layered.border` extends the image beyond the frame's edges (and says how wide a border
 that leaves approximate), and

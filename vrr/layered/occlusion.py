@@ -9,10 +9,11 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     a blurred foreground edge spreads over the background without dimming it, and the
     background hidden behind it is missing.
 ``"occlusion"``
-    Back-to-front "over" of premultiplied colour with blurred coverage, normalised::
+    Front-to-back "over" of premultiplied colour with blurred coverage, normalised::
 
         out = Σ_j [T_j^m · K_j * (w_j c) + T_j^1 · K_j * (h_j c_h)]  /  (the same with c = 1)
-        T_j^n = clip(1 − Σ_{k > j+n} K_k * w̃_k − K_{j+n} * w̃⁺_{j+n}, 0, 1)
+        T_j^n = clip(1 − Σ_{k > j+n} A_k − A⁺_{j+n}, 0, 1)
+        A_k = T_k^N · K_k * w̃_k      (what plane k shows past separate occluders, N ≥ 2 D)
 
     ``w_j c`` is plane ``j``'s own premultiplied colour; ``h_j c_h`` is what the plane holds
     *behind its occluders*, where the front surface lies at or nearer than ``p_{j+m}`` (the
@@ -22,8 +23,18 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     part from surfaces at or nearer than ``p_k`` (the upper half of the plane's range).
 
     ``T_j^n`` is the light from plane ``j`` not blocked by the blurred coverage of what lies
-    at least ``n`` planes nearer. The shares of one pixel on neighbouring planes never block
-    each other, so an in-focus scene is reproduced exactly and a surface that crosses planes is
+    at least ``n`` planes nearer, counted as far as it is itself seen (``A_k``, front-to-back
+    "over"; ``A⁺_k`` the same for the upper half). Adding the raw blurred coverages instead
+    counts twice where a nearer blur overlaps a sharp edge, the clip at 1 then leaves the
+    normalisation short, and a bright rim shows along the edge. But the pieces of one
+    continuous surface split across planes (a ground) must not discount each other, or the sky
+    completed behind them leaks through the gap: so what plane ``k`` shows to the planes behind
+    is its blurred coverage past the occluders at least :data:`SEPARATE_SURFACE_DPT` nearer
+    (``A_k = T_k^N · K_k * w̃_k``, ``N = max(m, round(2 D / step))`` planes). Against the
+    ray-traced eye at 0.5′ with the behind layer: cubes 40.1 → 43.4 dB, road 41.7 → 42.9,
+    card 52.4 → 52.0 (whose 0.4 dB is the pyramid levels'); with the seen coverage everywhere
+    the road fell to 30.7. The shares of one pixel on neighbouring planes never block each
+    other, so an in-focus scene is reproduced exactly and a surface that crosses planes is
     not darkened; coverages of different pixels partition the image, so blocking adds (clipped
     where blurred coverages overlap). Dividing by the accumulated coverage removes the dimming
     where the partition is imperfect, so a uniform colour stays exactly uniform whatever the
@@ -46,19 +57,34 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 
 import numpy as np
 
-from vrr.layered.convolve import convolve_rgb
-from vrr.layered.domain import Domain, bounding_box, grow_box, plane_weight
+from vrr.layered.canvas import Canvas
+from vrr.layered.convolve import convolve_pairs
+from vrr.layered.domain import Domain, bounding_box, grow_box, plane_weight, upper_weight
 from vrr.layered.fill import pull_push
+from vrr.layered.pyramid import coarse_kernels, downsample, upsample
 
-__all__ = ["SELF_OCCLUSION_DPT", "FILL_MARGIN_PX", "exempt_planes_for", "Occluders", "occlusion_plane"]
+__all__ = [
+    "SELF_OCCLUSION_DPT",
+    "FILL_MARGIN_PX",
+    "exempt_planes_for",
+    "separate_planes_for",
+    "SEPARATE_SURFACE_DPT",
+    "PlaneBlur",
+    "occlusion_plane",
+    "sum_plane",
+]
 
-#: Known pixels around the hidden ones that the pull-push fill draws on, px.
+#: Known pixels around the hidden ones that the pull-push fill draws on, px (fine pixels).
 FILL_MARGIN_PX = 32
 #: Surfaces nearer than this (D) do not block a plane (see the module notes).
 SELF_OCCLUSION_DPT = 0.5
+#: Surfaces at least this much nearer (D) count as separate occluders: what they hide of a
+#: plane does not block the planes behind it again (see the module notes).
+SEPARATE_SURFACE_DPT = 2.0
 
 
 def exempt_planes_for(step_dpt: float) -> int:
@@ -66,116 +92,163 @@ def exempt_planes_for(step_dpt: float) -> int:
     return max(1, round(SELF_OCCLUSION_DPT / step_dpt))
 
 
-def occlusion_plane(domain: Domain, j, kernel, win, out_c, out_a, states) -> tuple[int, int]:
+def separate_planes_for(step_dpt: float) -> int:
+    """``n = max(1, round(SEPARATE_SURFACE_DPT / step_dpt))`` (see the module notes)."""
+    return max(1, round(SEPARATE_SURFACE_DPT / step_dpt))
+
+
+@dataclass(frozen=True)
+class PlaneBlur:
+    """One plane's PSFs and the pyramid level it is convolved on (:mod:`vrr.layered.pyramid`)."""
+
+    kernels: np.ndarray  #: (distinct, n, n) float64, the fine PSFs
+    level: int = 0  #: convolve at 1 / 2**level resolution
+    distinct: int = 3  #: 1 when the three channel PSFs are equal (coverage blurred once)
+
+    @property
+    def scale(self) -> int:
+        return 2**self.level
+
+    def apply(self, arrays: np.ndarray, pairs, out_level: int) -> np.ndarray:
+        """``kernels[c] * arrays[i]`` for each ``(i, c)``; ``arrays`` on the plane's level,
+        the result on ``out_level`` (at most the plane's)."""
+        if self.distinct == 1:  # one PSF serves the three channels
+            pairs = [(i, 0) for i, _ in pairs]
+        kernels = self.kernels if self.level == 0 else coarse_kernels(self.kernels, self.scale)
+        out = convolve_pairs(arrays, pairs, kernels)
+        ratio = 2 ** (self.level - out_level)
+        if ratio == 1:
+            return out
+        return upsample(out, ratio, (out.shape[1] * ratio, out.shape[2] * ratio))
+
+
+def _coverage_pairs(first: int, count: int, distinct: int) -> list[tuple[int, int]]:
+    return [(first + i, c) for i in range(count) for c in range(distinct)]
+
+
+def sum_plane(domain: Domain, j: int, blur: PlaneBlur, win, canvas: Canvas) -> tuple[int, int]:
+    """The RAYS sum's share of plane ``j``: ``out += K_j * (w_j c)``."""
+    premult, _ = domain.premultiplied(j, win)
+    if blur.level:
+        premult = downsample(premult, blur.scale)
+    target = (slice(None), *canvas.window(win))
+    canvas.colour[target] += blur.apply(premult, [(c, c) for c in range(3)], canvas.level)
+    return 0, 3
+
+
+def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> tuple[int, int]:
     """Complete plane ``j`` behind its occluders, blur it, and add what they let through.
 
     The plane's own pixels pass the blurred coverage of what lies at least ``m`` planes nearer
     (``states[0]``); what was completed behind an occluder passes only what lies at least one
     plane nearer (``states[1]``): it is behind the occluding surface whatever its distance.
+    Arrays are channel-first; coverage has one channel when the plane's PSFs are equal.
     Returns the numbers of coverage and colour arrays convolved.
     """
     premult, w = domain.premultiplied(j, win)
-    v_win = domain.vergence[win]
-    w_plus = w * (v_win >= domain.planes[j])
+    upper = upper_weight(domain.lower[win], domain.t[win], j)
+    own = np.concatenate([premult, w[None], upper[None]])  # (5, h, w): colour, w, w⁺
     near_edge = domain.near_edge(j)
-    hidden = v_win >= near_edge
-    own, behind = states
-    fill_w = None
-    if hidden.any():
-        fill_c, fill_w, fill_plus = _complete(
-            premult, w, w_plus, hidden, domain.planes, j, win, domain.layers, near_edge
-        )
-    if fill_w is not None and fill_w.any():  # behind layers may say "nothing here"
-        (cov_own, cov_fill, upper), both = convolve_rgb(
-            [w, fill_w, w_plus + fill_plus], np.concatenate([premult, fill_c], axis=-1), kernel
-        )
-        blurred, blurred_fill = both[..., :3], both[..., 3:]
-        t_own, t_fill = own.transmittance(win), behind.transmittance(win)
-        out_c[win] += t_own * blurred + t_fill * blurred_fill
-        out_a[win] += t_own * cov_own + t_fill * cov_fill
-        coverage = cov_own + cov_fill
-        counts = (3, 6)
+    hidden = domain.vergence[win] >= near_edge
+    fill = _behind(domain, j, win, hidden, near_edge) if hidden.any() else None
+    s = blur.scale
+    if fill is not None:
+        fill, unknown = fill
+        if blur.level:
+            own, fill = downsample(own, s), downsample(fill, s)
+            unknown = downsample(unknown[None].astype(np.float32), s)[0]
+        else:
+            unknown = unknown.astype(np.float32)
+        fill = _pull_push(own, fill, unknown, max(2, FILL_MARGIN_PX // s))
+        if not fill[3].any():
+            fill = None
+    elif blur.level:
+        own = downsample(own, s)
+    states = canvas.states
+    own_t, fill_t, apart_t = states
+    d = blur.distinct
+    cwin = canvas.window(win)
+    target = (slice(None), *cwin)
+    out_c, out_a = canvas.colour, canvas.coverage
+    if fill is not None:
+        # arrays: w, w_fill, w⁺, w⁺_fill, colour (3), colour_fill (3)
+        arrays = np.concatenate([own[3:4], fill[3:4], own[4:5], fill[4:5], own[:3], fill[:3]])
+        pairs = _coverage_pairs(0, 4, d) + [(4 + c, c) for c in range(3)] + \
+            [(7 + c, c) for c in range(3)]
+        out = blur.apply(arrays, pairs, canvas.level)
+        cov_own, cov_fill = out[:d], out[d : 2 * d]
+        up_own, up_fill = out[2 * d : 3 * d], out[3 * d : 4 * d]
+        colour, colour_fill = out[4 * d : 4 * d + 3], out[4 * d + 3 :]
+        t_own, t_fill = own_t.transmittance(cwin), fill_t.transmittance(cwin)
+        out_c[target] += t_own * colour + t_fill * colour_fill
+        seen = t_own * cov_own + t_fill * cov_fill
+        seen_upper = t_own * up_own + t_fill * up_fill
+        raw, raw_upper = cov_own + cov_fill, up_own + up_fill
+        counts = (4, 6)
     else:
-        (coverage, upper), blurred = convolve_rgb([w, w_plus], premult, kernel)
-        transmit = own.transmittance(win)
-        out_c[win] += transmit * blurred
-        out_a[win] += transmit * coverage
+        arrays = np.concatenate([own[3:5], own[:3]])
+        out = blur.apply(arrays, _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)],
+                         canvas.level)
+        coverage, cov_upper, colour = out[:d], out[d : 2 * d], out[2 * d :]
+        transmit = own_t.transmittance(cwin)
+        out_c[target] += transmit * colour
+        seen = transmit * coverage
+        seen_upper = transmit * cov_upper
+        raw, raw_upper = coverage, cov_upper
         counts = (2, 3)
-    for state in states:
-        state.push(win, coverage, upper)
+    out_a[target] += seen
+    # what blocks the planes behind is the coverage that is itself seen (front-to-back
+    # "over"): adding raw blurred coverages counts twice where they overlap, and the clip at
+    # full blocking then left the normalisation short (a bright rim along a sharp edge under
+    # a nearer blurred one)
+    # what blocks the planes behind: the coverage shown past separate occluders (at least
+    # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes
+    # (a ground) do not discount each other, or the sky behind would leak between them
+    t_apart = apart_t.transmittance(cwin)
+    shown, shown_upper = t_apart * raw, t_apart * raw_upper
+    own_t.push(cwin, seen, seen_upper)
+    fill_t.push(cwin, shown, shown_upper)
+    apart_t.push(cwin, shown, shown_upper)
     return counts
 
 
-def _complete(premult, w, w_plus, hidden, planes_dpt, j, win, layers_p, near_edge):
-    """Plane ``j``'s colour, coverage and upper-half coverage behind its occluders (only there).
+def _behind(domain: Domain, j, win, hidden, near_edge):
+    """What the ``behind`` layers say plane ``j`` holds at its hidden pixels, and what they don't.
 
-    Inside ``hidden`` (front surface at or nearer than ``p_{j+1}``) the plane holds the first
-    ``behind`` surface at or behind its range; what no layer tells is filled by pull-push.
+    Returns ``(fill (5, h, w), unknown (h, w) bool)``: at each hidden pixel the first behind
+    surface at or behind the plane's range (colour, weight, upper weight), and the hidden pixels
+    no layer tells.
     """
-    stacked = np.concatenate(
-        [premult.astype(np.float32), w[..., None], w_plus[..., None]], axis=-1
-    ).astype(np.float32)
+    fill = np.zeros((5, *hidden.shape), dtype=np.float32)
     unknown = hidden.copy()
-    for b_rgb, lo, tt, bv in layers_p:
-        if not unknown.any():
-            break
-        v_b = bv[win]
-        take = unknown & (v_b < near_edge)
-        if take.any():
-            wb = plane_weight(lo[win], tt[win], j)[take]
-            stacked[take, :3] = wb[:, None] * b_rgb[win][take]
-            stacked[take, 3] = wb
-            stacked[take, 4] = wb * (v_b[take] >= planes_dpt[j])
-            unknown &= ~take
-    box = bounding_box(unknown)
-    if box is not None:
-        # pull-push around the unknown pixels only: the fill draws on the known pixels nearest
-        # to them, and a margin of FILL_MARGIN_PX holds those for every hidden pixel that a
-        # blurred edge can reveal
-        rows, cols = grow_box(box, FILL_MARGIN_PX, unknown.shape)
-        stacked[rows, cols] = pull_push(stacked[rows, cols], ~unknown[rows, cols])
-    stacked[~hidden] = 0.0  # the plane's own pixels are kept apart from what fills behind
-    return stacked[..., :3], stacked[..., 3], stacked[..., 4]
+    for b_rgb, lo, tt, bv in domain.layers:
+        take = unknown & (bv[win] < near_edge)
+        if not take.any():
+            continue
+        lo_w, tt_w = lo[win], tt[win]
+        wb = np.where(take, plane_weight(lo_w, tt_w, j), np.float32(0))
+        fill[:3] += wb * b_rgb[(slice(None), *win)]
+        fill[3] += wb
+        fill[4] += np.where(take, upper_weight(lo_w, tt_w, j), np.float32(0))
+        unknown &= ~take
+    return fill, unknown
 
 
-class Occluders:
-    """Running blurred coverage of the planes nearer than the current one (nearest first).
+def _pull_push(own, fill, unknown, margin: int):
+    """``fill`` plus, at the unknown fraction of each pixel, pull-push of the known values.
 
-    With ``m`` exempt planes, for plane ``j`` it holds ``S = Σ_{k ≥ j+m+1} K_k * w̃_k`` (full
-    size) and planes ``j+1 … j+m``'s blurred coverage and upper-half coverage (windows), so that
-    ``T_j = clip(1 − S − K_{j+m} * w̃⁺_{j+m}, 0, 1)``.
+    Known values are the plane's own arrays and what the layers told, per known area (a coarse
+    pixel partly unknown averages only its known part); the unknown pixels get the pull-push
+    interpolation of them (:mod:`.fill`) over the box of the unknown pixels grown by ``margin``.
     """
-
-    def __init__(self, shape: tuple[int, int], exempt_planes: int = 1) -> None:
-        self.total = np.zeros((*shape, 3), dtype=np.float32)
-        self.lag = int(exempt_planes)
-        # planes j+1 … j+m, nearest to plane j first; None for a plane without pixels
-        self.queue: list = []
-
-    def transmittance(self, win: tuple[slice, slice]) -> np.ndarray:
-        blocked = self.total[win].copy()
-        if len(self.queue) == self.lag and self.queue[-1] is not None:
-            pwin, _, upper = self.queue[-1]
-            rows = slice(max(win[0].start, pwin[0].start), min(win[0].stop, pwin[0].stop))
-            cols = slice(max(win[1].start, pwin[1].start), min(win[1].stop, pwin[1].stop))
-            if rows.start < rows.stop and cols.start < cols.stop:
-                blocked[rows.start - win[0].start : rows.stop - win[0].start,
-                        cols.start - win[1].start : cols.stop - win[1].start] += upper[
-                    rows.start - pwin[0].start : rows.stop - pwin[0].start,
-                    cols.start - pwin[1].start : cols.stop - pwin[1].start,
-                ]
-        return np.clip(1.0 - blocked, 0.0, 1.0)
-
-    def push(self, win, coverage, upper) -> None:
-        self._advance((win, coverage, upper))
-
-    def skip(self) -> None:
-        self._advance(None)
-
-    def _advance(self, entry) -> None:
-        if len(self.queue) == self.lag:
-            oldest = self.queue.pop()
-            if oldest is not None:
-                pwin, coverage, _ = oldest
-                self.total[pwin] += coverage
-        self.queue.insert(0, entry)
+    box = bounding_box(unknown > 0)
+    if box is None:
+        return fill
+    rows, cols = grow_box(box, margin, unknown.shape)
+    u = unknown[rows, cols]
+    known_area = 1.0 - u
+    known = known_area > 0
+    values = (own[:, rows, cols] + fill[:, rows, cols]) / np.where(known, known_area, 1.0)
+    filled = pull_push(np.moveaxis(values, 0, -1), known)
+    fill[:, rows, cols] += u * np.moveaxis(filled, -1, 0)
+    return fill

@@ -25,13 +25,21 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from vrr.checks import integer, one_of, positive
+from vrr.checks import at_least, integer, one_of, positive
 from vrr.layered.border import (
     EDGE_MODE, EDGE_MODES, approximate_border_px, warn_approximate_border,
 )
-from vrr.layered.convolve import convolve_rgb, fft_shape
+from vrr.layered.convolve import fft_shape
 from vrr.layered.domain import Domain, grow_box, used_planes
-from vrr.layered.occlusion import Occluders, exempt_planes_for, occlusion_plane
+from vrr.layered.canvas import Canvas
+from vrr.layered.occlusion import (
+    PlaneBlur,
+    exempt_planes_for,
+    occlusion_plane,
+    separate_planes_for,
+    sum_plane,
+)
+from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level, level_error
 from vrr.layered.planes import jnd_step_dpt, plane_vergences, split, vergence_from_depth
 from vrr.memory import require
 from vrr.optics.eye import Eye
@@ -68,6 +76,8 @@ class PlaneRecord:
     shared: int  #: coverage arrays convolved (each with the three channel PSFs)
     colour: int  #: colour arrays convolved (each with its channel's PSF)
     seconds: float  #: wall time of the plane's fill, convolution and compositing
+    level: int = 0  #: pyramid level the plane was convolved on (:mod:`vrr.layered.pyramid`)
+    level_error: float = 0.0  #: the level's error bound (relative, per frequency)
 
 
 def sharp_vergence_dpt(eye: Eye, focus_distance_m: float) -> float:
@@ -81,6 +91,12 @@ def planes_for(
     """The plane vergences :func:`simulate` uses for this eye and focus, D, ascending."""
     step = _step(step_dpt, eye)
     return plane_vergences(sharp_vergence_dpt(eye, focus_distance_m), step, max_dpt)
+
+
+def nearest_vergence_dpt(vergences: Sequence[np.ndarray], step_dpt: float) -> float:
+    """``max_dpt`` of ``"auto"``: the largest finite vergence present (``step_dpt`` if all is sky)."""
+    nearest = max(float(np.max(v)) for v in vergences)
+    return nearest if nearest > 0.0 else float(step_dpt)
 
 
 def _step(step_dpt, eye: Eye) -> float:
@@ -109,7 +125,7 @@ def simulate(
     focus_distance_m: float,
     pitch_arcmin: float = 0.5,
     step_dpt: float | str = 0.25,
-    max_dpt: float = 10.0,
+    max_dpt: float | str = "auto",
     compositing: str = "occlusion",
     method: str = "auto",
     behind: Sequence[tuple[npt.ArrayLike, npt.ArrayLike]] | None = None,
@@ -118,6 +134,8 @@ def simulate(
     on_plane: Callable[[PlaneRecord], None] | None = None,
     overscan_px: int = 0,
     edge: str = EDGE_MODE,
+    level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
+    subapertures: int = 1,
 ) -> npt.NDArray[np.float32]:
     """What ``eye`` sees of a colour + depth image while focusing at ``focus_distance_m``.
 
@@ -138,9 +156,10 @@ def simulate(
         Spacing of the dioptric planes, D. 0.25 is RAYS's choice for a 2.4 mm pupil;
         ``"auto"`` derives it for the eye's pupil the same way
         (:func:`vrr.layered.planes.jnd_step_dpt`).
-    max_dpt : float, default 10
-        Nearest vergence represented, D (RAYS: 10 D = 0.1 m). Nearer pixels are clamped to it,
-        with a warning.
+    max_dpt : float or "auto", default "auto"
+        Nearest vergence represented, D. ``"auto"``: the nearest depth present (in ``depth_m``
+        and the ``behind`` layers), so nothing is clamped and planes lie only where the scene
+        is. A number (RAYS: 10 D = 0.1 m) clamps nearer pixels to it, with a warning.
     compositing : {"occlusion", "sum"}, default "occlusion"
         ``"sum"`` is the RAYS composite ``Σ PSF_k * layer_k``; ``"occlusion"`` composites the
         blurred planes back to front with their blurred coverage (:mod:`vrr.layered.composite`).
@@ -163,6 +182,16 @@ def simulate(
         cropped to the frame.
     edge : {"clamp", "mirror", "fill", "extrapolate"}
         How the image is extended beyond the input (:mod:`vrr.layered.border`).
+    level_tolerance : float, default 0.02
+        Largest error bound (relative, per spatial frequency) a plane may take by being
+        convolved on a coarser pyramid level (:mod:`vrr.layered.pyramid`); 0 convolves every
+        plane at full resolution.
+    subapertures : int, default 1
+        ``g > 1`` splits the pupil into ``g × g`` cells, composites once per cell with that
+        sub-aperture's geometric PSFs (:mod:`vrr.pointspread.subaperture`) and sums them with
+        the cells' shares of the light: partial occlusion at a blurred edge then follows where
+        in the pupil each ray passes (the cost grows with the number of cells). Needs
+        ``method="geometric"``, no ``kernels`` and an eye without chromatic aberration.
 
     Returns
     -------
@@ -195,13 +224,44 @@ def simulate(
         step_dpt=step_dpt, max_dpt=max_dpt, compositing=compositing, method=method,
         behind=behind, kernels=kernels,
     )
-    result = composite(**prepared, progress=progress, on_plane=on_plane, overscan_px=margin,
-                       edge=edge, stacklevel=3)
+    grid = integer(subapertures, "subapertures", minimum=1)
+    weights = None
+    if grid > 1:
+        prepared["kernel_of_plane"], weights = _subaperture_kernels(
+            eye, grid, prepared["planes_dpt"], sharp_vergence_dpt(eye, focus_distance_m),
+            pitch_arcmin, method, kernels)
+    result = composite(**prepared, progress=progress, on_plane=on_plane,
+                       level_tolerance=at_least(level_tolerance, "level_tolerance", 0.0),
+                       aperture_weights=weights, overscan_px=margin, edge=edge, stacklevel=3)
     return result[margin:result.shape[0] - margin, margin:result.shape[1] - margin]
 
 
+def _subaperture_kernels(eye: Eye, grid: int, planes, sharp: float, pitch: float, method: str,
+                         kernels) -> tuple[Callable[[int], np.ndarray], np.ndarray]:
+    """Plane ``j`` -> ``(K, 3, n, n)`` sub-aperture PSFs, and the sub-apertures' weights."""
+    from vrr.pointspread import psf
+    from vrr.pointspread.subaperture import subaperture_psfs
+
+    if method != "geometric" or kernels is not None or eye.chromatic != "none":
+        raise ValueError("subapertures > 1 needs method='geometric', no kernels and an eye "
+                         f"with chromatic='none'; got method={method!r}, "
+                         f"kernels={'given' if kernels is not None else None}, "
+                         f"chromatic={eye.chromatic!r}")
+    weights, _ = subaperture_psfs(eye, defocus_dpt=0.0, grid=grid, size_px=1,
+                                  pitch_arcmin=pitch)
+
+    def kernel_of_plane(j: int) -> np.ndarray:
+        defocus = round(float(planes[j] - sharp), 9)
+        n = psf(eye, defocus_dpt=defocus, method="geometric", pitch_arcmin=pitch).shape[-1]
+        _, psfs = subaperture_psfs(eye, defocus_dpt=defocus, grid=grid, size_px=n,
+                                   pitch_arcmin=pitch)
+        return np.repeat(psfs[:, None], 3, axis=1)
+
+    return kernel_of_plane, weights
+
+
 def _prepare(
-    rgb, depth_m, eye, *, focus_distance_m, pitch_arcmin=0.5, step_dpt=0.25, max_dpt=10.0,
+    rgb, depth_m, eye, *, focus_distance_m, pitch_arcmin=0.5, step_dpt=0.25, max_dpt="auto",
     compositing="occlusion", method="auto", behind=None, kernels=None,
 ) -> dict:
     """Validate :func:`simulate`'s arguments and return :func:`composite`'s."""
@@ -211,7 +271,10 @@ def _prepare(
         raise ValueError(f"eye must be a vrr.Eye (see vrr.load_eye), got {type(eye).__name__}")
     focus = positive(focus_distance_m, "focus_distance_m", allow_inf=True)
     pitch = positive(pitch_arcmin, "pitch_arcmin")
-    max_v = positive(max_dpt, "max_dpt")
+    auto_max = isinstance(max_dpt, str)
+    if auto_max and max_dpt != "auto":
+        raise ValueError(f"max_dpt must be a number > 0 or 'auto', got {max_dpt!r}")
+    max_v = math.inf if auto_max else positive(max_dpt, "max_dpt")
     step = _step(step_dpt, eye)
     one_of(compositing, "compositing", COMPOSITING_MODES)
     one_of(method, "method", METHODS)
@@ -231,6 +294,8 @@ def _prepare(
             b_depth, max_v, name=f"behind[{i}] depth_m", stacklevel=_CALLER_OF_SIMULATE
         )))
     vergence = vergence_from_depth(depth, max_v, stacklevel=_CALLER_OF_SIMULATE)
+    if auto_max:
+        max_v = nearest_vergence_dpt([vergence] + [v for _, v in layers], step)
 
     sharp = sharp_vergence_dpt(eye, focus)
     planes = plane_vergences(sharp, step, max_v)
@@ -243,6 +308,7 @@ def _prepare(
     return dict(
         rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
         compositing=compositing, behind=layers, exempt_planes=exempt_planes_for(step),
+        separate_planes=separate_planes_for(step),
     )
 
 
@@ -260,6 +326,9 @@ def composite(
     overscan_px: int = 0,
     edge: str = EDGE_MODE,
     stacklevel: int = 2,
+    level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
+    aperture_weights: Sequence[float] | None = None,
+    separate_planes: int = 1,
 ) -> npt.NDArray[np.float32]:
     """Blur and composite an RGB + vergence image plane by plane (:mod:`vrr.layered.occlusion`).
 
@@ -286,6 +355,9 @@ def composite(
         As for :func:`simulate` (the result is not cropped here).
     stacklevel : int, default 2
         Of the :class:`~vrr.layered.border.ApproximateBorderWarning`, counted from the caller.
+    separate_planes : int, default 1
+        ``N`` of :mod:`vrr.layered.occlusion`: a plane shows the planes behind its coverage past
+        the occluders at least ``N`` planes nearer.
 
     Returns
     -------
@@ -304,7 +376,9 @@ def composite(
     kernels: dict[int, np.ndarray] = {}
     with _progress(used.size, "vrr simulate: PSFs", progress) as bar:
         for j in used:
-            kernels[int(j)] = _check_kernel(kernel_of_plane(int(j)), int(j))
+            given = kernel_of_plane(int(j))
+            kernels[int(j)] = _check_kernel(given, int(j)) if aperture_weights is None else \
+                np.stack([_check_kernel(k, int(j)) for k in given])
             bar.update()
     n_max = max(k.shape[-1] for k in kernels.values())
     require(
@@ -312,50 +386,97 @@ def composite(
         f"simulating a {width}x{height} image with PSFs up to {n_max} px across",
         "use a smaller image, a smaller pupil or a smaller max_dpt",
     )
-    warn_approximate_border(approximate_border_px(kernels, lower, t, overscan_px=overscan_px),
+    whole = kernels if aperture_weights is None else {
+        j: np.tensordot(np.asarray(aperture_weights, dtype=np.float64), k, axes=1)
+        for j, k in kernels.items()}
+    warn_approximate_border(approximate_border_px(whole, lower, t, overscan_px=overscan_px),
                             overscan_px=overscan_px, mode=edge, stacklevel=stacklevel)
-    domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
-                            margin=n_max // 2, edge=edge)
-    out_c = np.zeros((*domain.shape, 3), dtype=np.float32)
-    out_a = np.zeros((*domain.shape, 3), dtype=np.float32) if occlusion else None
-    states = (Occluders(domain.shape, exempt_planes), Occluders(domain.shape, 1)) \
-        if occlusion else ()
-
-    with _progress(used.size, "vrr simulate: planes", progress) as bar:
-        for j in range(planes_dpt.size - 1, -1, -1):  # nearest first
-            box = domain.boxes.get(j)
-            if j not in kernels or box is None:
-                for state in states:
-                    state.skip()
-                continue
-            kernel = kernels[j]
-            r = kernel.shape[-1] // 2
-            win = grow_box(box, r + (domain.margin if occlusion else 0), domain.shape)
-            started = time.perf_counter()
-            if occlusion:
-                counts = occlusion_plane(domain, j, kernel, win, out_c, out_a, states)
-            else:
-                out_c[win] += convolve_rgb([], domain.premultiplied(j, win)[0], kernel)[1]
-                counts = (0, 3)
-            if on_plane is not None:
-                on_plane(PlaneRecord(
-                    plane=j, vergence_dpt=float(planes_dpt[j]),
-                    window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
-                    psf_px=int(kernel.shape[-1]), shared=counts[0], colour=counts[1],
-                    seconds=time.perf_counter() - started,
-                ))
-            bar.update()
-
-    crop = (slice(domain.margin, domain.margin + height), slice(domain.margin, domain.margin + width))
-    result = out_c[crop]
+    args = (rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes, occlusion,
+            level_tolerance, progress, on_plane, separate_planes, edge)
+    if aperture_weights is None:
+        colour, coverage = _accumulate(kernels, *args)
+    else:
+        # one composite per sub-aperture with its own PSFs, summed with the apertures' weights
+        colour = coverage = 0.0
+        for a, weight in enumerate(aperture_weights):
+            c, w = _accumulate({j: k[a] for j, k in kernels.items()}, *args)
+            colour = colour + weight * c
+            coverage = coverage + weight * w if occlusion else None
+    result = colour
     if occlusion:
-        coverage = out_a[crop]
         result = np.where(coverage > _EPS_COVERAGE,
                           result / np.maximum(coverage, _EPS_COVERAGE), result)
     if float(np.min(rgb)) >= 0.0:
         # non-negative light through non-negative PSFs: negatives are FFT round-off
         np.maximum(result, 0.0, out=result)
-    return np.ascontiguousarray(result, dtype=np.float32)
+    return np.ascontiguousarray(np.moveaxis(result, 0, -1), dtype=np.float32)
+
+
+def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
+                occlusion, level_tolerance, progress, on_plane, separate_planes, edge):
+    """Blur and composite every plane; the frame's colour sum and coverage, channel-first."""
+    height, width = vergence_dpt.shape
+    blurs = {j: _plane_blur(k, level_tolerance) for j, k in kernels.items()}
+    # a plane's light reaches its PSF's radius, plus two coarse pixels on a coarse level (the
+    # coarse PSF's rounding and the bilinear interpolation)
+    radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0) for j, b in blurs.items()}
+    domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
+                            margin=max(radius.values()),
+                            block=max(b.scale for b in blurs.values()), edge=edge)
+    channels = max(b.distinct for b in blurs.values())
+    # the nearest plane's level first (see vrr.layered.canvas)
+    nearest = max(blurs)
+    canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes,
+                    separate_planes)
+
+    with _progress(len(kernels), "vrr simulate: planes", progress) as bar:
+        reach = 0  # largest blur radius of the planes nearer than the current one
+        for j in range(planes_dpt.size - 1, -1, -1):  # nearest first
+            box = domain.boxes.get(j)
+            if j not in kernels or box is None:
+                canvas.skip()
+                continue
+            blur = blurs[j]
+            # a plane's light spreads over its PSF's radius; what it holds behind a nearer
+            # surface shows only within that surface's blur radius of the surface's edge, and
+            # the pull-push fill is carried at most one radius of its own beyond the plane's
+            # box (further it is a guess: on the cubes at 0.5' it changed "occlusion" without
+            # behind layers by under 0.8 dB either way and nothing with them)
+            grow = radius[j] + (min(reach, radius[j]) if occlusion else 0)
+            win = _whole_blocks(grow_box(box, grow, domain.shape), blur.scale)
+            started = time.perf_counter()
+            canvas.refine(blur.level)
+            if occlusion:
+                counts = occlusion_plane(domain, j, blur, win, canvas)
+            else:
+                counts = sum_plane(domain, j, blur, win, canvas)
+            reach = max(reach, radius[j])
+            if on_plane is not None:
+                on_plane(PlaneRecord(
+                    plane=j, vergence_dpt=float(planes_dpt[j]),
+                    window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
+                    psf_px=int(blur.kernels.shape[-1]), shared=counts[0], colour=counts[1],
+                    seconds=time.perf_counter() - started, level=blur.level,
+                    level_error=level_error(blur.kernels, blur.level),
+                ))
+            bar.update()
+
+    canvas.refine(0)
+    crop = (slice(None), slice(domain.margin, domain.margin + height),
+            slice(domain.margin, domain.margin + width))
+    return canvas.colour[crop], (canvas.coverage[crop] if occlusion else None)
+
+
+def _whole_blocks(win, s: int) -> tuple[slice, slice]:
+    """``win`` grown to whole blocks of ``s`` pixels (the domain is a whole number of them)."""
+    return tuple(slice(w.start // s * s, -(-w.stop // s) * s) for w in win)  # type: ignore
+
+
+def _plane_blur(kernel: np.ndarray, tolerance: float) -> PlaneBlur:
+    distinct = 1 if np.array_equal(kernel[0], kernel[1]) and np.array_equal(kernel[0], kernel[2]) \
+        else 3
+    level, _ = choose_level(kernel[:distinct], tolerance)
+    return PlaneBlur(kernel[:distinct] if distinct == 1 else kernel, level, distinct)
 
 
 def estimate_memory_bytes(shape: tuple[int, int], n_max: int, compositing: str) -> int:

@@ -80,6 +80,11 @@ def jnd_step_dpt(pupil_diameter_mm: float, *, angle_arcmin: float = JND_ANGLE_AR
     return float(2.0 ** round(math.log2(exact)))
 
 
+#: Most dioptric planes a simulation may use: 0.01 D over 10 D, six times finer than the finest
+#: ``jnd_step_dpt`` (0.0625 D); more is a typo (``--step 1e-6``), not a finer simulation.
+MAX_PLANES = 1002
+
+
 def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float) -> npt.NDArray[np.float64]:
     """Vergences of the dioptric planes, ascending (far to near), D.
 
@@ -93,12 +98,24 @@ def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float) -> npt.ND
     max_dpt : float
         Nearest vergence represented, D (> 0).
 
+    Raises
+    ------
+    ValueError
+        For more than :data:`MAX_PLANES` planes.
+
     Returns
     -------
     ndarray
         ``0``, the lattice points ``sharp_dpt + k · step_dpt`` strictly inside ``(0, max_dpt)``,
         and ``max_dpt``; consecutive planes are at most ``step_dpt`` apart.
     """
+    planes = math.floor(max_dpt / step_dpt) + 2
+    if planes > MAX_PLANES:  # refused before anything is allocated (a PSF and a blur each)
+        raise ValueError(
+            f"step_dpt {step_dpt:g} D over max_dpt {max_dpt:g} D makes about {planes} dioptric "
+            f"planes, more than the {MAX_PLANES} vrr allows; use step_dpt "
+            f"{max_dpt / (MAX_PLANES - 2):.2g} or more"
+        )
     k_lo = math.ceil((0.0 - sharp_dpt) / step_dpt - 1e-9)
     k_hi = math.floor((max_dpt - sharp_dpt) / step_dpt + 1e-9)
     lattice = sharp_dpt + step_dpt * np.arange(k_lo, k_hi + 1, dtype=np.float64)

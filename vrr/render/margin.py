@@ -29,7 +29,6 @@ needs more; :func:`vrr.simulate` then warns with the width of the border that st
 
 from __future__ import annotations
 
-import inspect
 import math
 import warnings
 from dataclasses import dataclass
@@ -37,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vrr.checks import positive
-from vrr.layered import estimate_memory_bytes, simulate
+from vrr.layered import estimate_memory_bytes
 from vrr.layered.planes import blur_angle_rad
 from vrr.memory import budget_bytes
 from vrr.units import ARCMIN_RAD
@@ -57,9 +56,11 @@ DEFAULT_MAX_PUPIL_MM = 8.0
 #: One probe ray per this many pixels along each axis (1/16 of the pixels: the probe costs
 #: about 1/1000 of a 64-spp render).
 PROBE_STRIDE_PX = 4
-#: Nearest vergence a simulation represents by default, D: :func:`vrr.simulate`'s ``max_dpt``
-#: (read from its signature, so the two cannot drift apart).
-MAX_DPT = float(inspect.signature(simulate).parameters["max_dpt"].default)
+#: Vergence range the margin is sized for, D: a focus anywhere from infinity to 10 cm (the near
+#: point of a young eye) and scene vergences up to the same 10 D. (``vrr.simulate``'s default
+#: ``max_dpt="auto"`` follows the nearest depth present; a scene nearer than 10 cm gets the
+#: margin of 10 cm, and the simulation's approximate-border warning says so.)
+MAX_DPT = 10.0
 #: Probe rounds at most (the margin grows geometrically towards its fixed point; in practice
 #: 2-5 rounds, or it reaches the ``MAX_DPT`` bound).
 _MAX_ROUNDS = 12
