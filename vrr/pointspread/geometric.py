@@ -21,7 +21,7 @@ import numpy as np
 from vrr.optics.pupil import stiles_crawford_amplitude
 from vrr.pointspread.polynomial import TensorPolynomial
 
-__all__ = ["geometric_intensity", "grid_size", "splat"]
+__all__ = ["geometric_intensity", "grid_size", "jittered_axes", "splat"]
 
 #: Rows of the sample grid processed at once (bounds the working memory to ~100 MB).
 _ROWS_PER_CHUNK = 512
@@ -30,6 +30,21 @@ _ROWS_PER_CHUNK = 512
 def grid_size(n_samples: int) -> int:
     """Cells per side so that about ``n_samples`` cells lie inside the disk."""
     return max(8, math.ceil(math.sqrt(n_samples * 4.0 / math.pi)))
+
+
+def jittered_axes(radius_mm: float, cells: int,
+                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Sample positions ``x`` (columns) and ``y`` (rows) of the jittered ``cells × cells`` grid, mm.
+
+    The pupil's square ``[-R, R]²`` is cut into ``cells`` columns and rows; each column (x) and
+    each row (y) gets one uniform offset within its cell (the stratification of the module
+    docstring). The draws are ``x`` first, then ``y``, from ``rng``.
+    """
+    cell = 2.0 * radius_mm / cells
+    centres = -radius_mm + (np.arange(cells) + 0.5) * cell
+    x = centres + rng.uniform(-0.5, 0.5, cells) * cell
+    y = centres + rng.uniform(-0.5, 0.5, cells) * cell
+    return x, y
 
 
 def geometric_intensity(
@@ -48,11 +63,7 @@ def geometric_intensity(
     """
     radius = poly.radius_mm
     cells = grid_size(n_samples)
-    cell = 2.0 * radius / cells
-    rng = np.random.default_rng(seed)
-    centres = -radius + (np.arange(cells) + 0.5) * cell
-    x = centres + rng.uniform(-0.5, 0.5, cells) * cell
-    y = centres + rng.uniform(-0.5, 0.5, cells) * cell
+    x, y = jittered_axes(radius, cells, np.random.default_rng(seed))
     histogram = np.zeros(n_px * n_px, dtype=np.float64)
     centre = n_px // 2
     total = 0.0

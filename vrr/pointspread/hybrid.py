@@ -31,7 +31,7 @@ import numpy as np
 
 from vrr.memory import require
 from vrr.optics.pupil import stiles_crawford_amplitude
-from vrr.pointspread.geometric import geometric_intensity, grid_size, splat
+from vrr.pointspread.geometric import geometric_intensity, grid_size, jittered_axes, splat
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import MAX_RAYS, MAX_SIZE_PX
 from vrr.units import ARCMIN_RAD
@@ -213,11 +213,8 @@ def polychromatic_hybrid(
         "use a coarser pitch_arcmin or method='wave'",
     )
     cells = grid_size(n_samples)
-    cell = 2.0 * radius / cells
     rng = np.random.default_rng(seed)
-    centres = -radius + (np.arange(cells) + 0.5) * cell
-    x = centres + rng.uniform(-0.5, 0.5, cells) * cell
-    y = centres + rng.uniform(-0.5, 0.5, cells) * cell
+    x, y = jittered_axes(radius, cells, rng)
     node = _node_pattern(cells, weights, rng)
     term = c20_um[node] * rate  # per ray: slope per mm of u
     histogram = np.zeros(side * side)

@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.optics.pupil import stiles_crawford_amplitude
+from vrr.pointspread.geometric import jittered_axes, splat
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import PSFRequest
 from vrr.units import ARCMIN_RAD
@@ -63,11 +64,7 @@ def subaperture_psfs(
     radius = poly.radius_mm
     pitch = pitch_arcmin * ARCMIN_RAD
     cells = grid * RAYS_PER_CELL_SIDE
-    step = 2.0 * radius / cells
-    rng = np.random.default_rng(seed)
-    centres = -radius + (np.arange(cells) + 0.5) * step
-    x = centres + rng.uniform(-0.5, 0.5, cells) * step
-    y = centres + rng.uniform(-0.5, 0.5, cells) * step
+    x, y = jittered_axes(radius, cells, np.random.default_rng(seed))
     gx, gy = poly.grid_slopes(x, y)  # [iy, ix]
     r2 = x[None, :] ** 2 + y[:, None] ** 2
     inside = r2 <= radius * radius
@@ -83,7 +80,9 @@ def subaperture_psfs(
         keep = inside & (label == a)
         if not keep.any():
             continue
-        image = _splat(centre + gy[keep] / pitch, centre + gx[keep] / pitch, weight[keep], size_px)
+        image = np.zeros(size_px * size_px)
+        splat(image, centre + gy[keep] / pitch, centre + gx[keep] / pitch, weight[keep], size_px)
+        image = image.reshape(size_px, size_px)
         light = float(image.sum())
         weights.append(float(weight[keep].sum()) / total)
         # OSA-ordered [s_y, s_x] -> patient's view: both axes flipped, as vrr.psf; a field
@@ -92,17 +91,3 @@ def subaperture_psfs(
     w = np.array(weights)
     return w / w.sum(), np.ascontiguousarray(np.stack(psfs))
 
-
-def _splat(row, col, weight, n: int) -> np.ndarray:
-    """Bilinear splat of weighted rays onto an ``n × n`` grid (rays off the grid are lost)."""
-    r0 = np.floor(row).astype(np.int64)
-    c0 = np.floor(col).astype(np.int64)
-    fr, fc = row - r0, col - c0
-    out = np.zeros((n + 2) * (n + 2))
-    for dr, dc, w in ((0, 0, (1 - fr) * (1 - fc)), (0, 1, (1 - fr) * fc),
-                      (1, 0, fr * (1 - fc)), (1, 1, fr * fc)):
-        rr, cc = r0 + dr + 1, c0 + dc + 1
-        ok = (rr >= 1) & (rr <= n) & (cc >= 1) & (cc <= n)
-        out += np.bincount(rr[ok] * (n + 2) + cc[ok], weights=(weight * w)[ok],
-                           minlength=out.size)
-    return out.reshape(n + 2, n + 2)[1:-1, 1:-1]
