@@ -20,11 +20,10 @@ import numpy as np
 
 from vrr.memory import require
 from vrr.pointspread import hybrid
-from vrr.pointspread.geometric import geometric_intensity, grid_size
+from vrr.pointspread.geometric import geometric_intensity, grid_size, rays_for_blur
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import (
     DEFAULT_TOLERANCE,
-    MAX_RAYS,
     MAX_SIZE_PX,
     PSFInfo,
     PSFRequest,
@@ -181,22 +180,12 @@ def _geometric(
     n_px = size_px if size_px is not None else _auto_field_px(request, poly, "geometric", max_slope)
     _check_memory(n_px * n_px * 8 * 6, f"geometric, {n_px} px field")
     if n_rays is None:
-        disk_px = math.pi * (max_slope / pitch_rad) ** 2
-        n_rays = int(min(MAX_RAYS, max(DEFAULT_RAYS, RAYS_PER_PIXEL * disk_px)))
+        n_rays = rays_for_blur(max_slope, pitch_rad, minimum=DEFAULT_RAYS, per_pixel=RAYS_PER_PIXEL)
     image, inside, rays = geometric_intensity(
         poly, n_px=n_px, pitch_rad=pitch_rad, n_samples=n_rays,
         rho_per_mm2=request.stiles_crawford_rho,
     )
-    details = {
-        "engine": "rays",
-        "size_px": n_px,
-        "energy_outside": max(0.0, 1.0 - inside),
-        "pupil_samples": grid_size(n_rays),
-        "oversample": 1,
-        "fft_size": 0,
-        "rays": rays,
-    }
-    return image, details
+    return image, _ray_details("rays", n_px, inside, n_rays, rays)
 
 
 def _hybrid(
@@ -214,8 +203,8 @@ def _hybrid(
     _check_memory(n_px * n_px * 8 * 8, f"hybrid, {n_px} px field")
     n_rays = request.n_rays
     if n_rays is None:
-        disk_px = math.pi * (max_slope / pitch_rad) ** 2
-        n_rays = int(min(MAX_RAYS, max(hybrid.MIN_RAYS, hybrid.RAYS_PER_PIXEL * disk_px)))
+        n_rays = rays_for_blur(max_slope, pitch_rad, minimum=hybrid.MIN_RAYS,
+                               per_pixel=hybrid.RAYS_PER_PIXEL)
     image, inside, rays = hybrid.hybrid_intensity(
         poly, n_px=n_px, pitch_rad=pitch_rad, n_samples=n_rays, kernel=kernel,
         rho_per_mm2=request.stiles_crawford_rho,
@@ -227,16 +216,13 @@ def _hybrid(
         image, n_px = kept, request.size_px
     else:
         inside *= 1.0 - kernel_outside
-    details = {
-        "engine": "rays+fft",
-        "size_px": n_px,
-        "energy_outside": max(0.0, 1.0 - inside),
-        "pupil_samples": grid_size(n_rays),
-        "oversample": 1,
-        "fft_size": 0,
-        "rays": rays,
-    }
-    return image, details
+    return image, _ray_details("rays+fft", n_px, inside, n_rays, rays)
+
+
+def _ray_details(engine: str, n_px: int, inside: float, n_rays: int, rays: int) -> dict[str, Any]:
+    """The PSFInfo details of a ray kernel (no pupil transform: oversample 1, no FFT size)."""
+    return {"engine": engine, "size_px": n_px, "energy_outside": max(0.0, 1.0 - inside),
+            "pupil_samples": grid_size(n_rays), "oversample": 1, "fft_size": 0, "rays": rays}
 
 
 _KERNELS = {"wave": _wave, "geometric": _geometric, "hybrid": _hybrid}

@@ -20,8 +20,10 @@ import numpy as np
 
 from vrr.optics.pupil import stiles_crawford_amplitude
 from vrr.pointspread.polynomial import TensorPolynomial
+from vrr.pointspread.request import MAX_RAYS
 
-__all__ = ["geometric_intensity", "grid_size", "jittered_axes", "splat"]
+__all__ = ["geometric_intensity", "grid_size", "jittered_axes", "ray_histogram", "rays_for_blur",
+           "splat"]
 
 #: Rows of the sample grid processed at once (bounds the working memory to ~100 MB).
 _ROWS_PER_CHUNK = 512
@@ -61,32 +63,63 @@ def geometric_intensity(
     Pixel ``k`` is centred at ``s = (k - n_px // 2) * pitch``. The inside fraction is the
     apodised weight landing in the field over the total weight.
     """
+    x, y = jittered_axes(poly.radius_mm, grid_size(n_samples), np.random.default_rng(seed))
+    histogram, total, rays = ray_histogram(poly, x, y, n_px=n_px, pitch_rad=pitch_rad,
+                                           rho_per_mm2=rho_per_mm2)
+    inside_fraction = float(histogram.sum() / total) if total > 0 else 0.0
+    return histogram, min(inside_fraction, 1.0), rays
+
+
+def ray_histogram(
+    poly: TensorPolynomial,
+    x: np.ndarray,
+    y: np.ndarray,
+    *,
+    n_px: int,
+    pitch_rad: float,
+    rho_per_mm2: float = 0.0,
+    defocus_rate: np.ndarray | None = None,
+) -> tuple[np.ndarray, float, int]:
+    """The rays of the grid ``x × y`` (mm) inside the pupil, splatted onto an ``n_px²`` field.
+
+    Each ray goes to ``s = ∇W(u)`` (plus ``k · u`` where ``defocus_rate`` gives a per-ray
+    defocus slope ``k``, rad per mm, shape ``(len(y), len(x))``), weighted by the apodised
+    intensity. Returns the ``[s_y, s_x]`` histogram, the total weight traced and the ray count.
+    """
     radius = poly.radius_mm
-    cells = grid_size(n_samples)
-    x, y = jittered_axes(radius, cells, np.random.default_rng(seed))
     histogram = np.zeros(n_px * n_px, dtype=np.float64)
     centre = n_px // 2
     total = 0.0
     rays = 0
-    for start in range(0, cells, _ROWS_PER_CHUNK):
+    for start in range(0, y.size, _ROWS_PER_CHUNK):
         yc = y[start : start + _ROWS_PER_CHUNK]
         r2 = x[None, :] ** 2 + yc[:, None] ** 2
         inside = r2 <= radius * radius
         if not inside.any():
             continue
         gx, gy = poly.grid_slopes(x, yc)
+        if defocus_rate is not None:
+            k = defocus_rate[start : start + _ROWS_PER_CHUNK]
+            gx = gx + k * x[None, :]
+            gy = gy + k * yc[:, None]
         if rho_per_mm2 > 0.0:
             weight = stiles_crawford_amplitude(r2[inside], rho_per_mm2) ** 2
         else:
             weight = np.ones(int(inside.sum()))
         rays += weight.size
         total += float(weight.sum())
-        col = centre + gx[inside] / pitch_rad
-        row = centre + gy[inside] / pitch_rad
-        splat(histogram, row, col, weight, n_px)
-    histogram = histogram.reshape(n_px, n_px)
-    inside_fraction = float(histogram.sum() / total) if total > 0 else 0.0
-    return histogram, min(inside_fraction, 1.0), rays
+        splat(histogram, centre + gy[inside] / pitch_rad, centre + gx[inside] / pitch_rad,
+              weight, n_px)
+    return histogram.reshape(n_px, n_px), total, rays
+
+
+def rays_for_blur(max_slope_rad: float, pitch_rad: float, *, minimum: int, per_pixel: float) -> int:
+    """Rays for a blur of largest slope ``max_slope_rad``: ``per_pixel`` per pixel of its disk.
+
+    At least ``minimum``, at most :data:`vrr.pointspread.request.MAX_RAYS`.
+    """
+    disk_px = math.pi * (max_slope_rad / pitch_rad) ** 2
+    return int(min(MAX_RAYS, max(minimum, per_pixel * disk_px)))
 
 
 def splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray, n: int) -> None:

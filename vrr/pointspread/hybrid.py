@@ -30,10 +30,11 @@ from functools import lru_cache
 import numpy as np
 
 from vrr.memory import require
-from vrr.optics.pupil import stiles_crawford_amplitude
-from vrr.pointspread.geometric import geometric_intensity, grid_size, jittered_axes, splat
+from vrr.pointspread.geometric import (
+    geometric_intensity, grid_size, jittered_axes, ray_histogram, rays_for_blur,
+)
 from vrr.pointspread.polynomial import TensorPolynomial
-from vrr.pointspread.request import MAX_RAYS, MAX_SIZE_PX
+from vrr.pointspread.request import MAX_SIZE_PX
 from vrr.units import ARCMIN_RAD
 
 __all__ = [
@@ -204,8 +205,7 @@ def polychromatic_hybrid(
             "coarser pitch_arcmin"
         )
     if n_samples is None:
-        disk_px = np.pi * (max_slope / pitch_rad) ** 2
-        n_samples = int(min(MAX_RAYS, max(MIN_RAYS, RAYS_PER_PIXEL * disk_px)))
+        n_samples = rays_for_blur(max_slope, pitch_rad, minimum=MIN_RAYS, per_pixel=RAYS_PER_PIXEL)
     # histogram + padded splat + the convolution's transforms: about ten field-sized arrays
     require(
         10 * 16 * (side + 64) ** 2 + 8 * 24 * _ROWS_PER_CHUNK * grid_size(n_samples),
@@ -216,30 +216,9 @@ def polychromatic_hybrid(
     rng = np.random.default_rng(seed)
     x, y = jittered_axes(radius, cells, rng)
     node = _node_pattern(cells, weights, rng)
-    term = c20_um[node] * rate  # per ray: slope per mm of u
-    histogram = np.zeros(side * side)
-    centre = side // 2
-    total = 0.0
-    rays = 0
-    for start in range(0, cells, _ROWS_PER_CHUNK):
-        yc = y[start : start + _ROWS_PER_CHUNK]
-        r2 = x[None, :] ** 2 + yc[:, None] ** 2
-        inside = r2 <= radius * radius
-        if not inside.any():
-            continue
-        gx, gy = base.grid_slopes(x, yc)
-        k = term[start : start + _ROWS_PER_CHUNK]
-        gx = gx + k * x[None, :]
-        gy = gy + k * yc[:, None]
-        if rho_per_mm2 > 0.0:
-            weight = stiles_crawford_amplitude(r2[inside], rho_per_mm2) ** 2
-        else:
-            weight = np.ones(int(inside.sum()))
-        rays += weight.size
-        total += float(weight.sum())
-        splat(histogram, centre + gy[inside] / pitch_rad, centre + gx[inside] / pitch_rad,
-               weight, side)
-    histogram = histogram.reshape(side, side)
+    histogram, total, rays = ray_histogram(base, x, y, n_px=side, pitch_rad=pitch_rad,
+                                           rho_per_mm2=rho_per_mm2,
+                                           defocus_rate=c20_um[node] * rate)
     inside_fraction = float(histogram.sum() / total) if total > 0 else 0.0
     kernel, kernel_outside = _combined_kernel(
         pupil_diameter_mm, wavelengths_nm, weights, rho_per_mm2, pitch_arcmin, tolerance
