@@ -30,7 +30,6 @@ __all__ = [
     "FLOAT32_MAX_RMS_OVER_MEAN",
     "convolve_rgb",
     "fft_shape",
-    "fft_convolve_cost_s",
 ]
 
 #: PSFs up to this many pixels across are applied directly (``scipy.ndimage.convolve``), which
@@ -180,30 +179,3 @@ def convolve_pairs(
     del spectra
     full = sfft.irfft2(products, s=shape, workers=-1, overwrite_x=True)
     return full[:, r : r + h, r : r + w].astype(np.float32)
-
-
-def fft_convolve_cost_s(
-    shape: tuple[int, int], n: int, *, shared: int, colour: int = 3, repeat: int = 3
-) -> float:
-    """Measured seconds of the FFTs alone for one plane's convolutions on this machine.
-
-    The floor of the layered method: forward transforms of ``shared + colour`` arrays and of
-    the three channel PSFs, the spectral products, and ``3 · shared + colour`` inverse
-    transforms at the padded fast shape, float32, best of ``repeat``.
-    """
-    import time
-
-    fshape = fft_shape(shape, n)
-    rng = np.random.default_rng(0)
-    stack = rng.random((shared + colour, *shape), dtype=np.float32)
-    kernel = rng.random((3, n, n), dtype=np.float32)
-    best = np.inf
-    for _ in range(repeat):
-        start = time.perf_counter()
-        spec = sfft.rfft2(stack, s=fshape, workers=-1)
-        kspec = sfft.rfft2(kernel, s=fshape, workers=-1)
-        products = [spec[i] * kspec[c] for i in range(shared) for c in range(3)]
-        products += [spec[shared + c] * kspec[c % 3] for c in range(colour)]
-        sfft.irfft2(np.stack(products), s=fshape, workers=-1)
-        best = min(best, time.perf_counter() - start)
-    return best
