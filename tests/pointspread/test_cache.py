@@ -130,6 +130,10 @@ def test_tensor_polynomial_matches_the_foundation(rng: np.random.Generator) -> N
     np.testing.assert_allclose(py, qy, atol=POLY_TOL_RAD)
 
 
+#: float32 cos/sin of a phase in [-π, π] are within ~2 ulp (1.2e-7) of the truth.
+PHASOR_RTOL = 1e-6
+
+
 def test_pupil_apodisation_matches_the_eye() -> None:
     """The wave kernel's Stiles-Crawford amplitude is Eye.pupil_amplitude inside the pupil."""
     from vrr.pointspread.wave import _pupil_field
@@ -141,7 +145,8 @@ def test_pupil_apodisation_matches_the_eye() -> None:
     r = np.hypot(u[None, :], u[:, None])
     interior = r < 3.0 - 0.1
     expected = eye.pupil_amplitude(u[None, :], u[:, None])
-    np.testing.assert_allclose(np.abs(field)[interior], expected[interior], rtol=1e-12)
+    # the phasor is evaluated in float32 (vrr.pointspread.wave): |exp(iφ)| = 1 to ~1e-7
+    np.testing.assert_allclose(np.abs(field)[interior], expected[interior], rtol=PHASOR_RTOL)
     assert np.all(np.abs(field)[r > 3.0 + 0.1] == 0.0)
 
 

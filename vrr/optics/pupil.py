@@ -144,10 +144,13 @@ def disk_cell_coverage(
     x = np.asarray(x_mm, dtype=np.float64)
     y = np.asarray(y_mm, dtype=np.float64)
     step = float(x[1] - x[0]) if x.size > 1 else 2.0 * radius_mm
-    r = np.hypot(x[None, :], y[:, None])
+    # squared radii: the same cells as comparing r with R ± half the diagonal, without hypot
+    r2 = x[None, :] ** 2 + y[:, None] ** 2
     half_diagonal = step / math.sqrt(2.0)
-    coverage = (r <= radius_mm - half_diagonal).astype(np.float64)
-    rim = np.nonzero(np.abs(r - radius_mm) < half_diagonal)
+    inner = radius_mm - half_diagonal
+    inner2 = inner * inner if inner > 0.0 else -1.0
+    coverage = (r2 <= inner2).astype(np.float64)
+    rim = np.nonzero((r2 > inner2) & (r2 < (radius_mm + half_diagonal) ** 2))
     if rim[0].size:
         xc, yc = x[rim[1]], y[rim[0]]
         area = np.zeros(xc.shape)

@@ -147,7 +147,7 @@ def _wave(
             engine=request.engine,
         )
         _check_memory(plan.bytes_needed, f"{plan.engine}, {n_px} px field x {plan.q} sub-samples")
-        image, inside = wave_intensity(
+        image, inside, _edge = wave_intensity(
             poly, plan, wavelength_nm=wavelength_nm, rho_per_mm2=request.stiles_crawford_rho
         )
         outside = max(0.0, 1.0 - inside)

@@ -53,6 +53,9 @@ MIN_PUPIL_SAMPLES = 110
 #: one ``n log2 n`` unit of the pruned FFT. Timed on the 2-core CI machine: the pruned FFT wins
 #: nearly everywhere, the MFT only for tiny fields (a few tens of pixels), hence the high value.
 _MFT_COST_PER_MAC = 0.4
+#: The outer part of the band (a fraction of the Nyquist frequency) whose spectral weight
+#: :func:`band_edge_weight` measures.
+EDGE_BAND = 0.875
 #: Field-sized arrays alive at once (field, intensity, filtered spectrum).
 _FFT_ARRAYS = 3.0
 
@@ -80,9 +83,16 @@ def plan_wave(
     max_slope_rad: float,
     pupil_oversample: float = 1.0,
     engine: str | None = None,
+    q: int | None = None,
 ) -> WavePlan:
-    """Sampling for a wave PSF of ``n_px`` pixels; see the module notes for the rules."""
-    q = max(1, math.ceil(2.0 * pupil_diameter_mm * pitch_rad / wavelength_mm - 1e-9))
+    """Sampling for a wave PSF of ``n_px`` pixels; see the module notes for the rules.
+
+    ``q`` (angular sub-samples per pixel) defaults to :func:`nyquist_subsamples`; a smaller one
+    is exact at the pixel centres and aliases only the intensity's spectrum beyond ``q / 2``
+    cycles per pixel (see :mod:`vrr.pointspread.subsampling`).
+    """
+    if q is None:
+        q = nyquist_subsamples(pupil_diameter_mm, pitch_rad, wavelength_mm)
     ds = pitch_rad / q
     fine = fine_samples(n_px, q)
     du_limits = [
@@ -110,6 +120,11 @@ def plan_wave(
     return WavePlan(n_px, q, ds, du, n_pupil_mft, 0, "mft", bytes_mft)
 
 
+def nyquist_subsamples(pupil_diameter_mm: float, pitch_rad: float, wavelength_mm: float) -> int:
+    """Sub-samples per pixel that Nyquist-sample the intensity: ``ceil(2 D pitch / λ)``."""
+    return max(1, math.ceil(2.0 * pupil_diameter_mm * pitch_rad / wavelength_mm - 1e-9))
+
+
 def fine_samples(n_px: int, q: int) -> int:
     """Angular samples per axis: a fast FFT length of whole pixels, at least one spare each side.
 
@@ -119,13 +134,19 @@ def fine_samples(n_px: int, q: int) -> int:
     return sfft.next_fast_len(n_px + 2) * q
 
 
-def _pixel_integrate(intensity: np.ndarray, q: int, first: int, n_px: int) -> np.ndarray:
-    """Box integrals over the pixels of a Nyquist-sampled intensity, at every ``q``-th sample.
+def _pixel_integrate(
+    intensity: np.ndarray, q: int, first: int, n_px: int
+) -> tuple[np.ndarray, float]:
+    """Box integrals over the pixels of a sampled intensity, at every ``q``-th sample.
 
     Per axis: the DFT (length ``m q``) times ``sinc(ν pitch)``, folded modulo ``m`` (sampling
     every ``q``-th point of the inverse aliases the spectrum onto ``m`` bins), then an inverse
     DFT of length ``m``. Exactly the full-size filter sampled at the pixel centres, at about a
     third of its cost: the second axis and both inverses run on ``q`` times fewer points.
+
+    Also returns the spectrum's weight near the sampling's Nyquist frequency
+    (:func:`band_edge_weight`), which bounds what a sampling below the intensity's Nyquist
+    rate aliased.
     """
     n = intensity.shape[0]
     m = n // q
@@ -133,13 +154,28 @@ def _pixel_integrate(intensity: np.ndarray, q: int, first: int, n_px: int) -> np
     nu = sfft.fftfreq(n, d=1.0 / q)  # cycles per pixel
     weight = np.sinc(nu)
     spectrum = sfft.fft(rolled, axis=1, workers=-1)
+    edge = band_edge_weight(spectrum, nu, q, axis=1)
     spectrum *= weight[None, :]
     rows = sfft.ifft(spectrum.reshape(n, q, m).sum(axis=1), axis=1, workers=-1)
     del spectrum
     columns = sfft.fft(rows, axis=0, workers=-1)
+    edge = max(edge, band_edge_weight(columns, nu, q, axis=0))
     columns *= weight[:, None]
     pixels = sfft.ifft(columns.reshape(q, m, m).sum(axis=0), axis=0, workers=-1)
-    return np.ascontiguousarray(pixels.real[:n_px, :n_px])
+    return np.ascontiguousarray(pixels.real[:n_px, :n_px]), edge
+
+
+def band_edge_weight(spectrum: np.ndarray, nu: np.ndarray, q: int, *, axis: int) -> float:
+    """Summed magnitude of the 1-D spectra along ``axis`` in the outer eighth of the band.
+
+    ``nu`` (cycles per pixel) runs up to the sampling's Nyquist frequency ``q / 2``; the result
+    is relative to the summed zero-frequency terms (the total light), times ``4 / π`` (the L1
+    norm of a cosine whose DFT coefficient has that magnitude).
+    """
+    band = np.abs(nu) >= EDGE_BAND * 0.5 * q
+    magnitude = np.abs(np.compress(band, spectrum, axis=axis)).sum()
+    total = abs(np.take(spectrum, 0, axis=axis).sum())
+    return float(4.0 / np.pi * magnitude / total) if total > 0 else 0.0
 
 
 def _pupil_field(
@@ -158,7 +194,6 @@ def _pupil_field(
     :func:`wave_intensity` divides back out.
     """
     radius = poly.radius_mm
-    du = float(u_mm[1] - u_mm[0]) if u_mm.size > 1 else 2.0 * radius
     coverage = disk_cell_coverage(u_mm, u_mm, radius)
     transmission = 1.0
     if rho_per_mm2 > 0.0:
@@ -167,11 +202,33 @@ def _pupil_field(
         r2 = np.minimum(u_mm[None, :] ** 2 + u_mm[:, None] ** 2, radius * radius)
         transmission = stiles_crawford_amplitude(r2, rho_per_mm2)
     energy = float(np.sum(coverage * transmission**2))
-    phase = (2.0 * np.pi * 1e3 / wavelength_nm) * poly.grid(u_mm, u_mm)
-    gx, gy = poly.grid_slopes(u_mm, u_mm)
-    scale = du / (wavelength_nm * 1e-6)
-    amplitude = coverage * transmission * np.sinc(gx * scale) * np.sinc(gy * scale)
-    return amplitude * np.exp(1j * phase), energy
+    waves = poly.grid(u_mm, u_mm)
+    waves *= 1e3 / wavelength_nm
+    # the phase step across a cell, ∂W/∂x du / λ in waves: the central difference of W on the
+    # grid (exact for a quadratic W; the rest errs by du² times W's third derivative over 6,
+    # far below 1e-6 waves)
+    amplitude = coverage * transmission
+    amplitude *= _sinc32(np.gradient(waves, axis=1))
+    amplitude *= _sinc32(np.gradient(waves, axis=0))
+    # the phase reduced to [-1/2, 1/2] waves in float64 (no precision lost however many waves W
+    # holds); the phasor then in float32, whose SIMD sin/cos are ~20x faster than float64's,
+    # at a phasor error near 1e-7 (the transform and the PSF stay float64)
+    waves -= np.rint(waves)
+    angle = (2.0 * np.pi * waves).astype(np.float32)
+    del waves
+    field = np.empty(angle.shape, dtype=np.complex128)
+    field.real = np.cos(angle) * amplitude
+    field.imag = np.sin(angle) * amplitude
+    return field, energy
+
+
+def _sinc32(x: np.ndarray) -> np.ndarray:
+    """``sin(πx) / (πx)`` in float32 (1 at 0); ``x`` float64 in, a new float32 array out."""
+    y = (np.pi * x).astype(np.float32)
+    out = np.sin(y)
+    np.divide(out, y, out=out, where=y != 0)
+    out[y == 0] = 1.0
+    return out
 
 
 def _cell_response(s_rad: np.ndarray, du_mm: float, wavelength_mm: float) -> np.ndarray:
@@ -223,8 +280,8 @@ def wave_intensity(
     box = intensity[lo : lo + n_px * q, lo : lo + n_px * q]
     inside = float(np.sum(box) / total) if total > 0 else 0.0
     # exact pixel (box) integration of the band-limited intensity: spectrum x sinc, resample
-    pixels = _pixel_integrate(intensity, q, first, n_px)
-    return pixels, min(inside, 1.0)
+    pixels, edge = _pixel_integrate(intensity, q, first, n_px)
+    return pixels, min(inside, 1.0), edge
 
 
 def _pruned_fft(pupil: np.ndarray, n: int, fine: int) -> np.ndarray:
