@@ -28,7 +28,7 @@ from vrr.pointspread.request import (
     PSFInfo,
     PSFRequest,
 )
-from vrr.pointspread.wave import plan_wave, wave_intensity
+from vrr.pointspread.wave import plan_wave, subsamples, wave_intensity
 from vrr.units import ARCMIN_RAD
 
 __all__ = ["choose_method", "evaluate", "planned_field_px", "grown_field_px"]
@@ -145,9 +145,11 @@ def _wave(
             max_slope_rad=max_slope,
             pupil_oversample=request.pupil_oversample,
             engine=request.engine,
+            q=subsamples(request.wavefront, pitch_rad=pitch_rad, wavelength_mm=lam_mm,
+                         tolerance=tol),
         )
         _check_memory(plan.bytes_needed, f"{plan.engine}, {n_px} px field x {plan.q} sub-samples")
-        image, inside, _edge = wave_intensity(
+        image, inside = wave_intensity(
             poly, plan, wavelength_nm=wavelength_nm, rho_per_mm2=request.stiles_crawford_rho
         )
         outside = max(0.0, 1.0 - inside)

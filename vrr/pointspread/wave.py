@@ -39,9 +39,10 @@ import numpy as np
 import scipy.fft as sfft
 
 from vrr.optics.pupil import disk_cell_coverage, stiles_crawford_amplitude
+from vrr.optics.wavefront import Wavefront
 from vrr.pointspread.polynomial import TensorPolynomial
 
-__all__ = ["WavePlan", "plan_wave", "wave_intensity"]
+__all__ = ["WavePlan", "plan_wave", "subsamples", "nyquist_subsamples", "wave_intensity"]
 
 #: The DFT period λ/du is at least this times the computed field, so replicas stay outside it.
 PERIOD_FACTOR = 1.25
@@ -53,9 +54,16 @@ MIN_PUPIL_SAMPLES = 110
 #: one ``n log2 n`` unit of the pruned FFT. Timed on the 2-core CI machine: the pruned FFT wins
 #: nearly everywhere, the MFT only for tiny fields (a few tens of pixels), hence the high value.
 _MFT_COST_PER_MAC = 0.4
-#: The outer part of the band (a fraction of the Nyquist frequency) whose spectral weight
-#: :func:`band_edge_weight` measures.
-EDGE_BAND = 0.875
+#: :func:`subsamples` samples below the intensity's Nyquist rate only where the defocus term
+#: alone blurs over this radius (pixels), ...
+COARSE_MIN_BLUR_PX = 40.0
+#: ... its coefficient is this many times the RMS of the other non-tilt terms, ...
+COARSE_DEFOCUS_RATIO = 3.0
+#: ... and the tolerance is at least this. ``vrr bench psf`` measures the L1 cost against the
+#: Nyquist-rate PSF: ~2e-3 to 8e-3 beyond 3 D on the 4-7 mm presets (the rim's fine fringes),
+#: within this tolerance's own field truncation; near focus, where the fine structure carries
+#: real light, it would be 0.02-0.1, hence the defocus rules.
+COARSE_MIN_TOLERANCE = 0.01
 #: Field-sized arrays alive at once (field, intensity, filtered spectrum).
 _FFT_ARRAYS = 3.0
 
@@ -89,7 +97,7 @@ def plan_wave(
 
     ``q`` (angular sub-samples per pixel) defaults to :func:`nyquist_subsamples`; a smaller one
     is exact at the pixel centres and aliases only the intensity's spectrum beyond ``q / 2``
-    cycles per pixel (see :mod:`vrr.pointspread.subsampling`).
+    cycles per pixel (:func:`subsamples` says when that is allowed).
     """
     if q is None:
         q = nyquist_subsamples(pupil_diameter_mm, pitch_rad, wavelength_mm)
@@ -125,6 +133,36 @@ def nyquist_subsamples(pupil_diameter_mm: float, pitch_rad: float, wavelength_mm
     return max(1, math.ceil(2.0 * pupil_diameter_mm * pitch_rad / wavelength_mm - 1e-9))
 
 
+def subsamples(
+    wavefront: Wavefront, *, pitch_rad: float, wavelength_mm: float, tolerance: float
+) -> int:
+    """Angular sub-samples per pixel for a wave PSF: the intensity's Nyquist rate, or fewer.
+
+    A plane dominated by its defocus (the defocus term's blur radius at least
+    :data:`COARSE_MIN_BLUR_PX` pixels, its coefficient at least :data:`COARSE_DEFOCUS_RATIO`
+    times the RMS of the other non-tilt terms) at a tolerance of at least
+    :data:`COARSE_MIN_TOLERANCE` is sampled at the field amplitude's Nyquist rate,
+    ``max(2, ceil(D pitch / λ))`` (at most the intensity's): the field samples stay exact (no
+    pupil folding) and only the intensity's spectrum beyond ``q / 2`` cycles per pixel, the
+    faint fine fringes of a large blur's rim, aliases.
+    """
+    diameter = wavefront.pupil_diameter_mm
+    full = nyquist_subsamples(diameter, pitch_rad, wavelength_mm)
+    c = wavefront.coefficients_um
+    c20 = abs(wavefront.coefficient(2, 0))
+    others = math.sqrt(float(np.sum(c[3:4] ** 2) + np.sum(c[5:] ** 2)))
+    blur_px = 4.0 * math.sqrt(3.0) * c20 * 1e-3 / wavefront.pupil_radius_mm / pitch_rad
+    coarse = (
+        tolerance >= COARSE_MIN_TOLERANCE
+        and blur_px >= COARSE_MIN_BLUR_PX
+        and c20 >= COARSE_DEFOCUS_RATIO * others
+    )
+    if not coarse:
+        return full
+    amplitude = max(1, math.ceil(diameter * pitch_rad / wavelength_mm - 1e-9))
+    return min(full, max(2, amplitude))
+
+
 def fine_samples(n_px: int, q: int) -> int:
     """Angular samples per axis: a fast FFT length of whole pixels, at least one spare each side.
 
@@ -134,19 +172,13 @@ def fine_samples(n_px: int, q: int) -> int:
     return sfft.next_fast_len(n_px + 2) * q
 
 
-def _pixel_integrate(
-    intensity: np.ndarray, q: int, first: int, n_px: int
-) -> tuple[np.ndarray, float]:
-    """Box integrals over the pixels of a sampled intensity, at every ``q``-th sample.
+def _pixel_integrate(intensity: np.ndarray, q: int, first: int, n_px: int) -> np.ndarray:
+    """Box integrals over the pixels of a Nyquist-sampled intensity, at every ``q``-th sample.
 
     Per axis: the DFT (length ``m q``) times ``sinc(ν pitch)``, folded modulo ``m`` (sampling
     every ``q``-th point of the inverse aliases the spectrum onto ``m`` bins), then an inverse
     DFT of length ``m``. Exactly the full-size filter sampled at the pixel centres, at about a
     third of its cost: the second axis and both inverses run on ``q`` times fewer points.
-
-    Also returns the spectrum's weight near the sampling's Nyquist frequency
-    (:func:`band_edge_weight`), which bounds what a sampling below the intensity's Nyquist
-    rate aliased.
     """
     n = intensity.shape[0]
     m = n // q
@@ -154,28 +186,13 @@ def _pixel_integrate(
     nu = sfft.fftfreq(n, d=1.0 / q)  # cycles per pixel
     weight = np.sinc(nu)
     spectrum = sfft.fft(rolled, axis=1, workers=-1)
-    edge = band_edge_weight(spectrum, nu, q, axis=1)
     spectrum *= weight[None, :]
     rows = sfft.ifft(spectrum.reshape(n, q, m).sum(axis=1), axis=1, workers=-1)
     del spectrum
     columns = sfft.fft(rows, axis=0, workers=-1)
-    edge = max(edge, band_edge_weight(columns, nu, q, axis=0))
     columns *= weight[:, None]
     pixels = sfft.ifft(columns.reshape(q, m, m).sum(axis=0), axis=0, workers=-1)
-    return np.ascontiguousarray(pixels.real[:n_px, :n_px]), edge
-
-
-def band_edge_weight(spectrum: np.ndarray, nu: np.ndarray, q: int, *, axis: int) -> float:
-    """Summed magnitude of the 1-D spectra along ``axis`` in the outer eighth of the band.
-
-    ``nu`` (cycles per pixel) runs up to the sampling's Nyquist frequency ``q / 2``; the result
-    is relative to the summed zero-frequency terms (the total light), times ``4 / π`` (the L1
-    norm of a cosine whose DFT coefficient has that magnitude).
-    """
-    band = np.abs(nu) >= EDGE_BAND * 0.5 * q
-    magnitude = np.abs(np.compress(band, spectrum, axis=axis)).sum()
-    total = abs(np.take(spectrum, 0, axis=axis).sum())
-    return float(4.0 / np.pi * magnitude / total) if total > 0 else 0.0
+    return np.ascontiguousarray(pixels.real[:n_px, :n_px])
 
 
 def _pupil_field(
@@ -280,8 +297,8 @@ def wave_intensity(
     box = intensity[lo : lo + n_px * q, lo : lo + n_px * q]
     inside = float(np.sum(box) / total) if total > 0 else 0.0
     # exact pixel (box) integration of the band-limited intensity: spectrum x sinc, resample
-    pixels, edge = _pixel_integrate(intensity, q, first, n_px)
-    return pixels, min(inside, 1.0), edge
+    pixels = _pixel_integrate(intensity, q, first, n_px)
+    return pixels, min(inside, 1.0)
 
 
 def _pruned_fft(pupil: np.ndarray, n: int, fine: int) -> np.ndarray:
