@@ -28,7 +28,7 @@ from vrr.pointspread.request import (
     PSFInfo,
     PSFRequest,
 )
-from vrr.pointspread.wave import plan_wave, subsamples, wave_intensity
+from vrr.pointspread.wave import WavePlan, plan_wave, subsamples, wave_intensity
 from vrr.units import ARCMIN_RAD
 
 __all__ = ["choose_method", "evaluate", "planned_field_px", "grown_field_px"]
@@ -124,12 +124,28 @@ def _check_memory(bytes_needed: float, what: str) -> None:
     )
 
 
+def _wave_plan(
+    request: PSFRequest, n_px: int, *, pitch_rad: float, max_slope: float
+) -> WavePlan:
+    """The sampling of ``request``'s wave PSF on an ``n_px`` field (:func:`plan_wave`)."""
+    lam_mm = request.wavelength_nm * 1e-6
+    return plan_wave(
+        n_px=n_px,
+        pitch_rad=pitch_rad,
+        pupil_diameter_mm=request.wavefront.pupil_diameter_mm,
+        wavelength_mm=lam_mm,
+        max_slope_rad=max_slope,
+        pupil_oversample=request.pupil_oversample,
+        engine=request.engine,
+        q=subsamples(request.wavefront, pitch_rad=pitch_rad, wavelength_mm=lam_mm,
+                     tolerance=request.tolerance),
+    )
+
+
 def _wave(
     request: PSFRequest, poly: TensorPolynomial, *, pitch_rad: float, max_slope: float
 ) -> tuple[np.ndarray, dict[str, Any]]:
     wavelength_nm, tol, size_px = request.wavelength_nm, request.tolerance, request.size_px
-    lam_mm = wavelength_nm * 1e-6
-    diameter = request.wavefront.pupil_diameter_mm
     n_px = size_px if size_px is not None else _auto_field_px(request, poly, "wave", max_slope)
     for attempt in range(MAX_GROWTH + 1):
         if n_px > MAX_SIZE_PX:
@@ -137,17 +153,7 @@ def _wave(
                 f"the field for tolerance {tol:g} would be {n_px} px wide (at most "
                 f"{MAX_SIZE_PX}); use a larger tolerance or set size_px"
             )
-        plan = plan_wave(
-            n_px=n_px,
-            pitch_rad=pitch_rad,
-            pupil_diameter_mm=diameter,
-            wavelength_mm=lam_mm,
-            max_slope_rad=max_slope,
-            pupil_oversample=request.pupil_oversample,
-            engine=request.engine,
-            q=subsamples(request.wavefront, pitch_rad=pitch_rad, wavelength_mm=lam_mm,
-                         tolerance=tol),
-        )
+        plan = _wave_plan(request, n_px, pitch_rad=pitch_rad, max_slope=max_slope)
         _check_memory(plan.bytes_needed, f"{plan.engine}, {n_px} px field x {plan.q} sub-samples")
         image, inside = wave_intensity(
             poly, plan, wavelength_nm=wavelength_nm, rho_per_mm2=request.stiles_crawford_rho
