@@ -172,27 +172,34 @@ def fine_samples(n_px: int, q: int) -> int:
     return sfft.next_fast_len(n_px + 2) * q
 
 
-def _pixel_integrate(intensity: np.ndarray, q: int, first: int, n_px: int) -> np.ndarray:
+def _pixel_integrate(intensity_t: np.ndarray, q: int, first: int, n_px: int) -> np.ndarray:
     """Box integrals over the pixels of a Nyquist-sampled intensity, at every ``q``-th sample.
 
-    Per axis: the DFT (length ``m q``) times ``sinc(ν pitch)``, folded modulo ``m`` (sampling
-    every ``q``-th point of the inverse aliases the spectrum onto ``m`` bins), then an inverse
-    DFT of length ``m``. Exactly the full-size filter sampled at the pixel centres, at about a
-    third of its cost: the second axis and both inverses run on ``q`` times fewer points.
+    ``intensity_t`` is indexed ``[s_x, s_y]`` (transposed); the result ``[s_y, s_x]``, as the
+    two passes each run along rows and transpose once between them, so that every transform
+    reads contiguous memory (a strided column FFT costs about three times a row FFT).
+    Per axis: the DFT (length ``m q``) times ``sinc(ν pitch)`` and the phase ramp that puts
+    pixel 0's centre (sample ``first``) at index 0, folded modulo ``m`` (sampling every
+    ``q``-th point of the inverse aliases the spectrum onto ``m`` bins), then an inverse DFT of
+    length ``m``. Exactly the full-size filter sampled at the pixel centres, at about a third
+    of its cost: the second axis and both inverses run on ``q`` times fewer points.
     """
-    n = intensity.shape[0]
-    m = n // q
-    rolled = np.roll(intensity, (-first, -first), axis=(0, 1))  # pixel 0's centre at index 0
-    nu = sfft.fftfreq(n, d=1.0 / q)  # cycles per pixel
-    weight = np.sinc(nu)
-    spectrum = sfft.fft(rolled, axis=1, workers=-1)
-    spectrum *= weight[None, :]
-    rows = sfft.ifft(spectrum.reshape(n, q, m).sum(axis=1), axis=1, workers=-1)
-    del spectrum
-    columns = sfft.fft(rows, axis=0, workers=-1)
-    columns *= weight[:, None]
-    pixels = sfft.ifft(columns.reshape(q, m, m).sum(axis=0), axis=0, workers=-1)
+    n = intensity_t.shape[0]
+    k = sfft.fftfreq(n, d=1.0 / n)  # integer frequency index, signed
+    weight = np.sinc(k * (q / n)) * np.exp((2j * np.pi * first / n) * k)  # ν in cycles/pixel
+    rows = _integrate_rows(intensity_t, q, weight)  # [s_x, pixel y]
+    pixels = _integrate_rows(np.ascontiguousarray(rows.T), q, weight)  # [pixel y, pixel x]
     return np.ascontiguousarray(pixels.real[:n_px, :n_px])
+
+
+def _integrate_rows(array: np.ndarray, q: int, weight: np.ndarray) -> np.ndarray:
+    """One axis of :func:`_pixel_integrate`: each row filtered by ``weight``, every ``q``-th kept."""
+    n = array.shape[1]
+    spectrum = sfft.fft(array, axis=1, workers=-1)
+    spectrum *= weight[None, :]
+    folded = spectrum.reshape(array.shape[0], q, n // q).sum(axis=1)
+    del spectrum
+    return sfft.ifft(folded, axis=1, workers=-1, overwrite_x=True)
 
 
 def _pupil_field(
@@ -278,35 +285,39 @@ def wave_intensity(
         poly, u, wavelength_nm=wavelength_nm, rho_per_mm2=rho_per_mm2
     )
     s = (np.arange(fine) - fine // 2) * ds
+    # the intensity transposed, [s_x, s_y]: see _pruned_fft and _pixel_integrate
     if plan.engine == "fft":
-        field = _pruned_fft(pupil, plan.n_fft, fine)
+        intensity_t = _pruned_fft_intensity(pupil, plan.n_fft, fine)
         total = pupil_energy * plan.n_fft * plan.n_fft
     else:
         kernel = np.exp((-2j * np.pi / wavelength_mm) * np.outer(s, u))
-        field = kernel @ pupil @ kernel.T
+        field_t = kernel @ pupil.T @ kernel.T
+        intensity_t = field_t.real**2 + field_t.imag**2
+        del field_t
         total = pupil_energy * (wavelength_mm / (plan.du_mm * ds)) ** 2
     del pupil
-    # the samples are the cell-averaged pupil: divide the cell's transform out
-    response = 1.0 / _cell_response(s, plan.du_mm, wavelength_mm)
-    field *= response[:, None]
-    field *= response[None, :]
-    intensity = field.real**2 + field.imag**2
-    del field
+    # the samples are the cell-averaged pupil: divide the cell's transform out (the same
+    # response on both axes)
+    response2 = _cell_response(s, plan.du_mm, wavelength_mm) ** -2
+    intensity_t *= response2[:, None]
+    intensity_t *= response2[None, :]
     first = fine // 2 - q * (n_px // 2)  # sample of pixel 0's centre
     lo = first - q // 2
-    box = intensity[lo : lo + n_px * q, lo : lo + n_px * q]
+    box = intensity_t[lo : lo + n_px * q, lo : lo + n_px * q]
     inside = float(np.sum(box) / total) if total > 0 else 0.0
     # exact pixel (box) integration of the band-limited intensity: spectrum x sinc, resample
-    pixels = _pixel_integrate(intensity, q, first, n_px)
+    pixels = _pixel_integrate(intensity_t, q, first, n_px)
     return pixels, min(inside, 1.0)
 
 
-def _pruned_fft(pupil: np.ndarray, n: int, fine: int) -> np.ndarray:
-    """Central ``fine × fine`` samples of the size-``n`` DFT of a centred ``pupil`` (odd side).
+def _pruned_fft_intensity(pupil: np.ndarray, n: int, fine: int) -> np.ndarray:
+    """``|·|²`` of the central ``fine × fine`` samples of the size-``n`` DFT of a centred
+    ``pupil`` (odd side), transposed: indexed ``[s_x, s_y]``.
 
     Equivalent to ``fftshift(fft2(ifftshift(zero-padded pupil)))`` cropped, but transforms only
-    the pupil's non-zero rows along x and only the wanted columns along y, and places the data
-    at wrapped indices instead of rolling (``fftshift`` on a 3000² array costs more than the FFT).
+    the pupil's non-zero rows along x and only the wanted columns along y, places the data at
+    wrapped indices instead of rolling (``fftshift`` on a 3000² array costs more than the FFT),
+    and lays the wanted columns out as rows, so that both transforms read contiguous memory.
     """
     m = pupil.shape[0]
     half = m // 2
@@ -315,10 +326,15 @@ def _pruned_fft(pupil: np.ndarray, n: int, fine: int) -> np.ndarray:
     rows[:, n - half :] = pupil[:, :half]  # u < 0 wrapped to the end
     rows = sfft.fft(rows, axis=1, workers=-1, overwrite_x=True)
     low = fine // 2  # wanted output angles: -low .. fine-low-1, wrapped modulo n
-    cols = np.zeros((n, fine), dtype=np.complex128)
+    cols = np.zeros((fine, n), dtype=np.complex128)  # [s_x, wrapped u_y]
     for dst, src in ((slice(0, m - half), slice(half, m)), (slice(n - half, n), slice(0, half))):
-        cols[dst, :low] = rows[src, n - low :]
-        cols[dst, low:] = rows[src, : fine - low]
+        cols[:low, dst] = rows[src, n - low :].T
+        cols[low:, dst] = rows[src, : fine - low].T
     del rows
-    cols = sfft.fft(cols, axis=0, workers=-1, overwrite_x=True)
-    return np.concatenate([cols[n - low :], cols[: fine - low]])
+    cols = sfft.fft(cols, axis=1, workers=-1, overwrite_x=True)
+    intensity = np.empty((fine, fine))
+    for dst, src in ((slice(0, low), slice(n - low, n)), (slice(low, fine), slice(0, fine - low))):
+        part = cols[:, src]
+        np.multiply(part.real, part.real, out=intensity[:, dst])
+        intensity[:, dst] += part.imag**2
+    return intensity
