@@ -209,30 +209,81 @@ def _pupil_field(
     wavelength_nm: float,
     rho_per_mm2: float,
 ) -> tuple[np.ndarray, float]:
-    """The pupil function averaged over each grid cell ([iy, ix]) and the light through it.
+    """The pupil function averaged over each cell of the square grid ``u_mm`` ([iy, ix]).
+
+    Returns the samples and the light through them; see :func:`_pupil_block`.
+    """
+    field = np.empty((u_mm.size, u_mm.size), dtype=np.complex128)
+    energy = _pupil_block(poly, _padded(u_mm), u_mm, field, wavelength_nm=wavelength_nm,
+                          rho_per_mm2=rho_per_mm2)
+    return field, energy
+
+
+def _pupil_rows(
+    poly: TensorPolynomial,
+    u_mm: np.ndarray,
+    n: int,
+    *,
+    wavelength_nm: float,
+    rho_per_mm2: float,
+) -> tuple[np.ndarray, float]:
+    """The pupil samples zero-padded to ``n`` columns, ``x`` wrapped (``u >= 0`` first).
+
+    The two column blocks are written in place (no padded copy of the pupil), each evaluated
+    with one neighbouring column on either side so that the slopes stay central differences.
+    """
+    m = u_mm.size
+    half = m // 2
+    rows = np.zeros((m, n), dtype=np.complex128)
+    options = dict(wavelength_nm=wavelength_nm, rho_per_mm2=rho_per_mm2)
+    step = float(u_mm[1] - u_mm[0])
+    energy = _pupil_block(poly, _padded(u_mm[half:], step), u_mm, rows[:, : m - half], **options)
+    energy += _pupil_block(poly, _padded(u_mm[:half], step), u_mm, rows[:, n - half :], **options)
+    return rows, energy
+
+
+def _padded(u_mm: np.ndarray, step: float | None = None) -> np.ndarray:
+    """``u_mm`` with one more equally spaced coordinate at each end."""
+    step = float(u_mm[1] - u_mm[0]) if step is None else step
+    return np.concatenate([[u_mm[0] - step], u_mm, [u_mm[-1] + step]])
+
+
+def _pupil_block(
+    poly: TensorPolynomial,
+    x_mm: np.ndarray,
+    y_mm: np.ndarray,
+    out: np.ndarray,
+    *,
+    wavelength_nm: float,
+    rho_per_mm2: float,
+) -> float:
+    """Write the cell-averaged pupil function on ``x_mm[1:-1] × y_mm`` into ``out`` ([iy, ix]).
 
     Each sample is ``∫_cell A exp(i 2π W / λ) / du²``: the exact fraction of the cell inside
     the rim (:func:`vrr.optics.pupil.disk_cell_coverage`) times the phasor at the centre times
     ``sinc(∂W/∂x du/λ) sinc(∂W/∂y du/λ)``, the cell average of a locally linear phase. The
     samples are then those of the pupil convolved with one cell, whose transform
-    :func:`wave_intensity` divides back out.
+    :func:`wave_intensity` divides back out. ``x_mm`` carries one neighbouring column at each
+    end (for the slopes), which is not written. Returns the light through the written cells.
     """
     radius = poly.radius_mm
-    coverage = disk_cell_coverage(u_mm, u_mm, radius)
+    x_in = x_mm[1:-1]
+    coverage = disk_cell_coverage(x_in, y_mm, radius)
     transmission = 1.0
     if rho_per_mm2 > 0.0:
         # the Stiles-Crawford amplitude, as Eye.pupil_amplitude (rim cells use the rim value
         # rather than 0 so that the coverage weight alone shapes the edge)
-        r2 = np.minimum(u_mm[None, :] ** 2 + u_mm[:, None] ** 2, radius * radius)
+        r2 = np.minimum(x_in[None, :] ** 2 + y_mm[:, None] ** 2, radius * radius)
         transmission = stiles_crawford_amplitude(r2, rho_per_mm2)
-    energy = float(np.sum(coverage * transmission**2))
-    waves = poly.grid(u_mm, u_mm)
+    amplitude = coverage * transmission
+    energy = float(np.sum(amplitude * transmission))
+    waves = poly.grid(x_mm, y_mm)
     waves *= 1e3 / wavelength_nm
     # the phase step across a cell, ∂W/∂x du / λ in waves: the central difference of W on the
     # grid (exact for a quadratic W; the rest errs by du² times W's third derivative over 6,
     # far below 1e-6 waves)
-    amplitude = coverage * transmission
-    amplitude *= _sinc32(np.gradient(waves, axis=1))
+    amplitude *= _sinc32(0.5 * (waves[:, 2:] - waves[:, :-2]))
+    waves = waves[:, 1:-1]
     amplitude *= _sinc32(np.gradient(waves, axis=0))
     # the phase reduced to [-1/2, 1/2] waves in float64 (no precision lost however many waves W
     # holds); the phasor then in float32, whose SIMD sin/cos are ~20x faster than float64's,
@@ -240,10 +291,9 @@ def _pupil_field(
     waves -= np.rint(waves)
     angle = (2.0 * np.pi * waves).astype(np.float32)
     del waves
-    field = np.empty(angle.shape, dtype=np.complex128)
-    field.real = np.cos(angle) * amplitude
-    field.imag = np.sin(angle) * amplitude
-    return field, energy
+    out.real = np.cos(angle) * amplitude
+    out.imag = np.sin(angle) * amplitude
+    return energy
 
 
 def _sinc32(x: np.ndarray) -> np.ndarray:
@@ -281,15 +331,15 @@ def wave_intensity(
     fine = fine_samples(n_px, q)
     half = math.ceil(poly.radius_mm / plan.du_mm) + 1
     u = np.arange(-half, half + 1) * plan.du_mm
-    pupil, pupil_energy = _pupil_field(
-        poly, u, wavelength_nm=wavelength_nm, rho_per_mm2=rho_per_mm2
-    )
+    options = dict(wavelength_nm=wavelength_nm, rho_per_mm2=rho_per_mm2)
     s = (np.arange(fine) - fine // 2) * ds
-    # the intensity transposed, [s_x, s_y]: see _pruned_fft and _pixel_integrate
+    # the intensity transposed, [s_x, s_y]: see _pruned_fft_intensity and _pixel_integrate
     if plan.engine == "fft":
-        intensity_t = _pruned_fft_intensity(pupil, plan.n_fft, fine)
+        pupil, pupil_energy = _pupil_rows(poly, u, plan.n_fft, **options)
+        intensity_t = _pruned_fft_intensity(pupil, fine)
         total = pupil_energy * plan.n_fft * plan.n_fft
     else:
+        pupil, pupil_energy = _pupil_field(poly, u, **options)
         kernel = np.exp((-2j * np.pi / wavelength_mm) * np.outer(s, u))
         field_t = kernel @ pupil.T @ kernel.T
         intensity_t = field_t.real**2 + field_t.imag**2
@@ -310,20 +360,19 @@ def wave_intensity(
     return pixels, min(inside, 1.0)
 
 
-def _pruned_fft_intensity(pupil: np.ndarray, n: int, fine: int) -> np.ndarray:
-    """``|·|²`` of the central ``fine × fine`` samples of the size-``n`` DFT of a centred
-    ``pupil`` (odd side), transposed: indexed ``[s_x, s_y]``.
+def _pruned_fft_intensity(rows: np.ndarray, fine: int) -> np.ndarray:
+    """``|·|²`` of the central ``fine × fine`` samples of the 2-D DFT of a centred pupil,
+    transposed: indexed ``[s_x, s_y]``.
 
-    Equivalent to ``fftshift(fft2(ifftshift(zero-padded pupil)))`` cropped, but transforms only
-    the pupil's non-zero rows along x and only the wanted columns along y, places the data at
-    wrapped indices instead of rolling (``fftshift`` on a 3000² array costs more than the FFT),
-    and lays the wanted columns out as rows, so that both transforms read contiguous memory.
+    ``rows`` is the pupil (odd side ``m``) zero-padded to the DFT size ``n`` along x with
+    wrapped indices (:func:`_pupil_rows`). Equivalent to ``fftshift(fft2(ifftshift(padded
+    pupil)))`` cropped, but transforms only the pupil's ``m`` non-zero rows along x and only
+    the wanted columns along y, places the data at wrapped indices instead of rolling
+    (``fftshift`` on a 3000² array costs more than the FFT), and lays the wanted columns out
+    as rows, so that both transforms read contiguous memory.
     """
-    m = pupil.shape[0]
+    m, n = rows.shape
     half = m // 2
-    rows = np.zeros((m, n), dtype=np.complex128)
-    rows[:, : m - half] = pupil[:, half:]  # u >= 0 at indices 0, 1, ...
-    rows[:, n - half :] = pupil[:, :half]  # u < 0 wrapped to the end
     rows = sfft.fft(rows, axis=1, workers=-1, overwrite_x=True)
     low = fine // 2  # wanted output angles: -low .. fine-low-1, wrapped modulo n
     cols = np.zeros((fine, n), dtype=np.complex128)  # [s_x, wrapped u_y]
@@ -332,9 +381,9 @@ def _pruned_fft_intensity(pupil: np.ndarray, n: int, fine: int) -> np.ndarray:
         cols[low:, dst] = rows[src, : fine - low].T
     del rows
     cols = sfft.fft(cols, axis=1, workers=-1, overwrite_x=True)
+    magnitude = np.abs(cols)  # then squared: faster than re² + im² on the complex array
+    del cols
     intensity = np.empty((fine, fine))
-    for dst, src in ((slice(0, low), slice(n - low, n)), (slice(low, fine), slice(0, fine - low))):
-        part = cols[:, src]
-        np.multiply(part.real, part.real, out=intensity[:, dst])
-        intensity[:, dst] += part.imag**2
+    np.square(magnitude[:, n - low :], out=intensity[:, :low])
+    np.square(magnitude[:, : fine - low], out=intensity[:, low:])
     return intensity
