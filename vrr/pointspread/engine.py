@@ -21,7 +21,7 @@ import numpy as np
 from vrr.memory import require
 from vrr.pointspread import hybrid
 from vrr.pointspread.geometric import geometric_intensity, grid_size, rays_for_blur
-from vrr.pointspread.polynomial import TensorPolynomial
+from vrr.pointspread.polynomial import TensorPolynomial, tensor_polynomial
 from vrr.pointspread.request import (
     DEFAULT_TOLERANCE,
     MAX_SIZE_PX,
@@ -250,7 +250,7 @@ def evaluate(request: PSFRequest) -> tuple[np.ndarray, PSFInfo]:
     wf = request.wavefront
     wavelength_nm, pitch_arcmin = request.wavelength_nm, request.pitch_arcmin
     pitch_rad = pitch_arcmin * ARCMIN_RAD
-    poly = TensorPolynomial(wf)
+    poly = tensor_polynomial(wf)
     max_slope = poly.max_slope_rad()
     chosen, reason = _resolve_method(request)
     kernel = _KERNELS[chosen]
@@ -300,6 +300,6 @@ def _resolve_method(request: PSFRequest) -> tuple[str, str]:
 
 def planned_field_px(request: PSFRequest) -> int:
     """The automatic field :func:`evaluate` starts from for ``request`` (no PSF computed)."""
-    poly = TensorPolynomial(request.wavefront)
+    poly = tensor_polynomial(request.wavefront)
     method, _ = _resolve_method(request)
     return _auto_field_px(request, poly, method, poly.max_slope_rad())

@@ -17,13 +17,15 @@ Chebyshev derivative of ``C``. The result equals the foundation's to round-off (
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import numpy.typing as npt
 from numpy.polynomial import chebyshev as cheb
 
 from vrr.optics.wavefront import Wavefront
 
-__all__ = ["TensorPolynomial"]
+__all__ = ["TensorPolynomial", "tensor_polynomial"]
 
 
 class TensorPolynomial:
@@ -50,6 +52,9 @@ class TensorPolynomial:
         self.coeffs = coeffs  # [p (y degree), q (x degree)]
         self.dx = cheb.chebder(coeffs, axis=1)  # d/d(x/R)
         self.dy = cheb.chebder(coeffs, axis=0)
+        for array in (self.coeffs, self.dx, self.dy):
+            array.flags.writeable = False
+        self._max_slope: dict[int, float] = {}
 
     def _vander(self, u_mm: npt.ArrayLike, degree: int) -> np.ndarray:
         return cheb.chebvander(np.asarray(u_mm, dtype=np.float64) / self.radius_mm, degree)
@@ -101,6 +106,8 @@ class TensorPolynomial:
         ``samples``² grid plus 4 ``samples`` rim points finds it to well under a pixel for the
         orders an eye has (it only sizes fields and pupil sampling, with margins on top).
         """
+        if samples in self._max_slope:  # a pure function of the (read-only) coefficients
+            return self._max_slope[samples]
         r = self.radius_mm
         u = np.linspace(-r, r, samples)
         gx, gy = self.grid_slopes(u, u)
@@ -108,4 +115,16 @@ class TensorPolynomial:
         best = float(np.sqrt(np.max((gx * gx + gy * gy)[inside])))
         theta = np.linspace(0.0, 2.0 * np.pi, 4 * samples, endpoint=False)
         rx, ry = self.point_slopes(r * np.cos(theta), r * np.sin(theta))
-        return max(best, float(np.sqrt(np.max(rx * rx + ry * ry))))
+        self._max_slope[samples] = max(best, float(np.sqrt(np.max(rx * rx + ry * ry))))
+        return self._max_slope[samples]
+
+
+@lru_cache(maxsize=256)
+def tensor_polynomial(wavefront: Wavefront) -> TensorPolynomial:
+    """The :class:`TensorPolynomial` of ``wavefront``, memoised.
+
+    A pure function of the (immutable, hashable) wavefront whose result is read-only, so the
+    field planning and the kernel of one PSF, and the planes that share a wavefront, fit it
+    once.
+    """
+    return TensorPolynomial(wavefront)
