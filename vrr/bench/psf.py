@@ -13,6 +13,9 @@ Two more tables:
 * **Airy**: the default wave PSF of a clear 2, 3 and 6 mm pupil against the exact
   pixel-integrated Airy pattern (16² Gauss-Legendre nodes per pixel), L1 and the light outside
   the field against the truth.
+* **Full sets** (:mod:`vrr.bench.full_sets`): the 41 planes of a simulation for four presets,
+  cold in process, cold in a fresh process writing a fresh disk cache, and warm in a second
+  fresh process reading it.
 * **Sets** (``psf_rgb``, what a simulation asks for): a preset eye per chromatic mode
   (``luminance``, ``retinal``) and method (``auto``, ``hybrid``), against a converged
   polychromatic reference: the wave method over :data:`REFERENCE_NODES` wavelengths per channel
@@ -32,6 +35,7 @@ from pathlib import Path
 import numpy as np
 from scipy.special import j1
 
+from vrr.bench import full_sets
 from vrr.optics.eyefile import load_eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread import PSFRequest, compute_psf, psf, psf_rgb, spectral
@@ -153,8 +157,13 @@ def run(args: argparse.Namespace) -> int:
     sets = _set_rows(QUICK_SET_DEFOCUS_DPT if args.quick else SET_DEFOCUS_DPT, repeat)
     _print_sets(sets)
     _write(sets, out / "psf_sets.csv")
-    print(f"wrote {out / 'psf.csv'}, {out / 'psf.png'}, {out / 'psf_airy.csv'} and "
-          f"{out / 'psf_sets.csv'}")
+    full = full_sets.full_set_rows(
+        full_sets.QUICK_FULL_SET_EYES if args.quick else full_sets.FULL_SET_EYES
+    )
+    full_sets.print_full_sets(full)
+    _write(full, out / "psf_full_sets.csv")
+    print(f"wrote {out / 'psf.csv'}, {out / 'psf.png'}, {out / 'psf_airy.csv'}, "
+          f"{out / 'psf_sets.csv'} and {out / 'psf_full_sets.csv'}")
     return 0
 
 

@@ -1,0 +1,94 @@
+"""Whole PSF sets, as one eye's simulation asks for them: the ``Full sets`` table of ``vrr bench psf``.
+
+A set is :data:`PLANES_DPT` (41 planes, 0-10 D in 0.25 D) × :func:`vrr.psf_rgb` at 0.5′ per
+pixel, ``auto`` method, for each preset in :data:`FULL_SET_EYES` in a chromatic mode. Three
+timings per eye and mode:
+
+* **cold**: computed in this process with the cache off (the PSF engine's own cost);
+* **cold, cached**: a fresh process writing a fresh on-disk cache (what a first run pays,
+  interpreter start and imports included);
+* **warm**: a second fresh process reading that cache (what a second run of anything pays).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+from vrr.optics.eyefile import load_eye
+from vrr.pointspread import psf_rgb
+
+__all__ = ["FULL_SET_EYES", "PLANES_DPT", "full_set_seconds", "full_set_rows", "print_full_sets"]
+
+#: Presets timed (small to large pupils and aberrations).
+FULL_SET_EYES = ("emmetrope", "typical-6mm", "lasik-night", "keratoconus")
+#: ``--quick``: the smallest eye only.
+QUICK_FULL_SET_EYES = ("emmetrope",)
+#: Chromatic modes timed: ``luminance`` (vrr's default) in all three ways, ``retinal`` cold.
+MODES = ("luminance", "retinal")
+#: The planes of a set, D.
+PLANES_DPT = tuple(0.25 * k for k in range(41))
+PITCH_ARCMIN = 0.5
+
+
+def full_set_seconds(name: str, mode: str, *, cache: bool = False) -> float:
+    """Seconds for the whole set of preset ``name`` in chromatic ``mode``, in this process."""
+    eye = load_eye(name, chromatic=mode)
+    start = time.perf_counter()
+    for defocus in PLANES_DPT:
+        psf_rgb(eye, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=cache)
+    return time.perf_counter() - start
+
+
+def _process_seconds(name: str, mode: str, folder: str) -> float:
+    """Wall seconds of a fresh interpreter computing (or reading) the set with ``folder`` as cache."""
+    env = {**os.environ, "VRR_PSF_CACHE": folder}
+    start = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-m", "vrr.bench.full_sets", name, mode],
+        check=True, env=env, stdout=subprocess.DEVNULL,
+    )
+    return time.perf_counter() - start
+
+
+def full_set_rows(eyes: tuple[str, ...] = FULL_SET_EYES) -> list[dict]:
+    """One row per eye and mode: cold (in process), and for luminance cold-cached and warm."""
+    from tqdm import tqdm
+
+    rows = []
+    for name in tqdm(eyes, desc="full psf sets", disable=None):
+        for mode in MODES:
+            row = {"eye": name, "mode": mode, "planes": len(PLANES_DPT),
+                   "cold_s": full_set_seconds(name, mode), "cold_cached_s": float("nan"),
+                   "warm_s": float("nan")}
+            if mode == "luminance":
+                with tempfile.TemporaryDirectory(prefix="vrr-bench-cache-") as folder:
+                    row["cold_cached_s"] = _process_seconds(name, mode, folder)
+                    row["warm_s"] = _process_seconds(name, mode, folder)
+            rows.append(row)
+    return rows
+
+
+def print_full_sets(rows: list[dict]) -> None:
+    print()
+    print(f"Full sets: {len(PLANES_DPT)} planes (0-10 D) x psf_rgb, auto, {PITCH_ARCMIN}' pitch "
+          "(warm and cold-cached: fresh processes, imports included)")
+    header = f"{'eye':<12} {'mode':<10} {'cold s':>8} {'cold, cached s':>15} {'warm s':>8}"
+    print(header)
+    print("-" * len(header))
+    for r in rows:
+        print(f"{r['eye']:<12} {r['mode']:<10} {r['cold_s']:8.2f} {r['cold_cached_s']:15.2f} "
+              f"{r['warm_s']:8.2f}")
+
+
+def _main(argv: list[str]) -> None:
+    """The child process of :func:`_process_seconds`: the set, cached as VRR_PSF_CACHE says."""
+    name, mode = argv
+    print(f"{full_set_seconds(name, mode, cache=True):.3f}")
+
+
+if __name__ == "__main__":
+    _main(sys.argv[1:])
