@@ -20,6 +20,10 @@ Sampling (all chosen from the wavefront, see :func:`plan_wave`)
   beyond the DFT period folding back, which the minimum sample count bounds. Against the exact
   pixel-integrated Airy pattern this gives L1 ≈ 4e-4 at 2, 3 and 6 mm (a point-sampled rim
   with a linear ramp gave 5e-3: the ramp is a blur the halo pays for).
+* Precision: the phase is reduced to [-1/2, 1/2] waves in float64, then the phasor and the
+  FFT run in single precision (float32 SIMD sin/cos are ~20x faster than float64's; the
+  complex64 FFT moves half the bytes), which moves the PSF by at most ~2e-7 of its peak; the
+  intensity, its pixel integration and the PSF are float64.
 * Transform: a zero-padded FFT of size ``N = λ / (du ds)`` or a matrix Fourier transform
   ``U = E P E^T`` (``E_jk = exp(-2πi s_j u_k / λ)``, Soummer et al. 2007, Opt. Express 15:15935)
   that evaluates only the field's samples; :func:`plan_wave` picks the cheaper by an operation
@@ -234,7 +238,7 @@ def _pupil_rows(
     """
     m = u_mm.size
     half = m // 2
-    rows = np.zeros((m, n), dtype=np.complex128)
+    rows = np.zeros((m, n), dtype=np.complex64)
     options = dict(wavelength_nm=wavelength_nm, rho_per_mm2=rho_per_mm2)
     step = float(u_mm[1] - u_mm[0])
     energy = _pupil_block(poly, _padded(u_mm[half:], step), u_mm, rows[:, : m - half], **options)
@@ -369,13 +373,15 @@ def _pruned_fft_intensity(rows: np.ndarray, fine: int) -> np.ndarray:
     pupil)))`` cropped, but transforms only the pupil's ``m`` non-zero rows along x and only
     the wanted columns along y, places the data at wrapped indices instead of rolling
     (``fftshift`` on a 3000² array costs more than the FFT), and lays the wanted columns out
-    as rows, so that both transforms read contiguous memory.
+    as rows, so that both transforms read contiguous memory. The field is complex64 (half the
+    memory traffic of complex128; it moves the PSF by at most ~2e-7 of its peak); the
+    intensity, its pixel integration and the PSF are float64.
     """
     m, n = rows.shape
     half = m // 2
     rows = sfft.fft(rows, axis=1, workers=-1, overwrite_x=True)
     low = fine // 2  # wanted output angles: -low .. fine-low-1, wrapped modulo n
-    cols = np.zeros((fine, n), dtype=np.complex128)  # [s_x, wrapped u_y]
+    cols = np.zeros((fine, n), dtype=np.complex64)  # [s_x, wrapped u_y]
     for dst, src in ((slice(0, m - half), slice(half, m)), (slice(n - half, n), slice(0, half))):
         cols[:low, dst] = rows[src, n - low :].T
         cols[low:, dst] = rows[src, : fine - low].T
