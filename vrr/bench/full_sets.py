@@ -25,10 +25,11 @@ __all__ = ["FULL_SET_EYES", "PLANES_DPT", "full_set_seconds", "full_set_rows", "
 
 #: Presets timed (small to large pupils and aberrations).
 FULL_SET_EYES = ("emmetrope", "typical-6mm", "lasik-night", "keratoconus")
-#: ``--quick``: the smallest eye only.
+#: ``--quick``: the smallest eye only, in the default mode only.
 QUICK_FULL_SET_EYES = ("emmetrope",)
 #: Chromatic modes timed: ``luminance`` (vrr's default) in all three ways, ``retinal`` cold.
 MODES = ("luminance", "retinal")
+QUICK_MODES = ("luminance",)
 #: The planes of a set, D.
 PLANES_DPT = tuple(0.25 * k for k in range(41))
 PITCH_ARCMIN = 0.5
@@ -54,13 +55,14 @@ def _process_seconds(name: str, mode: str, folder: str) -> float:
     return time.perf_counter() - start
 
 
-def full_set_rows(eyes: tuple[str, ...] = FULL_SET_EYES) -> list[dict]:
+def full_set_rows(*, quick: bool = False) -> list[dict]:
     """One row per eye and mode: cold (in process), and for luminance cold-cached and warm."""
     from tqdm import tqdm
 
     rows = []
+    eyes = QUICK_FULL_SET_EYES if quick else FULL_SET_EYES
     for name in tqdm(eyes, desc="full psf sets", disable=None):
-        for mode in MODES:
+        for mode in QUICK_MODES if quick else MODES:
             row = {"eye": name, "mode": mode, "planes": len(PLANES_DPT),
                    "cold_s": full_set_seconds(name, mode), "cold_cached_s": float("nan"),
                    "warm_s": float("nan")}

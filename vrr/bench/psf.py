@@ -157,9 +157,7 @@ def run(args: argparse.Namespace) -> int:
     sets = _set_rows(QUICK_SET_DEFOCUS_DPT if args.quick else SET_DEFOCUS_DPT, repeat)
     _print_sets(sets)
     _write(sets, out / "psf_sets.csv")
-    full = full_sets.full_set_rows(
-        full_sets.QUICK_FULL_SET_EYES if args.quick else full_sets.FULL_SET_EYES
-    )
+    full = full_sets.full_set_rows(quick=args.quick)
     full_sets.print_full_sets(full)
     _write(full, out / "psf_full_sets.csv")
     print(f"wrote {out / 'psf.csv'}, {out / 'psf.png'}, {out / 'psf_airy.csv'}, "
