@@ -77,7 +77,7 @@ REFERENCE_NODES = 24
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--quick", action="store_true", help="fewer defocus values (0, 1, 3, 10 D) and one repeat"
+        "--quick", action="store_true", help="fewer defocus values (0, 1, 3, 10 D), one repeat, the emmetrope's full set only"
     )
     parser.add_argument("--repeat", type=int, default=2, help="timing repeats, best kept (default 2)")
 
