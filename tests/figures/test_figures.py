@@ -28,6 +28,7 @@ TINY = SIZES["tiny"]
 @pytest.fixture(scope="module")
 def figures(tmp_path_factory) -> Path:
     """All figures at the tiny size in a fresh folder; a trimmed real ``vrr bench psf`` first."""
+    import vrr.bench.full_sets as full_sets
     import vrr.bench.psf as bench_psf
 
     out = tmp_path_factory.mktemp("figures")
@@ -36,6 +37,7 @@ def figures(tmp_path_factory) -> Path:
         # the benchmark's own code at one defocus and two methods (its --quick takes ~30 s)
         patch.setattr(bench_psf, "QUICK_DEFOCUS_DPT", (0.0,))
         patch.setattr(bench_psf, "METHODS", bench_psf.METHODS[:1] + bench_psf.METHODS[3:4])
+        patch.setattr(full_sets, "PLANES_DPT", (0.0, 2.0))
         assert main(["bench", "psf", "--quick", "--out", str(bench)]) == 0
         patch.setenv("VRR_BENCH_DIR", str(bench))
         assert main(["figure", "all", "--size", "tiny", "-o", str(out)]) == 0

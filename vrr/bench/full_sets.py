@@ -35,11 +35,14 @@ PLANES_DPT = tuple(0.25 * k for k in range(41))
 PITCH_ARCMIN = 0.5
 
 
-def full_set_seconds(name: str, mode: str, *, cache: bool = False) -> float:
-    """Seconds for the whole set of preset ``name`` in chromatic ``mode``, in this process."""
+def full_set_seconds(
+    name: str, mode: str, *, cache: bool = False, planes: tuple[float, ...] | None = None
+) -> float:
+    """Seconds for the set (``planes``, default :data:`PLANES_DPT`) of preset ``name`` in
+    chromatic ``mode``, in this process."""
     eye = load_eye(name, chromatic=mode)
     start = time.perf_counter()
-    for defocus in PLANES_DPT:
+    for defocus in PLANES_DPT if planes is None else planes:
         psf_rgb(eye, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=cache)
     return time.perf_counter() - start
 
@@ -49,7 +52,7 @@ def _process_seconds(name: str, mode: str, folder: str) -> float:
     env = {**os.environ, "VRR_PSF_CACHE": folder}
     start = time.perf_counter()
     subprocess.run(
-        [sys.executable, "-m", "vrr.bench.full_sets", name, mode],
+        [sys.executable, "-m", "vrr.bench.full_sets", name, mode, *map(repr, PLANES_DPT)],
         check=True, env=env, stdout=subprocess.DEVNULL,
     )
     return time.perf_counter() - start
@@ -88,8 +91,9 @@ def print_full_sets(rows: list[dict]) -> None:
 
 def _main(argv: list[str]) -> None:
     """The child process of :func:`_process_seconds`: the set, cached as VRR_PSF_CACHE says."""
-    name, mode = argv
-    print(f"{full_set_seconds(name, mode, cache=True):.3f}")
+    name, mode, *planes = argv
+    seconds = full_set_seconds(name, mode, cache=True, planes=tuple(map(float, planes)))
+    print(f"{seconds:.3f}")
 
 
 if __name__ == "__main__":
