@@ -15,26 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from vrr.layered.border import EDGE_MODE, extend_frame
+from vrr.layered.plane_pixels import PlanePixels, bin_values
 from vrr.layered.planes import split
+from vrr.layered.pyramid import downsample
 
-__all__ = ["Domain", "plane_weight", "upper_weight", "bounding_box", "grow_box", "used_planes"]
-
-
-def plane_weight(lower: np.ndarray, t: np.ndarray, j: int) -> np.ndarray:
-    """Weight of plane ``j`` at each pixel from the split ``(lower, t)`` (``t``'s dtype)."""
-    zero = t.dtype.type(0)
-    return np.where(lower == j, 1 - t, np.where(lower == j - 1, t, zero))
-
-
-def upper_weight(lower: np.ndarray, t: np.ndarray, j: int) -> np.ndarray:
-    """The part of plane ``j``'s weight from vergences at or nearer than the plane itself.
-
-    That is the share of the pixels with ``lower == j`` (``v`` in ``[p_j, p_{j+1})``) and of
-    those exactly on ``p_j`` from below (``t == 1``: only the nearest plane, where vergences
-    are clamped).
-    """
-    zero = t.dtype.type(0)
-    return np.where(lower == j, 1 - t, np.where((lower == j - 1) & (t >= 1), t, zero))
+__all__ = ["Domain", "bounding_box", "grow_box", "used_planes"]
 
 
 def bounding_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
@@ -46,23 +31,15 @@ def bounding_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
     return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
 
 
-def _plane_boxes(splits, n_planes: int) -> dict[int, tuple[int, int, int, int]]:
-    """Bounding box ``(r0, r1, c0, c1)`` of the pixels with weight on each plane."""
-    big = np.iinfo(np.int64).max
-    r0 = np.full(n_planes, big)
-    c0 = np.full(n_planes, big)
-    r1 = np.full(n_planes, -1)
-    c1 = np.full(n_planes, -1)
-    for lower, t in splits:
-        rows, cols = np.indices(lower.shape)
-        for plane, keep in ((lower, t < 1.0), (lower + 1, t > 0.0)):
-            p, r, c = plane[keep], rows[keep], cols[keep]
-            np.minimum.at(r0, p, r)
-            np.maximum.at(r1, p, r)
-            np.minimum.at(c0, p, c)
-            np.maximum.at(c1, p, c)
-    return {j: (int(r0[j]), int(r1[j]) + 1, int(c0[j]), int(c1[j]) + 1)
-            for j in range(n_planes) if r1[j] >= 0}
+def _plane_boxes(pixels: list[PlanePixels], n_planes: int) -> dict[int, tuple[int, int, int, int]]:
+    """Bounding box ``(r0, r1, c0, c1)`` of the pixels with weight on each plane, any layer."""
+    boxes = {}
+    for j in range(n_planes):
+        found = [b for b in (p.box(j) for p in pixels) if b is not None]
+        if found:
+            boxes[j] = (min(b[0] for b in found), max(b[1] for b in found),
+                        min(b[2] for b in found), max(b[3] for b in found))
+    return boxes
 
 
 def grow_box(box, margin: int, shape) -> tuple[slice, slice]:
@@ -96,6 +73,8 @@ class Domain:
     exempt_planes: int
     margin: int
     boxes: dict
+    pixels: list  #: :class:`PlanePixels` of the front surface, then of each behind layer
+    farthest: np.ndarray  #: (H, W) the farthest vergence of any layer at each pixel
 
     @classmethod
     def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin, block=1,
@@ -124,9 +103,15 @@ class Domain:
 
         lower_p, t_p = compact(lower, t)
         layers_p = [(planar(pad(b_rgb)), *compact(lo, tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
-        boxes = _plane_boxes([(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p], planes.size)
-        return cls(planar(pad(np.asarray(rgb, dtype=np.float32))), pad(vergence), lower_p, t_p,
-                   layers_p, planes, exempt_planes, margin, boxes)
+        pixels = [PlanePixels.of_split(lo, tt, planes.size)
+                  for lo, tt in [(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p]]
+        vergence = pad(vergence)
+        farthest = vergence
+        for _, _, _, bv in layers_p:
+            farthest = np.minimum(farthest, bv)
+        return cls(planar(pad(np.asarray(rgb, dtype=np.float32))), vergence, lower_p, t_p,
+                   layers_p, planes, exempt_planes, margin, _plane_boxes(pixels, planes.size),
+                   pixels, farthest)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -137,7 +122,54 @@ class Domain:
         k = j + self.exempt_planes
         return float(self.planes[k]) if k < self.planes.size else math.inf
 
-    def premultiplied(self, j: int, win) -> tuple[np.ndarray, np.ndarray]:
-        """Plane ``j``'s premultiplied front colour ``(3, h, w)`` and coverage in window ``win``."""
-        w = plane_weight(self.lower[win], self.t[win], j)
-        return w * self.rgb[(slice(None), *win)], w
+    def own(self, j: int, win, s: int = 1) -> np.ndarray:
+        """Plane ``j``'s premultiplied front colour, coverage ``w`` and ``w⁺``: ``(5, h, w)``
+        on window ``win`` (whole blocks of ``s``) box-averaged by ``s``."""
+        front = self.pixels[0]
+        span = front.span(j)
+        cell, hc, wc = front.cells(j, win, s)
+        weight = front.weight[span]
+        colour = self.rgb.reshape(3, -1)[:, front.flat[span]] * weight
+        return bin_values(cell, np.concatenate([colour, weight[None], front.upper[span][None]]),
+                          hc, wc, s)
+
+    def behind(self, j: int, win, s: int = 1):
+        """What plane ``j`` holds behind its occluders, on ``win`` box-averaged by ``s``.
+
+        Its hidden pixels are those whose front surface lies at or nearer than
+        :meth:`near_edge`; at each, the first behind surface beyond that edge tells what the
+        plane holds there (its colour, ``w`` and ``w⁺`` on the plane). Returns ``(fill (5, h,
+        w) or None, unknown (h, w) or None)``, ``unknown`` the share of each block hidden but
+        told by no layer (``None`` where neither has anything).
+        """
+        edge = self.near_edge(j)
+        fill = None
+        front_v = self.vergence.ravel()
+        for k, (b_rgb, _, _, bv) in enumerate(self.layers):
+            pix = self.pixels[k + 1]
+            span = pix.span(j)
+            flat = pix.flat[span]
+            # hidden by the front and by every layer before this one, and this one behind
+            take = (front_v[flat] >= edge) & (bv.ravel()[flat] < edge)
+            for b_earlier in self.layers[:k]:
+                take &= b_earlier[3].ravel()[flat] >= edge
+            if not take.any():
+                continue
+            cell, hc, wc = pix.cells(j, win, s)
+            weight = pix.weight[span][take]
+            colour = b_rgb.reshape(3, -1)[:, flat[take]] * weight
+            binned = bin_values(cell[take], np.concatenate(
+                [colour, weight[None], pix.upper[span][take][None]]), hc, wc, s)
+            fill = binned if fill is None else fill + binned
+        return fill, self._unknown(edge, win, s)
+
+    def _unknown(self, edge: float, win, s: int) -> np.ndarray | None:
+        mask = self.farthest[win] >= edge
+        box = bounding_box(mask)
+        if box is None:
+            return None
+        r0, r1, c0, c1 = box[0] // s * s, -(-box[1] // s) * s, box[2] // s * s, -(-box[3] // s) * s
+        unknown = np.zeros((mask.shape[0] // s, mask.shape[1] // s), dtype=np.float32)
+        part = mask[r0:r1, c0:c1].astype(np.float32)[None]
+        unknown[r0 // s : r1 // s, c0 // s : c1 // s] = downsample(part, s)[0] if s > 1 else part[0]
+        return unknown

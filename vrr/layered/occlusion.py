@@ -63,9 +63,9 @@ import numpy as np
 
 from vrr.layered.canvas import Canvas
 from vrr.layered.convolve import convolve_pairs
-from vrr.layered.domain import Domain, bounding_box, grow_box, plane_weight, upper_weight
+from vrr.layered.domain import Domain, bounding_box, grow_box
 from vrr.layered.fill import pull_push
-from vrr.layered.pyramid import coarse_kernels, downsample, upsample
+from vrr.layered.pyramid import coarse_kernels, upsample
 
 __all__ = [
     "SELF_OCCLUSION_DPT",
@@ -128,9 +128,7 @@ def _coverage_pairs(first: int, count: int, distinct: int) -> list[tuple[int, in
 
 def sum_plane(domain: Domain, j: int, blur: PlaneBlur, win, canvas: Canvas) -> tuple[int, int]:
     """The RAYS sum's share of plane ``j``: ``out += K_j * (w_j c)``."""
-    premult, _ = domain.premultiplied(j, win)
-    if blur.level:
-        premult = downsample(premult, blur.scale)
+    premult = domain.own(j, win, blur.scale)[:3]
     target = (slice(None), *canvas.window(win))
     canvas.colour[target] += blur.apply(premult, [(c, c) for c in range(3)], canvas.level)
     return 0, 3
@@ -145,25 +143,15 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
     Arrays are channel-first; coverage has one channel when the plane's PSFs are equal.
     Returns the numbers of coverage and colour arrays convolved.
     """
-    premult, w = domain.premultiplied(j, win)
-    upper = upper_weight(domain.lower[win], domain.t[win], j)
-    own = np.concatenate([premult, w[None], upper[None]])  # (5, h, w): colour, w, w⁺
-    near_edge = domain.near_edge(j)
-    hidden = domain.vergence[win] >= near_edge
-    fill = _behind(domain, j, win, hidden, near_edge) if hidden.any() else None
     s = blur.scale
-    if fill is not None:
-        fill, unknown = fill
-        if blur.level:
-            own, fill = downsample(own, s), downsample(fill, s)
-            unknown = downsample(unknown[None].astype(np.float32), s)[0]
-        else:
-            unknown = unknown.astype(np.float32)
+    own = domain.own(j, win, s)  # (5, h, w) on the plane's level: colour, w, w⁺
+    fill, unknown = domain.behind(j, win, s)
+    if unknown is not None:
+        if fill is None:
+            fill = np.zeros_like(own)
         fill = _pull_push(own, fill, unknown, max(2, FILL_MARGIN_PX // s))
-        if not fill[3].any():
-            fill = None
-    elif blur.level:
-        own = downsample(own, s)
+    if fill is not None and not fill[3].any():
+        fill = None
     states = canvas.states
     own_t, fill_t, apart_t = states
     d = blur.distinct
@@ -210,28 +198,6 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
     fill_t.push(cwin, shown, shown_upper)
     apart_t.push(cwin, shown, shown_upper)
     return counts
-
-
-def _behind(domain: Domain, j, win, hidden, near_edge):
-    """What the ``behind`` layers say plane ``j`` holds at its hidden pixels, and what they don't.
-
-    Returns ``(fill (5, h, w), unknown (h, w) bool)``: at each hidden pixel the first behind
-    surface at or behind the plane's range (colour, weight, upper weight), and the hidden pixels
-    no layer tells.
-    """
-    fill = np.zeros((5, *hidden.shape), dtype=np.float32)
-    unknown = hidden.copy()
-    for b_rgb, lo, tt, bv in domain.layers:
-        take = unknown & (bv[win] < near_edge)
-        if not take.any():
-            continue
-        lo_w, tt_w = lo[win], tt[win]
-        wb = np.where(take, plane_weight(lo_w, tt_w, j), np.float32(0))
-        fill[:3] += wb * b_rgb[(slice(None), *win)]
-        fill[3] += wb
-        fill[4] += np.where(take, upper_weight(lo_w, tt_w, j), np.float32(0))
-        unknown &= ~take
-    return fill, unknown
 
 
 def _pull_push(own, fill, unknown, margin: int):
