@@ -162,7 +162,8 @@ class TestSimulateBorder:
             warnings.simplefilter("error", ApproximateBorderWarning)
             framed = vrr.simulate(rgb, depth, _eye(), overscan_px=12, **common)
         assert framed.shape == (36, 46, 3)
-        np.testing.assert_array_equal(framed, full[12:-12, 12:-12])
+        # the same sums; the planes' windows (so the FFT sizes and their round-off) differ
+        np.testing.assert_allclose(framed, full[12:-12, 12:-12], rtol=ROUND_OFF, atol=ROUND_OFF)
         with pytest.raises(ValueError, match="overscan_px"):
             vrr.simulate(rgb, depth, _eye(), overscan_px=30, **common)
 

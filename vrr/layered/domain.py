@@ -126,11 +126,10 @@ class Domain:
         """Plane ``j``'s premultiplied front colour, coverage ``w`` and ``w⁺``: ``(5, h, w)``
         on window ``win`` (whole blocks of ``s``) box-averaged by ``s``."""
         front = self.pixels[0]
-        span = front.span(j)
-        cell, hc, wc = front.cells(j, win, s)
-        weight = front.weight[span]
-        colour = self.rgb.reshape(3, -1)[:, front.flat[span]] * weight
-        return bin_values(cell, np.concatenate([colour, weight[None], front.upper[span][None]]),
+        entries, cell, hc, wc = front.within(j, win, s)
+        weight = front.weight[entries]
+        colour = self.rgb.reshape(3, -1)[:, front.flat[entries]] * weight
+        return bin_values(cell, np.concatenate([colour, weight[None], front.upper[entries][None]]),
                           hc, wc, s)
 
     def behind(self, j: int, win, s: int = 1):
@@ -147,19 +146,18 @@ class Domain:
         front_v = self.vergence.ravel()
         for k, (b_rgb, _, _, bv) in enumerate(self.layers):
             pix = self.pixels[k + 1]
-            span = pix.span(j)
-            flat = pix.flat[span]
+            entries, cell, hc, wc = pix.within(j, win, s)
+            flat = pix.flat[entries]
             # hidden by the front and by every layer before this one, and this one behind
             take = (front_v[flat] >= edge) & (bv.ravel()[flat] < edge)
             for b_earlier in self.layers[:k]:
                 take &= b_earlier[3].ravel()[flat] >= edge
             if not take.any():
                 continue
-            cell, hc, wc = pix.cells(j, win, s)
-            weight = pix.weight[span][take]
+            weight = pix.weight[entries][take]
             colour = b_rgb.reshape(3, -1)[:, flat[take]] * weight
             binned = bin_values(cell[take], np.concatenate(
-                [colour, weight[None], pix.upper[span][take][None]]), hc, wc, s)
+                [colour, weight[None], pix.upper[entries][take][None]]), hc, wc, s)
             fill = binned if fill is None else fill + binned
         return fill, self._unknown(edge, win, s)
 

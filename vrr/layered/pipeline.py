@@ -392,7 +392,7 @@ def composite(
     warn_approximate_border(approximate_border_px(whole, lower, t, overscan_px=overscan_px),
                             overscan_px=overscan_px, mode=edge, stacklevel=stacklevel)
     args = (rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes, occlusion,
-            level_tolerance, progress, on_plane, separate_planes, edge)
+            level_tolerance, progress, on_plane, separate_planes, edge, overscan_px)
     if aperture_weights is None:
         colour, coverage = _accumulate(kernels, *args)
     else:
@@ -413,7 +413,7 @@ def composite(
 
 
 def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
-                occlusion, level_tolerance, progress, on_plane, separate_planes, edge):
+                occlusion, level_tolerance, progress, on_plane, separate_planes, edge, overscan):
     """Blur and composite every plane; the frame's colour sum and coverage, channel-first."""
     height, width = vergence_dpt.shape
     blurs = {j: _plane_blur(k, level_tolerance) for j, k in kernels.items()}
@@ -428,6 +428,8 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     nearest = max(blurs)
     canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes,
                     separate_planes)
+    inner = domain.margin + overscan
+    frame = (inner, domain.margin + height - overscan, inner, domain.margin + width - overscan)
 
     with _progress(len(kernels), "vrr simulate: planes", progress) as bar:
         reach = 0  # largest blur radius of the planes nearer than the current one
@@ -443,7 +445,10 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
             # box (further it is a guess: on the cubes at 0.5' it changed "occlusion" without
             # behind layers by under 0.8 dB either way and nothing with them)
             grow = radius[j] + (min(reach, radius[j]) if occlusion else 0)
-            win = _whole_blocks(grow_box(box, grow, domain.shape), blur.scale)
+            # only the frame is returned: what lies beyond one radius of it reaches nothing
+            # there (every step but the convolutions is per pixel)
+            win = _whole_blocks(_intersect(grow_box(box, grow, domain.shape),
+                                           grow_box(frame, radius[j], domain.shape)), blur.scale)
             started = time.perf_counter()
             canvas.refine(blur.level)
             if occlusion:
@@ -465,6 +470,10 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     crop = (slice(None), slice(domain.margin, domain.margin + height),
             slice(domain.margin, domain.margin + width))
     return canvas.colour[crop], (canvas.coverage[crop] if occlusion else None)
+
+
+def _intersect(a, b) -> tuple[slice, slice]:
+    return tuple(slice(max(x.start, y.start), min(x.stop, y.stop)) for x, y in zip(a, b))  # type: ignore
 
 
 def _whole_blocks(win, s: int) -> tuple[slice, slice]:

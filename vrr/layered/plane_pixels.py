@@ -64,18 +64,31 @@ class PlanePixels:
         rows, cols = self.rows[span], self.cols[span]
         return int(rows.min()), int(rows.max()) + 1, int(cols.min()), int(cols.max()) + 1
 
-    def cells(self, j: int, win: tuple[slice, slice], s: int) -> tuple[np.ndarray, int, int]:
-        """Each of plane ``j``'s pixels' block of ``win`` (whole ``s``-blocks; flat index)."""
+    def within(self, j: int, win: tuple[slice, slice], s: int):
+        """Plane ``j``'s entries inside ``win`` (whole ``s``-blocks) and each one's block.
+
+        Returns ``(entries, cell, hc, wc)``: ``entries`` indexes the lists (a slice when all of
+        the plane's pixels are inside), ``cell`` the flat block index in the ``(hc, wc)`` grid.
+        """
         span = self.span(j)
-        hc = (win[0].stop - win[0].start) // s
-        wc = (win[1].stop - win[1].start) // s
-        cell = (self.rows[span] - win[0].start) // s * wc + (self.cols[span] - win[1].start) // s
-        return cell, hc, wc
+        rows, cols = self.rows[span], self.cols[span]
+        (r0, r1), (c0, c1) = (win[0].start, win[0].stop), (win[1].start, win[1].stop)
+        entries: slice | np.ndarray = span
+        if rows.size and (rows.min() < r0 or rows.max() >= r1 or cols.min() < c0
+                          or cols.max() >= c1):
+            inside = np.flatnonzero((rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1))
+            rows, cols = rows[inside], cols[inside]
+            entries = inside + span.start
+        hc, wc = (r1 - r0) // s, (c1 - c0) // s
+        return entries, (rows - r0) // s * wc + (cols - c0) // s, hc, wc
 
 
 def bin_values(cell: np.ndarray, values: np.ndarray, hc: int, wc: int, s: int) -> np.ndarray:
     """Mean over each ``s × s`` block of ``(k, n)`` values at pixels ``cell`` (others 0)."""
     out = np.empty((values.shape[0], hc, wc), dtype=np.float32)
+    if cell.size == 0:  # (bincount of nothing is an integer array)
+        out[:] = 0.0
+        return out
     scale = 1.0 / (s * s)
     for k, v in enumerate(values):
         counts = np.bincount(cell, weights=v, minlength=hc * wc)

@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 import numpy.typing as npt
+import scipy.fft as sfft
 
 __all__ = [
     "DEFAULT_LEVEL_TOLERANCE",
@@ -46,8 +47,8 @@ _MIN_COARSE_PX = 5
 def _mtf(kernels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """|OTF| of each channel (max over channels), with frequency grids (cycles / fine px)."""
     n = kernels.shape[-1]
-    size = max(64, 2 * n)
-    spectrum = np.abs(np.fft.rfft2(kernels, s=(size, size))).max(axis=0)
+    size = sfft.next_fast_len(max(64, 2 * n), real=True)
+    spectrum = np.abs(sfft.rfft2(kernels, s=(size, size), workers=-1)).max(axis=0)
     fy = np.fft.fftfreq(size)[:, None]
     fx = np.fft.rfftfreq(size)[None, :]
     return spectrum, fy, fx
@@ -120,7 +121,7 @@ def coarse_kernels(kernels: np.ndarray, s: int) -> np.ndarray:
     splat = np.zeros((n, nc))
     splat[np.arange(n), i0] += 1.0 - f
     splat[np.arange(n), np.minimum(i0 + 1, nc - 1)] += f
-    return np.einsum("ia,cij,jb->cab", splat, kernels, splat, optimize=True)
+    return splat.T @ kernels @ splat
 
 
 def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
@@ -135,25 +136,24 @@ def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
     widths[axis] = (1, 1)
     padded = np.pad(coarse, widths, mode="edge")
 
-    def take(start):
+    def along(part):
         index = [slice(None)] * coarse.ndim
-        index[axis] = slice(start, start + n)
-        return padded[tuple(index)]
+        index[axis] = part
+        return tuple(index)
 
+    centre = padded[along(slice(1, n + 1))]
+    # the step to each neighbour, once; each phase is then one multiply and one add
+    steps = {side: padded[along(slice(start, start + n))] - centre
+             for side, start in ((-1, 0), (1, 2))}
     shape = list(coarse.shape)
     shape[axis] = n * s
     out = np.empty(shape, dtype=np.float32)
-    centre = take(1)
     for phase in range(s):
         delta = (phase - (s - 1) / 2.0) / s
-        index = [slice(None)] * coarse.ndim
-        index[axis] = slice(phase, None, s)
-        side = take(2 if delta >= 0 else 0)
-        a = np.float32(abs(delta))
-        out[tuple(index)] = centre + a * (side - centre)
-    index = [slice(None)] * coarse.ndim
-    index[axis] = slice(0, n_fine)
-    return out[tuple(index)]
+        view = out[along(slice(phase, None, s))]
+        np.multiply(steps[1 if delta >= 0 else -1], np.float32(abs(delta)), out=view)
+        view += centre
+    return out[along(slice(0, n_fine))]
 
 
 def upsample(coarse: np.ndarray, s: int, shape: tuple[int, int]) -> np.ndarray:
@@ -162,5 +162,6 @@ def upsample(coarse: np.ndarray, s: int, shape: tuple[int, int]) -> np.ndarray:
     Coarse pixel ``I`` is centred on fine ``s I + (s − 1)/2`` (the box of :func:`downsample`);
     beyond the outermost centres the edge value is held.
     """
-    rows = _up_axis(np.asarray(coarse, dtype=np.float32), s, shape[0], 1)
-    return _up_axis(rows, s, shape[1], 2)
+    # columns first: the pass whose phases are strided in memory runs on the smaller array
+    cols = _up_axis(np.asarray(coarse, dtype=np.float32), s, shape[1], 2)
+    return _up_axis(cols, s, shape[0], 1)
