@@ -57,6 +57,7 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -109,6 +110,12 @@ class PlaneBlur:
     def scale(self) -> int:
         return 2**self.level
 
+    @property
+    def reach(self) -> int:
+        """Radius of the PSF on the plane's level, in its pixels (:func:`coarse_kernels`)."""
+        r = self.kernels.shape[-1] // 2
+        return r if self.level == 0 else math.ceil(r / self.scale) + 1
+
     def apply(self, arrays: np.ndarray, pairs, out_level: int) -> np.ndarray:
         """``kernels[c] * arrays[i]`` for each ``(i, c)``; ``arrays`` on the plane's level,
         the result on ``out_level`` (at most the plane's)."""
@@ -152,38 +159,40 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
         fill = _pull_push(own, fill, unknown, max(2, FILL_MARGIN_PX // s))
     if fill is not None and not fill[3].any():
         fill = None
-    states = canvas.states
-    own_t, fill_t, apart_t = states
+    own_t, fill_t, apart_t = canvas.states
     d = blur.distinct
     cwin = canvas.window(win)
     target = (slice(None), *cwin)
     out_c, out_a = canvas.colour, canvas.coverage
+    # arrays: w, w⁺, colour (3)
+    out = blur.apply(np.concatenate([own[3:5], own[:3]]),
+                     _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)], canvas.level)
+    raw, raw_upper, colour = out[:d], out[d : 2 * d], out[2 * d :]
+    transmit = own_t.transmittance(cwin)
+    out_c[target] += transmit * colour
+    seen = transmit * raw
+    seen_upper = transmit * raw_upper
+    counts = (2, 3)
     if fill is not None:
-        # arrays: w, w_fill, w⁺, w⁺_fill, colour (3), colour_fill (3)
-        arrays = np.concatenate([own[3:4], fill[3:4], own[4:5], fill[4:5], own[:3], fill[:3]])
-        pairs = _coverage_pairs(0, 4, d) + [(4 + c, c) for c in range(3)] + \
-            [(7 + c, c) for c in range(3)]
-        out = blur.apply(arrays, pairs, canvas.level)
-        cov_own, cov_fill = out[:d], out[d : 2 * d]
-        up_own, up_fill = out[2 * d : 3 * d], out[3 * d : 4 * d]
-        colour, colour_fill = out[4 * d : 4 * d + 3], out[4 * d + 3 :]
-        t_own, t_fill = own_t.transmittance(cwin), fill_t.transmittance(cwin)
-        out_c[target] += t_own * colour + t_fill * colour_fill
-        seen = t_own * cov_own + t_fill * cov_fill
-        seen_upper = t_own * up_own + t_fill * up_fill
-        raw, raw_upper = cov_own + cov_fill, up_own + up_fill
+        # what is completed behind the occluders lies near their edges: it is blurred over its
+        # own box grown by the PSF's reach (and one coarse pixel for the interpolation), where
+        # everything it sends lands
+        sub = grow_box(bounding_box(np.any(fill != 0, axis=0)), blur.reach + 1, fill.shape[1:])
+        fout = blur.apply(np.concatenate([fill[3:5, sub[0], sub[1]], fill[:3, sub[0], sub[1]]]),
+                          _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)],
+                          canvas.level)
+        ratio = 2 ** (blur.level - canvas.level)
+        local = tuple(slice(w.start * ratio, w.stop * ratio) for w in sub)
+        here = (slice(None), *local)
+        csub = tuple(slice(c.start + w.start, c.start + w.stop) for c, w in zip(cwin, local))
+        t_fill = fill_t.transmittance(csub)
+        cov_fill, up_fill = fout[:d], fout[d : 2 * d]
+        out_c[(slice(None), *csub)] += t_fill * fout[2 * d :]
+        seen[here] += t_fill * cov_fill
+        seen_upper[here] += t_fill * up_fill
+        raw[here] += cov_fill
+        raw_upper[here] += up_fill
         counts = (4, 6)
-    else:
-        arrays = np.concatenate([own[3:5], own[:3]])
-        out = blur.apply(arrays, _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)],
-                         canvas.level)
-        coverage, cov_upper, colour = out[:d], out[d : 2 * d], out[2 * d :]
-        transmit = own_t.transmittance(cwin)
-        out_c[target] += transmit * colour
-        seen = transmit * coverage
-        seen_upper = transmit * cov_upper
-        raw, raw_upper = coverage, cov_upper
-        counts = (2, 3)
     out_a[target] += seen
     # what blocks the planes behind is the coverage that is itself seen (front-to-back
     # "over"): adding raw blurred coverages counts twice where they overlap, and the clip at

@@ -117,11 +117,20 @@ def coarse_kernels(kernels: np.ndarray, s: int) -> np.ndarray:
     pos = np.arange(-r, r + 1) / s + rc
     i0 = np.floor(pos).astype(int)
     f = pos - i0
-    # (n, nc) matrix taking a fine axis to the coarse one with bilinear weights
-    splat = np.zeros((n, nc))
-    splat[np.arange(n), i0] += 1.0 - f
-    splat[np.arange(n), np.minimum(i0 + 1, nc - 1)] += f
-    return splat.T @ kernels @ splat
+    # each fine row, then each fine column, splatted onto its two coarse neighbours: the fine
+    # taps are in order and the spacing 1/s < 1 leaves no coarse index out between the first
+    # and last, so each neighbour's sums are runs (reduceat; with two taps per row this beats a
+    # matrix product, whose BLAS threads also stall on a busy machine)
+    first = np.flatnonzero(np.diff(i0, prepend=-1))
+    out = np.asarray(kernels, dtype=np.float64)
+    for axis in (1, 2):
+        moved = np.moveaxis(out, axis, 0)
+        weights = f.reshape(-1, *([1] * (moved.ndim - 1)))
+        acc = np.zeros((nc, *moved.shape[1:]))
+        acc[i0[first]] += np.add.reduceat((1.0 - weights) * moved, first, axis=0)
+        acc[i0[first] + 1] += np.add.reduceat(weights * moved, first, axis=0)  # (< nc: rc > r/s)
+        out = np.moveaxis(acc, 0, axis)
+    return np.ascontiguousarray(out)
 
 
 def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
