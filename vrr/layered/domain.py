@@ -125,12 +125,9 @@ class Domain:
     def own(self, j: int, win, s: int = 1) -> np.ndarray:
         """Plane ``j``'s premultiplied front colour, coverage ``w`` and ``w⁺``: ``(5, h, w)``
         on window ``win`` (whole blocks of ``s``) box-averaged by ``s``."""
-        front = self.pixels[0]
-        entries, cell, hc, wc = front.within(j, win, s)
-        weight = front.weight[entries]
-        colour = self.rgb.reshape(3, -1)[:, front.flat[entries]] * weight
-        return bin_values(cell, np.concatenate([colour, weight[None], front.upper[entries][None]]),
-                          hc, wc, s)
+        flat, weight, upper, cell, hc, wc = self.pixels[0].within(j, win, s)
+        colour = self.rgb.reshape(3, -1)[:, flat] * weight
+        return bin_values(cell, np.concatenate([colour, weight[None], upper[None]]), hc, wc, s)
 
     def behind(self, j: int, win, s: int = 1):
         """What plane ``j`` holds behind its occluders, on ``win`` box-averaged by ``s``.
@@ -145,19 +142,17 @@ class Domain:
         fill = None
         front_v = self.vergence.ravel()
         for k, (b_rgb, _, _, bv) in enumerate(self.layers):
-            pix = self.pixels[k + 1]
-            entries, cell, hc, wc = pix.within(j, win, s)
-            flat = pix.flat[entries]
+            flat, weight, upper, cell, hc, wc = self.pixels[k + 1].within(j, win, s)
             # hidden by the front and by every layer before this one, and this one behind
             take = (front_v[flat] >= edge) & (bv.ravel()[flat] < edge)
             for b_earlier in self.layers[:k]:
                 take &= b_earlier[3].ravel()[flat] >= edge
             if not take.any():
                 continue
-            weight = pix.weight[entries][take]
+            weight = weight[take]
             colour = b_rgb.reshape(3, -1)[:, flat[take]] * weight
             binned = bin_values(cell[take], np.concatenate(
-                [colour, weight[None], pix.upper[entries][take][None]]), hc, wc, s)
+                [colour, weight[None], upper[take][None]]), hc, wc, s)
             fill = binned if fill is None else fill + binned
         return fill, self._unknown(edge, win, s)
 

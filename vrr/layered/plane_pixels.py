@@ -21,66 +21,67 @@ __all__ = ["PlanePixels"]
 
 @dataclass(frozen=True)
 class PlanePixels:
-    """The pixels with weight on each plane of one layer's split, grouped by plane."""
+    """The pixels with weight on each plane of one layer's split, grouped by plane.
 
-    flat: np.ndarray  #: (n,) int64 flat index into the (H, W) image
-    rows: np.ndarray  #: (n,) int64
-    cols: np.ndarray  #: (n,) int64
-    weight: np.ndarray  #: (n,) float32, ``w_j`` at the pixel
-    upper: np.ndarray  #: (n,) float32, ``w⁺_j`` at the pixel
-    starts: np.ndarray  #: (P + 1,) plane ``j``'s entries are ``starts[j]:starts[j + 1]``
+    Plane ``j`` holds the pixels with ``lower == j`` and ``t < 1`` (weight ``1 − t``) and those
+    with ``lower == j − 1`` and ``t > 0`` (weight ``t``): two runs of pixels sorted by ``lower``.
+    """
+
+    width: int  #: the image's width, px
+    t: np.ndarray  #: (H W,) float32, the split's ``t``
+    far: np.ndarray  #: int32 flat indices with ``t < 1``, sorted by ``lower``
+    far_starts: np.ndarray  #: (P + 1,) where each ``lower`` begins in ``far``
+    near: np.ndarray  #: int32 flat indices with ``t > 0``, sorted by ``lower``
+    near_starts: np.ndarray  #: (P + 1,)
 
     @classmethod
     def of_split(cls, lower: np.ndarray, t: np.ndarray, n_planes: int) -> PlanePixels:
         """From :func:`~vrr.layered.planes.split`'s ``(lower, t)`` of an ``(H, W)`` image."""
-        lo = lower.ravel().astype(np.int32, copy=False)
+        lo = lower.ravel()
         tt = t.ravel().astype(np.float32, copy=False)
-        one = np.float32(1)
-        # plane lower: 1 − t (all of it from at or nearer than the plane); plane lower + 1: t,
-        # which counts as "at or nearer" only where the vergence sits on that plane (t = 1,
-        # the nearest plane, where vergences are clamped)
-        near = tt > 0
-        far = tt < one
-        index = np.arange(lo.size, dtype=np.int64)
-        flat = np.concatenate([index[far], index[near]])
-        plane = np.concatenate([lo[far], lo[near] + 1])
-        weight = np.concatenate([one - tt[far], tt[near]])
-        upper = np.concatenate([one - tt[far], np.where(tt[near] >= one, tt[near], 0)])
-        order = np.argsort(plane, kind="stable")
-        plane = plane[order]
-        flat = flat[order]
-        width = lower.shape[1]
-        return cls(flat, flat // width, flat % width, weight[order], upper[order].astype(np.float32),
-                   np.searchsorted(plane, np.arange(n_planes + 1)))
+        order = np.argsort(lo, kind="stable").astype(np.int32)
+        runs = []
+        for keep in (tt < 1, tt > 0):
+            flat = order[keep[order]]
+            counts = np.bincount(lo[flat], minlength=n_planes)
+            runs += [flat, np.concatenate([[0], np.cumsum(counts)])]
+        return cls(lower.shape[1], tt, *runs)
 
-    def span(self, j: int) -> slice:
-        return slice(int(self.starts[j]), int(self.starts[j + 1]))
+    def entries(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Plane ``j``'s pixels: flat indices, weights ``w`` and upper weights ``w⁺``."""
+        far = self.far[self.far_starts[j] : self.far_starts[j + 1]]
+        near = self.near[self.near_starts[j - 1] : self.near_starts[j]] if j else self.far[:0]
+        t_far, t_near = self.t[far], self.t[near]
+        one = np.float32(1)
+        # from plane j − 1's range only the vergences on plane j (t = 1: the nearest plane,
+        # where vergences are clamped) are at or nearer than the plane
+        return (np.concatenate([far, near]), np.concatenate([one - t_far, t_near]),
+                np.concatenate([one - t_far, np.where(t_near >= one, t_near, np.float32(0))]))
 
     def box(self, j: int) -> tuple[int, int, int, int] | None:
         """``(r0, r1, c0, c1)`` of plane ``j``'s pixels (``None`` if it has none)."""
-        span = self.span(j)
-        if span.start == span.stop:
+        flat = self.entries(j)[0]
+        if flat.size == 0:
             return None
-        rows, cols = self.rows[span], self.cols[span]
-        return int(rows.min()), int(rows.max()) + 1, int(cols.min()), int(cols.max()) + 1
+        cols = flat % self.width
+        return (int(flat.min()) // self.width, int(flat.max()) // self.width + 1,
+                int(cols.min()), int(cols.max()) + 1)
 
     def within(self, j: int, win: tuple[slice, slice], s: int):
-        """Plane ``j``'s entries inside ``win`` (whole ``s``-blocks) and each one's block.
+        """Plane ``j``'s pixels inside ``win`` (whole ``s``-blocks) and each one's block.
 
-        Returns ``(entries, cell, hc, wc)``: ``entries`` indexes the lists (a slice when all of
-        the plane's pixels are inside), ``cell`` the flat block index in the ``(hc, wc)`` grid.
+        Returns ``(flat, weight, upper, cell, hc, wc)``: :meth:`entries` inside the window and
+        the flat index of each one's block in the window's ``(hc, wc)`` grid of blocks.
         """
-        span = self.span(j)
-        rows, cols = self.rows[span], self.cols[span]
+        flat, weight, upper = self.entries(j)
+        rows, cols = np.divmod(flat, self.width)
         (r0, r1), (c0, c1) = (win[0].start, win[0].stop), (win[1].start, win[1].stop)
-        entries: slice | np.ndarray = span
-        if rows.size and (rows.min() < r0 or rows.max() >= r1 or cols.min() < c0
+        if flat.size and (rows.min() < r0 or rows.max() >= r1 or cols.min() < c0
                           or cols.max() >= c1):
-            inside = np.flatnonzero((rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1))
-            rows, cols = rows[inside], cols[inside]
-            entries = inside + span.start
+            inside = (rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1)
+            flat, weight, upper, rows, cols = (a[inside] for a in (flat, weight, upper, rows, cols))
         hc, wc = (r1 - r0) // s, (c1 - c0) // s
-        return entries, (rows - r0) // s * wc + (cols - c0) // s, hc, wc
+        return flat, weight, upper, (rows - r0) // s * wc + (cols - c0) // s, hc, wc
 
 
 def bin_values(cell: np.ndarray, values: np.ndarray, hc: int, wc: int, s: int) -> np.ndarray:
