@@ -27,6 +27,7 @@ from scipy import ndimage
 __all__ = [
     "DIRECT_MAX_PX",
     "convolve_pairs",
+    "padding_px",
     "FLOAT32_MAX_RMS_OVER_MEAN",
     "convolve_rgb",
     "fft_shape",
@@ -143,14 +144,51 @@ def _fft(shared, per_channel, kernels, hw):
     return shared_out, pc
 
 
+def padding_px(n_px: int, r: int, zeros: tuple[int, int], spare: tuple[int, int]) -> int:
+    """Zeros to append to an axis of ``n_px`` so a cyclic convolution is the linear one.
+
+    With the PSF (radius ``r``) centred on index 0 and period ``N = n_px + p``, output ``y``
+    reads inputs ``y − r … y + r`` modulo ``N``; a read that wraps lands on appended zeros,
+    on the input's own zero margins ``zeros = (z_lo, z_hi)``, or on an output in the margins
+    ``spare = (a_lo, a_hi)`` that the caller does not use. That holds for every other output
+    when ``p ≥ r − a_lo − z_hi`` and ``p ≥ r − a_hi − z_lo`` (``p = r`` knowing nothing, where
+    the full linear convolution needs ``2 r``).
+    """
+    return max(0, r - spare[0] - zeros[1], r - spare[1] - zeros[0])
+
+
+def _zero_margins(arrays: np.ndarray, axis: int) -> tuple[int, int]:
+    """Leading and trailing all-zero rows (``axis`` 1) or columns (2) of ``(a, h, w)``."""
+    other = 2 if axis == 1 else 1
+    used = np.flatnonzero(np.any(arrays != 0, axis=(0, other)))
+    if used.size == 0:
+        return arrays.shape[axis], arrays.shape[axis]
+    return int(used[0]), int(arrays.shape[axis] - 1 - used[-1])
+
+
+def _centred(kernels: np.ndarray, shape: tuple[int, int], dtype) -> np.ndarray:
+    """``(k, n, n)`` PSFs on a zero ``shape`` grid with their centre at index ``(0, 0)``."""
+    r = kernels.shape[-1] // 2
+    out = np.zeros((kernels.shape[0], *shape), dtype=dtype)
+    rows = np.r_[np.arange(r + 1), shape[0] - r + np.arange(r)]
+    cols = np.r_[np.arange(r + 1), shape[1] - r + np.arange(r)]
+    # offset d goes to index d mod N: rows r … n−1 of the PSF (d ≥ 0) first, then 0 … r−1
+    order = np.r_[np.arange(r, 2 * r + 1), np.arange(r)]
+    out[:, rows[:, None], cols[None, :]] = kernels[:, order][:, :, order]
+    return out
+
+
 def convolve_pairs(
     arrays: npt.NDArray[np.float32],
     pairs: Sequence[tuple[int, int]],
     kernels: npt.NDArray[np.float64],
+    *,
+    spare: tuple[tuple[int, int], tuple[int, int]] = ((0, 0), (0, 0)),
 ) -> npt.NDArray[np.float32]:
     """``out[p] = kernels[c] * arrays[i]`` for each ``(i, c)`` of ``pairs``, 'same' size, float32.
 
     Each array is transformed once however many PSFs it meets, and each distinct PSF once.
+    The transforms are cyclic, padded only as far as :func:`padding_px` needs.
 
     Parameters
     ----------
@@ -158,6 +196,8 @@ def convolve_pairs(
     pairs : sequence of (array index, PSF index)
     kernels : (k, n, n) float64
         Odd ``n``, centred.
+    spare : ((top, bottom), (left, right))
+        Output margins, px, that the caller discards: they may hold wrapped light.
     """
     kernels = np.asarray(kernels, dtype=np.float64)
     n = kernels.shape[-1]
@@ -167,15 +207,18 @@ def convolve_pairs(
     if n <= DIRECT_MAX_PX:
         return np.stack([_direct(arrays[i], kernels[c]) for i, c in pairs]).astype(np.float32)
     r = n // 2
-    shape = fft_shape((h, w), n)
+    shape = tuple(
+        sfft.next_fast_len(max(size + padding_px(size, r, _zero_margins(arrays, axis),
+                                                 spare[axis - 1]), n), real=True)
+        for axis, size in ((1, h), (2, w)))
     colour = sorted({i for i, _ in pairs})
     dtype = np.float64 if _needs_float64([arrays[i] for i in colour]) else np.float32
     spectra = sfft.rfft2(arrays.astype(dtype, copy=False), s=shape, workers=-1)
     used = sorted({c for _, c in pairs})
-    kspec = dict(zip(used, sfft.rfft2(kernels[used].astype(dtype), s=shape, workers=-1)))
+    kspec = dict(zip(used, sfft.rfft2(_centred(kernels[used], shape, dtype), workers=-1)))
     products = np.empty((len(pairs), *spectra.shape[1:]), dtype=spectra.dtype)
     for p, (i, c) in enumerate(pairs):
         np.multiply(spectra[i], kspec[c], out=products[p])
     del spectra
     full = sfft.irfft2(products, s=shape, workers=-1, overwrite_x=True)
-    return full[:, r : r + h, r : r + w].astype(np.float32)
+    return full[:, :h, :w].astype(np.float32)

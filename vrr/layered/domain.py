@@ -75,10 +75,13 @@ class Domain:
     boxes: dict
     pixels: list  #: :class:`PlanePixels` of the front surface, then of each behind layer
     farthest: np.ndarray  #: (H, W) the farthest vergence of any layer at each pixel
+    frame: tuple  #: ``(r0, r1, c0, c1)`` of the frame returned (the input less its overscan)
 
     @classmethod
     def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin, block=1,
-               edge=EDGE_MODE):
+               edge=EDGE_MODE, inset=0):
+        height, width = np.shape(vergence)
+        frame = (margin + inset, margin + height - inset, margin + inset, margin + width - inset)
         # the frame's edges: extended by ``margin`` in the way ``edge`` says
         # (vrr.layered.border) and split onto the planes again, then on the bottom and right
         # up to a whole number of ``block`` pixels (the coarsest pyramid level's blocks)
@@ -111,7 +114,7 @@ class Domain:
             farthest = np.minimum(farthest, bv)
         return cls(planar(pad(np.asarray(rgb, dtype=np.float32))), vergence, lower_p, t_p,
                    layers_p, planes, exempt_planes, margin, _plane_boxes(pixels, planes.size),
-                   pixels, farthest)
+                   pixels, farthest, frame)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -121,6 +124,14 @@ class Domain:
         """``p_{j+m}``: front surfaces at or nearer than this hide plane ``j``."""
         k = j + self.exempt_planes
         return float(self.planes[k]) if k < self.planes.size else math.inf
+
+    def spare(self, win, s: int) -> tuple[tuple[int, int], tuple[int, int]]:
+        """Margins of ``win`` (fine px) beyond the frame, in pixels of level ``s``, less one
+        (the bilinear interpolation back up reads one coarse neighbour): what a plane's light
+        sends there is never returned (:func:`vrr.layered.convolve.convolve_pairs`)."""
+        r0, r1, c0, c1 = self.frame
+        sides = ((r0 - win[0].start, win[0].stop - r1), (c0 - win[1].start, win[1].stop - c1))
+        return tuple(tuple(max(0, d // s - 1) for d in side) for side in sides)  # type: ignore
 
     def own(self, j: int, win, s: int = 1) -> np.ndarray:
         """Plane ``j``'s premultiplied front colour, coverage ``w`` and ``w⁺``: ``(5, h, w)``

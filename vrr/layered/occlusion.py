@@ -116,13 +116,14 @@ class PlaneBlur:
         r = self.kernels.shape[-1] // 2
         return r if self.level == 0 else math.ceil(r / self.scale) + 1
 
-    def apply(self, arrays: np.ndarray, pairs, out_level: int) -> np.ndarray:
+    def apply(self, arrays: np.ndarray, pairs, out_level: int, spare=((0, 0), (0, 0))) -> np.ndarray:
         """``kernels[c] * arrays[i]`` for each ``(i, c)``; ``arrays`` on the plane's level,
-        the result on ``out_level`` (at most the plane's)."""
+        the result on ``out_level`` (at most the plane's); ``spare`` as for
+        :func:`~vrr.layered.convolve.convolve_pairs`, in the plane's pixels."""
         if self.distinct == 1:  # one PSF serves the three channels
             pairs = [(i, 0) for i, _ in pairs]
         kernels = self.kernels if self.level == 0 else coarse_kernels(self.kernels, self.scale)
-        out = convolve_pairs(arrays, pairs, kernels)
+        out = convolve_pairs(arrays, pairs, kernels, spare=spare)
         ratio = 2 ** (self.level - out_level)
         if ratio == 1:
             return out
@@ -166,7 +167,8 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
     out_c, out_a = canvas.colour, canvas.coverage
     # arrays: w, w⁺, colour (3)
     out = blur.apply(np.concatenate([own[3:5], own[:3]]),
-                     _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)], canvas.level)
+                     _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)], canvas.level,
+                     domain.spare(win, s))
     raw, raw_upper, colour = out[:d], out[d : 2 * d], out[2 * d :]
     transmit = own_t.transmittance(cwin)
     out_c[target] += transmit * colour
@@ -178,9 +180,10 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
         # own box grown by the PSF's reach (and one coarse pixel for the interpolation), where
         # everything it sends lands
         sub = grow_box(bounding_box(np.any(fill != 0, axis=0)), blur.reach + 1, fill.shape[1:])
+        fine = tuple(slice(w.start + u.start * s, w.start + u.stop * s) for w, u in zip(win, sub))
         fout = blur.apply(np.concatenate([fill[3:5, sub[0], sub[1]], fill[:3, sub[0], sub[1]]]),
                           _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)],
-                          canvas.level)
+                          canvas.level, domain.spare(fine, s))
         ratio = 2 ** (blur.level - canvas.level)
         local = tuple(slice(w.start * ratio, w.stop * ratio) for w in sub)
         here = (slice(None), *local)

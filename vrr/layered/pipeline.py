@@ -422,14 +422,14 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0) for j, b in blurs.items()}
     domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
                             margin=max(radius.values()),
-                            block=max(b.scale for b in blurs.values()), edge=edge)
+                            block=max(b.scale for b in blurs.values()), edge=edge,
+                            inset=overscan)
     channels = max(b.distinct for b in blurs.values())
     # the nearest plane's level first (see vrr.layered.canvas)
     nearest = max(blurs)
     canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes,
                     separate_planes)
-    inner = domain.margin + overscan
-    frame = (inner, domain.margin + height - overscan, inner, domain.margin + width - overscan)
+    frame = domain.frame
 
     with _progress(len(kernels), "vrr simulate: planes", progress) as bar:
         reach = 0  # largest blur radius of the planes nearer than the current one
