@@ -55,8 +55,10 @@ def used_planes(splits, n_planes: int) -> np.ndarray:
     """Indices of the planes that receive weight from any pixel."""
     used = np.zeros(n_planes, dtype=bool)
     for lower, t in splits:
-        used[np.unique(lower[t < 1.0])] = True
-        used[np.unique(lower[t > 0.0]) + 1] = True
+        lo = np.ravel(lower)
+        tt = np.ravel(t)
+        used |= np.bincount(lo[tt < 1.0], minlength=n_planes)[:n_planes] > 0
+        used[1:] |= np.bincount(lo[tt > 0.0], minlength=n_planes)[: n_planes - 1] > 0
     return np.flatnonzero(used)
 
 

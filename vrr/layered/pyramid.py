@@ -141,19 +141,17 @@ def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
     phase ``φ`` is one strided slice, so the work is a few passes over the output.
     """
     n = coarse.shape[axis]
-    widths = [(0, 0)] * coarse.ndim
-    widths[axis] = (1, 1)
-    padded = np.pad(coarse, widths, mode="edge")
 
     def along(part):
         index = [slice(None)] * coarse.ndim
         index[axis] = part
         return tuple(index)
 
-    centre = padded[along(slice(1, n + 1))]
-    # the step to each neighbour, once; each phase is then one multiply and one add
-    steps = {side: padded[along(slice(start, start + n))] - centre
-             for side, start in ((-1, 0), (1, 2))}
+    # the step to each neighbour (none beyond the edges, where the edge value is held)
+    step = np.diff(coarse, axis=axis)
+    steps = {1: np.zeros_like(coarse), -1: np.zeros_like(coarse)}
+    steps[1][along(slice(0, n - 1))] = step
+    np.negative(step, out=steps[-1][along(slice(1, n))])
     shape = list(coarse.shape)
     shape[axis] = n * s
     out = np.empty(shape, dtype=np.float32)
@@ -161,7 +159,7 @@ def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
         delta = (phase - (s - 1) / 2.0) / s
         view = out[along(slice(phase, None, s))]
         np.multiply(steps[1 if delta >= 0 else -1], np.float32(abs(delta)), out=view)
-        view += centre
+        view += coarse
     return out[along(slice(0, n_fine))]
 
 
