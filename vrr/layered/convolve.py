@@ -17,6 +17,7 @@ which is about twice as fast. Values that must be non-negative are clipped at 0 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -50,7 +51,8 @@ def _needs_float64(arrays: Sequence[np.ndarray]) -> bool:
         mean = float(np.mean(np.abs(a)))
         if mean == 0.0:
             continue
-        rms = float(np.sqrt(np.mean(np.square(a, dtype=np.float64))))
+        # float32 squares: the pairwise sum errs ~1e-7 relative, far inside the threshold
+        rms = math.sqrt(float(np.mean(np.square(a))))
         if rms > FLOAT32_MAX_RMS_OVER_MEAN * mean:
             return True
     return False

@@ -42,6 +42,19 @@ def _plane_boxes(pixels: list[PlanePixels], n_planes: int) -> dict[int, tuple[in
     return boxes
 
 
+def _split_extended(vergence, lower, t, margin: int, planes):
+    """:func:`split` of a vergence image extended by ``margin``, given the frame's own split
+    (the extension keeps the frame's pixels: only the four bands around it are split)."""
+    lo = np.empty(vergence.shape, dtype=np.int32)
+    tt = np.empty(vergence.shape, dtype=np.float32)
+    inner = slice(margin, vergence.shape[0] - margin), slice(margin, vergence.shape[1] - margin)
+    lo[inner], tt[inner] = lower, t
+    for band in ((slice(0, margin), slice(None)), (slice(inner[0].stop, None), slice(None)),
+                 (inner[0], slice(0, margin)), (inner[0], slice(inner[1].stop, None))):
+        lo[band], tt[band] = split(vergence[band], planes)
+    return lo, tt
+
+
 def grow_box(box, margin: int, shape) -> tuple[slice, slice]:
     """The box grown by ``margin`` on every side and clipped to ``shape``, as slices."""
     r0, r1, c0, c1 = box
@@ -85,14 +98,16 @@ class Domain:
         height, width = np.shape(vergence)
         frame = (margin + inset, margin + height - inset, margin + inset, margin + width - inset)
         # the frame's edges: extended by ``margin`` in the way ``edge`` says
-        # (vrr.layered.border) and split onto the planes again, then on the bottom and right
-        # up to a whole number of ``block`` pixels (the coarsest pyramid level's blocks)
+        # (vrr.layered.border) and the extension split onto the planes, then on the bottom
+        # and right up to a whole number of ``block`` pixels (the coarsest pyramid level's
+        # blocks)
         if margin:
             rgb, vergence, behind = extend_frame(
                 rgb, vergence, [(b_rgb, bv) for b_rgb, _, _, bv in layers], margin=margin,
                 mode=edge)
-            lower, t = split(vergence, planes)
-            layers = [(b_rgb, *split(bv, planes), bv) for b_rgb, bv in behind]
+            lower, t = _split_extended(vergence, lower, t, margin, planes)
+            layers = [(b_rgb, *_split_extended(bv, lo, tt, margin, planes), bv)
+                      for (b_rgb, bv), (_, lo, tt, _) in zip(behind, layers)]
         rows, cols = np.shape(vergence)
         extra = (-rows % block, -cols % block)
 
