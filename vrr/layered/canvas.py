@@ -3,9 +3,10 @@
 Planes are composited nearest first. In front of the focus the blur grows with nearness, so the
 nearest planes are the most blurred: their colour, coverage and blocking are smooth at their
 level's scale, and the accumulators start on that level (:mod:`vrr.layered.pyramid`). When a
-plane on a finer level comes, the accumulators are interpolated once onto it
-(:meth:`Canvas.refine`) and stay there; a plane on a coarser level than the canvas is brought up
-to it. Compositing a plane therefore costs its area at the resolution its blur or its occluders
+plane on a finer level comes, the blocking states are interpolated once onto it
+(:meth:`Canvas.refine`) and stay there, while the colour and coverage sums, which are only ever
+added to, stay on their level and are brought up once at the end (:meth:`Canvas.totals`); a
+plane on a coarser level than the canvas is brought up to it. Compositing a plane therefore costs its area at the resolution its blur or its occluders
 need, not the frame's. The blocking that a plane meets is the blurred coverage of nearer
 planes, all on levels at least as coarse as the canvas, so nothing sharper is lost.
 """
@@ -95,6 +96,9 @@ class Canvas:
         coarse = (shape[0] // s, shape[1] // s)
         self.colour = np.zeros((3, *coarse), dtype=np.float32)
         self.coverage = np.zeros((channels, *coarse), dtype=np.float32) if occlusion else None
+        # the colour and coverage sums of the coarser levels left behind, (level, colour,
+        # coverage): only ever added to, so each is brought up once, at the end (totals)
+        self.coarser: list = []
         separate = max(exempt_planes, separate_planes)
         self.states = (Occluders(coarse, exempt_planes, channels), Occluders(coarse, 1, channels),
                        Occluders(coarse, separate, channels)) if occlusion else ()
@@ -104,12 +108,24 @@ class Canvas:
         if level >= self.level:
             return
         ratio = 2 ** (self.level - level)
-        self.colour = _up(self.colour, ratio)
+        self.coarser.append((self.level, self.colour, self.coverage))
+        shape = (self.colour.shape[1] * ratio, self.colour.shape[2] * ratio)
+        self.colour = np.zeros((3, *shape), dtype=np.float32)
         if self.coverage is not None:
-            self.coverage = _up(self.coverage, ratio)
+            self.coverage = np.zeros((self.coverage.shape[0], *shape), dtype=np.float32)
         for state in self.states:
             state.refine(ratio)
         self.level = level
+
+    def totals(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """Colour and coverage summed over the levels, on the canvas's current level."""
+        colour, coverage = self.colour, self.coverage
+        for level, c, a in self.coarser:
+            ratio = 2 ** (level - self.level)
+            colour = colour + _up(c, ratio)
+            if coverage is not None:
+                coverage = coverage + _up(a, ratio)
+        return colour, coverage
 
     def window(self, win) -> tuple[slice, slice]:
         """A fine window (whole blocks of the canvas level) on the canvas grid."""

@@ -142,65 +142,52 @@ def sum_plane(domain: Domain, j: int, blur: PlaneBlur, win, canvas: Canvas) -> t
     return 0, 3
 
 
-def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> tuple[int, int]:
+def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas, *,
+                    last: bool = False) -> tuple[int, int]:
     """Complete plane ``j`` behind its occluders, blur it, and add what they let through.
 
     The plane's own pixels pass the blurred coverage of what lies at least ``m`` planes nearer
     (``states[0]``); what was completed behind an occluder passes only what lies at least one
     plane nearer (``states[1]``): it is behind the occluding surface whatever its distance.
     Arrays are channel-first; coverage has one channel when the plane's PSFs are equal.
+    ``last``: no plane comes after this one, so what it blocks is not needed.
     Returns the numbers of coverage and colour arrays convolved.
     """
     s = blur.scale
     own = domain.own(j, win, s)  # (5, h, w) on the plane's level: colour, w, w⁺
-    fill, unknown = domain.behind(j, win, s)
-    if unknown is not None:
-        if fill is None:
-            fill = np.zeros_like(own)
-        fill = _pull_push(own, fill, unknown, max(2, FILL_MARGIN_PX // s))
-    if fill is not None and not fill[3].any():
-        fill = None
+    fill = _completion(domain, j, win, s, own)
     own_t, fill_t, apart_t = canvas.states
-    d = blur.distinct
     cwin = canvas.window(win)
-    target = (slice(None), *cwin)
     out_c, out_a = canvas.colour, canvas.coverage
-    # arrays: w, w⁺, colour (3)
-    out = blur.apply(np.concatenate([own[3:5], own[:3]]),
-                     _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)], canvas.level,
-                     domain.spare(win, s))
-    raw, raw_upper, colour = out[:d], out[d : 2 * d], out[2 * d :]
+    raw, raw_upper, colour = _blurred(blur, own, canvas.level, domain.spare(win, s), last)
     transmit = own_t.transmittance(cwin)
-    out_c[target] += transmit * colour
+    out_c[(slice(None), *cwin)] += transmit * colour
     seen = transmit * raw
-    seen_upper = transmit * raw_upper
-    counts = (2, 3)
+    seen_upper = None if last else transmit * raw_upper
+    counts = (1 if last else 2, 3)
     if fill is not None:
         # what is completed behind the occluders lies near their edges: it is blurred over its
         # own box grown by the PSF's reach (and one coarse pixel for the interpolation), where
         # everything it sends lands
         sub = grow_box(bounding_box(np.any(fill != 0, axis=0)), blur.reach + 1, fill.shape[1:])
         fine = tuple(slice(w.start + u.start * s, w.start + u.stop * s) for w, u in zip(win, sub))
-        fout = blur.apply(np.concatenate([fill[3:5, sub[0], sub[1]], fill[:3, sub[0], sub[1]]]),
-                          _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)],
-                          canvas.level, domain.spare(fine, s))
+        cov_fill, up_fill, colour_fill = _blurred(blur, fill[:, sub[0], sub[1]], canvas.level,
+                                                  domain.spare(fine, s), last)
         ratio = 2 ** (blur.level - canvas.level)
         local = tuple(slice(w.start * ratio, w.stop * ratio) for w in sub)
         here = (slice(None), *local)
         csub = tuple(slice(c.start + w.start, c.start + w.stop) for c, w in zip(cwin, local))
         t_fill = fill_t.transmittance(csub)
-        cov_fill, up_fill = fout[:d], fout[d : 2 * d]
-        out_c[(slice(None), *csub)] += t_fill * fout[2 * d :]
+        out_c[(slice(None), *csub)] += t_fill * colour_fill
         seen[here] += t_fill * cov_fill
-        seen_upper[here] += t_fill * up_fill
-        raw[here] += cov_fill
-        raw_upper[here] += up_fill
-        counts = (4, 6)
-    out_a[target] += seen
-    # what blocks the planes behind is the coverage that is itself seen (front-to-back
-    # "over"): adding raw blurred coverages counts twice where they overlap, and the clip at
-    # full blocking then left the normalisation short (a bright rim along a sharp edge under
-    # a nearer blurred one)
+        if not last:
+            seen_upper[here] += t_fill * up_fill
+            raw[here] += cov_fill
+            raw_upper[here] += up_fill
+        counts = (2 * counts[0], 6)
+    out_a[(slice(None), *cwin)] += seen
+    if last:
+        return counts
     # what blocks the planes behind: the coverage shown past separate occluders (at least
     # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes
     # (a ground) do not discount each other, or the sky behind would leak between them
@@ -210,6 +197,25 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> 
     fill_t.push(cwin, shown, shown_upper)
     apart_t.push(cwin, shown, shown_upper)
     return counts
+
+
+def _completion(domain: Domain, j: int, win, s: int, own: np.ndarray) -> np.ndarray | None:
+    """What plane ``j`` holds behind its occluders (``(5, h, w)`` like ``own``), or None."""
+    fill, unknown = domain.behind(j, win, s)
+    if unknown is not None:
+        if fill is None:
+            fill = np.zeros_like(own)
+        fill = _pull_push(own, fill, unknown, max(2, FILL_MARGIN_PX // s))
+    return None if fill is None or not fill[3].any() else fill
+
+
+def _blurred(blur: PlaneBlur, arrays: np.ndarray, level: int, spare, last: bool):
+    """Blurred ``w``, ``w⁺`` (None when ``last``) and colour of ``(5, h, w)`` ``arrays``."""
+    d = blur.distinct
+    k = 1 if last else 2  # w, w⁺, then the colour
+    out = blur.apply(np.concatenate([arrays[3 : 3 + k], arrays[:3]]),
+                     _coverage_pairs(0, k, d) + [(k + c, c) for c in range(3)], level, spare)
+    return out[:d], (None if last else out[d : 2 * d]), out[k * d :]
 
 
 def _pull_push(own, fill, unknown, margin: int):

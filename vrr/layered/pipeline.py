@@ -430,6 +430,7 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes,
                     separate_planes)
     frame = domain.frame
+    farthest = min(j for j in kernels if domain.boxes.get(j) is not None)
 
     with _progress(len(kernels), "vrr simulate: planes", progress) as bar:
         reach = 0  # largest blur radius of the planes nearer than the current one
@@ -452,7 +453,7 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
             started = time.perf_counter()
             canvas.refine(blur.level)
             if occlusion:
-                counts = occlusion_plane(domain, j, blur, win, canvas)
+                counts = occlusion_plane(domain, j, blur, win, canvas, last=j == farthest)
             else:
                 counts = sum_plane(domain, j, blur, win, canvas)
             reach = max(reach, radius[j])
@@ -467,9 +468,10 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
             bar.update()
 
     canvas.refine(0)
+    colour, coverage = canvas.totals()
     crop = (slice(None), slice(domain.margin, domain.margin + height),
             slice(domain.margin, domain.margin + width))
-    return canvas.colour[crop], (canvas.coverage[crop] if occlusion else None)
+    return colour[crop], (coverage[crop] if occlusion else None)
 
 
 def _intersect(a, b) -> tuple[slice, slice]:
