@@ -56,11 +56,15 @@ class Occluders:
     def skip(self) -> None:
         self._advance(None)
 
-    def refine(self, ratio: int) -> None:
-        """Interpolate onto the level ``ratio`` times finer."""
-        self.total = _up(self.total, ratio)
-        self.queue = [None if e is None else (_scale(e[0], ratio), _up(e[1], ratio), _up(e[2], ratio))
-                      for e in self.queue]
+    def refine(self, ratio: int, region: tuple[int, int, int, int]) -> None:
+        """Interpolate onto the level ``ratio`` times finer, exactly inside ``region`` (on the
+        finer grid), the only part later planes read."""
+        total = np.zeros((self.total.shape[0], self.total.shape[1] * ratio,
+                          self.total.shape[2] * ratio), dtype=np.float32)
+        (r0, r1, c0, c1), part = _up_part(self.total, ratio, region)
+        total[:, r0:r1, c0:c1] = part
+        self.total = total
+        self.queue = [None if e is None else _refined(e, ratio, region) for e in self.queue]
 
     def _advance(self, entry) -> None:
         if len(self.queue) == self.lag:
@@ -71,8 +75,29 @@ class Occluders:
         self.queue.insert(0, entry)
 
 
-def _up(a: np.ndarray, ratio: int) -> np.ndarray:
-    return upsample(a, ratio, (a.shape[1] * ratio, a.shape[2] * ratio))
+def _up_part(a: np.ndarray, ratio: int, box) -> tuple[tuple[int, int, int, int], np.ndarray]:
+    """``a`` interpolated ``ratio`` times finer over a part covering ``box`` (finer grid):
+    that part's box and values, exact inside ``box`` (the part holds one coarse pixel more on
+    each side, whose own interpolation holds the edge value)."""
+    rows = slice(max(box[0] // ratio - 1, 0), min(-(-box[1] // ratio) + 1, a.shape[1]))
+    cols = slice(max(box[2] // ratio - 1, 0), min(-(-box[3] // ratio) + 1, a.shape[2]))
+    part = (rows.start * ratio, rows.stop * ratio, cols.start * ratio, cols.stop * ratio)
+    return part, upsample(a[:, rows, cols], ratio, (part[1] - part[0], part[3] - part[2]))
+
+
+def _refined(entry, ratio: int, region):
+    """A queued ``(window, coverage, upper)`` on the finer level, as far as ``region`` needs."""
+    win = _scale(entry[0], ratio)
+    box = (max(win[0].start, region[0]), min(win[0].stop, region[1]),
+           max(win[1].start, region[2]), min(win[1].stop, region[3]))
+    if box[0] >= box[1] or box[2] >= box[3]:
+        return None
+    local = (box[0] - win[0].start, box[1] - win[0].start, box[2] - win[1].start,
+             box[3] - win[1].start)
+    (r0, r1, c0, c1), coverage = _up_part(entry[1], ratio, local)
+    _, upper = _up_part(entry[2], ratio, local)
+    return ((slice(win[0].start + r0, win[0].start + r1), slice(win[1].start + c0, win[1].start + c1)),
+            coverage, upper)
 
 
 def _scale(win, ratio: int) -> tuple[slice, slice]:
@@ -103,28 +128,37 @@ class Canvas:
         self.states = (Occluders(coarse, exempt_planes, channels), Occluders(coarse, 1, channels),
                        Occluders(coarse, separate, channels)) if occlusion else ()
 
-    def refine(self, level: int) -> None:
-        """Interpolate everything onto the finer ``level`` (no-op if not finer)."""
+    def refine(self, level: int, region: tuple[int, int, int, int] | None = None) -> None:
+        """Interpolate everything onto the finer ``level`` (no-op if not finer), the blocking
+        states exactly inside ``region`` (fine pixels; default all): what later planes read."""
         if level >= self.level:
             return
         ratio = 2 ** (self.level - level)
+        s = 2**level
+        shape = (self.colour.shape[1] * ratio * s, self.colour.shape[2] * ratio * s)
+        r0, r1, c0, c1 = region if region is not None else (0, shape[0], 0, shape[1])
+        box = (r0 // s, -(-r1 // s), c0 // s, -(-c1 // s))
         self.coarser.append((self.level, self.colour, self.coverage))
         shape = (self.colour.shape[1] * ratio, self.colour.shape[2] * ratio)
         self.colour = np.zeros((3, *shape), dtype=np.float32)
         if self.coverage is not None:
             self.coverage = np.zeros((self.coverage.shape[0], *shape), dtype=np.float32)
         for state in self.states:
-            state.refine(ratio)
+            state.refine(ratio, box)
         self.level = level
 
-    def totals(self) -> tuple[np.ndarray, np.ndarray | None]:
-        """Colour and coverage summed over the levels, on the canvas's current level."""
-        colour, coverage = self.colour, self.coverage
+    def totals(self, box: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray | None]:
+        """Colour and coverage summed over the levels in ``box`` (pixels of the current level)."""
+        crop = (slice(None), slice(box[0], box[1]), slice(box[2], box[3]))
+        colour = self.colour[crop].copy()
+        coverage = None if self.coverage is None else self.coverage[crop].copy()
         for level, c, a in self.coarser:
             ratio = 2 ** (level - self.level)
-            colour = colour + _up(c, ratio)
-            if coverage is not None:
-                coverage = coverage + _up(a, ratio)
+            for total, coarse in ((colour, c), (coverage, a)):
+                if total is None:
+                    continue
+                (r0, r1, c0, c1), part = _up_part(coarse, ratio, box)
+                total += part[:, box[0] - r0 : box[1] - r0, box[2] - c0 : box[3] - c0]
         return colour, coverage
 
     def window(self, win) -> tuple[slice, slice]:

@@ -451,7 +451,8 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
             win = _whole_blocks(_intersect(grow_box(box, grow, domain.shape),
                                            grow_box(frame, radius[j], domain.shape)), blur.scale)
             started = time.perf_counter()
-            canvas.refine(blur.level)
+            # later planes read the blocking states only within their radius of the frame
+            canvas.refine(blur.level, _grown(frame, max(radius[i] for i in kernels if i <= j)))
             if occlusion:
                 counts = occlusion_plane(domain, j, blur, win, canvas, last=j == farthest)
             else:
@@ -467,11 +468,13 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
                 ))
             bar.update()
 
-    canvas.refine(0)
-    colour, coverage = canvas.totals()
-    crop = (slice(None), slice(domain.margin, domain.margin + height),
-            slice(domain.margin, domain.margin + width))
-    return colour[crop], (coverage[crop] if occlusion else None)
+    canvas.refine(0, frame)
+    return canvas.totals((domain.margin, domain.margin + height, domain.margin,
+                          domain.margin + width))
+
+
+def _grown(box, margin: int) -> tuple[int, int, int, int]:
+    return box[0] - margin, box[1] + margin, box[2] - margin, box[3] + margin
 
 
 def _intersect(a, b) -> tuple[slice, slice]:
