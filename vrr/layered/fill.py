@@ -27,74 +27,82 @@ import numpy.typing as npt
 __all__ = ["pull_push"]
 
 
+def _blocks(a: np.ndarray) -> np.ndarray:
+    """Sum of each 2 × 2 block of the last two axes (both even)."""
+    return a[..., 0::2, 0::2] + a[..., 1::2, 0::2] + a[..., 0::2, 1::2] + a[..., 1::2, 1::2]
+
+
 def _down(values: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One pull step: ``(C, h, w)`` values and ``(h, w)`` confidence to half size."""
     h, w = weight.shape
     ph, pw = h % 2, w % 2
     if ph or pw:
-        values = np.pad(values, ((0, ph), (0, pw), (0, 0)))
+        values = np.pad(values, ((0, 0), (0, ph), (0, pw)))
         weight = np.pad(weight, ((0, ph), (0, pw)))
-    hh, ww = weight.shape[0] // 2, weight.shape[1] // 2
-    wsum = weight.reshape(hh, 2, ww, 2).sum(axis=(1, 3))
-    vsum = (values * weight[..., None]).reshape(hh, 2, ww, 2, -1).sum(axis=(1, 3))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.where(wsum[..., None] > 0, vsum / wsum[..., None], 0.0).astype(values.dtype)
+    wsum = _blocks(weight)
+    vsum = _blocks(values * weight)
+    mean = np.zeros_like(vsum)
+    np.divide(vsum, wsum, out=mean, where=wsum > 0)
     return mean, np.minimum(wsum, 1.0).astype(weight.dtype)
 
 
 def _up(values: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """Bilinear 2× upsampling (pixel centres at half-integers) cropped to ``shape``."""
-    padded = np.pad(values, ((1, 1), (1, 1), (0, 0)), mode="edge")
+    """Bilinear 2× upsampling of ``(C, h, w)`` (pixel centres at half-integers) cropped to ``shape``."""
+    padded = np.pad(values, ((0, 0), (1, 1), (1, 1)), mode="edge")
     # fine pixel 2i lies a quarter of a coarse pixel before coarse centre i, 2i + 1 after it:
     # 2i → 0.25·c(i−1) + 0.75·c(i), 2i+1 → 0.75·c(i) + 0.25·c(i+1); padded[i + 1] = c(i)
-    a = padded[:-1]
-    b = padded[1:]
-    even = 0.25 * a[:-1] + 0.75 * b[:-1]
-    odd = 0.75 * a[1:] + 0.25 * b[1:]
-    tall = np.empty((2 * values.shape[0], padded.shape[1], values.shape[2]), dtype=values.dtype)
-    tall[0::2] = even
-    tall[1::2] = odd
-    a = tall[:, :-1]
-    b = tall[:, 1:]
-    even = 0.25 * a[:, :-1] + 0.75 * b[:, :-1]
-    odd = 0.75 * a[:, 1:] + 0.25 * b[:, 1:]
-    wide = np.empty((tall.shape[0], 2 * values.shape[1], values.shape[2]), dtype=values.dtype)
-    wide[:, 0::2] = even
-    wide[:, 1::2] = odd
-    return wide[: shape[0], : shape[1]]
+    a = padded[:, :-1]
+    b = padded[:, 1:]
+    tall = np.empty((values.shape[0], 2 * values.shape[1], padded.shape[2]), dtype=values.dtype)
+    tall[:, 0::2] = 0.25 * a[:, :-1] + 0.75 * b[:, :-1]
+    tall[:, 1::2] = 0.75 * a[:, 1:] + 0.25 * b[:, 1:]
+    a = tall[:, :, :-1]
+    b = tall[:, :, 1:]
+    wide = np.empty((values.shape[0], tall.shape[1], 2 * values.shape[2]), dtype=values.dtype)
+    wide[:, :, 0::2] = 0.25 * a[:, :, :-1] + 0.75 * b[:, :, :-1]
+    wide[:, :, 1::2] = 0.75 * a[:, :, 1:] + 0.25 * b[:, :, 1:]
+    return wide[:, : shape[0], : shape[1]]
 
 
 def pull_push(
-    values: npt.ArrayLike, known: npt.ArrayLike
+    values: npt.ArrayLike, known: npt.ArrayLike, *, channel_axis: int = -1
 ) -> npt.NDArray[np.float64]:
     """Fill the unknown pixels of ``values`` by pull-push interpolation of the known ones.
 
     Parameters
     ----------
-    values : (H, W, C) array
+    values : (H, W, C) array (channels on ``channel_axis``)
         Values; those at unknown pixels are ignored.
     known : (H, W) bool array
         Which pixels are known.
+    channel_axis : {-1, 2, 0}, default -1
+        The axis of ``values`` holding the channels.
 
     Returns
     -------
-    (H, W, C) float64 (float32 for float32 input)
+    array like ``values``, float64 (float32 for float32 input)
         ``values`` at known pixels, the interpolation elsewhere; all zeros when nothing is
         known.
     """
     v = np.asarray(values)
     v = v.astype(np.float32 if v.dtype == np.float32 else np.float64, copy=False)
     k = np.asarray(known, dtype=bool)
-    if v.ndim != 3 or k.shape != v.shape[:2]:
+    if channel_axis not in (-1, 0, 2):
+        raise ValueError(f"channel_axis must be -1, 0 or 2, got {channel_axis!r}")
+    if v.ndim != 3:
+        raise ValueError(f"values must be (H, W, C) and known (H, W); got {v.shape} and {k.shape}")
+    planar = np.ascontiguousarray(np.moveaxis(v, channel_axis, 0))
+    if k.shape != planar.shape[1:]:
         raise ValueError(f"values must be (H, W, C) and known (H, W); got {v.shape} and {k.shape}")
     if k.all():
         return v.copy()
     if not k.any():
         return np.zeros_like(v)
-    levels = [(np.where(k[..., None], v, 0.0).astype(v.dtype), k.astype(v.dtype))]
+    levels = [(np.where(k, planar, 0.0).astype(v.dtype), k.astype(v.dtype))]
     while max(levels[-1][1].shape) > 1:
         levels.append(_down(*levels[-1]))
     filled = levels[-1][0]
     for values_l, weight_l in reversed(levels[:-1]):
         up = _up(filled, weight_l.shape)
-        filled = weight_l[..., None] * values_l + (1.0 - weight_l[..., None]) * up
-    return np.where(k[..., None], v, filled)
+        filled = weight_l * values_l + (1.0 - weight_l) * up
+    return np.moveaxis(np.where(k, planar, filled), 0, channel_axis)

@@ -233,6 +233,5 @@ def _pull_push(own, fill, unknown, margin: int):
     known_area = 1.0 - u
     known = known_area > 0
     values = (own[:, rows, cols] + fill[:, rows, cols]) / np.where(known, known_area, 1.0)
-    filled = pull_push(np.moveaxis(values, 0, -1), known)
-    fill[:, rows, cols] += u * np.moveaxis(filled, -1, 0)
+    fill[:, rows, cols] += u * pull_push(values, known, channel_axis=0)
     return fill
