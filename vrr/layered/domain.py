@@ -33,13 +33,10 @@ def bounding_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
 
 def _plane_boxes(pixels: list[PlanePixels], n_planes: int) -> dict[int, tuple[int, int, int, int]]:
     """Bounding box ``(r0, r1, c0, c1)`` of the pixels with weight on each plane, any layer."""
-    boxes = {}
-    for j in range(n_planes):
-        found = [b for b in (p.box(j) for p in pixels) if b is not None]
-        if found:
-            boxes[j] = (min(b[0] for b in found), max(b[1] for b in found),
-                        min(b[2] for b in found), max(b[3] for b in found))
-    return boxes
+    each = np.stack([p.boxes() for p in pixels])
+    box = np.concatenate([each[:, :, 0:1].min(axis=0), each[:, :, 1:2].max(axis=0),
+                          each[:, :, 2:3].min(axis=0), each[:, :, 3:4].max(axis=0)], axis=1)
+    return {j: tuple(int(v) for v in box[j]) for j in range(n_planes) if box[j, 1] > 0}
 
 
 def _split_extended(vergence, lower, t, margin: int, planes):

@@ -58,14 +58,23 @@ class PlanePixels:
         return (np.concatenate([far, near]), np.concatenate([one - t_far, t_near]),
                 np.concatenate([one - t_far, np.where(t_near >= one, t_near, np.float32(0))]))
 
-    def box(self, j: int) -> tuple[int, int, int, int] | None:
-        """``(r0, r1, c0, c1)`` of plane ``j``'s pixels (``None`` if it has none)."""
-        flat = self.entries(j)[0]
-        if flat.size == 0:
-            return None
-        cols = flat % self.width
-        return (int(flat.min()) // self.width, int(flat.max()) // self.width + 1,
-                int(cols.min()), int(cols.max()) + 1)
+    def boxes(self) -> np.ndarray:
+        """``(P, 4)`` rows ``(r0, r1, c0, c1)`` of each plane's pixels (``r1 = 0`` if none)."""
+        n = self.far_starts.size - 1
+        out = np.zeros((n, 4), dtype=np.int64)
+        out[:, 0] = out[:, 2] = np.iinfo(np.int64).max
+        for flat, starts, shift in ((self.far, self.far_starts, 0),
+                                    (self.near, self.near_starts, 1)):
+            present = np.flatnonzero(np.diff(starts) > 0)
+            if present.size == 0:
+                continue
+            rows, cols = np.divmod(flat, self.width)
+            first = starts[present]
+            planes = present + shift  # (the run of lower == j is on plane j + shift)
+            for k, (values, reduce, end) in enumerate(((rows, np.minimum, 0), (rows, np.maximum, 1),
+                                                       (cols, np.minimum, 0), (cols, np.maximum, 1))):
+                out[planes, k] = reduce(out[planes, k], reduce.reduceat(values, first) + end)
+        return out
 
     def within(self, j: int, win: tuple[slice, slice], s: int):
         """Plane ``j``'s pixels inside ``win`` (whole ``s``-blocks) and each one's block.
