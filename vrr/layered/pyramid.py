@@ -47,10 +47,12 @@ _MIN_COARSE_PX = 5
 def _mtf(kernels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """|OTF| of each channel (max over channels), with frequency grids (cycles / fine px)."""
     n = kernels.shape[-1]
-    size = sfft.next_fast_len(max(64, 2 * n), real=True)
-    spectrum = np.abs(sfft.rfft2(kernels, s=(size, size), workers=-1)).max(axis=0)
-    fy = np.fft.fftfreq(size)[:, None]
-    fx = np.fft.rfftfreq(size)[None, :]
+    size = max(64, 2 * n)
+    # in float32: the bound is compared with tolerances of ~1e-2, float32 errs ~1e-7
+    spectrum = np.abs(sfft.rfft2(kernels.astype(np.float32), s=(size, size),
+                                 workers=-1)).max(axis=0)
+    fy = np.fft.fftfreq(size).astype(np.float32)[:, None]
+    fx = np.fft.rfftfreq(size).astype(np.float32)[None, :]
     return spectrum, fy, fx
 
 
