@@ -161,7 +161,8 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas, *,
     out_c, out_a = canvas.colour, canvas.coverage
     raw, raw_upper, colour = _blurred(blur, own, canvas.level, domain.spare(win, s), last)
     transmit = own_t.transmittance(cwin)
-    out_c[(slice(None), *cwin)] += transmit * colour
+    # (in place where an operand is not needed again: fresh large temporaries cost page faults)
+    out_c[(slice(None), *cwin)] += np.multiply(colour, transmit, out=colour)
     seen = transmit * raw
     seen_upper = None if last else transmit * raw_upper
     counts = (1 if last else 2, 3)
@@ -178,12 +179,12 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas, *,
         here = (slice(None), *local)
         csub = tuple(slice(c.start + w.start, c.start + w.stop) for c, w in zip(cwin, local))
         t_fill = fill_t.transmittance(csub)
-        out_c[(slice(None), *csub)] += t_fill * colour_fill
-        seen[here] += t_fill * cov_fill
+        out_c[(slice(None), *csub)] += np.multiply(colour_fill, t_fill, out=colour_fill)
         if not last:
-            seen_upper[here] += t_fill * up_fill
             raw[here] += cov_fill
             raw_upper[here] += up_fill
+            seen_upper[here] += np.multiply(up_fill, t_fill, out=up_fill)
+        seen[here] += np.multiply(cov_fill, t_fill, out=cov_fill)
         counts = (2 * counts[0], 6)
     out_a[(slice(None), *cwin)] += seen
     if last:
@@ -192,7 +193,8 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas, *,
     # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes
     # (a ground) do not discount each other, or the sky behind would leak between them
     t_apart = apart_t.transmittance(cwin)
-    shown, shown_upper = t_apart * raw, t_apart * raw_upper
+    shown = np.multiply(raw, t_apart, out=raw)
+    shown_upper = np.multiply(raw_upper, t_apart, out=raw_upper)
     own_t.push(cwin, seen, seen_upper)
     fill_t.push(cwin, shown, shown_upper)
     apart_t.push(cwin, shown, shown_upper)
