@@ -20,10 +20,11 @@ re-times vrr; a render's seconds are those measured when it was made. vrr's seco
 simulation with warm PSFs (their cold cost is on its own row). Errors are on the displayed image
 (sRGB, clipped): PSNR (dB) and SSIM (:func:`vrr.quality.display_scores`).
 
-``--full-size`` times the full 1024 × 768 road (``emmetrope`` 4 mm with chromatic aberration,
-``auto`` PSFs, occlusion + behind, focus 20/160) with a cold and a warm PSF cache and without
-pyramid levels, next to the floor measured in the same run: three full-frame
-``rfft2`` + ``irfft2`` pairs per plane used.
+``--full-size`` times the full 1024 × 768 road (an 8-px overscan margin, ``emmetrope`` 4 mm in
+its default luminance mode, ``auto`` PSFs, occlusion + behind, focus 20/160) with a cold and a
+warm PSF cache at the default level tolerance, warm at 0.05 and without pyramid levels, next to
+the floor measured in the same run: three full-frame ``rfft2`` + ``irfft2`` pairs per plane
+used.
 """
 
 from __future__ import annotations
@@ -48,6 +49,8 @@ TOLERANCES = (0.0, 0.02, 0.05, 0.1)
 SUBAPERTURES = (2, 3)
 EYE_SPP = (64, 256, 1024)
 MODES = (("sum", "sum", False), ("occlusion", "occlusion", False), ("behind", "occlusion", True))
+#: Margin of the full-size road's input, px (returned as overscan: the frame is 1024 x 768).
+FULL_OVERSCAN_PX = 8
 FIELDS = ("case", "method", "step_dpt", "level_tolerance", "spp", "planes", "seconds", "psnr_db",
           "ssim", "truth")
 
@@ -198,20 +201,26 @@ def _full_size(args, rows: list[dict]) -> None:
 
     eye = vrr.load_eye("emmetrope", pupil_diameter_mm=4.0)
     print("[road full size] 1024x768 at 0.5'/px, occlusion + behind, auto PSFs, emmetrope 4 mm "
-          "(chromatic)", flush=True)
+          "(luminance mode)", flush=True)
     source = cached_render(args.cache, "road-full-input-16spp", "road", spp=16, layers=2,
-                           overscan_px=8, variant=args.variant, pitch_arcmin=0.5)
+                           overscan_px=FULL_OVERSCAN_PX, variant=args.variant, pitch_arcmin=0.5)
     (front, depth), behind = source.layers[0], source.layers[1:]
     focus = source.targets["20/160"]
     base = dict(case="road 1024x768", step_dpt=0.25, spp="", psnr_db="", ssim="", truth="")
     clear_cache()
     timings = {}
-    for label, tol in (("cold PSF cache", 0.05), ("warm PSF cache", 0.05),
-                       ("warm, no pyramid levels", 0.0)):
-        record: list = []
-        _, seconds = _timed(vrr.simulate, front, depth, eye, focus_distance_m=focus,
-                            behind=behind, progress=False, on_plane=record.append,
-                            level_tolerance=tol)
+    default = DEFAULT_LEVEL_TOLERANCE
+    for label, tol in (("cold PSF cache", default), ("warm PSF cache", default),
+                       ("warm, level tolerance 0.05", 0.05), ("warm, no pyramid levels", 0.0)):
+        seconds = np.inf
+        # cold once; warm the best of three, as the floor (the machine is shared)
+        for _ in range(1 if label.startswith("cold") else 3):
+            record: list = []
+            # the 8-px margin is overscan: the 1024 x 768 frame is returned
+            _, once = _timed(vrr.simulate, front, depth, eye, focus_distance_m=focus,
+                             behind=behind, progress=False, on_plane=record.append,
+                             level_tolerance=tol, overscan_px=FULL_OVERSCAN_PX)
+            seconds = min(seconds, once)
         timings[label] = (seconds, len(record))
         rows.append({**base, "method": f"vrr auto behind, {label}", "level_tolerance": tol,
                      "planes": len(record), "seconds": round(seconds, 3)})
