@@ -212,15 +212,17 @@ def _full_size(args, rows: list[dict]) -> None:
     default = DEFAULT_LEVEL_TOLERANCE
     for label, tol in (("cold PSF cache", default), ("warm PSF cache", default),
                        ("warm, level tolerance 0.05", 0.05), ("warm, no pyramid levels", 0.0)):
+        record: list = []
+        # the 8-px margin is overscan: the 1024 x 768 frame is returned
+        view = dict(focus_distance_m=focus, behind=behind, progress=False, level_tolerance=tol,
+                    overscan_px=FULL_OVERSCAN_PX)
+        # cold once, warm the best of three, as the floor (the machine is shared); the planes
+        # counted on a run of their own (each record costs an MTF)
         seconds = np.inf
-        # cold once; warm the best of three, as the floor (the machine is shared)
         for _ in range(1 if label.startswith("cold") else 3):
-            record: list = []
-            # the 8-px margin is overscan: the 1024 x 768 frame is returned
-            _, once = _timed(vrr.simulate, front, depth, eye, focus_distance_m=focus,
-                             behind=behind, progress=False, on_plane=record.append,
-                             level_tolerance=tol, overscan_px=FULL_OVERSCAN_PX)
+            _, once = _timed(vrr.simulate, front, depth, eye, **view)
             seconds = min(seconds, once)
+        vrr.simulate(front, depth, eye, on_plane=record.append, **view)
         timings[label] = (seconds, len(record))
         rows.append({**base, "method": f"vrr auto behind, {label}", "level_tolerance": tol,
                      "planes": len(record), "seconds": round(seconds, 3)})
