@@ -91,7 +91,7 @@ class Domain:
 
     @classmethod
     def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin, block=1,
-               edge=EDGE_MODE, inset=0):
+               edge=EDGE_MODE, inset=0, reach_px=None):
         height, width = np.shape(vergence)
         frame = (margin + inset, margin + height - inset, margin + inset, margin + width - inset)
         # the frame's edges: extended by ``margin`` in the way ``edge`` says
@@ -120,7 +120,8 @@ class Domain:
 
         lower_p, t_p = compact(lower, t)
         layers_p = [(planar(pad(b_rgb)), *compact(lo, tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
-        pixels = [PlanePixels.of_split(lo, tt, planes.size)
+        pixels = [PlanePixels.of_split(lo, tt, planes.size, frame=None if reach_px is None
+                                       else frame, reach_px=reach_px)
                   for lo, tt in [(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p]]
         vergence = pad(vergence)
         farthest = vergence

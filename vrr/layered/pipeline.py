@@ -423,7 +423,7 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
                             margin=max(radius.values()),
                             block=max(b.scale for b in blurs.values()), edge=edge,
-                            inset=overscan)
+                            inset=overscan, reach_px=_reach_of_planes(radius, planes_dpt.size))
     channels = max(b.distinct for b in blurs.values())
     # the nearest plane's level first (see vrr.layered.canvas)
     nearest = max(blurs)
@@ -471,6 +471,15 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     canvas.refine(0, frame)
     return canvas.totals((domain.margin, domain.margin + height, domain.margin,
                           domain.margin + width))
+
+
+def _reach_of_planes(radius: dict, n_planes: int) -> np.ndarray:
+    """``(P,)`` how far beyond the frame each plane's pixels matter, px (planes without a PSF
+    hold no pixels: no limit)."""
+    reach = np.full(n_planes + 1, np.iinfo(np.int32).max // 4, dtype=np.int64)
+    for j, r in radius.items():
+        reach[j] = r
+    return reach
 
 
 def _grown(box, margin: int) -> tuple[int, int, int, int]:

@@ -35,17 +35,31 @@ class PlanePixels:
     near_starts: np.ndarray  #: (P + 1,)
 
     @classmethod
-    def of_split(cls, lower: np.ndarray, t: np.ndarray, n_planes: int) -> PlanePixels:
-        """From :func:`~vrr.layered.planes.split`'s ``(lower, t)`` of an ``(H, W)`` image."""
+    def of_split(cls, lower: np.ndarray, t: np.ndarray, n_planes: int, *,
+                 frame: tuple[int, int, int, int] | None = None,
+                 reach_px: np.ndarray | None = None) -> PlanePixels:
+        """From :func:`~vrr.layered.planes.split`'s ``(lower, t)`` of an ``(H, W)`` image.
+
+        With ``frame`` ``(r0, r1, c0, c1)`` and ``reach_px`` (``(P,)``), plane ``j`` keeps only
+        the pixels within ``reach_px[j]`` of the frame: its light reaches the frame from no
+        further.
+        """
         lo = lower.ravel()
         tt = t.ravel().astype(np.float32, copy=False)
+        width = lower.shape[1]
         order = np.argsort(lo, kind="stable").astype(np.int32)
         runs = []
-        for keep in (tt < 1, tt > 0):
+        for keep, shift in ((tt < 1, 0), (tt > 0, 1)):
             flat = order[keep[order]]
+            if frame is not None:
+                reach = reach_px[lo[flat] + shift]
+                rows, cols = np.divmod(flat, np.int32(width))
+                near = ((rows >= frame[0] - reach) & (rows < frame[1] + reach)
+                        & (cols >= frame[2] - reach) & (cols < frame[3] + reach))
+                flat = flat[near]
             counts = np.bincount(lo[flat], minlength=n_planes)
             runs += [flat, np.concatenate([[0], np.cumsum(counts)])]
-        return cls(lower.shape[1], tt, *runs)
+        return cls(width, tt, *runs)
 
     def entries(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Plane ``j``'s pixels: flat indices, weights ``w`` and upper weights ``w⁺``."""
