@@ -49,14 +49,16 @@ class PlanePixels:
         width = lower.shape[1]
         order = np.argsort(lo, kind="stable").astype(np.int32)
         runs = []
+        if frame is not None:
+            # each pixel's distance beyond the frame (the larger of its row's and column's)
+            rows = np.arange(lower.shape[0])
+            cols = np.arange(width)
+            beyond = np.maximum.outer(np.maximum(frame[0] - rows, rows + 1 - frame[1]),
+                                      np.maximum(frame[2] - cols, cols + 1 - frame[3])).ravel()
         for keep, shift in ((tt < 1, 0), (tt > 0, 1)):
-            flat = order[keep[order]]
             if frame is not None:
-                reach = reach_px[lo[flat] + shift]
-                rows, cols = np.divmod(flat, np.int32(width))
-                near = ((rows >= frame[0] - reach) & (rows < frame[1] + reach)
-                        & (cols >= frame[2] - reach) & (cols < frame[3] + reach))
-                flat = flat[near]
+                keep &= beyond <= reach_px[lo + shift]
+            flat = order[keep[order]]
             counts = np.bincount(lo[flat], minlength=n_planes)
             runs += [flat, np.concatenate([[0], np.cumsum(counts)])]
         return cls(width, tt, *runs)
