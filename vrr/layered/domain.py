@@ -39,6 +39,15 @@ def _plane_boxes(pixels: list[PlanePixels], n_planes: int) -> dict[int, tuple[in
     return {j: tuple(int(v) for v in box[j]) for j in range(n_planes) if box[j, 1] > 0}
 
 
+def _binned(rgb, flat, weight, upper, cell, grid, s: int) -> np.ndarray:
+    """Premultiplied colour, ``w`` and ``w⁺`` of the listed pixels, binned: ``(5, *grid)``."""
+    values = np.empty((5, flat.size))  # float64, what bincount sums in
+    np.multiply(rgb.reshape(3, -1)[:, flat], weight, out=values[:3])
+    values[3] = weight
+    values[4] = upper
+    return bin_values(cell, values, *grid, s)
+
+
 def _split_extended(vergence, lower, t, margin: int, planes):
     """:func:`split` of a vergence image extended by ``margin``, given the frame's own split
     (the extension keeps the frame's pixels: only the four bands around it are split)."""
@@ -152,8 +161,7 @@ class Domain:
         """Plane ``j``'s premultiplied front colour, coverage ``w`` and ``w⁺``: ``(5, h, w)``
         on window ``win`` (whole blocks of ``s``) box-averaged by ``s``."""
         flat, weight, upper, cell, hc, wc = self.pixels[0].within(j, win, s)
-        colour = self.rgb.reshape(3, -1)[:, flat] * weight
-        return bin_values(cell, np.concatenate([colour, weight[None], upper[None]]), hc, wc, s)
+        return _binned(self.rgb, flat, weight, upper, cell, (hc, wc), s)
 
     def behind(self, j: int, win, s: int = 1):
         """What plane ``j`` holds behind its occluders, on ``win`` box-averaged by ``s``.
@@ -175,10 +183,7 @@ class Domain:
                 take &= b_earlier[3].ravel()[flat] >= edge
             if not take.any():
                 continue
-            weight = weight[take]
-            colour = b_rgb.reshape(3, -1)[:, flat[take]] * weight
-            binned = bin_values(cell[take], np.concatenate(
-                [colour, weight[None], upper[take][None]]), hc, wc, s)
+            binned = _binned(b_rgb, flat[take], weight[take], upper[take], cell[take], (hc, wc), s)
             fill = binned if fill is None else fill + binned
         return fill, self._unknown(edge, win, s)
 
