@@ -40,11 +40,13 @@ def _plane_boxes(pixels: list[PlanePixels], n_planes: int) -> dict[int, tuple[in
 
 
 def _binned(rgb, flat, weight, upper, cell, grid, s: int) -> np.ndarray:
-    """Premultiplied colour, ``w`` and ``w⁺`` of the listed pixels, binned: ``(5, *grid)``."""
-    values = np.empty((5, flat.size))  # float64, what bincount sums in
+    """Premultiplied colour, ``w`` and ``w⁺`` (if given) of the listed pixels, binned:
+    ``(5, *grid)`` (4 without ``w⁺``)."""
+    values = np.empty((4 if upper is None else 5, flat.size))  # float64, what bincount sums in
     np.multiply(rgb.reshape(3, -1)[:, flat], weight, out=values[:3])
     values[3] = weight
-    values[4] = upper
+    if upper is not None:
+        values[4] = upper
     return bin_values(cell, values, *grid, s)
 
 
@@ -157,33 +159,36 @@ class Domain:
         sides = ((r0 - win[0].start, win[0].stop - r1), (c0 - win[1].start, win[1].stop - c1))
         return tuple(tuple(max(0, d // s - 1) for d in side) for side in sides)  # type: ignore
 
-    def own(self, j: int, win, s: int = 1) -> np.ndarray:
+    def own(self, j: int, win, s: int = 1, *, upper: bool = True) -> np.ndarray:
         """Plane ``j``'s premultiplied front colour, coverage ``w`` and ``w⁺``: ``(5, h, w)``
-        on window ``win`` (whole blocks of ``s``) box-averaged by ``s``."""
-        flat, weight, upper, cell, hc, wc = self.pixels[0].within(j, win, s)
-        return _binned(self.rgb, flat, weight, upper, cell, (hc, wc), s)
+        on window ``win`` (whole blocks of ``s``) box-averaged by ``s`` (without ``w⁺``:
+        ``(4, h, w)``)."""
+        flat, weight, up, cell, hc, wc = self.pixels[0].within(j, win, s)
+        return _binned(self.rgb, flat, weight, up if upper else None, cell, (hc, wc), s)
 
-    def behind(self, j: int, win, s: int = 1):
+    def behind(self, j: int, win, s: int = 1, *, upper: bool = True):
         """What plane ``j`` holds behind its occluders, on ``win`` box-averaged by ``s``.
 
         Its hidden pixels are those whose front surface lies at or nearer than
         :meth:`near_edge`; at each, the first behind surface beyond that edge tells what the
-        plane holds there (its colour, ``w`` and ``w⁺`` on the plane). Returns ``(fill (5, h,
-        w) or None, unknown (h, w) or None)``, ``unknown`` the share of each block hidden but
-        told by no layer (``None`` where neither has anything).
+        plane holds there (its colour, ``w`` and ``w⁺`` on the plane; ``upper=False`` leaves
+        ``w⁺`` out). Returns ``(fill (5, h, w) or None, unknown (h, w) or None)``, ``unknown``
+        the share of each block hidden but told by no layer (``None`` where neither has
+        anything).
         """
         edge = self.near_edge(j)
         fill = None
         front_v = self.vergence.ravel()
         for k, (b_rgb, _, _, bv) in enumerate(self.layers):
-            flat, weight, upper, cell, hc, wc = self.pixels[k + 1].within(j, win, s)
+            flat, weight, up, cell, hc, wc = self.pixels[k + 1].within(j, win, s)
             # hidden by the front and by every layer before this one, and this one behind
             take = (front_v[flat] >= edge) & (bv.ravel()[flat] < edge)
             for b_earlier in self.layers[:k]:
                 take &= b_earlier[3].ravel()[flat] >= edge
             if not take.any():
                 continue
-            binned = _binned(b_rgb, flat[take], weight[take], upper[take], cell[take], (hc, wc), s)
+            binned = _binned(b_rgb, flat[take], weight[take], up[take] if upper else None,
+                             cell[take], (hc, wc), s)
             fill = binned if fill is None else fill + binned
         return fill, self._unknown(edge, win, s)
 

@@ -154,8 +154,9 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas, *,
     Returns the numbers of coverage and colour arrays convolved.
     """
     s = blur.scale
-    own = domain.own(j, win, s)  # (5, h, w) on the plane's level: colour, w, w⁺
-    fill = _completion(domain, j, win, s, own)
+    # (5, h, w) on the plane's level: colour, w, w⁺ (no w⁺ for the last plane: it blocks nothing)
+    own = domain.own(j, win, s, upper=not last)
+    fill = _completion(domain, j, win, s, own, upper=not last)
     own_t, fill_t, apart_t = canvas.states
     cwin = canvas.window(win)
     out_c, out_a = canvas.colour, canvas.coverage
@@ -201,9 +202,10 @@ def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas, *,
     return counts
 
 
-def _completion(domain: Domain, j: int, win, s: int, own: np.ndarray) -> np.ndarray | None:
+def _completion(domain: Domain, j: int, win, s: int, own: np.ndarray,
+                upper: bool = True) -> np.ndarray | None:
     """What plane ``j`` holds behind its occluders (``(5, h, w)`` like ``own``), or None."""
-    fill, unknown = domain.behind(j, win, s)
+    fill, unknown = domain.behind(j, win, s, upper=upper)
     if unknown is not None:
         if fill is None:
             fill = np.zeros_like(own)
