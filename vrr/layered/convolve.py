@@ -159,13 +159,16 @@ def padding_px(n_px: int, r: int, zeros: tuple[int, int], spare: tuple[int, int]
     return max(0, r - spare[0] - zeros[1], r - spare[1] - zeros[0])
 
 
-def _zero_margins(arrays: np.ndarray, axis: int) -> tuple[int, int]:
-    """Leading and trailing all-zero rows (``axis`` 1) or columns (2) of ``(a, h, w)``."""
-    other = 2 if axis == 1 else 1
-    used = np.flatnonzero(np.any(arrays != 0, axis=(0, other)))
-    if used.size == 0:
-        return arrays.shape[axis], arrays.shape[axis]
-    return int(used[0]), int(arrays.shape[axis] - 1 - used[-1])
+def _zero_margins(arrays: np.ndarray) -> tuple[tuple[int, int], tuple[int, int]]:
+    """Leading and trailing all-zero rows, then columns, of ``(a, h, w)``."""
+    nonzero = np.any(arrays != 0, axis=0)
+    margins = []
+    for axis in (1, 0):
+        used = np.flatnonzero(np.any(nonzero, axis=axis))
+        size = nonzero.shape[1 - axis]
+        margins.append((size, size) if used.size == 0 else
+                       (int(used[0]), int(size - 1 - used[-1])))
+    return margins[0], margins[1]
 
 
 def _centred(kernels: np.ndarray, shape: tuple[int, int], dtype) -> np.ndarray:
@@ -209,10 +212,9 @@ def convolve_pairs(
     if n <= DIRECT_MAX_PX:
         return np.stack([_direct(arrays[i], kernels[c]) for i, c in pairs]).astype(np.float32)
     r = n // 2
-    shape = tuple(
-        sfft.next_fast_len(max(size + padding_px(size, r, _zero_margins(arrays, axis),
-                                                 spare[axis - 1]), n), real=True)
-        for axis, size in ((1, h), (2, w)))
+    zeros = _zero_margins(arrays)
+    shape = tuple(sfft.next_fast_len(max(size + padding_px(size, r, zeros[k], spare[k]), n),
+                                     real=True) for k, size in enumerate((h, w)))
     colour = sorted({i for i, _ in pairs})
     dtype = np.float64 if _needs_float64([arrays[i] for i in colour]) else np.float32
     spectra = sfft.rfft2(arrays.astype(dtype, copy=False), s=shape, workers=-1)
