@@ -120,6 +120,8 @@ class Domain:
         extra = (-rows % block, -cols % block)
 
         def pad(a):
+            if extra == (0, 0):  # (np.pad copies even then)
+                return a
             widths = ((0, extra[0]), (0, extra[1]))
             return np.pad(a, widths + ((0, 0),) * (a.ndim - 2), mode="edge")
 
@@ -127,7 +129,7 @@ class Domain:
             return np.ascontiguousarray(np.moveaxis(np.asarray(colour, np.float32), -1, 0))
 
         def compact(lo, tt):
-            return pad(lo.astype(np.int32)), pad(tt.astype(np.float32))
+            return pad(lo.astype(np.int32, copy=False)), pad(tt.astype(np.float32, copy=False))
 
         lower_p, t_p = compact(lower, t)
         layers_p = [(planar(pad(b_rgb)), *compact(lo, tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
