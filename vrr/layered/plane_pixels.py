@@ -47,7 +47,8 @@ class PlanePixels:
         lo = lower.ravel()
         tt = t.ravel().astype(np.float32, copy=False)
         width = lower.shape[1]
-        order = np.argsort(lo, kind="stable").astype(np.int32)
+        # (a stable sort of 16-bit keys is a radix sort: planes are at most MAX_PLANES)
+        order = np.argsort(lo.astype(np.int16), kind="stable").astype(np.int32)
         runs = []
         if frame is not None:
             # each pixel's distance beyond the frame (the larger of its row's and column's)
@@ -57,7 +58,7 @@ class PlanePixels:
                                       np.maximum(frame[2] - cols, cols + 1 - frame[3])).ravel()
         for keep, shift in ((tt < 1, 0), (tt > 0, 1)):
             if frame is not None:
-                keep &= beyond <= reach_px[lo + shift]
+                keep &= beyond <= reach_px[shift:][lo]
             flat = order[keep[order]]
             counts = np.bincount(lo[flat], minlength=n_planes)
             runs += [flat, np.concatenate([[0], np.cumsum(counts)])]
