@@ -75,6 +75,10 @@ class Occluders:
         self.queue.insert(0, entry)
 
 
+def _up(a: np.ndarray, ratio: int) -> np.ndarray:
+    return upsample(a, ratio, (a.shape[1] * ratio, a.shape[2] * ratio))
+
+
 def _up_part(a: np.ndarray, ratio: int, box) -> tuple[tuple[int, int, int, int], np.ndarray]:
     """``a`` interpolated ``ratio`` times finer over a part covering ``box`` (finer grid):
     that part's box and values, exact inside ``box`` (the part holds one coarse pixel more on
@@ -148,15 +152,26 @@ class Canvas:
         self.level = level
 
     def totals(self, box: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray | None]:
-        """Colour and coverage summed over the levels in ``box`` (pixels of the current level)."""
+        """Colour and coverage summed over the levels in ``box`` (pixels of the current level).
+
+        The coarser levels' sums are brought up level by level, each added to the next finer
+        one (the last step only over ``box``), as the refines did before.
+        """
         crop = (slice(None), slice(box[0], box[1]), slice(box[2], box[3]))
         colour = self.colour[crop].copy()
         coverage = None if self.coverage is None else self.coverage[crop].copy()
-        for level, c, a in self.coarser:
-            ratio = 2 ** (level - self.level)
-            for total, coarse in ((colour, c), (coverage, a)):
-                if total is None:
-                    continue
+        if not self.coarser:
+            return colour, coverage
+        # coarsest first: (level, colour, coverage) in the order they were left behind
+        level, c, a = self.coarser[0]
+        for finer, c_next, a_next in self.coarser[1:]:
+            ratio = 2 ** (level - finer)
+            c = c_next + _up(c, ratio)
+            a = None if a is None else a_next + _up(a, ratio)
+            level = finer
+        ratio = 2 ** (level - self.level)
+        for total, coarse in ((colour, c), (coverage, a)):
+            if total is not None:
                 (r0, r1, c0, c1), part = _up_part(coarse, ratio, box)
                 total += part[:, box[0] - r0 : box[1] - r0, box[2] - c0 : box[3] - c0]
         return colour, coverage
