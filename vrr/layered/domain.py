@@ -1,10 +1,12 @@
-"""Where each dioptric plane lives in the image: per-pixel plane weights and plane boxes.
+"""Where each dioptric plane lives in the image: its pixels, their weights and the plane boxes.
 
 The image and its behind layers are split onto the planes (:func:`vrr.layered.planes.split`)
 and extended beyond the frame's edges by the largest PSF's radius (:mod:`vrr.layered.border`;
-an overscan margin in the input does better). Each plane is then worked on only
-inside its bounding box grown by its PSF's radius, so the cost follows the area the plane
-covers, not the whole frame.
+an overscan margin in the input does better). Each plane's pixels are listed once
+(:mod:`vrr.layered.plane_pixels`), only as far as its PSF's radius beyond the returned frame
+(further its light reaches nothing returned), and the plane is worked on only inside its
+bounding box grown by its PSF's radius, so the cost follows the area the plane covers, not the
+whole frame.
 """
 
 from __future__ import annotations

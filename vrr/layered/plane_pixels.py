@@ -3,11 +3,12 @@
 A pixel of vergence ``v`` with ``p_i ≤ v < p_{i+1}`` lies on two planes only (weight ``1 − t``
 on plane ``i``, ``t`` on plane ``i + 1``; :func:`vrr.layered.planes.split`), so of the ~40
 planes' windows each pixel touches two. :class:`PlanePixels` lists, grouped by plane, the pixels
-with weight on it (flat index, row, column, weight ``w`` and upper weight ``w⁺``: the share from
-vergences at or nearer than the plane, see :mod:`vrr.layered.occlusion`), and :meth:`bin`
-sums any per-pixel values over the ``s × s`` blocks of a window (``numpy.bincount``) — the box
-average of :func:`vrr.layered.pyramid.downsample` of the dense weight images, at a cost that
-follows the plane's own pixels instead of its window's area at full resolution.
+with weight on it (:meth:`PlanePixels.within` gives their flat indices, weights ``w`` and upper
+weights ``w⁺`` — the share from vergences at or nearer than the plane, see
+:mod:`vrr.layered.occlusion` — and their blocks of a window), and :func:`bin_values` sums any
+per-pixel values over the ``s × s`` blocks (``numpy.bincount``): the box average of
+:func:`vrr.layered.pyramid.downsample` of the dense weight images, at a cost that follows the
+plane's own pixels instead of its window's area at full resolution.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PlanePixels"]
+__all__ = ["PlanePixels", "bin_values"]
 
 
 @dataclass(frozen=True)
