@@ -1,10 +1,12 @@
-"""Where each dioptric plane lives in the image: per-pixel plane weights and plane boxes.
+"""Where each dioptric plane lives in the image: its pixels, their weights and the plane boxes.
 
 The image and its behind layers are split onto the planes (:func:`vrr.layered.planes.split`)
 and extended beyond the frame's edges by the largest PSF's radius (:mod:`vrr.layered.border`;
-an overscan margin in the input does better). Each plane is then worked on only
-inside its bounding box grown by its PSF's radius, so the cost follows the area the plane
-covers, not the whole frame.
+an overscan margin in the input does better). Each plane's pixels are listed once
+(:mod:`vrr.layered.plane_pixels`), only as far as its PSF's radius beyond the returned frame
+(further its light reaches nothing returned), and the plane is worked on only inside its
+bounding box grown by its PSF's radius, so the cost follows the area the plane covers, not the
+whole frame.
 """
 
 from __future__ import annotations
@@ -15,26 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from vrr.layered.border import EDGE_MODE, extend_frame
+from vrr.layered.plane_pixels import PlanePixels, bin_values
 from vrr.layered.planes import split
+from vrr.layered.pyramid import downsample
 
-__all__ = ["Domain", "plane_weight", "upper_weight", "bounding_box", "grow_box", "used_planes"]
-
-
-def plane_weight(lower: np.ndarray, t: np.ndarray, j: int) -> np.ndarray:
-    """Weight of plane ``j`` at each pixel from the split ``(lower, t)`` (``t``'s dtype)."""
-    zero = t.dtype.type(0)
-    return np.where(lower == j, 1 - t, np.where(lower == j - 1, t, zero))
-
-
-def upper_weight(lower: np.ndarray, t: np.ndarray, j: int) -> np.ndarray:
-    """The part of plane ``j``'s weight from vergences at or nearer than the plane itself.
-
-    That is the share of the pixels with ``lower == j`` (``v`` in ``[p_j, p_{j+1})``) and of
-    those exactly on ``p_j`` from below (``t == 1``: only the nearest plane, where vergences
-    are clamped).
-    """
-    zero = t.dtype.type(0)
-    return np.where(lower == j, 1 - t, np.where((lower == j - 1) & (t >= 1), t, zero))
+__all__ = ["Domain", "bounding_box", "grow_box", "used_planes"]
 
 
 def bounding_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
@@ -46,23 +33,36 @@ def bounding_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
     return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
 
 
-def _plane_boxes(splits, n_planes: int) -> dict[int, tuple[int, int, int, int]]:
-    """Bounding box ``(r0, r1, c0, c1)`` of the pixels with weight on each plane."""
-    big = np.iinfo(np.int64).max
-    r0 = np.full(n_planes, big)
-    c0 = np.full(n_planes, big)
-    r1 = np.full(n_planes, -1)
-    c1 = np.full(n_planes, -1)
-    for lower, t in splits:
-        rows, cols = np.indices(lower.shape)
-        for plane, keep in ((lower, t < 1.0), (lower + 1, t > 0.0)):
-            p, r, c = plane[keep], rows[keep], cols[keep]
-            np.minimum.at(r0, p, r)
-            np.maximum.at(r1, p, r)
-            np.minimum.at(c0, p, c)
-            np.maximum.at(c1, p, c)
-    return {j: (int(r0[j]), int(r1[j]) + 1, int(c0[j]), int(c1[j]) + 1)
-            for j in range(n_planes) if r1[j] >= 0}
+def _plane_boxes(pixels: list[PlanePixels], n_planes: int) -> dict[int, tuple[int, int, int, int]]:
+    """Bounding box ``(r0, r1, c0, c1)`` of the pixels with weight on each plane, any layer."""
+    each = np.stack([p.boxes() for p in pixels])
+    box = np.concatenate([each[:, :, 0:1].min(axis=0), each[:, :, 1:2].max(axis=0),
+                          each[:, :, 2:3].min(axis=0), each[:, :, 3:4].max(axis=0)], axis=1)
+    return {j: tuple(int(v) for v in box[j]) for j in range(n_planes) if box[j, 1] > 0}
+
+
+def _binned(rgb, flat, weight, upper, cell, grid, s: int) -> np.ndarray:
+    """Premultiplied colour, ``w`` and ``w⁺`` (if given) of the listed pixels, binned:
+    ``(5, *grid)`` (4 without ``w⁺``)."""
+    values = np.empty((4 if upper is None else 5, flat.size))  # float64, what bincount sums in
+    np.multiply(rgb.reshape(3, -1)[:, flat], weight, out=values[:3])
+    values[3] = weight
+    if upper is not None:
+        values[4] = upper
+    return bin_values(cell, values, *grid, s)
+
+
+def _split_extended(vergence, lower, t, margin: int, planes):
+    """:func:`split` of a vergence image extended by ``margin``, given the frame's own split
+    (the extension keeps the frame's pixels: only the four bands around it are split)."""
+    lo = np.empty(vergence.shape, dtype=np.int32)
+    tt = np.empty(vergence.shape, dtype=np.float32)
+    inner = slice(margin, vergence.shape[0] - margin), slice(margin, vergence.shape[1] - margin)
+    lo[inner], tt[inner] = lower, t
+    for band in ((slice(0, margin), slice(None)), (slice(inner[0].stop, None), slice(None)),
+                 (inner[0], slice(0, margin)), (inner[0], slice(inner[1].stop, None))):
+        lo[band], tt[band] = split(vergence[band], planes)
+    return lo, tt
 
 
 def grow_box(box, margin: int, shape) -> tuple[slice, slice]:
@@ -78,8 +78,10 @@ def used_planes(splits, n_planes: int) -> np.ndarray:
     """Indices of the planes that receive weight from any pixel."""
     used = np.zeros(n_planes, dtype=bool)
     for lower, t in splits:
-        used[np.unique(lower[t < 1.0])] = True
-        used[np.unique(lower[t > 0.0]) + 1] = True
+        lo = np.ravel(lower)
+        tt = np.ravel(t)
+        used |= np.bincount(lo[tt < 1.0], minlength=n_planes)[:n_planes] > 0
+        used[1:] |= np.bincount(lo[tt > 0.0], minlength=n_planes)[: n_planes - 1] > 0
     return np.flatnonzero(used)
 
 
@@ -96,23 +98,32 @@ class Domain:
     exempt_planes: int
     margin: int
     boxes: dict
+    pixels: list  #: :class:`PlanePixels` of the front surface, then of each behind layer
+    farthest: np.ndarray  #: (H, W) the farthest vergence of any layer at each pixel
+    frame: tuple  #: ``(r0, r1, c0, c1)`` of the frame returned (the input less its overscan)
 
     @classmethod
     def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin, block=1,
-               edge=EDGE_MODE):
+               edge=EDGE_MODE, inset=0, reach_px=None):
+        height, width = np.shape(vergence)
+        frame = (margin + inset, margin + height - inset, margin + inset, margin + width - inset)
         # the frame's edges: extended by ``margin`` in the way ``edge`` says
-        # (vrr.layered.border) and split onto the planes again, then on the bottom and right
-        # up to a whole number of ``block`` pixels (the coarsest pyramid level's blocks)
+        # (vrr.layered.border) and the extension split onto the planes, then on the bottom
+        # and right up to a whole number of ``block`` pixels (the coarsest pyramid level's
+        # blocks)
         if margin:
             rgb, vergence, behind = extend_frame(
                 rgb, vergence, [(b_rgb, bv) for b_rgb, _, _, bv in layers], margin=margin,
                 mode=edge)
-            lower, t = split(vergence, planes)
-            layers = [(b_rgb, *split(bv, planes), bv) for b_rgb, bv in behind]
+            lower, t = _split_extended(vergence, lower, t, margin, planes)
+            layers = [(b_rgb, *_split_extended(bv, lo, tt, margin, planes), bv)
+                      for (b_rgb, bv), (_, lo, tt, _) in zip(behind, layers)]
         rows, cols = np.shape(vergence)
         extra = (-rows % block, -cols % block)
 
         def pad(a):
+            if extra == (0, 0):  # (np.pad copies even then)
+                return a
             widths = ((0, extra[0]), (0, extra[1]))
             return np.pad(a, widths + ((0, 0),) * (a.ndim - 2), mode="edge")
 
@@ -120,13 +131,20 @@ class Domain:
             return np.ascontiguousarray(np.moveaxis(np.asarray(colour, np.float32), -1, 0))
 
         def compact(lo, tt):
-            return pad(lo.astype(np.int32)), pad(tt.astype(np.float32))
+            return pad(lo.astype(np.int32, copy=False)), pad(tt.astype(np.float32, copy=False))
 
         lower_p, t_p = compact(lower, t)
         layers_p = [(planar(pad(b_rgb)), *compact(lo, tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
-        boxes = _plane_boxes([(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p], planes.size)
-        return cls(planar(pad(np.asarray(rgb, dtype=np.float32))), pad(vergence), lower_p, t_p,
-                   layers_p, planes, exempt_planes, margin, boxes)
+        pixels = [PlanePixels.of_split(lo, tt, planes.size, frame=None if reach_px is None
+                                       else frame, reach_px=reach_px)
+                  for lo, tt in [(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p]]
+        vergence = pad(vergence)
+        farthest = vergence
+        for _, _, _, bv in layers_p:
+            farthest = np.minimum(farthest, bv)
+        return cls(planar(pad(np.asarray(rgb, dtype=np.float32))), vergence, lower_p, t_p,
+                   layers_p, planes, exempt_planes, margin, _plane_boxes(pixels, planes.size),
+                   pixels, farthest, frame)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -137,7 +155,54 @@ class Domain:
         k = j + self.exempt_planes
         return float(self.planes[k]) if k < self.planes.size else math.inf
 
-    def premultiplied(self, j: int, win) -> tuple[np.ndarray, np.ndarray]:
-        """Plane ``j``'s premultiplied front colour ``(3, h, w)`` and coverage in window ``win``."""
-        w = plane_weight(self.lower[win], self.t[win], j)
-        return w * self.rgb[(slice(None), *win)], w
+    def spare(self, win, s: int) -> tuple[tuple[int, int], tuple[int, int]]:
+        """Margins of ``win`` (fine px) beyond the frame, in pixels of level ``s``, less one
+        (the bilinear interpolation back up reads one coarse neighbour): what a plane's light
+        sends there is never returned (:func:`vrr.layered.convolve.convolve_pairs`)."""
+        r0, r1, c0, c1 = self.frame
+        sides = ((r0 - win[0].start, win[0].stop - r1), (c0 - win[1].start, win[1].stop - c1))
+        return tuple(tuple(max(0, d // s - 1) for d in side) for side in sides)  # type: ignore
+
+    def own(self, j: int, win, s: int = 1, *, upper: bool = True) -> np.ndarray:
+        """Plane ``j``'s premultiplied front colour, coverage ``w`` and ``w⁺``: ``(5, h, w)``
+        on window ``win`` (whole blocks of ``s``) box-averaged by ``s`` (without ``w⁺``:
+        ``(4, h, w)``)."""
+        flat, weight, up, cell, hc, wc = self.pixels[0].within(j, win, s)
+        return _binned(self.rgb, flat, weight, up if upper else None, cell, (hc, wc), s)
+
+    def behind(self, j: int, win, s: int = 1, *, upper: bool = True):
+        """What plane ``j`` holds behind its occluders, on ``win`` box-averaged by ``s``.
+
+        Its hidden pixels are those whose front surface lies at or nearer than
+        :meth:`near_edge`; at each, the first behind surface beyond that edge tells what the
+        plane holds there (its colour, ``w`` and ``w⁺`` on the plane; ``upper=False`` leaves
+        ``w⁺`` out). Returns ``(fill (5, h, w) or None, unknown (h, w) or None)``, ``unknown``
+        the share of each block hidden but told by no layer (``None`` where neither has
+        anything).
+        """
+        edge = self.near_edge(j)
+        fill = None
+        front_v = self.vergence.ravel()
+        for k, (b_rgb, _, _, bv) in enumerate(self.layers):
+            flat, weight, up, cell, hc, wc = self.pixels[k + 1].within(j, win, s)
+            # hidden by the front and by every layer before this one, and this one behind
+            take = (front_v[flat] >= edge) & (bv.ravel()[flat] < edge)
+            for b_earlier in self.layers[:k]:
+                take &= b_earlier[3].ravel()[flat] >= edge
+            if not take.any():
+                continue
+            binned = _binned(b_rgb, flat[take], weight[take], up[take] if upper else None,
+                             cell[take], (hc, wc), s)
+            fill = binned if fill is None else fill + binned
+        return fill, self._unknown(edge, win, s)
+
+    def _unknown(self, edge: float, win, s: int) -> np.ndarray | None:
+        mask = self.farthest[win] >= edge
+        box = bounding_box(mask)
+        if box is None:
+            return None
+        r0, r1, c0, c1 = box[0] // s * s, -(-box[1] // s) * s, box[2] // s * s, -(-box[3] // s) * s
+        unknown = np.zeros((mask.shape[0] // s, mask.shape[1] // s), dtype=np.float32)
+        part = mask[r0:r1, c0:c1].astype(np.float32)[None]
+        unknown[r0 // s : r1 // s, c0 // s : c1 // s] = downsample(part, s)[0] if s > 1 else part[0]
+        return unknown

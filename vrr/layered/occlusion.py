@@ -57,15 +57,16 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from vrr.layered.canvas import Canvas
 from vrr.layered.convolve import convolve_pairs
-from vrr.layered.domain import Domain, bounding_box, grow_box, plane_weight, upper_weight
+from vrr.layered.domain import Domain, bounding_box, grow_box
 from vrr.layered.fill import pull_push
-from vrr.layered.pyramid import coarse_kernels, downsample, upsample
+from vrr.layered.pyramid import coarse_kernels, upsample
 
 __all__ = [
     "SELF_OCCLUSION_DPT",
@@ -109,13 +110,20 @@ class PlaneBlur:
     def scale(self) -> int:
         return 2**self.level
 
-    def apply(self, arrays: np.ndarray, pairs, out_level: int) -> np.ndarray:
+    @property
+    def reach(self) -> int:
+        """Radius of the PSF on the plane's level, in its pixels (:func:`coarse_kernels`)."""
+        r = self.kernels.shape[-1] // 2
+        return r if self.level == 0 else math.ceil(r / self.scale) + 1
+
+    def apply(self, arrays: np.ndarray, pairs, out_level: int, spare=((0, 0), (0, 0))) -> np.ndarray:
         """``kernels[c] * arrays[i]`` for each ``(i, c)``; ``arrays`` on the plane's level,
-        the result on ``out_level`` (at most the plane's)."""
+        the result on ``out_level`` (at most the plane's); ``spare`` as for
+        :func:`~vrr.layered.convolve.convolve_pairs`, in the plane's pixels."""
         if self.distinct == 1:  # one PSF serves the three channels
             pairs = [(i, 0) for i, _ in pairs]
         kernels = self.kernels if self.level == 0 else coarse_kernels(self.kernels, self.scale)
-        out = convolve_pairs(arrays, pairs, kernels)
+        out = convolve_pairs(arrays, pairs, kernels, spare=spare)
         ratio = 2 ** (self.level - out_level)
         if ratio == 1:
             return out
@@ -128,110 +136,90 @@ def _coverage_pairs(first: int, count: int, distinct: int) -> list[tuple[int, in
 
 def sum_plane(domain: Domain, j: int, blur: PlaneBlur, win, canvas: Canvas) -> tuple[int, int]:
     """The RAYS sum's share of plane ``j``: ``out += K_j * (w_j c)``."""
-    premult, _ = domain.premultiplied(j, win)
-    if blur.level:
-        premult = downsample(premult, blur.scale)
+    premult = domain.own(j, win, blur.scale)[:3]
     target = (slice(None), *canvas.window(win))
     canvas.colour[target] += blur.apply(premult, [(c, c) for c in range(3)], canvas.level)
     return 0, 3
 
 
-def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas) -> tuple[int, int]:
+def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas, *,
+                    last: bool = False) -> tuple[int, int]:
     """Complete plane ``j`` behind its occluders, blur it, and add what they let through.
 
     The plane's own pixels pass the blurred coverage of what lies at least ``m`` planes nearer
     (``states[0]``); what was completed behind an occluder passes only what lies at least one
     plane nearer (``states[1]``): it is behind the occluding surface whatever its distance.
     Arrays are channel-first; coverage has one channel when the plane's PSFs are equal.
+    ``last``: no plane comes after this one, so what it blocks is not needed.
     Returns the numbers of coverage and colour arrays convolved.
     """
-    premult, w = domain.premultiplied(j, win)
-    upper = upper_weight(domain.lower[win], domain.t[win], j)
-    own = np.concatenate([premult, w[None], upper[None]])  # (5, h, w): colour, w, w⁺
-    near_edge = domain.near_edge(j)
-    hidden = domain.vergence[win] >= near_edge
-    fill = _behind(domain, j, win, hidden, near_edge) if hidden.any() else None
     s = blur.scale
-    if fill is not None:
-        fill, unknown = fill
-        if blur.level:
-            own, fill = downsample(own, s), downsample(fill, s)
-            unknown = downsample(unknown[None].astype(np.float32), s)[0]
-        else:
-            unknown = unknown.astype(np.float32)
-        fill = _pull_push(own, fill, unknown, max(2, FILL_MARGIN_PX // s))
-        if not fill[3].any():
-            fill = None
-    elif blur.level:
-        own = downsample(own, s)
-    states = canvas.states
-    own_t, fill_t, apart_t = states
-    d = blur.distinct
+    # (5, h, w) on the plane's level: colour, w, w⁺ (no w⁺ for the last plane: it blocks nothing)
+    own = domain.own(j, win, s, upper=not last)
+    fill = _completion(domain, j, win, s, own, upper=not last)
+    own_t, fill_t, apart_t = canvas.states
     cwin = canvas.window(win)
-    target = (slice(None), *cwin)
     out_c, out_a = canvas.colour, canvas.coverage
+    raw, raw_upper, colour = _blurred(blur, own, canvas.level, domain.spare(win, s), last)
+    transmit = own_t.transmittance(cwin)
+    # (in place where an operand is not needed again: fresh large temporaries cost page faults)
+    out_c[(slice(None), *cwin)] += np.multiply(colour, transmit, out=colour)
+    seen = transmit * raw
+    seen_upper = None if last else transmit * raw_upper
+    counts = (1 if last else 2, 3)
     if fill is not None:
-        # arrays: w, w_fill, w⁺, w⁺_fill, colour (3), colour_fill (3)
-        arrays = np.concatenate([own[3:4], fill[3:4], own[4:5], fill[4:5], own[:3], fill[:3]])
-        pairs = _coverage_pairs(0, 4, d) + [(4 + c, c) for c in range(3)] + \
-            [(7 + c, c) for c in range(3)]
-        out = blur.apply(arrays, pairs, canvas.level)
-        cov_own, cov_fill = out[:d], out[d : 2 * d]
-        up_own, up_fill = out[2 * d : 3 * d], out[3 * d : 4 * d]
-        colour, colour_fill = out[4 * d : 4 * d + 3], out[4 * d + 3 :]
-        t_own, t_fill = own_t.transmittance(cwin), fill_t.transmittance(cwin)
-        out_c[target] += t_own * colour + t_fill * colour_fill
-        seen = t_own * cov_own + t_fill * cov_fill
-        seen_upper = t_own * up_own + t_fill * up_fill
-        raw, raw_upper = cov_own + cov_fill, up_own + up_fill
-        counts = (4, 6)
-    else:
-        arrays = np.concatenate([own[3:5], own[:3]])
-        out = blur.apply(arrays, _coverage_pairs(0, 2, d) + [(2 + c, c) for c in range(3)],
-                         canvas.level)
-        coverage, cov_upper, colour = out[:d], out[d : 2 * d], out[2 * d :]
-        transmit = own_t.transmittance(cwin)
-        out_c[target] += transmit * colour
-        seen = transmit * coverage
-        seen_upper = transmit * cov_upper
-        raw, raw_upper = coverage, cov_upper
-        counts = (2, 3)
-    out_a[target] += seen
-    # what blocks the planes behind is the coverage that is itself seen (front-to-back
-    # "over"): adding raw blurred coverages counts twice where they overlap, and the clip at
-    # full blocking then left the normalisation short (a bright rim along a sharp edge under
-    # a nearer blurred one)
+        # what is completed behind the occluders lies near their edges: it is blurred over its
+        # own box grown by the PSF's reach (and one coarse pixel for the interpolation), where
+        # everything it sends lands
+        sub = grow_box(bounding_box(np.any(fill != 0, axis=0)), blur.reach + 1, fill.shape[1:])
+        fine = tuple(slice(w.start + u.start * s, w.start + u.stop * s) for w, u in zip(win, sub))
+        cov_fill, up_fill, colour_fill = _blurred(blur, fill[:, sub[0], sub[1]], canvas.level,
+                                                  domain.spare(fine, s), last)
+        ratio = 2 ** (blur.level - canvas.level)
+        local = tuple(slice(w.start * ratio, w.stop * ratio) for w in sub)
+        here = (slice(None), *local)
+        csub = tuple(slice(c.start + w.start, c.start + w.stop) for c, w in zip(cwin, local))
+        t_fill = fill_t.transmittance(csub)
+        out_c[(slice(None), *csub)] += np.multiply(colour_fill, t_fill, out=colour_fill)
+        if not last:
+            raw[here] += cov_fill
+            raw_upper[here] += up_fill
+            seen_upper[here] += np.multiply(up_fill, t_fill, out=up_fill)
+        seen[here] += np.multiply(cov_fill, t_fill, out=cov_fill)
+        counts = (2 * counts[0], 6)
+    out_a[(slice(None), *cwin)] += seen
+    if last:
+        return counts
     # what blocks the planes behind: the coverage shown past separate occluders (at least
     # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes
     # (a ground) do not discount each other, or the sky behind would leak between them
     t_apart = apart_t.transmittance(cwin)
-    shown, shown_upper = t_apart * raw, t_apart * raw_upper
+    shown = np.multiply(raw, t_apart, out=raw)
+    shown_upper = np.multiply(raw_upper, t_apart, out=raw_upper)
     own_t.push(cwin, seen, seen_upper)
     fill_t.push(cwin, shown, shown_upper)
     apart_t.push(cwin, shown, shown_upper)
     return counts
 
 
-def _behind(domain: Domain, j, win, hidden, near_edge):
-    """What the ``behind`` layers say plane ``j`` holds at its hidden pixels, and what they don't.
+def _completion(domain: Domain, j: int, win, s: int, own: np.ndarray,
+                upper: bool = True) -> np.ndarray | None:
+    """What plane ``j`` holds behind its occluders (``(5, h, w)`` like ``own``), or None."""
+    fill, unknown = domain.behind(j, win, s, upper=upper)
+    if unknown is not None:
+        if fill is None:
+            fill = np.zeros_like(own)
+        fill = _pull_push(own, fill, unknown, max(2, FILL_MARGIN_PX // s))
+    return None if fill is None or not fill[3].any() else fill
 
-    Returns ``(fill (5, h, w), unknown (h, w) bool)``: at each hidden pixel the first behind
-    surface at or behind the plane's range (colour, weight, upper weight), and the hidden pixels
-    no layer tells.
-    """
-    fill = np.zeros((5, *hidden.shape), dtype=np.float32)
-    unknown = hidden.copy()
-    for b_rgb, lo, tt, bv in domain.layers:
-        take = unknown & (bv[win] < near_edge)
-        if not take.any():
-            continue
-        lo_w, tt_w = lo[win], tt[win]
-        wb = np.where(take, plane_weight(lo_w, tt_w, j), np.float32(0))
-        fill[:3] += wb * b_rgb[(slice(None), *win)]
-        fill[3] += wb
-        fill[4] += np.where(take, upper_weight(lo_w, tt_w, j), np.float32(0))
-        unknown &= ~take
-    return fill, unknown
+
+def _blurred(blur: PlaneBlur, arrays: np.ndarray, level: int, spare, last: bool):
+    """Blurred ``w``, ``w⁺`` (None when ``last``) and colour of ``(5, h, w)`` ``arrays``."""
+    d = blur.distinct
+    k = 1 if last else 2  # w, w⁺, then the colour
+    out = blur.apply(np.concatenate([arrays[3 : 3 + k], arrays[:3]]),
+                     _coverage_pairs(0, k, d) + [(k + c, c) for c in range(3)], level, spare)
+    return out[:d], (None if last else out[d : 2 * d]), out[k * d :]
 
 
 def _pull_push(own, fill, unknown, margin: int):
@@ -249,6 +237,5 @@ def _pull_push(own, fill, unknown, margin: int):
     known_area = 1.0 - u
     known = known_area > 0
     values = (own[:, rows, cols] + fill[:, rows, cols]) / np.where(known, known_area, 1.0)
-    filled = pull_push(np.moveaxis(values, 0, -1), known)
-    fill[:, rows, cols] += u * np.moveaxis(filled, -1, 0)
+    fill[:, rows, cols] += u * pull_push(values, known, channel_axis=0)
     return fill

@@ -392,7 +392,7 @@ def composite(
     warn_approximate_border(approximate_border_px(whole, lower, t, overscan_px=overscan_px),
                             overscan_px=overscan_px, mode=edge, stacklevel=stacklevel)
     args = (rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes, occlusion,
-            level_tolerance, progress, on_plane, separate_planes, edge)
+            level_tolerance, progress, on_plane, separate_planes, edge, overscan_px)
     if aperture_weights is None:
         colour, coverage = _accumulate(kernels, *args)
     else:
@@ -413,7 +413,7 @@ def composite(
 
 
 def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
-                occlusion, level_tolerance, progress, on_plane, separate_planes, edge):
+                occlusion, level_tolerance, progress, on_plane, separate_planes, edge, overscan):
     """Blur and composite every plane; the frame's colour sum and coverage, channel-first."""
     height, width = vergence_dpt.shape
     blurs = {j: _plane_blur(k, level_tolerance) for j, k in kernels.items()}
@@ -422,12 +422,15 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0) for j, b in blurs.items()}
     domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
                             margin=max(radius.values()),
-                            block=max(b.scale for b in blurs.values()), edge=edge)
+                            block=max(b.scale for b in blurs.values()), edge=edge,
+                            inset=overscan, reach_px=_reach_of_planes(radius, planes_dpt.size))
     channels = max(b.distinct for b in blurs.values())
     # the nearest plane's level first (see vrr.layered.canvas)
     nearest = max(blurs)
     canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes,
                     separate_planes)
+    frame = domain.frame
+    farthest = min(j for j in kernels if domain.boxes.get(j) is not None)
 
     with _progress(len(kernels), "vrr simulate: planes", progress) as bar:
         reach = 0  # largest blur radius of the planes nearer than the current one
@@ -443,11 +446,15 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
             # box (further it is a guess: on the cubes at 0.5' it changed "occlusion" without
             # behind layers by under 0.8 dB either way and nothing with them)
             grow = radius[j] + (min(reach, radius[j]) if occlusion else 0)
-            win = _whole_blocks(grow_box(box, grow, domain.shape), blur.scale)
+            # only the frame is returned: what lies beyond one radius of it reaches nothing
+            # there (every step but the convolutions is per pixel)
+            win = _whole_blocks(_intersect(grow_box(box, grow, domain.shape),
+                                           grow_box(frame, radius[j], domain.shape)), blur.scale)
             started = time.perf_counter()
-            canvas.refine(blur.level)
+            # later planes read the blocking states only within their radius of the frame
+            canvas.refine(blur.level, _grown(frame, max(radius[i] for i in kernels if i <= j)))
             if occlusion:
-                counts = occlusion_plane(domain, j, blur, win, canvas)
+                counts = occlusion_plane(domain, j, blur, win, canvas, last=j == farthest)
             else:
                 counts = sum_plane(domain, j, blur, win, canvas)
             reach = max(reach, radius[j])
@@ -461,10 +468,26 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
                 ))
             bar.update()
 
-    canvas.refine(0)
-    crop = (slice(None), slice(domain.margin, domain.margin + height),
-            slice(domain.margin, domain.margin + width))
-    return canvas.colour[crop], (canvas.coverage[crop] if occlusion else None)
+    canvas.refine(0, frame)
+    return canvas.totals((domain.margin, domain.margin + height, domain.margin,
+                          domain.margin + width))
+
+
+def _reach_of_planes(radius: dict, n_planes: int) -> np.ndarray:
+    """``(P,)`` how far beyond the frame each plane's pixels matter, px (planes without a PSF
+    hold no pixels: no limit)."""
+    reach = np.full(n_planes + 1, np.iinfo(np.int32).max // 4, dtype=np.int64)
+    for j, r in radius.items():
+        reach[j] = r
+    return reach
+
+
+def _grown(box, margin: int) -> tuple[int, int, int, int]:
+    return box[0] - margin, box[1] + margin, box[2] - margin, box[3] + margin
+
+
+def _intersect(a, b) -> tuple[slice, slice]:
+    return tuple(slice(max(x.start, y.start), min(x.stop, y.stop)) for x, y in zip(a, b))  # type: ignore
 
 
 def _whole_blocks(win, s: int) -> tuple[slice, slice]:

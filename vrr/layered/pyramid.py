@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 import numpy.typing as npt
+import scipy.fft as sfft
 
 __all__ = [
     "DEFAULT_LEVEL_TOLERANCE",
@@ -47,9 +48,11 @@ def _mtf(kernels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """|OTF| of each channel (max over channels), with frequency grids (cycles / fine px)."""
     n = kernels.shape[-1]
     size = max(64, 2 * n)
-    spectrum = np.abs(np.fft.rfft2(kernels, s=(size, size))).max(axis=0)
-    fy = np.fft.fftfreq(size)[:, None]
-    fx = np.fft.rfftfreq(size)[None, :]
+    # in float32: the bound is compared with tolerances of ~1e-2, float32 errs ~1e-7
+    spectrum = np.abs(sfft.rfft2(kernels.astype(np.float32), s=(size, size),
+                                 workers=-1)).max(axis=0)
+    fy = np.fft.fftfreq(size).astype(np.float32)[:, None]
+    fx = np.fft.rfftfreq(size).astype(np.float32)[None, :]
     return spectrum, fy, fx
 
 
@@ -116,11 +119,20 @@ def coarse_kernels(kernels: np.ndarray, s: int) -> np.ndarray:
     pos = np.arange(-r, r + 1) / s + rc
     i0 = np.floor(pos).astype(int)
     f = pos - i0
-    # (n, nc) matrix taking a fine axis to the coarse one with bilinear weights
-    splat = np.zeros((n, nc))
-    splat[np.arange(n), i0] += 1.0 - f
-    splat[np.arange(n), np.minimum(i0 + 1, nc - 1)] += f
-    return np.einsum("ia,cij,jb->cab", splat, kernels, splat, optimize=True)
+    # each fine row, then each fine column, splatted onto its two coarse neighbours: the fine
+    # taps are in order and the spacing 1/s < 1 leaves no coarse index out between the first
+    # and last, so each neighbour's sums are runs (reduceat; with two taps per row this beats a
+    # matrix product, whose BLAS threads also stall on a busy machine)
+    first = np.flatnonzero(np.diff(i0, prepend=-1))
+    out = np.asarray(kernels, dtype=np.float64)
+    for axis in (1, 2):
+        moved = np.moveaxis(out, axis, 0)
+        weights = f.reshape(-1, *([1] * (moved.ndim - 1)))
+        acc = np.zeros((nc, *moved.shape[1:]))
+        acc[i0[first]] += np.add.reduceat((1.0 - weights) * moved, first, axis=0)
+        acc[i0[first] + 1] += np.add.reduceat(weights * moved, first, axis=0)  # (< nc: rc > r/s)
+        out = np.moveaxis(acc, 0, axis)
+    return np.ascontiguousarray(out)
 
 
 def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
@@ -131,29 +143,26 @@ def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
     phase ``φ`` is one strided slice, so the work is a few passes over the output.
     """
     n = coarse.shape[axis]
-    widths = [(0, 0)] * coarse.ndim
-    widths[axis] = (1, 1)
-    padded = np.pad(coarse, widths, mode="edge")
 
-    def take(start):
+    def along(part):
         index = [slice(None)] * coarse.ndim
-        index[axis] = slice(start, start + n)
-        return padded[tuple(index)]
+        index[axis] = part
+        return tuple(index)
 
+    # the step to each neighbour (none beyond the edges, where the edge value is held)
+    step = np.diff(coarse, axis=axis)
+    steps = {1: np.zeros_like(coarse), -1: np.zeros_like(coarse)}
+    steps[1][along(slice(0, n - 1))] = step
+    np.negative(step, out=steps[-1][along(slice(1, n))])
     shape = list(coarse.shape)
     shape[axis] = n * s
     out = np.empty(shape, dtype=np.float32)
-    centre = take(1)
     for phase in range(s):
         delta = (phase - (s - 1) / 2.0) / s
-        index = [slice(None)] * coarse.ndim
-        index[axis] = slice(phase, None, s)
-        side = take(2 if delta >= 0 else 0)
-        a = np.float32(abs(delta))
-        out[tuple(index)] = centre + a * (side - centre)
-    index = [slice(None)] * coarse.ndim
-    index[axis] = slice(0, n_fine)
-    return out[tuple(index)]
+        view = out[along(slice(phase, None, s))]
+        np.multiply(steps[1 if delta >= 0 else -1], np.float32(abs(delta)), out=view)
+        view += coarse
+    return out[along(slice(0, n_fine))]
 
 
 def upsample(coarse: np.ndarray, s: int, shape: tuple[int, int]) -> np.ndarray:
@@ -162,5 +171,6 @@ def upsample(coarse: np.ndarray, s: int, shape: tuple[int, int]) -> np.ndarray:
     Coarse pixel ``I`` is centred on fine ``s I + (s − 1)/2`` (the box of :func:`downsample`);
     beyond the outermost centres the edge value is held.
     """
-    rows = _up_axis(np.asarray(coarse, dtype=np.float32), s, shape[0], 1)
-    return _up_axis(rows, s, shape[1], 2)
+    # columns first: the pass whose phases are strided in memory runs on the smaller array
+    cols = _up_axis(np.asarray(coarse, dtype=np.float32), s, shape[1], 2)
+    return _up_axis(cols, s, shape[0], 1)
