@@ -28,6 +28,7 @@ wavelength per channel; the centroids of the clipped weights above are about 601
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 import numpy.typing as npt
@@ -100,11 +101,17 @@ def channel_wavelengths(n_per_channel: int) -> tuple[np.ndarray, np.ndarray]:
 
     Weights of a channel sum to 1.
     """
-    n_per_channel = integer(n_per_channel, "n_wavelengths", minimum=1)
+    return _channel_nodes(integer(n_per_channel, "n_wavelengths", minimum=1))
+
+
+@lru_cache(maxsize=32)
+def _channel_nodes(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`channel_wavelengths`, memoised (a pure function of ``n``; read-only arrays): every
+    ``psf_rgb`` call asks for the nodes, cache hits included."""
     grid = np.linspace(*RANGE_NM, 4001)
     weights = srgb_weights(grid)
-    wavelengths = np.stack([_equal_weight_nodes(weights[c], grid, n_per_channel) for c in range(3)])
-    return wavelengths, np.full((3, n_per_channel), 1.0 / n_per_channel)
+    wavelengths = np.stack([_equal_weight_nodes(weights[c], grid, n) for c in range(3)])
+    return _read_only(wavelengths), _read_only(np.full((3, n), 1.0 / n))
 
 
 def luminance_wavelengths(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -116,9 +123,19 @@ def luminance_wavelengths(n: int) -> tuple[np.ndarray, np.ndarray]:
     >>> 555 < float(wavelengths[0]) < 565, float(weights.sum())
     (True, 1.0)
     """
-    n = integer(n, "n_wavelengths", minimum=1)
+    return _luminance_nodes(integer(n, "n_wavelengths", minimum=1))
+
+
+@lru_cache(maxsize=32)
+def _luminance_nodes(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`luminance_wavelengths`, memoised like :func:`_channel_nodes`."""
     grid = np.linspace(*RANGE_NM, 4001)
-    return _equal_weight_nodes(cie_xyz(grid)[1], grid, n), np.full(n, 1.0 / n)
+    return _read_only(_equal_weight_nodes(cie_xyz(grid)[1], grid, n)), _read_only(np.full(n, 1.0 / n))
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 def luminance_node_count(n_max: int, defocus_dpt: float) -> int:
