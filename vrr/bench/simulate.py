@@ -21,8 +21,8 @@ simulation with warm PSFs (their cold cost is on its own row). Errors are on the
 (sRGB, clipped): PSNR (dB) and SSIM (:func:`vrr.quality.display_scores`).
 
 ``--full-size`` times the full 1024 × 768 road (an 8-px overscan margin, ``emmetrope`` 4 mm in
-its default luminance mode, ``auto`` PSFs, occlusion + behind, focus 20/160) with a cold and a
-warm PSF cache at the default level tolerance, warm at 0.05 and without pyramid levels, next to
+its default luminance mode, ``auto`` PSFs, occlusion + behind, focus 20/160) with a cold (a fresh,
+empty PSF cache folder) and a warm PSF cache at the default level tolerance, warm at 0.05 and without pyramid levels, next to
 the floor measured in the same run: three full-frame ``rfft2`` + ``irfft2`` pairs per plane
 used.
 """
@@ -30,16 +30,19 @@ used.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import dataclasses
 import os
 import platform
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE
+from vrr.pointspread.cache import ENV_CACHE_DIR
 from vrr.quality import display_scores
 
 DESCRIPTION = "layered simulation at 0.5': PSNR/SSIM vs seconds against the ray-traced eye"
@@ -208,6 +211,29 @@ def _full_size(args, rows: list[dict]) -> None:
     focus = source.targets["20/160"]
     base = dict(case="road 1024x768", step_dpt=0.25, spp="", psnr_db="", ssim="", truth="")
     clear_cache()
+    # cold means cold on disk too: a fresh, empty PSF cache folder for these runs
+    with tempfile.TemporaryDirectory(prefix="vrr-bench-psf-") as fresh, _psf_cache_folder(fresh):
+        _time_full_road(rows, base, front, depth, behind, focus, eye)
+
+
+@contextlib.contextmanager
+def _psf_cache_folder(folder: str):
+    """``$VRR_PSF_CACHE`` set to ``folder`` inside the block, restored after."""
+    before = os.environ.get(ENV_CACHE_DIR)
+    os.environ[ENV_CACHE_DIR] = folder
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop(ENV_CACHE_DIR, None)
+        else:
+            os.environ[ENV_CACHE_DIR] = before
+
+
+def _time_full_road(rows, base, front, depth, behind, focus, eye) -> None:
+    """The full road's rows: cold, warm, warm at tolerance 0.05, no levels, and the floor."""
+    import vrr
+
     timings = {}
     default = DEFAULT_LEVEL_TOLERANCE
     for label, tol in (("cold PSF cache", default), ("warm PSF cache", default),
