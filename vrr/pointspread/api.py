@@ -13,6 +13,7 @@ import hashlib
 import logging
 import os
 import time
+from functools import lru_cache
 from typing import Literal, TypedDict, Unpack, overload
 
 import numpy as np
@@ -228,40 +229,19 @@ def psf_rgb(
         Each channel odd, centred, non-negative and summing to 1, in the patient's view. With
         ``return_info``, also ``infos[channel][k]`` for each wavelength.
     """
-    mode = optics.chromatic if isinstance(optics, Eye) else "retinal"
-    if one_of(spectrum, "spectrum", SPECTRA) == "simple":
-        wavelengths = np.array(spectral.SIMPLE_WAVELENGTHS_NM)[:, None]
-        weights = np.ones((3, 1))
-    else:
-        wavelengths, weights = spectral.channel_wavelengths(n_wavelengths)
-    if mode == "luminance":
-        # one photopic-weighted PSF for all three channels, from as many wavelengths as the
-        # three channels would use together
-        count = spectral.luminance_node_count(wavelengths.size, defocus_dpt)
-        nodes, node_weights = spectral.luminance_wavelengths(count)
-        wavelengths, weights = nodes[None, :], node_weights[None, :]
-    options = dict(
-        pitch_arcmin=pitch_arcmin, method=method, size_px=size_px, tolerance=tolerance,
-        n_rays=n_rays,
-    )
-    requests = [
-        PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam), **options)
-        for lam in wavelengths.ravel()
-    ]
-    hybrid_set = method == "hybrid" and isinstance(optics, Eye) and spectrum == "cie"
-    if hybrid_set:
-        # one shared ray set per channel integrates many wavelengths (vrr.pointspread.hybrid)
-        wavelengths, weights = _hybrid_nodes(mode)
-        requests = [
-            PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam),
-                                   **options)
-            for lam in wavelengths.ravel()
-        ]
+    options = (("pitch_arcmin", pitch_arcmin), ("method", method), ("size_px", size_px),
+               ("tolerance", tolerance), ("n_rays", n_rays))
+    try:
+        plan = _set_plan(optics, defocus_dpt, spectrum, n_wavelengths, options)
+    except TypeError:  # an unhashable argument: plan it unmemoised (it validates as usual)
+        plan = _set_plan.__wrapped__(optics, defocus_dpt, spectrum, n_wavelengths, options)
+    mode, wavelengths, weights, requests, hybrid_set, planned_key = plan
+    requests = list(requests)
     # the whole set is one cache entry, found before any field is planned
     set_key = ""
     folder = resolve_cache_dir(cache_dir) if cache else None
     if cache:
-        set_key = _set_key(mode, requests, weights)
+        set_key = planned_key
         hit = _CACHE.get(set_key, folder)
         if hit is not None:
             image, stored = hit
@@ -313,6 +293,56 @@ def psf_rgb(
         stored = {"infos": [[dataclasses.asdict(info) for info in channel] for channel in infos]}
         _CACHE.put(set_key, out, stored, folder)
     return (out, infos) if return_info else out
+
+
+@lru_cache(maxsize=4096)
+def _set_plan(
+    optics: Wavefront | Eye,
+    defocus_dpt: float,
+    spectrum: str,
+    n_wavelengths: int,
+    option_items: tuple[tuple[str, object], ...],
+) -> tuple[str, np.ndarray, np.ndarray, tuple[PSFRequest, ...], bool, str]:
+    """:func:`psf_rgb`'s mode, wavelengths, weights, requests, whether it is a hybrid set, and
+    the set's cache key.
+
+    Memoised: a pure function of hashable, immutable arguments (frozen optics and requests,
+    read-only arrays). A simulation asks for the same planes on every frame, and building and
+    hashing a set's requests costs more than the cache hit it leads to.
+    """
+    mode = optics.chromatic if isinstance(optics, Eye) else "retinal"
+    if one_of(spectrum, "spectrum", SPECTRA) == "simple":
+        wavelengths = np.array(spectral.SIMPLE_WAVELENGTHS_NM)[:, None]
+        weights = np.ones((3, 1))
+    else:
+        wavelengths, weights = spectral.channel_wavelengths(n_wavelengths)
+    if mode == "luminance":
+        # one photopic-weighted PSF for all three channels, from as many wavelengths as the
+        # three channels would use together
+        count = spectral.luminance_node_count(wavelengths.size, defocus_dpt)
+        nodes, node_weights = spectral.luminance_wavelengths(count)
+        wavelengths, weights = nodes[None, :], node_weights[None, :]
+    options = dict(option_items)
+    method = options["method"]
+    requests = [
+        PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam), **options)
+        for lam in wavelengths.ravel()
+    ]
+    hybrid_set = method == "hybrid" and isinstance(optics, Eye) and spectrum == "cie"
+    if hybrid_set:
+        # one shared ray set per channel integrates many wavelengths (vrr.pointspread.hybrid)
+        wavelengths, weights = _hybrid_nodes(mode)
+        requests = [
+            PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam),
+                                   **options)
+            for lam in wavelengths.ravel()
+        ]
+    wavelengths = np.array(wavelengths)
+    weights = np.array(weights)
+    wavelengths.flags.writeable = False
+    weights.flags.writeable = False
+    key = _set_key(mode, requests, weights)
+    return mode, wavelengths, weights, tuple(requests), hybrid_set, key
 
 
 def _hybrid_nodes(mode: str) -> tuple[np.ndarray, np.ndarray]:
