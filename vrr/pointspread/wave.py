@@ -63,12 +63,14 @@ _MFT_COST_PER_MAC = 0.4
 COARSE_MIN_BLUR_PX = 40.0
 #: ... its coefficient is this many times the RMS of the other non-tilt terms, ...
 COARSE_DEFOCUS_RATIO = 3.0
-#: ... and the tolerance is at least this. ``vrr bench psf`` measures the L1 cost against the
-#: Nyquist-rate PSF: ~2e-3 to 8e-3 beyond 3 D on the 4-7 mm presets (the rim's fine fringes),
+#: ... and the tolerance is at least this. The L1 cost against the Nyquist-rate PSF on the same
+#: field (tests/pointspread/test_subsampling.py, and a calibration over the presets) is
+#: ~2e-3 to 8e-3 beyond 3 D on 4-7 mm pupils (the rim's fine fringes),
 #: within this tolerance's own field truncation; near focus, where the fine structure carries
 #: real light, it would be 0.02-0.1, hence the defocus rules.
 COARSE_MIN_TOLERANCE = 0.01
-#: Field-sized arrays alive at once (field, intensity, filtered spectrum).
+#: Complex128 field-sized arrays alive at once (the MFT's field; the pixel integration's
+#: spectrum, folded spectrum and inverse).
 _FFT_ARRAYS = 3.0
 
 
@@ -123,7 +125,13 @@ def plan_wave(
     cost_mft = _MFT_COST_PER_MAC * n_pupil_mft * fine * (n_pupil_mft + fine) + fine * fine * math.log2(
         fine
     )
-    bytes_fft = int(16 * (n_pupil_fft * n_fft + 2 * n_fft * fine + _FFT_ARRAYS * fine * fine))
+    # the peak of the FFT path's three stages: the complex64 row buffer with one column block's
+    # float64/float32 temporaries (about 12 bytes per pupil sample); the row buffer with the
+    # complex64 wanted columns and their float32 magnitudes; the float64 intensity with the
+    # pixel integration's complex128 spectra
+    rows_bytes = 8 * n_pupil_fft * n_fft
+    bytes_fft = int(max(rows_bytes + 12 * n_pupil_fft**2, rows_bytes + 12 * n_fft * fine,
+                        (8 + 16 * _FFT_ARRAYS) * fine * fine))
     bytes_mft = int(16 * (2 * n_pupil_mft * fine + n_pupil_mft**2 + 2 * fine * fine + fine * n_pupil_mft))
     if engine is None:
         engine = "mft" if cost_mft < cost_fft else "fft"
