@@ -235,13 +235,10 @@ def psf_rgb(
         plan = _set_plan(optics, defocus_dpt, spectrum, n_wavelengths, options)
     except TypeError:  # an unhashable argument: plan it unmemoised (it validates as usual)
         plan = _set_plan.__wrapped__(optics, defocus_dpt, spectrum, n_wavelengths, options)
-    mode, wavelengths, weights, requests, hybrid_set, planned_key = plan
-    requests = list(requests)
+    mode, wavelengths, weights, requests, hybrid_set, set_key = plan
     # the whole set is one cache entry, found before any field is planned
-    set_key = ""
     folder = resolve_cache_dir(cache_dir) if cache else None
     if cache:
-        set_key = planned_key
         hit = _CACHE.get(set_key, folder)
         if hit is not None:
             image, stored = hit
@@ -323,20 +320,14 @@ def _set_plan(
         nodes, node_weights = spectral.luminance_wavelengths(count)
         wavelengths, weights = nodes[None, :], node_weights[None, :]
     options = dict(option_items)
-    method = options["method"]
+    hybrid_set = options["method"] == "hybrid" and isinstance(optics, Eye) and spectrum == "cie"
+    if hybrid_set:
+        # one shared ray set per channel integrates many wavelengths (vrr.pointspread.hybrid)
+        wavelengths, weights = _hybrid_nodes(mode)
     requests = [
         PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam), **options)
         for lam in wavelengths.ravel()
     ]
-    hybrid_set = method == "hybrid" and isinstance(optics, Eye) and spectrum == "cie"
-    if hybrid_set:
-        # one shared ray set per channel integrates many wavelengths (vrr.pointspread.hybrid)
-        wavelengths, weights = _hybrid_nodes(mode)
-        requests = [
-            PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam),
-                                   **options)
-            for lam in wavelengths.ravel()
-        ]
     wavelengths = np.array(wavelengths)
     weights = np.array(weights)
     wavelengths.flags.writeable = False
