@@ -18,6 +18,7 @@ import sys
 import tempfile
 import time
 
+from vrr.bench.table import print_table
 from vrr.optics.eyefile import load_eye
 from vrr.pointspread import psf_rgb
 
@@ -78,15 +79,13 @@ def full_set_rows(*, quick: bool = False) -> list[dict]:
 
 
 def print_full_sets(rows: list[dict]) -> None:
-    print()
-    print(f"Full sets: {len(PLANES_DPT)} planes (0-10 D) x psf_rgb, auto, {PITCH_ARCMIN}' pitch "
-          "(warm and cold-cached: fresh processes, imports included)")
-    header = f"{'eye':<12} {'mode':<10} {'cold s':>8} {'cold, cached s':>15} {'warm s':>8}"
-    print(header)
-    print("-" * len(header))
-    for r in rows:
-        print(f"{r['eye']:<12} {r['mode']:<10} {r['cold_s']:8.2f} {r['cold_cached_s']:15.2f} "
-              f"{r['warm_s']:8.2f}")
+    print_table(
+        f"{'eye':<12} {'mode':<10} {'cold s':>8} {'cold, cached s':>15} {'warm s':>8}",
+        (f"{r['eye']:<12} {r['mode']:<10} {r['cold_s']:8.2f} {r['cold_cached_s']:15.2f} "
+         f"{r['warm_s']:8.2f}" for r in rows),
+        title=f"Full sets: {len(PLANES_DPT)} planes (0-10 D) x psf_rgb, auto, {PITCH_ARCMIN}' "
+              "pitch (warm and cold-cached: fresh processes, imports included)",
+    )
 
 
 def _main(argv: list[str]) -> None:

@@ -36,6 +36,7 @@ import numpy as np
 from scipy.special import j1
 
 from vrr.bench import full_sets
+from vrr.bench.table import print_table
 from vrr.optics.eyefile import load_eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread import PSFRequest, compute_psf, psf, psf_rgb, spectral
@@ -208,13 +209,13 @@ def _airy_rows() -> list[dict]:
 
 
 def _print_airy(rows: list[dict]) -> None:
-    print()
-    print("Airy: default wave PSF of a clear pupil vs the exact pixel-integrated Airy")
-    print(f"{'pupil':>5} {'px':>4} {'ms':>7} {'L1 err':>9} {'outside':>8} {'truth':>8} {'peak':>9}")
-    for r in rows:
-        print(f"{r['pupil_mm']:5.1f} {r['size_px']:4d} {1e3 * r['seconds']:7.1f} "
-              f"{r['l1_error']:9.2e} {r['energy_outside']:8.4%} {r['true_outside']:8.4%} "
-              f"{r['peak_rel_error']:+9.1e}")
+    print_table(
+        f"{'pupil':>5} {'px':>4} {'ms':>7} {'L1 err':>9} {'outside':>8} {'truth':>8} {'peak':>9}",
+        (f"{r['pupil_mm']:5.1f} {r['size_px']:4d} {1e3 * r['seconds']:7.1f} "
+         f"{r['l1_error']:9.2e} {r['energy_outside']:8.4%} {r['true_outside']:8.4%} "
+         f"{r['peak_rel_error']:+9.1e}" for r in rows),
+        title="Airy: default wave PSF of a clear pupil vs the exact pixel-integrated Airy",
+    )
 
 
 def _reference_set(eye, mode: str, defocus: float) -> np.ndarray:
@@ -267,27 +268,23 @@ def _set_rows(defocus_values: tuple[float, ...], repeat: int) -> list[dict]:
 
 
 def _print_sets(rows: list[dict]) -> None:
-    print()
-    print(f"Sets: psf_rgb against {REFERENCE_NODES} wave wavelengths per channel (mean L1 over "
-          "channels)")
-    header = f"{'eye':<12} {'D':>5} {'variant':<17} {'px':>5} {'ms':>9} {'L1 err':>8}"
-    print(header)
-    print("-" * len(header))
-    for r in rows:
-        print(f"{r['eye']:<12} {r['defocus_dpt']:5.2f} {r['variant']:<17} {r['size_px']:5d} "
-              f"{1e3 * r['seconds']:9.1f} {r['l1_error']:8.4f}")
+    print_table(
+        f"{'eye':<12} {'D':>5} {'variant':<17} {'px':>5} {'ms':>9} {'L1 err':>8}",
+        (f"{r['eye']:<12} {r['defocus_dpt']:5.2f} {r['variant']:<17} {r['size_px']:5d} "
+         f"{1e3 * r['seconds']:9.1f} {r['l1_error']:8.4f}" for r in rows),
+        title=f"Sets: psf_rgb against {REFERENCE_NODES} wave wavelengths per channel (mean L1 "
+              "over channels)",
+    )
 
 
 def _print(rows: list[dict]) -> None:
-    header = f"{'pupil':>5} {'D':>5} {'method':<14} {'chosen':<9} {'eng':<4} {'px':>5} {'ms':>9} {'L1 err':>8} {'outside':>8}"
-    print(header)
-    print("-" * len(header))
-    for r in rows:
-        print(
-            f"{r['pupil_mm']:5.1f} {r['defocus_dpt']:5.2f} {r['method']:<14} {r['chosen']:<9} "
-            f"{r['engine']:<4} {r['size_px']:5d} {1e3 * r['seconds']:9.1f} {r['l1_error']:8.4f} "
-            f"{r['energy_outside']:8.4f}"
-        )
+    print_table(
+        f"{'pupil':>5} {'D':>5} {'method':<14} {'chosen':<9} {'eng':<4} {'px':>5} {'ms':>9} "
+        f"{'L1 err':>8} {'outside':>8}",
+        (f"{r['pupil_mm']:5.1f} {r['defocus_dpt']:5.2f} {r['method']:<14} {r['chosen']:<9} "
+         f"{r['engine']:<4} {r['size_px']:5d} {1e3 * r['seconds']:9.1f} {r['l1_error']:8.4f} "
+         f"{r['energy_outside']:8.4f}" for r in rows),
+    )
     print()
     print(f"{'method':<14} {'median ms':>10} {'max ms':>9} {'median L1':>10} {'max L1':>8}")
     for label, _ in METHODS:
