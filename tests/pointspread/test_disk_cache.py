@@ -123,3 +123,16 @@ def test_vrr_cache_info_and_clear(monkeypatch, tmp_path, capsys) -> None:
     assert not list(tmp_path.glob("*.npz")) and (tmp_path / "notes.txt").exists()
     monkeypatch.setenv("VRR_PSF_CACHE", "off")
     assert main(["cache", "info"]) == 0 and "off" in capsys.readouterr().out
+
+
+def test_cache_folder_sets_the_variable_and_restores_it(tmp_path, monkeypatch) -> None:
+    from vrr.pointspread.cache import ENV_CACHE_DIR, cache_folder, resolve_cache_dir
+
+    monkeypatch.delenv(ENV_CACHE_DIR, raising=False)
+    with cache_folder(tmp_path / "a"):
+        assert resolve_cache_dir(None) == tmp_path / "a"
+    assert ENV_CACHE_DIR not in __import__("os").environ
+    monkeypatch.setenv(ENV_CACHE_DIR, "off")
+    with cache_folder(tmp_path / "b"):
+        assert resolve_cache_dir(None) == tmp_path / "b"
+    assert resolve_cache_dir(None) is None

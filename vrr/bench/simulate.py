@@ -30,7 +30,6 @@ used.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import csv
 import dataclasses
 import os
@@ -42,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE
-from vrr.pointspread.cache import ENV_CACHE_DIR
+from vrr.pointspread.cache import cache_folder
 from vrr.quality import display_scores
 
 DESCRIPTION = "layered simulation at 0.5': PSNR/SSIM vs seconds against the ray-traced eye"
@@ -212,22 +211,8 @@ def _full_size(args, rows: list[dict]) -> None:
     base = dict(case="road 1024x768", step_dpt=0.25, spp="", psnr_db="", ssim="", truth="")
     clear_cache()
     # cold means cold on disk too: a fresh, empty PSF cache folder for these runs
-    with tempfile.TemporaryDirectory(prefix="vrr-bench-psf-") as fresh, _psf_cache_folder(fresh):
+    with tempfile.TemporaryDirectory(prefix="vrr-bench-psf-") as fresh, cache_folder(fresh):
         _time_full_road(rows, base, front, depth, behind, focus, eye)
-
-
-@contextlib.contextmanager
-def _psf_cache_folder(folder: str):
-    """``$VRR_PSF_CACHE`` set to ``folder`` inside the block, restored after."""
-    before = os.environ.get(ENV_CACHE_DIR)
-    os.environ[ENV_CACHE_DIR] = folder
-    try:
-        yield
-    finally:
-        if before is None:
-            os.environ.pop(ENV_CACHE_DIR, None)
-        else:
-            os.environ[ENV_CACHE_DIR] = before
 
 
 def _time_full_road(rows, base, front, depth, behind, focus, eye) -> None:

@@ -117,7 +117,7 @@ def _warm_imports() -> None:
 
 def run(args: argparse.Namespace) -> int:
     from vrr.io.atomic import atomic_path
-    from vrr.pointspread.cache import ENV_CACHE_DIR
+    from vrr.pointspread.cache import cache_folder
 
     cores = os.cpu_count() or 1
     counts = (list(range(1, cores + 1)) if args.workers is None
@@ -135,23 +135,16 @@ def run(args: argparse.Namespace) -> int:
           f"{len(eyes)} eyes x {len(FOCUS)} focus at {width}x{height}, pupil {args.pupil:g} mm, "
           f"best of {repeat}")
     rows: list[dict] = []
-    previous = os.environ.get(ENV_CACHE_DIR)
     with tempfile.TemporaryDirectory(prefix="vrr-bench-sweep-") as scratch:
         folder = Path(scratch)
         _input(folder, width, height)
         spec = _spec(folder, eyes, args.pupil)
-        os.environ[ENV_CACHE_DIR] = str(folder / "psf-cache")  # the workers inherit it
-        try:
+        with cache_folder(folder / "psf-cache"):  # the workers inherit it
             rows, loop = _time_loops(spec, folder, repeat)
             frames = rows[-1]["frames"]
             for count in counts:
                 rows.append(_time_cluster(spec, folder, count, repeat, loop))
                 print(_line(rows[-1]), flush=True)
-        finally:
-            if previous is None:
-                os.environ.pop(ENV_CACHE_DIR, None)
-            else:
-                os.environ[ENV_CACHE_DIR] = previous
     base = rows[-len(counts) - 1]  # the fresh-process loop
     for row in rows:
         if row["workers"] == 1:

@@ -18,10 +18,12 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from vrr.pointspread.cache import ENV_CACHE_DIR, cache_folder
+
 __all__ = ["FigureCache", "PSF_CACHE_ENV"]
 
 #: The engine's environment variable for its on-disk PSF cache.
-PSF_CACHE_ENV = "VRR_PSF_CACHE"
+PSF_CACHE_ENV = ENV_CACHE_DIR
 
 
 class FigureCache:
@@ -53,8 +55,5 @@ class FigureCache:
             return
         folder = self.folder / "psf"
         folder.mkdir(parents=True, exist_ok=True)
-        os.environ[PSF_CACHE_ENV] = str(folder)
-        try:
+        with cache_folder(folder):
             yield
-        finally:
-            os.environ.pop(PSF_CACHE_ENV, None)

@@ -41,6 +41,7 @@ __all__ = [
     "DiskUsage",
     "PSFCache",
     "resolve_cache_dir",
+    "cache_folder",
     "default_cache_dir",
     "limit_bytes",
     "disk_usage",
@@ -177,6 +178,21 @@ def resolve_cache_dir(cache_dir: str | os.PathLike[str] | None) -> Path | None:
         return default_cache_dir()
     env = env.strip()
     return None if env.lower() in ("", "off") else Path(env)
+
+
+@contextlib.contextmanager
+def cache_folder(folder: str | os.PathLike[str]):
+    """Within the block, ``$VRR_PSF_CACHE`` names ``folder`` (child processes inherit it); the
+    variable is restored, or removed, after."""
+    before = os.environ.get(ENV_CACHE_DIR)
+    os.environ[ENV_CACHE_DIR] = str(folder)
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop(ENV_CACHE_DIR, None)
+        else:
+            os.environ[ENV_CACHE_DIR] = before
 
 
 def limit_bytes() -> int:
