@@ -131,7 +131,7 @@ def test_cache_folder_sets_the_variable_and_restores_it(tmp_path, monkeypatch) -
     monkeypatch.delenv(ENV_CACHE_DIR, raising=False)
     with cache_folder(tmp_path / "a"):
         assert resolve_cache_dir(None) == tmp_path / "a"
-    assert ENV_CACHE_DIR not in __import__("os").environ
+    assert ENV_CACHE_DIR not in os.environ
     monkeypatch.setenv(ENV_CACHE_DIR, "off")
     with cache_folder(tmp_path / "b"):
         assert resolve_cache_dir(None) == tmp_path / "b"
