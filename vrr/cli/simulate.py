@@ -214,7 +214,7 @@ def check_work(plan, eye, args: argparse.Namespace) -> float:
         simulation's memory (:func:`vrr.layered.estimate_memory_bytes` for the smallest PSF)
         exceeds the budget.
     """
-    from vrr.layered.pipeline import estimate_memory_bytes
+    from vrr.layered.compositing import estimate_memory_bytes
     from vrr.layered.planes import jnd_step_dpt, plane_vergences
     from vrr.memory import require
 

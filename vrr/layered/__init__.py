@@ -10,19 +10,18 @@ lives in the image (its pixels listed once by :mod:`~vrr.layered.plane_pixels`),
 sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground edges,
 :mod:`~vrr.layered.border` extends the image beyond the frame's edges (and says how wide a border
 that leaves approximate), and
-:mod:`~vrr.layered.pipeline` drives it all. :mod:`~vrr.layered.reference` holds the independent
+:mod:`~vrr.layered.compositing` runs the plane loop and :mod:`~vrr.layered.pipeline` turns depth,
+an eye and a focus into its input. :mod:`~vrr.layered.reference` holds the independent
 checks (analytic disk PSFs, a ray-gather eye).
 """
 
-from vrr.layered.pipeline import (
+from vrr.layered.compositing import (
     COMPOSITING_MODES,
     PlaneRecord,
     composite,
     estimate_memory_bytes,
-    planes_for,
-    sharp_vergence_dpt,
-    simulate,
 )
+from vrr.layered.pipeline import planes_for, sharp_vergence_dpt, simulate
 from vrr.layered.planes import jnd_step_dpt
 
 __all__ = [

@@ -1,0 +1,275 @@
+"""Blur and composite an image already split onto dioptric planes: the plane loop.
+
+:func:`composite` takes the colour, the vergence and the planes with a PSF for each, splits the
+pixels between planes (:mod:`.planes`), places each plane in the image (:mod:`.domain`), picks
+its pyramid level (:mod:`.pyramid`) and blurs and composites the planes nearest first
+(:mod:`.occlusion`, into the accumulators of :mod:`.canvas`), then normalises by the accumulated
+coverage. :func:`vrr.layered.pipeline.simulate` prepares its arguments from depth and an eye.
+
+Memory: the peak working memory is estimated from the image and the largest PSF
+(:func:`estimate_memory_bytes`) and checked against vrr's one budget (:mod:`vrr.memory`) before
+the planes are blurred.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from vrr.checks import integer, one_of
+from vrr.layered.border import (
+    EDGE_MODE, EDGE_MODES, approximate_border_px, warn_approximate_border,
+)
+from vrr.layered.canvas import Canvas
+from vrr.layered.convolve import fft_shape
+from vrr.layered.domain import Domain, grow_box, used_planes
+from vrr.layered.occlusion import PlaneBlur, occlusion_plane, sum_plane
+from vrr.layered.planes import split
+from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level, level_error
+from vrr.memory import require
+
+__all__ = ["composite", "estimate_memory_bytes", "PlaneRecord", "COMPOSITING_MODES"]
+
+COMPOSITING_MODES = ("occlusion", "sum")
+#: Below this accumulated coverage the normalisation is skipped (no surface reaches the pixel).
+_EPS_COVERAGE = 1e-6
+
+KernelOfPlane = Callable[[int], npt.NDArray[np.float64]]
+
+@dataclass(frozen=True)
+class PlaneRecord:
+    """What one plane cost (passed to ``on_plane``; benchmarks compare it with the FFT floor)."""
+
+    plane: int  #: index into the plane vergences
+    vergence_dpt: float  #: the plane's vergence, D
+    window: tuple[int, int]  #: rows, columns of the window convolved
+    psf_px: int  #: the PSF's side, pixels
+    shared: int  #: coverage arrays convolved (each with the three channel PSFs)
+    colour: int  #: colour arrays convolved (each with its channel's PSF)
+    seconds: float  #: wall time of the plane's fill, convolution and compositing
+    level: int = 0  #: pyramid level the plane was convolved on (:mod:`vrr.layered.pyramid`)
+    level_error: float = 0.0  #: the level's error bound (relative, per frequency)
+
+
+def composite(
+    rgb: npt.NDArray[np.float32],
+    vergence_dpt: npt.NDArray[np.float64],
+    planes_dpt: npt.NDArray[np.float64],
+    kernel_of_plane: KernelOfPlane,
+    *,
+    compositing: str = "occlusion",
+    behind: Sequence[tuple[np.ndarray, np.ndarray]] = (),
+    progress: bool | None = None,
+    on_plane: Callable[[PlaneRecord], None] | None = None,
+    exempt_planes: int = 1,
+    overscan_px: int = 0,
+    edge: str = EDGE_MODE,
+    stacklevel: int = 2,
+    level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
+    aperture_weights: Sequence[float] | None = None,
+    separate_planes: int = 1,
+) -> npt.NDArray[np.float32]:
+    """Blur and composite an RGB + vergence image plane by plane (:mod:`vrr.layered.occlusion`).
+
+    Parameters
+    ----------
+    rgb : (H, W, 3) float32
+        Linear colour of the first visible surface.
+    vergence_dpt : (H, W) float64
+        Its vergence ``1/Z``, D, within ``[planes_dpt[0], planes_dpt[-1]]``.
+    planes_dpt : (P,) float64
+        Plane vergences, ascending, ``P ≥ 2``.
+    kernel_of_plane : callable
+        ``kernel_of_plane(j) -> (3, n, n)`` PSFs of plane ``j`` (called once per plane used).
+    compositing : {"occlusion", "sum"}
+    behind : sequence of (rgb (H, W, 3), vergence (H, W))
+        Surfaces behind the first one, front to back (occlusion only; ignored by "sum").
+    progress : bool or None
+        Show a progress bar (None: only on a terminal).
+    on_plane : callable, optional
+        Called with a :class:`PlaneRecord` after each plane is composited.
+    exempt_planes : int, default 1
+        ``m`` of :mod:`vrr.layered.occlusion`: planes ``j+1 … j+m−1`` never block plane ``j``.
+    overscan_px, edge
+        As for :func:`simulate` (the result is not cropped here).
+    stacklevel : int, default 2
+        Of the :class:`~vrr.layered.border.ApproximateBorderWarning`, counted from the caller.
+    separate_planes : int, default 1
+        ``N`` of :mod:`vrr.layered.occlusion`: a plane shows the planes behind its coverage past
+        the occluders at least ``N`` planes nearer.
+
+    Returns
+    -------
+    (H, W, 3) float32
+    """
+    one_of(compositing, "compositing", COMPOSITING_MODES)
+    exempt_planes = integer(exempt_planes, "exempt_planes", minimum=1)
+    one_of(edge, "edge", EDGE_MODES)
+    overscan_px = integer(overscan_px, "overscan_px", minimum=0)
+    occlusion = compositing == "occlusion"
+    height, width = vergence_dpt.shape
+    lower, t = split(vergence_dpt, planes_dpt)
+    layers = [(np.asarray(b_rgb), *split(b_v, planes_dpt), b_v) for b_rgb, b_v in behind] \
+        if occlusion else []
+    used = used_planes([(lower, t)] + [(lo, tt) for _, lo, tt, _ in layers], planes_dpt.size)
+    kernels: dict[int, np.ndarray] = {}
+    with _progress(used.size, "vrr simulate: PSFs", progress) as bar:
+        for j in used:
+            given = kernel_of_plane(int(j))
+            kernels[int(j)] = _check_kernel(given, int(j)) if aperture_weights is None else \
+                np.stack([_check_kernel(k, int(j)) for k in given])
+            bar.update()
+    n_max = max(k.shape[-1] for k in kernels.values())
+    require(
+        estimate_memory_bytes((height, width), n_max, compositing),
+        f"simulating a {width}x{height} image with PSFs up to {n_max} px across",
+        "use a smaller image, a smaller pupil or a smaller max_dpt",
+    )
+    whole = kernels if aperture_weights is None else {
+        j: np.tensordot(np.asarray(aperture_weights, dtype=np.float64), k, axes=1)
+        for j, k in kernels.items()}
+    warn_approximate_border(approximate_border_px(whole, lower, t, overscan_px=overscan_px),
+                            overscan_px=overscan_px, mode=edge, stacklevel=stacklevel)
+    args = (rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes, occlusion,
+            level_tolerance, progress, on_plane, separate_planes, edge, overscan_px)
+    if aperture_weights is None:
+        colour, coverage = _accumulate(kernels, *args)
+    else:
+        # one composite per sub-aperture with its own PSFs, summed with the apertures' weights
+        colour = coverage = 0.0
+        for a, weight in enumerate(aperture_weights):
+            c, w = _accumulate({j: k[a] for j, k in kernels.items()}, *args)
+            colour = colour + weight * c
+            coverage = coverage + weight * w if occlusion else None
+    result = colour
+    if occlusion:
+        result = np.where(coverage > _EPS_COVERAGE,
+                          result / np.maximum(coverage, _EPS_COVERAGE), result)
+    if float(np.min(rgb)) >= 0.0:
+        # non-negative light through non-negative PSFs: negatives are FFT round-off
+        np.maximum(result, 0.0, out=result)
+    return np.ascontiguousarray(np.moveaxis(result, 0, -1), dtype=np.float32)
+
+
+def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
+                occlusion, level_tolerance, progress, on_plane, separate_planes, edge, overscan):
+    """Blur and composite every plane; the frame's colour sum and coverage, channel-first."""
+    height, width = vergence_dpt.shape
+    blurs = {j: _plane_blur(k, level_tolerance) for j, k in kernels.items()}
+    # a plane's light reaches its PSF's radius, plus two coarse pixels on a coarse level (the
+    # coarse PSF's rounding and the bilinear interpolation)
+    radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0) for j, b in blurs.items()}
+    domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
+                            margin=max(radius.values()),
+                            block=max(b.scale for b in blurs.values()), edge=edge,
+                            inset=overscan, reach_px=_reach_of_planes(radius, planes_dpt.size))
+    channels = max(b.distinct for b in blurs.values())
+    # the nearest plane's level first (see vrr.layered.canvas)
+    nearest = max(blurs)
+    canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes,
+                    separate_planes)
+    frame = domain.frame
+    farthest = min(j for j in kernels if domain.boxes.get(j) is not None)
+
+    with _progress(len(kernels), "vrr simulate: planes", progress) as bar:
+        reach = 0  # largest blur radius of the planes nearer than the current one
+        for j in range(planes_dpt.size - 1, -1, -1):  # nearest first
+            box = domain.boxes.get(j)
+            if j not in kernels or box is None:
+                canvas.skip()
+                continue
+            blur = blurs[j]
+            # a plane's light spreads over its PSF's radius; what it holds behind a nearer
+            # surface shows only within that surface's blur radius of the surface's edge, and
+            # the pull-push fill is carried at most one radius of its own beyond the plane's
+            # box (further it is a guess: on the cubes at 0.5' it changed "occlusion" without
+            # behind layers by under 0.8 dB either way and nothing with them)
+            grow = radius[j] + (min(reach, radius[j]) if occlusion else 0)
+            # only the frame is returned: what lies beyond one radius of it reaches nothing
+            # there (every step but the convolutions is per pixel)
+            win = _whole_blocks(_intersect(grow_box(box, grow, domain.shape),
+                                           grow_box(frame, radius[j], domain.shape)), blur.scale)
+            started = time.perf_counter()
+            # later planes read the blocking states only within their radius of the frame
+            canvas.refine(blur.level, _grown(frame, max(radius[i] for i in kernels if i <= j)))
+            if occlusion:
+                counts = occlusion_plane(domain, j, blur, win, canvas, last=j == farthest)
+            else:
+                counts = sum_plane(domain, j, blur, win, canvas)
+            reach = max(reach, radius[j])
+            if on_plane is not None:
+                on_plane(PlaneRecord(
+                    plane=j, vergence_dpt=float(planes_dpt[j]),
+                    window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
+                    psf_px=int(blur.kernels.shape[-1]), shared=counts[0], colour=counts[1],
+                    seconds=time.perf_counter() - started, level=blur.level,
+                    level_error=level_error(blur.kernels, blur.level),
+                ))
+            bar.update()
+
+    canvas.refine(0, frame)
+    return canvas.totals((domain.margin, domain.margin + height, domain.margin,
+                          domain.margin + width))
+
+
+def _reach_of_planes(radius: dict, n_planes: int) -> np.ndarray:
+    """``(P,)`` how far beyond the frame each plane's pixels matter, px (planes without a PSF
+    hold no pixels: no limit)."""
+    reach = np.full(n_planes + 1, np.iinfo(np.int32).max // 4, dtype=np.int64)
+    for j, r in radius.items():
+        reach[j] = r
+    return reach
+
+
+def _grown(box, margin: int) -> tuple[int, int, int, int]:
+    return box[0] - margin, box[1] + margin, box[2] - margin, box[3] + margin
+
+
+def _intersect(a, b) -> tuple[slice, slice]:
+    return tuple(slice(max(x.start, y.start), min(x.stop, y.stop)) for x, y in zip(a, b))  # type: ignore
+
+
+def _whole_blocks(win, s: int) -> tuple[slice, slice]:
+    """``win`` grown to whole blocks of ``s`` pixels (the domain is a whole number of them)."""
+    return tuple(slice(w.start // s * s, -(-w.stop // s) * s) for w in win)  # type: ignore
+
+
+def _plane_blur(kernel: np.ndarray, tolerance: float) -> PlaneBlur:
+    distinct = 1 if np.array_equal(kernel[0], kernel[1]) and np.array_equal(kernel[0], kernel[2]) \
+        else 3
+    level, _ = choose_level(kernel[:distinct], tolerance)
+    return PlaneBlur(kernel[:distinct] if distinct == 1 else kernel, level, distinct)
+
+
+def estimate_memory_bytes(shape: tuple[int, int], n_max: int, compositing: str) -> int:
+    """Rough peak memory (bytes) of :func:`composite` for an image ``shape`` and largest PSF ``n_max``."""
+    r = n_max // 2
+    padded = (shape[0] + 2 * r) * (shape[1] + 2 * r)
+    fast = math.prod(fft_shape((shape[0] + 2 * r, shape[1] + 2 * r), n_max))
+    # full-size float32 (H, W, 3) accumulators and per-plane results
+    images = 12 if compositing == "occlusion" else 4
+    # FFT work per pixel of the padded fast shape (complex128 half spectra, 8 B per pixel):
+    # occlusion 9 input spectra, 15 products, 15 real float64 outputs; sum 3 of each
+    fft = 9 * 8 + 15 * 8 + 15 * 8 if compositing == "occlusion" else 3 * 8 * 3
+    fill = 4 * 8 * 3 if compositing == "occlusion" else 0
+    return int(padded * (images * 12 + fill) + fast * fft)
+
+
+def _check_kernel(kernel: np.ndarray, j: int) -> np.ndarray:
+    k = np.asarray(kernel, dtype=np.float64)
+    if k.ndim != 3 or k.shape[0] != 3 or k.shape[1] != k.shape[2] or k.shape[1] % 2 == 0:
+        raise ValueError(f"plane {j}: PSF must be (3, n, n) with odd n, got shape {k.shape}")
+    if not np.all(np.isfinite(k)):
+        raise ValueError(f"plane {j}: PSF holds non-finite values")
+    return k
+
+
+def _progress(total: int, desc: str, enabled: bool | None):
+    from vrr.progress import progress_bar
+
+    return progress_bar(total, desc, unit="plane", enabled=enabled)
