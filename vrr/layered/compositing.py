@@ -13,6 +13,7 @@ the planes are blurred.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -30,7 +31,7 @@ from vrr.layered.convolve import fft_shape
 from vrr.layered.domain import Domain, grow_box, used_planes
 from vrr.layered.occlusion import PlaneBlur, occlusion_plane, sum_plane
 from vrr.layered.planes import split
-from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level, level_error
+from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level
 from vrr.memory import require
 
 __all__ = ["composite", "estimate_memory_bytes", "PlaneRecord", "COMPOSITING_MODES"]
@@ -40,6 +41,9 @@ COMPOSITING_MODES = ("occlusion", "sum")
 _EPS_COVERAGE = 1e-6
 
 KernelOfPlane = Callable[[int], npt.NDArray[np.float64]]
+#: Pyramid levels chosen so far, ``(level, bound)`` by PSF content and tolerance (_plane_blur)
+_LEVELS: dict[tuple, tuple[int, float]] = {}
+_LEVELS_HELD = 4096
 
 @dataclass(frozen=True)
 class PlaneRecord:
@@ -208,7 +212,7 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
                     window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
                     psf_px=int(blur.kernels.shape[-1]), shared=counts[0], colour=counts[1],
                     seconds=time.perf_counter() - started, level=blur.level,
-                    level_error=level_error(blur.kernels, blur.level),
+                    level_error=blur.bound,
                 ))
             bar.update()
 
@@ -242,8 +246,19 @@ def _whole_blocks(win, s: int) -> tuple[slice, slice]:
 def _plane_blur(kernel: np.ndarray, tolerance: float) -> PlaneBlur:
     distinct = 1 if np.array_equal(kernel[0], kernel[1]) and np.array_equal(kernel[0], kernel[2]) \
         else 3
-    level, _ = choose_level(kernel[:distinct], tolerance)
-    return PlaneBlur(kernel[:distinct] if distinct == 1 else kernel, level, distinct)
+    kernels = np.ascontiguousarray(kernel[:distinct])
+    # the level is a pure function of the PSFs and the tolerance, so it is memoised under their
+    # content: a simulation meets the same PSFs on every frame, and the MTF behind the choice
+    # cost 0.1 s of the full road's 1.2 s (hashing its 40 planes' PSFs costs a few ms)
+    key = (kernels.shape, float(tolerance),
+           hashlib.blake2b(kernels.data, digest_size=16).digest())
+    choice = _LEVELS.get(key)
+    if choice is None:
+        choice = choose_level(kernels, tolerance)
+        if len(_LEVELS) >= _LEVELS_HELD:
+            del _LEVELS[next(iter(_LEVELS))]  # the oldest
+        _LEVELS[key] = choice
+    return PlaneBlur(kernels, *choice, distinct=distinct)
 
 
 def estimate_memory_bytes(shape: tuple[int, int], n_max: int, compositing: str) -> int:
