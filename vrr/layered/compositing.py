@@ -17,6 +17,7 @@ import hashlib
 import math
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,7 +30,7 @@ from vrr.layered.border import (
 from vrr.layered.canvas import Canvas
 from vrr.layered.convolve import fft_shape
 from vrr.layered.domain import Domain, grow_box, used_planes
-from vrr.layered.occlusion import PlaneBlur, occlusion_plane, sum_plane
+from vrr.layered.occlusion import PlaneBlur, occlusion_plane, plane_arrays, sum_plane
 from vrr.layered.planes import split
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level
 from vrr.memory import require
@@ -55,7 +56,7 @@ class PlaneRecord:
     psf_px: int  #: the PSF's side, pixels
     shared: int  #: coverage arrays convolved (each with the three channel PSFs)
     colour: int  #: colour arrays convolved (each with its channel's PSF)
-    seconds: float  #: wall time of the plane's fill, convolution and compositing
+    seconds: float  #: wall time of the plane in the loop (its arrays are prepared one plane ahead)
     level: int = 0  #: pyramid level the plane was convolved on (:mod:`vrr.layered.pyramid`)
     level_error: float = 0.0  #: the level's error bound (relative, per frequency)
 
@@ -180,32 +181,37 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     frame = domain.frame
     farthest = min(j for j in kernels if domain.boxes.get(j) is not None)
 
-    with _progress(len(kernels), "vrr simulate: planes", progress) as bar:
-        reach = 0  # largest blur radius of the planes nearer than the current one
-        for j in range(planes_dpt.size - 1, -1, -1):  # nearest first
-            box = domain.boxes.get(j)
-            if j not in kernels or box is None:
+    jobs = _plane_jobs(domain, blurs, radius, occlusion, farthest)
+    with _progress(len(kernels), "vrr simulate: planes", progress) as bar, \
+            ThreadPoolExecutor(max_workers=1) as worker:
+        # each plane's own arrays read only the domain: the next plane's are prepared in a
+        # worker thread while this one is convolved and composited (numpy's binning, indexing
+        # and pull-push release the GIL, and the FFTs leave the second core idle between calls)
+        def prepare(job):
+            if job is None:
+                return None
+            j, blur, win, last = job
+            return worker.submit(plane_arrays, domain, j, blur, win, occlusion=occlusion,
+                                 last=last)
+
+        ahead = [job for job in jobs if job is not None]
+        pending = prepare(ahead[0]) if ahead else None
+        index = 0
+        for job in jobs:
+            if job is None:
                 canvas.skip()
                 continue
-            blur = blurs[j]
-            # a plane's light spreads over its PSF's radius; what it holds behind a nearer
-            # surface shows only within that surface's blur radius of the surface's edge, and
-            # the pull-push fill is carried at most one radius of its own beyond the plane's
-            # box (further it is a guess: on the cubes at 0.5' it changed "occlusion" without
-            # behind layers by under 0.8 dB either way and nothing with them)
-            grow = radius[j] + (min(reach, radius[j]) if occlusion else 0)
-            # only the frame is returned: what lies beyond one radius of it reaches nothing
-            # there (every step but the convolutions is per pixel)
-            win = _whole_blocks(_intersect(grow_box(box, grow, domain.shape),
-                                           grow_box(frame, radius[j], domain.shape)), blur.scale)
+            j, blur, win, last = job
             started = time.perf_counter()
+            arrays = pending.result()
+            index += 1
+            pending = prepare(ahead[index]) if index < len(ahead) else None
             # later planes read the blocking states only within their radius of the frame
             canvas.refine(blur.level, _grown(frame, max(radius[i] for i in kernels if i <= j)))
             if occlusion:
-                counts = occlusion_plane(domain, j, blur, win, canvas, last=j == farthest)
+                counts = occlusion_plane(domain, blur, win, canvas, arrays, last=last)
             else:
-                counts = sum_plane(domain, j, blur, win, canvas)
-            reach = max(reach, radius[j])
+                counts = sum_plane(blur, win, canvas, arrays)
             if on_plane is not None:
                 on_plane(PlaneRecord(
                     plane=j, vergence_dpt=float(planes_dpt[j]),
@@ -219,6 +225,33 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     canvas.refine(0, frame)
     return canvas.totals((domain.margin, domain.margin + height, domain.margin,
                           domain.margin + width))
+
+
+def _plane_jobs(domain: Domain, blurs: dict, radius: dict, occlusion: bool, farthest: int):
+    """``(j, blur, window, last)`` for each plane nearest first, None for a plane left out (no
+    PSF or no pixels: the canvas still steps past it)."""
+    jobs = []
+    frame = domain.frame
+    reach = 0  # largest blur radius of the planes nearer than the current one
+    for j in range(domain.planes.size - 1, -1, -1):  # nearest first
+        box = domain.boxes.get(j)
+        if j not in blurs or box is None:
+            jobs.append(None)
+            continue
+        blur = blurs[j]
+        # a plane's light spreads over its PSF's radius; what it holds behind a nearer
+        # surface shows only within that surface's blur radius of the surface's edge, and
+        # the pull-push fill is carried at most one radius of its own beyond the plane's
+        # box (further it is a guess: on the cubes at 0.5' it changed "occlusion" without
+        # behind layers by under 0.8 dB either way and nothing with them)
+        grow = radius[j] + (min(reach, radius[j]) if occlusion else 0)
+        # only the frame is returned: what lies beyond one radius of it reaches nothing
+        # there (every step but the convolutions is per pixel)
+        win = _whole_blocks(_intersect(grow_box(box, grow, domain.shape),
+                                       grow_box(frame, radius[j], domain.shape)), blur.scale)
+        jobs.append((j, blur, win, j == farthest))
+        reach = max(reach, radius[j])
+    return jobs
 
 
 def _reach_of_planes(radius: dict, n_planes: int) -> np.ndarray:

@@ -76,6 +76,7 @@ __all__ = [
     "SEPARATE_SURFACE_DPT",
     "PlaneBlur",
     "occlusion_plane",
+    "plane_arrays",
     "sum_plane",
 ]
 
@@ -135,29 +136,42 @@ def _coverage_pairs(first: int, count: int, distinct: int) -> list[tuple[int, in
     return [(first + i, c) for i in range(count) for c in range(distinct)]
 
 
-def sum_plane(domain: Domain, j: int, blur: PlaneBlur, win, canvas: Canvas) -> tuple[int, int]:
-    """The RAYS sum's share of plane ``j``: ``out += K_j * (w_j c)``."""
-    premult = domain.own(j, win, blur.scale)[:3]
+def plane_arrays(domain: Domain, j: int, blur: PlaneBlur, win, *, occlusion: bool = True,
+                 last: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+    """Plane ``j``'s own arrays on its level (``(5, h, w)``: colour, ``w``, ``w⁺``; no ``w⁺``
+    for the last plane or the sum) and what it holds behind its occluders (like them, or None;
+    always None for the sum). They read only the domain, never the canvas, so they can be
+    prepared while the plane before is composited."""
+    own = domain.own(j, win, blur.scale, upper=occlusion and not last)
+    if not occlusion:
+        return own, None
+    return own, _completion(domain, j, win, blur.scale, own, upper=not last)
+
+
+def sum_plane(blur: PlaneBlur, win, canvas: Canvas, arrays) -> tuple[int, int]:
+    """The RAYS sum's share of a plane: ``out += K_j * (w_j c)``; ``arrays`` from
+    :func:`plane_arrays`."""
+    premult = arrays[0][:3]
     target = (slice(None), *canvas.window(win))
     canvas.colour[target] += blur.apply(premult, [(c, c) for c in range(3)], canvas.level)
     return 0, 3
 
 
-def occlusion_plane(domain: Domain, j, blur: PlaneBlur, win, canvas: Canvas, *,
+def occlusion_plane(domain: Domain, blur: PlaneBlur, win, canvas: Canvas, arrays, *,
                     last: bool = False) -> tuple[int, int]:
-    """Complete plane ``j`` behind its occluders, blur it, and add what they let through.
+    """Blur a plane and what it holds behind its occluders, and add what they let through.
 
     The plane's own pixels pass the blurred coverage of what lies at least ``m`` planes nearer
     (``states[0]``); what was completed behind an occluder passes only what lies at least one
     plane nearer (``states[1]``): it is behind the occluding surface whatever its distance.
+    ``arrays`` are the plane's own and completed arrays (:func:`plane_arrays`).
     Arrays are channel-first; coverage has one channel when the plane's PSFs are equal.
     ``last``: no plane comes after this one, so what it blocks is not needed.
     Returns the numbers of coverage and colour arrays convolved.
     """
     s = blur.scale
     # (5, h, w) on the plane's level: colour, w, w⁺ (no w⁺ for the last plane: it blocks nothing)
-    own = domain.own(j, win, s, upper=not last)
-    fill = _completion(domain, j, win, s, own, upper=not last)
+    own, fill = arrays
     own_t, fill_t, apart_t = canvas.states
     cwin = canvas.window(win)
     out_c, out_a = canvas.colour, canvas.coverage

@@ -25,7 +25,7 @@ import numpy.typing as npt
 from vrr.checks import at_least, integer, one_of, positive
 from vrr.layered.border import EDGE_MODE
 from vrr.layered.compositing import (
-    COMPOSITING_MODES, PlaneRecord, composite, estimate_memory_bytes,
+    COMPOSITING_MODES, PlaneRecord, composite,
 )
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_for
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE
