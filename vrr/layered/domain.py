@@ -12,6 +12,7 @@ whole frame.
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,6 +66,13 @@ def _split_extended(vergence, lower, t, margin: int, planes):
     return lo, tt
 
 
+def _pad_end(a: np.ndarray, extra: tuple[int, int]) -> np.ndarray:
+    """``a``'s last two axes extended by ``extra`` at their ends, repeating the edge."""
+    if extra == (0, 0):  # (np.pad copies even then)
+        return a
+    return np.pad(a, ((0, 0),) * (a.ndim - 2) + ((0, extra[0]), (0, extra[1])), mode="edge")
+
+
 def grow_box(box, margin: int, shape) -> tuple[slice, slice]:
     """The box grown by ``margin`` on every side and clipped to ``shape``, as slices."""
     r0, r1, c0, c1 = box
@@ -107,44 +115,38 @@ class Domain:
                edge=EDGE_MODE, inset=0, reach_px=None):
         height, width = np.shape(vergence)
         frame = (margin + inset, margin + height - inset, margin + inset, margin + width - inset)
-        # the frame's edges: extended by ``margin`` in the way ``edge`` says
-        # (vrr.layered.border) and the extension split onto the planes, then on the bottom
-        # and right up to a whole number of ``block`` pixels (the coarsest pyramid level's
-        # blocks)
-        if margin:
-            rgb, vergence, behind = extend_frame(
-                rgb, vergence, [(b_rgb, bv) for b_rgb, _, _, bv in layers], margin=margin,
-                mode=edge)
-            lower, t = _split_extended(vergence, lower, t, margin, planes)
-            layers = [(b_rgb, *_split_extended(bv, lo, tt, margin, planes), bv)
-                      for (b_rgb, bv), (_, lo, tt, _) in zip(behind, layers)]
-        rows, cols = np.shape(vergence)
-        extra = (-rows % block, -cols % block)
+        # on the bottom and right up to a whole number of ``block`` pixels (the coarsest
+        # pyramid level's blocks)
+        extra = (-(height + 2 * margin) % block, -(width + 2 * margin) % block)
 
-        def pad(a):
-            if extra == (0, 0):  # (np.pad copies even then)
-                return a
-            widths = ((0, extra[0]), (0, extra[1]))
-            return np.pad(a, widths + ((0, 0),) * (a.ndim - 2), mode="edge")
+        def prepared(item):
+            colour, verg, lo, tt = item
+            if margin:
+                # the frame's edges: extended by ``margin`` in the way ``edge`` says
+                # (vrr.layered.border) and the extension split onto the planes
+                colour, verg, _ = extend_frame(colour, verg, margin=margin, mode=edge)
+                lo, tt = _split_extended(verg, lo, tt, margin, planes)
+            # colour channel-first, the layout the planes work in
+            colour = np.moveaxis(np.asarray(colour, dtype=np.float32), -1, 0)
+            colour, verg, lo, tt = (_pad_end(a, extra) for a in (
+                colour, verg, lo.astype(np.int32, copy=False), tt.astype(np.float32, copy=False)))
+            pixels = PlanePixels.of_split(lo, tt, planes.size, reach_px=reach_px,
+                                          frame=None if reach_px is None else frame)
+            return np.ascontiguousarray(colour), verg, lo, tt, pixels
 
-        def planar(colour):  # (H, W, 3) -> (3, H, W) float32, the layout the planes work in
-            return np.ascontiguousarray(np.moveaxis(np.asarray(colour, np.float32), -1, 0))
-
-        def compact(lo, tt):
-            return pad(lo.astype(np.int32, copy=False)), pad(tt.astype(np.float32, copy=False))
-
-        lower_p, t_p = compact(lower, t)
-        layers_p = [(planar(pad(b_rgb)), *compact(lo, tt), pad(bv)) for b_rgb, lo, tt, bv in layers]
-        pixels = [PlanePixels.of_split(lo, tt, planes.size, frame=None if reach_px is None
-                                       else frame, reach_px=reach_px)
-                  for lo, tt in [(lower_p, t_p)] + [(lo, tt) for _, lo, tt, _ in layers_p]]
-        vergence = pad(vergence)
-        farthest = vergence
+        # the layers are independent: two threads (the sort, the indexing and the copies
+        # release the GIL)
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            done = list(pool.map(prepared, [(rgb, vergence, lower, t)] + [
+                (b_rgb, bv, lo, tt) for b_rgb, lo, tt, bv in layers]))
+        rgb_p, vergence_p, lower_p, t_p, _ = done[0]
+        layers_p = [(c, lo, tt, v) for c, v, lo, tt, _ in done[1:]]
+        pixels = [d[4] for d in done]
+        farthest = vergence_p
         for _, _, _, bv in layers_p:
             farthest = np.minimum(farthest, bv)
-        return cls(planar(pad(np.asarray(rgb, dtype=np.float32))), vergence, lower_p, t_p,
-                   layers_p, planes, exempt_planes, margin, _plane_boxes(pixels, planes.size),
-                   pixels, farthest, frame)
+        return cls(rgb_p, vergence_p, lower_p, t_p, layers_p, planes, exempt_planes, margin,
+                   _plane_boxes(pixels, planes.size), pixels, farthest, frame)
 
     @property
     def shape(self) -> tuple[int, int]:
