@@ -16,6 +16,8 @@ from __future__ import annotations
 import hashlib
 import math
 import time
+from itertools import islice
+from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -45,6 +47,8 @@ KernelOfPlane = Callable[[int], npt.NDArray[np.float64]]
 #: Pyramid levels chosen so far, ``(level, bound)`` by PSF content and tolerance (_plane_blur)
 _LEVELS: dict[tuple, tuple[int, float]] = {}
 _LEVELS_HELD = 4096
+#: Planes whose own arrays are prepared ahead of the one composited, each in a worker thread
+_PREPARED_AHEAD = 2
 
 @dataclass(frozen=True)
 class PlaneRecord:
@@ -56,7 +60,7 @@ class PlaneRecord:
     psf_px: int  #: the PSF's side, pixels
     shared: int  #: coverage arrays convolved (each with the three channel PSFs)
     colour: int  #: colour arrays convolved (each with its channel's PSF)
-    seconds: float  #: wall time of the plane in the loop (its arrays are prepared one plane ahead)
+    seconds: float  #: wall time of the plane in the loop (its arrays are prepared ahead, in workers)
     level: int = 0  #: pyramid level the plane was convolved on (:mod:`vrr.layered.pyramid`)
     level_error: float = 0.0  #: the level's error bound (relative, per frequency)
 
@@ -183,29 +187,27 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
 
     jobs = _plane_jobs(domain, blurs, radius, occlusion, farthest)
     with _progress(len(kernels), "vrr simulate: planes", progress) as bar, \
-            ThreadPoolExecutor(max_workers=1) as worker:
-        # each plane's own arrays read only the domain: the next plane's are prepared in a
-        # worker thread while this one is convolved and composited (numpy's binning, indexing
-        # and pull-push release the GIL, and the FFTs leave the second core idle between calls)
+            ThreadPoolExecutor(max_workers=_PREPARED_AHEAD) as worker:
+        # each plane's own arrays read only the domain: the next planes' are prepared in worker
+        # threads while this one is convolved and composited (numpy's binning, indexing and
+        # pull-push release the GIL, and the FFTs leave the second core idle between calls)
         def prepare(job):
-            if job is None:
-                return None
             j, blur, win, last = job
             return worker.submit(plane_arrays, domain, j, blur, win, occlusion=occlusion,
                                  last=last)
 
-        ahead = [job for job in jobs if job is not None]
-        pending = prepare(ahead[0]) if ahead else None
-        index = 0
+        planned = iter([job for job in jobs if job is not None])
+        pending = deque(prepare(job) for job in islice(planned, _PREPARED_AHEAD))
         for job in jobs:
             if job is None:
                 canvas.skip()
                 continue
             j, blur, win, last = job
             started = time.perf_counter()
-            arrays = pending.result()
-            index += 1
-            pending = prepare(ahead[index]) if index < len(ahead) else None
+            arrays = pending.popleft().result()
+            following = next(planned, None)
+            if following is not None:
+                pending.append(prepare(following))
             # later planes read the blocking states only within their radius of the frame
             canvas.refine(blur.level, _grown(frame, max(radius[i] for i in kernels if i <= j)))
             if occlusion:
