@@ -44,6 +44,7 @@ COMPOSITING_MODES = ("occlusion", "sum")
 _EPS_COVERAGE = 1e-6
 
 KernelOfPlane = Callable[[int], npt.NDArray[np.float64]]
+KernelsOfPlanes = Callable[[Sequence[int], Callable[[], object]], Sequence[npt.NDArray[np.float64]]]
 #: Pyramid levels chosen so far, ``(level, bound)`` by PSF content and tolerance (_plane_blur)
 _LEVELS: dict[tuple, tuple[int, float]] = {}
 _LEVELS_HELD = 4096
@@ -82,6 +83,7 @@ def composite(
     level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
     aperture_weights: Sequence[float] | None = None,
     separate_planes: int = 1,
+    kernels_of_planes: KernelsOfPlanes | None = None,
 ) -> npt.NDArray[np.float32]:
     """Blur and composite an RGB + vergence image plane by plane (:mod:`vrr.layered.occlusion`).
 
@@ -111,6 +113,11 @@ def composite(
     separate_planes : int, default 1
         ``N`` of :mod:`vrr.layered.occlusion`: a plane shows the planes behind its coverage past
         the occluders at least ``N`` planes nearer.
+    kernels_of_planes : callable, optional
+        ``kernels_of_planes(planes, done) -> list`` of the PSFs of the plane indices ``planes``
+        at once, calling ``done()`` as each is ready (``vrr.simulate`` passes vrr's engine's,
+        :func:`vrr.pointspread.psf_rgb_planes`, which computes them over threads); replaces
+        ``kernel_of_plane`` when given.
 
     Returns
     -------
@@ -128,11 +135,17 @@ def composite(
     used = used_planes([(lower, t)] + [(lo, tt) for _, lo, tt, _ in layers], planes_dpt.size)
     kernels: dict[int, np.ndarray] = {}
     with _progress(used.size, "vrr simulate: PSFs", progress) as bar:
-        for j in used:
-            given = kernel_of_plane(int(j))
-            kernels[int(j)] = _check_kernel(given, int(j)) if aperture_weights is None else \
-                np.stack([_check_kernel(k, int(j)) for k in given])
-            bar.update()
+        planes = [int(j) for j in used]
+        if kernels_of_planes is not None:
+            given = kernels_of_planes(planes, bar.update)
+        else:
+            given = []
+            for j in planes:
+                given.append(kernel_of_plane(j))
+                bar.update()
+        for j, k in zip(planes, given):
+            kernels[j] = _check_kernel(k, j) if aperture_weights is None else \
+                np.stack([_check_kernel(one, j) for one in k])
     n_max = max(k.shape[-1] for k in kernels.values())
     require(
         estimate_memory_bytes((height, width), n_max, compositing),

@@ -31,7 +31,7 @@ from vrr.layered.occlusion import exempt_planes_for, separate_planes_for
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE
 from vrr.layered.planes import jnd_step_dpt, plane_vergences, vergence_from_depth
 from vrr.optics.eye import Eye
-from vrr.pointspread import METHODS, psf_rgb
+from vrr.pointspread import METHODS, psf_rgb, psf_rgb_planes
 
 __all__ = ["simulate", "planes_for", "sharp_vergence_dpt"]
 
@@ -190,6 +190,7 @@ def simulate(
         prepared["kernel_of_plane"], weights = _subaperture_kernels(
             eye, grid, prepared["planes_dpt"], sharp_vergence_dpt(eye, focus_distance_m),
             pitch_arcmin, method, kernels)
+        prepared["kernels_of_planes"] = None
     result = composite(**prepared, progress=progress, on_plane=on_plane,
                        level_tolerance=at_least(level_tolerance, "level_tolerance", 0.0),
                        aperture_weights=weights, overscan_px=margin, edge=edge, stacklevel=3)
@@ -261,12 +262,22 @@ def _prepare(
     planes = plane_vergences(sharp, step, max_v)
     provider = kernels if kernels is not None else _engine_kernels(eye, pitch, method)
 
-    def kernel_of_plane(j: int) -> npt.NDArray[np.float64]:
+    def defocus_of(j: int) -> float:
         # rounded so that the same defocus hits the PSF cache from any focus distance
-        return provider(round(float(planes[j] - sharp), 9))
+        return round(float(planes[j] - sharp), 9)
+
+    def kernel_of_plane(j: int) -> npt.NDArray[np.float64]:
+        return provider(defocus_of(j))
+
+    def kernels_of_planes(js, done) -> list[npt.NDArray[np.float64]]:
+        # vrr's engine computes the planes' sets over worker threads (a caller's own kernels
+        # are called one at a time: they need not be thread-safe)
+        return psf_rgb_planes(eye, [defocus_of(j) for j in js], pitch_arcmin=pitch,
+                              method=method, on_done=lambda _: done())
 
     return dict(
         rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
+        kernels_of_planes=None if kernels is not None else kernels_of_planes,
         compositing=compositing, behind=layers, exempt_planes=exempt_planes_for(step),
         separate_planes=separate_planes_for(step),
     )

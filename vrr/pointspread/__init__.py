@@ -11,7 +11,8 @@ normalisation), :mod:`~vrr.pointspread.wave`, :mod:`~vrr.pointspread.geometric` 
 :mod:`~vrr.pointspread.hybrid` (the kernels), :mod:`~vrr.pointspread.polynomial` (fast exact wavefront evaluation),
 :mod:`~vrr.pointspread.cache` (memory + disk) and :mod:`~vrr.pointspread.spectral` (sRGB
 channel weights and the photopic V(λ) of the luminance mode).
-:mod:`~vrr.pointspread.subaperture` splits a geometric PSF by pupil cell (for the layered engine).
+:mod:`~vrr.pointspread.sets` computes many planes' sets over worker threads
+(:func:`psf_rgb_planes`). :mod:`~vrr.pointspread.subaperture` splits a geometric PSF by pupil cell (for the layered engine).
 
 Sign chain (stated here once; tested in ``tests/pointspread/test_orientation.py``)
 ---------------------------------------------------------------------------------
@@ -83,11 +84,13 @@ from vrr.pointspread.request import (
     PSFInfo,
     PSFRequest,
 )
+from vrr.pointspread.sets import psf_rgb_planes
 from vrr.pointspread.spectral import SIMPLE_WAVELENGTHS_NM, channel_wavelengths
 
 __all__ = [
     "psf",
     "psf_rgb",
+    "psf_rgb_planes",
     "compute_psf",
     "PSFRequest",
     "PSFInfo",
