@@ -1,12 +1,15 @@
 """Whole PSF sets, as one eye's simulation asks for them: the ``Full sets`` table of ``vrr bench psf``.
 
 A set is :data:`PLANES_DPT` (41 planes, 0-10 D in 0.25 D) × :func:`vrr.psf_rgb` at 0.5′ per
-pixel, ``auto`` method, for each preset in :data:`FULL_SET_EYES` in a chromatic mode. Three
+pixel, ``auto`` method, for each preset in :data:`FULL_SET_EYES` in a chromatic mode. Four
 timings per eye and mode:
 
-* **cold**: computed in this process with the cache off (the PSF engine's own cost);
-* **cold, cached**: a fresh process writing a fresh on-disk cache (what a first run pays,
-  interpreter start and imports included);
+* **cold**: computed in this process with the cache off, one ``psf_rgb`` after another (the
+  PSF engine's own cost);
+* **cold, threads**: the same with :func:`vrr.pointspread.psf_rgb_planes` (the sets over
+  :data:`~vrr.pointspread.sets.DEFAULT_THREADS` worker threads), as ``vrr.simulate`` asks;
+* **cold, cached**: a fresh process writing a fresh on-disk cache through ``psf_rgb_planes``
+  (what a first run pays, interpreter start and imports included);
 * **warm**: a second fresh process reading that cache (what a second run of anything pays).
 """
 
@@ -20,7 +23,8 @@ import time
 
 from vrr.bench.table import print_table
 from vrr.optics.eyefile import load_eye
-from vrr.pointspread import psf_rgb
+from vrr.pointspread import psf_rgb, psf_rgb_planes
+from vrr.pointspread.sets import DEFAULT_THREADS
 
 __all__ = ["FULL_SET_EYES", "PLANES_DPT", "full_set_seconds", "full_set_rows", "print_full_sets"]
 
@@ -37,14 +41,20 @@ PITCH_ARCMIN = 0.5
 
 
 def full_set_seconds(
-    name: str, mode: str, *, cache: bool = False, planes: tuple[float, ...] | None = None
+    name: str, mode: str, *, cache: bool = False, planes: tuple[float, ...] | None = None,
+    threads: int = 1,
 ) -> float:
     """Seconds for the set (``planes``, default :data:`PLANES_DPT`) of preset ``name`` in
-    chromatic ``mode``, in this process."""
+    chromatic ``mode``, in this process: one ``psf_rgb`` after another (``threads=1``) or
+    :func:`~vrr.pointspread.psf_rgb_planes` over ``threads``."""
     eye = load_eye(name, chromatic=mode)
+    planes = PLANES_DPT if planes is None else planes
     start = time.perf_counter()
-    for defocus in PLANES_DPT if planes is None else planes:
-        psf_rgb(eye, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=cache)
+    if threads == 1:
+        for defocus in planes:
+            psf_rgb(eye, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=cache)
+    else:
+        psf_rgb_planes(eye, planes, threads=threads, pitch_arcmin=PITCH_ARCMIN, cache=cache)
     return time.perf_counter() - start
 
 
@@ -68,7 +78,9 @@ def full_set_rows(*, quick: bool = False) -> list[dict]:
     for name in tqdm(eyes, desc="full psf sets", disable=None):
         for mode in QUICK_MODES if quick else MODES:
             row = {"eye": name, "mode": mode, "planes": len(PLANES_DPT),
-                   "cold_s": full_set_seconds(name, mode), "cold_cached_s": float("nan"),
+                   "cold_s": full_set_seconds(name, mode),
+                   "cold_threads_s": full_set_seconds(name, mode, threads=DEFAULT_THREADS),
+                   "threads": DEFAULT_THREADS, "cold_cached_s": float("nan"),
                    "warm_s": float("nan")}
             if mode == "luminance":
                 with tempfile.TemporaryDirectory(prefix="vrr-bench-cache-") as folder:
@@ -80,18 +92,21 @@ def full_set_rows(*, quick: bool = False) -> list[dict]:
 
 def print_full_sets(rows: list[dict]) -> None:
     print_table(
-        f"{'eye':<12} {'mode':<10} {'cold s':>8} {'cold, cached s':>15} {'warm s':>8}",
-        (f"{r['eye']:<12} {r['mode']:<10} {r['cold_s']:8.2f} {r['cold_cached_s']:15.2f} "
-         f"{r['warm_s']:8.2f}" for r in rows),
+        f"{'eye':<12} {'mode':<10} {'cold s':>8} {'cold, threads s':>16} {'cold, cached s':>15} "
+        f"{'warm s':>8}",
+        (f"{r['eye']:<12} {r['mode']:<10} {r['cold_s']:8.2f} {r['cold_threads_s']:16.2f} "
+         f"{r['cold_cached_s']:15.2f} {r['warm_s']:8.2f}" for r in rows),
         title=f"Full sets: {len(PLANES_DPT)} planes (0-10 D) x psf_rgb, auto, {PITCH_ARCMIN}' "
-              "pitch (warm and cold-cached: fresh processes, imports included)",
+              f"pitch (threads: {DEFAULT_THREADS}; warm and cold-cached: fresh processes, "
+              "imports included)",
     )
 
 
 def _main(argv: list[str]) -> None:
     """The child process of :func:`_process_seconds`: the set, cached as VRR_PSF_CACHE says."""
     name, mode, *planes = argv
-    seconds = full_set_seconds(name, mode, cache=True, planes=tuple(map(float, planes)))
+    seconds = full_set_seconds(name, mode, cache=True, planes=tuple(map(float, planes)),
+                               threads=DEFAULT_THREADS)
     print(f"{seconds:.3f}")
 
 
