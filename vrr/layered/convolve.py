@@ -39,6 +39,12 @@ __all__ = [
 DIRECT_MAX_PX = 5
 #: Above this ratio of RMS to mean an array is transformed in float64 (see module notes).
 FLOAT32_MAX_RMS_OVER_MEAN = 30.0
+#: Threads of each plane's transforms (:func:`convolve_pairs`). One: the plane loop prepares the
+#: next planes' arrays in worker threads meanwhile (:mod:`vrr.layered.compositing`), and the
+#: windows are small enough that splitting them costs more than it gains. Full road, 12
+#: alternating runs in one process on the 2-core machine: best 0.77 against 0.83 s with every
+#: core, median 0.90 against 0.94 s.
+FFT_WORKERS = 1
 
 
 def fft_shape(shape: tuple[int, int], n: int) -> tuple[int, int]:
@@ -217,12 +223,12 @@ def convolve_pairs(
                                      real=True) for k, size in enumerate((h, w)))
     colour = sorted({i for i, _ in pairs})
     dtype = np.float64 if _needs_float64([arrays[i] for i in colour]) else np.float32
-    spectra = sfft.rfft2(arrays.astype(dtype, copy=False), s=shape, workers=-1)
+    spectra = sfft.rfft2(arrays.astype(dtype, copy=False), s=shape, workers=FFT_WORKERS)
     used = sorted({c for _, c in pairs})
-    kspec = dict(zip(used, sfft.rfft2(_centred(kernels[used], shape, dtype), workers=-1)))
+    kspec = dict(zip(used, sfft.rfft2(_centred(kernels[used], shape, dtype), workers=FFT_WORKERS)))
     products = np.empty((len(pairs), *spectra.shape[1:]), dtype=spectra.dtype)
     for p, (i, c) in enumerate(pairs):
         np.multiply(spectra[i], kspec[c], out=products[p])
     del spectra
-    full = sfft.irfft2(products, s=shape, workers=-1, overwrite_x=True)
+    full = sfft.irfft2(products, s=shape, workers=FFT_WORKERS, overwrite_x=True)
     return full[:, :h, :w].astype(np.float32)
