@@ -61,7 +61,7 @@ class PlaneRecord:
     psf_px: int  #: the PSF's side, pixels
     shared: int  #: coverage arrays convolved (each with the three channel PSFs)
     colour: int  #: colour arrays convolved (each with its channel's PSF)
-    seconds: float  #: wall time of the plane in the loop (its arrays are prepared ahead, in workers)
+    seconds: float  #: wall time of the plane in the loop (its arrays are prepared ahead)
     level: int = 0  #: pyramid level the plane was convolved on (:mod:`vrr.layered.pyramid`)
     level_error: float = 0.0  #: the level's error bound (relative, per frequency)
 

@@ -225,7 +225,8 @@ def convolve_pairs(
     dtype = np.float64 if _needs_float64([arrays[i] for i in colour]) else np.float32
     spectra = sfft.rfft2(arrays.astype(dtype, copy=False), s=shape, workers=FFT_WORKERS)
     used = sorted({c for _, c in pairs})
-    kspec = dict(zip(used, sfft.rfft2(_centred(kernels[used], shape, dtype), workers=FFT_WORKERS)))
+    kspec = dict(zip(used, sfft.rfft2(_centred(kernels[used], shape, dtype),
+                                      workers=FFT_WORKERS)))
     products = np.empty((len(pairs), *spectra.shape[1:]), dtype=spectra.dtype)
     for p, (i, c) in enumerate(pairs):
         np.multiply(spectra[i], kspec[c], out=products[p])

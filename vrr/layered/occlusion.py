@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -118,14 +119,19 @@ class PlaneBlur:
         r = self.kernels.shape[-1] // 2
         return r if self.level == 0 else math.ceil(r / self.scale) + 1
 
+    @cached_property
+    def level_kernels(self) -> np.ndarray:
+        """The PSFs on the plane's level (:func:`coarse_kernels`; the fine ones on level 0),
+        made once for the plane's own arrays and its completion."""
+        return self.kernels if self.level == 0 else coarse_kernels(self.kernels, self.scale)
+
     def apply(self, arrays: np.ndarray, pairs, out_level: int, spare=((0, 0), (0, 0))) -> np.ndarray:
         """``kernels[c] * arrays[i]`` for each ``(i, c)``; ``arrays`` on the plane's level,
         the result on ``out_level`` (at most the plane's); ``spare`` as for
         :func:`~vrr.layered.convolve.convolve_pairs`, in the plane's pixels."""
         if self.distinct == 1:  # one PSF serves the three channels
             pairs = [(i, 0) for i, _ in pairs]
-        kernels = self.kernels if self.level == 0 else coarse_kernels(self.kernels, self.scale)
-        out = convolve_pairs(arrays, pairs, kernels, spare=spare)
+        out = convolve_pairs(arrays, pairs, self.level_kernels, spare=spare)
         ratio = 2 ** (self.level - out_level)
         if ratio == 1:
             return out
