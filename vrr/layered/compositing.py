@@ -32,7 +32,7 @@ from vrr.layered.border import (
 from vrr.layered.canvas import Canvas
 from vrr.layered.convolve import fft_shape
 from vrr.layered.domain import Domain, grow_box, used_planes
-from vrr.layered.occlusion import PlaneBlur, occlusion_plane, plane_arrays, sum_plane
+from vrr.layered.occlusion import PlaneBlur, blur_plane, occlusion_plane, sum_plane
 from vrr.layered.planes import split
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level
 from vrr.memory import require
@@ -48,8 +48,8 @@ KernelsOfPlanes = Callable[[Sequence[int], Callable[[], object]], Sequence[npt.N
 #: Pyramid levels chosen so far, ``(level, bound)`` by PSF content and tolerance (_plane_blur)
 _LEVELS: dict[tuple, tuple[int, float]] = {}
 _LEVELS_HELD = 4096
-#: Planes whose own arrays are prepared ahead of the one composited, each in a worker thread
-_PREPARED_AHEAD = 2
+#: Planes blurred ahead of the one composited, each in a worker thread
+_BLURRED_AHEAD = 2
 
 @dataclass(frozen=True)
 class PlaneRecord:
@@ -61,7 +61,7 @@ class PlaneRecord:
     psf_px: int  #: the PSF's side, pixels
     shared: int  #: coverage arrays convolved (each with the three channel PSFs)
     colour: int  #: colour arrays convolved (each with its channel's PSF)
-    seconds: float  #: wall time of the plane in the loop (its arrays are prepared ahead)
+    seconds: float  #: wall time of the plane in the loop (it is blurred ahead, in a worker)
     level: int = 0  #: pyramid level the plane was convolved on (:mod:`vrr.layered.pyramid`)
     level_error: float = 0.0  #: the level's error bound (relative, per frequency)
 
@@ -198,42 +198,43 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     frame = domain.frame
     farthest = min(j for j in kernels if domain.boxes.get(j) is not None)
 
-    jobs = _plane_jobs(domain, blurs, radius, occlusion, farthest)
+    jobs = _plane_jobs(domain, blurs, radius, occlusion, farthest, canvas.level)
     with _progress(len(kernels), "vrr simulate: planes", progress) as bar, \
-            ThreadPoolExecutor(max_workers=_PREPARED_AHEAD) as worker:
-        # each plane's own arrays read only the domain: the next planes' are prepared in worker
-        # threads while this one is convolved and composited (numpy's binning, indexing and
-        # pull-push release the GIL, and the FFTs leave the second core idle between calls)
-        def prepare(job):
-            j, blur, win, last = job
-            return worker.submit(plane_arrays, domain, j, blur, win, occlusion=occlusion,
-                                 last=last)
+            ThreadPoolExecutor(max_workers=_BLURRED_AHEAD) as worker:
+        # a plane's blur reads only the domain: the next planes are blurred in worker threads
+        # while this one is composited (numpy's binning, FFTs and interpolation release the
+        # GIL), so the loop itself only multiplies by the blocking states and accumulates
+        def blur(job):
+            j, plane, win, last, level = job
+            return worker.submit(blur_plane, domain, j, plane, win, level,
+                                 occlusion=occlusion, last=last)
 
         planned = iter([job for job in jobs if job is not None])
-        pending = deque(prepare(job) for job in islice(planned, _PREPARED_AHEAD))
+        pending = deque(blur(job) for job in islice(planned, _BLURRED_AHEAD))
         for job in jobs:
             if job is None:
                 canvas.skip()
                 continue
-            j, blur, win, last = job
+            j, plane, win, last, level = job
             started = time.perf_counter()
-            arrays = pending.popleft().result()
+            blurred = pending.popleft().result()
             following = next(planned, None)
             if following is not None:
-                pending.append(prepare(following))
+                pending.append(blur(following))
             # later planes read the blocking states only within their radius of the frame
-            canvas.refine(blur.level, _grown(frame, max(radius[i] for i in kernels if i <= j)))
+            canvas.refine(level, _grown(frame, max(radius[i] for i in kernels if i <= j)))
             if occlusion:
-                counts = occlusion_plane(domain, blur, win, canvas, arrays, last=last)
+                counts = occlusion_plane(blurred, canvas, last=last)
             else:
-                counts = sum_plane(blur, win, canvas, arrays)
+                counts = sum_plane(blurred, canvas)
+            del blurred
             if on_plane is not None:
                 on_plane(PlaneRecord(
                     plane=j, vergence_dpt=float(planes_dpt[j]),
                     window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
-                    psf_px=int(blur.kernels.shape[-1]), shared=counts[0], colour=counts[1],
-                    seconds=time.perf_counter() - started, level=blur.level,
-                    level_error=blur.bound,
+                    psf_px=int(plane.kernels.shape[-1]), shared=counts[0], colour=counts[1],
+                    seconds=time.perf_counter() - started, level=plane.level,
+                    level_error=plane.bound,
                 ))
             bar.update()
 
@@ -242,9 +243,11 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
                           domain.margin + width))
 
 
-def _plane_jobs(domain: Domain, blurs: dict, radius: dict, occlusion: bool, farthest: int):
-    """``(j, blur, window, last)`` for each plane nearest first, None for a plane left out (no
-    PSF or no pixels: the canvas still steps past it)."""
+def _plane_jobs(domain: Domain, blurs: dict, radius: dict, occlusion: bool, farthest: int,
+                level: int):
+    """``(j, blur, window, last, canvas level)`` for each plane nearest first (the canvas
+    starting on ``level`` and refined onto each finer plane's level), None for a plane left
+    out (no PSF or no pixels: the canvas still steps past it)."""
     jobs = []
     frame = domain.frame
     reach = 0  # largest blur radius of the planes nearer than the current one
@@ -264,7 +267,8 @@ def _plane_jobs(domain: Domain, blurs: dict, radius: dict, occlusion: bool, fart
         # there (every step but the convolutions is per pixel)
         win = _whole_blocks(_intersect(grow_box(box, grow, domain.shape),
                                        grow_box(frame, radius[j], domain.shape)), blur.scale)
-        jobs.append((j, blur, win, j == farthest))
+        level = min(level, blur.level)
+        jobs.append((j, blur, win, j == farthest, level))
         reach = max(reach, radius[j])
     return jobs
 

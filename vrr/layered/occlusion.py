@@ -76,8 +76,9 @@ __all__ = [
     "separate_planes_for",
     "SEPARATE_SURFACE_DPT",
     "PlaneBlur",
+    "BlurredPlane",
+    "blur_plane",
     "occlusion_plane",
-    "plane_arrays",
     "sum_plane",
 ]
 
@@ -142,64 +143,83 @@ def _coverage_pairs(first: int, count: int, distinct: int) -> list[tuple[int, in
     return [(first + i, c) for i in range(count) for c in range(distinct)]
 
 
-def plane_arrays(domain: Domain, j: int, blur: PlaneBlur, win, *, occlusion: bool = True,
-                 last: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
-    """Plane ``j``'s own arrays on its level (``(5, h, w)``: colour, ``w``, ``w⁺``; no ``w⁺``
-    for the last plane or the sum) and what it holds behind its occluders (like them, or None;
-    always None for the sum). They read only the domain, never the canvas, so they can be
-    prepared while the plane before is composited."""
-    own = domain.own(j, win, blur.scale, upper=occlusion and not last)
-    if not occlusion:
-        return own, None
-    return own, _completion(domain, j, win, blur.scale, own, upper=not last)
+@dataclass
+class BlurredPlane:
+    """A plane blurred onto the canvas's level, ready to composite (:func:`blur_plane`)."""
+
+    window: tuple[slice, slice]  #: the plane's window on the canvas grid
+    coverage: np.ndarray | None  #: (d, h, w) its own blurred ``w`` (None for the sum)
+    upper: np.ndarray | None  #: its own blurred ``w⁺`` (None for the last plane and the sum)
+    colour: np.ndarray  #: (3, h, w) its own blurred premultiplied colour
+    #: what it holds behind its occluders, blurred: ``(window, here, w, w⁺, colour)``, the
+    #: window on the canvas grid and its place in :attr:`window`; None when nothing is hidden
+    fill: tuple | None
+    counts: tuple[int, int]  #: coverage and colour arrays convolved
 
 
-def sum_plane(blur: PlaneBlur, win, canvas: Canvas, arrays) -> tuple[int, int]:
-    """The RAYS sum's share of a plane: ``out += K_j * (w_j c)``; ``arrays`` from
-    :func:`plane_arrays`."""
-    premult = arrays[0][:3]
-    target = (slice(None), *canvas.window(win))
-    canvas.colour[target] += blur.apply(premult, [(c, c) for c in range(3)], canvas.level)
-    return 0, 3
+def blur_plane(domain: Domain, j: int, blur: PlaneBlur, win, level: int, *,
+               occlusion: bool = True, last: bool = False) -> BlurredPlane:
+    """Plane ``j``'s own arrays and what it holds behind its occluders, blurred onto ``level``.
 
-
-def occlusion_plane(domain: Domain, blur: PlaneBlur, win, canvas: Canvas, arrays, *,
-                    last: bool = False) -> tuple[int, int]:
-    """Blur a plane and what it holds behind its occluders, and add what they let through.
-
-    The plane's own pixels pass the blurred coverage of what lies at least ``m`` planes nearer
-    (``states[0]``); what was completed behind an occluder passes only what lies at least one
-    plane nearer (``states[1]``): it is behind the occluding surface whatever its distance.
-    ``arrays`` are the plane's own and completed arrays (:func:`plane_arrays`).
-    Arrays are channel-first; coverage has one channel when the plane's PSFs are equal.
-    ``last``: no plane comes after this one, so what it blocks is not needed.
-    Returns the numbers of coverage and colour arrays convolved.
+    It reads only the domain, never the canvas (whose level at plane ``j`` is known in
+    advance), so the planes can be blurred ahead of the one being composited, in worker
+    threads. The own arrays have no ``w⁺`` for the last plane (it blocks nothing) nor for the
+    sum, which composites no coverage.
     """
     s = blur.scale
-    # (5, h, w) on the plane's level: colour, w, w⁺ (no w⁺ for the last plane: it blocks nothing)
-    own, fill = arrays
-    own_t, fill_t, apart_t = canvas.states
-    cwin = canvas.window(win)
-    out_c, out_a = canvas.colour, canvas.coverage
-    raw, raw_upper, colour = _blurred(blur, own, canvas.level, domain.spare(win, s), last)
-    transmit = own_t.transmittance(cwin)
-    # (in place where an operand is not needed again: fresh large temporaries cost page faults)
-    out_c[(slice(None), *cwin)] += np.multiply(colour, transmit, out=colour)
-    seen = transmit * raw
-    seen_upper = None if last else transmit * raw_upper
+    # (5, h, w) on the plane's level: colour, w, w⁺
+    own = domain.own(j, win, s, upper=occlusion and not last)
+    ratio = 2 ** (blur.level - level)
+    cwin = tuple(slice(w.start // s * ratio, w.stop // s * ratio) for w in win)
+    if not occlusion:
+        colour = blur.apply(own[:3], [(c, c) for c in range(3)], level)
+        return BlurredPlane(cwin, None, None, colour, None, (0, 3))
+    fill = _completion(domain, j, win, s, own, upper=not last)
+    raw, raw_upper, colour = _blurred(blur, own, level, domain.spare(win, s), last)
     counts = (1 if last else 2, 3)
+    blurred_fill = None
     if fill is not None:
         # what is completed behind the occluders lies near their edges: it is blurred over its
         # own box grown by the PSF's reach (and one coarse pixel for the interpolation), where
         # everything it sends lands
         sub = grow_box(bounding_box(np.any(fill != 0, axis=0)), blur.reach + 1, fill.shape[1:])
         fine = tuple(slice(w.start + u.start * s, w.start + u.stop * s) for w, u in zip(win, sub))
-        cov_fill, up_fill, colour_fill = _blurred(blur, fill[:, sub[0], sub[1]], canvas.level,
+        cov_fill, up_fill, colour_fill = _blurred(blur, fill[:, sub[0], sub[1]], level,
                                                   domain.spare(fine, s), last)
-        ratio = 2 ** (blur.level - canvas.level)
         local = tuple(slice(w.start * ratio, w.stop * ratio) for w in sub)
-        here = (slice(None), *local)
         csub = tuple(slice(c.start + w.start, c.start + w.stop) for c, w in zip(cwin, local))
+        blurred_fill = (csub, (slice(None), *local), cov_fill, up_fill, colour_fill)
+        counts = (2 * counts[0], 6)
+    return BlurredPlane(cwin, raw, raw_upper, colour, blurred_fill, counts)
+
+
+def sum_plane(plane: BlurredPlane, canvas: Canvas) -> tuple[int, int]:
+    """The RAYS sum's share of a plane: ``out += K_j * (w_j c)``."""
+    canvas.colour[(slice(None), *plane.window)] += plane.colour
+    return plane.counts
+
+
+def occlusion_plane(plane: BlurredPlane, canvas: Canvas, *, last: bool = False) -> tuple[int, int]:
+    """Add what a blurred plane's occluders let through of it and of what it holds behind them.
+
+    The plane's own pixels pass the blurred coverage of what lies at least ``m`` planes nearer
+    (``states[0]``); what was completed behind an occluder passes only what lies at least one
+    plane nearer (``states[1]``): it is behind the occluding surface whatever its distance.
+    Arrays are channel-first; coverage has one channel when the plane's PSFs are equal.
+    ``last``: no plane comes after this one, so what it blocks is not needed.
+    Returns the numbers of coverage and colour arrays convolved.
+    """
+    own_t, fill_t, apart_t = canvas.states
+    cwin = plane.window
+    out_c, out_a = canvas.colour, canvas.coverage
+    raw, raw_upper, colour = plane.coverage, plane.upper, plane.colour
+    transmit = own_t.transmittance(cwin)
+    # (in place where an operand is not needed again: fresh large temporaries cost page faults)
+    out_c[(slice(None), *cwin)] += np.multiply(colour, transmit, out=colour)
+    seen = transmit * raw
+    seen_upper = None if last else transmit * raw_upper
+    if plane.fill is not None:
+        csub, here, cov_fill, up_fill, colour_fill = plane.fill
         t_fill = fill_t.transmittance(csub)
         out_c[(slice(None), *csub)] += np.multiply(colour_fill, t_fill, out=colour_fill)
         if not last:
@@ -207,10 +227,9 @@ def occlusion_plane(domain: Domain, blur: PlaneBlur, win, canvas: Canvas, arrays
             raw_upper[here] += up_fill
             seen_upper[here] += np.multiply(up_fill, t_fill, out=up_fill)
         seen[here] += np.multiply(cov_fill, t_fill, out=cov_fill)
-        counts = (2 * counts[0], 6)
     out_a[(slice(None), *cwin)] += seen
     if last:
-        return counts
+        return plane.counts
     # what blocks the planes behind: the coverage shown past separate occluders (at least
     # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes
     # (a ground) do not discount each other, or the sky behind would leak between them
@@ -220,7 +239,7 @@ def occlusion_plane(domain: Domain, blur: PlaneBlur, win, canvas: Canvas, arrays
     own_t.push(cwin, seen, seen_upper)
     fill_t.push(cwin, shown, shown_upper)
     apart_t.push(cwin, shown, shown_upper)
-    return counts
+    return plane.counts
 
 
 def _completion(domain: Domain, j: int, win, s: int, own: np.ndarray,
