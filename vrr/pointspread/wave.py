@@ -194,24 +194,46 @@ def _pixel_integrate(intensity_t: np.ndarray, q: int, first: int, n_px: int) -> 
     pixel 0's centre (sample ``first``) at index 0, folded modulo ``m`` (sampling every
     ``q``-th point of the inverse aliases the spectrum onto ``m`` bins), then an inverse DFT of
     length ``m``. Exactly the full-size filter sampled at the pixel centres, at about a third
-    of its cost: the second axis and both inverses run on ``q`` times fewer points.
+    of its cost: the second axis and both inverses run on ``q`` times fewer points. The
+    intensity and the filter are real, so both passes use real transforms (half spectra).
     """
     n = intensity_t.shape[0]
-    k = sfft.fftfreq(n, d=1.0 / n)  # integer frequency index, signed
+    # the filter at the half spectrum's bins (at an even length's last bin, n / 2, the sinc and
+    # the ramp are the same as at fftfreq's -n / 2)
+    k = np.arange(n // 2 + 1)
     weight = np.sinc(k * (q / n)) * np.exp((2j * np.pi * first / n) * k)  # ν in cycles/pixel
     rows = _integrate_rows(intensity_t, q, weight)  # [s_x, pixel y]
     pixels = _integrate_rows(np.ascontiguousarray(rows.T), q, weight)  # [pixel y, pixel x]
-    return np.ascontiguousarray(pixels.real[:n_px, :n_px])
+    return np.ascontiguousarray(pixels[:n_px, :n_px])
 
 
 def _integrate_rows(array: np.ndarray, q: int, weight: np.ndarray) -> np.ndarray:
-    """One axis of :func:`_pixel_integrate`: each row filtered by ``weight``, every ``q``-th kept."""
+    """One axis of :func:`_pixel_integrate`: each real row filtered by ``weight`` (the half
+    spectrum's), every ``q``-th sample kept.
+
+    The fold sums the full spectrum ``P`` at ``k + j m`` (``j < q``) for the ``m // 2 + 1``
+    bins the real inverse needs; a full bin ``i > n / 2`` is ``conj(P[n − i])``, so each ``j``
+    adds at most one run of the half spectrum and one reversed, conjugated run.
+    """
     n = array.shape[1]
-    spectrum = sfft.fft(array, axis=1, workers=-1)
+    m = n // q
+    bins = m // 2 + 1
+    half = n // 2
+    spectrum = sfft.rfft(array, axis=1, workers=-1)
     spectrum *= weight[None, :]
-    folded = spectrum.reshape(array.shape[0], q, n // q).sum(axis=1)
+    folded = np.zeros((array.shape[0], bins), dtype=spectrum.dtype)
+    for j in range(q):
+        lo = j * m  # this fold's full bins: lo … lo + bins - 1
+        direct = min(lo + bins, half + 1)
+        if direct > lo:
+            folded[:, : direct - lo] += spectrum[:, lo:direct]
+        start = max(lo, half + 1)
+        if start < lo + bins:  # full bins start … lo + bins - 1 from n - start down
+            stop = n - (lo + bins)
+            mirrored = spectrum[:, n - start : (stop if stop >= 0 else None) : -1]
+            folded[:, start - lo :] += np.conj(mirrored)
     del spectrum
-    return sfft.ifft(folded, axis=1, workers=-1, overwrite_x=True)
+    return sfft.irfft(folded, n=m, axis=1, workers=-1, overwrite_x=True)
 
 
 def _pupil_field(
