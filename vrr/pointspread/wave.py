@@ -302,15 +302,22 @@ def _pupil_block(
     """
     radius = poly.radius_mm
     x_in = x_mm[1:-1]
-    coverage = disk_cell_coverage(x_in, y_mm, radius)
-    transmission = 1.0
+    amplitude = disk_cell_coverage(x_in, y_mm, radius)
     if rho_per_mm2 > 0.0:
-        # the Stiles-Crawford amplitude, as Eye.pupil_amplitude (rim cells use the rim value
-        # rather than 0 so that the coverage weight alone shapes the edge)
-        r2 = np.minimum(x_in[None, :] ** 2 + y_mm[:, None] ** 2, radius * radius)
-        transmission = stiles_crawford_amplitude(r2, rho_per_mm2)
-    amplitude = coverage * transmission
-    energy = float(np.sum(amplitude * transmission))
+        # the Stiles-Crawford amplitude, as Eye.pupil_amplitude: 10^(-ρ r²/2) is the outer
+        # product of its two axes' factors (rim cells use the rim value rather than 0, so that
+        # the coverage weight alone shapes the edge: the amplitude falls with r², so clamping
+        # r² at R² is taking the larger of the two)
+        along_x = stiles_crawford_amplitude(x_in * x_in, rho_per_mm2)
+        along_y = stiles_crawford_amplitude(y_mm * y_mm, rho_per_mm2)
+        transmission = np.multiply.outer(along_y, along_x)
+        np.maximum(transmission, stiles_crawford_amplitude(radius * radius, rho_per_mm2),
+                   out=transmission)
+        amplitude *= transmission
+        energy = float(np.vdot(amplitude.ravel(), transmission.ravel()))
+        del transmission
+    else:
+        energy = float(np.sum(amplitude))
     waves = poly.grid(x_mm, y_mm)
     waves *= 1e3 / wavelength_nm
     # the phase step across a cell, ∂W/∂x du / λ in waves: the central difference of W on the
@@ -333,9 +340,12 @@ def _pupil_block(
 def _sinc32(x: np.ndarray) -> np.ndarray:
     """``sin(πx) / (πx)`` in float32 (1 at 0); ``x`` float64 in, a new float32 array out."""
     y = (np.pi * x).astype(np.float32)
+    # sinc is even, and below 1e-30 sin(y) / y is 1 in float32: so |y| raised to 1e-30 gives
+    # the limit at 0 without a masked division
+    np.abs(y, out=y)
+    np.maximum(y, np.float32(1e-30), out=y)
     out = np.sin(y)
-    np.divide(out, y, out=out, where=y != 0)
-    out[y == 0] = 1.0
+    out /= y
     return out
 
 
