@@ -10,7 +10,10 @@ it re-expresses the same polynomial in a tensor Chebyshev basis once:
 A Zernike polynomial of order ``N`` is a polynomial of total degree ``N`` in (x, y), so it is
 exactly representable with per-axis degree ``N``. ``C`` is found by interpolation at the
 (N + 1)² tensor Chebyshev nodes on [-1, 1]² (well conditioned; the nodes outside the disk
-merely evaluate the same polynomial there), using the foundation's own :meth:`opd_um`. On a
+merely evaluate the same polynomial there), using the foundation's own Zernike polynomials;
+as ``C`` is linear in the coefficients, each mode is interpolated once per degree and a
+wavefront's ``C`` is their weighted sum (a set's wavelengths and planes each differ in their
+defocus, so each is a new wavefront). On a
 tensor grid the evaluation is two small matrix products, ``T_y C T_x^T``; slopes use the
 Chebyshev derivative of ``C``. The result equals the foundation's to round-off (tested).
 """
@@ -23,6 +26,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.polynomial import chebyshev as cheb
 
+from vrr.optics import zernike as zk
 from vrr.optics.wavefront import Wavefront
 
 __all__ = ["TensorPolynomial", "tensor_polynomial"]
@@ -40,14 +44,10 @@ class TensorPolynomial:
     def __init__(self, wavefront: Wavefront) -> None:
         self.radius_mm = wavefront.pupil_radius_mm
         degree = max(wavefront.max_order, 2)
-        nodes = np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
-        values = wavefront.opd_um(
-            nodes[None, :] * self.radius_mm, nodes[:, None] * self.radius_mm
-        )  # [iy, ix]
-        vander = cheb.chebvander(nodes, degree)
-        # values = V C V^T  ->  C = V^-1 values V^-T
-        coeffs = np.linalg.solve(vander, values)
-        coeffs = np.linalg.solve(vander, coeffs.T).T
+        # C is linear in the Zernike coefficients, and each mode's C depends only on the degree
+        # (the nodes are on the unit square): a weighted sum of the modes' (memoised) tensors
+        weights = wavefront.coefficients_um
+        coeffs = np.tensordot(weights, _mode_tensors(degree)[: weights.size], axes=1)
         self.degree = degree
         self.coeffs = coeffs  # [p (y degree), q (x degree)]
         self.dx = cheb.chebder(coeffs, axis=1)  # d/d(x/R)
@@ -117,6 +117,24 @@ class TensorPolynomial:
         rx, ry = self.point_slopes(r * np.cos(theta), r * np.sin(theta))
         self._max_slope[samples] = max(best, float(np.sqrt(np.max(rx * rx + ry * ry))))
         return self._max_slope[samples]
+
+
+@lru_cache(maxsize=32)
+def _mode_tensors(degree: int) -> np.ndarray:
+    """``(terms, degree + 1, degree + 1)``: the tensor Chebyshev coefficients of each ANSI
+    Zernike mode of order ``<= degree`` (1 µm over the unit pupil), by interpolation at the
+    ``(degree + 1)²`` tensor Chebyshev nodes (module notes). Read-only."""
+    nodes = np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
+    vander = cheb.chebvander(nodes, degree)
+    tensors = np.empty((zk.num_terms(degree), degree + 1, degree + 1))
+    for j in range(tensors.shape[0]):
+        n, m = zk.ansi_to_nm(j)
+        values = zk.zernike_xy(n, m, *np.broadcast_arrays(nodes[None, :], nodes[:, None]))  # [iy, ix]
+        # values = V C V^T  ->  C = V^-1 values V^-T
+        c = np.linalg.solve(vander, values)
+        tensors[j] = np.linalg.solve(vander, c.T).T
+    tensors.flags.writeable = False
+    return tensors
 
 
 @lru_cache(maxsize=256)
