@@ -55,6 +55,7 @@ class TensorPolynomial:
         for array in (self.coeffs, self.dx, self.dy):
             array.flags.writeable = False
         self._max_slope: dict[int, float] = {}
+        self._slopes: dict[int, np.ndarray] = {}
 
     def _vander(self, u_mm: npt.ArrayLike, degree: int) -> np.ndarray:
         return cheb.chebvander(np.asarray(u_mm, dtype=np.float64) / self.radius_mm, degree)
@@ -91,13 +92,23 @@ class TensorPolynomial:
         gy = np.einsum("ip,pq,iq->i", ty1, self.dy, tx)
         return gx * scale, gy * scale
 
+    def _disk_slopes(self, samples: int) -> np.ndarray:
+        """``|∇W|`` (rad) at the points of a ``samples``² grid over the pupil square that lie
+        in the disk; memoised (a pure function of the read-only coefficients), as the field
+        planning asks for both its quantile and its maximum."""
+        if samples not in self._slopes:
+            r = self.radius_mm
+            u = np.linspace(-r, r, samples)
+            gx, gy = self.grid_slopes(u, u)
+            inside = (u[None, :] ** 2 + u[:, None] ** 2) <= r * r
+            magnitude = np.hypot(gx, gy)[inside]
+            magnitude.flags.writeable = False
+            self._slopes[samples] = magnitude
+        return self._slopes[samples]
+
     def slope_quantile_rad(self, fraction: float, samples: int = 129) -> float:
         """Radius (rad) of ``|∇W|`` that a ``fraction`` of the (uniformly weighted) pupil stays within."""
-        r = self.radius_mm
-        u = np.linspace(-r, r, samples)
-        gx, gy = self.grid_slopes(u, u)
-        inside = (u[None, :] ** 2 + u[:, None] ** 2) <= r * r
-        return float(np.quantile(np.hypot(gx, gy)[inside], fraction))
+        return float(np.quantile(self._disk_slopes(samples), fraction))
 
     def max_slope_rad(self, samples: int = 129) -> float:
         """Largest ``|∇W|`` over the pupil disk (rad), from a grid plus the rim.
@@ -109,10 +120,7 @@ class TensorPolynomial:
         if samples in self._max_slope:  # a pure function of the (read-only) coefficients
             return self._max_slope[samples]
         r = self.radius_mm
-        u = np.linspace(-r, r, samples)
-        gx, gy = self.grid_slopes(u, u)
-        inside = (u[None, :] ** 2 + u[:, None] ** 2) <= r * r
-        best = float(np.sqrt(np.max((gx * gx + gy * gy)[inside])))
+        best = float(np.max(self._disk_slopes(samples)))
         theta = np.linspace(0.0, 2.0 * np.pi, 4 * samples, endpoint=False)
         rx, ry = self.point_slopes(r * np.cos(theta), r * np.sin(theta))
         self._max_slope[samples] = max(best, float(np.sqrt(np.max(rx * rx + ry * ry))))
