@@ -427,9 +427,10 @@ def _pruned_fft_intensity(rows: np.ndarray, fine: int) -> np.ndarray:
         cols[low:, dst] = rows[src, : fine - low].T
     del rows
     cols = sfft.fft(cols, axis=1, workers=-1, overwrite_x=True)
-    magnitude = np.abs(cols)  # then squared: faster than re² + im² on the complex array
+    # |·| of the wanted columns only, then squared in float64: faster than re² + im² on the
+    # complex array
+    magnitude = np.empty((fine, fine), dtype=np.float32)
+    np.abs(cols[:, n - low :], out=magnitude[:, :low])
+    np.abs(cols[:, : fine - low], out=magnitude[:, low:])
     del cols
-    intensity = np.empty((fine, fine))
-    np.square(magnitude[:, n - low :], out=intensity[:, :low])
-    np.square(magnitude[:, : fine - low], out=intensity[:, low:])
-    return intensity
+    return np.square(magnitude, dtype=np.float64)
