@@ -61,7 +61,7 @@ class PlaneRecord:
     psf_px: int  #: the PSF's side, pixels
     shared: int  #: coverage arrays convolved (each with the three channel PSFs)
     colour: int  #: colour arrays convolved (each with its channel's PSF)
-    seconds: float  #: wall time of the plane in the loop (it is blurred ahead, in a worker)
+    seconds: float  #: the loop's wall time from the plane before (waiting for its blur, compositing)
     level: int = 0  #: pyramid level the plane was convolved on (:mod:`vrr.layered.pyramid`)
     level_error: float = 0.0  #: the level's error bound (relative, per frequency)
 
@@ -211,12 +211,12 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
 
         planned = iter([job for job in jobs if job is not None])
         pending = deque(blur(job) for job in islice(planned, _BLURRED_AHEAD))
+        started = time.perf_counter()
         for job in jobs:
             if job is None:
                 canvas.skip()
                 continue
             j, plane, win, last, level = job
-            started = time.perf_counter()
             blurred = pending.popleft().result()
             following = next(planned, None)
             if following is not None:
@@ -236,6 +236,7 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
                     seconds=time.perf_counter() - started, level=plane.level,
                     level_error=plane.bound,
                 ))
+            started = time.perf_counter()
             bar.update()
 
     canvas.refine(0, frame)
