@@ -7,7 +7,7 @@ timings per eye and mode:
 * **cold**: computed in this process with the cache off, one ``psf_rgb`` after another (the
   PSF engine's own cost);
 * **cold, threads**: the same with :func:`vrr.pointspread.psf_rgb_planes` (the sets over
-  :data:`~vrr.pointspread.sets.DEFAULT_THREADS` worker threads), as ``vrr.simulate`` asks;
+  :func:`~vrr.threads.thread_count` worker threads), as ``vrr.simulate`` asks;
 * **cold, cached**: a fresh process writing a fresh on-disk cache through ``psf_rgb_planes``
   (what a first run pays, interpreter start and imports included);
 * **warm**: a second fresh process reading that cache (what a second run of anything pays).
@@ -24,7 +24,7 @@ import time
 from vrr.bench.table import print_table
 from vrr.optics.eyefile import load_eye
 from vrr.pointspread import psf_rgb, psf_rgb_planes
-from vrr.pointspread.sets import DEFAULT_THREADS
+from vrr.threads import thread_count
 
 __all__ = ["FULL_SET_EYES", "PLANES_DPT", "full_set_seconds", "full_set_rows", "print_full_sets"]
 
@@ -79,8 +79,8 @@ def full_set_rows(*, quick: bool = False) -> list[dict]:
         for mode in QUICK_MODES if quick else MODES:
             row = {"eye": name, "mode": mode, "planes": len(PLANES_DPT),
                    "cold_s": full_set_seconds(name, mode),
-                   "cold_threads_s": full_set_seconds(name, mode, threads=DEFAULT_THREADS),
-                   "threads": DEFAULT_THREADS, "cold_cached_s": float("nan"),
+                   "cold_threads_s": full_set_seconds(name, mode, threads=thread_count()),
+                   "threads": thread_count(), "cold_cached_s": float("nan"),
                    "warm_s": float("nan")}
             if mode == "luminance":
                 with tempfile.TemporaryDirectory(prefix="vrr-bench-cache-") as folder:
@@ -97,7 +97,7 @@ def print_full_sets(rows: list[dict]) -> None:
         (f"{r['eye']:<12} {r['mode']:<10} {r['cold_s']:8.2f} {r['cold_threads_s']:16.2f} "
          f"{r['cold_cached_s']:15.2f} {r['warm_s']:8.2f}" for r in rows),
         title=f"Full sets: {len(PLANES_DPT)} planes (0-10 D) x psf_rgb, auto, {PITCH_ARCMIN}' "
-              f"pitch (threads: {DEFAULT_THREADS}; warm and cold-cached: fresh processes, "
+              f"pitch (threads: {thread_count()}; warm and cold-cached: fresh processes, "
               "imports included)",
     )
 
@@ -106,7 +106,7 @@ def _main(argv: list[str]) -> None:
     """The child process of :func:`_process_seconds`: the set, cached as VRR_PSF_CACHE says."""
     name, mode, *planes = argv
     seconds = full_set_seconds(name, mode, cache=True, planes=tuple(map(float, planes)),
-                               threads=DEFAULT_THREADS)
+                               threads=thread_count())
     print(f"{seconds:.3f}")
 
 

@@ -21,6 +21,7 @@ from vrr.layered.border import EDGE_MODE, extend_frame
 from vrr.layered.plane_pixels import PlanePixels, bin_values
 from vrr.layered.planes import split
 from vrr.layered.pyramid import downsample
+from vrr.threads import thread_count
 
 __all__ = ["Domain", "bounding_box", "grow_box", "used_planes"]
 
@@ -134,11 +135,15 @@ class Domain:
                                           frame=None if reach_px is None else frame)
             return np.ascontiguousarray(colour), verg, lo, tt, pixels
 
-        # the layers are independent: two threads (the sort, the indexing and the copies
-        # release the GIL)
-        with ThreadPoolExecutor(max_workers=2) as pool:
-            done = list(pool.map(prepared, [(rgb, vergence, lower, t)] + [
-                (b_rgb, bv, lo, tt) for b_rgb, lo, tt, bv in layers]))
+        # the layers are independent: a thread each, up to vrr's thread count (the sort, the
+        # indexing and the copies release the GIL)
+        items = [(rgb, vergence, lower, t)] + [(b_rgb, bv, lo, tt) for b_rgb, lo, tt, bv in layers]
+        threads = min(len(items), thread_count())
+        if threads < 2:
+            done = [prepared(item) for item in items]
+        else:
+            with ThreadPoolExecutor(max_workers=threads) as pool:
+                done = list(pool.map(prepared, items))
         rgb_p, vergence_p, lower_p, t_p, _ = done[0]
         layers_p = [(c, lo, tt, v) for c, v, lo, tt, _ in done[1:]]
         pixels = [d[4] for d in done]

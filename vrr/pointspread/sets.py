@@ -19,7 +19,6 @@ with ``threads`` sets in flight the peak is up to ``threads`` times one set's.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor, as_completed
 
@@ -30,12 +29,10 @@ from vrr.checks import integer
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread.api import psf_rgb
+from vrr.threads import thread_count
 
-__all__ = ["DEFAULT_THREADS", "psf_rgb_planes"]
+__all__ = ["psf_rgb_planes"]
 
-#: Worker threads by default: the machine's cores, at most 4 (measured only on 2 cores; beyond
-#: a few, the threads' FFTs, which use every core themselves, would only contend).
-DEFAULT_THREADS = max(1, min(4, os.cpu_count() or 1))
 
 
 def psf_rgb_planes(
@@ -55,8 +52,8 @@ def psf_rgb_planes(
     defocus_dpt : sequence of float
         The planes' defocus, D (finite), in any order; repeated values are computed once.
     threads : int, optional
-        Worker threads (>= 1; default :data:`DEFAULT_THREADS`). 1 computes the sets one after
-        another in the calling thread.
+        Worker threads (>= 1; default :func:`vrr.threads.thread_count`, ``$VRR_THREADS`` or
+        the cores up to 4). 1 computes the sets one after another in the calling thread.
     on_done : callable, optional
         Called in the calling thread with each distinct defocus as its set is done (for a
         progress bar).
@@ -78,7 +75,7 @@ def psf_rgb_planes(
     """
     if "return_info" in options:
         raise ValueError("psf_rgb_planes does not take return_info; call psf_rgb for one plane")
-    workers = DEFAULT_THREADS if threads is None else integer(threads, "threads", minimum=1)
+    workers = thread_count() if threads is None else integer(threads, "threads", minimum=1)
     planes = [_defocus(d, i) for i, d in enumerate(np.ravel(np.asarray(defocus_dpt,
                                                                        dtype=object)))]
     distinct = sorted(set(planes), key=abs, reverse=True)  # the largest blur first

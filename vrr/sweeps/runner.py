@@ -155,7 +155,8 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
     """A client of an embedded cluster of ``workers`` single-threaded worker processes.
 
     One thread per process: vrr's FFTs and PSFs are numpy work that holds the GIL in parts, so
-    processes, not threads, use the cores. Each worker's memory budget (:mod:`vrr.memory`,
+    processes, not threads, use the cores (and ``VRR_THREADS=1`` in each worker keeps vrr's own
+    threads, :mod:`vrr.threads`, from contending with them). Each worker's memory budget (:mod:`vrr.memory`,
     ``VRR_MEMORY_GB`` in its environment) is this process's budget divided by ``workers``, so
     frames running side by side never plan more than the machine has. The scheduler's HTTP
     server (the dashboard, where bokeh is installed) listens on a free port of 127.0.0.1.
@@ -165,6 +166,7 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
     from distributed import Client, LocalCluster
 
     from vrr.memory import ENV_BUDGET_GB, budget_bytes
+    from vrr.threads import ENV_THREADS
 
     count = integer(workers if workers is not None else (os.cpu_count() or 1), "workers",
                     minimum=1)
@@ -181,7 +183,7 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
             cluster = stack.enter_context(LocalCluster(
                 n_workers=count, threads_per_worker=1, processes=True,
                 dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
-                env={ENV_BUDGET_GB: f"{share_gib:.6g}"},
+                env={ENV_BUDGET_GB: f"{share_gib:.6g}", ENV_THREADS: "1"},
             ))
         yield stack.enter_context(Client(cluster))
 

@@ -1,0 +1,43 @@
+"""How many threads vrr's own parallel work may use: one setting for all of vrr.
+
+vrr runs independent pieces of one job side by side in threads: the PSF sets of a
+simulation's planes (:func:`vrr.pointspread.psf_rgb_planes`), the layers of its domain and the
+blur of the next planes while one is composited (:mod:`vrr.layered.compositing`). numpy and the
+FFTs release the GIL, so on a 2-core machine this nearly halves a frame. The count is
+:func:`thread_count`: the environment variable :data:`ENV_THREADS` (``VRR_THREADS=1`` runs
+everything in the calling thread), else the machine's cores, at most :data:`MAX_DEFAULT_THREADS`.
+
+Where processes already fill the cores (``vrr sweep``'s embedded cluster sets ``VRR_THREADS=1``
+in its workers; do the same for ``dask worker`` processes) more threads would only contend.
+"""
+
+from __future__ import annotations
+
+import os
+
+__all__ = ["ENV_THREADS", "MAX_DEFAULT_THREADS", "thread_count"]
+
+#: Environment variable giving the number of threads (an integer >= 1).
+ENV_THREADS = "VRR_THREADS"
+#: The default's cap: measured only on 2 cores, and each thread's FFTs use every core as well.
+MAX_DEFAULT_THREADS = 4
+
+
+def thread_count() -> int:
+    """``$VRR_THREADS``, else the machine's CPU count capped at :data:`MAX_DEFAULT_THREADS`.
+
+    Raises
+    ------
+    ValueError
+        If ``VRR_THREADS`` is set but is not an integer >= 1.
+    """
+    text = os.environ.get(ENV_THREADS, "").strip()
+    if not text:
+        return max(1, min(MAX_DEFAULT_THREADS, os.cpu_count() or 1))
+    try:
+        count = int(text)
+    except ValueError:
+        count = 0
+    if count < 1:
+        raise ValueError(f"{ENV_THREADS} must be an integer >= 1, got {text!r}")
+    return count
