@@ -6,6 +6,8 @@ returns for its plane, in the order asked, whatever the threads finish first.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -52,3 +54,24 @@ def test_one_thread_and_progress_calls(eye):
 def test_bad_input_is_named(eye, defocus, options, match):
     with pytest.raises(ValueError, match=match):
         psf_rgb_planes(eye, defocus, cache=False, **options)
+
+
+def test_an_error_stops_the_planes_not_yet_started(eye, monkeypatch):
+    import vrr.pointspread.sets as sets
+
+    started = []
+
+    def failing(optics, *, defocus_dpt, **options):
+        started.append(defocus_dpt)
+        if defocus_dpt == 9.0:
+            raise ValueError("plane 9 D failed")
+        time.sleep(0.05)  # the others take a while, as real sets do
+        return np.zeros((3, 1, 1))
+
+    monkeypatch.setattr(sets, "psf_rgb", failing)
+    with pytest.raises(ValueError, match="plane 9 D failed"):
+        psf_rgb_planes(eye, [0.25 * k for k in range(37)], threads=2)
+    # the largest blur is asked first; it fails at once, and the other 36 (1.8 s of work for
+    # two threads) are dropped: only those already running when it failed have started
+    assert started[0] == 9.0
+    assert len(started) <= 6, started

@@ -90,12 +90,16 @@ def psf_rgb_planes(
             if on_done is not None:
                 on_done(defocus)
     else:
-        with ThreadPoolExecutor(max_workers=min(workers, len(distinct))) as pool:
+        pool = ThreadPoolExecutor(max_workers=min(workers, len(distinct)))
+        try:
             futures = {pool.submit(one, defocus): defocus for defocus in distinct}
             for future in as_completed(futures):
                 done[futures[future]] = future.result()
                 if on_done is not None:
                     on_done(futures[future])
+        finally:
+            # on an error (or Ctrl-C) the sets not yet started are dropped, not computed
+            pool.shutdown(wait=True, cancel_futures=True)
     # each entry its own array, as psf_rgb returns (a repeated plane is not an alias)
     first = {}
     out = []
