@@ -8,9 +8,10 @@ them run on one, and small PSFs spend much of their time in Python. So the sets 
 last ones to finish are small.
 
 Measured (``vrr bench psf``, the ``Full sets`` table, on the 2-core CI-like machine): the
-emmetrope's 41 planes in luminance mode 1.7–2.2 s one after another, 1.3–1.45 s in two
-threads; ``keratoconus`` 13.8 s against 11.2 s. The PSFs are the same to the bit: each set is
-computed exactly as :func:`psf_rgb` computes it, in whatever thread.
+emmetrope's 41 planes in luminance mode 1.3–1.8 s one after another, 0.96–1.16 s in two
+threads; ``keratoconus``, whose large transforms already keep both cores and the memory busy,
+9.4–11.1 s against 8.5–10.0 s. The PSFs are the same to the bit: each set is computed exactly as
+:func:`psf_rgb` computes it, in whatever thread (tested).
 
 Each PSF checks its own memory against vrr's budget (:mod:`vrr.memory`) before it allocates;
 with ``threads`` sets in flight the peak is up to ``threads`` times one set's.
