@@ -139,8 +139,9 @@ def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
     """Bilinear interpolation along ``axis`` (1 or 2) onto ``n_fine`` fine pixels.
 
     Fine pixel ``s k + φ`` lies at coarse position ``k + δ_φ``, ``δ_φ = (φ − (s − 1)/2) / s``
-    in ``(−½, ½)``: it mixes coarse pixel ``k`` with its neighbour on ``δ_φ``'s side. Each
-    phase ``φ`` is one strided slice, so the work is a few passes over the output.
+    in ``(−½, ½)``: it is ``c[k] + δ_φ (c[k ± 1] − c[k])``, the neighbour on ``δ_φ``'s side
+    (none beyond the edges, where the edge value is held). Each phase ``φ`` is one strided
+    slice, so the work is a few passes over the output.
     """
     n = coarse.shape[axis]
 
@@ -149,19 +150,29 @@ def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
         index[axis] = part
         return tuple(index)
 
-    # the step to each neighbour (none beyond the edges, where the edge value is held)
-    step = np.diff(coarse, axis=axis)
-    steps = {1: np.zeros_like(coarse), -1: np.zeros_like(coarse)}
-    steps[1][along(slice(0, n - 1))] = step
-    np.negative(step, out=steps[-1][along(slice(1, n))])
+    step = np.diff(coarse, axis=axis)  # c[k + 1] − c[k]
     shape = list(coarse.shape)
     shape[axis] = n * s
     out = np.empty(shape, dtype=np.float32)
+    if axis == coarse.ndim - 1:
+        # along the contiguous axis each phase's slice is strided: write it whole, from the
+        # steps to either neighbour padded with the edge's zero
+        steps = {1: np.zeros_like(coarse), -1: np.zeros_like(coarse)}
+        steps[1][along(slice(0, n - 1))] = step
+        np.negative(step, out=steps[-1][along(slice(1, n))])
     for phase in range(s):
         delta = (phase - (s - 1) / 2.0) / s
         view = out[along(slice(phase, None, s))]
-        np.multiply(steps[1 if delta >= 0 else -1], np.float32(abs(delta)), out=view)
-        view += coarse
+        if axis == coarse.ndim - 1:
+            np.multiply(steps[1 if delta >= 0 else -1], np.float32(abs(delta)), out=view)
+            view += coarse
+            continue
+        # across rows each phase is whole rows: c[k] + δ step[k] (δ ≥ 0) or c[k] + δ step[k − 1],
+        # the held edge row copied, with no padded step arrays
+        inner, edge = (slice(0, n - 1), slice(n - 1, n)) if delta >= 0 else (slice(1, n), slice(0, 1))
+        np.multiply(step, np.float32(delta), out=view[along(inner)])
+        view[along(inner)] += coarse[along(inner)]
+        view[along(edge)] = coarse[along(edge)]
     return out[along(slice(0, n_fine))]
 
 
