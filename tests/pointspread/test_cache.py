@@ -136,12 +136,12 @@ PHASOR_RTOL = 1e-6
 
 def test_pupil_apodisation_matches_the_eye() -> None:
     """The wave kernel's Stiles-Crawford amplitude is Eye.pupil_amplitude inside the pupil."""
-    from vrr.pointspread.wave import _pupil_field
+    from vrr.pointspread.pupil_samples import pupil_field
 
     eye = vrr.Eye(vrr.Wavefront({}, 6.0), stiles_crawford_rho=0.05)
     poly = TensorPolynomial(eye.wavefront_at(0.0))
     u = np.linspace(-3.0, 3.0, 61)
-    field, _ = _pupil_field(poly, u, wavelength_nm=555.0, rho_per_mm2=eye.stiles_crawford_rho)
+    field, _ = pupil_field(poly, u, wavelength_nm=555.0, rho_per_mm2=eye.stiles_crawford_rho)
     r = np.hypot(u[None, :], u[:, None])
     interior = r < 3.0 - 0.1
     expected = eye.pupil_amplitude(u[None, :], u[:, None])

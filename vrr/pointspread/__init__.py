@@ -8,7 +8,8 @@ PSF completely; it is the engine's input and its cache key (:func:`compute_psf`)
 Modules: :mod:`~vrr.pointspread.api` (the public functions), :mod:`~vrr.pointspread.request`
 (:class:`PSFRequest`, :class:`PSFInfo`), :mod:`~vrr.pointspread.engine` (method, field, memory,
 normalisation), :mod:`~vrr.pointspread.wave`, :mod:`~vrr.pointspread.geometric` and
-:mod:`~vrr.pointspread.hybrid` (the kernels), :mod:`~vrr.pointspread.polynomial` (fast exact wavefront evaluation),
+:mod:`~vrr.pointspread.hybrid` (the kernels; the wave kernel's cell-averaged pupil samples in
+:mod:`~vrr.pointspread.pupil_samples`), :mod:`~vrr.pointspread.polynomial` (fast exact wavefront evaluation),
 :mod:`~vrr.pointspread.cache` (memory + disk) and :mod:`~vrr.pointspread.spectral` (sRGB
 channel weights and the photopic V(λ) of the luminance mode).
 :mod:`~vrr.pointspread.sets` computes many planes' sets over worker threads
