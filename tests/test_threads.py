@@ -12,6 +12,7 @@ import pytest
 
 import vrr
 from vrr.pointspread import psf_rgb_planes
+from vrr import threads
 from vrr.threads import ENV_THREADS, MAX_DEFAULT_THREADS, thread_count
 
 
@@ -54,6 +55,9 @@ def test_one_thread_gives_the_same_frame_and_psfs(monkeypatch, card_over_wall):
         sets = psf_rgb_planes(eye, [0.0, 1.5, 0.5], cache=False)
         return frame, sets
 
+    # a frame this small composites in one thread by default: lift the threshold so the
+    # planes really are blurred ahead in workers
+    monkeypatch.setattr(threads, "MIN_THREADED_PIXELS", 0)
     monkeypatch.setenv(ENV_THREADS, "2")
     threaded = run()
     monkeypatch.setenv(ENV_THREADS, "1")
@@ -63,3 +67,14 @@ def test_one_thread_gives_the_same_frame_and_psfs(monkeypatch, card_over_wall):
         np.testing.assert_array_equal(a, b)
     # the card's blur reaches the wall: the frame is not just the input
     assert np.abs(threaded[0] - front).max() > 0.05
+
+
+def test_small_frames_composite_in_one_thread(monkeypatch):
+    from vrr.threads import MIN_THREADED_PIXELS, frame_threads
+
+    monkeypatch.setenv(ENV_THREADS, "4")
+    assert frame_threads(MIN_THREADED_PIXELS - 1, 2) == 1
+    assert frame_threads(MIN_THREADED_PIXELS, 2) == 2
+    assert frame_threads(MIN_THREADED_PIXELS, 8) == 4
+    monkeypatch.setenv(ENV_THREADS, "1")
+    assert frame_threads(10 * MIN_THREADED_PIXELS, 2) == 1

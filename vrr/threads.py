@@ -15,12 +15,19 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["ENV_THREADS", "MAX_DEFAULT_THREADS", "thread_count"]
+__all__ = ["ENV_THREADS", "MAX_DEFAULT_THREADS", "MIN_THREADED_PIXELS", "thread_count",
+           "frame_threads"]
 
 #: Environment variable giving the number of threads (an integer >= 1).
 ENV_THREADS = "VRR_THREADS"
 #: The default's cap: measured only on 2 cores, and each thread's FFTs use every core as well.
 MAX_DEFAULT_THREADS = 4
+#: A frame whose padded domain (the frame and the blur's margin) is smaller than this many
+#: pixels runs its own work in one thread: the pools and hand-offs then cost about what they
+#: gain. The road cropped about its centre, warm, on 2 cores, one thread against two: domain
+#: 55 k px (96x128 frame) 44 against 52 ms, 126 k px (192x256) 123 against 127 ms, 503 k px
+#: (384x512) 447 against 361 ms, 1.4 M px (784x1040) 937 against 796 ms.
+MIN_THREADED_PIXELS = 1 << 18
 
 
 def thread_count() -> int:
@@ -41,3 +48,11 @@ def thread_count() -> int:
     if count < 1:
         raise ValueError(f"{ENV_THREADS} must be an integer >= 1, got {text!r}")
     return count
+
+
+def frame_threads(pixels: int, useful: int) -> int:
+    """Threads for one frame's work over ``pixels`` pixels that can use at most ``useful``:
+    :func:`thread_count` capped at ``useful``, or 1 below :data:`MIN_THREADED_PIXELS`."""
+    if pixels < MIN_THREADED_PIXELS:
+        return 1
+    return max(1, min(useful, thread_count()))

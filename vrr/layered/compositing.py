@@ -36,7 +36,7 @@ from vrr.layered.occlusion import PlaneBlur, blur_plane, occlusion_plane, sum_pl
 from vrr.layered.planes import split
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level
 from vrr.memory import require
-from vrr.threads import thread_count
+from vrr.threads import frame_threads
 
 __all__ = ["composite", "estimate_memory_bytes", "PlaneRecord", "COMPOSITING_MODES"]
 
@@ -50,7 +50,7 @@ KernelsOfPlanes = Callable[[Sequence[int], Callable[[], object]], Sequence[npt.N
 _LEVELS: dict[tuple, tuple[int, float]] = {}
 _LEVELS_HELD = 4096
 #: Planes blurred ahead of the one composited, each in a worker thread (at most
-#: :func:`vrr.threads.thread_count`; none with ``VRR_THREADS=1``)
+#: :func:`vrr.threads.frame_threads`: none with ``VRR_THREADS=1`` or for a small frame)
 _BLURRED_AHEAD = 2
 
 @dataclass(frozen=True)
@@ -201,7 +201,7 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     farthest = min(j for j in kernels if domain.boxes.get(j) is not None)
 
     jobs = _plane_jobs(domain, blurs, radius, occlusion, farthest, canvas.level)
-    ahead = min(_BLURRED_AHEAD, thread_count())
+    ahead = frame_threads(domain.shape[0] * domain.shape[1], _BLURRED_AHEAD)
     with _progress(len(kernels), "vrr simulate: planes", progress) as bar, \
             _Worker(ahead) as worker:
         # a plane's blur reads only the domain: the next planes are blurred in worker threads

@@ -21,7 +21,7 @@ from vrr.layered.border import EDGE_MODE, extend_frame
 from vrr.layered.plane_pixels import PlanePixels, bin_values
 from vrr.layered.planes import split
 from vrr.layered.pyramid import downsample
-from vrr.threads import thread_count
+from vrr.threads import frame_threads
 
 __all__ = ["Domain", "bounding_box", "grow_box", "used_planes"]
 
@@ -135,10 +135,10 @@ class Domain:
                                           frame=None if reach_px is None else frame)
             return np.ascontiguousarray(colour), verg, lo, tt, pixels
 
-        # the layers are independent: a thread each, up to vrr's thread count (the sort, the
-        # indexing and the copies release the GIL)
+        # the layers are independent: a thread each, as vrr.threads allows for the frame (the
+        # sort, the indexing and the copies release the GIL)
         items = [(rgb, vergence, lower, t)] + [(b_rgb, bv, lo, tt) for b_rgb, lo, tt, bv in layers]
-        threads = min(len(items), thread_count())
+        threads = frame_threads((height + 2 * margin) * (width + 2 * margin), len(items))
         if threads < 2:
             done = [prepared(item) for item in items]
         else:
