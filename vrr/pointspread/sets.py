@@ -10,7 +10,7 @@ last ones to finish are small.
 Measured (``vrr bench psf``, the ``Full sets`` table, on the 2-core CI-like machine): the
 emmetrope's 41 planes in luminance mode 1.3–1.8 s one after another, 0.96–1.16 s in two
 threads; ``keratoconus``, whose large transforms already keep both cores and the memory busy,
-9.4–11.1 s against 8.5–10.0 s. The PSFs are the same to the bit: each set is computed exactly as
+9.4–11.1 s against 7.8–10.0 s. The PSFs are the same to the bit: each set is computed exactly as
 :func:`psf_rgb` computes it, in whatever thread (tested).
 
 Each PSF checks its own memory against vrr's budget (:mod:`vrr.memory`) before it allocates;
