@@ -30,7 +30,6 @@ __all__ = [
     "convolve_pairs",
     "padding_px",
     "FLOAT32_MAX_RMS_OVER_MEAN",
-    "convolve_rgb",
     "fft_shape",
 ]
 
@@ -67,89 +66,6 @@ def _needs_float64(arrays: Sequence[np.ndarray]) -> bool:
 def _direct(a: np.ndarray, kernel: np.ndarray) -> np.ndarray:
     """``out(y) = Σ K(y − x) a(x)``, zero outside ``a``: :func:`scipy.ndimage.convolve`."""
     return ndimage.convolve(np.asarray(a, dtype=np.float64), kernel, mode="constant", cval=0.0)
-
-
-def convolve_rgb(
-    shared: Sequence[npt.NDArray[np.floating]],
-    per_channel: npt.NDArray[np.floating] | None,
-    kernels: npt.NDArray[np.float64],
-) -> tuple[list[npt.NDArray[np.float32]], npt.NDArray[np.float32] | None]:
-    """Convolve arrays with the three channel PSFs of one plane.
-
-    Parameters
-    ----------
-    shared : sequence of (h, w) arrays
-        Arrays common to all channels (coverage); each is convolved with each channel's PSF.
-    per_channel : (h, w, 3k) array or None
-        Arrays per channel (premultiplied colour; ``k`` colour images side by side);
-        channel ``c`` with PSF ``c mod 3``.
-    kernels : (3, n, n) float64
-        The channel PSFs (odd ``n``, centred).
-
-    Returns
-    -------
-    shared_out : list of (h, w, 3) float32
-    per_channel_out : (h, w, 3k) float32 or None
-    """
-    kernels = np.asarray(kernels, dtype=np.float64)
-    n = kernels.shape[-1]
-    if per_channel is not None:
-        h, w = per_channel.shape[:2]
-    else:
-        h, w = shared[0].shape
-    if n == 1:
-        k = kernels[:, 0, 0].astype(np.float32)
-        shared_out = [a.astype(np.float32)[..., None] * k for a in shared]
-        pc = None
-        if per_channel is not None:
-            pc = (per_channel * np.tile(k, per_channel.shape[-1] // 3)).astype(np.float32)
-        return shared_out, pc
-    if n <= DIRECT_MAX_PX:
-        shared_out = [
-            np.stack([_direct(a, kernels[c]) for c in range(3)], axis=-1).astype(np.float32)
-            for a in shared
-        ]
-        pc = None
-        if per_channel is not None:
-            pc = np.stack(
-                [_direct(per_channel[..., c], kernels[c % 3]) for c in range(per_channel.shape[-1])],
-                axis=-1,
-            ).astype(np.float32)
-        return shared_out, pc
-    return _fft(shared, per_channel, kernels, (h, w))
-
-
-def _fft(shared, per_channel, kernels, hw):
-    h, w = hw
-    n = kernels.shape[-1]
-    r = n // 2
-    shape = fft_shape((h, w), n)
-    m = len(shared)
-    colour = 0 if per_channel is None else per_channel.shape[-1]
-    # coverage (shared) lies in [0, 1] and never needs float64; colour may be HDR
-    checked = [per_channel[..., c] for c in range(colour)] or list(shared)
-    dtype = np.float64 if _needs_float64(checked) else np.float32
-    stack = np.empty((m + colour, h, w), dtype=dtype)
-    for i, a in enumerate(shared):
-        stack[i] = a
-    for c in range(colour):
-        stack[m + c] = per_channel[..., c]
-    spectra = sfft.rfft2(stack, s=shape, workers=-1)
-    del stack
-    kspec = sfft.rfft2(kernels.astype(dtype), s=shape, workers=-1)
-    products = np.empty((3 * m + colour, *spectra.shape[1:]), dtype=spectra.dtype)
-    for i in range(m):
-        np.multiply(spectra[i], kspec, out=products[3 * i : 3 * i + 3])
-    for c in range(colour):
-        np.multiply(spectra[m + c], kspec[c % 3], out=products[3 * m + c])
-    del spectra
-    full = sfft.irfft2(products, s=shape, workers=-1, overwrite_x=True)
-    del products
-    # views into the inverse transform (channel-last); float32 without a copy
-    full = full[:, r : r + h, r : r + w].astype(np.float32, copy=False)
-    shared_out = [np.moveaxis(full[3 * i : 3 * i + 3], 0, -1) for i in range(m)]
-    pc = np.moveaxis(full[3 * m :], 0, -1) if colour else None
-    return shared_out, pc
 
 
 def padding_px(n_px: int, r: int, zeros: tuple[int, int], spare: tuple[int, int]) -> int:
