@@ -78,3 +78,16 @@ def test_small_frames_composite_in_one_thread(monkeypatch):
     assert frame_threads(MIN_THREADED_PIXELS, 8) == 4
     monkeypatch.setenv(ENV_THREADS, "1")
     assert frame_threads(10 * MIN_THREADED_PIXELS, 2) == 1
+
+
+@pytest.mark.parametrize("count", [1, 2])
+def test_workers_run_calls_and_deliver_errors(count):
+    from vrr.threads import Workers
+
+    def fail():
+        raise ValueError("no")
+
+    with Workers(count) as workers:
+        assert workers.submit(pow, 2, 10).result() == 1024
+        with pytest.raises(ValueError, match="no"):
+            workers.submit(fail).result()

@@ -14,9 +14,10 @@ in its workers; do the same for ``dask worker`` processes) more threads would on
 from __future__ import annotations
 
 import os
+from concurrent.futures import Future, ThreadPoolExecutor
 
 __all__ = ["ENV_THREADS", "MAX_DEFAULT_THREADS", "MIN_THREADED_PIXELS", "thread_count",
-           "frame_threads"]
+           "frame_threads", "Workers"]
 
 #: Environment variable giving the number of threads (an integer >= 1).
 ENV_THREADS = "VRR_THREADS"
@@ -56,3 +57,30 @@ def frame_threads(pixels: int, useful: int) -> int:
     if pixels < MIN_THREADED_PIXELS:
         return 1
     return max(1, min(useful, thread_count()))
+
+
+class Workers:
+    """A pool of ``count`` worker threads, or (``count`` < 2) the calling thread itself, whose
+    ``submit`` then runs the call at once and returns its finished future. Leaving the block
+    drops what has not started (on an error, nothing more is computed) and waits for the rest.
+    """
+
+    def __init__(self, count: int) -> None:
+        self._pool = ThreadPoolExecutor(max_workers=count) if count >= 2 else None
+
+    def __enter__(self) -> Workers:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def submit(self, function, *args, **kwargs) -> Future:
+        if self._pool is not None:
+            return self._pool.submit(function, *args, **kwargs)
+        done: Future = Future()
+        try:
+            done.set_result(function(*args, **kwargs))
+        except BaseException as error:  # delivered by result(), as from a worker
+            done.set_exception(error)
+        return done

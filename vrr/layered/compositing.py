@@ -19,7 +19,6 @@ import time
 from itertools import islice
 from collections import deque
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,7 +35,7 @@ from vrr.layered.occlusion import PlaneBlur, blur_plane, occlusion_plane, sum_pl
 from vrr.layered.planes import split
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level
 from vrr.memory import require
-from vrr.threads import frame_threads
+from vrr.threads import Workers, frame_threads
 
 __all__ = ["composite", "estimate_memory_bytes", "PlaneRecord", "COMPOSITING_MODES"]
 
@@ -203,7 +202,7 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     jobs = _plane_jobs(domain, blurs, radius, occlusion, farthest, canvas.level)
     ahead = frame_threads(domain.shape[0] * domain.shape[1], _BLURRED_AHEAD)
     with _progress(len(kernels), "vrr simulate: planes", progress) as bar, \
-            _Worker(ahead) as worker:
+            Workers(ahead) as worker:
         # a plane's blur reads only the domain: the next planes are blurred in worker threads
         # while this one is composited (numpy's binning, FFTs and interpolation release the
         # GIL), so the loop itself only multiplies by the blocking states and accumulates
@@ -245,31 +244,6 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     canvas.refine(0, frame)
     return canvas.totals((domain.margin, domain.margin + height, domain.margin,
                           domain.margin + width))
-
-
-class _Worker:
-    """A thread pool of ``count`` workers, or (``count`` < 2, ``VRR_THREADS=1``) the calling
-    thread itself: ``submit`` then runs the call at once and returns its finished future."""
-
-    def __init__(self, count: int) -> None:
-        self._pool = ThreadPoolExecutor(max_workers=count) if count >= 2 else None
-
-    def __enter__(self) -> _Worker:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-
-    def submit(self, function, *args, **kwargs) -> Future:
-        if self._pool is not None:
-            return self._pool.submit(function, *args, **kwargs)
-        done: Future = Future()
-        try:
-            done.set_result(function(*args, **kwargs))
-        except BaseException as error:  # delivered by result(), as from a worker
-            done.set_exception(error)
-        return done
 
 
 def _plane_jobs(domain: Domain, blurs: dict, radius: dict, occlusion: bool, farthest: int,

@@ -12,7 +12,6 @@ whole frame.
 from __future__ import annotations
 
 import math
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,7 +20,7 @@ from vrr.layered.border import EDGE_MODE, extend_frame
 from vrr.layered.plane_pixels import PlanePixels, bin_values
 from vrr.layered.planes import split
 from vrr.layered.pyramid import downsample
-from vrr.threads import frame_threads
+from vrr.threads import Workers, frame_threads
 
 __all__ = ["Domain", "bounding_box", "grow_box", "used_planes"]
 
@@ -138,12 +137,9 @@ class Domain:
         # the layers are independent: a thread each, as vrr.threads allows for the frame (the
         # sort, the indexing and the copies release the GIL)
         items = [(rgb, vergence, lower, t)] + [(b_rgb, bv, lo, tt) for b_rgb, lo, tt, bv in layers]
-        threads = frame_threads((height + 2 * margin) * (width + 2 * margin), len(items))
-        if threads < 2:
-            done = [prepared(item) for item in items]
-        else:
-            with ThreadPoolExecutor(max_workers=threads) as pool:
-                done = list(pool.map(prepared, items))
+        with Workers(frame_threads((height + 2 * margin) * (width + 2 * margin),
+                                   len(items))) as workers:
+            done = [f.result() for f in [workers.submit(prepared, item) for item in items]]
         rgb_p, vergence_p, lower_p, t_p, _ = done[0]
         layers_p = [(c, lo, tt, v) for c, v, lo, tt, _ in done[1:]]
         pixels = [d[4] for d in done]

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import as_completed
 
 import numpy as np
 import numpy.typing as npt
@@ -30,7 +30,7 @@ from vrr.checks import integer
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread.api import psf_rgb
-from vrr.threads import thread_count
+from vrr.threads import Workers, thread_count
 
 __all__ = ["psf_rgb_planes"]
 
@@ -91,16 +91,13 @@ def psf_rgb_planes(
             if on_done is not None:
                 on_done(defocus)
     else:
-        pool = ThreadPoolExecutor(max_workers=min(workers, len(distinct)))
-        try:
+        # (on an error, or Ctrl-C, the sets not yet started are dropped, not computed)
+        with Workers(min(workers, len(distinct))) as pool:
             futures = {pool.submit(one, defocus): defocus for defocus in distinct}
             for future in as_completed(futures):
                 done[futures[future]] = future.result()
                 if on_done is not None:
                     on_done(futures[future])
-        finally:
-            # on an error (or Ctrl-C) the sets not yet started are dropped, not computed
-            pool.shutdown(wait=True, cancel_futures=True)
     # each entry its own array, as psf_rgb returns (a repeated plane is not an alias)
     first = {}
     out = []
