@@ -31,7 +31,7 @@ from vrr.layered.occlusion import exempt_planes_for, separate_planes_for
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE
 from vrr.layered.planes import jnd_step_dpt, plane_vergences, vergence_from_depth
 from vrr.optics.eye import Eye
-from vrr.pointspread import METHODS, psf_rgb, psf_rgb_planes
+from vrr.pointspread import METHODS, psf_rgb_planes
 
 __all__ = ["simulate", "planes_for", "sharp_vergence_dpt"]
 
@@ -65,16 +65,6 @@ def _step(step_dpt, eye: Eye) -> float:
             raise ValueError(f"step_dpt must be a number > 0 or 'auto', got {step_dpt!r}")
         return jnd_step_dpt(eye.pupil_diameter_mm)
     return positive(step_dpt, "step_dpt")
-
-
-def _engine_kernels(eye: Eye, pitch_arcmin: float, method: str) -> KernelProvider:
-    def kernels(defocus_dpt: float) -> npt.NDArray[np.float64]:
-        return np.asarray(
-            psf_rgb(eye, defocus_dpt=defocus_dpt, pitch_arcmin=pitch_arcmin, method=method),
-            dtype=np.float64,
-        )
-
-    return kernels
 
 
 def simulate(
@@ -260,20 +250,21 @@ def _prepare(
 
     sharp = sharp_vergence_dpt(eye, focus)
     planes = plane_vergences(sharp, step, max_v)
-    provider = kernels if kernels is not None else _engine_kernels(eye, pitch, method)
 
     def defocus_of(j: int) -> float:
         # rounded so that the same defocus hits the PSF cache from any focus distance
         return round(float(planes[j] - sharp), 9)
-
-    def kernel_of_plane(j: int) -> npt.NDArray[np.float64]:
-        return provider(defocus_of(j))
 
     def kernels_of_planes(js, done) -> list[npt.NDArray[np.float64]]:
         # vrr's engine computes the planes' sets over worker threads (a caller's own kernels
         # are called one at a time: they need not be thread-safe)
         return psf_rgb_planes(eye, [defocus_of(j) for j in js], pitch_arcmin=pitch,
                               method=method, on_done=lambda _: done())
+
+    def kernel_of_plane(j: int) -> npt.NDArray[np.float64]:
+        if kernels is not None:
+            return kernels(defocus_of(j))
+        return kernels_of_planes([j], lambda: None)[0]
 
     return dict(
         rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
