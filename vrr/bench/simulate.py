@@ -228,12 +228,12 @@ def _time_full_road(rows, base, front, depth, behind, focus, eye) -> None:
         view = dict(focus_distance_m=focus, behind=behind, progress=False, level_tolerance=tol,
                     overscan_px=FULL_OVERSCAN_PX)
         # cold once, warm the best of three, as the floor (the machine is shared); the planes
-        # counted on a run of their own (each record costs an MTF)
+        # are counted on the first run (a record costs nothing: its level's bound is kept)
         seconds = np.inf
-        for _ in range(1 if label.startswith("cold") else 3):
-            _, once = _timed(vrr.simulate, front, depth, eye, **view)
+        for run in range(1 if label.startswith("cold") else 3):
+            _, once = _timed(vrr.simulate, front, depth, eye,
+                             on_plane=record.append if run == 0 else None, **view)
             seconds = min(seconds, once)
-        vrr.simulate(front, depth, eye, on_plane=record.append, **view)
         timings[label] = (seconds, len(record))
         rows.append({**base, "method": f"vrr auto behind, {label}", "level_tolerance": tol,
                      "planes": len(record), "seconds": round(seconds, 3)})
