@@ -313,7 +313,7 @@ def _plane_blur(kernel: np.ndarray, tolerance: float) -> PlaneBlur:
         if len(_LEVELS) >= _LEVELS_HELD:
             del _LEVELS[next(iter(_LEVELS))]  # the oldest
         _LEVELS[key] = choice
-    return PlaneBlur(kernels, *choice, distinct=distinct)
+    return PlaneBlur(kernels, *choice)
 
 
 def estimate_memory_bytes(shape: tuple[int, int], n_max: int, compositing: str) -> int:

@@ -108,7 +108,11 @@ class PlaneBlur:
     kernels: np.ndarray  #: (distinct, n, n) float64, the fine PSFs
     level: int = 0  #: convolve at 1 / 2**level resolution
     bound: float = 0.0  #: the level's error bound (:func:`vrr.layered.pyramid.level_error`)
-    distinct: int = 3  #: 1 when the three channel PSFs are equal (coverage blurred once)
+
+    @property
+    def distinct(self) -> int:
+        """1 when the three channel PSFs are equal (coverage blurred once), else 3."""
+        return self.kernels.shape[0]
 
     @property
     def scale(self) -> int:
