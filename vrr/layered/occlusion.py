@@ -107,7 +107,7 @@ class PlaneBlur:
 
     kernels: np.ndarray  #: (distinct, n, n) float64, the fine PSFs
     level: int = 0  #: convolve at 1 / 2**level resolution
-    bound: float = 0.0  #: the level's error bound (:func:`vrr.layered.pyramid.level_error`)
+    bound: float = 0.0  #: the level's error bound (:func:`vrr.layered.pyramid.choose_level`)
 
     @property
     def distinct(self) -> int:

@@ -6,7 +6,7 @@ by ``s = 2^L`` (:func:`downsample`), convolved with the PSF resampled onto the c
 and centroid), and interpolated back bilinearly (:func:`upsample`, coarse pixel ``I`` centred at
 fine ``s·I + (s − 1)/2``).
 
-Error bound (:func:`level_error`)
+Error bound (:func:`choose_level`)
     Per axis the three resampling steps act on the blurred result as the transfer function
     ``H_s(f) = sinc(s f) · sinc²(s f) · sinc²(s f)`` (box average, bilinear splat of the PSF,
     bilinear interpolation), and what the PSF passes above the coarse Nyquist ``1/(2s)`` is
@@ -27,7 +27,6 @@ import scipy.fft as sfft
 __all__ = [
     "DEFAULT_LEVEL_TOLERANCE",
     "MAX_LEVEL",
-    "level_error",
     "choose_level",
     "downsample",
     "coarse_kernels",
@@ -54,15 +53,6 @@ def _mtf(kernels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     fy = np.fft.fftfreq(size).astype(np.float32)[:, None]
     fx = np.fft.rfftfreq(size).astype(np.float32)[None, :]
     return spectrum, fy, fx
-
-
-def level_error(kernels: npt.ArrayLike, level: int) -> float:
-    """Bound on the relative error of convolving at ``level`` (module notes), 0 for level 0."""
-    if level == 0:
-        return 0.0
-    k = np.asarray(kernels, dtype=np.float64)
-    spectrum, fy, fx = _mtf(k)
-    return _bound(spectrum, fy, fx, 2**level)
 
 
 def _bound(spectrum, fy, fx, s: int) -> float:
