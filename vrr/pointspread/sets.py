@@ -99,11 +99,11 @@ def psf_rgb_planes(
                 if on_done is not None:
                     on_done(futures[future])
     # each entry its own array, as psf_rgb returns (a repeated plane is not an alias)
-    first = {}
+    given: set[float] = set()
     out = []
     for d in planes:
-        out.append(done[d] if d not in first else done[d].copy())
-        first[d] = True
+        out.append(done[d].copy() if d in given else done[d])
+        given.add(d)
     return out
 
 
