@@ -46,6 +46,7 @@ def variant():
     import warnings
 
     import mitsuba as mi
+
     from vrr.render import use_variant
 
     previous = mi.variant()

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import vrr
-from vrr.pointspread import psf_rgb_planes
 from vrr import threads
+from vrr.pointspread import psf_rgb_planes
 from vrr.threads import ENV_THREADS, MAX_DEFAULT_THREADS, thread_count
 
 

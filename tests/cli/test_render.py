@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-
 import pytest
-
 
 from vrr.cli import main
 from vrr.io.exr import read_exr, read_exr_attributes, read_exr_targets

@@ -11,7 +11,6 @@ planes, true partial occlusion; fast, numpy) and, when Mitsuba and the renderer 
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
@@ -124,9 +123,11 @@ def mitsuba_card_scene(mi):
 
 @pytest.fixture(scope="module")
 def mitsuba_renders():
-    import mitsuba as mi
-    from vrr import render
     import warnings
+
+    import mitsuba as mi
+
+    from vrr import render
 
     previous = mi.variant()
     with warnings.catch_warnings():

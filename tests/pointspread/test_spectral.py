@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 import vrr
-from vrr.pointspread import spectral
 from vrr.optics.chromatic import chromatic_difference_dpt
-from vrr.pointspread import psf, psf_rgb
+from vrr.pointspread import psf, psf_rgb, spectral
 
 #: Thibos et al. (1992): relative to 550 nm the eye is about 0.80 D myopic at 450 nm.
 CHROMATIC_450_DPT = -0.80

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import math
 
+import mitsuba as mi
 import numpy as np
 import pytest
 
-import mitsuba as mi
-
-from vrr.pointspread import psf
-from vrr.optics.wavefront import Wavefront
-from vrr.render import render_scene
-from vrr.quality import psnr_db
 from vrr.optics.pupil import stiles_crawford_radius2
+from vrr.optics.wavefront import Wavefront
+from vrr.pointspread import psf
+from vrr.quality import psnr_db
+from vrr.render import render_scene
 from vrr.render.monomials import eval_monomials, slope_monomials
 
 ARCMIN = math.radians(1.0 / 60.0)

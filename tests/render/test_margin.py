@@ -16,6 +16,7 @@ from vrr.render.margin import (
     margin_px,
 )
 
+
 def _rectangle(z: float, half: float, *, y: float = 0.0, ground: bool = False) -> dict:
     import mitsuba as mi
 

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import math
 
+import mitsuba as mi
 import numpy as np
 import pytest
-
-import mitsuba as mi
 
 import vrr
 from vrr.render import render_scene, use_variant

@@ -78,7 +78,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import vrr
     from vrr.figures.eye_numbers import eye_numbers, psf_stack, write_numbers_csv
     from vrr.io.atomic import atomic_path
 

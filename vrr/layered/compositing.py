@@ -16,17 +16,20 @@ from __future__ import annotations
 import hashlib
 import math
 import time
-from itertools import islice
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from itertools import islice
 
 import numpy as np
 import numpy.typing as npt
 
 from vrr.checks import integer, one_of
 from vrr.layered.border import (
-    EDGE_MODE, EDGE_MODES, approximate_border_px, warn_approximate_border,
+    EDGE_MODE,
+    EDGE_MODES,
+    approximate_border_px,
+    warn_approximate_border,
 )
 from vrr.layered.canvas import Canvas
 from vrr.layered.convolve import fft_shape

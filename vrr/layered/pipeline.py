@@ -25,11 +25,13 @@ import numpy.typing as npt
 from vrr.checks import at_least, integer, one_of, positive
 from vrr.layered.border import EDGE_MODE
 from vrr.layered.compositing import (
-    COMPOSITING_MODES, PlaneRecord, composite,
+    COMPOSITING_MODES,
+    PlaneRecord,
+    composite,
 )
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_for
-from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE
 from vrr.layered.planes import jnd_step_dpt, plane_vergences, vergence_from_depth
+from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE
 from vrr.optics.eye import Eye
 from vrr.pointspread import METHODS, psf_rgb_planes
 

@@ -31,7 +31,11 @@ import numpy as np
 
 from vrr.memory import require
 from vrr.pointspread.geometric import (
-    geometric_intensity, grid_size, jittered_axes, ray_histogram, rays_for_blur,
+    geometric_intensity,
+    grid_size,
+    jittered_axes,
+    ray_histogram,
+    rays_for_blur,
 )
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import MAX_SIZE_PX

@@ -38,7 +38,8 @@ def compare_thinlens(
     import drjit as dr
     import mitsuba as mi
 
-    from vrr.render.camera import fov_x_for_pitch_deg, pose as scene_pose, sensor_dict
+    from vrr.render.camera import fov_x_for_pitch_deg, sensor_dict
+    from vrr.render.camera import pose as scene_pose
     from vrr.render.scene import load_scene
     from vrr.render.variant import use_variant
 

@@ -25,9 +25,9 @@ from typing import Literal, TypedDict, Unpack, overload
 import numpy as np
 import numpy.typing as npt
 
+from vrr.checks import positive
 from vrr.io.atomic import atomic_path
 from vrr.optics.wavefront import Wavefront
-from vrr.checks import positive
 from vrr.shack_hartmann.fit import FitReport, fit_slopes, median_spacing
 from vrr.shack_hartmann.spots import as_image, centroid, find_spots, spot_sigma_px
 

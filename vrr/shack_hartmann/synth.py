@@ -35,8 +35,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.special import erf
 
-from vrr.optics.wavefront import Wavefront
 from vrr.checks import fraction, non_negative, positive
+from vrr.optics.wavefront import Wavefront
 from vrr.shack_hartmann.fit import slope_matrix
 
 __all__ = ["synthesize_spots", "lenslet_grid", "lenslet_slopes", "SPOT_SHAPES"]
