@@ -1,4 +1,5 @@
-"""The short public API on ``vrr``: discoverable, lazy, free of Mitsuba; old paths say where to go."""
+"""The short public API on ``vrr``: discoverable, lazy, free of Mitsuba; old paths say where to
+go."""
 
 from __future__ import annotations
 
@@ -55,7 +56,8 @@ def test_every_old_module_path_names_its_new_home():
 
 
 def test_a_stale_folder_of_an_old_package_does_not_shadow_the_message(tmp_path):
-    """An updated 0.1 checkout keeps vrr/simulate/__pycache__: still the clear error, not a module."""
+    """An updated 0.1 checkout keeps vrr/simulate/__pycache__: still the clear error, not a
+    module."""
     (tmp_path / "vrr" / "simulate" / "__pycache__").mkdir(parents=True)
     code = (
         f"import vrr\nvrr.__path__.append({str(tmp_path / 'vrr')!r})\n"

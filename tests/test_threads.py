@@ -63,7 +63,7 @@ def test_one_thread_gives_the_same_frame_and_psfs(monkeypatch, card_over_wall):
     monkeypatch.setenv(ENV_THREADS, "1")
     alone = run()
     np.testing.assert_array_equal(threaded[0], alone[0])
-    for a, b in zip(threaded[1], alone[1]):
+    for a, b in zip(threaded[1], alone[1], strict=True):
         np.testing.assert_array_equal(a, b)
     # the card's blur reaches the wall: the frame is not just the input
     assert np.abs(threaded[0] - front).max() > 0.05

@@ -1,4 +1,5 @@
-"""``vrr hs fit`` and ``vrr hs synth``: spot images and slope files to an eye file, one-line errors."""
+"""``vrr hs fit`` and ``vrr hs synth``: spot images and slope files to an eye file, one-line
+errors."""
 
 from __future__ import annotations
 

@@ -134,7 +134,7 @@ def test_chart_similarity_falls_monotonically_with_defocus(figures):
         measured[delta] = structural_similarity(sharp, seen, channel_axis=-1, data_range=1.0)
     for side in (-1, 1):
         values = [measured[side * k] for k in (1, 2, 3, 4)]
-        assert all(a > b for a, b in zip(values, values[1:])), (side, values)
+        assert all(a > b for a, b in zip(values, values[1:], strict=False)), (side, values)
     with open(figures / "chart" / "scores.csv", newline="") as handle:
         table = {float(row["defocus_dpt"]): float(row["ssim"]) for row in csv.DictReader(handle)
                  if row["eye"] == "emmetrope"}
@@ -204,5 +204,5 @@ def test_the_gallery_is_the_same_bytes_at_the_same_seed(figures, tmp_path, monke
     second = write_gallery(tmp_path / "b", size="tiny", work=tmp_path / "wb", images=cubes,
                            stream=None)
     assert [p.name for p in first] == [image.name for image in cubes]
-    for a, b in zip(first, second):
+    for a, b in zip(first, second, strict=True):
         assert a.read_bytes() == b.read_bytes(), a.name

@@ -30,7 +30,7 @@ class TestStratify:
         assert jnd_step_dpt(7.0) == 0.0625
         # a larger pupil never gets a coarser step
         steps = [jnd_step_dpt(p) for p in np.linspace(1.0, 8.0, 30)]
-        assert all(a >= b for a, b in zip(steps, steps[1:]))
+        assert all(a >= b for a, b in zip(steps, steps[1:], strict=False))
 
     def test_auto_step_follows_the_pupil(self):
         eye = Eye(Wavefront({}, 6.0), chromatic=False)

@@ -159,5 +159,5 @@ def test_typical_eye_is_the_population_mean(repo_root):
     rows = [line.split(",") for line in data.read_text().splitlines() if line and line[0].isdigit()]
     w = vrr.load_eye("typical-6mm").wavefront
     assert w.pupil_diameter_mm == 6.0
-    for j, n, m, mean, _ in rows:
+    for _, n, m, mean, _ in rows:
         assert w.coefficient(int(n), int(m)) == pytest.approx(float(mean), abs=1e-12)

@@ -1,4 +1,5 @@
-"""The sign chain of vrr.pointspread.api: tilt and coma land where the slopes say, in the patient's view.
+"""The sign chain of vrr.pointspread.api: tilt and coma land where the slopes say, in the patient's
+view.
 
 OSA +x (the patient's LEFT) appears on the image's left, +y up; columns increase to the patient's
 right, rows downward. ``c(1,1) = +1 µm`` over 6 mm tilts the wavefront by 2/3 mrad = 2.29′, which

@@ -227,7 +227,7 @@ def test_polychromatic_hybrid_is_the_mean_of_its_wavelengths() -> None:
     mean = sum(
         w * psf(eye, defocus_dpt=6.0, wavelength_nm=float(lam), method="hybrid", size_px=n,
                 cache=False)
-        for lam, w in zip(wavelengths, weights)
+        for lam, w in zip(wavelengths, weights, strict=True)
     )
     assert np.abs(kernels[0] - mean).sum() < HYBRID_SET_L1_TOL
     flipped = vrr.psf_rgb(vrr.Eye(vrr.Wavefront({12: 0.1}, 6.0), chromatic="none"),

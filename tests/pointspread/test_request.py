@@ -1,4 +1,5 @@
-"""PSFRequest: the engine's whole input and its cache key; validated once, every field in the key."""
+"""PSFRequest: the engine's whole input and its cache key; validated once, every field in the
+key."""
 
 from __future__ import annotations
 

@@ -27,7 +27,7 @@ def test_each_set_is_psf_rgb_of_its_plane_to_the_bit(eye):
     clear_cache()
     together = psf_rgb_planes(eye, DEFOCUS_DPT, threads=2, cache=False)
     assert len(together) == len(DEFOCUS_DPT)
-    for d, got in zip(DEFOCUS_DPT, together):
+    for d, got in zip(DEFOCUS_DPT, together, strict=True):
         np.testing.assert_array_equal(got, psf_rgb(eye, defocus_dpt=d, cache=False))
     # a repeated plane is computed once but returned as its own array
     assert together[1] is not together[4]

@@ -124,7 +124,7 @@ def test_luminance_psf_is_the_photopic_sum_of_monochromatic_psfs(defocus: float)
     assert float(cie_xyz(wavelengths)[1].min()) > 0.1
     expected = sum(
         w * psf(eye, defocus_dpt=defocus, wavelength_nm=float(lam), size_px=n, cache=False)
-        for lam, w in zip(wavelengths, weights)
+        for lam, w in zip(wavelengths, weights, strict=True)
     )
     for channel in range(3):
         assert np.abs(kernels[channel] - expected / expected.sum()).max() < LUMINANCE_SUM_TOL
@@ -177,7 +177,7 @@ def test_fewer_luminance_nodes_at_large_defocus_stay_accurate() -> None:
     wavelengths, weights = luminance_wavelengths(24)
     reference = sum(
         w * psf(eye, defocus_dpt=6.0, wavelength_nm=float(lam), size_px=n, cache=False)
-        for lam, w in zip(wavelengths, weights)
+        for lam, w in zip(wavelengths, weights, strict=True)
     )
     assert np.abs(kernels[0] - reference / reference.sum()).sum() < FEW_NODES_L1_TOL
     single = psf(eye, defocus_dpt=6.0, wavelength_nm=float(wavelengths[12]), size_px=n,

@@ -280,7 +280,8 @@ def _eye_scene(sensor_type, **sensor):
 
 
 def test_a_scene_whose_sensor_is_vrr_eye_renders_through_that_eye(variant):
-    """The scene's vrr_eye (README snippet) = the same eye passed to render_scene; not the pinhole."""
+    """The scene's vrr_eye (README snippet) = the same eye passed to render_scene; not the
+    pinhole."""
     options = dict(width=16, height=12, pitch_arcmin=1.0, spp=16, variant=variant, progress=False)
     from vrr.render.plugins import register
 

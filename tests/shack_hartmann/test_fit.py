@@ -40,7 +40,7 @@ def averaged_slopes_by_area(wavefront: Wavefront, x_mm, y_mm, pitch_mm):
     w = np.outer(weights, weights) / 4.0  # weights average over [-1, 1]^2
     sx = np.empty(len(x_mm))
     sy = np.empty(len(x_mm))
-    for i, (x0, y0) in enumerate(zip(x_mm, y_mm)):
+    for i, (x0, y0) in enumerate(zip(x_mm, y_mm, strict=True)):
         gx, gy = wavefront.slopes(x0 + u[None, :], y0 + u[:, None])
         sx[i], sy[i] = np.sum(w * gx), np.sum(w * gy)
     return sx, sy

@@ -21,7 +21,7 @@ class TestSlopeCsv:
         weights = rng.uniform(0.5, 2.0, x.size)
         lines = ["# measured on a test bench", "weight,slope_y,slope_x,y_mm,x_mm,comment"]
         lines += [f"{w!r},{b!r},{a!r},{v!r},{u!r},ok" for u, v, a, b, w in zip(
-            x.tolist(), y.tolist(), sx.tolist(), sy.tolist(), weights.tolist()
+            x.tolist(), y.tolist(), sx.tolist(), sy.tolist(), weights.tolist(), strict=True
         )]
         path = tmp_path / "s.csv"
         path.write_text("\n".join(lines) + "\n")

@@ -1,4 +1,5 @@
-"""``vrr sweep --scheduler``: a cluster started with Dask's own ``dask scheduler`` / ``dask worker``."""
+"""``vrr sweep --scheduler``: a cluster started with Dask's own ``dask scheduler`` / ``dask
+worker``."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""A worker killed mid-sweep: its tasks rerun elsewhere, every frame arrives, nothing half-written."""
+"""A worker killed mid-sweep: its tasks rerun elsewhere, every frame arrives, nothing
+half-written."""
 
 from __future__ import annotations
 

@@ -147,9 +147,9 @@ def _road_case(args, rows: list[dict]) -> None:
     def render_input() -> dict:
         result = render_scene("road", width=width, height=height, spp=args.input_spp, seed=5,
                               overscan_px=wide, layers=args.layers, variant=args.variant)
-        arrays = dict(zip(("rgb", "depth"), result.layers[0]))
+        arrays = dict(zip(("rgb", "depth"), result.layers[0], strict=True))
         if args.layers > 1:
-            arrays.update(zip(("behind_rgb", "behind_depth"), result.layers[1]))
+            arrays.update(zip(("behind_rgb", "behind_depth"), result.layers[1], strict=True))
         return arrays
 
     pinhole = _cached(cache / f"pinhole_{tag}_m{wide}_{args.input_spp}spp{layered}.npz", render_input)
@@ -192,14 +192,15 @@ def _road_case(args, rows: list[dict]) -> None:
               f"frame {whole:6.2f} dB  band {edge_band:6.2f} dB  ({seconds:.1f} s)", flush=True)
     # the border's own error, apart from the engine's: each case against the margined result
     reference = images[cases[-1][0]]
-    for row, (label, _, _) in zip(rows[-len(cases):], cases):
+    for row, (label, _, _) in zip(rows[-len(cases):], cases, strict=True):
         row[f"psnr_band{args.band}_vs_auto_margin_db"] = round(_scores(images[label], reference, mask)[1], 2)
     print("  band PSNR against the auto-margin simulation (the border's own error): " + ", ".join(
         f"{row['case']} {row[f'psnr_band{args.band}_vs_auto_margin_db']}" for row in rows[-len(cases):-1]))
 
 
 def _render_in_child(scene: str, overscan: int | str, variant: str) -> tuple[float, float, int, int]:
-    """(probe s, render s, margin px, peak RSS bytes) of one default-size render, in this process."""
+    """(probe s, render s, margin px, peak RSS bytes) of one default-size render, in this
+    process."""
     import resource
 
     from vrr.render import camera, load_scene, render_scene, use_variant

@@ -1,4 +1,5 @@
-"""Whole PSF sets, as one eye's simulation asks for them: the ``Full sets`` table of ``vrr bench psf``.
+"""Whole PSF sets, as one eye's simulation asks for them: the ``Full sets`` table of ``vrr bench
+psf``.
 
 A set is :data:`PLANES_DPT` (41 planes, 0-10 D in 0.25 D) × :func:`vrr.psf_rgb` at 0.5′ per
 pixel, ``auto`` method, for each preset in :data:`FULL_SET_EYES` in a chromatic mode. Four
@@ -59,7 +60,8 @@ def full_set_seconds(
 
 
 def _process_seconds(name: str, mode: str, folder: str) -> float:
-    """Wall seconds of a fresh interpreter computing (or reading) the set with ``folder`` as cache."""
+    """Wall seconds of a fresh interpreter computing (or reading) the set with ``folder`` as
+    cache."""
     env = {**os.environ, "VRR_PSF_CACHE": folder}
     start = time.perf_counter()
     subprocess.run(

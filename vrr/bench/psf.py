@@ -226,7 +226,7 @@ def _reference_set(eye, mode: str, defocus: float) -> np.ndarray:
     else:
         nodes, weights = spectral.channel_wavelengths(REFERENCE_NODES)
     channels = []
-    for lams, ws in zip(nodes, weights):
+    for lams, ws in zip(nodes, weights, strict=True):
         images = [
             compute_psf(PSFRequest.from_optics(eye, defocus_dpt=defocus, wavelength_nm=float(lam),
                                                method="wave", pitch_arcmin=PITCH_ARCMIN),
@@ -234,7 +234,7 @@ def _reference_set(eye, mode: str, defocus: float) -> np.ndarray:
             for lam in lams
         ]
         n = max(image.shape[0] for image in images)
-        channels.append(sum(w * _embed(image, n) for w, image in zip(ws, images)))
+        channels.append(sum(w * _embed(image, n) for w, image in zip(ws, images, strict=True)))
     n = max(channel.shape[0] for channel in channels)
     return np.stack([_embed(channel, n) for channel in channels])
 
@@ -305,7 +305,7 @@ def _plot(rows: list[dict], path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
     markers = {"auto": "*", "wave": "o", "wave-tol1e-3": "s", "hybrid": "P", "geometric-1e5": "v",
                "geometric": "^", "geometric-4e6": "D"}
-    for ax, pupil in zip(axes, PUPILS_MM):
+    for ax, pupil in zip(axes, PUPILS_MM, strict=True):
         for label, _ in METHODS:
             sel = [r for r in rows if r["method"] == label and r["pupil_mm"] == pupil]
             ax.scatter(

@@ -22,7 +22,8 @@ simulation with warm PSFs (their cold cost is on its own row). Errors are on the
 
 ``--full-size`` times the full 1024 × 768 road (an 8-px overscan margin, ``emmetrope`` 4 mm in
 its default luminance mode, ``auto`` PSFs, occlusion + behind, focus 20/160) with a cold (a fresh,
-empty PSF cache folder) and a warm PSF cache at the default level tolerance, warm at 0.05 and without pyramid levels, next to
+empty PSF cache folder) and a warm PSF cache at the default level tolerance, warm at 0.05 and
+without pyramid levels, next to
 the floor measured in the same run: three full-frame ``rfft2`` + ``irfft2`` pairs per plane
 used.
 """
@@ -288,7 +289,7 @@ def _plot(rows: list[dict], path: Path, names: list[str]) -> None:
     from vrr.io.atomic import atomic_path
 
     fig, axes = plt.subplots(1, len(names), figsize=(6 * len(names), 4.5), squeeze=False)
-    for ax, name in zip(axes[0], names):
+    for ax, name in zip(axes[0], names, strict=True):
         mine = [r for r in rows if r["case"] == name and r["psnr_db"] != ""]
         eye = [r for r in mine if r["method"] == "ray-traced eye"]
         ax.plot([r["seconds"] for r in eye], [r["psnr_db"] for r in eye], "x-", color="tab:blue",

@@ -15,7 +15,8 @@ encode, write.
 
 Each timed path runs ``--repeat`` times (the loop in one fresh process, each cluster size on
 one cluster) and the fastest is kept. Columns: wall ``seconds`` and ``frames_per_s``;
-``speedup_vs_loop`` (against the loop of the same run); ``frame_s_mean``, the mean of the frames' own times (``seconds`` in metrics.csv,
+``speedup_vs_loop`` (against the loop of the same run); ``frame_s_mean``, the mean of the frames'
+own times (``seconds`` in metrics.csv,
 measured inside the worker); ``cpu_s_per_frame``, CPU seconds per frame of every process
 involved (this one, with the embedded scheduler and the client's writes, plus every worker:
 Dask's own work included), the comparison that contention from other jobs distorts least;

@@ -5,7 +5,8 @@
 (:mod:`~vrr.cli.psf`), ``vrr figure`` (:mod:`~vrr.cli.figure`), ``vrr hs`` (:mod:`~vrr.cli.hs`),
 ``vrr bench`` (:mod:`~vrr.cli.bench`), ``vrr demo`` (:mod:`~vrr.cli.demo`, the main job) and
 ``vrr cache`` (:mod:`~vrr.cli.cache`);
-:mod:`~vrr.cli.options` holds ``--eye`` (with ``--chromatic``), ``--pupil``, ``--focus`` and ``-o``, and
+:mod:`~vrr.cli.options` holds ``--eye`` (with ``--chromatic``), ``--pupil``, ``--focus`` and ``-o``,
+and
 :mod:`~vrr.cli.parser` builds the parser and dispatches.
 """
 

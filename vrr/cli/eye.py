@@ -144,7 +144,7 @@ def _population(args: argparse.Namespace) -> int:
                              "give an empty or new folder")
     folder.mkdir(parents=True, exist_ok=True)
     pupil = wavefronts[0].pupil_diameter_mm
-    for i, (name, wavefront) in enumerate(zip(names, wavefronts), start=1):
+    for i, (name, wavefront) in enumerate(zip(names, wavefronts, strict=True), start=1):
         description = (f"eye {i} of {args.count}, seed {args.seed}, sampled from Thibos et al. "
                        f"2002 (JOSA A 19:2329) at {THIBOS2002_PUPIL_MM:g} mm, independent normal "
                        f"coefficients" + (f"; rescaled to {pupil:g} mm" if pupil != 6.0 else ""))

@@ -141,7 +141,8 @@ def add_output(
     required: bool = True,
     help: str | None = None,
 ) -> None:
-    """``-o/--output FILE`` whose suffix must be one of ``suffixes`` (checked by :func:`output_path`)."""
+    """``-o/--output FILE`` whose suffix must be one of ``suffixes`` (checked by
+    :func:`output_path`)."""
     metavar = "OUT" + "|OUT".join(suffixes)
     parser.add_argument("-o", "--output", required=required, metavar=metavar,
                         help=help or f"file to write ({', '.join(suffixes)})")

@@ -22,7 +22,8 @@ def _step(text: str) -> float | str:
     try:
         return float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of dioptres or 'auto', got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"must be a number of dioptres or 'auto', got {text!r}") from None
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -210,7 +211,8 @@ def check_work(plan, eye, args: argparse.Namespace) -> float:
     Raises
     ------
     ValueError
-        If ``--step`` and ``--max-dpt`` make more than :data:`vrr.layered.planes.MAX_PLANES` planes, or the
+        If ``--step`` and ``--max-dpt`` make more than :data:`vrr.layered.planes.MAX_PLANES` planes,
+        or the
         simulation's memory (:func:`vrr.layered.estimate_memory_bytes` for the smallest PSF)
         exceeds the budget.
     """

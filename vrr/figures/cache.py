@@ -49,7 +49,8 @@ class FigureCache:
 
     @contextlib.contextmanager
     def psfs(self) -> Iterator[None]:
-        """Within the block the engine keeps PSFs on disk here (unless ``$VRR_PSF_CACHE`` is set)."""
+        """Within the block the engine keeps PSFs on disk here (unless ``$VRR_PSF_CACHE`` is
+        set)."""
         if self.folder is None or os.environ.get(PSF_CACHE_ENV, "").strip():
             yield
             return

@@ -133,15 +133,15 @@ def psf_stack(numbers: EyeNumbers) -> npt.NDArray[np.float64]:
 def write_numbers_csv(numbers: EyeNumbers, path: Path) -> Path:
     """One tidy table: EE, radial MTF (to Nyquist) and its diffraction limit, Strehl."""
     rows: list[tuple[str, float | str, float | str, str, float]] = []
-    for delta, ee in zip(numbers.defocus_dpt, numbers.ee):
+    for delta, ee in zip(numbers.defocus_dpt, numbers.ee, strict=True):
         rows.append(("ee", delta, EE_RADIUS_ARCMIN, "radius_arcmin", ee))
-    for delta, curve in zip(numbers.defocus_dpt, numbers.mtfs):
+    for delta, curve in zip(numbers.defocus_dpt, numbers.mtfs, strict=True):
         rows += [("mtf", delta, float(f), "cycles_per_degree", float(m))
-                 for f, m in zip(numbers.mtf_frequency_cpd, curve)]
+                 for f, m in zip(numbers.mtf_frequency_cpd, curve, strict=True)]
     rows += [("mtf_diffraction_limit", "", float(f), "cycles_per_degree", float(m))
-             for f, m in zip(numbers.mtf_frequency_cpd, numbers.diffraction_mtf)]
+             for f, m in zip(numbers.mtf_frequency_cpd, numbers.diffraction_mtf, strict=True)]
     rows += [("strehl", float(d), "", "", float(s))
-             for d, s in zip(numbers.through_focus_dpt, numbers.strehl)]
+             for d, s in zip(numbers.through_focus_dpt, numbers.strehl, strict=True)]
     with atomic_path(path) as temp, open(temp, "w", newline="") as handle:
         writer = csv.writer(handle)
         handle.write(f"# vrr psf: eye {numbers.eye.name or '?'}, pupil "

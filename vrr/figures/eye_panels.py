@@ -85,7 +85,7 @@ def draw_radial_mtf(axis, numbers: EyeNumbers) -> None:
     f = numbers.mtf_frequency_cpd
     axis.plot(f, numbers.diffraction_mtf, "k--", lw=1,
               label=f"diffraction limit (cutoff {numbers.cutoff_cpd:.0f} c/deg)")
-    for delta, curve in zip(numbers.defocus_dpt, numbers.mtfs):
+    for delta, curve in zip(numbers.defocus_dpt, numbers.mtfs, strict=True):
         axis.plot(f, curve, lw=1.2, label=f"Δ={delta:+g} D")
     axis.set_xlim(0, float(f[-1]))
     axis.set_ylim(0, 1.02)

@@ -91,7 +91,7 @@ def contact_sheet(
     )
     for axis in axes.ravel():
         axis.axis("off")
-    for axis, panel in zip(axes.ravel(), panels):
+    for axis, panel in zip(axes.ravel(), panels, strict=False):
         with Image.open(panel.path) as image:
             axis.imshow(np.asarray(image.convert("RGB")), interpolation="lanczos")
         axis.set_title(panel.title, fontsize=8)

@@ -33,7 +33,8 @@ SKY_DEPTH_M = 1e9
 
 
 def depth_kind_of(channel: str, depth_kind: str | None) -> str:
-    """``depth_kind`` if given (checked), else ``"radial"`` for :data:`RADIAL_CHANNELS`, else ``"z"``."""
+    """``depth_kind`` if given (checked), else ``"radial"`` for :data:`RADIAL_CHANNELS`, else
+    ``"z"``."""
     if depth_kind is None:
         return "radial" if channel.endswith(RADIAL_CHANNELS) else "z"
     if depth_kind not in DEPTH_KINDS:

@@ -153,7 +153,7 @@ def _captured_output(lines: list[str]) -> Iterator[None]:
             sys.stdout.flush()
             sys.stderr.flush()
             _flush_c_stdio()
-            for fd, copy in zip((1, 2), saved):
+            for fd, copy in zip((1, 2), saved, strict=True):
                 os.dup2(copy, fd)
                 os.close(copy)
             sink.seek(0)

@@ -3,7 +3,8 @@
 ``vrr.simulate(rgb, depth_m, eye, focus_distance_m=...)`` is the entry point
 (:func:`vrr.layered.pipeline.simulate`). :mod:`~vrr.layered.planes` chooses the dioptric planes
 and splits each pixel between two of them, :mod:`~vrr.layered.domain` says where each plane
-lives in the image (its pixels listed once by :mod:`~vrr.layered.plane_pixels`), :mod:`~vrr.layered.convolve` blurs a plane with its PSFs (on a coarser level of
+lives in the image (its pixels listed once by :mod:`~vrr.layered.plane_pixels`),
+:mod:`~vrr.layered.convolve` blurs a plane with its PSFs (on a coarser level of
 :mod:`~vrr.layered.pyramid` when its blur allows),
 :mod:`~vrr.layered.occlusion` composites the blurred planes (into the accumulators of
 :mod:`~vrr.layered.canvas`, kept as coarse as the blur allows) back to front (or adds them, the RAYS

@@ -1,4 +1,5 @@
-"""The frame's edges: what the layered engine assumes beyond them, and how wide a border that makes approximate.
+"""The frame's edges: what the layered engine assumes beyond them, and how wide a border that makes
+approximate.
 
 A ray through the rim of the pupil looks past a pixel by that pixel's blur radius, so near the
 frame's edge the blurred image depends on what lies beyond it. An input rendered with a margin

@@ -6,7 +6,8 @@ level's scale, and the accumulators start on that level (:mod:`vrr.layered.pyram
 plane on a finer level comes, the blocking states are interpolated once onto it
 (:meth:`Canvas.refine`) and stay there, while the colour and coverage sums, which are only ever
 added to, stay on their level and are brought up once at the end (:meth:`Canvas.totals`); a
-plane on a coarser level than the canvas is brought up to it. Compositing a plane therefore costs its area at the resolution its blur or its occluders
+plane on a coarser level than the canvas is brought up to it. Compositing a plane therefore costs
+its area at the resolution its blur or its occluders
 need, not the frame's. The blocking that a plane meets is the blurred coverage of nearer
 planes, all on levels at least as coarse as the canvas, so nothing sharper is lost.
 """

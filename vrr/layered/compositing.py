@@ -147,7 +147,7 @@ def composite(
             for j in planes:
                 given.append(kernel_of_plane(j))
                 bar.update()
-        for j, k in zip(planes, given):
+        for j, k in zip(planes, given, strict=True):
             kernels[j] = _check_kernel(k, j) if aperture_weights is None else \
                 np.stack([_check_kernel(one, j) for one in k])
     n_max = max(k.shape[-1] for k in kernels.values())
@@ -293,7 +293,7 @@ def _grown(box, margin: int) -> tuple[int, int, int, int]:
 
 
 def _intersect(a, b) -> tuple[slice, slice]:
-    return tuple(slice(max(x.start, y.start), min(x.stop, y.stop)) for x, y in zip(a, b))  # type: ignore
+    return tuple(slice(max(x.start, y.start), min(x.stop, y.stop)) for x, y in zip(a, b, strict=True))  # type: ignore
 
 
 def _whole_blocks(win, s: int) -> tuple[slice, slice]:
@@ -320,7 +320,8 @@ def _plane_blur(kernel: np.ndarray, tolerance: float) -> PlaneBlur:
 
 
 def estimate_memory_bytes(shape: tuple[int, int], n_max: int, compositing: str) -> int:
-    """Rough peak memory (bytes) of :func:`composite` for an image ``shape`` and largest PSF ``n_max``."""
+    """Rough peak memory (bytes) of :func:`composite` for an image ``shape`` and largest PSF
+    ``n_max``."""
     r = n_max // 2
     padded = (shape[0] + 2 * r) * (shape[1] + 2 * r)
     fast = math.prod(fft_shape((shape[0] + 2 * r, shape[1] + 2 * r), n_max))

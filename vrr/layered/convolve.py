@@ -142,7 +142,7 @@ def convolve_pairs(
     spectra = sfft.rfft2(arrays.astype(dtype, copy=False), s=shape, workers=FFT_WORKERS)
     used = sorted({c for _, c in pairs})
     kspec = dict(zip(used, sfft.rfft2(_centred(kernels[used], shape, dtype),
-                                      workers=FFT_WORKERS)))
+                                      workers=FFT_WORKERS), strict=True))
     products = np.empty((len(pairs), *spectra.shape[1:]), dtype=spectra.dtype)
     for p, (i, c) in enumerate(pairs):
         np.multiply(spectra[i], kspec[c], out=products[p])

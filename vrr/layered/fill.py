@@ -47,7 +47,8 @@ def _down(values: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 def _up(values: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """Bilinear 2× upsampling of ``(C, h, w)`` (pixel centres at half-integers) cropped to ``shape``."""
+    """Bilinear 2× upsampling of ``(C, h, w)`` (pixel centres at half-integers) cropped to
+    ``shape``."""
     padded = np.pad(values, ((0, 0), (1, 1), (1, 1)), mode="edge")
     # fine pixel 2i lies a quarter of a coarse pixel before coarse centre i, 2i + 1 after it:
     # 2i → 0.25·c(i−1) + 0.75·c(i), 2i+1 → 0.75·c(i) + 0.25·c(i+1); padded[i + 1] = c(i)

@@ -56,7 +56,8 @@ def planes_for(
 
 
 def nearest_vergence_dpt(vergences: Sequence[np.ndarray], step_dpt: float) -> float:
-    """``max_dpt`` of ``"auto"``: the largest finite vergence present (``step_dpt`` if all is sky)."""
+    """``max_dpt`` of ``"auto"``: the largest finite vergence present (``step_dpt`` if all is
+    sky)."""
     nearest = max(float(np.max(v)) for v in vergences)
     return nearest if nearest > 0.0 else float(step_dpt)
 

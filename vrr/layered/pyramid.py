@@ -65,7 +65,8 @@ def _bound(spectrum, fy, fx, s: int) -> float:
 
 
 def choose_level(kernels: npt.ArrayLike, tolerance: float) -> tuple[int, float]:
-    """Coarsest level whose error bound is ``≤ tolerance``, and that bound (``(0, 0.0)`` if none)."""
+    """Coarsest level whose error bound is ``≤ tolerance``, and that bound (``(0, 0.0)`` if
+    none)."""
     k = np.asarray(kernels, dtype=np.float64)
     if tolerance <= 0.0 or k.shape[-1] < 2 * _MIN_COARSE_PX:
         return 0, 0.0

@@ -92,7 +92,8 @@ def ray_gather(
         colour = np.zeros((h, w, 3))
         for distance, rgb, coverage in layers:
             delta = (0.0 if math.isinf(distance) else 1.0 / distance) - sharp_dpt
-            # pupil x (patient's left) and y (up) -> image columns (patient's right) and rows (down);
+            # pupil x (patient's left) and y (up) -> image columns (patient's right) and rows
+            # (down);
             # the sign is irrelevant for a symmetric pupil but kept consistent
             dc, dr = -ux * delta / pitch, -uy * delta / pitch
             alpha = _bilinear(coverage, rows + dr, cols + dc)

@@ -67,7 +67,8 @@ CHROMATIC_MODES = ("luminance", "retinal", "none")
 
 
 def chromatic_mode(value: object, name: str = "chromatic") -> str:
-    """``value`` as one of :data:`CHROMATIC_MODES` (``True`` -> ``"retinal"``, ``False`` -> ``"none"``).
+    """``value`` as one of :data:`CHROMATIC_MODES` (``True`` -> ``"retinal"``, ``False`` ->
+    ``"none"``).
 
     Examples
     --------

@@ -172,7 +172,7 @@ def _toml_wavefront(path: Path, table: dict[str, Any]) -> Wavefront:
     if not isinstance(raw, dict):
         raise _fail(path, "wavefront.coefficients_um", "must be a table of ANSI j = micrometres")
     coefficients: dict[int, float] = {}
-    for key, value in raw.items():
+    for key in raw:
         field = f"wavefront.coefficients_um.{key}"
         if not re.fullmatch(r"\d+", str(key).strip()):
             raise _fail(path, field, "keys must be ANSI indices j (whole numbers >= 0)")

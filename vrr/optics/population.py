@@ -58,7 +58,7 @@ def thibos2002_statistics() -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float
     js, means, sds = [], [], []
     for line, cells in table.rows:
         j, n, m, mean, sd = (table.number(line, cells[c], name) for c, name in
-                             zip(columns, ("ansi_j", "n", "m", "mean_um", "sd_um")))
+                             zip(columns, ("ansi_j", "n", "m", "mean_um", "sd_um"), strict=True))
         if zk.ansi_to_nm(int(j)) != (int(n), int(m)):
             raise ValueError(f"{path}: line {line}: j = {j:g} is not (n, m) = ({n:g}, {m:g})")
         if sd < 0:
@@ -107,6 +107,6 @@ def sample_population(
     draws = means + sds * np.random.default_rng(seed).standard_normal((count, js.size))
     eyes = []
     for row in draws:
-        wavefront = Wavefront(dict(zip(js.tolist(), row.tolist())), THIBOS2002_PUPIL_MM)
+        wavefront = Wavefront(dict(zip(js.tolist(), row.tolist(), strict=True)), THIBOS2002_PUPIL_MM)
         eyes.append(wavefront.rescaled(pupil))
     return eyes

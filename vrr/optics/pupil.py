@@ -117,7 +117,8 @@ def _quadrant_area(
 
 
 def _halves(lo: np.ndarray, hi: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
-    """``[lo, hi]`` as its non-negative part and its mirrored negative part (either may be empty)."""
+    """``[lo, hi]`` as its non-negative part and its mirrored negative part (either may be
+    empty)."""
     return (
         (np.maximum(lo, 0.0), np.maximum(hi, 0.0)),
         (np.maximum(-hi, 0.0), np.maximum(-lo, 0.0)),

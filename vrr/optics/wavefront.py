@@ -70,7 +70,8 @@ def c20_um_to_defocus(c20_um: float, pupil_diameter_mm: float) -> float:
 
 
 def _astigmatism_to_c22_um(j_dpt: float, pupil_diameter_mm: float) -> float:
-    """``c(2,±2)`` (µm) of a power-vector component ``J0`` or ``J45`` (D): ``-J R^2 / (2 sqrt 6)``."""
+    """``c(2,±2)`` (µm) of a power-vector component ``J0`` or ``J45`` (D): ``-J R^2 / (2 sqrt
+    6)``."""
     radius = 0.5 * pupil_diameter_mm
     return -j_dpt * radius * radius / (2.0 * _SQRT6)
 
@@ -224,7 +225,7 @@ class Wavefront:
         """
         x, y = _pupil_coordinates(x_mm, y_mm, self.pupil_radius_mm)
         total = np.zeros(x.shape, dtype=np.float64)
-        for j, n, m, c in self.modes():
+        for _, n, m, c in self.modes():
             total += c * zk.zernike_xy(n, m, x, y)
         return total
 
@@ -236,7 +237,7 @@ class Wavefront:
         x, y = _pupil_coordinates(x_mm, y_mm, radius)
         gx = np.zeros(x.shape, dtype=np.float64)
         gy = np.zeros(x.shape, dtype=np.float64)
-        for j, n, m, c in self.modes():
+        for _, n, m, c in self.modes():
             dx, dy = zk.gradient(n, m, x, y)
             gx += c * dx
             gy += c * dy

@@ -181,7 +181,7 @@ def zernike(
 def _coordinates(*arrays: npt.ArrayLike, names: tuple[str, ...]) -> list[np.ndarray]:
     """Broadcast float64 coordinate arrays; refuse NaN/inf so no NaN can come out."""
     out = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in arrays))
-    for array, name in zip(out, names):
+    for array, name in zip(out, names, strict=True):
         if not np.all(np.isfinite(array)):
             raise ValueError(f"{name} must be finite (no NaN or inf)")
     return out

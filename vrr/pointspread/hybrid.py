@@ -150,7 +150,7 @@ def _combined_kernel(
     side = max(image.shape[0] for image, _ in kernels)
     combined = np.zeros((side, side))
     outside = 0.0
-    for (image, out), weight in zip(kernels, weights):
+    for (image, out), weight in zip(kernels, weights, strict=True):
         lo = (side - image.shape[0]) // 2
         combined[lo : lo + image.shape[0], lo : lo + image.shape[0]] += weight * image
         outside += weight * out

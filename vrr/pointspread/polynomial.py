@@ -107,7 +107,8 @@ class TensorPolynomial:
         return self._slopes[samples]
 
     def slope_quantile_rad(self, fraction: float, samples: int = 129) -> float:
-        """Radius (rad) of ``|∇W|`` that a ``fraction`` of the (uniformly weighted) pupil stays within."""
+        """Radius (rad) of ``|∇W|`` that a ``fraction`` of the (uniformly weighted) pupil stays
+        within."""
         return float(np.quantile(self._disk_slopes(samples), fraction))
 
     def max_slope_rad(self, samples: int = 129) -> float:

@@ -2,7 +2,8 @@
 
 Pure numerics on primitives (the public entry point is :func:`vrr.pointspread.psf`;
 :mod:`vrr.pointspread` states the sign chain). Angles ``s`` are in radians in the OSA axes,
-pupil coordinates ``u`` in mm; the arrays returned here are indexed ``[s_y, s_x]`` with both increasing, and
+pupil coordinates ``u`` in mm; the arrays returned here are indexed ``[s_y, s_x]`` with both
+increasing, and
 :mod:`vrr.pointspread.engine` flips them into the patient's view.
 
 Sampling (all chosen from the wavefront, see :func:`plan_wave`)
@@ -296,7 +297,8 @@ def _pruned_fft_intensity(rows: np.ndarray, fine: int) -> np.ndarray:
     transposed: indexed ``[s_x, s_y]``.
 
     ``rows`` is the pupil (odd side ``m``) zero-padded to the DFT size ``n`` along x with
-    wrapped indices (:func:`vrr.pointspread.pupil_samples.pupil_rows`). Equivalent to ``fftshift(fft2(ifftshift(padded
+    wrapped indices (:func:`vrr.pointspread.pupil_samples.pupil_rows`). Equivalent to
+    ``fftshift(fft2(ifftshift(padded
     pupil)))`` cropped, but transforms only the pupil's ``m`` non-zero rows along x and only
     the wanted columns along y, places the data at wrapped indices instead of rolling
     (``fftshift`` on a 3000² array costs more than the FFT), and lays the wanted columns out

@@ -150,7 +150,8 @@ def depth_layers(scene, sensor, pose, width, height, n_layers, peel_class):
 
 
 def samples_per_call(width: int, height: int, spp: int) -> int:
-    """Samples in one :func:`render_colour` call: whole passes of ``SAMPLES_PER_CHUNK`` or one spp."""
+    """Samples in one :func:`render_colour` call: whole passes of ``SAMPLES_PER_CHUNK`` or one
+    spp."""
     pixels = width * height
     return pixels * min(spp, max(1, SAMPLES_PER_CHUNK // max(1, pixels)))
 

@@ -1,4 +1,5 @@
-"""The margin a render needs beyond the frame so that blur near its edges is exact (``--overscan auto``).
+"""The margin a render needs beyond the frame so that blur near its edges is exact (``--overscan
+auto``).
 
 What the eye sees at the frame's edge depends on what lies beyond it: a ray through the rim of
 a pupil of diameter ``p`` looks past a pixel by the blur radius ``p · |v − v_s| / 2`` (radians;
@@ -13,7 +14,8 @@ a depth probe (one pinhole ray per :data:`PROBE_STRIDE_PX` × :data:`PROBE_STRID
 vergence anywhere in ``[0, max_dpt]``: focused from infinity to 0.1 m, or a refractive error
 that puts it there), so the largest defocus is ``max(v_near, max_dpt − v_far)``, and a pupil of
 :data:`DEFAULT_MAX_PUPIL_MM` (the largest a dark-adapted young eye opens to; ``--max-pupil``).
-A scene at one distance (a chart) still gets the margin a blurred view of it needs. The probe covers the frame plus the margin
+A scene at one distance (a chart) still gets the margin a blurred view of it needs. The probe covers
+the frame plus the margin
 found so far, and is repeated until the margin stops growing, so a ground plane that comes
 nearer below the frame is seen as it is. ``margin = ceil(radius / pitch) + 1`` px (one pixel for
 the bilinear splat of the geometric PSF).
@@ -105,7 +107,8 @@ def margin_px(max_defocus_dpt: float, max_pupil_diameter_mm: float, pitch_arcmin
 
 
 def fitting_margin_px(frame_w: int, frame_h: int, needed_px: int, budget: float) -> int:
-    """Largest margin ``<= needed_px`` whose simulation at the blur of ``needed_px`` fits ``budget``.
+    """Largest margin ``<= needed_px`` whose simulation at the blur of ``needed_px`` fits
+    ``budget``.
 
     The simulation's peak memory (:func:`vrr.layered.estimate_memory_bytes`, occlusion
     compositing) for the frame plus margin, with PSFs of ``2 needed_px + 1`` px; -1 when even

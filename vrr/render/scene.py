@@ -252,7 +252,8 @@ def check_render_work(width: int, height: int, overscan_px: int, layers: int, sp
     """Refuse a render that Mitsuba cannot take or that exceeds the memory budget.
 
     The estimate is :func:`vrr.render.camera.estimate_render_bytes` (pixels x layers), and
-    the samples of one render call (pixels x spp per call) must fit Dr.Jit; checked before Mitsuba allocates anything, because a
+    the samples of one render call (pixels x spp per call) must fit Dr.Jit; checked before Mitsuba
+    allocates anything, because a
     render too big for memory ends the whole Python process (SIGSEGV), not in an exception.
 
     Raises

@@ -329,10 +329,10 @@ def _lenslet_data(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Validated lenslet arrays with the zero-weight lenslets left out."""
     names = ("x_mm", "y_mm", "slope_x", "slope_y")
-    arrays = [_vector(a, name) for a, name in zip((x_mm, y_mm, slope_x, slope_y), names)]
+    arrays = [_vector(a, name) for a, name in zip((x_mm, y_mm, slope_x, slope_y), names, strict=True)]
     sizes = {a.size for a in arrays}
     if len(sizes) != 1:
-        shapes = ", ".join(f"{name} {a.size}" for name, a in zip(names, arrays))
+        shapes = ", ".join(f"{name} {a.size}" for name, a in zip(names, arrays, strict=True))
         raise ValueError(f"x_mm, y_mm, slope_x and slope_y must have the same length, got {shapes}")
     x, y, sx, sy = arrays
     if weights is None:

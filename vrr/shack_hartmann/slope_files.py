@@ -57,7 +57,9 @@ def read_slopes_csv(
                 f"{table.path}: line {number}: expected {len(wanted)} columns "
                 f"(x_mm,y_mm,slope_x,slope_y{',weight' if has_weight else ''}), got {list(row)!r}"
             )
-        values.append([table.number(number, row[k], name) for k, name in zip(wanted, names)])
+        # names has the weight column's name too; wanted may stop before it
+        values.append([table.number(number, row[k], name)
+                       for k, name in zip(wanted, names, strict=False)])
     if not values:
         raise ValueError(f"{table.path}: no slope rows after the header")
     array = np.array(values, dtype=np.float64)
@@ -77,6 +79,6 @@ def write_slopes_csv(
     if len({c.size for c in columns}) != 1:
         raise ValueError("x_mm, y_mm, slope_x and slope_y must have the same length")
     lines = [",".join(SLOPE_COLUMNS)]
-    lines += [",".join(repr(float(v)) for v in row) for row in zip(*columns)]
+    lines += [",".join(repr(float(v)) for v in row) for row in zip(*columns, strict=True)]
     with atomic_path(path) as temp:
         temp.write_text("\n".join(lines) + "\n", encoding="utf-8")

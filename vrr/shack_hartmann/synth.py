@@ -124,7 +124,7 @@ def _add_spots(image: np.ndarray, rows: np.ndarray, cols: np.ndarray, profile: P
     """Add separable spots ``p(r) p(c)`` centred at ``(rows, cols)`` into ``image`` in place."""
     function, reach = profile
     height, width = image.shape
-    for r, c in zip(rows, cols):
+    for r, c in zip(rows, cols, strict=True):
         r0, c0 = round(r), round(c)
         rr = np.arange(max(r0 - reach, 0), min(r0 + reach + 1, height), dtype=np.float64)
         cc = np.arange(max(c0 - reach, 0), min(c0 + reach + 1, width), dtype=np.float64)

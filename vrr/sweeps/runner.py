@@ -156,7 +156,8 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
 
     One thread per process: vrr's FFTs and PSFs are numpy work that holds the GIL in parts, so
     processes, not threads, use the cores (and ``VRR_THREADS=1`` in each worker keeps vrr's own
-    threads, :mod:`vrr.threads`, from contending with them). Each worker's memory budget (:mod:`vrr.memory`,
+    threads, :mod:`vrr.threads`, from contending with them). Each worker's memory budget
+    (:mod:`vrr.memory`,
     ``VRR_MEMORY_GB`` in its environment) is this process's budget divided by ``workers``, so
     frames running side by side never plan more than the machine has. The scheduler's HTTP
     server (the dashboard, where bokeh is installed) listens on a free port of 127.0.0.1.

@@ -175,7 +175,7 @@ def _list(data: Mapping[str, Any], key: str, where: str, *, strings: bool = True
 
 def _unique(labels: list[str], sources: list[str], field: str, what: str) -> None:
     seen: dict[str, str] = {}
-    for label, source in zip(labels, sources):
+    for label, source in zip(labels, sources, strict=True):
         if label in seen:
             _fail(field, f"{what} {label!r} ({seen[label]} and {source}); rename one")
         seen[label] = source

@@ -120,13 +120,13 @@ def plan_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str]) -> SweepPlan:
             strehl = strehl_ratio(eye.wavefront_at(0.0), stiles_crawford_rho=eye.stiles_crawford_rho)
             optics[source.label, pupil] = (strehl, eye.viewing_wavefront.higher_order_rms_um)
     tasks = []
-    for i, (path, scene) in enumerate(zip(spec.inputs, scenes)):
+    for i, (path, scene) in enumerate(zip(spec.inputs, scenes, strict=True)):
         distances = [_focus_m(f, scene, path) for f in spec.focus]
         for source in spec.eyes:
             for pupil in spec.pupils_mm or (None,):
                 eye = eyes[source.label, pupil]
                 strehl, ho_rms = optics[source.label, pupil]
-                for focus, focus_m in zip(spec.focus, distances):
+                for focus, focus_m in zip(spec.focus, distances, strict=True):
                     output = "/".join((FRAMES, path.stem, source.label,
                                        pupil_label(eye.pupil_diameter_mm),
                                        f"{focus_label(focus)}.{spec.format}"))
