@@ -33,4 +33,5 @@ gallery-check:
 
 test: llvm
 	$(PIP) install -q -e ".[test]"
+	$(PYTHON) -m ruff check .
 	$(PYTHON) -m pytest -q

@@ -64,7 +64,8 @@ def test_integer_refusals_name_the_allowed_values(value, kwargs, words):
 
 def test_one_of_and_boolean():
     assert checks.one_of("sum", "compositing", ("occlusion", "sum")) == "sum"
-    with pytest.raises(ValueError, match="compositing must be one of 'occlusion', 'sum'; got 'over'"):
+    with pytest.raises(ValueError,
+                       match="compositing must be one of 'occlusion', 'sum'; got 'over'"):
         checks.one_of("over", "compositing", ("occlusion", "sum"))
     assert checks.boolean(np.bool_(True), "chromatic") is True
     with pytest.raises(ValueError, match="chromatic must be True or False, got 1"):
@@ -76,7 +77,8 @@ def test_parse_focus():
     assert checks.parse_focus(" 20/160 ", targets) == 0.4512
     assert checks.parse_focus("Infinity", targets) == math.inf
     assert checks.parse_focus("2.5", {}) == 2.5
-    with pytest.raises(ValueError, match=r"--focus must be a distance .* \(20/160, card\); got 'wall'"):
+    with pytest.raises(ValueError,
+                       match=r"--focus must be a distance .* \(20/160, card\); got 'wall'"):
         checks.parse_focus("wall", targets)
     for bad in ("0", "-1", "nan"):
         with pytest.raises(ValueError, match="must be > 0 metres"):

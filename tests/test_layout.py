@@ -45,7 +45,8 @@ def test_packages_declare_all():
         tree = ast.parse(init.read_text(encoding="utf-8"))
         exports = [n for n in tree.body if isinstance(n, ast.Assign)
                    and any(getattr(t, "id", None) == "__all__" for t in n.targets)]
-        has_public = any(isinstance(n, (ast.ImportFrom, ast.FunctionDef, ast.ClassDef)) for n in tree.body)
+        has_public = any(isinstance(n, (ast.ImportFrom, ast.FunctionDef, ast.ClassDef))
+                         for n in tree.body)
         assert exports or not has_public, f"{init.relative_to(PACKAGE)} re-exports without __all__"
 
 

@@ -32,7 +32,8 @@ def test_environment_sets_the_budget(monkeypatch):
 @pytest.mark.parametrize("text", ["lots", "0", "-2", "inf", "nan"])
 def test_a_bad_environment_value_is_named(monkeypatch, text):
     monkeypatch.setenv(memory.ENV_BUDGET_GB, text)
-    with pytest.raises(ValueError, match=f"VRR_MEMORY_GB must be a number of GiB > 0, got '{text}'"):
+    with pytest.raises(ValueError,
+                       match=f"VRR_MEMORY_GB must be a number of GiB > 0, got '{text}'"):
         memory.budget_bytes()
 
 

@@ -32,7 +32,8 @@ def test_import_vrr_does_not_import_mitsuba_or_the_psf_engine():
         "import sys, vrr; vrr.Wavefront({4: 0.1}, 6.0); vrr.load_eye('emmetrope'); "
         "print('mitsuba' in sys.modules, 'drjit' in sys.modules, 'scipy.fft' in sys.modules)"
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True)
     assert result.stdout.split() == ["False", "False", "False"]
 
 
@@ -48,7 +49,8 @@ def test_every_old_module_path_names_its_new_home():
         "        print(exc)\n"
         "print(callable(vrr.simulate))\n"
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True)
     expected = [f"{old} moved in vrr 0.2: use {new}" for old, new in MOVED.items()] + ["True"]
     assert result.stdout.splitlines() == expected
     for new in MOVED.values():  # and each new home exists
@@ -64,6 +66,7 @@ def test_a_stale_folder_of_an_old_package_does_not_shadow_the_message(tmp_path):
         "try:\n    import vrr.simulate.core\nexcept ModuleNotFoundError as exc:\n    print(exc)\n"
         "print(callable(vrr.simulate))\n"
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True)
     assert result.stdout.splitlines() == [
         "vrr.simulate moved in vrr 0.2: use vrr.layered (vrr.simulate is the function)", "True"]

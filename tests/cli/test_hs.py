@@ -43,7 +43,8 @@ def test_synth_then_fit_slope_csv(tmp_path):
     assert main(["hs", "fit", str(slopes), "--pitch", "0.4", "--pupil", "6", "-o", str(out)]) == 0
     fitted = read_eye_file(out).wavefront
     truth = load_eye(PRESET).wavefront
-    np.testing.assert_allclose(fitted.coefficients_um[1:], truth.coefficients_um[1:], atol=CSV_TOL_UM)
+    np.testing.assert_allclose(fitted.coefficients_um[1:], truth.coefficients_um[1:],
+                               atol=CSV_TOL_UM)
 
 
 def test_refused_fit_is_one_line_and_writes_nothing(tmp_path, capsys):

@@ -67,8 +67,10 @@ def test_a_command_alone_prints_its_actions(capsys):
 def test_errors_are_one_line_without_traceback(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[wavefront]\npupil_diameter_mm = -1\n")
-    for args in (["eye", "show", "nobody"], ["eye", "show", str(bad)], ["eye", "show", "typical-6mm", "--pupil", "9"]):
-        result = subprocess.run([sys.executable, "-m", "vrr", *args], capture_output=True, text=True)
+    for args in (["eye", "show", "nobody"], ["eye", "show", str(bad)],
+                 ["eye", "show", "typical-6mm", "--pupil", "9"]):
+        result = subprocess.run([sys.executable, "-m", "vrr", *args], capture_output=True,
+                                text=True)
         assert result.returncode == 2, args
         assert result.stderr.startswith("vrr: error: ") and result.stderr.count("\n") == 1
         assert "Traceback" not in result.stderr
@@ -79,7 +81,8 @@ def test_library_messages_are_reworded_in_flags():
 
     simulate = build_parser().parse_args(
         ["simulate", "x.exr", "--eye", "e", "--focus", "1", "-o", "y.png"]).command_parser
-    assert in_flags("use tone='reinhard' to compress", simulate) == "use --tone reinhard to compress"
+    assert in_flags("use tone='reinhard' to compress", simulate) == \
+        "use --tone reinhard to compress"
     assert in_flags("a coarser pitch_arcmin, or method='geometric'", simulate) == \
         "a coarser --pitch, or --method geometric"
     assert in_flags("give depth_scale= in metres", simulate) == "give --depth-scale in metres"

@@ -69,7 +69,9 @@ class TestCommand:
         (["--focus", "1", "--step", "0"], "--step must be"),
         (["--focus", "1", "--step", "1e-6"], "more than the 1002 vrr allows"),
     ])
-    def test_errors_are_one_line_and_leave_no_file(self, scene_exr, tmp_path, capsys, argv, message):
+    def test_errors_are_one_line_and_leave_no_file(
+        self, scene_exr, tmp_path, capsys, argv, message
+    ):
         path, _, _ = scene_exr
         out = tmp_path / "bad.png"
         # a repeated --eye overrides the first (argparse keeps the last)
@@ -173,7 +175,8 @@ class TestOtherRenderers:
         _blender_exr(tmp_path / "b2.exr", rgb, depth, layers=("ViewLayer", "Sky"))
         args = ["--eye", "emmetrope", "--focus", "1", "-o", str(tmp_path / "o.png")]
         assert main(["simulate", str(tmp_path / "b.exr"), *args]) == 2
-        assert "give --pitch ARCMIN or the camera's horizontal field --fov DEG" in capsys.readouterr().err
+        assert ("give --pitch ARCMIN or the camera's horizontal field --fov DEG"
+                in capsys.readouterr().err)
         assert main(["simulate", str(tmp_path / "b2.exr"), "--pitch", "1", *args]) == 2
         assert "choose one with --layer NAME" in capsys.readouterr().err
         assert main(["simulate", str(tmp_path / "b2.exr"), "--pitch", "1", "--layer", "Sky",
@@ -188,7 +191,8 @@ class TestOtherRenderers:
         base = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
                 "vrr.pitch_arcmin": "1.0"}
         channels = {c: rgb[..., k].copy() for k, c in enumerate("RGB")}
-        with OpenEXR.File(dict(base), {**channels, "Z": np.full(rgb.shape[:2], 800, np.uint32)}) as f:
+        z_mm = np.full(rgb.shape[:2], 800, np.uint32)
+        with OpenEXR.File(dict(base), {**channels, "Z": z_mm}) as f:
             f.write(str(tmp_path / "mm.exr"))
         header = {**base, "dataWindow": (np.array([8, 8], np.int32), np.array([39, 31], np.int32)),
                   "displayWindow": (np.array([0, 0], np.int32), np.array([31, 23], np.int32))}

@@ -9,7 +9,8 @@ from vrr.io.csv_table import is_number, read_csv_table
 
 
 def test_comments_header_rows_and_line_numbers(tmp_path):
-    path = write_text(tmp_path, '# pupil = 6\n\nJ , Value\n4,"0.1"\n# late comment\n7,-2e-3\n', "t.csv")
+    path = write_text(tmp_path, '# pupil = 6\n\nJ , Value\n4,"0.1"\n# late comment\n7,-2e-3\n',
+                      "t.csv")
     table = read_csv_table(path, what="coefficient", columns="j,value")
     assert table.comments == ((1, "pupil = 6"), (5, "late comment"))
     assert table.header == ("j", "value")

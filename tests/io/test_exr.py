@@ -108,7 +108,8 @@ def test_clear_errors(tmp_path, rng):
         vrr.read_exr(tmp_path / "nocolour.exr")
     bad = depth.copy()
     bad[1, 1] = np.nan
-    _write_raw(tmp_path / "nan.exr", {**{c: rgb[..., k].copy() for k, c in enumerate("RGB")}, "Z": bad})
+    _write_raw(tmp_path / "nan.exr",
+               {**{c: rgb[..., k].copy() for k, c in enumerate("RGB")}, "Z": bad})
     with pytest.raises(ValueError, match="NaN"):
         vrr.read_exr(tmp_path / "nan.exr")
     with pytest.raises(FileNotFoundError):
@@ -147,7 +148,8 @@ RADIAL_TOL = 5e-7
 
 def _blender_channels(rgb, depth, layer="ViewLayer"):
     """Channels as Blender/Cycles writes a multilayer EXR: half colour + alpha, float Z."""
-    channels = {f"{layer}.Combined.{c}": rgb[..., k].astype(np.float16) for k, c in enumerate("RGB")}
+    channels = {f"{layer}.Combined.{c}": rgb[..., k].astype(np.float16)
+                for k, c in enumerate("RGB")}
     channels[f"{layer}.Combined.A"] = np.ones(rgb.shape[:2], np.float16)
     channels[f"{layer}.Depth.Z"] = depth.astype(np.float32)
     return channels
@@ -163,7 +165,8 @@ def test_blender_multilayer_half_colour_and_sky(tmp_path, rng):
     np.testing.assert_array_equal(depth2.ravel()[1:], depth.ravel()[1:])
     # the depth channel by its full name, or after the layer's prefix, reads the same
     for name in ("ViewLayer.Depth.Z", "Depth.Z"):
-        np.testing.assert_array_equal(vrr.read_exr(tmp_path / "b.exr", depth_channel=name)[1], depth2)
+        np.testing.assert_array_equal(vrr.read_exr(tmp_path / "b.exr", depth_channel=name)[1],
+                                      depth2)
 
 
 def test_several_view_layers_need_a_choice(tmp_path, rng):
@@ -172,8 +175,10 @@ def test_several_view_layers_need_a_choice(tmp_path, rng):
                                      **_blender_channels(*back, "RenderLayer")})
     with pytest.raises(ValueError, match=r"2 layers .*'RenderLayer', 'ViewLayer'.*layer=NAME"):
         vrr.read_exr(tmp_path / "b2.exr")
-    np.testing.assert_array_equal(vrr.read_exr(tmp_path / "b2.exr", layer="RenderLayer")[1], back[1])
-    np.testing.assert_array_equal(vrr.read_exr(tmp_path / "b2.exr", layer="ViewLayer")[1], front[1])
+    np.testing.assert_array_equal(vrr.read_exr(tmp_path / "b2.exr", layer="RenderLayer")[1],
+                                  back[1])
+    np.testing.assert_array_equal(vrr.read_exr(tmp_path / "b2.exr", layer="ViewLayer")[1],
+                                  front[1])
     with pytest.raises(ValueError, match="no layer 'Nope'"):
         vrr.read_exr(tmp_path / "b2.exr", layer="Nope")
 
@@ -231,7 +236,8 @@ def test_integer_depth_needs_a_scale(tmp_path, rng):
     with pytest.raises(ValueError, match="holds integers.*depth_scale="):
         vrr.read_exr(tmp_path / "mm.exr")
     depth = vrr.read_exr(tmp_path / "mm.exr", depth_scale=0.001)[1]
-    assert depth[0, 0] == np.inf and np.all(depth.ravel()[1:] == np.float32(2000 * np.float32(0.001)))
+    assert depth[0, 0] == np.inf
+    assert np.all(depth.ravel()[1:] == np.float32(2000 * np.float32(0.001)))
 
 
 @pytest.mark.parametrize("name", ["distance.Y", "dd.y.T"])
@@ -260,7 +266,12 @@ def test_radial_distance_becomes_z_depth(tmp_path, name):
 def test_truncated_files_give_one_clear_error(tmp_path, rng, capfd, cut):
     rgb, depth = _random_layer(rng, 32, 40)
     data = vrr.write_exr(tmp_path / "a.exr", rgb, depth).read_bytes()
-    size = cut if isinstance(cut, int) and cut > 0 else int(len(data) * cut) if cut < 1 and cut > 0 else len(data) + cut
+    if isinstance(cut, int) and cut > 0:
+        size = cut
+    elif 0 < cut < 1:
+        size = int(len(data) * cut)
+    else:
+        size = len(data) + cut
     (tmp_path / "cut.exr").write_bytes(data[:size])
     capfd.readouterr()
     with pytest.raises(ValueError, match=r"'.*cut\.exr': truncated or not a readable OpenEXR file"):

@@ -145,7 +145,8 @@ class TestSimulateBorder:
         rgb = texture(rng, (40, 60))
         depth = np.full((40, 60), 1.0, np.float32)  # 1 D from an eye focused at infinity
         kernel = disk_kernels(1.0)
-        expected = approximate_border_px({0: kernel}, np.zeros((40, 60), np.intp), np.zeros((40, 60)))
+        expected = approximate_border_px({0: kernel}, np.zeros((40, 60), np.intp),
+                                         np.zeros((40, 60)))
         with pytest.warns(ApproximateBorderWarning) as record:
             vrr.simulate(rgb, depth, _eye(), focus_distance_m=math.inf, kernels=_disk_provider,
                          progress=False)

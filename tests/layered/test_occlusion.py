@@ -110,14 +110,19 @@ def mitsuba_card_scene(mi):
         "type": "scene",
         "integrator": {"type": "path", "max_depth": 1},
         "sensor": {"type": "perspective", "fov": 10.0,
-                   "to_world": transform().look_at(origin=[0, 0, 0], target=[0, 0, 1], up=[0, 1, 0]),
+                   "to_world": transform().look_at(origin=[0, 0, 0], target=[0, 0, 1],
+                                                   up=[0, 1, 0]),
                    "film": {"type": "hdrfilm", "width": SIZE, "height": SIZE}},
         "wall": {"type": "rectangle", "bsdf": black,
-                 "to_world": transform().translate([0, 0, WALL_M]).rotate([0, 1, 0], 180).scale(0.05),
-                 "emitter": {"type": "area", "radiance": checker([0.9, 0.2, 0.1], [0.1, 0.5, 0.9], 83)}},
+                 "to_world": transform().translate([0, 0, WALL_M]).rotate([0, 1, 0], 180)
+                 .scale(0.05),
+                 "emitter": {"type": "area",
+                             "radiance": checker([0.9, 0.2, 0.1], [0.1, 0.5, 0.9], 83)}},
         "card": {"type": "rectangle", "bsdf": black,
-                 "to_world": transform().translate([0.01, 0, CARD_M]).rotate([0, 1, 0], 180).scale(0.01),
-                 "emitter": {"type": "area", "radiance": checker([0.9, 0.9, 0.9], [0.3, 0.3, 0.2], 23)}},
+                 "to_world": transform().translate([0.01, 0, CARD_M]).rotate([0, 1, 0], 180)
+                 .scale(0.01),
+                 "emitter": {"type": "area",
+                             "radiance": checker([0.9, 0.9, 0.9], [0.3, 0.3, 0.2], 23)}},
     }
 
 

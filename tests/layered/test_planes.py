@@ -87,7 +87,8 @@ def test_a_step_that_would_make_too_many_planes_is_refused_before_any_work(clear
     # 0.01 D over 10 D is the finest allowed: with the sharp vergence off the 0.01 D lattice,
     # 0, 0.005, 0.015, ..., 9.995 and 10 are exactly MAX_PLANES planes
     assert plane_vergences(0.005, 0.01, 10.0).size == MAX_PLANES
-    with pytest.raises(ValueError, match=r"step_dpt 1e-06 D over max_dpt 10 D .* more than the 1002"):
+    with pytest.raises(ValueError,
+                       match=r"step_dpt 1e-06 D over max_dpt 10 D .* more than the 1002"):
         plane_vergences(0.0, 1e-6, 10.0)
     rgb = np.zeros((8, 8, 3), np.float32)
     with pytest.raises(ValueError, match="step_dpt"):  # the Python API too, not only the CLI

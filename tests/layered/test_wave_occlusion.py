@@ -57,7 +57,8 @@ def edge_scene():
     front = image(np.where(on_card, card, wall))
     depth = np.broadcast_to(np.where(on_card, CARD_M, WALL_M), (ROWS, WIDTH)).astype(np.float32)
     behind = [(image(np.where(on_card, wall, 0.0)),
-               np.broadcast_to(np.where(on_card, WALL_M, np.inf), (ROWS, WIDTH)).astype(np.float32))]
+               np.broadcast_to(np.where(on_card, WALL_M, np.inf), (ROWS, WIDTH))
+               .astype(np.float32))]
     return front, depth, behind, truth
 
 

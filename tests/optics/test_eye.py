@@ -15,7 +15,8 @@ INF = math.inf
 
 
 def myope(age=25.0):
-    return Eye(Wavefront.from_prescription(-2.0, pupil_diameter_mm=5.0), focusing="natural", age_years=age)
+    return Eye(Wavefront.from_prescription(-2.0, pupil_diameter_mm=5.0), focusing="natural",
+               age_years=age)
 
 
 def test_viewing_pupil_defaults_to_measured_and_may_only_shrink():
@@ -95,7 +96,8 @@ def test_given_amplitude_overrides_age():
 
 
 def test_hyperope_uses_accommodation_for_distance():
-    eye = Eye(Wavefront.from_prescription(+1.5, pupil_diameter_mm=4.0), focusing="natural", age_years=60)
+    eye = Eye(Wavefront.from_prescription(+1.5, pupil_diameter_mm=4.0), focusing="natural",
+              age_years=60)
     # 0.5 D of amplitude cannot cover +1.5 D at infinity: 1 D residual, relatively hyperopic
     assert eye.defocus_dpt(INF, INF) == pytest.approx(1.0)
 
@@ -121,7 +123,8 @@ def test_chromatic_wavelength_range_checked():
 def test_stiles_crawford_amplitude():
     eye = Eye(Wavefront({}, 6.0), stiles_crawford_rho=0.05)
     amplitude = eye.pupil_amplitude(np.array([0.0, 2.0, 3.0, 3.1]), np.zeros(4))
-    assert amplitude == pytest.approx([1.0, math.sqrt(10 ** (-0.05 * 4)), math.sqrt(10 ** (-0.05 * 9)), 0.0])
+    assert amplitude == pytest.approx(
+        [1.0, math.sqrt(10 ** (-0.05 * 4)), math.sqrt(10 ** (-0.05 * 9)), 0.0])
 
 
 @pytest.mark.parametrize("distance", [0.0, -1.0, math.nan, "far"])
@@ -146,7 +149,8 @@ def test_presets_load_and_model_what_they_say(repo_root):
     assert max(higher, key=higher.get) == (3, -1)
     night = vrr.load_eye("lasik-night")
     assert night.pupil_diameter_mm == 7.0
-    assert night.viewing_wavefront.rescaled(4.5).higher_order_rms_um < 0.1 * night.viewing_wavefront.higher_order_rms_um
+    assert (night.viewing_wavefront.rescaled(4.5).higher_order_rms_um
+            < 0.1 * night.viewing_wavefront.higher_order_rms_um)
     presbyope = vrr.load_eye("presbyope-60")
     assert presbyope.focusing == "natural" and presbyope.amplitude_dpt == pytest.approx(0.5)
     assert vrr.load_eye("myope-2d").in_focus_distance_m(INF) == pytest.approx(0.5, rel=0.05)

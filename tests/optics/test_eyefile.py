@@ -36,7 +36,8 @@ def test_good_toml(tmp_path):
 
 
 def test_prescription_table(tmp_path):
-    text = "[prescription]\nsphere_dpt = -2.0\ncylinder_dpt = -1.0\naxis_deg = 90\nvertex_distance_mm = 12\npupil_diameter_mm = 5\n"
+    text = ("[prescription]\nsphere_dpt = -2.0\ncylinder_dpt = -1.0\naxis_deg = 90\n"
+            "vertex_distance_mm = 12\npupil_diameter_mm = 5\n")
     eye = vrr.Eye.from_file(write(tmp_path, text))
     assert eye.wavefront.to_prescription(12.0) == pytest.approx((-2.0, -1.0, 90.0))
 
@@ -44,25 +45,35 @@ def test_prescription_table(tmp_path):
 BAD_TOML = [
     ("not = toml = at all", "not a valid TOML"),
     ("[wavefront]\ncoefficients_um = {}\n", "wavefront.pupil_diameter_mm: is required"),
-    ("[wavefront]\npupil_diameter_mm = -6\n", "wavefront.pupil_diameter_mm must be a finite number > 0"),
+    ("[wavefront]\npupil_diameter_mm = -6\n",
+     "wavefront.pupil_diameter_mm must be a finite number > 0"),
     ('[wavefront]\npupil_diameter_mm = "six"\n', "wavefront.pupil_diameter_mm must be a number"),
-    ('[wavefront]\npupil_diameter_mm = 6\ncoefficients_um = { "4" = "big" }\n', "coefficients_um.4 must be a number"),
-    ('[wavefront]\npupil_diameter_mm = 6\ncoefficients_um = { "-1" = 0.1 }\n', "coefficients_um.-1"),
+    ('[wavefront]\npupil_diameter_mm = 6\ncoefficients_um = { "4" = "big" }\n',
+     "coefficients_um.4 must be a number"),
+    ('[wavefront]\npupil_diameter_mm = 6\ncoefficients_um = { "-1" = 0.1 }\n',
+     "coefficients_um.-1"),
     ('[wavefront]\npupil_diameter_mm = 6\ncoefficients_um = { "x" = 0.1 }\n', "coefficients_um.x"),
     ('[wavefront]\npupil_diameter_mm = 6\ncoefficients_um = { "99999" = 0.1 }\n', "j out of range"),
     ("[wavefront]\npupil_diameter_mm = 6\npupil_mm = 3\n", "wavefront.pupil_mm: unknown key"),
     ("colour = 1\n[wavefront]\npupil_diameter_mm = 6\n", "colour: unknown key"),
     ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nfocus = 'ideal'\n", "eye.focus: unknown key"),
-    ("[wavefront]\npupil_diameter_mm = 6\n[eye]\npupil_diameter_mm = 7\n", "eye.pupil_diameter_mm: viewing pupil 7"),
-    ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nfocusing = 'auto'\n", "eye.focusing must be one of"),
-    ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nage_years = -5\n", "eye.age_years must be a finite number >= 0"),
+    ("[wavefront]\npupil_diameter_mm = 6\n[eye]\npupil_diameter_mm = 7\n",
+     "eye.pupil_diameter_mm: viewing pupil 7"),
+    ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nfocusing = 'auto'\n",
+     "eye.focusing must be one of"),
+    ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nage_years = -5\n",
+     "eye.age_years must be a finite number >= 0"),
     ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nchromatic = 1\n", "eye.chromatic"),
-    ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nfocusing = 'natural'\n", "age_years or accommodation"),
+    ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nfocusing = 'natural'\n",
+     "age_years or accommodation"),
     ("name = 'x'\n", "exactly one of"),
-    ("[wavefront]\npupil_diameter_mm = 6\n[prescription]\nsphere_dpt = 1\npupil_diameter_mm = 6\n", "exactly one of"),
+    ("[wavefront]\npupil_diameter_mm = 6\n[prescription]\nsphere_dpt = 1\npupil_diameter_mm = 6\n",
+     "exactly one of"),
     ("[prescription]\npupil_diameter_mm = 6\n", "prescription.sphere_dpt: is required"),
-    ("[prescription]\nsphere_dpt = -2\npupil_diameter_mm = 6\naxis_deg = 270\n", "prescription.axis_deg"),
-    ("[prescription]\nsphere_dpt = -2\npupil_diameter_mm = 6\nvertex_distance_mm = -3\n", "prescription.vertex_distance_mm"),
+    ("[prescription]\nsphere_dpt = -2\npupil_diameter_mm = 6\naxis_deg = 270\n",
+     "prescription.axis_deg"),
+    ("[prescription]\nsphere_dpt = -2\npupil_diameter_mm = 6\nvertex_distance_mm = -3\n",
+     "prescription.vertex_distance_mm"),
 ]
 
 
@@ -76,13 +87,15 @@ def test_malformed_toml_names_file_and_field(tmp_path, text, message):
 
 
 def test_csv_with_header_pupil(tmp_path):
-    path = write(tmp_path, "# from the aberrometer\n# pupil_diameter_mm = 5.5\nj,coefficient_um\n4,0.2\n7,-0.05\n", "a.csv")
+    path = write(tmp_path, "# from the aberrometer\n# pupil_diameter_mm = 5.5\n"
+                           "j,coefficient_um\n4,0.2\n7,-0.05\n", "a.csv")
     eye = vrr.load_eye(path)
     assert eye.wavefront.pupil_diameter_mm == 5.5 and eye.wavefront.coefficient(3, -1) == -0.05
 
 
 def test_csv_pupil_from_argument_and_population_style_columns(tmp_path):
-    path = write(tmp_path, "ansi_j,n,m,mean_um,sd_um\n4,2,0,0.335,0.373\n12,4,0,0.094,0.098\n", "b.csv")
+    path = write(tmp_path, "ansi_j,n,m,mean_um,sd_um\n4,2,0,0.335,0.373\n12,4,0,0.094,0.098\n",
+                 "b.csv")
     with pytest.raises(ValueError, match="pupil_diameter_mm: missing"):
         vrr.load_eye(path)
     eye = vrr.Eye.from_file(path, pupil_diameter_mm=6.0)

@@ -105,7 +105,8 @@ class TestPrescription:
         assert w.power_vector()[0] == pytest.approx(-5.0 / 1.06, abs=RX_TOL)
         # +4.00 / -2.00 x 180 at 13 mm: meridians +4 (180) and +2 (90) ->
         # 4 / 0.948 = 4.219409, 2 / 0.974 = 2.053388; M = 3.136398, J0 = +1.083010
-        w = Wavefront.from_prescription(4.0, -2.0, 180.0, pupil_diameter_mm=6.0, vertex_distance_mm=13.0)
+        w = Wavefront.from_prescription(4.0, -2.0, 180.0, pupil_diameter_mm=6.0,
+                                        vertex_distance_mm=13.0)
         m_dpt, j0, j45 = w.power_vector()
         assert m_dpt == pytest.approx((4 / 0.948 + 2 / 0.974) / 2, abs=RX_TOL)
         assert j0 == pytest.approx((4 / 0.948 - 2 / 0.974) / 2, abs=RX_TOL)
@@ -122,11 +123,13 @@ class TestPrescription:
             assert w.to_prescription(vertex) == pytest.approx((sphere, cylinder, axis), abs=1e-9)
 
     def test_plus_cylinder_transposes(self):
-        w = Wavefront.from_prescription(-3.0, +1.5, 30.0, pupil_diameter_mm=6.0, vertex_distance_mm=12)
+        w = Wavefront.from_prescription(-3.0, +1.5, 30.0, pupil_diameter_mm=6.0,
+                                        vertex_distance_mm=12)
         assert w.to_prescription(12.0) == pytest.approx((-1.5, -1.5, 120.0), abs=1e-9)
 
     def test_spherical_axis_reported_as_180(self):
-        assert Wavefront.from_prescription(-2.0, pupil_diameter_mm=6.0).to_prescription()[2] == 180.0
+        w = Wavefront.from_prescription(-2.0, pupil_diameter_mm=6.0)
+        assert w.to_prescription()[2] == 180.0
 
     def test_bad_input(self):
         with pytest.raises(ValueError, match="vertex_distance_mm"):
@@ -159,7 +162,8 @@ class TestRescaling:
     def test_known_scaling_of_the_top_order(self):
         # the highest-order modes scale as (r'/r)^n exactly
         w = Wavefront({7: 0.2, 12: 0.3}, 6.0).rescaled(3.0)
-        assert w.coefficient(3, -1) == pytest.approx(0.2 / 8) and w.coefficient(4, 0) == pytest.approx(0.3 / 16)
+        assert w.coefficient(3, -1) == pytest.approx(0.2 / 8)
+        assert w.coefficient(4, 0) == pytest.approx(0.3 / 16)
         # and defocus over a pupil scales as r^2 (same dioptric power)
         rx = Wavefront.from_prescription(-2.0, pupil_diameter_mm=6.0)
         assert rx.rescaled(3.0).power_vector()[0] == pytest.approx(-2.0)

@@ -70,7 +70,8 @@ def test_orthonormal_on_an_independent_polar_grid():
     theta = (np.arange(256) + 0.5) * 2 * np.pi / 256
     r, t = np.meshgrid(rho, theta, indexing="ij")
     weight = r / np.sum(r)
-    for (n1, m1), (n2, m2) in [((4, 2), (4, 2)), ((4, 2), (6, 2)), ((5, -3), (5, -3)), ((3, 1), (3, -1))]:
+    pairs = [((4, 2), (4, 2)), ((4, 2), (6, 2)), ((5, -3), (5, -3)), ((3, 1), (3, -1))]
+    for (n1, m1), (n2, m2) in pairs:
         value = np.sum(weight * zk.zernike(n1, m1, r, t) * zk.zernike(n2, m2, r, t))
         assert value == pytest.approx(1.0 if (n1, m1) == (n2, m2) else 0.0, abs=1e-5)
 
@@ -87,7 +88,8 @@ def _radial_exact(n: int, m: int, rho: Fraction) -> Fraction:
     return total
 
 
-@pytest.mark.parametrize("n, m", [(40, 0), (40, 2), (41, 7), (44, -4), (50, 0), (50, 10), (51, 1), (60, 0)])
+@pytest.mark.parametrize(
+    "n, m", [(40, 0), (40, 2), (41, 7), (44, -4), (50, 0), (50, 10), (51, 1), (60, 0)])
 def test_high_order_against_exact_rationals(n, m):
     rhos = [Fraction(k, 37) for k in range(0, 38, 3)] + [Fraction(999, 1000), Fraction(1)]
     exact = np.array([float(_radial_exact(n, m, r)) for r in rhos])
@@ -112,7 +114,8 @@ def test_known_low_order_forms():
     assert np.allclose(zk.zernike_xy(4, 0, x, y), math.sqrt(5) * (6 * r2 * r2 - 6 * r2 + 1))
 
 
-@pytest.mark.parametrize("n, m", [(1, 1), (2, -2), (3, -1), (4, 2), (5, -5), (6, 0), (8, 4), (11, -3), (20, 2)])
+@pytest.mark.parametrize(
+    "n, m", [(1, 1), (2, -2), (3, -1), (4, 2), (5, -5), (6, 0), (8, 4), (11, -3), (20, 2)])
 def test_gradient_matches_finite_differences(n, m, rng):
     x, y = rng.uniform(-0.7, 0.7, (2, 40))
     h = 1e-6

@@ -105,7 +105,8 @@ def test_auto_criterion_is_documented_numbers() -> None:
         )
         assert method == expected
     method, _ = psf_module.choose_method(
-        rms_um=80 * lam_um, pupil_diameter_mm=7.0, wavelength_nm=555.0, pitch_arcmin=0.5, tolerance=1e-3
+        rms_um=80 * lam_um, pupil_diameter_mm=7.0, wavelength_nm=555.0, pitch_arcmin=0.5,
+        tolerance=1e-3,
     )
     assert method == "wave"  # tight tolerance: the halo matters, only waves have it
     method, _ = psf_module.choose_method(

@@ -57,7 +57,9 @@ def _fill(folder: str, n: int, seed: int) -> None:
                   disk.Path(folder))
 
 
-def test_eviction_keeps_the_folder_under_its_bound_least_recent_first(monkeypatch, tmp_path) -> None:
+def test_eviction_keeps_the_folder_under_its_bound_least_recent_first(
+    monkeypatch, tmp_path
+) -> None:
     entry = 8 * 101 * 101
     monkeypatch.setenv("VRR_PSF_CACHE_MB", str(10.5 * entry / 2**20))  # room for ~10 entries
     cache = disk.PSFCache()

@@ -90,7 +90,8 @@ def test_geometric_coma_skew_matches_the_pupil_integral(j: int, axis: int) -> No
 
 @pytest.mark.parametrize(
     "coefficients, flip_axis",
-    [({8: 2.5, 4: -1.0}, 1), ({7: 2.5, 4: 1.0}, 0), ({2: 10.0, 4: 10.0}, 1), ({1: -10.0, 4: -10.0}, 0)],
+    [({8: 2.5, 4: -1.0}, 1), ({7: 2.5, 4: 1.0}, 0), ({2: 10.0, 4: 10.0}, 1),
+     ({1: -10.0, 4: -10.0}, 0)],
 )
 def test_wave_and_geometric_agree_for_large_aberrations(
     coefficients: dict[int, float], flip_axis: int

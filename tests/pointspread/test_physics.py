@@ -69,7 +69,8 @@ def _hopkins_otf(s: float, w020_waves: float) -> float:
     if abs(a) < 1e-12:
         value, _ = integrate.quad(lambda y: math.sqrt(1 - y * y) - s, 0.0, top)
         return 4.0 / math.pi * value
-    value, _ = integrate.quad(lambda y: math.sin(a * (math.sqrt(1 - y * y) - s)), 0.0, top, limit=200)
+    value, _ = integrate.quad(lambda y: math.sin(a * (math.sqrt(1 - y * y) - s)), 0.0, top,
+                              limit=200)
     return 4.0 / (math.pi * a) * value
 
 
@@ -142,7 +143,8 @@ def test_geometric_blur_diameter(method: str, diameter: float, defocus: float) -
     """A defocused pupil blurs a point into a disk of angular diameter pupil × |Δ|."""
     pitch = 0.5
     image = psf(
-        vrr.Wavefront({}, diameter, WAVELENGTH_NM), defocus_dpt=defocus, pitch_arcmin=pitch, method=method
+        vrr.Wavefront({}, diameter, WAVELENGTH_NM), defocus_dpt=defocus, pitch_arcmin=pitch,
+        method=method,
     )
     # uniform disk: EE(r) = r²/R², so R = sqrt(2) r_50
     measured = 2.0 * math.sqrt(2.0) * _radius_enclosing(image, pitch, 0.5)

@@ -84,14 +84,16 @@ def test_unaberrated_eye_matches_thinlens_at_equal_spp(variant):
     scene = mi.load_dict({
         "type": "scene", "integrator": {"type": "path"},
         "near": {"type": "sphere", "center": [0.004, 0.0, 0.2], "radius": 0.006,
-                 "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.8, 0.1, 0.1]}}},
+                 "bsdf": {"type": "diffuse",
+                          "reflectance": {"type": "rgb", "value": [0.8, 0.1, 0.1]}}},
         "far": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 0, 0.6])
                 .rotate([0, 1, 0], 180).scale(0.2),
                 "bsdf": {"type": "diffuse", "reflectance": {"type": "checkerboard"}}},
         "light": {"type": "constant"},
     }, optimize=False)
     common = {
-        "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 0], target=[0, 0, 1], up=[0, 1, 0]),
+        "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 0], target=[0, 0, 1],
+                                                   up=[0, 1, 0]),
         "fov": 6.0,
         "film": {"type": "hdrfilm", "width": 64, "height": 48, "rfilter": {"type": "box"}},
         "sampler": {"type": "independent", "sample_count": 16},
@@ -215,7 +217,8 @@ def test_vrr_eye_works_in_plain_mitsuba_xml(variant):
             <float name="pupil_diameter_mm" value="4"/>
             <string name="eye" value="emmetrope"/>
             <float name="fov" value="2"/>
-            <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/></film>
+            <film type="hdrfilm">
+                <integer name="width" value="8"/><integer name="height" value="6"/></film>
         </sensor>
         <emitter type="constant"/>
         <integrator type="path"/>

@@ -151,7 +151,8 @@ class TestCommandLine:
         from vrr.cli import main
 
         monkeypatch.chdir(tmp_path)
-        common = ["--width", "32", "--height", "24", "--spp", "1", "--pitch", "4", "--variant", variant]
+        common = ["--width", "32", "--height", "24", "--spp", "1", "--pitch", "4",
+                  "--variant", variant]
         assert main(["render", "cubes", "-o", "auto.exr", *common]) == 0
         assert "overscan auto:" in capsys.readouterr().err
         _, _, window = read_exr(tmp_path / "auto.exr", with_window=True)

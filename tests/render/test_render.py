@@ -24,7 +24,8 @@ SEPARATION_RTOL = 0.005
 def eye_sensor(width, height):
     return {
         "type": "perspective",
-        "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 0], target=[0, 0, 1], up=[0, 1, 0]),
+        "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 0], target=[0, 0, 1],
+                                                   up=[0, 1, 0]),
         "fov": 30.0,
         "film": {"type": "hdrfilm", "width": width, "height": height},
     }
@@ -121,7 +122,8 @@ def test_two_layers_reveal_the_wall_behind_a_card(variant):
     np.testing.assert_allclose(depth0[card], card_z - 0.01, rtol=DEPTH_RTOL)
     np.testing.assert_allclose(depth1[card], wall_z, rtol=DEPTH_RTOL)
     # colour at the card's inner pixels: red in front, the wall's blue behind
-    inner = card & np.roll(card, 1, 0) & np.roll(card, -1, 0) & np.roll(card, 1, 1) & np.roll(card, -1, 1)
+    inner = (card & np.roll(card, 1, 0) & np.roll(card, -1, 0)
+             & np.roll(card, 1, 1) & np.roll(card, -1, 1))
     np.testing.assert_allclose(rgb0[inner], [[3.0, 0.0, 0.0]] * int(inner.sum()), atol=1e-5)
     np.testing.assert_allclose(rgb1[inner], [[0.0, 0.0, 2.0]] * int(inner.sum()), atol=1e-5)
     # where the wall is in front, there is nothing behind it
@@ -132,7 +134,8 @@ def test_two_layers_reveal_the_wall_behind_a_card(variant):
 def test_overscan_frame_matches_plain_render_and_exr_window(variant, tmp_path):
     scene = {"type": "scene", "sensor": eye_sensor(32, 24),
              "ball": {"type": "sphere", "center": [0.01, 0.0, 0.3], "radius": 0.02},
-             "wall": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 0, 1.0])}}
+             "wall": {"type": "rectangle",
+                      "to_world": mi.ScalarTransform4f().translate([0, 0, 1.0])}}
     plain = render_scene(scene, width=32, height=24, pitch_arcmin=6.0, spp=1, variant=variant)
     wide = render_scene(scene, tmp_path / "o.exr", width=32, height=24, pitch_arcmin=6.0, spp=1,
                         overscan_px=5, variant=variant)
@@ -146,7 +149,8 @@ def test_overscan_frame_matches_plain_render_and_exr_window(variant, tmp_path):
 
 def test_depth_is_from_eye_not_near_clip_and_scene_without_integrator_renders(variant):
     scene = {"type": "scene", "sensor": eye_sensor(8, 6),
-             "wall": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 0, 0.25])
+             "wall": {"type": "rectangle",
+                      "to_world": mi.ScalarTransform4f().translate([0, 0, 0.25])
                       .rotate([0, 1, 0], 180)},  # face the eye: diffuse is one-sided
              "light": {"type": "constant"}}
     result = render_scene(scene, width=8, height=6, pitch_arcmin=1.0, spp=4, variant=variant)
@@ -252,7 +256,8 @@ def test_impossible_work_is_refused_before_mitsuba_allocates(monkeypatch, tmp_pa
     # refused before a variant is even set: 20000^2 px would end the process (SIGSEGV)
     monkeypatch.setenv("VRR_MEMORY_GB", "8")
     with pytest.raises(vrr.memory.MemoryBudgetError,
-                       match=r"rendering 20000x20000 px \(width=20000, height=20000, overscan_px=0\)"
+                       match=r"rendering 20000x20000 px "
+                             r"\(width=20000, height=20000, overscan_px=0\)"
                              r" x 1 layer\(s\) at spp=64 needs about 5\d\.\d GiB.*8\.0 GiB budget"):
         render_scene("cubes", width=20000, height=20000)
     with pytest.raises(ValueError, match=r"200640x200480 px .* limit of 2\^32"):
@@ -261,7 +266,8 @@ def test_impossible_work_is_refused_before_mitsuba_allocates(monkeypatch, tmp_pa
         render_scene("cubes", tmp_path / "x.png", width=8, height=6)
     from vrr.render.camera import BYTES_PER_PIXEL, BYTES_PER_PIXEL_LAYER, estimate_render_bytes
 
-    assert estimate_render_bytes(20000, 20000, 1) == 20000**2 * (BYTES_PER_PIXEL + BYTES_PER_PIXEL_LAYER)
+    assert estimate_render_bytes(20000, 20000, 1) == \
+        20000**2 * (BYTES_PER_PIXEL + BYTES_PER_PIXEL_LAYER)
 
 
 def _eye_scene(sensor_type, **sensor):
@@ -313,7 +319,8 @@ def test_the_readmes_vrr_eye_snippet_in_my_card_renders(variant, repo_root, tmp_
     (tmp_path / "my_card.xml").write_text(xml, encoding="utf-8")
     result = render_scene(tmp_path / "my_card.xml", width=16, height=12, spp=2, variant=variant,
                           progress=False)
-    assert "vrr_eye" in result.attributes["vrr.sensor"] and "eye=astigmatic" in result.attributes["vrr.sensor"]
+    sensor = result.attributes["vrr.sensor"]
+    assert "vrr_eye" in sensor and "eye=astigmatic" in sensor
     assert np.isfinite(result.rgb).all()
 
 

@@ -132,7 +132,8 @@ def test_letter_meshes_are_unit_glyphs_and_assets_are_current(tmp_path):
             return (q[:, 0] - p[:, 0]) * (r[1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[0] - p[:, 0])
         point = np.array([x, y])
         s1, s2, s3 = cross(a, b, point), cross(b, c, point), cross(c, a, point)
-        return bool(np.any(((s1 >= 0) & (s2 >= 0) & (s3 >= 0)) | ((s1 <= 0) & (s2 <= 0) & (s3 <= 0))))
+        return bool(np.any(((s1 >= 0) & (s2 >= 0) & (s3 >= 0))
+                           | ((s1 <= 0) & (s2 <= 0) & (s3 <= 0))))
 
     assert covered(0.4, 0.2)       # spine
     assert not covered(-0.2, 0.2)  # gap between the arms, on the image's right
@@ -150,8 +151,10 @@ def test_a_scene_of_your_own_names_a_bundled_mesh_by_file_name(variant, tmp_path
     scene = tmp_path / "card.xml"
     scene.write_text("""<scene version="3.0.0">
         <sensor type="perspective"><float name="fov" value="2"/>
-            <transform name="to_world"><lookat origin="0,0,0" target="0,0,1" up="0,1,0"/></transform>
-            <film type="hdrfilm"><integer name="width" value="64"/><integer name="height" value="48"/></film>
+            <transform name="to_world">
+                <lookat origin="0,0,0" target="0,0,1" up="0,1,0"/></transform>
+            <film type="hdrfilm">
+                <integer name="width" value="64"/><integer name="height" value="48"/></film>
         </sensor>
         <shape type="ply" id="target:E">
             <string name="filename" value="letter_E.ply"/>

@@ -98,7 +98,8 @@ class TestSlopeMatrix:
     def test_point_model_is_the_wavefront_gradient(self, grid, rng):
         x, y = grid
         wavefront = random_wavefront(rng)
-        s = slope_matrix(x, y, pupil_diameter_mm=PUPIL_MM, max_order=ORDER) @ wavefront.coefficients_um
+        matrix = slope_matrix(x, y, pupil_diameter_mm=PUPIL_MM, max_order=ORDER)
+        s = matrix @ wavefront.coefficients_um
         sx, sy = wavefront.slopes(x, y)
         np.testing.assert_allclose(np.concatenate([sx, sy]), s, rtol=QUADRATURE_RTOL, atol=1e-18)
 

@@ -192,7 +192,8 @@ class TestCentroids:
         found = find_spots(synthesize_spots(FLAT, **kw), spacing_px=PITCH_MM * 1e3 / PIXEL_UM)
         x, y = lenslet_grid(PUPIL_MM, PITCH_MM)
         mm_to_px = 1e3 / PIXEL_UM
-        truth = np.column_stack([(SHAPE[0] - 1) / 2 - y * mm_to_px, (SHAPE[1] - 1) / 2 + x * mm_to_px])
+        truth = np.column_stack([(SHAPE[0] - 1) / 2 - y * mm_to_px,
+                                 (SHAPE[1] - 1) / 2 + x * mm_to_px])
         truth = truth[np.lexsort((truth[:, 1], np.round(truth[:, 0])))]
         assert found.shape == truth.shape
         # noise-free pixel-integrated Gaussians: see NOISE_FREE_RMS_TOL_UM

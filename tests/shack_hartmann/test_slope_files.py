@@ -29,8 +29,10 @@ class TestSlopeCsv:
         np.testing.assert_array_equal(rx, x)
         np.testing.assert_array_equal(rsy, sy)
         np.testing.assert_array_equal(rw, weights)
-        fitted = fit_slopes(rx, ry, rsx, rsy, weights=rw, pupil_diameter_mm=6.0, lenslet_pitch_mm=0.4)
-        np.testing.assert_allclose(fitted.coefficients_um[1:], truth.coefficients_um[1:], atol=CSV_TOL_UM)
+        fitted = fit_slopes(rx, ry, rsx, rsy, weights=rw, pupil_diameter_mm=6.0,
+                            lenslet_pitch_mm=0.4)
+        np.testing.assert_allclose(fitted.coefficients_um[1:], truth.coefficients_um[1:],
+                                   atol=CSV_TOL_UM)
 
     def test_no_header(self, tmp_path):
         path = tmp_path / "s.csv"
@@ -42,7 +44,8 @@ class TestSlopeCsv:
         "text, message",
         [
             ("x_mm,y_mm,slope_x\n0,0,0\n", "lacks column"),
-            ("x_mm,y_mm,slope_x,slope_y\n0,0,abc,0\n", r"line 2: slope_x must be a number, got 'abc'"),
+            ("x_mm,y_mm,slope_x,slope_y\n0,0,abc,0\n",
+             r"line 2: slope_x must be a number, got 'abc'"),
             ("0,0,0\n", "line 1: expected 4 columns"),
             ("0,0,nan,0\n", "line 1: slope_x must be finite"),
             ("# only a comment\n", "no slope rows"),

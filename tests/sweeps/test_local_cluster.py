@@ -49,7 +49,8 @@ def test_two_worker_processes_make_every_frame_and_a_rerun_skips_them(tiny_spec,
 
         first = sweep(tiny_spec, out, client, on_frame=look)
     # the input was scattered once to every worker (one key each), not sent with each task
-    inputs = {w: [k for k in keys if str(k).startswith("SceneInput-")] for w, keys in held[0].items()}
+    inputs = {w: [k for k in keys if str(k).startswith("SceneInput-")]
+              for w, keys in held[0].items()}
     assert len(inputs) == 2 and all(len(k) == 1 for k in inputs.values())
     assert len({k[0] for k in inputs.values()}) == 1
     assert (first.planned, first.computed, first.skipped, first.failed) == (FRAMES, FRAMES, 0, 0)

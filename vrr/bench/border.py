@@ -53,7 +53,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--eye", default="keratoconus", help="eye preset (default keratoconus)")
     parser.add_argument("--focus", default="20/80", help="road target to focus on (default 20/80)")
     parser.add_argument("--truth-spp", type=int, default=16384, help="truth spp (default 16384)")
-    parser.add_argument("--input-spp", type=int, default=256, help="pinhole input spp (default 256)")
+    parser.add_argument("--input-spp", type=int, default=256,
+                        help="pinhole input spp (default 256)")
     parser.add_argument("--band", type=int, default=64, help="edge band scored on its own, px")
     parser.add_argument("--layers", type=int, choices=(1, 2), default=1,
                         help="pinhole layers: 2 adds the surface behind (default 1, as vrr render)")
@@ -152,7 +153,8 @@ def _road_case(args, rows: list[dict]) -> None:
             arrays.update(zip(("behind_rgb", "behind_depth"), result.layers[1], strict=True))
         return arrays
 
-    pinhole = _cached(cache / f"pinhole_{tag}_m{wide}_{args.input_spp}spp{layered}.npz", render_input)
+    pinhole = _cached(cache / f"pinhole_{tag}_m{wide}_{args.input_spp}spp{layered}.npz",
+                      render_input)
     eye = dataclasses.replace(vrr.load_eye(args.eye), chromatic=False)
     mask = band_mask(height, width, args.band)
     source = _source_hash()
@@ -180,25 +182,31 @@ def _road_case(args, rows: list[dict]) -> None:
 
         # the simulation too is cached, keyed by its input and the code it runs
         done = _cached(cache / f"sim_{tag}_m{wide}_{args.input_spp}spp{layered}_{args.eye}_"
-                               f"{args.focus.replace('/', '-')}_{margin}_{mode}_{source}.npz", run_case)
+                               f"{args.focus.replace('/', '-')}_{margin}_{mode}_{source}.npz",
+                       run_case)
         image, seconds, border = done["image"], float(done["seconds"]), [int(done["border"])]
         images[label] = image
         whole, edge_band = _scores(image, truth, mask)
         rows.append({"case": label, "margin_px": margin, "edge": mode,
                      "approximate_border_px": border[0],
-                     "psnr_frame_db": round(whole, 2), f"psnr_band{args.band}_db": round(edge_band, 2),
+                     "psnr_frame_db": round(whole, 2),
+                     f"psnr_band{args.band}_db": round(edge_band, 2),
                      "simulate_s": round(seconds, 2)})
         print(f"  {label:34s} border {rows[-1]['approximate_border_px']:4d} px  "
               f"frame {whole:6.2f} dB  band {edge_band:6.2f} dB  ({seconds:.1f} s)", flush=True)
     # the border's own error, apart from the engine's: each case against the margined result
     reference = images[cases[-1][0]]
     for row, (label, _, _) in zip(rows[-len(cases):], cases, strict=True):
-        row[f"psnr_band{args.band}_vs_auto_margin_db"] = round(_scores(images[label], reference, mask)[1], 2)
+        row[f"psnr_band{args.band}_vs_auto_margin_db"] = round(
+            _scores(images[label], reference, mask)[1], 2)
     print("  band PSNR against the auto-margin simulation (the border's own error): " + ", ".join(
-        f"{row['case']} {row[f'psnr_band{args.band}_vs_auto_margin_db']}" for row in rows[-len(cases):-1]))
+        f"{row['case']} {row[f'psnr_band{args.band}_vs_auto_margin_db']}"
+        for row in rows[-len(cases):-1]))
 
 
-def _render_in_child(scene: str, overscan: int | str, variant: str) -> tuple[float, float, int, int]:
+def _render_in_child(
+    scene: str, overscan: int | str, variant: str
+) -> tuple[float, float, int, int]:
     """(probe s, render s, margin px, peak RSS bytes) of one default-size render, in this
     process."""
     import resource
@@ -238,18 +246,22 @@ def _timing(args, rows: list[dict]) -> None:
         measured = {}
         for overscan in (0, "auto"):
             with ProcessPoolExecutor(max_workers=1, mp_context=context) as pool:
-                measured[overscan] = pool.submit(_render_in_child, name, overscan, args.variant).result()
+                measured[overscan] = pool.submit(
+                    _render_in_child, name, overscan, args.variant).result()
         probe, seconds, margin, rss = measured["auto"]
         _, base_s, _, base_rss = measured[0]
         planned = estimate_memory_bytes((height + 2 * margin, width + 2 * margin),
                                         2 * margin + 1, "occlusion")
         rows.append({"case": f"timing {name} {width}x{height}", "margin_px": margin, "edge": "",
                      "probe_s": round(probe, 2), "render_s": round(seconds, 1),
-                     "render_no_margin_s": round(base_s, 1), "time_ratio": round((probe + seconds) / base_s, 2),
-                     "peak_rss_gib": round(rss / 2**30, 2), "peak_rss_no_margin_gib": round(base_rss / 2**30, 2),
+                     "render_no_margin_s": round(base_s, 1),
+                     "time_ratio": round((probe + seconds) / base_s, 2),
+                     "peak_rss_gib": round(rss / 2**30, 2),
+                     "peak_rss_no_margin_gib": round(base_rss / 2**30, 2),
                      "simulate_planned_gib": round(planned / 2**30, 2)})
-        print(f"  {name:6s} {width}x{height}: margin {margin} px (max {MAX_DPT:g} D); probe {probe:.2f} s, "
-              f"render {seconds:.1f} s vs {base_s:.1f} s without ({(probe + seconds) / base_s:.2f}x); "
+        print(f"  {name:6s} {width}x{height}: margin {margin} px (max {MAX_DPT:g} D); "
+              f"probe {probe:.2f} s, render {seconds:.1f} s vs {base_s:.1f} s without "
+              f"({(probe + seconds) / base_s:.2f}x); "
               f"peak RSS {rss / 2**30:.2f} vs {base_rss / 2**30:.2f} GiB; simulating it at the "
               f"margin's blur plans {planned / 2**30:.2f} GiB", flush=True)
 
@@ -261,7 +273,8 @@ def run(args: argparse.Namespace) -> int:
         if getattr(args, name) < 1:
             raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     if 2 * args.band > min(args.width, args.height):
-        raise ValueError(f"--band {args.band} does not fit a {args.width}x{args.height} frame twice")
+        raise ValueError(
+            f"--band {args.band} does not fit a {args.width}x{args.height} frame twice")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []

@@ -78,9 +78,11 @@ REFERENCE_NODES = 24
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--quick", action="store_true", help="fewer defocus values (0, 1, 3, 10 D), one repeat, the emmetrope's full set only"
+        "--quick", action="store_true",
+        help="fewer defocus values (0, 1, 3, 10 D), one repeat, the emmetrope's full set only",
     )
-    parser.add_argument("--repeat", type=int, default=2, help="timing repeats, best kept (default 2)")
+    parser.add_argument("--repeat", type=int, default=2,
+                        help="timing repeats, best kept (default 2)")
 
 
 def _wavefront(pupil_mm: float) -> Wavefront:
@@ -108,12 +110,15 @@ def _reference(wf: Wavefront, defocus: float) -> np.ndarray:
     return image
 
 
-def _time(wf: Wavefront, defocus: float, kwargs: dict, repeat: int) -> tuple[np.ndarray, object, float]:
+def _time(
+    wf: Wavefront, defocus: float, kwargs: dict, repeat: int
+) -> tuple[np.ndarray, object, float]:
     best = math.inf
     for _ in range(repeat):
         start = time.perf_counter()
         image, info = psf(
-            wf, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=False, return_info=True, **kwargs
+            wf, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=False, return_info=True,
+            **kwargs,
         )
         best = min(best, time.perf_counter() - start)
     return image, info, best
@@ -291,7 +296,8 @@ def _print(rows: list[dict]) -> None:
         sel = [r for r in rows if r["method"] == label]
         t = np.array([r["seconds"] for r in sel]) * 1e3
         e = np.array([r["l1_error"] for r in sel])
-        print(f"{label:<14} {np.median(t):10.1f} {t.max():9.1f} {np.median(e):10.4f} {e.max():8.4f}")
+        print(f"{label:<14} {np.median(t):10.1f} {t.max():9.1f} "
+              f"{np.median(e):10.4f} {e.max():8.4f}")
 
 
 def _plot(rows: list[dict], path: Path) -> None:

@@ -32,16 +32,19 @@ CARD_XML = """<?xml version="1.0" encoding="utf-8"?>
     <sensor type="perspective">
         <float name="fov" value="5"/>
         <float name="near_clip" value="0.001"/>
-        <transform name="to_world"><lookat origin="0, 0, 0" target="0, 0, 1" up="0, 1, 0"/></transform>
+        <transform name="to_world">
+            <lookat origin="0, 0, 0" target="0, 0, 1" up="0, 1, 0"/></transform>
         <film type="hdrfilm"><integer name="width" value="512"/><integer name="height" value="384"/>
             <string name="component_format" value="float32"/><rfilter type="box"/></film>
     </sensor>
     <shape type="rectangle" id="target:wall">
-        <transform name="to_world"><scale value="0.2"/><rotate y="1" angle="180"/><translate z="1"/></transform>
+        <transform name="to_world">
+            <scale value="0.2"/><rotate y="1" angle="180"/><translate z="1"/></transform>
         <bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>
         <emitter type="area">
             <texture type="checkerboard" name="radiance">
-                <rgb name="color0" value="0.9, 0.25, 0.1"/><rgb name="color1" value="0.1, 0.45, 0.9"/>
+                <rgb name="color0" value="0.9, 0.25, 0.1"/>
+                <rgb name="color1" value="0.1, 0.45, 0.9"/>
                 <transform name="to_uv"><scale x="86" y="86"/></transform>
             </texture>
         </emitter>
@@ -52,7 +55,8 @@ CARD_XML = """<?xml version="1.0" encoding="utf-8"?>
         <bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>
         <emitter type="area">
             <texture type="checkerboard" name="radiance">
-                <rgb name="color0" value="0.95, 0.95, 0.9"/><rgb name="color1" value="0.25, 0.25, 0.2"/>
+                <rgb name="color0" value="0.95, 0.95, 0.9"/>
+                <rgb name="color1" value="0.25, 0.25, 0.2"/>
                 <transform name="to_uv"><scale x="57" y="57"/></transform>
             </texture>
         </emitter>

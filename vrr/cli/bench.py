@@ -29,6 +29,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         sub = add_command(inner, name, help=module.DESCRIPTION, description=module.DESCRIPTION,
                           func=module.run)
         sub.add_argument(
-            "--out", default="out/bench", help="folder for the CSV table and PNG plot (default: out/bench)"
+            "--out", default="out/bench",
+            help="folder for the CSV table and PNG plot (default: out/bench)",
         )
         module.add_arguments(sub)

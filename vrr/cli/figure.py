@@ -69,7 +69,8 @@ def make_and_report(name: str, out: Path, *, size: str, **options) -> int:
         raise ValueError(f"-o must be a folder, got the file {str(out)!r}")
     result = make_figures("all" if name == "all" else [name], out, size=size, **options)
     print(f"vrr figure: {result.total.line()}", file=sys.stderr)
-    print(f"\nLook at the contact sheets in {out}/ (each figure's panels are in a folder beside it):")
+    print(f"\nLook at the contact sheets in {out}/ "
+          "(each figure's panels are in a folder beside it):")
     for figure, files in result.files.items():
         print(f"  {str(files[0]):<40s} {figure_title(figure)}")
     print("The images show the eye's optics, not neural processing; view a panel from the "

@@ -40,7 +40,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         "as in Mitsuba's own command line)")
     options.add_output(parser, suffixes=(".exr",), required=False, help="EXR file to write")
     parser.add_argument("--width", type=int, default=None, help="frame width, px (default: scene)")
-    parser.add_argument("--height", type=int, default=None, help="frame height, px (default: scene)")
+    parser.add_argument("--height", type=int, default=None,
+                        help="frame height, px (default: scene)")
     parser.add_argument("--pitch", type=float, default=0.5, metavar="ARCMIN",
                         help="pixel pitch at the image centre, arcmin (default 0.5)")
     parser.add_argument("--spp", type=int, default=64, help="samples per pixel (default 64)")

@@ -126,8 +126,9 @@ def _run(args: argparse.Namespace) -> int:
         given = [flag for flag, value in (("--exposure", args.exposure), ("--tone", args.tone),
                                           ("--bits", args.bits)) if value is not None]
         if given:
+            drop = "them" if len(given) > 1 else "it"
             raise ValueError(f"{', '.join(given)} apply to PNG output only; EXR output stays "
-                             f"linear HDR (drop {'them' if len(given) > 1 else 'it'} or write .png)")
+                             f"linear HDR (drop {drop} or write .png)")
     # everything that can be refused is refused before any pixel is read
     plan = read_exr_plan(source, args.depth_channel, layer=args.layer,
                          depth_kind=args.depth_kind, uncovered=args.uncovered,
@@ -223,7 +224,8 @@ def check_work(plan, eye, args: argparse.Namespace) -> float:
     # with --max-dpt auto the nearest depth is not known before the pixels are read: the plane
     # count is checked here for the usual 10 D, and exactly by the simulation itself
     max_dpt = 10.0 if args.max_dpt is None else positive(args.max_dpt, "--max-dpt")
-    step = jnd_step_dpt(eye.pupil_diameter_mm) if args.step == "auto" else positive(args.step, "--step")
+    step = (jnd_step_dpt(eye.pupil_diameter_mm) if args.step == "auto"
+            else positive(args.step, "--step"))
     planes = plane_vergences(0.0, step, max_dpt).size  # refuses more than MAX_PLANES
     height, width = plan.arrays.height, plan.arrays.width
     require(

@@ -36,7 +36,8 @@ def with_glasses(eye, vertex_distance_mm: float = VERTEX_MM):
     corrected = {j: float((measured.coefficients_um[j] if j < measured.coefficients_um.size else 0)
                           - (lens.coefficients_um[j] if j < lens.coefficients_um.size else 0))
                  for j in range(n)}
-    rx = f"{sphere:+.2f} DS" if abs(cylinder) < 1e-9 else f"{sphere:+.2f}/{cylinder:+.2f}×{axis:.0f}"
+    rx = (f"{sphere:+.2f} DS" if abs(cylinder) < 1e-9
+          else f"{sphere:+.2f}/{cylinder:+.2f}×{axis:.0f}")
     return dataclasses.replace(eye, wavefront=measured.replace(corrected),
                                name=f"{eye.name} + glasses {rx}")
 

@@ -118,7 +118,9 @@ class FigureContext:
         """A pinhole render of a bundled scene at this size (colour, depth, peeled layers)."""
         return self._render(scene, layers=layers, spp=self.size.spp, **params)
 
-    def ray_traced(self, scene: str, *, eye: str, focus_distance_m: float, **options: Any) -> Render:
+    def ray_traced(
+        self, scene: str, *, eye: str, focus_distance_m: float, **options: Any
+    ) -> Render:
         """A render through the ray-traced eye (``vrr_eye`` sensor) at ``truth_spp``."""
         return self._render(scene, layers=1, spp=self.size.truth_spp, eye=eye,
                             focus_distance_m=focus_distance_m, **options)
@@ -137,7 +139,8 @@ class FigureContext:
             what += f", ray-traced eye {arguments['eye']}"
         if kept is not None and kept.is_file():
             self.say(f"render {what}: from the cache")
-            return Render(vrr.read_layers(kept), read_exr_targets(kept), self.size.pitch_arcmin, kept)
+            return Render(vrr.read_layers(kept), read_exr_targets(kept), self.size.pitch_arcmin,
+                          kept)
         started = time.perf_counter()
         result = vrr.render_scene(path, kept, progress=self.progress, **arguments)
         seconds = time.perf_counter() - started

@@ -78,7 +78,8 @@ def write_gallery(
     figures = list(dict.fromkeys(image.figure for image in images))
     make_figures(figures, scratch, size=size, seed=seed, stream=stream)
     sources = {image.name: scratch / image.panel for image in images}
-    too_big = {name: p.stat().st_size for name, p in sources.items() if p.stat().st_size > MAX_BYTES}
+    too_big = {name: p.stat().st_size for name, p in sources.items()
+               if p.stat().st_size > MAX_BYTES}
     if too_big:
         raise ValueError(f"gallery images must be at most {MAX_BYTES} bytes; got {too_big}")
     target.mkdir(parents=True, exist_ok=True)

@@ -72,7 +72,8 @@ def make(context: FigureContext) -> list[Path]:
                             + f"\nvs eye: PSNR {psnr:.1f} dB, SSIM {ssim:.3f}",
                             write_panel(folder / name, seen)))
     panels.append(Panel(view_label(eye, where, f"ray-traced eye, {context.size.truth_spp} spp")
-                        + "\n(the ground truth)", write_panel(folder / "ray_traced.png", truth.rgb)))
+                        + "\n(the ground truth)",
+                        write_panel(folder / "ray_traced.png", truth.rgb)))
     table = folder / "scores.csv"
     with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))

@@ -15,7 +15,8 @@ from vrr.figures.sheet import Panel, contact_sheet, write_panel
 
 __all__ = ["TITLE", "VIEWS", "make", "panel_name"]
 
-TITLE = "the road to Point RAYS: an ideal 3 mm eye at three focus distances, astigmatism, LASIK, presbyopia"
+TITLE = ("the road to Point RAYS: an ideal 3 mm eye at three focus distances, astigmatism, "
+         "LASIK, presbyopia")
 #: (eye preset, pupil mm or None for the eye's, focus) after the pinhole panel.
 VIEWS = (
     ("emmetrope", 3.0, "20/640"),
@@ -51,6 +52,7 @@ def make(context: FigureContext) -> list[Path]:
     sheet = contact_sheet(
         panels, context.out / "road.png", title=f"road: {TITLE}", columns=4,
         footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; view the panels from "
-               f"{context.size.picture_widths(render.rgb.shape[1]):.1f} picture widths (RAYS: 6.7). "
+               f"{context.size.picture_widths(render.rgb.shape[1]):.1f} picture widths "
+               "(RAYS: 6.7). "
                "Optics only, not neural processing.")
     return [sheet, *(p.path for p in panels)]

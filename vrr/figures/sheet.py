@@ -86,7 +86,8 @@ def contact_sheet(
     with Image.open(panels[0].path) as first:
         aspect = first.height / first.width
     figure, axes = plt.subplots(
-        rows, columns, figsize=(panel_inches * columns, (panel_inches * aspect + 0.75) * rows + 0.6),
+        rows, columns,
+        figsize=(panel_inches * columns, (panel_inches * aspect + 0.75) * rows + 0.6),
         squeeze=False,
     )
     for axis in axes.ravel():

@@ -117,7 +117,8 @@ class ExrPlan:
         """One line for the command line: what is read from where."""
         name = f"layer {self.layer.name!r}: " if self.layer.name else ""
         colour = "/".join(self.layer.colour)
-        depth = f"{self.layer.depth} ({'radial distance' if self.depth_kind == 'radial' else 'z-depth'})"
+        kind = "radial distance" if self.depth_kind == "radial" else "z-depth"
+        depth = f"{self.layer.depth} ({kind})"
         return f"{name}colour {colour}, depth {depth}, {1 + len(self.layer.peeled)} layer(s)"
 
 
@@ -202,8 +203,11 @@ def _placed(plan: ExrPlan, name: str, pixels: np.ndarray, fill_value: float) -> 
         return pixels
     out = np.full((arrays.height, arrays.width), fill_value, dtype=pixels.dtype)
     part = box.intersection(arrays)
-    out[part.y0 - arrays.y0 : part.y1 - arrays.y0 + 1, part.x0 - arrays.x0 : part.x1 - arrays.x0 + 1] = \
-        pixels[part.y0 - box.y0 : part.y1 - box.y0 + 1, part.x0 - box.x0 : part.x1 - box.x0 + 1]
+    inside = (slice(part.y0 - arrays.y0, part.y1 - arrays.y0 + 1),
+              slice(part.x0 - arrays.x0, part.x1 - arrays.x0 + 1))
+    source = (slice(part.y0 - box.y0, part.y1 - box.y0 + 1),
+              slice(part.x0 - box.x0, part.x1 - box.x0 + 1))
+    out[inside] = pixels[source]
     return out
 
 
@@ -227,7 +231,8 @@ def _depth(plan: ExrPlan, name: str, pixels: Mapping, depth_scale, pitch_arcmin)
     window = plan.window
     return depth_metres(
         values, channel=name, file=plan.file, kind=plan.depth_kind, depth_scale=depth_scale,
-        pitch_arcmin=pitch_arcmin if pitch_arcmin is not None else file_pitch_arcmin(plan.header.attributes, plan.file),
+        pitch_arcmin=(pitch_arcmin if pitch_arcmin is not None
+                      else file_pitch_arcmin(plan.header.attributes, plan.file)),
         centre_px=(window.x + 0.5 * window.width, window.y + 0.5 * window.height),
     )
 

@@ -159,7 +159,8 @@ def choose_layer(layers: list[ExrLayer], layer: str | None, file: str,
         ``layer`` (the message lists them).
     """
     channels = sorted(channel_names)
-    shown = ", ".join(channels[:24]) + (f", ... ({len(channels)} in all)" if len(channels) > 24 else "")
+    shown = ", ".join(channels[:24]) + (
+        f", ... ({len(channels)} in all)" if len(channels) > 24 else "")
     if not layers:
         raise ValueError(
             f"{file!r} has no colour channels R, G, B (or Y, or <ViewLayer>.Combined.R/G/B); "

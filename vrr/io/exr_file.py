@@ -128,7 +128,8 @@ def unreadable(file: str, detail: str = "") -> ValueError:
     """The one error for a file OpenEXR cannot read."""
     detail = " ".join(detail.split())
     return ValueError(
-        f"{file!r}: truncated or not a readable OpenEXR file" + (f" ({detail[:300]})" if detail else "")
+        f"{file!r}: truncated or not a readable OpenEXR file"
+        + (f" ({detail[:300]})" if detail else "")
     )
 
 
@@ -233,7 +234,8 @@ def read_header(path: str | os.PathLike[str]) -> ExrHeader:
     for index, part_name, box, names in per_part:
         stored += box.pixels * len(names) * _BYTES
         for name, xs, ys in names:
-            full = f"{part_name}.{name}" if qualify and not name.startswith(part_name + ".") else name
+            prefixed = qualify and not name.startswith(part_name + ".")
+            full = f"{part_name}.{name}" if prefixed else name
             channels[full] = (index, name, box, xs, ys)
     attributes = {k: v for k, v in parts[0].header.items() if isinstance(v, str)}
     return ExrHeader(file=str(file), parts=len(parts), display=display, channels=channels,

@@ -233,8 +233,10 @@ def approximate_border_px(
     strip = EDGE_STRIP_PX
     height, width = lower.shape
     windows = {
-        "top": (slice(0, strip), slice(None)), "bottom": (slice(max(height - strip, 0), height), slice(None)),
-        "left": (slice(None), slice(0, strip)), "right": (slice(None), slice(max(width - strip, 0), width)),
+        "top": (slice(0, strip), slice(None)),
+        "bottom": (slice(max(height - strip, 0), height), slice(None)),
+        "left": (slice(None), slice(0, strip)),
+        "right": (slice(None), slice(max(width - strip, 0), width)),
     }
     n_planes = max(kernels, default=0) + 2
     widths = {}

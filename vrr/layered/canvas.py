@@ -101,7 +101,8 @@ def _refined(entry, ratio: int, region):
              box[3] - win[1].start)
     (r0, r1, c0, c1), coverage = _up_part(entry[1], ratio, local)
     _, upper = _up_part(entry[2], ratio, local)
-    return ((slice(win[0].start + r0, win[0].start + r1), slice(win[1].start + c0, win[1].start + c1)),
+    return ((slice(win[0].start + r0, win[0].start + r1),
+             slice(win[1].start + c0, win[1].start + c1)),
             coverage, upper)
 
 

@@ -65,7 +65,8 @@ class PlaneRecord:
     psf_px: int  #: the PSF's side, pixels
     shared: int  #: coverage arrays convolved (each with the three channel PSFs)
     colour: int  #: colour arrays convolved (each with its channel's PSF)
-    seconds: float  #: the loop's wall time from the plane before (waiting for its blur, compositing)
+    #: the loop's wall time from the plane before (waiting for its blur, compositing)
+    seconds: float
     level: int = 0  #: pyramid level the plane was convolved on (:mod:`vrr.layered.pyramid`)
     level_error: float = 0.0  #: the level's error bound (relative, per frequency)
 
@@ -189,7 +190,8 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     blurs = {j: _plane_blur(k, level_tolerance) for j, k in kernels.items()}
     # a plane's light reaches its PSF's radius, plus two coarse pixels on a coarse level (the
     # coarse PSF's rounding and the bilinear interpolation)
-    radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0) for j, b in blurs.items()}
+    radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0)
+              for j, b in blurs.items()}
     domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
                             margin=max(radius.values()),
                             block=max(b.scale for b in blurs.values()), edge=edge,
@@ -293,7 +295,8 @@ def _grown(box, margin: int) -> tuple[int, int, int, int]:
 
 
 def _intersect(a, b) -> tuple[slice, slice]:
-    return tuple(slice(max(x.start, y.start), min(x.stop, y.stop)) for x, y in zip(a, b, strict=True))  # type: ignore
+    return tuple(  # type: ignore
+        slice(max(x.start, y.start), min(x.stop, y.stop)) for x, y in zip(a, b, strict=True))
 
 
 def _whole_blocks(win, s: int) -> tuple[slice, slice]:

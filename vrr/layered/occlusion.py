@@ -130,7 +130,9 @@ class PlaneBlur:
         made once for the plane's own arrays and its completion."""
         return self.kernels if self.level == 0 else coarse_kernels(self.kernels, self.scale)
 
-    def apply(self, arrays: np.ndarray, pairs, out_level: int, spare=((0, 0), (0, 0))) -> np.ndarray:
+    def apply(
+        self, arrays: np.ndarray, pairs, out_level: int, spare=((0, 0), (0, 0))
+    ) -> np.ndarray:
         """``kernels[c] * arrays[i]`` for each ``(i, c)``; ``arrays`` on the plane's level,
         the result on ``out_level`` (at most the plane's); ``spare`` as for
         :func:`~vrr.layered.convolve.convolve_pairs`, in the plane's pixels."""
@@ -187,11 +189,13 @@ def blur_plane(domain: Domain, j: int, blur: PlaneBlur, win, level: int, *,
         # own box grown by the PSF's reach (and one coarse pixel for the interpolation), where
         # everything it sends lands
         sub = grow_box(bounding_box(np.any(fill != 0, axis=0)), blur.reach + 1, fill.shape[1:])
-        fine = tuple(slice(w.start + u.start * s, w.start + u.stop * s) for w, u in zip(win, sub, strict=True))
+        fine = tuple(slice(w.start + u.start * s, w.start + u.stop * s)
+                     for w, u in zip(win, sub, strict=True))
         cov_fill, up_fill, colour_fill = _blurred(blur, fill[:, sub[0], sub[1]], level,
                                                   domain.spare(fine, s), last)
         local = tuple(slice(w.start * ratio, w.stop * ratio) for w in sub)
-        csub = tuple(slice(c.start + w.start, c.start + w.stop) for c, w in zip(cwin, local, strict=True))
+        csub = tuple(slice(c.start + w.start, c.start + w.stop)
+                     for c, w in zip(cwin, local, strict=True))
         blurred_fill = (csub, (slice(None), *local), cov_fill, up_fill, colour_fill)
         counts = (2 * counts[0], 6)
     return BlurredPlane(cwin, raw, raw_upper, colour, blurred_fill, counts)

@@ -89,8 +89,9 @@ class PlanePixels:
             rows, cols = np.divmod(flat, self.width)
             first = starts[present]
             planes = present + shift  # (the run of lower == j is on plane j + shift)
-            for k, (values, reduce, end) in enumerate(((rows, np.minimum, 0), (rows, np.maximum, 1),
-                                                       (cols, np.minimum, 0), (cols, np.maximum, 1))):
+            extremes = ((rows, np.minimum, 0), (rows, np.maximum, 1),
+                        (cols, np.minimum, 0), (cols, np.maximum, 1))
+            for k, (values, reduce, end) in enumerate(extremes):
                 out[planes, k] = reduce(out[planes, k], reduce.reduceat(values, first) + end)
         return out
 

@@ -160,7 +160,8 @@ def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
             continue
         # across rows each phase is whole rows: c[k] + δ step[k] (δ ≥ 0) or c[k] + δ step[k − 1],
         # the held edge row copied, with no padded step arrays
-        inner, edge = (slice(0, n - 1), slice(n - 1, n)) if delta >= 0 else (slice(1, n), slice(0, 1))
+        inner, edge = ((slice(0, n - 1), slice(n - 1, n)) if delta >= 0
+                       else (slice(1, n), slice(0, 1)))
         np.multiply(step, np.float32(delta), out=view[along(inner)])
         view[along(inner)] += coarse[along(inner)]
         view[along(edge)] = coarse[along(edge)]

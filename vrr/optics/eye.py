@@ -131,7 +131,8 @@ class Eye:
 
     def __post_init__(self) -> None:
         if not isinstance(self.wavefront, Wavefront):
-            raise ValueError(f"wavefront must be a vrr.Wavefront, got {type(self.wavefront).__name__}")
+            raise ValueError(
+                f"wavefront must be a vrr.Wavefront, got {type(self.wavefront).__name__}")
         measured = self.wavefront.pupil_diameter_mm
         pupil = measured if self.pupil_diameter_mm is None else self.pupil_diameter_mm
         pupil = positive(pupil, "pupil_diameter_mm")

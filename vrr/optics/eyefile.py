@@ -151,9 +151,11 @@ def _read_toml(path: Path, viewing_pupil_mm: float | None) -> Eye:
     _check_keys(path, data, _TOP_KEYS, "")
     has_w, has_p = "wavefront" in data, "prescription" in data
     if has_w == has_p:
-        raise _fail(path, "wavefront/prescription", "give exactly one of [wavefront] or [prescription]")
+        raise _fail(path, "wavefront/prescription",
+                    "give exactly one of [wavefront] or [prescription]")
     if has_w:
-        wavefront = _toml_wavefront(path, _check_keys(path, data["wavefront"], _WAVEFRONT_KEYS, "wavefront"))
+        wavefront = _toml_wavefront(
+            path, _check_keys(path, data["wavefront"], _WAVEFRONT_KEYS, "wavefront"))
     else:
         wavefront = _toml_prescription(
             path, _check_keys(path, data["prescription"], _PRESCRIPTION_KEYS, "prescription")
@@ -190,7 +192,8 @@ def _toml_prescription(path: Path, table: dict[str, Any]) -> Wavefront:
     axis = _number(path, table, "axis_deg", where, default=0.0)
     if not 0.0 <= axis <= 180.0:
         raise _fail(path, f"{where}.axis_deg", f"must lie in [0, 180], got {axis!r}")
-    vertex = _number(path, table, "vertex_distance_mm", where, minimum=0.0, strict=False, default=0.0)
+    vertex = _number(path, table, "vertex_distance_mm", where, minimum=0.0, strict=False,
+                     default=0.0)
     pupil = _number(path, table, "pupil_diameter_mm", where, required=True, minimum=0.0)
     wavelength = _number(path, table, "wavelength_nm", where, minimum=0.0, default=555.0)
     try:
@@ -211,7 +214,8 @@ def _make_eye(path: Path, wavefront: Wavefront, table: dict[str, Any], name: str
     if pupil is not None and pupil > wavefront.pupil_diameter_mm * (1 + 1e-12):
         raise _fail(
             path, "eye.pupil_diameter_mm",
-            f"viewing pupil {pupil:g} mm is larger than the measured {wavefront.pupil_diameter_mm:g} mm",
+            f"viewing pupil {pupil:g} mm is larger than the measured "
+            f"{wavefront.pupil_diameter_mm:g} mm",
         )
     try:
         focusing = one_of(table.get("focusing", "ideal"), "eye.focusing", FOCUSING_MODES)
@@ -249,21 +253,25 @@ def _read_csv(path: Path, pupil_diameter_mm: float | None) -> Eye:
     if table.header is not None:
         j_col = table.column(("j", "ansi_j"))
         if j_col is None:
-            raise ValueError(f"{path}: header row must name a 'j' column, got {list(table.header)!r}")
+            raise ValueError(
+                f"{path}: header row must name a 'j' column, got {list(table.header)!r}")
         c_col = table.column(("coefficient_um", "mean_um", "c_um", "value_um"))
         if c_col is None:
             raise ValueError(
-                f"{path}: header row must name a 'coefficient_um' column, got {list(table.header)!r}"
+                f"{path}: header row must name a 'coefficient_um' column, "
+                f"got {list(table.header)!r}"
             )
     if not table.rows:
         raise ValueError(f"{path}: no coefficient rows (expected 'j,coefficient_um' lines)")
     coefficients: dict[int, float] = {}
     for number, cells in table.rows:
         if len(cells) <= max(j_col, c_col):
-            raise ValueError(f"{path}: line {number}: expected 'j,coefficient_um', got {list(cells)!r}")
+            raise ValueError(
+                f"{path}: line {number}: expected 'j,coefficient_um', got {list(cells)!r}")
         j_text = cells[j_col]
         if not re.fullmatch(r"\d+", j_text):
-            raise ValueError(f"{path}: line {number}: j must be a whole number >= 0, got {j_text!r}")
+            raise ValueError(
+                f"{path}: line {number}: j must be a whole number >= 0, got {j_text!r}")
         j = int(j_text)
         if j > _MAX_J:
             raise ValueError(f"{path}: line {number}: j out of range: at most {_MAX_J}")

@@ -45,7 +45,9 @@ THIBOS2002_FILE = "populations/thibos2002_6mm.csv"
 THIBOS2002_PUPIL_MM = 6.0
 
 
-def thibos2002_statistics() -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+def thibos2002_statistics() -> tuple[
+    npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64]
+]:
     """The table's ANSI indices ``j``, means and standard deviations (µm, 6 mm pupil).
 
     Each row's ``n, m`` is checked against ``j`` (OSA/ANSI), so a corrupted table is an error.
@@ -107,6 +109,7 @@ def sample_population(
     draws = means + sds * np.random.default_rng(seed).standard_normal((count, js.size))
     eyes = []
     for row in draws:
-        wavefront = Wavefront(dict(zip(js.tolist(), row.tolist(), strict=True)), THIBOS2002_PUPIL_MM)
+        wavefront = Wavefront(dict(zip(js.tolist(), row.tolist(), strict=True)),
+                              THIBOS2002_PUPIL_MM)
         eyes.append(wavefront.rescaled(pupil))
     return eyes

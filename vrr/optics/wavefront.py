@@ -85,7 +85,8 @@ def _c22_um_to_astigmatism(c22_um: float, pupil_diameter_mm: float) -> float:
 def _pupil_coordinates(
     x_mm: npt.ArrayLike, y_mm: npt.ArrayLike, radius_mm: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    x, y = np.broadcast_arrays(np.asarray(x_mm, dtype=np.float64), np.asarray(y_mm, dtype=np.float64))
+    x, y = np.broadcast_arrays(np.asarray(x_mm, dtype=np.float64),
+                               np.asarray(y_mm, dtype=np.float64))
     for array, name in ((x, "x_mm"), (y, "y_mm")):
         if not np.all(np.isfinite(array)):
             raise ValueError(f"{name} must be finite (no NaN or inf)")

@@ -125,7 +125,8 @@ class PSFCache:
             except OSError as exc:  # a full or read-only disk costs speed, never a result
                 import logging
 
-                logging.getLogger("vrr.psf").warning("psf cache: cannot write %s: %s", cache_dir, exc)
+                logging.getLogger("vrr.psf").warning(
+                    "psf cache: cannot write %s: %s", cache_dir, exc)
                 return
             limit = limit_bytes()
             with self._lock:

@@ -138,7 +138,8 @@ def _mode_tensors(degree: int) -> np.ndarray:
     tensors = np.empty((zk.num_terms(degree), degree + 1, degree + 1))
     for j in range(tensors.shape[0]):
         n, m = zk.ansi_to_nm(j)
-        values = zk.zernike_xy(n, m, *np.broadcast_arrays(nodes[None, :], nodes[:, None]))  # [iy, ix]
+        # [iy, ix]
+        values = zk.zernike_xy(n, m, *np.broadcast_arrays(nodes[None, :], nodes[:, None]))
         # values = V C V^T  ->  C = V^-1 values V^-T
         c = np.linalg.solve(vander, values)
         tensors[j] = np.linalg.solve(vander, c.T).T

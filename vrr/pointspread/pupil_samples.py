@@ -54,8 +54,10 @@ def pupil_rows(
     rows = np.zeros((m, n), dtype=np.complex64)
     options = dict(wavelength_nm=wavelength_nm, rho_per_mm2=rho_per_mm2)
     step = float(u_mm[1] - u_mm[0])
-    energy = pupil_block(poly, padded_coordinates(u_mm[half:], step), u_mm, rows[:, : m - half], **options)
-    energy += pupil_block(poly, padded_coordinates(u_mm[:half], step), u_mm, rows[:, n - half :], **options)
+    energy = pupil_block(poly, padded_coordinates(u_mm[half:], step), u_mm,
+                         rows[:, : m - half], **options)
+    energy += pupil_block(poly, padded_coordinates(u_mm[:half], step), u_mm,
+                          rows[:, n - half :], **options)
     return rows, energy
 
 

@@ -130,7 +130,8 @@ def luminance_wavelengths(n: int) -> tuple[np.ndarray, np.ndarray]:
 def _luminance_nodes(n: int) -> tuple[np.ndarray, np.ndarray]:
     """:func:`luminance_wavelengths`, memoised like :func:`_channel_nodes`."""
     grid = np.linspace(*RANGE_NM, 4001)
-    return _read_only(_equal_weight_nodes(cie_xyz(grid)[1], grid, n)), _read_only(np.full(n, 1.0 / n))
+    nodes = _equal_weight_nodes(cie_xyz(grid)[1], grid, n)
+    return _read_only(nodes), _read_only(np.full(n, 1.0 / n))
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:

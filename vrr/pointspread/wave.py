@@ -122,10 +122,9 @@ def plan_wave(
     n_pupil_fft = math.ceil(pupil_diameter_mm / du_fft) + 2
     n_pupil_mft = math.ceil(pupil_diameter_mm / du) + 2
     # pruned 2-D FFT: n_pupil rows along x, then `fine` columns along y, plus the pixel filter
-    cost_fft = (n_pupil_fft + fine) * n_fft * max(math.log2(n_fft), 1.0) + fine * fine * math.log2(fine)
-    cost_mft = _MFT_COST_PER_MAC * n_pupil_mft * fine * (n_pupil_mft + fine) + fine * fine * math.log2(
-        fine
-    )
+    filter_cost = fine * fine * math.log2(fine)
+    cost_fft = (n_pupil_fft + fine) * n_fft * max(math.log2(n_fft), 1.0) + filter_cost
+    cost_mft = _MFT_COST_PER_MAC * n_pupil_mft * fine * (n_pupil_mft + fine) + filter_cost
     # the peak of the FFT path's three stages: the complex64 row buffer with one column block's
     # float64/float32 temporaries (about 12 bytes per pupil sample); the row buffer with the
     # complex64 wanted columns and their float32 magnitudes; the float64 intensity with the
@@ -133,7 +132,8 @@ def plan_wave(
     rows_bytes = 8 * n_pupil_fft * n_fft
     bytes_fft = int(max(rows_bytes + 12 * n_pupil_fft**2, rows_bytes + 12 * n_fft * fine,
                         (8 + 16 * _FFT_ARRAYS) * fine * fine))
-    bytes_mft = int(16 * (2 * n_pupil_mft * fine + n_pupil_mft**2 + 2 * fine * fine + fine * n_pupil_mft))
+    bytes_mft = int(16 * (2 * n_pupil_mft * fine + n_pupil_mft**2 + 2 * fine * fine
+                          + fine * n_pupil_mft))
     if engine is None:
         engine = "mft" if cost_mft < cost_fft else "fft"
     if engine == "fft":

@@ -245,7 +245,8 @@ def make_eye_sensor_class():
         def to_string(self):
             return (f"VrrEyeSensor[pupil_diameter_mm={self.pupil_diameter_mm:g}, "
                     f"chromatic={self.chromatic}, "
-                    f"focus_distance_m={self.focus_distance_m:g}, eye={getattr(self.eye, 'name', None)!r}, "
+                    f"focus_distance_m={self.focus_distance_m:g}, "
+                    f"eye={getattr(self.eye, 'name', None)!r}, "
                     f"stiles_crawford_rho={self.stiles_crawford_rho:g}, fov_x={self.fov_x:g}]")
 
     return VrrEyeSensor

@@ -117,7 +117,8 @@ def fitting_margin_px(frame_w: int, frame_h: int, needed_px: int, budget: float)
     n_max = 2 * needed_px + 1
 
     def fits(m: int) -> bool:
-        return estimate_memory_bytes((frame_h + 2 * m, frame_w + 2 * m), n_max, "occlusion") <= budget
+        shape = (frame_h + 2 * m, frame_w + 2 * m)
+        return estimate_memory_bytes(shape, n_max, "occlusion") <= budget
 
     if fits(needed_px):
         return needed_px
@@ -144,7 +145,8 @@ def _probe_vergence(scene, pose, full_w: int, full_h: int, pitch_arcmin: float, 
     # beyond the field's edges
     fov_x = camera.fov_x_for_pitch_deg(full_w, pitch_arcmin)
     sensor = mi.load_dict(camera.sensor_dict(pose, probe_w, probe_h, fov_x, near_clip, 1, None))
-    (depth,) = camera.depth_layers(scene, sensor, pose, probe_w, probe_h, 1, plugin_class("vrr_peel"))
+    (depth,) = camera.depth_layers(scene, sensor, pose, probe_w, probe_h, 1,
+                                   plugin_class("vrr_peel"))
     depth = np.asarray(depth, dtype=np.float64)
     hit = np.isfinite(depth) & (depth > 0.0)
     far = 0.0 if not hit.all() else float(1.0 / depth.max())
@@ -211,7 +213,8 @@ def auto_margin(
     if fitting >= needed:
         return Margin(needed, needed, near, far, pupil)
     chosen = max(fitting, 0)
-    reason = (f"capped from {needed} px: simulating {frame_w + 2 * needed}x{frame_h + 2 * needed} px "
+    reason = (f"capped from {needed} px: simulating "
+              f"{frame_w + 2 * needed}x{frame_h + 2 * needed} px "
               f"would exceed the {budget / (1 << 30):.1f} GiB memory budget")
     warnings.warn(
         f"overscan auto: the blur of a {pupil:g} mm pupil over {far:.3g}-{near:.3g} D needs a "

@@ -99,7 +99,8 @@ def load_scene(scene: str | os.PathLike[str] | Mapping, **scene_params: Any):
             f"scene {path.name} has no parameter {', '.join(map(repr, unknown))}; it declares "
             f"{', '.join(sorted(declared)) or 'none'}"
         )
-    params = {k: (repr(float(v)) if isinstance(v, float) else str(v)) for k, v in scene_params.items()}
+    params = {k: (repr(float(v)) if isinstance(v, float) else str(v))
+              for k, v in scene_params.items()}
     try:
         # optimize=False: Mitsuba would merge meshes that share a BSDF into one shape, and
         # shapes are the unit of depth peeling and of named targets

@@ -105,7 +105,8 @@ class FitReport:
                 f"lenslets used      {self.n_lenslets}"
                 + (f" ({self.n_partial} crossing the pupil edge)" if self.n_partial else ""),
                 f"spots missing      {self.n_missing}",
-                f"modes fitted       {self.n_modes} (j = 1..{self.n_modes}, order <= {self.max_order})",
+                f"modes fitted       {self.n_modes} "
+                f"(j = 1..{self.n_modes}, order <= {self.max_order})",
                 f"condition number   {self.condition_number:.3g} (limit {MAX_CONDITION:g})",
                 f"residual RMS       {self.residual_rms_rad:.3g} rad"
                 f" = {self.residual_rms_um:.3g} µm across a {self.spacing_mm:g} mm lenslet",
@@ -329,7 +330,8 @@ def _lenslet_data(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Validated lenslet arrays with the zero-weight lenslets left out."""
     names = ("x_mm", "y_mm", "slope_x", "slope_y")
-    arrays = [_vector(a, name) for a, name in zip((x_mm, y_mm, slope_x, slope_y), names, strict=True)]
+    arrays = [_vector(a, name)
+              for a, name in zip((x_mm, y_mm, slope_x, slope_y), names, strict=True)]
     sizes = {a.size for a in arrays}
     if len(sizes) != 1:
         shapes = ", ".join(f"{name} {a.size}" for name, a in zip(names, arrays, strict=True))

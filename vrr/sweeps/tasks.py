@@ -117,7 +117,8 @@ def plan_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str]) -> SweepPlan:
             except ValueError as exc:
                 raise ValueError(f"eyes: {source.entry!r} at pupil {pupil} mm: {exc}") from None
             eyes[source.label, pupil] = eye
-            strehl = strehl_ratio(eye.wavefront_at(0.0), stiles_crawford_rho=eye.stiles_crawford_rho)
+            strehl = strehl_ratio(eye.wavefront_at(0.0),
+                                  stiles_crawford_rho=eye.stiles_crawford_rho)
             optics[source.label, pupil] = (strehl, eye.viewing_wavefront.higher_order_rms_um)
     tasks = []
     for i, (path, scene) in enumerate(zip(spec.inputs, scenes, strict=True)):
