@@ -1,11 +1,12 @@
 # Two set-up commands for a fresh machine (see README):
 #   make demo   installs vrr and runs the main job (every figure at the small size)
 #   make test   installs what the tests need and runs them
-# and one for maintainers: make gallery regenerates the README's images (assets/gallery/)
+# and for maintainers: make gallery regenerates the README's images (assets/gallery/), make docs
+# builds the documentation site into docs/_build/html (offline, warnings as errors)
 PYTHON ?= python3
 PIP ?= $(PYTHON) -m pip
 
-.PHONY: demo test install llvm gallery gallery-check
+.PHONY: demo test install llvm gallery gallery-check docs
 
 # Mitsuba's fast CPU variant needs libLLVM >= 17; Debian 12 ships 14/15. Install Debian's
 # libllvm19 when we can (root + apt-get); vrr falls back to the scalar variant without it.
@@ -28,10 +29,17 @@ demo: install
 gallery:
 	$(PYTHON) -m vrr.figures.gallery --out assets/gallery
 
+# -E: read every page each time, so a warning in an unchanged page still fails the build;
+# check_api.py: every public name is in the built API reference
+docs:
+	$(PYTHON) -m sphinx -b html -E -W --keep-going -q docs docs/_build/html
+	$(PYTHON) docs/check_api.py docs/_build/html
+
 gallery-check:
 	$(PYTHON) -m vrr.figures.gallery --out assets/gallery --check
 
 test: llvm
-	$(PIP) install -q -e ".[test]"
+	$(PIP) install -q -e ".[test,docs]"
 	$(PYTHON) -m ruff check .
+	$(MAKE) docs
 	$(PYTHON) -m pytest -q

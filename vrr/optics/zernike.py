@@ -95,7 +95,7 @@ def nm_to_ansi(n: int, m: int) -> int:
 def noll_to_nm(j: int) -> tuple[int, int]:
     """Noll's index ``j`` (from 1) to ``(n, m)``, with m's sign giving cos (+) or sin (-).
 
-    Noll (1976) orders modes within an order by |m| and gives even ``j`` the cosine term.
+    Noll (1976) orders modes within an order by ``|m|`` and gives even ``j`` the cosine term.
     """
     j = _check_int(j, "j")
     if j < 1:

@@ -18,7 +18,7 @@ channel weights and the photopic V(λ) of the luminance mode).
 (for the layered engine).
 
 Sign chain (stated here once; tested in ``tests/pointspread/test_orientation.py``)
----------------------------------------------------------------------------------
+----------------------------------------------------------------------------------
 1. A point source's light lands at object-space angles ``s = +∇W_tot(u)`` (radians, OSA axes),
    where ``W_tot`` is the eye's wavefront (µm; positive where it leads) including the object's
    vergence error ``Δ = 1/d − 1/f`` (:meth:`Wavefront.with_defocus`, :meth:`Eye.wavefront_at`).

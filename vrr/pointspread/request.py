@@ -230,7 +230,7 @@ class PSFInfo:
     oversample: int  #: wave: angular sub-samples per pixel (1 for geometric)
     fft_size: int  #: wave + fft engine: transform size (0 otherwise)
     rays: int  #: geometric: rays traced (0 for wave)
-    geometric_radius_arcmin: float  #: max |∇W| over the pupil
+    geometric_radius_arcmin: float  #: max ``|∇W|`` over the pupil
     diffraction_arcmin: float  #: λ / D
     rms_waves: float  #: RMS wavefront error (all terms but piston) in waves
     negative_clipped: float  #: round-off negative mass set to 0 (fraction of the total)
