@@ -37,6 +37,7 @@ import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TypedDict, Unpack
 
 import numpy as np
 import numpy.typing as npt
@@ -258,8 +259,20 @@ def file_pitch_arcmin(attributes: Mapping[str, str], file: str = "") -> float | 
     return pitch
 
 
-def _read(path, depth_channel, *, layer, depth_kind, depth_scale, pitch_arcmin, uncovered,
-          peeled) -> tuple[list[Layer], ExrPlan]:
+class ReadOptions(TypedDict, total=False):
+    """The keyword options :func:`read_exr` and :func:`read_layers` share (see their docs)."""
+
+    layer: str | None
+    depth_kind: str | None
+    depth_scale: float | None
+    pitch_arcmin: float | None
+    uncovered: str
+
+
+def _read(path, depth_channel, *, peeled: bool, layer: str | None = None,
+          depth_kind: str | None = None, depth_scale: float | None = None,
+          pitch_arcmin: float | None = None,
+          uncovered: str = "refuse") -> tuple[list[Layer], ExrPlan]:
     plan = read_exr_plan(path, depth_channel, layer=layer, depth_kind=depth_kind,
                          uncovered=uncovered, peeled=peeled)
     pixels = read_pixels(plan.header, _channels_of(plan.layer, peeled))
@@ -303,12 +316,8 @@ def read_exr(
     path: str | os.PathLike[str],
     depth_channel: str | None = None,
     *,
-    layer: str | None = None,
-    depth_kind: str | None = None,
-    depth_scale: float | None = None,
-    pitch_arcmin: float | None = None,
-    uncovered: str = "refuse",
     with_window: bool = False,
+    **options: Unpack[ReadOptions],
 ):
     """Colour and depth of an EXR (the front layer).
     {parameters}
@@ -328,9 +337,7 @@ def read_exr(
         or negative depth, non-finite colour; uncovered pixels; too big for the memory budget
         (:class:`vrr.memory.MemoryBudgetError`, a ``ValueError``).
     """
-    layers, plan = _read(path, depth_channel, layer=layer, depth_kind=depth_kind,
-                         depth_scale=depth_scale, pitch_arcmin=pitch_arcmin,
-                         uncovered=uncovered, peeled=False)
+    layers, plan = _read(path, depth_channel, peeled=False, **options)
     rgb, depth = layers[0]
     return (rgb, depth, plan.window) if with_window else (rgb, depth)
 
@@ -339,12 +346,8 @@ def read_layers(
     path: str | os.PathLike[str],
     depth_channel: str | None = None,
     *,
-    layer: str | None = None,
-    depth_kind: str | None = None,
-    depth_scale: float | None = None,
-    pitch_arcmin: float | None = None,
-    uncovered: str = "refuse",
     with_window: bool = False,
+    **options: Unpack[ReadOptions],
 ):
     """All depth-peeled layers of an EXR, front to back: ``[(rgb, depth_m), ...]``.
 
@@ -352,9 +355,7 @@ def read_layers(
     without layer channels gives a list of one. With ``with_window=True`` returns
     ``(layers, window)``.
     {parameters}"""
-    layers, plan = _read(path, depth_channel, layer=layer, depth_kind=depth_kind,
-                         depth_scale=depth_scale, pitch_arcmin=pitch_arcmin,
-                         uncovered=uncovered, peeled=True)
+    layers, plan = _read(path, depth_channel, peeled=True, **options)
     return (layers, plan.window) if with_window else layers
 
 
