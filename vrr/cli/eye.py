@@ -89,6 +89,7 @@ def _show(args: argparse.Namespace) -> int:
         focusing += f", age {eye.age_years:g})" if eye.age_years is not None else ")"
     print(f"focusing: {focusing}; chromatic: {eye.chromatic}; "
           f"Stiles-Crawford rho: {eye.stiles_crawford_rho:g} mm^-2")
+    print(_scatter_line(eye))
     print()
     header = f"{'j':>3} {'n':>2} {'m':>3}  {'mode':22s} {'measured um':>12} {'viewing um':>11}"
     print(header)
@@ -151,6 +152,18 @@ def _population(args: argparse.Namespace) -> int:
         write_eye_file(wavefront, folder / f"{name}.toml", name=name, description=description)
     print(f"wrote {args.count} eye files ({pupil:g} mm pupil) to {folder}", file=sys.stderr)
     return 0
+
+
+def _scatter_line(eye) -> str:
+    """One line on the eye's intraocular scatter (CIE 146 GSF, :mod:`vrr.optics.scatter`)."""
+    glare = eye.glare_spread
+    if glare is None:
+        return "scatter: none (the eye states no age_years or straylight_log_s)"
+    measured = eye.straylight_log_s is not None
+    source = "measured" if measured else f"CIE norm at age {eye.age_years:g}"
+    return (f"scatter: straylight log s {glare.straylight_log_s:.2f} ({source}), pigmentation "
+            f"{glare.pigmentation:g}; scattered fraction beyond 0.1 deg "
+            f"{glare.scattered_fraction:.1%} (CIE 146 General GSF)")
 
 
 def _distance(distance_m: float) -> str:

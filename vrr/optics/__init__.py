@@ -8,13 +8,15 @@ pupil, focusing, chromatic aberration), :mod:`~vrr.optics.chromatic` (Thibos's c
 :mod:`~vrr.optics.pupil` (Stiles-Crawford apodisation, disk quadrature),
 :mod:`~vrr.optics.strehl` (the Strehl ratio from the pupil integral) and
 :mod:`~vrr.optics.eyefile` (TOML/CSV eye files and the presets) and
-:mod:`~vrr.optics.population` (virtual eyes sampled from Thibos et al. 2002's statistics).
+:mod:`~vrr.optics.population` (virtual eyes sampled from Thibos et al. 2002's statistics) and
+:mod:`~vrr.optics.scatter` (intraocular scatter: the CIE 146 glare spread function).
 """
 
 from vrr.optics.chromatic import chromatic_difference_dpt, chromatic_refraction_dpt
 from vrr.optics.eye import Eye, hofstetter_amplitude_dpt
 from vrr.optics.eyefile import eye_to_toml, load_eye, preset_names, read_eye_file, write_eye_file
 from vrr.optics.pupil import disk_quadrature, stiles_crawford_amplitude
+from vrr.optics.scatter import GlareSpread
 from vrr.optics.strehl import marechal_strehl, strehl_ratio
 from vrr.optics.wavefront import Wavefront, c20_um_to_defocus, defocus_to_c20_um
 
@@ -35,4 +37,5 @@ __all__ = [
     "stiles_crawford_amplitude",
     "strehl_ratio",
     "marechal_strehl",
+    "GlareSpread",
 ]

@@ -57,6 +57,7 @@ import numpy.typing as npt
 from vrr.checks import finite, non_negative, one_of, positive
 from vrr.optics.chromatic import chromatic_difference_dpt
 from vrr.optics.pupil import stiles_crawford_amplitude
+from vrr.optics.scatter import DEFAULT_PIGMENTATION, GlareSpread
 from vrr.optics.wavefront import Wavefront, c20_um_to_defocus, defocus_to_c20_um
 
 __all__ = ["Eye", "FOCUSING_MODES", "CHROMATIC_MODES", "chromatic_mode", "hofstetter_amplitude_dpt"]
@@ -87,6 +88,18 @@ def hofstetter_amplitude_dpt(age_years: float) -> float:
     return max(0.0, 18.5 - 0.3 * age_years)
 
 
+def glare_spread_of(age_years: float | None, pigmentation: float | None,
+                    straylight_log_s: float | None) -> GlareSpread | None:
+    """The :class:`GlareSpread` an eye's age, pigmentation and straylight give (None: neither)."""
+    p = DEFAULT_PIGMENTATION if pigmentation is None else pigmentation
+    if straylight_log_s is not None:
+        return GlareSpread.from_log_s(straylight_log_s, p, age_years=age_years)
+    if age_years is not None:
+        return GlareSpread.from_age(age_years, p)
+    GlareSpread(1.0, p)  # an eye without scatter still refuses a bad pigmentation
+    return None
+
+
 def _proximity_dpt(distance_m: float, name: str) -> float:
     distance = positive(distance_m, name, allow_inf=True)
     return 0.0 if math.isinf(distance) else 1.0 / distance
@@ -114,6 +127,12 @@ class Eye:
     chromatic : {"luminance", "retinal", "none"} or bool, default "luminance"
         How its longitudinal chromatic aberration is shown (module notes); ``True`` is
         ``"retinal"``, ``False`` ``"none"``.
+    pigmentation : float, optional
+        CIE 146 pigmentation ``p`` of the intraocular scatter (0 very dark, 0.5 brown, 1
+        blue-green eyes; default 0.5), :mod:`vrr.optics.scatter`.
+    straylight_log_s : float, optional
+        Measured straylight parameter ``log s`` (a straylight meter's reading); with
+        ``age_years`` or alone it gives the eye its glare spread (:attr:`glare_spread`).
     name : str, optional
         A label (preset or file name).
     """
@@ -126,7 +145,10 @@ class Eye:
     stiles_crawford_rho: float = 0.0
     chromatic: str = "luminance"
     name: str = ""
+    pigmentation: float | None = None
+    straylight_log_s: float | None = None
     _viewing: Wavefront = field(init=False, repr=False, compare=False)
+    _glare: GlareSpread | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.wavefront, Wavefront):
@@ -161,6 +183,12 @@ class Eye:
         object.__setattr__(self, "stiles_crawford_rho", rho)
         object.__setattr__(self, "chromatic", chromatic_mode(self.chromatic))
         object.__setattr__(self, "_viewing", self.wavefront.rescaled(pupil))
+        for name in ("pigmentation", "straylight_log_s"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, finite(value, name))
+        object.__setattr__(self, "_glare", glare_spread_of(
+            self.age_years, self.pigmentation, self.straylight_log_s))
 
     # ----------------------------------------------------------------- constructors
     @classmethod
@@ -180,6 +208,12 @@ class Eye:
     def viewing_wavefront(self) -> Wavefront:
         """The measured wavefront rescaled to the viewing pupil."""
         return self._viewing
+
+    @property
+    def glare_spread(self) -> GlareSpread | None:
+        """The eye's intraocular scatter (CIE 146 GSF), or None for an eye that states neither
+        an age nor a straylight value."""
+        return self._glare
 
     @property
     def amplitude_dpt(self) -> float:

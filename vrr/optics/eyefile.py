@@ -22,6 +22,8 @@ TOML schema (every key below; any other key is an error)::
     accommodation_amplitude_dpt = 8.0
     stiles_crawford_rho = 0.05      # mm^-2
     chromatic = "luminance"         # "luminance" (default), "retinal" or "none"; true = "retinal"
+    pigmentation = 0.5              # CIE 146 ocular pigmentation p, 0-1.5 (default 0.5)
+    straylight_log_s = 1.4          # measured straylight parameter log s (vrr.optics.scatter)
 
 Aberrometer CSV (read by :func:`vrr.io.csv_table.read_csv_table`): one ``j,coefficient_um`` row
 per mode (a header row naming the columns is allowed; extra columns are ignored; ``mean_um`` is
@@ -58,7 +60,7 @@ _PRESCRIPTION_KEYS = {
 }
 _EYE_KEYS = {
     "pupil_diameter_mm", "focusing", "age_years", "accommodation_amplitude_dpt",
-    "stiles_crawford_rho", "chromatic",
+    "stiles_crawford_rho", "chromatic", "pigmentation", "straylight_log_s",
 }
 _MAX_J = zk.num_terms(MAX_ORDER) - 1
 
@@ -232,6 +234,8 @@ def _make_eye(path: Path, wavefront: Wavefront, table: dict[str, Any], name: str
             ),
             chromatic=chromatic,
             name=name,
+            pigmentation=_number(path, table, "pigmentation", where, minimum=0.0, strict=False),
+            straylight_log_s=_number(path, table, "straylight_log_s", where),
         )
     except ValueError as exc:
         raise ValueError(f"{path}: eye: {exc}") from None
@@ -327,7 +331,8 @@ def eye_to_toml(
         if eye.pupil_diameter_mm != wavefront.pupil_diameter_mm:
             lines.append(f"pupil_diameter_mm = {eye.pupil_diameter_mm!r}")
         lines.append(f"focusing = {_toml_value(eye.focusing)}")
-        for key in ("age_years", "accommodation_amplitude_dpt"):
+        for key in ("age_years", "accommodation_amplitude_dpt", "pigmentation",
+                    "straylight_log_s"):
             if getattr(eye, key) is not None:
                 lines.append(f"{key} = {getattr(eye, key)!r}")
         lines.append(f"stiles_crawford_rho = {eye.stiles_crawford_rho!r}")
