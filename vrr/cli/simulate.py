@@ -66,6 +66,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                              "engine's, 0.01)")
     parser.add_argument("--stiles-crawford", type=float, default=None, metavar="RHO",
                         help="Stiles-Crawford rho, mm^-2 (default: the eye's)")
+    parser.add_argument("--no-scatter", dest="scatter", action="store_false", default=None,
+                        help="leave out the eye's intraocular scatter (CIE 146 glare spread; "
+                             "on for an eye with an age or a straylight log s)")
     source = parser.add_argument_group(
         "input EXR (vrr's own, Blender/Cycles multilayer, multipart, other renderers')")
     field = source.add_mutually_exclusive_group()
@@ -156,6 +159,7 @@ def _run(args: argparse.Namespace) -> int:
         focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=step,
         max_dpt="auto" if args.max_dpt is None else args.max_dpt, compositing=args.compositing,
         method=args.method, behind=behind, kernels=kernels, progress=None, overscan_px=margin,
+        scatter=args.scatter,
     )
     frame = result[window.y - margin : window.y - margin + window.height,
                    window.x - margin : window.x - margin + window.width]

@@ -156,8 +156,12 @@ class FigureContext:
         method: str = "auto",
         behind: bool = True,
         kernels=None,
+        scatter: bool = False,
     ) -> npt.NDArray[np.float32]:
         """What ``eye`` sees of ``render`` focusing at ``focus`` (metres, ``inf`` or a target).
+
+        ``scatter`` adds the eye's intraocular scatter (the night figure); the day figures keep
+        the optical image alone, as before scatter existed.
 
         Planes are ``size.step_dpt`` apart; ``kernels`` replaces the engine's ``psf_rgb`` as in
         :func:`vrr.simulate`.
@@ -177,6 +181,7 @@ class FigureContext:
             compositing=compositing, method=method, kernels=kernels,
             behind=render.layers[1:] if behind and compositing == "occlusion" else None,
             progress=self.progress, on_plane=lambda record: blur.append(record.seconds),
+            scatter=scatter if eye.glare_spread is not None else False,
         )
         seconds = time.perf_counter() - started
         self.timings.blur_s += sum(blur)

@@ -32,6 +32,7 @@ from vrr.layered.compositing import (
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_for
 from vrr.layered.planes import jnd_step_dpt, plane_vergences, vergence_from_depth
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE
+from vrr.layered.scatter import eye_glare, scatter_light
 from vrr.optics.eye import Eye
 from vrr.pointspread import METHODS, psf_rgb_planes
 
@@ -88,6 +89,7 @@ def simulate(
     edge: str = EDGE_MODE,
     level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
     subapertures: int = 1,
+    scatter: bool | None = None,
 ) -> npt.NDArray[np.float32]:
     """What ``eye`` sees of a colour + depth image while focusing at ``focus_distance_m``.
 
@@ -144,6 +146,10 @@ def simulate(
         the cells' shares of the light: partial occlusion at a blurred edge then follows where
         in the pupil each ray passes (the cost grows with the number of cells). Needs
         ``method="geometric"``, no ``kernels`` and an eye without chromatic aberration.
+    scatter : bool, optional
+        The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over
+        the composited image and its margin. Default: on for an eye that states ``age_years``
+        or ``straylight_log_s``; ``False`` turns it off.
 
     Returns
     -------
@@ -176,6 +182,7 @@ def simulate(
         step_dpt=step_dpt, max_dpt=max_dpt, compositing=compositing, method=method,
         behind=behind, kernels=kernels,
     )
+    glare = eye_glare(eye, scatter)
     grid = integer(subapertures, "subapertures", minimum=1)
     weights = None
     if grid > 1:
@@ -186,6 +193,8 @@ def simulate(
     result = composite(**prepared, progress=progress, on_plane=on_plane,
                        level_tolerance=at_least(level_tolerance, "level_tolerance", 0.0),
                        aperture_weights=weights, overscan_px=margin, edge=edge, stacklevel=3)
+    if glare is not None:
+        result = scatter_light(result, glare, pitch_arcmin=pitch_arcmin)
     return result[margin:result.shape[0] - margin, margin:result.shape[1] - margin]
 
 
