@@ -156,3 +156,38 @@ def test_eye_show_prints_log_s_and_the_scattered_fraction(capsys):
     assert f"{glare.scattered_fraction:.1%}" in out
     assert main(["eye", "show", "emmetrope"]) == 0
     assert "scatter: none" in capsys.readouterr().out
+
+
+def test_presets_stated_ages_reproduce_their_log_s():
+    import tomllib
+
+    from vrr.resources import preset_names, presets_dir
+
+    aged = 0
+    for name in preset_names():
+        table = tomllib.loads((presets_dir() / f"{name}.toml").read_text("utf-8")).get("eye", {})
+        eye = vrr.load_eye(name)
+        if "straylight_log_s" in table:
+            assert eye.glare_spread.straylight_log_s == pytest.approx(table["straylight_log_s"])
+            age = table["age_years"]
+            p = table.get("pigmentation", 0.5)
+            norm = math.log10(ring_mean_s(lambda t, age=age, p=p: cie_general(t, age, p)))
+            assert eye.glare_spread.straylight_log_s > norm + 0.1, name  # a cataract's excess
+        elif "age_years" in table:
+            aged += 1
+            age, p = table["age_years"], table.get("pigmentation", 0.5)
+            norm = math.log10(ring_mean_s(lambda t, age=age, p=p: cie_general(t, age, p)))
+            assert eye.glare_spread.straylight_log_s == pytest.approx(norm, abs=1e-9), name
+        else:
+            assert eye.glare_spread is None, name
+    assert aged >= 3  # myope-2d, presbyope-60, lasik-night
+
+
+def test_cataract_presets_grade_their_straylight():
+    early, advanced = vrr.load_eye("cataract-early"), vrr.load_eye("cataract-advanced")
+    normal = GlareSpread.from_age(70)
+    theta = np.array([1.0, 3.0, 10.0, 30.0])
+    assert np.all(normal.deg_sr(theta) < early.glare_spread.deg_sr(theta))
+    assert np.all(early.glare_spread.deg_sr(theta) < advanced.glare_spread.deg_sr(theta))
+    # nuclear cataract: negative spherical aberration (Kuroda et al. 2002)
+    assert advanced.wavefront.coefficient(4, 0) < 0 < early.wavefront.coefficient(4, 0)

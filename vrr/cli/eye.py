@@ -68,9 +68,11 @@ def _list(args: argparse.Namespace) -> int:
 
     from vrr.resources import preset_names, presets_dir
 
-    for name in preset_names():
+    names = preset_names()
+    width = max(14, *(len(name) for name in names))
+    for name in names:
         data = tomllib.loads((presets_dir() / f"{name}.toml").read_text(encoding="utf-8"))
-        print(f"{name:14s} {data.get('description', '')}")
+        print(f"{name:{width}s} {data.get('description', '')}")
     return 0
 
 
