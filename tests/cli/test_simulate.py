@@ -214,7 +214,7 @@ class TestOtherRenderers:
         assert "is a folder" in capsys.readouterr().err
         assert main(["simulate", str(path), *common, "--exposure", "1", "-o",
                      str(tmp_path / "o.exr")]) == 2
-        assert "--exposure apply to PNG output only" in capsys.readouterr().err
+        assert "--exposure applies to PNG output only" in capsys.readouterr().err
         assert not (tmp_path / "o.exr").exists()
 
     def test_tolerance_and_stiles_crawford_change_the_psfs(self, scene_exr, tmp_path):

@@ -22,7 +22,8 @@ def _step(text: str) -> float | str:
     try:
         return float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of dioptres or 'auto', got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"must be a number of dioptres or 'auto', got {text!r}") from None
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -112,9 +113,9 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     import dataclasses
 
-    import vrr
     from vrr.io.exr import read_exr_plan, read_layers, write_exr
     from vrr.io.png import write_png
+    from vrr.layered.exr_frame import simulate_frame
 
     source = Path(args.input)
     if not source.is_file():
@@ -125,8 +126,10 @@ def _run(args: argparse.Namespace) -> int:
         given = [flag for flag, value in (("--exposure", args.exposure), ("--tone", args.tone),
                                           ("--bits", args.bits)) if value is not None]
         if given:
-            raise ValueError(f"{', '.join(given)} apply to PNG output only; EXR output stays "
-                             f"linear HDR (drop {'them' if len(given) > 1 else 'it'} or write .png)")
+            many = len(given) > 1
+            raise ValueError(f"{', '.join(given)} {'apply' if many else 'applies'} to PNG output "
+                             f"only; EXR output stays linear HDR (drop {'them' if many else 'it'} "
+                             f"or write .png)")
     # everything that can be refused is refused before any pixel is read
     plan = read_exr_plan(source, args.depth_channel, layer=args.layer,
                          depth_kind=args.depth_kind, uncovered=args.uncovered,
@@ -147,18 +150,12 @@ def _run(args: argparse.Namespace) -> int:
         depth_scale=args.depth_scale, pitch_arcmin=pitch, uncovered=args.uncovered,
         with_window=True)
     rgb, depth = layers[0]
-    behind = [] if args.no_layers else layers[1:]
-    # the EXR's margin: simulate warns (one line) of the border it leaves approximate and
-    # returns the data window less it on every side, in which the frame sits at (y, x) − margin
-    margin = window.overscan_px
-    result = vrr.simulate(
-        rgb, depth, eye,
+    frame = simulate_frame(
+        layers[:1] if args.no_layers else layers, window, eye,
         focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=step,
         max_dpt="auto" if args.max_dpt is None else args.max_dpt, compositing=args.compositing,
-        method=args.method, behind=behind, kernels=kernels, progress=None, overscan_px=margin,
+        method=args.method, kernels=kernels, progress=None,
     )
-    frame = result[window.y - margin : window.y - margin + window.height,
-                   window.x - margin : window.x - margin + window.width]
     if png:
         write_png(output, frame, exposure_ev=args.exposure or 0.0, tone=args.tone or "clip",
                   bits=args.bits or 8)
@@ -210,9 +207,9 @@ def check_work(plan, eye, args: argparse.Namespace) -> float:
     Raises
     ------
     ValueError
-        If ``--step`` and ``--max-dpt`` make more than :data:`vrr.layered.planes.MAX_PLANES` planes, or the
-        simulation's memory (:func:`vrr.layered.estimate_memory_bytes` for the smallest PSF)
-        exceeds the budget.
+        If ``--step`` and ``--max-dpt`` make more than :data:`vrr.layered.planes.MAX_PLANES`
+        planes, or the simulation's memory (:func:`vrr.layered.estimate_memory_bytes` for the
+        smallest PSF) exceeds the budget.
     """
     from vrr.layered.compositing import estimate_memory_bytes
     from vrr.layered.planes import jnd_step_dpt, plane_vergences
@@ -221,7 +218,8 @@ def check_work(plan, eye, args: argparse.Namespace) -> float:
     # with --max-dpt auto the nearest depth is not known before the pixels are read: the plane
     # count is checked here for the usual 10 D, and exactly by the simulation itself
     max_dpt = 10.0 if args.max_dpt is None else positive(args.max_dpt, "--max-dpt")
-    step = jnd_step_dpt(eye.pupil_diameter_mm) if args.step == "auto" else positive(args.step, "--step")
+    step = (jnd_step_dpt(eye.pupil_diameter_mm) if args.step == "auto"
+            else positive(args.step, "--step"))
     planes = plane_vergences(0.0, step, max_dpt).size  # refuses more than MAX_PLANES
     height, width = plan.arrays.height, plan.arrays.width
     require(

@@ -7,8 +7,10 @@ worker's disk except a temporary file it removes; the client writes the bytes at
 worker needs no access to the inputs or the output folder, and a worker that dies leaves
 nothing behind.
 
-The simulation is :func:`vrr.simulate` with ``vrr simulate``'s defaults
-(:data:`SIMULATE_SETTINGS`: every depth-peeled layer the EXR holds, the EXR's pitch), so its
+The simulation is ``vrr simulate``'s own, :func:`vrr.layered.exr_frame.simulate_frame` with the
+command's defaults (:data:`SIMULATE_SETTINGS`: every depth-peeled layer the EXR holds, the
+EXR's pitch and overscan margin, planes up to the nearest depth present), so a frame is the
+command's to the bit and its
 PSFs come from vrr's PSF cache: in memory per worker process, and on disk in the folder
 ``VRR_PSF_CACHE`` names (shared when the workers share that folder). PNG frames are encoded as
 ``vrr simulate`` does by default (exposure 0, highlights clipped, 8 bits); EXR frames are linear
@@ -37,7 +39,7 @@ __all__ = ["SIMULATE_SETTINGS", "PNG_SETTINGS", "SceneInput", "FrameResult", "re
            "render_frame"]
 
 #: :func:`vrr.simulate` options of every sweep frame (part of each frame's content key).
-SIMULATE_SETTINGS = {"step_dpt": 0.25, "max_dpt": 10.0, "compositing": "occlusion",
+SIMULATE_SETTINGS = {"step_dpt": 0.25, "max_dpt": "auto", "compositing": "occlusion",
                      "method": "auto", "layers": "all"}
 #: :func:`vrr.io.png.write_png` options of PNG frames (part of the key).
 PNG_SETTINGS = {"exposure_ev": 0.0, "tone": "clip", "bits": 8}
@@ -93,22 +95,21 @@ def read_scene(path: str | Path) -> SceneInput:
 
 def render_frame(scene: SceneInput, task: FrameTask) -> FrameResult:
     """Simulate, score and encode one frame (module notes); user errors become ``error``."""
-    from vrr.layered import simulate
+    from vrr.layered.exr_frame import simulate_frame
     from vrr.quality import display_scores
 
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            rgb, depth = scene.layers[0]
-            result = simulate(
-                rgb, depth, task.eye, focus_distance_m=task.focus_m,
+            frame = simulate_frame(
+                scene.layers, scene.window, task.eye, focus_distance_m=task.focus_m,
                 pitch_arcmin=scene.pitch_arcmin, step_dpt=SIMULATE_SETTINGS["step_dpt"],
                 max_dpt=SIMULATE_SETTINGS["max_dpt"],
                 compositing=SIMULATE_SETTINGS["compositing"], method=SIMULATE_SETTINGS["method"],
-                behind=scene.layers[1:], progress=False,
+                progress=False,
             )
-            frame = scene.window.crop(result)
+            rgb = scene.layers[0][0]
             psnr, ssim = display_scores(frame, scene.window.crop(rgb))
             data = _encode(frame, scene, task)
         except (ValueError, MemoryError) as exc:
