@@ -28,7 +28,14 @@ __all__ = [
     "one_of",
     "boolean",
     "parse_focus",
+    "pupil_diameter",
+    "PUPIL_RANGE_MM",
 ]
+
+#: Pupil diameters vrr takes, mm. A human pupil spans about 2 mm in bright light to 8 mm dark
+#: adapted in the young (Watson & Yellott 2012, J. Vis. 12(10):12, 1.5-9 mm over their data);
+#: outside 1-10 mm a value is a unit slip (metres, micrometres) or no eye at all.
+PUPIL_RANGE_MM = (1.0, 10.0)
 
 
 def _as_float(value: object, name: str) -> float:
@@ -58,6 +65,16 @@ def positive(value: object, name: str, *, allow_inf: bool = False) -> float:
     number = finite(value, name)
     if number <= 0.0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return number
+
+
+def pupil_diameter(value: object, name: str) -> float:
+    """``value`` as a pupil diameter in mm within :data:`PUPIL_RANGE_MM` (a human pupil)."""
+    number = positive(value, name)
+    low, high = PUPIL_RANGE_MM
+    if not low <= number <= high:
+        raise ValueError(f"{name} must be a human pupil diameter in [{low:g}, {high:g}] mm, "
+                         f"got {value!r}")
     return number
 
 

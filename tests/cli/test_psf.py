@@ -78,7 +78,8 @@ def test_the_strehl_ratio_of_the_aberration_free_eye_peaks_at_one_in_focus(tmp_p
     (["psf", "emmetrope", "-o", "x.txt"], "-o must end in"),
     (["psf", "emmetrope", "--focus", "1", "-o", "x.png"], "--focus and --distance go together"),
     (["psf", "nobody", "-o", "x.png"], "nobody"),
-    (["psf", "emmetrope", "--pupil", "9", "-o", "x.png"], "pupil"),
+    # 11 mm is no human pupil (9 mm is an emmetrope opened wider: allowed, issue 24)
+    (["psf", "emmetrope", "--pupil", "11", "-o", "x.png"], "--pupil must be a human pupil"),
 ])
 def test_bad_input_is_one_clear_line(tmp_path, monkeypatch, capsys, args, message):
     monkeypatch.chdir(tmp_path)

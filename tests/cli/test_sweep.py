@@ -33,7 +33,9 @@ def test_dry_run_lists_every_frame_and_writes_nothing(spec, tmp_path, capsys):
     [
         (SPEC + "step_dpt = 0.5\n", "unknown key 'step_dpt'"),
         (SPEC.replace('"near"', '"nowhere"'), "focus 'nowhere' for input tiny.exr must be"),
-        (SPEC.replace("[3.0]", "[5.0]"), "viewing pupil 5 mm is larger than the measured"),
+        # the SA eye's higher orders are measured over 6 mm only (the emmetrope may open wider)
+        (SPEC.replace("[3.0]", "[7.0]"), "pupil_diameter_mm 7 is larger than the measured "
+                                         "pupil 6 mm; higher-order aberrations"),
     ],
 )
 def test_bad_specs_are_one_line_errors_before_any_work(spec, tmp_path, capsys, spec_text, message):

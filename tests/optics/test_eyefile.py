@@ -53,7 +53,8 @@ BAD_TOML = [
     ("[wavefront]\npupil_diameter_mm = 6\npupil_mm = 3\n", "wavefront.pupil_mm: unknown key"),
     ("colour = 1\n[wavefront]\npupil_diameter_mm = 6\n", "colour: unknown key"),
     ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nfocus = 'ideal'\n", "eye.focus: unknown key"),
-    ("[wavefront]\npupil_diameter_mm = 6\n[eye]\npupil_diameter_mm = 7\n", "eye.pupil_diameter_mm: viewing pupil 7"),
+    ("[wavefront]\npupil_diameter_mm = 6\ncoefficients_um = { \"12\" = 0.1 }\n[eye]\n"
+     "pupil_diameter_mm = 7\n", "eye.pupil_diameter_mm 7 is larger than the measured pupil 6"),
     ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nfocusing = 'auto'\n", "eye.focusing must be one of"),
     ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nage_years = -5\n", "eye.age_years must be a finite number >= 0"),
     ("[wavefront]\npupil_diameter_mm = 6\n[eye]\nchromatic = 1\n", "eye.chromatic"),
@@ -83,7 +84,7 @@ def test_csv_with_header_pupil(tmp_path):
 
 def test_csv_pupil_from_argument_and_population_style_columns(tmp_path):
     path = write(tmp_path, "ansi_j,n,m,mean_um,sd_um\n4,2,0,0.335,0.373\n12,4,0,0.094,0.098\n", "b.csv")
-    with pytest.raises(ValueError, match="pupil_diameter_mm: missing"):
+    with pytest.raises(ValueError, match="no measured pupil"):
         vrr.load_eye(path)
     eye = vrr.Eye.from_file(path, pupil_diameter_mm=6.0)
     assert eye.wavefront.coefficient(4, 0) == 0.094

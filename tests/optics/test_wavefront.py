@@ -136,7 +136,8 @@ class TestPrescription:
 
 
 class TestRescaling:
-    @pytest.mark.parametrize("order, new_pupil", [(4, 4.0), (6, 3.0), (10, 5.5), (6, 0.5)])
+    # 1 mm: the smallest pupil vrr takes
+    @pytest.mark.parametrize("order, new_pupil", [(4, 4.0), (6, 3.0), (10, 5.5), (6, 1.0)])
     def test_equals_least_squares_refit_on_the_smaller_disk(self, rng, order, new_pupil):
         w = random_wavefront(rng, order=order)
         small = w.rescaled(new_pupil)
@@ -166,7 +167,7 @@ class TestRescaling:
 
     def test_larger_pupil_refused(self):
         with pytest.raises(ValueError, match="larger than the measured"):
-            Wavefront({4: 0.1}, 5.0).rescaled(6.0)
+            Wavefront({4: 0.1, 12: 0.05}, 5.0).rescaled(6.0)
 
 
 def test_no_nan_out_for_non_finite_coordinates():

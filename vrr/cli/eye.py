@@ -103,11 +103,15 @@ def _show(args: argparse.Namespace) -> int:
         print(f"{j:3d} {n:2d} {m:3d}  {_MODE_NAMES.get((n, m), ''):22s} {a:12.4f} {b:11.4f}")
     print()
     for label, w in (("measured", measured), ("viewing", viewing)):
-        sphere, cylinder, axis = w.to_prescription(args.vertex)
         m_dpt, j0, j45 = w.power_vector()
-        print(f"{label:8s} RMS {w.rms_um:.4f} um, higher-order RMS {w.higher_order_rms_um:.4f} um; "
-              f"Rx {sphere:+.2f} / {cylinder:+.2f} x {axis:.0f} at {args.vertex:g} mm "
-              f"(M {m_dpt:+.3f}, J0 {j0:+.3f}, J45 {j45:+.3f} D)")
+        try:
+            sphere, cylinder, axis = w.to_prescription(args.vertex)
+            rx = f"Rx {sphere:+.2f} / {cylinder:+.2f} x {axis:.0f} at {args.vertex:g} mm"
+        except ValueError:
+            # a refraction so strong that no lens at --vertex corrects it: say so, go on
+            rx = f"no spectacle lens at --vertex {args.vertex:g} mm corrects it"
+        print(f"{label:8s} RMS {w.rms_um:.4f} um, higher-order RMS {w.higher_order_rms_um:.4f} "
+              f"um; {rx} (M {m_dpt:+.3f}, J0 {j0:+.3f}, J45 {j45:+.3f} D)")
     if eye.focusing == "natural":
         far = eye.in_focus_distance_m(math.inf)
         near = eye.in_focus_distance_m(1e-3)

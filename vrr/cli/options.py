@@ -209,7 +209,8 @@ def in_flags(message: str, parser: argparse.ArgumentParser | None) -> str:
 
     Only names of :data:`PARAMETER_FLAGS` whose flag ``parser`` has are changed:
     ``name='value'`` and ``name=value`` become ``--flag value``, ``name=`` becomes ``--flag``,
-    and a bare name with an underscore (``pitch_arcmin``) becomes its flag.
+    and a bare name with an underscore (``pitch_arcmin``) becomes its flag, unless it is a key
+    of a file (dotted, quoted or in a ``# name = value`` comment line).
     """
     if parser is None:
         return message
@@ -220,7 +221,8 @@ def in_flags(message: str, parser: argparse.ArgumentParser | None) -> str:
         message = re.sub(rf"(?<![\w.-]){name}=(['\"]?)([^'\",;)\s]*)\1(?=[\s,;).]|$)",
                          lambda m, flag=flag: f"{flag} {m.group(2)}".rstrip(), message)
         if "_" in name:
-            message = re.sub(rf"(?<![\w.-]){name}(?![\w=])", flag, message)
+            # a name quoted or after '# ' is a file's key, not a parameter: left as it is
+            message = re.sub(rf"(?<![\w.'#-])(?<!# ){name}(?![\w=])", flag, message)
     return message
 
 

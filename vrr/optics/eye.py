@@ -101,8 +101,8 @@ class Eye:
     wavefront : Wavefront
         The measured wavefront (its wavelength is the eye's reference wavelength).
     pupil_diameter_mm : float, optional
-        Viewing pupil, mm. Defaults to the measured pupil; may only be smaller (the wavefront
-        is rescaled exactly, :meth:`Wavefront.rescaled`).
+        Viewing pupil, mm, 1-10. Defaults to the measured pupil; smaller, or larger for a
+        wavefront without higher orders (rescaled exactly, :meth:`Wavefront.rescaled`).
     focusing : {"ideal", "natural"}
         How the eye focuses; see the module notes.
     age_years : float, optional
@@ -133,13 +133,9 @@ class Eye:
             raise ValueError(f"wavefront must be a vrr.Wavefront, got {type(self.wavefront).__name__}")
         measured = self.wavefront.pupil_diameter_mm
         pupil = measured if self.pupil_diameter_mm is None else self.pupil_diameter_mm
-        pupil = positive(pupil, "pupil_diameter_mm")
-        if pupil > measured * (1.0 + 1e-12):
-            raise ValueError(
-                f"pupil_diameter_mm {pupil:g} is larger than the measured pupil {measured:g} mm; "
-                "the viewing pupil may only be smaller"
-            )
-        object.__setattr__(self, "pupil_diameter_mm", pupil)
+        # a larger pupil than the measured one only without higher orders (Wavefront.rescaled)
+        viewing = self.wavefront.rescaled(pupil)
+        object.__setattr__(self, "pupil_diameter_mm", viewing.pupil_diameter_mm)
         one_of(self.focusing, "focusing", FOCUSING_MODES)
         for name in ("age_years", "accommodation_amplitude_dpt"):
             value = getattr(self, name)
@@ -160,7 +156,7 @@ class Eye:
         rho = non_negative(self.stiles_crawford_rho, "stiles_crawford_rho")
         object.__setattr__(self, "stiles_crawford_rho", rho)
         object.__setattr__(self, "chromatic", chromatic_mode(self.chromatic))
-        object.__setattr__(self, "_viewing", self.wavefront.rescaled(pupil))
+        object.__setattr__(self, "_viewing", viewing)
 
     # ----------------------------------------------------------------- constructors
     @classmethod

@@ -41,9 +41,10 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from vrr.checks import finite, non_negative, one_of, positive
+from vrr.checks import finite, non_negative, one_of, positive, pupil_diameter
 from vrr.io.csv_table import read_csv_table
 from vrr.optics import zernike as zk
+from vrr.optics.chromatic import WAVELENGTH_RANGE_NM
 from vrr.optics.eye import FOCUSING_MODES, Eye, chromatic_mode
 from vrr.optics.wavefront import MAX_ORDER, Wavefront
 from vrr.resources import preset_names, presets_dir
@@ -61,6 +62,9 @@ _EYE_KEYS = {
     "stiles_crawford_rho", "chromatic",
 }
 _MAX_J = zk.num_terms(MAX_ORDER) - 1
+#: Largest coefficient an eye file may hold, µm: ten times the defocus of a -30 D eye over a
+#: 10 mm pupil (108 µm); beyond it a value is a unit slip (nm, mm), not an eye.
+MAX_COEFFICIENT_UM = 1000.0
 
 
 def load_eye(
@@ -79,6 +83,8 @@ def load_eye(
         return dataclasses.replace(
             load_eye(name_or_path, pupil_diameter_mm=pupil_diameter_mm), chromatic=mode
         )
+    if pupil_diameter_mm is not None:
+        pupil_diameter_mm = pupil_diameter(pupil_diameter_mm, "pupil_diameter_mm")
     text = str(name_or_path)
     path = Path(text)
     if path.suffix.lower() in (".toml", ".csv") or os.sep in text or path.exists():
@@ -104,6 +110,9 @@ def read_eye_file(path: str | Path, *, pupil_diameter_mm: float | None = None) -
         Naming the file and the field, for every malformed input.
     """
     path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"eye file {str(path)!r} is a folder; give a .toml or .csv eye file "
+                         f"in it, or a preset name")
     if not path.is_file():
         raise FileNotFoundError(f"eye file {str(path)!r} does not exist")
     if path.suffix.lower() == ".csv":
@@ -138,7 +147,7 @@ def _check_keys(path: Path, table: Any, allowed: set[str], where: str) -> dict[s
     if unknown:
         raise _fail(
             path, f"{where}.{unknown[0]}" if where else unknown[0],
-            f"unknown key; allowed keys: {', '.join(sorted(allowed))}",
+            f"unknown key; allowed keys: {', '.join(repr(k) for k in sorted(allowed))}",
         )
     return table
 
@@ -166,8 +175,8 @@ def _read_toml(path: Path, viewing_pupil_mm: float | None) -> Eye:
 
 
 def _toml_wavefront(path: Path, table: dict[str, Any]) -> Wavefront:
-    pupil = _number(path, table, "pupil_diameter_mm", "wavefront", required=True, minimum=0.0)
-    wavelength = _number(path, table, "wavelength_nm", "wavefront", minimum=0.0, default=555.0)
+    pupil = _pupil(path, table, "wavefront", required=True)
+    wavelength = _wavelength(path, table, "wavefront")
     raw = table.get("coefficients_um", {})
     if not isinstance(raw, dict):
         raise _fail(path, "wavefront.coefficients_um", "must be a table of ANSI j = micrometres")
@@ -179,8 +188,38 @@ def _toml_wavefront(path: Path, table: dict[str, Any]) -> Wavefront:
         j = int(key)
         if j > _MAX_J:
             raise _fail(path, field, f"j out of range: at most {_MAX_J} (radial order {MAX_ORDER})")
-        coefficients[j] = _number(path, raw, key, "wavefront.coefficients_um")
+        coefficients[j] = _coefficient(path, field, _number(path, raw, key,
+                                                            "wavefront.coefficients_um"))
     return Wavefront(coefficients, pupil, wavelength)
+
+
+def _pupil(path: Path, table: dict[str, Any], where: str, *, required: bool = False):
+    """``where.pupil_diameter_mm``, a human pupil (:func:`vrr.checks.pupil_diameter`)."""
+    pupil = _number(path, table, "pupil_diameter_mm", where, required=required, minimum=0.0)
+    if pupil is None:
+        return None
+    try:
+        return pupil_diameter(pupil, f"{where}.pupil_diameter_mm")
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def _wavelength(path: Path, table: dict[str, Any], where: str) -> float:
+    """``where.wavelength_nm`` (default 555), within the chromatic eye's range."""
+    wavelength = _number(path, table, "wavelength_nm", where, minimum=0.0, default=555.0)
+    low, high = WAVELENGTH_RANGE_NM
+    if not low <= wavelength <= high:
+        raise _fail(path, f"{where}.wavelength_nm" if where else "wavelength_nm",
+                    f"must lie in [{low:g}, {high:g}] nm (visible light), got {wavelength!r}")
+    return wavelength
+
+
+def _coefficient(path: Path, field: str, value: float) -> float:
+    """A coefficient within :data:`MAX_COEFFICIENT_UM`."""
+    if abs(value) > MAX_COEFFICIENT_UM:
+        raise _fail(path, field, f"must lie within ±{MAX_COEFFICIENT_UM:g} µm, got {value!r} "
+                                 f"(a -30 D eye over a 10 mm pupil has c(2,0) = 108 µm)")
+    return value
 
 
 def _toml_prescription(path: Path, table: dict[str, Any]) -> Wavefront:
@@ -191,8 +230,8 @@ def _toml_prescription(path: Path, table: dict[str, Any]) -> Wavefront:
     if not 0.0 <= axis <= 180.0:
         raise _fail(path, f"{where}.axis_deg", f"must lie in [0, 180], got {axis!r}")
     vertex = _number(path, table, "vertex_distance_mm", where, minimum=0.0, strict=False, default=0.0)
-    pupil = _number(path, table, "pupil_diameter_mm", where, required=True, minimum=0.0)
-    wavelength = _number(path, table, "wavelength_nm", where, minimum=0.0, default=555.0)
+    pupil = _pupil(path, table, where, required=True)
+    wavelength = _wavelength(path, table, where)
     try:
         return Wavefront.from_prescription(
             sphere, cylinder, axis, pupil_diameter_mm=pupil, vertex_distance_mm=vertex,
@@ -205,36 +244,34 @@ def _toml_prescription(path: Path, table: dict[str, Any]) -> Wavefront:
 def _make_eye(path: Path, wavefront: Wavefront, table: dict[str, Any], name: str,
               viewing_pupil_mm: float | None) -> Eye:
     where = "eye"
-    pupil = _number(path, table, "pupil_diameter_mm", where, minimum=0.0)
+    pupil = _pupil(path, table, where)
     if viewing_pupil_mm is not None:
+        # the caller's pupil (--pupil), not the file's: its messages name the parameter
         pupil = viewing_pupil_mm
-    if pupil is not None and pupil > wavefront.pupil_diameter_mm * (1 + 1e-12):
-        raise _fail(
-            path, "eye.pupil_diameter_mm",
-            f"viewing pupil {pupil:g} mm is larger than the measured {wavefront.pupil_diameter_mm:g} mm",
-        )
+    # every field is read (and its message made) here, so Eye's own checks name the file once
+    numbers = {key: _number(path, table, key, "eye", minimum=0.0, strict=False)
+               for key in ("age_years", "accommodation_amplitude_dpt")}
+    rho = _number(path, table, "stiles_crawford_rho", "eye", minimum=0.0, strict=False,
+                  default=0.0)
     try:
         focusing = one_of(table.get("focusing", "ideal"), "eye.focusing", FOCUSING_MODES)
         chromatic = chromatic_mode(table.get("chromatic", "luminance"), "eye.chromatic")
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
     try:
-        return Eye(
-            wavefront,
-            pupil_diameter_mm=pupil,
-            focusing=focusing,
-            age_years=_number(path, table, "age_years", where, minimum=0.0, strict=False),
-            accommodation_amplitude_dpt=_number(
-                path, table, "accommodation_amplitude_dpt", where, minimum=0.0, strict=False
-            ),
-            stiles_crawford_rho=_number(
-                path, table, "stiles_crawford_rho", where, minimum=0.0, strict=False, default=0.0
-            ),
-            chromatic=chromatic,
-            name=name,
-        )
+        return Eye(wavefront, pupil_diameter_mm=pupil, focusing=focusing, **numbers,
+                   stiles_crawford_rho=rho, chromatic=chromatic, name=name)
     except ValueError as exc:
-        raise ValueError(f"{path}: eye: {exc}") from None
+        raise ValueError(f"{path}: {_in_file(str(exc), viewing_pupil_mm is not None)}") from None
+
+
+def _in_file(text: str, caller_pupil: bool) -> str:
+    """An :class:`Eye` message in the file's terms: ``age_years ...`` is ``eye.age_years ...``
+    (but a pupil the caller gave keeps its parameter's name), any other is about ``[eye]``."""
+    field = text.split(" ", 1)[0]
+    if field == "pupil_diameter_mm" and caller_pupil:
+        return text
+    return f"eye.{text}" if field in _EYE_KEYS else f"eye: {text}"
 
 
 # --------------------------------------------------------------------------- CSV
@@ -269,18 +306,23 @@ def _read_csv(path: Path, pupil_diameter_mm: float | None) -> Eye:
             raise ValueError(f"{path}: line {number}: j out of range: at most {_MAX_J}")
         if j in coefficients:
             raise ValueError(f"{path}: line {number}: j = {j} given twice")
-        coefficients[j] = table.number(number, cells[c_col], "coefficient_um")
+        coefficients[j] = _coefficient(path, f"line {number}: coefficient_um",
+                                       table.number(number, cells[c_col], "coefficient_um"))
     pupil = header.get("pupil_diameter_mm", pupil_diameter_mm)
     if pupil is None:
         raise ValueError(
-            f"{path}: pupil_diameter_mm: missing; add a '# pupil_diameter_mm = 6.0' line or pass it"
+            f"{path}: no measured pupil: add the line '# pupil_diameter_mm = 6.0' (with the "
+            f"aberrometer's pupil) to the file, or give it as pupil_diameter_mm=6.0"
         )
     try:
-        pupil = positive(pupil, "pupil_diameter_mm")
-        wavelength = positive(header.get("wavelength_nm", 555.0), "wavelength_nm")
+        pupil = pupil_diameter(pupil, "pupil_diameter_mm")
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
-    return Eye(Wavefront(coefficients, pupil, wavelength), name=path.stem)
+    wavelength = _wavelength(path, header, "")
+    try:
+        return Eye(Wavefront(coefficients, pupil, wavelength), name=path.stem)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 # --------------------------------------------------------------------------- writing

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from vrr.checks import finite, non_negative, positive
+from vrr.checks import finite, non_negative, positive, pupil_diameter
 from vrr.optics import prescription
 from vrr.optics import zernike as zk
 from vrr.optics.pupil import disk_quadrature
@@ -165,7 +165,7 @@ class Wavefront:
     def __post_init__(self) -> None:
         object.__setattr__(self, "coefficients_um", _coefficient_array(self.coefficients_um))
         object.__setattr__(
-            self, "pupil_diameter_mm", positive(self.pupil_diameter_mm, "pupil_diameter_mm")
+            self, "pupil_diameter_mm", pupil_diameter(self.pupil_diameter_mm, "pupil_diameter_mm")
         )
         object.__setattr__(
             self, "wavelength_nm", positive(self.wavelength_nm, "wavelength_nm")
@@ -266,23 +266,35 @@ class Wavefront:
         return self.replace({4: self.coefficient(2, 0) + delta})
 
     def rescaled(self, pupil_diameter_mm: float) -> Wavefront:
-        """The same wavefront surface described over a smaller, concentric pupil.
+        """The same wavefront surface described over another, concentric pupil.
 
         Exact for every order present: the surface restricted to the smaller disk is a
         polynomial of the same degree, and its Zernike coefficients are obtained by projection
         with a quadrature that is exact for that degree (equivalent to Schwiegerling 2002 /
         Dai 2006 / Lundström & Unsbo 2007, and to the least-squares refit on the smaller disk).
 
+        A larger pupil is taken only by a wavefront without higher orders (every coefficient of
+        radial order 3 and above zero: an aberration-free eye, or a sphero-cylinder such as a
+        prescription). Its surface is a quadric fixed by dioptric powers, the same beyond the
+        measured rim (defocus and astigmatism scale with the pupil radius squared), so the
+        larger pupil shows only what the pupil's size does: less diffraction, more defocus
+        blur. Measured higher orders are known only inside the measured pupil and are never
+        extrapolated.
+
         Raises
         ------
         ValueError
-            If the new pupil is larger than the measured one (no extrapolation).
+            If the new pupil is larger than the measured one and the wavefront has higher
+            orders, or lies outside :data:`vrr.checks.PUPIL_RANGE_MM`.
         """
-        new_d = positive(pupil_diameter_mm, "pupil_diameter_mm")
-        if new_d > self.pupil_diameter_mm * (1.0 + 1e-12):
+        new_d = pupil_diameter(pupil_diameter_mm, "pupil_diameter_mm")
+        if new_d > self.pupil_diameter_mm * (1.0 + 1e-12) and np.any(self.coefficients_um[6:]):
             raise ValueError(
                 f"pupil_diameter_mm {new_d:g} is larger than the measured pupil "
-                f"{self.pupil_diameter_mm:g} mm; a wavefront cannot be extrapolated"
+                f"{self.pupil_diameter_mm:g} mm; higher-order aberrations (RMS "
+                f"{self.higher_order_rms_um:.3g} µm) are known only inside the measured pupil "
+                f"(only an eye of defocus and astigmatism alone, e.g. a prescription or an "
+                f"aberration-free eye, may be viewed through a larger one)"
             )
         if new_d == self.pupil_diameter_mm:
             return self
