@@ -29,13 +29,19 @@ __all__ = [
     "boolean",
     "parse_focus",
     "pupil_diameter",
+    "focus_distance",
     "PUPIL_RANGE_MM",
+    "NEAREST_FOCUS_M",
 ]
 
 #: Pupil diameters vrr takes, mm. A human pupil spans about 2 mm in bright light to 8 mm dark
 #: adapted in the young (Watson & Yellott 2012, J. Vis. 12(10):12, 1.5-9 mm over their data);
 #: outside 1-10 mm a value is a unit slip (metres, micrometres) or no eye at all.
 PUPIL_RANGE_MM = (1.0, 10.0)
+#: Nearest distance an eye can be asked to focus at, m: 20 D, beyond the largest amplitude of
+#: accommodation of any age (Hofstetter's maximum 25 - 0.4 age is 25 D at birth, 18.5 - 0.3 age
+#: the average: 15.5 D at 10); nearer, the blur planes' PSFs outgrow any image.
+NEAREST_FOCUS_M = 0.05
 
 
 def _as_float(value: object, name: str) -> float:
@@ -75,6 +81,16 @@ def pupil_diameter(value: object, name: str) -> float:
     if not low <= number <= high:
         raise ValueError(f"{name} must be a human pupil diameter in [{low:g}, {high:g}] mm, "
                          f"got {value!r}")
+    return number
+
+
+def focus_distance(value: object, name: str) -> float:
+    """``value`` as a focus distance in metres: at least :data:`NEAREST_FOCUS_M`, or ``inf``."""
+    number = positive(value, name, allow_inf=True)
+    if number < NEAREST_FOCUS_M:
+        raise ValueError(
+            f"{name} must be at least {NEAREST_FOCUS_M:g} m ({1 / NEAREST_FOCUS_M:g} D, more "
+            f"than any eye accommodates) or inf, got {value!r}")
     return number
 
 
@@ -142,7 +158,8 @@ def boolean(value: object, name: str) -> bool:
     return bool(value)
 
 
-def parse_focus(text: str, targets: Mapping[str, float], *, name: str = "--focus") -> float:
+def parse_focus(text: str, targets: Mapping[str, float], *, name: str = "--focus",
+                focus: bool = True) -> float:
     """A focus distance in metres from ``"0.45"``, ``"inf"`` or a named target.
 
     Parameters
@@ -153,6 +170,9 @@ def parse_focus(text: str, targets: Mapping[str, float], *, name: str = "--focus
         Named targets of the scene or EXR, name -> distance in metres.
     name : str
         The option or field named in error messages.
+    focus : bool, default True
+        Where an eye focuses: at least :data:`NEAREST_FOCUS_M` (:func:`focus_distance`);
+        ``False`` for an object's distance (any distance > 0).
 
     Examples
     --------
@@ -163,7 +183,7 @@ def parse_focus(text: str, targets: Mapping[str, float], *, name: str = "--focus
     """
     key = text.strip()
     if key in targets:
-        return float(targets[key])
+        return focus_distance(targets[key], f"{name} {key}") if focus else float(targets[key])
     if key.lower() in ("inf", "infinity"):
         return math.inf
     try:
@@ -175,4 +195,4 @@ def parse_focus(text: str, targets: Mapping[str, float], *, name: str = "--focus
         ) from None
     if not value > 0.0:  # also refuses NaN
         raise ValueError(f"{name} must be > 0 metres, got {text!r}")
-    return value
+    return focus_distance(value, name) if focus else value

@@ -17,6 +17,8 @@ from vrr.cli import options
 __all__ = ["add_parser", "run", "DEFAULT_DEFOCUS_DPT"]
 
 _OUTPUT_SUFFIXES = (".png", ".npy", ".csv")
+#: Largest defocus shown, D: the extremes of human refraction (about -30 D of high myopia).
+MAX_DEFOCUS_DPT = 30.0
 #: Defocus values shown when none are given, D (as the ``psf`` figure shows every preset).
 DEFAULT_DEFOCUS_DPT = (0.0, 1.0, 3.0)
 
@@ -60,15 +62,24 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def _defocus_values(args: argparse.Namespace, eye) -> list[float]:
     from vrr.checks import parse_focus
 
-    values = list(args.defocus) if args.defocus is not None else []
+    values = [_shown(value, "--defocus") for value in args.defocus or ()]
     if (args.focus is None) != (args.distance is None):
         raise ValueError("--focus and --distance go together (the eye focuses at --focus; "
                          "the object is at --distance)")
     if args.focus is not None:
         focus = parse_focus(args.focus, {}, name="--focus")
-        distance = parse_focus(args.distance, {}, name="--distance")
-        values.append(eye.defocus_dpt(distance, focus))
+        distance = parse_focus(args.distance, {}, name="--distance", focus=False)
+        values.append(_shown(eye.defocus_dpt(distance, focus),
+                             f"--focus {args.focus} --distance {args.distance}"))
     return values or list(DEFAULT_DEFOCUS_DPT)
+
+
+def _shown(defocus_dpt: float, given: str) -> float:
+    """A defocus within :data:`MAX_DEFOCUS_DPT`, checked before any PSF is computed."""
+    if not abs(defocus_dpt) <= MAX_DEFOCUS_DPT:
+        raise ValueError(f"{given}: a defocus of {defocus_dpt:+g} D is beyond "
+                         f"±{MAX_DEFOCUS_DPT:g} D (the range of human refraction)")
+    return defocus_dpt
 
 
 def run(args: argparse.Namespace) -> int:

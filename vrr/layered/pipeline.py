@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from vrr.checks import at_least, integer, one_of, positive
+from vrr.checks import at_least, focus_distance, integer, one_of, positive
 from vrr.layered.border import EDGE_MODE
 from vrr.layered.compositing import (
     COMPOSITING_MODES,
@@ -101,7 +101,8 @@ def simulate(
     eye : vrr.Eye
         The eye (its viewing pupil, focusing mode, chromatic aberration, Stiles-Crawford).
     focus_distance_m : float
-        Distance the eye tries to focus at, m (> 0; ``inf`` for infinity).
+        Distance the eye tries to focus at, m (at least
+        :data:`vrr.checks.NEAREST_FOCUS_M`; ``inf`` for infinity).
     pitch_arcmin : float, default 0.5
         Angular size of a pixel, arcmin (RAYS: 0.5′, the 60 c/deg retinal limit).
     step_dpt : float or "auto", default 0.25
@@ -222,7 +223,7 @@ def _prepare(
     depth = _depth(depth_m, image.shape[:2], "depth_m")
     if not isinstance(eye, Eye):
         raise ValueError(f"eye must be a vrr.Eye (see vrr.load_eye), got {type(eye).__name__}")
-    focus = positive(focus_distance_m, "focus_distance_m", allow_inf=True)
+    focus = focus_distance(focus_distance_m, "focus_distance_m")
     pitch = positive(pitch_arcmin, "pitch_arcmin")
     auto_max = isinstance(max_dpt, str)
     if auto_max and max_dpt != "auto":
