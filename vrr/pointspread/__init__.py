@@ -9,11 +9,15 @@ Modules: :mod:`~vrr.pointspread.api` (the public functions), :mod:`~vrr.pointspr
 (:class:`PSFRequest`, :class:`PSFInfo`), :mod:`~vrr.pointspread.engine` (method, field, memory,
 normalisation), :mod:`~vrr.pointspread.wave`, :mod:`~vrr.pointspread.geometric` and
 :mod:`~vrr.pointspread.hybrid` (the kernels; the wave kernel's cell-averaged pupil samples in
-:mod:`~vrr.pointspread.pupil_samples`), :mod:`~vrr.pointspread.polynomial` (fast exact wavefront evaluation),
+:mod:`~vrr.pointspread.pupil_samples`), :mod:`~vrr.pointspread.polynomial` (fast exact
+wavefront evaluation),
 :mod:`~vrr.pointspread.cache` (memory + disk) and :mod:`~vrr.pointspread.spectral` (sRGB
 channel weights and the photopic V(λ) of the luminance mode).
 :mod:`~vrr.pointspread.sets` computes many planes' sets over worker threads
-(:func:`psf_rgb_planes`). :mod:`~vrr.pointspread.subaperture` splits a geometric PSF by pupil cell (for the layered engine).
+(:func:`psf_rgb_planes`). :mod:`~vrr.pointspread.subaperture` splits a geometric PSF by pupil
+cell (for the layered engine).
+:mod:`~vrr.pointspread.quadrature` is the independent reference (:func:`reference_psf`: the
+pupil integral by Gauss–Legendre quadrature, no FFT) that the engine is tested against.
 
 Sign chain (stated here once; tested in ``tests/pointspread/test_orientation.py``)
 ---------------------------------------------------------------------------------
@@ -46,7 +50,8 @@ Methods
 ``"auto"``
     Geometric when diffraction is negligible at this pitch, wave otherwise. The criterion
     (:func:`choose_method`): the diffraction scale ``λ/D`` is below
-    :data:`AUTO_MAX_DIFFRACTION_PX` pixels, the wavefront error is at least :data:`AUTO_MIN_RMS_WAVES` waves RMS (the geometric
+    :data:`AUTO_MAX_DIFFRACTION_PX` pixels, the wavefront error is at least
+    :data:`AUTO_MIN_RMS_WAVES` waves RMS (the geometric
     limit: the Fresnel ringing at the blur's edge, which rays miss, is then worth about 0.1 in
     L1; at 7 mm and 555 nm that is beyond about 16 D of defocus), and the tolerance is at least
     :data:`AUTO_MIN_TOLERANCE` (geometric optics has no halo; a tight tolerance asks for the
@@ -76,6 +81,7 @@ from vrr.pointspread.engine import (
     MAX_GROWTH,
     choose_method,
 )
+from vrr.pointspread.quadrature import reference_psf
 from vrr.pointspread.request import (
     DEFAULT_TOLERANCE,
     MAX_RAYS,
@@ -93,6 +99,7 @@ __all__ = [
     "psf_rgb",
     "psf_rgb_planes",
     "compute_psf",
+    "reference_psf",
     "PSFRequest",
     "PSFInfo",
     "CacheStats",
