@@ -25,6 +25,9 @@ GEOMETRIC_CENTROID_TOL_PX = 1e-6
 #: discrete centroid by a few hundredths of a pixel (0.04 px measured at 6 mm); a wrong sign or
 #: a wrong scale would be off by whole pixels.
 WAVE_CENTROID_TOL_PX = 0.1
+#: Centroid across the tilt, pixels: zero by symmetry but for round-off; the complex64
+#: transform keeps ~1e-7 of the peak (vrr.pointspread.wave), measured 3e-9 px.
+CROSS_CENTROID_TOL_PX = 1e-7
 #: Wave vs geometric after a 1-px Gaussian low-pass, L1 (0..2): for aberrations of ~30 waves
 #: the geometric PSF misses only the Fresnel ringing of the blur's edge (bench: ~0.7/sqrt(waves)
 #: before the low-pass, 0.09 measured after it); a mirrored or mis-scaled PSF is at ~1.
@@ -46,7 +49,7 @@ def test_x_tilt_moves_the_point_to_the_patients_left(method: str) -> None:
     tol = WAVE_CENTROID_TOL_PX if method == "wave" else GEOMETRIC_CENTROID_TOL_PX
     assert dx == pytest.approx(-TILT_SHIFT_PX, abs=tol)
     assert TILT_SHIFT_PX == pytest.approx(4.58, abs=0.01)
-    assert dy == pytest.approx(0.0, abs=1e-9)
+    assert dy == pytest.approx(0.0, abs=CROSS_CENTROID_TOL_PX)
 
 
 @pytest.mark.parametrize("method", ["wave", "geometric"])
@@ -55,7 +58,7 @@ def test_y_tilt_moves_the_point_up(method: str) -> None:
     dx, dy = _centroid(image)
     tol = WAVE_CENTROID_TOL_PX if method == "wave" else GEOMETRIC_CENTROID_TOL_PX
     assert dy == pytest.approx(-TILT_SHIFT_PX, abs=tol)
-    assert dx == pytest.approx(0.0, abs=1e-9)
+    assert dx == pytest.approx(0.0, abs=CROSS_CENTROID_TOL_PX)
 
 
 def _third_moment(image: np.ndarray, axis: int) -> float:

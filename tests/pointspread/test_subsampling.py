@@ -51,7 +51,7 @@ def test_nyquist_rate_near_focus_for_aberrated_eyes_and_tight_tolerances() -> No
 
 
 @pytest.mark.parametrize(("pupil_mm", "defocus", "wavelength"),
-                         [(6.0, 4.0, 555.0), (6.0, 10.0, 555.0), (4.0, 4.0, 555.0),
+                         [(6.0, 4.0, 555.0), (6.0, 10.0, 555.0), (4.0, 5.0, 555.0),
                           (6.0, 3.0, 650.0)])
 def test_coarse_sampling_costs_little_against_the_nyquist_rate(
     pupil_mm: float, defocus: float, wavelength: float

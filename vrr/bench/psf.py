@@ -1,14 +1,20 @@
 """``vrr bench psf``: time per PSF and error against a converged reference, per method.
 
-Cases: defocus 0-10 D at 3 and 7 mm pupils, 555 nm, 0.5′ pitch, on a wavefront with a little
+Cases: defocus 0-3 D at 3 and 7 mm pupils, 555 nm, 0.5′ pitch, on a wavefront with a little
 spherical aberration (0.1 µm ``c(4,0)`` over 7 mm, rescaled exactly to 3 mm) so that focus is
-not a special case. The reference is the wave method with twice the pupil sampling and a
-tolerance of 0.002. The error is the L1 distance ``Σ |p − p_ref|`` (0 = identical, 2 = disjoint)
+not a special case. The reference is independent of the engine: the quadrature of the pupil
+integral (:func:`vrr.pointspread.reference_psf`, no FFT) on the field a tolerance of 0.002
+plans, normalised there (beyond 3 D at 7 mm its cost grows past a minute per case, so the
+table stops at 3 D). The error is the L1 distance ``Σ |p − p_ref|`` (0 = identical, 2 = disjoint)
 over the reference's field, the method's PSF placed at its centre (light it leaves outside its
 own field counts as error). Each method is timed with the cache off; the time is the best of
 ``--repeat`` runs.
 
-Two more tables:
+More tables:
+
+* **Reference** (:mod:`vrr.bench.psf_reference`): issue 21's cases (clear, defocused and
+  aberrated pupils), every method and the wave sampling before issue 21 against the quadrature
+  reference on each method's own field, timed interleaved in the same process.
 
 * **Airy**: the default wave PSF of a clear 2, 3 and 6 mm pupil against the exact
   pixel-integrated Airy pattern (16² Gauss-Legendre nodes per pixel), L1 and the light outside
@@ -35,11 +41,12 @@ from pathlib import Path
 import numpy as np
 from scipy.special import j1
 
-from vrr.bench import full_sets
+from vrr.bench import full_sets, psf_reference
 from vrr.bench.table import print_table
 from vrr.optics.eyefile import load_eye
 from vrr.optics.wavefront import Wavefront
-from vrr.pointspread import PSFRequest, compute_psf, psf, psf_rgb, spectral
+from vrr.pointspread import PSFRequest, compute_psf, psf, psf_rgb, reference_psf, spectral
+from vrr.pointspread.engine import planned_field_px
 from vrr.units import ARCMIN_RAD
 
 DESCRIPTION = "PSF engine: time per PSF and error vs a converged reference, per method"
@@ -54,8 +61,8 @@ METHODS = (
     ("geometric", {"method": "geometric"}),
     ("geometric-4e6", {"method": "geometric", "n_rays": 4_000_000}),
 )
-DEFOCUS_DPT = (0.0, 0.25, 0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
-QUICK_DEFOCUS_DPT = (0.0, 1.0, 3.0, 10.0)
+DEFOCUS_DPT = (0.0, 0.25, 0.5, 1.0, 2.0, 3.0)
+QUICK_DEFOCUS_DPT = (0.0, 1.0, 3.0)
 PUPILS_MM = (3.0, 7.0)
 PITCH_ARCMIN = 0.5
 WAVELENGTH_NM = 555.0
@@ -78,9 +85,13 @@ REFERENCE_NODES = 24
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--quick", action="store_true", help="fewer defocus values (0, 1, 3, 10 D), one repeat, the emmetrope's full set only"
+        "--quick", action="store_true",
+        help="fewer cases (defocus 0, 1, 3 D), one repeat, the emmetrope's full set only",
     )
-    parser.add_argument("--repeat", type=int, default=2, help="timing repeats, best kept (default 2)")
+    parser.add_argument("--repeat", type=int, default=2,
+                        help="timing repeats, best kept (default 2)")
+    parser.add_argument("--reference-only", action="store_true",
+                        help="only the table against the quadrature reference (issue 21's cases)")
 
 
 def _wavefront(pupil_mm: float) -> Wavefront:
@@ -100,20 +111,24 @@ def _embed(image: np.ndarray, n: int) -> np.ndarray:
 
 
 def _reference(wf: Wavefront, defocus: float) -> np.ndarray:
+    """The quadrature reference on the field the wave method plans at the reference tolerance."""
     request = PSFRequest.from_optics(
         wf, defocus_dpt=defocus, wavelength_nm=WAVELENGTH_NM, method="wave",
-        pitch_arcmin=PITCH_ARCMIN, tolerance=REFERENCE_TOLERANCE, pupil_oversample=2.0,
+        pitch_arcmin=PITCH_ARCMIN, tolerance=REFERENCE_TOLERANCE,
     )
-    image, _ = compute_psf(request, cache=False)
-    return image
+    return reference_psf(request.wavefront, pitch_arcmin=PITCH_ARCMIN,
+                         size_px=planned_field_px(request))
 
 
-def _time(wf: Wavefront, defocus: float, kwargs: dict, repeat: int) -> tuple[np.ndarray, object, float]:
+def _time(
+    wf: Wavefront, defocus: float, kwargs: dict, repeat: int
+) -> tuple[np.ndarray, object, float]:
     best = math.inf
     for _ in range(repeat):
         start = time.perf_counter()
         image, info = psf(
-            wf, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=False, return_info=True, **kwargs
+            wf, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=False, return_info=True,
+            **kwargs,
         )
         best = min(best, time.perf_counter() - start)
     return image, info, best
@@ -127,6 +142,12 @@ def run(args: argparse.Namespace) -> int:
     defocus_values = QUICK_DEFOCUS_DPT if args.quick else DEFOCUS_DPT
     repeat = 1 if args.quick else max(1, int(args.repeat))
     cases = [(p, d) for p in PUPILS_MM for d in defocus_values]
+    reference = psf_reference.reference_rows(quick=args.quick, repeat=repeat)
+    psf_reference.print_reference(reference)
+    _write(reference, out / "psf_reference.csv")
+    if getattr(args, "reference_only", False):
+        print(f"wrote {out / 'psf_reference.csv'}")
+        return 0
     rows = []
     for pupil, defocus in tqdm(cases, desc="psf bench", disable=None):
         wf = _wavefront(pupil)
@@ -161,7 +182,8 @@ def run(args: argparse.Namespace) -> int:
     full = full_sets.full_set_rows(quick=args.quick)
     full_sets.print_full_sets(full)
     _write(full, out / "psf_full_sets.csv")
-    print(f"wrote {out / 'psf.csv'}, {out / 'psf.png'}, {out / 'psf_airy.csv'}, "
+    print(f"wrote {out / 'psf_reference.csv'}, {out / 'psf.csv'}, {out / 'psf.png'}, "
+          f"{out / 'psf_airy.csv'}, "
           f"{out / 'psf_sets.csv'} and {out / 'psf_full_sets.csv'}")
     return 0
 
@@ -226,7 +248,7 @@ def _reference_set(eye, mode: str, defocus: float) -> np.ndarray:
     else:
         nodes, weights = spectral.channel_wavelengths(REFERENCE_NODES)
     channels = []
-    for lams, ws in zip(nodes, weights):
+    for lams, ws in zip(nodes, weights, strict=True):
         images = [
             compute_psf(PSFRequest.from_optics(eye, defocus_dpt=defocus, wavelength_nm=float(lam),
                                                method="wave", pitch_arcmin=PITCH_ARCMIN),
@@ -234,7 +256,7 @@ def _reference_set(eye, mode: str, defocus: float) -> np.ndarray:
             for lam in lams
         ]
         n = max(image.shape[0] for image in images)
-        channels.append(sum(w * _embed(image, n) for w, image in zip(ws, images)))
+        channels.append(sum(w * _embed(image, n) for w, image in zip(ws, images, strict=True)))
     n = max(channel.shape[0] for channel in channels)
     return np.stack([_embed(channel, n) for channel in channels])
 
@@ -291,7 +313,8 @@ def _print(rows: list[dict]) -> None:
         sel = [r for r in rows if r["method"] == label]
         t = np.array([r["seconds"] for r in sel]) * 1e3
         e = np.array([r["l1_error"] for r in sel])
-        print(f"{label:<14} {np.median(t):10.1f} {t.max():9.1f} {np.median(e):10.4f} {e.max():8.4f}")
+        print(f"{label:<14} {np.median(t):10.1f} {t.max():9.1f} {np.median(e):10.4f} "
+              f"{e.max():8.4f}")
 
 
 def _plot(rows: list[dict], path: Path) -> None:
@@ -305,7 +328,7 @@ def _plot(rows: list[dict], path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
     markers = {"auto": "*", "wave": "o", "wave-tol1e-3": "s", "hybrid": "P", "geometric-1e5": "v",
                "geometric": "^", "geometric-4e6": "D"}
-    for ax, pupil in zip(axes, PUPILS_MM):
+    for ax, pupil in zip(axes, PUPILS_MM, strict=True):
         for label, _ in METHODS:
             sel = [r for r in rows if r["method"] == label and r["pupil_mm"] == pupil]
             ax.scatter(
@@ -320,9 +343,9 @@ def _plot(rows: list[dict], path: Path) -> None:
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("time per PSF, ms (2-core CPU)")
-        ax.set_title(f"{pupil:g} mm pupil, defocus 0-10 D, 0.5' pitch")
+        ax.set_title(f"{pupil:g} mm pupil, defocus 0-3 D, 0.5' pitch")
         ax.grid(True, which="both", alpha=0.3)
-    axes[0].set_ylabel("L1 error vs converged wave reference")
+    axes[0].set_ylabel("L1 error vs the quadrature reference")
     axes[1].legend(fontsize=8)
     fig.tight_layout()
     with atomic_path(path) as temp:

@@ -16,7 +16,20 @@ import numpy as np
 from vrr.optics.pupil import disk_cell_coverage, stiles_crawford_amplitude
 from vrr.pointspread.polynomial import TensorPolynomial
 
-__all__ = ["pupil_field", "pupil_rows", "pupil_block", "padded_coordinates", "sinc32"]
+__all__ = [
+    "pupil_field", "pupil_rows", "pupil_block", "covered_phasor", "padded_coordinates", "sinc32",
+]
+
+#: How a cell the rim crosses is sampled: ``"covered"``, its exact coverage times the mean of
+#: the locally linear phasor over the covered part (:func:`covered_phasor`); ``"centre"``, the
+#: full cell's centre phasor and sinc (vrr before issue 21, kept for ``vrr bench psf``). The
+#: centre of a rim cell often lies outside the pupil, where the phase is the polynomial's
+#: extrapolation: against the quadrature reference (:mod:`vrr.pointspread.quadrature`) that
+#: cost L1 3e-3 to 1.2e-2 on aberrated 3-6 mm pupils.
+RIM_PHASE = "covered"
+#: Gauss–Legendre nodes per smooth piece across a rim cell (:func:`covered_phasor`; the chord
+#: along each node is integrated in closed form).
+RIM_NODES = 6
 
 
 def pupil_field(
@@ -54,8 +67,10 @@ def pupil_rows(
     rows = np.zeros((m, n), dtype=np.complex64)
     options = dict(wavelength_nm=wavelength_nm, rho_per_mm2=rho_per_mm2)
     step = float(u_mm[1] - u_mm[0])
-    energy = pupil_block(poly, padded_coordinates(u_mm[half:], step), u_mm, rows[:, : m - half], **options)
-    energy += pupil_block(poly, padded_coordinates(u_mm[:half], step), u_mm, rows[:, n - half :], **options)
+    energy = pupil_block(poly, padded_coordinates(u_mm[half:], step), u_mm,
+                         rows[:, : m - half], **options)
+    energy += pupil_block(poly, padded_coordinates(u_mm[:half], step), u_mm,
+                          rows[:, n - half :], **options)
     return rows, energy
 
 
@@ -86,6 +101,7 @@ def pupil_block(
     radius = poly.radius_mm
     x_in = x_mm[1:-1]
     amplitude = disk_cell_coverage(x_in, y_mm, radius)
+    rim = np.nonzero((amplitude > 0.0) & (amplitude < 1.0)) if RIM_PHASE == "covered" else None
     if rho_per_mm2 > 0.0:
         # the Stiles-Crawford amplitude, as Eye.pupil_amplitude: 10^(-ρ r²/2) is the outer
         # product of its two axes' factors (rim cells use the rim value rather than 0, so that
@@ -101,14 +117,21 @@ def pupil_block(
         del transmission
     else:
         energy = float(np.sum(amplitude))
+    rim_amplitude = amplitude[rim] if rim is not None else None
     waves = poly.grid(x_mm, y_mm)
     waves *= 1e3 / wavelength_nm
     # the phase step across a cell, ∂W/∂x du / λ in waves: the central difference of W on the
     # grid (exact for a quadratic W; the rest errs by du² times W's third derivative over 6,
     # far below 1e-6 waves)
-    amplitude *= sinc32(0.5 * (waves[:, 2:] - waves[:, :-2]))
+    step_x = 0.5 * (waves[:, 2:] - waves[:, :-2])
+    rim_x = step_x[rim] if rim is not None else None
+    amplitude *= sinc32(step_x)
+    del step_x
     waves = waves[:, 1:-1]
-    amplitude *= sinc32(np.gradient(waves, axis=0))
+    step_y = np.gradient(waves, axis=0)
+    rim_y = step_y[rim] if rim is not None else None
+    amplitude *= sinc32(step_y)
+    del step_y
     # the phase reduced to [-1/2, 1/2] waves in float64 (no precision lost however many waves W
     # holds); the phasor then in float32, whose SIMD sin/cos are ~20x faster than float64's,
     # at a phasor error near 1e-7 (the transform and the PSF stay float64)
@@ -117,7 +140,61 @@ def pupil_block(
     del waves
     out.real = np.cos(angle) * amplitude
     out.imag = np.sin(angle) * amplitude
+    if rim is not None and rim[0].size:
+        # a cell the rim crosses: its exact coverage times the average of the locally linear
+        # phase over the covered part only (the full cell's sinc and centre phase describe
+        # light partly outside the pupil; issue 21's diagnosis)
+        step = float(x_mm[1] - x_mm[0])
+        average = covered_phasor(x_in[rim[1]], y_mm[rim[0]], step, radius, rim_x, rim_y)
+        out[rim] = rim_amplitude * np.exp(1j * angle[rim].astype(np.float64)) * average
     return energy
+
+
+def covered_phasor(
+    x_mm: np.ndarray,
+    y_mm: np.ndarray,
+    step_mm: float,
+    radius_mm: float,
+    slope_x_waves: np.ndarray,
+    slope_y_waves: np.ndarray,
+) -> np.ndarray:
+    """Mean of ``exp(i 2π (g_x ξ + g_y η))`` over the part of each cell inside the disk.
+
+    Cells centred at ``(x_mm, y_mm)`` (1-D arrays, one entry per cell) of side ``step_mm``;
+    ``ξ, η = (u − centre) / step`` and ``g`` the phase step across the cell in waves. Along
+    ``y`` the covered chord of each ``x`` is integrated in closed form; across ``x`` the chord's
+    length is smooth between the points where the rim meets the cell's top or bottom edge (or
+    the disk's extreme ``x = ±R``), so the cell is split there and each piece gets
+    :data:`RIM_NODES` Gauss–Legendre nodes. Normalised by the same rule's area, so the result
+    has modulus <= 1 and is 1 for a flat phase.
+    """
+    r2 = radius_mm * radius_mm
+    x0 = x_mm - 0.5 * step_mm
+    x1 = x_mm + 0.5 * step_mm
+    y0 = y_mm - 0.5 * step_mm
+    y1 = y_mm + 0.5 * step_mm
+    kinks = [np.sqrt(np.maximum(r2 - y * y, 0.0)) for y in (y0, y1)] + [np.full_like(x0, radius_mm)]
+    cuts = np.sort(np.clip(np.stack([x0, x1, *kinks, *(-k for k in kinks)], axis=1),
+                           x0[:, None], x1[:, None]), axis=1)  # [cell, 8]
+    t, w = np.polynomial.legendre.leggauss(RIM_NODES)
+    half = 0.5 * (cuts[:, 1:] - cuts[:, :-1])  # [cell, piece]
+    centre = 0.5 * (cuts[:, 1:] + cuts[:, :-1])
+    x = centre[:, :, None] + half[:, :, None] * t  # [cell, piece, node]
+    weight = (half[:, :, None] * w) / step_mm  # dξ
+    h = np.sqrt(np.maximum(r2 - x * x, 0.0))
+    lo = np.maximum(y0[:, None, None], -h)
+    hi = np.minimum(y1[:, None, None], h)
+    length = np.maximum(hi - lo, 0.0) / step_mm  # covered chord, in cells
+    mid = (0.5 * (lo + hi) - y_mm[:, None, None]) / step_mm
+    xi = (x - x_mm[:, None, None]) / step_mm
+    gx = np.asarray(slope_x_waves, dtype=np.float64)[:, None, None]
+    gy = np.asarray(slope_y_waves, dtype=np.float64)[:, None, None]
+    # ∫ exp(i 2π g_y η) dη over the chord [mid ± length / 2]:
+    # length · exp(i 2π g_y mid) · sinc(g_y length)
+    chord = length * np.sinc(gy * length) * np.exp(2j * np.pi * (gx * xi + gy * mid))
+    area = np.sum(length * weight, axis=(1, 2))
+    total = np.sum(chord * weight, axis=(1, 2))
+    return np.where(area > 0.0, total / np.where(area > 0.0, area, 1.0), 1.0)
 
 
 def sinc32(x: np.ndarray) -> np.ndarray:

@@ -2,8 +2,8 @@
 
 Pure numerics on primitives (the public entry point is :func:`vrr.pointspread.psf`;
 :mod:`vrr.pointspread` states the sign chain). Angles ``s`` are in radians in the OSA axes,
-pupil coordinates ``u`` in mm; the arrays returned here are indexed ``[s_y, s_x]`` with both increasing, and
-:mod:`vrr.pointspread.engine` flips them into the patient's view.
+pupil coordinates ``u`` in mm; the arrays returned here are indexed ``[s_y, s_x]`` with both
+increasing, and :mod:`vrr.pointspread.engine` flips them into the patient's view.
 
 Sampling (all chosen from the wavefront, see :func:`plan_wave`)
 -----------------------------------------------------------------
@@ -15,11 +15,14 @@ Sampling (all chosen from the wavefront, see :func:`plan_wave`)
   At least :data:`MIN_PUPIL_SAMPLES` across the pupil. Each sample is the pupil function
   averaged over its cell: the exact area of the cell inside the rim
   (:func:`vrr.optics.pupil.disk_cell_coverage`) times the cell average of the locally linear
-  phase. The sampled pupil is then the true pupil convolved with one cell, so the transform is
+  phase (a cell the rim crosses: the phase averaged over its covered part only,
+  :func:`vrr.pointspread.pupil_samples.covered_phasor`). The sampled pupil is then the true
+  pupil convolved with one cell, so the transform is
   divided by the cell's response ``sinc(s_x du/λ) sinc(s_y du/λ)``; what remains is the halo
   beyond the DFT period folding back, which the minimum sample count bounds. Against the exact
-  pixel-integrated Airy pattern this gives L1 ≈ 4e-4 at 2, 3 and 6 mm (a point-sampled rim
-  with a linear ramp gave 5e-3: the ramp is a blur the halo pays for).
+  pixel-integrated Airy pattern this gives L1 ≈ 3e-4 at 2, 3 and 6 mm (a point-sampled rim
+  with a linear ramp gave 5e-3: the ramp is a blur the halo pays for); against the quadrature
+  reference (:mod:`vrr.pointspread.quadrature`) aberrated 3-6 mm pupils are within 1.5e-3.
 * Precision: the phase is reduced to [-1/2, 1/2] waves in float64, then the phasor and the
   FFT run in single precision (float32 SIMD sin/cos are ~20x faster than float64's; the
   complex64 FFT moves half the bytes), which moves the PSF by at most ~2e-7 of its peak; the
@@ -49,7 +52,11 @@ from vrr.pointspread.pupil_samples import pupil_field, pupil_rows
 __all__ = ["WavePlan", "plan_wave", "subsamples", "nyquist_subsamples", "wave_intensity"]
 
 #: The DFT period λ/du is at least this times the computed field, so replicas stay outside it.
-PERIOD_FACTOR = 1.25
+#: Against the quadrature reference (``vrr bench psf``) 1.25 left ~1e-3 of L1 from the
+#: neighbouring replicas' halos folding back on 6 mm aberrated pupils; 1.5 leaves 4e-4 to 1e-3
+#: at about the same time (the FFT sizes it picks are often no larger), 2.0 halves that again
+#: at 1.5-3x the time.
+PERIOD_FACTOR = 1.5
 #: Fewest pupil samples across the diameter. The DFT period is then at least this many λ/D,
 #: and the Airy halo beyond half of it (``≈ (2/π²) · 2 / MIN_PUPIL_SAMPLES`` of the light)
 #: folds back thinly: 58 samples left L1 3e-3 against the exact Airy, 110 leave 4e-4.
@@ -59,8 +66,9 @@ MIN_PUPIL_SAMPLES = 110
 #: nearly everywhere, the MFT only for tiny fields (a few tens of pixels), hence the high value.
 _MFT_COST_PER_MAC = 0.4
 #: :func:`subsamples` samples below the intensity's Nyquist rate only where the defocus term
-#: alone blurs over this radius (pixels), ...
-COARSE_MIN_BLUR_PX = 40.0
+#: alone blurs over this radius (pixels), ... (40 px took 2 D at 6 mm coarse, L1 7e-3 against
+#: the quadrature reference; 60 px keeps every pupil up to 7 mm at <= 2 D on the Nyquist rate)
+COARSE_MIN_BLUR_PX = 60.0
 #: ... its coefficient is this many times the RMS of the other non-tilt terms, ...
 COARSE_DEFOCUS_RATIO = 3.0
 #: ... and the tolerance is at least this. The L1 cost against the Nyquist-rate PSF on the same
@@ -121,10 +129,9 @@ def plan_wave(
     n_pupil_fft = math.ceil(pupil_diameter_mm / du_fft) + 2
     n_pupil_mft = math.ceil(pupil_diameter_mm / du) + 2
     # pruned 2-D FFT: n_pupil rows along x, then `fine` columns along y, plus the pixel filter
-    cost_fft = (n_pupil_fft + fine) * n_fft * max(math.log2(n_fft), 1.0) + fine * fine * math.log2(fine)
-    cost_mft = _MFT_COST_PER_MAC * n_pupil_mft * fine * (n_pupil_mft + fine) + fine * fine * math.log2(
-        fine
-    )
+    filter_cost = fine * fine * math.log2(fine)
+    cost_fft = (n_pupil_fft + fine) * n_fft * max(math.log2(n_fft), 1.0) + filter_cost
+    cost_mft = _MFT_COST_PER_MAC * n_pupil_mft * fine * (n_pupil_mft + fine) + filter_cost
     # the peak of the FFT path's three stages: the complex64 row buffer with one column block's
     # float64/float32 temporaries (about 12 bytes per pupil sample); the row buffer with the
     # complex64 wanted columns and their float32 magnitudes; the float64 intensity with the
@@ -132,7 +139,8 @@ def plan_wave(
     rows_bytes = 8 * n_pupil_fft * n_fft
     bytes_fft = int(max(rows_bytes + 12 * n_pupil_fft**2, rows_bytes + 12 * n_fft * fine,
                         (8 + 16 * _FFT_ARRAYS) * fine * fine))
-    bytes_mft = int(16 * (2 * n_pupil_mft * fine + n_pupil_mft**2 + 2 * fine * fine + fine * n_pupil_mft))
+    bytes_mft = int(16 * (2 * n_pupil_mft * fine + n_pupil_mft**2 + 2 * fine * fine
+                          + fine * n_pupil_mft))
     if engine is None:
         engine = "mft" if cost_mft < cost_fft else "fft"
     if engine == "fft":
@@ -296,13 +304,13 @@ def _pruned_fft_intensity(rows: np.ndarray, fine: int) -> np.ndarray:
     transposed: indexed ``[s_x, s_y]``.
 
     ``rows`` is the pupil (odd side ``m``) zero-padded to the DFT size ``n`` along x with
-    wrapped indices (:func:`vrr.pointspread.pupil_samples.pupil_rows`). Equivalent to ``fftshift(fft2(ifftshift(padded
-    pupil)))`` cropped, but transforms only the pupil's ``m`` non-zero rows along x and only
-    the wanted columns along y, places the data at wrapped indices instead of rolling
-    (``fftshift`` on a 3000² array costs more than the FFT), and lays the wanted columns out
-    as rows, so that both transforms read contiguous memory. The field is complex64 (half the
-    memory traffic of complex128; it moves the PSF by at most ~2e-7 of its peak); the
-    intensity, its pixel integration and the PSF are float64.
+    wrapped indices (:func:`vrr.pointspread.pupil_samples.pupil_rows`). Equivalent to
+    ``fftshift(fft2(ifftshift(padded pupil)))`` cropped, but transforms only the pupil's ``m``
+    non-zero rows along x and only the wanted columns along y, places the data at wrapped
+    indices instead of rolling (``fftshift`` on a 3000² array costs more than the FFT), and lays
+    the wanted columns out as rows, so that both transforms read contiguous memory. The field is
+    complex64 (half the memory traffic of complex128; it moves the PSF by at most ~2e-7 of its
+    peak); the intensity, its pixel integration and the PSF are float64.
     """
     m, n = rows.shape
     half = m // 2
