@@ -42,12 +42,14 @@ def _airy_pixels(n: int, diameter_mm: float, pitch_arcmin: float, nodes: int = 2
     return peak * np.einsum("ajbk,j,k->ab", intensity, 0.5 * w, 0.5 * w)
 
 
-@pytest.mark.parametrize("diameter", [2.0, 3.0, 6.0])
-def test_clear_pupil_is_the_airy_pattern_absolutely(diameter: float) -> None:
-    """Not only the shape: the unnormalised intensity is ``(π R²)²`` at the centre."""
+@pytest.mark.parametrize(("diameter", "size"), [(2.0, 25), (3.0, 25), (6.0, 25), (3.0, 161)])
+def test_clear_pupil_is_the_airy_pattern_absolutely(diameter: float, size: int) -> None:
+    """Not only the shape: the unnormalised intensity is ``(π R²)²`` at the centre; and far
+    out (161 px: the rows' rule must resolve the phase ``k s_y R sin θ``, π/2 times faster in
+    ``θ`` than a chord's; with as many rows as chord nodes this missed by 8e-4 in L1)."""
     pixels, _ = pixel_intensity(vrr.Wavefront({}, diameter, WAVELENGTH_NM), pitch_arcmin=0.5,
-                                size_px=25)
-    truth = _airy_pixels(25, diameter, 0.5)
+                                size_px=size)
+    truth = _airy_pixels(size, diameter, 0.5)
     assert np.max(np.abs(pixels - truth)) <= AIRY_REL_TOL * truth.max()
 
 

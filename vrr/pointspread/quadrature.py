@@ -12,8 +12,9 @@ with ``u`` in mm over the pupil of radius ``R``, ``s`` in radians (OSA axes), ``
 
 Quadrature
 ----------
-* Pupil: rows ``y = R sin θ`` at the Gauss–Legendre nodes of ``θ ∈ [−π/2, π/2]``, and along
-  each row its chord ``x = R cos θ · t`` at the Gauss–Legendre nodes of ``t ∈ [−1, 1]``. The
+* Pupil: rows ``y = R sin θ`` at the Gauss–Legendre nodes of ``θ ∈ [−π/2, π/2]`` (π/2 times
+  as many as along a chord: the phase runs that much faster in ``θ``), and along each row its
+  chord ``x = R cos θ · t`` at the Gauss–Legendre nodes of ``t ∈ [−1, 1]``. The
   rim is exact (each chord ends on the circle) and the integrand, weighted by
   ``dx dy = R² cos² θ dθ dt``, is analytic in ``(θ, t)``: the rule converges exponentially once
   it resolves the phase's oscillation (:func:`pupil_nodes`).
@@ -150,12 +151,13 @@ def _pupil_rule(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows ``y`` (n,), chord nodes ``x`` (n, n) and complex weights ``c`` (n, n)."""
     r = wavefront.pupil_radius_mm
-    nodes, weights = np.polynomial.legendre.leggauss(n)
+    t, t_weights = np.polynomial.legendre.leggauss(n)
+    nodes, weights = np.polynomial.legendre.leggauss(_row_count(n))
     theta = 0.5 * math.pi * nodes
     y = r * np.sin(theta)
     half = r * np.cos(theta)
-    x = half[:, None] * nodes[None, :]
-    weight = (0.5 * math.pi * weights * half * half)[:, None] * weights[None, :]
+    x = half[:, None] * t[None, :]
+    weight = (0.5 * math.pi * weights * half * half)[:, None] * t_weights[None, :]
     waves = zernike_sum(wavefront, x, y[:, None]) * (1e3 / wavefront.wavelength_nm)
     amplitude = weight
     if rho_per_mm2 > 0.0:  # Stiles–Crawford amplitude 10^(−ρ r² / 2)
@@ -193,16 +195,17 @@ def pixel_intensity(
     offsets = 0.5 * pitch * offsets
     centres = (np.arange(size) - size // 2) * pitch
     y, x, c = _pupil_rule(wavefront, n_pupil, rho)
+    rows_n = y.size
     # G[row, pixel, node] = Σ_t exp(−i k s_x x[row, t]) c[row, t], s_x = centre + offset
-    g = np.empty((n_pupil, size, n_pixel), dtype=np.complex128)
-    for lo in range(0, n_pupil, _ROW_BLOCK):
+    g = np.empty((rows_n, size, n_pixel), dtype=np.complex128)
+    for lo in range(0, rows_n, _ROW_BLOCK):
         xs, cs = x[lo : lo + _ROW_BLOCK], c[lo : lo + _ROW_BLOCK]
         by_centre = np.exp(-1j * k * centres[None, :, None] * xs[:, None, :])
         by_offset = np.exp(-1j * k * offsets[None, :, None] * xs[:, None, :]) * cs[:, None, :]
         g[lo : lo + _ROW_BLOCK] = np.einsum("rpt,rit->rpi", by_centre, by_offset)
     s = (centres[:, None] + offsets[None, :]).ravel()
     rows = np.exp(-1j * k * np.outer(s, y))  # [s_y node, row]
-    field = rows @ g.reshape(n_pupil, size * n_pixel)  # [s_y node, s_x node]
+    field = rows @ g.reshape(rows_n, size * n_pixel)  # [s_y node, s_x node]
     intensity = (field.real**2 + field.imag**2).reshape(size, n_pixel, size, n_pixel)
     w = 0.5 * offset_weights
     pixels = np.einsum("aibj,i,j->ab", intensity, w, w)
@@ -213,9 +216,16 @@ def pixel_intensity(
 def _area_weights(wavefront: Wavefront, n: int) -> np.ndarray:
     """The real quadrature weights ``dx dy`` of :func:`_pupil_rule` (for ``∫ |A|²``)."""
     r = wavefront.pupil_radius_mm
-    nodes, weights = np.polynomial.legendre.leggauss(n)
+    _, t_weights = np.polynomial.legendre.leggauss(n)
+    nodes, weights = np.polynomial.legendre.leggauss(_row_count(n))
     half = r * np.cos(0.5 * math.pi * nodes)
-    return (0.5 * math.pi * weights * half * half)[:, None] * weights[None, :]
+    return (0.5 * math.pi * weights * half * half)[:, None] * t_weights[None, :]
+
+
+def _row_count(n: int) -> int:
+    """Rows for ``n`` nodes per chord: the phase ``k s_y R sin θ`` runs π/2 times faster in
+    the row rule's variable (``θ = π/2 · node``) than a chord's phase in ``t``."""
+    return math.ceil(0.5 * math.pi * n)
 
 
 def reference_psf(
@@ -241,7 +251,8 @@ def reference_psf(
     stiles_crawford_rho : float, default 0
         Stiles–Crawford ρ, mm⁻² (amplitude ``10^(−ρ r²/2)``, :mod:`vrr.optics.pupil`).
     n_pupil, n_pixel : int, optional
-        Gauss–Legendre nodes per pupil axis and per pixel axis; default
+        Gauss–Legendre nodes per pupil chord (the rows get π/2 times as many) and per pixel
+        axis; default
         :func:`pupil_nodes` and :func:`pixel_nodes` (converged to ~1e-9 in L1).
 
     Returns
