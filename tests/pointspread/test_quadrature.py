@@ -42,14 +42,16 @@ def _airy_pixels(n: int, diameter_mm: float, pitch_arcmin: float, nodes: int = 2
     return peak * np.einsum("ajbk,j,k->ab", intensity, 0.5 * w, 0.5 * w)
 
 
-@pytest.mark.parametrize(("diameter", "size"), [(2.0, 25), (3.0, 25), (6.0, 25), (3.0, 161)])
-def test_clear_pupil_is_the_airy_pattern_absolutely(diameter: float, size: int) -> None:
+@pytest.mark.parametrize(("diameter", "size", "pitch"),
+                         [(2.0, 25, 0.5), (3.0, 25, 0.5), (6.0, 25, 0.5), (6.0, 61, 1.0)])
+def test_clear_pupil_is_the_airy_pattern_absolutely(diameter: float, size: int,
+                                                    pitch: float) -> None:
     """Not only the shape: the unnormalised intensity is ``(π R²)²`` at the centre; and far
-    out (161 px: the rows' rule must resolve the phase ``k s_y R sin θ``, π/2 times faster in
-    ``θ`` than a chord's; with as many rows as chord nodes this missed by 8e-4 in L1)."""
-    pixels, _ = pixel_intensity(vrr.Wavefront({}, diameter, WAVELENGTH_NM), pitch_arcmin=0.5,
+    out (61 px of 1′ at 6 mm: the rows' rule must resolve the phase ``k s_y R sin θ``, π/2
+    times faster in ``θ`` than a chord's; with as many rows as chord nodes this missed)."""
+    pixels, _ = pixel_intensity(vrr.Wavefront({}, diameter, WAVELENGTH_NM), pitch_arcmin=pitch,
                                 size_px=size)
-    truth = _airy_pixels(size, diameter, 0.5)
+    truth = _airy_pixels(size, diameter, pitch)
     assert np.max(np.abs(pixels - truth)) <= AIRY_REL_TOL * truth.max()
 
 

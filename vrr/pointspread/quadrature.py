@@ -33,9 +33,11 @@ Everything is float64/complex128. The result is normalised to sum 1 over the req
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 import numpy.typing as npt
+from scipy.special import roots_legendre
 
 from vrr.checks import integer, non_negative, positive
 from vrr.optics.wavefront import Wavefront
@@ -58,11 +60,21 @@ MAX_REFERENCE_ORDER = 20
 #: ``exp(i ω t)`` on [−1, 1] falls below 1e-12 a few tens of terms past degree ``ω``.
 PUPIL_NODE_MARGIN = 24
 #: ... and the same for a pixel's axis, whose band-limited intensity swings far less.
-PIXEL_NODE_MARGIN = 6
+PIXEL_NODE_MARGIN = 8
 #: Samples per axis of the grid on which :func:`pupil_nodes` bounds the wavefront's slope.
 _SLOPE_GRID = 161
 #: Rows of the pupil evaluated per block (bounds the working arrays, ~tens of MB).
 _ROW_BLOCK = 32
+
+
+@lru_cache(maxsize=64)
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre nodes and weights on [−1, 1] (scipy's, O(n²); numpy's companion-matrix
+    eigenvalues cost O(n³), seconds at the ~500 nodes a wide field needs). Read-only."""
+    nodes, weights = roots_legendre(n)
+    nodes.flags.writeable = False
+    weights.flags.writeable = False
+    return nodes, weights
 
 
 def _ansi_to_nm(j: int) -> tuple[int, int]:
@@ -151,8 +163,8 @@ def _pupil_rule(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows ``y`` (n,), chord nodes ``x`` (n, n) and complex weights ``c`` (n, n)."""
     r = wavefront.pupil_radius_mm
-    t, t_weights = np.polynomial.legendre.leggauss(n)
-    nodes, weights = np.polynomial.legendre.leggauss(_row_count(n))
+    t, t_weights = _gauss_legendre(n)
+    nodes, weights = _gauss_legendre(_row_count(n))
     theta = 0.5 * math.pi * nodes
     y = r * np.sin(theta)
     half = r * np.cos(theta)
@@ -191,7 +203,7 @@ def pixel_intensity(
         n_pixel = pixel_nodes(wavefront.pupil_diameter_mm, pitch, wavefront.wavelength_nm)
     n_pupil = integer(n_pupil, "n_pupil", minimum=2)
     n_pixel = integer(n_pixel, "n_pixel", minimum=1)
-    offsets, offset_weights = np.polynomial.legendre.leggauss(n_pixel)
+    offsets, offset_weights = _gauss_legendre(n_pixel)
     offsets = 0.5 * pitch * offsets
     centres = (np.arange(size) - size // 2) * pitch
     y, x, c = _pupil_rule(wavefront, n_pupil, rho)
@@ -202,6 +214,8 @@ def pixel_intensity(
         xs, cs = x[lo : lo + _ROW_BLOCK], c[lo : lo + _ROW_BLOCK]
         by_centre = np.exp(-1j * k * centres[None, :, None] * xs[:, None, :])
         by_offset = np.exp(-1j * k * offsets[None, :, None] * xs[:, None, :]) * cs[:, None, :]
+        # einsum's own loop: a stack of small complex products, where BLAS's per-call
+        # threading cost 300x more on a loaded 2-core machine
         g[lo : lo + _ROW_BLOCK] = np.einsum("rpt,rit->rpi", by_centre, by_offset)
     s = (centres[:, None] + offsets[None, :]).ravel()
     rows = np.exp(-1j * k * np.outer(s, y))  # [s_y node, row]
@@ -216,8 +230,8 @@ def pixel_intensity(
 def _area_weights(wavefront: Wavefront, n: int) -> np.ndarray:
     """The real quadrature weights ``dx dy`` of :func:`_pupil_rule` (for ``∫ |A|²``)."""
     r = wavefront.pupil_radius_mm
-    _, t_weights = np.polynomial.legendre.leggauss(n)
-    nodes, weights = np.polynomial.legendre.leggauss(_row_count(n))
+    _, t_weights = _gauss_legendre(n)
+    nodes, weights = _gauss_legendre(_row_count(n))
     half = r * np.cos(0.5 * math.pi * nodes)
     return (0.5 * math.pi * weights * half * half)[:, None] * t_weights[None, :]
 
