@@ -9,13 +9,15 @@ Modules: :mod:`~vrr.pointspread.api` (the public functions), :mod:`~vrr.pointspr
 (:class:`PSFRequest`, :class:`PSFInfo`), :mod:`~vrr.pointspread.engine` (method, field, memory,
 normalisation), :mod:`~vrr.pointspread.wave`, :mod:`~vrr.pointspread.geometric` and
 :mod:`~vrr.pointspread.hybrid` (the kernels; the wave kernel's cell-averaged pupil samples in
-:mod:`~vrr.pointspread.pupil_samples`), :mod:`~vrr.pointspread.polynomial` (fast exact wavefront
-evaluation),
+:mod:`~vrr.pointspread.pupil_samples`), :mod:`~vrr.pointspread.polynomial` (fast exact
+wavefront evaluation),
 :mod:`~vrr.pointspread.cache` (memory + disk) and :mod:`~vrr.pointspread.spectral` (sRGB
 channel weights and the photopic V(λ) of the luminance mode).
 :mod:`~vrr.pointspread.sets` computes many planes' sets over worker threads
-(:func:`psf_rgb_planes`). :mod:`~vrr.pointspread.subaperture` splits a geometric PSF by pupil cell
-(for the layered engine).
+(:func:`psf_rgb_planes`). :mod:`~vrr.pointspread.subaperture` splits a geometric PSF by pupil
+cell (for the layered engine).
+:mod:`~vrr.pointspread.quadrature` is the independent reference (:func:`reference_psf`: the
+pupil integral by Gauss–Legendre quadrature, no FFT) that the engine is tested against.
 
 Sign chain (stated here once; tested in ``tests/pointspread/test_orientation.py``)
 ----------------------------------------------------------------------------------
@@ -79,6 +81,7 @@ from vrr.pointspread.engine import (
     MAX_GROWTH,
     choose_method,
 )
+from vrr.pointspread.quadrature import reference_psf
 from vrr.pointspread.request import (
     DEFAULT_TOLERANCE,
     MAX_RAYS,
@@ -96,6 +99,7 @@ __all__ = [
     "psf_rgb",
     "psf_rgb_planes",
     "compute_psf",
+    "reference_psf",
     "PSFRequest",
     "PSFInfo",
     "CacheStats",
