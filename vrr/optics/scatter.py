@@ -37,6 +37,7 @@ Scattered fraction
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -95,13 +96,21 @@ def _ring_means(pigmentation: float) -> tuple[float, float]:
     return fixed / area, scaled / area
 
 
+@functools.lru_cache(maxsize=4)
 def _log_gauss(n: int = 400) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss-Legendre nodes (deg) and weights (rad) over the GSF domain in ``ln θ``."""
+    """Gauss-Legendre nodes (deg) and weights (rad) over the GSF domain in ``ln θ``.
+
+    Cached, read-only: every :class:`vrr.Eye` with an age integrates its scattered fraction, and
+    the 400 nodes cost ~50 ms to make.
+    """
     x, w = np.polynomial.legendre.leggauss(n)
     lo, hi = (math.log(t) for t in GSF_DOMAIN_DEG)
     u = 0.5 * (hi - lo) * x + 0.5 * (hi + lo)
     theta = np.exp(u)
-    return theta, 0.5 * (hi - lo) * w * theta * (math.pi / 180.0)
+    weight = 0.5 * (hi - lo) * w * theta * (math.pi / 180.0)
+    theta.setflags(write=False)
+    weight.setflags(write=False)
+    return theta, weight
 
 
 #: Angle below which the cataract excess flattens (see the module notes), degrees.
@@ -124,6 +133,8 @@ def _ring_excess(pigmentation: float, n: int = 64) -> float:
 class GlareSpread:
     """An eye's wide-angle scatter: the CIE General GSF, its age factor and a cataract excess.
 
+    Use :meth:`from_age` or :meth:`from_log_s`.
+
     Parameters
     ----------
     age_factor : float
@@ -132,8 +143,6 @@ class GlareSpread:
         CIE pigmentation ``p`` in ``[0, MAX_PIGMENTATION]``.
     cataract_factor : float, default 0
         The excess ``ΔF ≥ 0`` over the age's straylight (module notes).
-
-    Use :meth:`from_age` or :meth:`from_log_s`.
     """
 
     age_factor: float
