@@ -1,7 +1,8 @@
 """Where the modules of vrr 0.1 went: importing an old path says where to look now.
 
-vrr 0.2 laid the package out along the pipeline (README, "Layout"). Rather than shims that keep
-every old module alive under a second name, an old import fails at once with its new home::
+vrr 0.2 laid the package out along the pipeline (docs/guide/development.md, "Layout"). Rather
+than shims that keep every old module alive under a second name, an old import fails at once
+with its new home::
 
     >>> import vrr.optics.psf
     Traceback (most recent call last):

@@ -307,13 +307,16 @@ def test_a_scene_whose_sensor_is_vrr_eye_renders_through_that_eye(variant):
     assert text.startswith("RenderResult(16x12 px") and len(text) < 300
 
 
-def test_the_readmes_vrr_eye_snippet_in_my_card_renders(variant, repo_root, tmp_path):
-    """README: the vrr_eye sensor snippet dropped into the 'Authoring a scene' my_card.xml."""
+def test_the_docs_vrr_eye_snippet_in_my_card_renders(variant, repo_root, tmp_path):
+    """The docs' vrr_eye sensor snippet (rendering guide) dropped into the authoring guide's
+    my_card.xml."""
     import re
 
-    readme = (repo_root / "README.md").read_text(encoding="utf-8")
-    card = re.search(r"Save this as\n`my_card.xml`.*?```xml\n(.*?)```", readme, re.S).group(1)
-    snippet = re.search(r'(<sensor type="vrr_eye">.*?</sensor>)', readme, re.S).group(1)
+    guide = repo_root / "docs" / "guide"
+    authoring = (guide / "authoring-scenes.md").read_text(encoding="utf-8")
+    rendering = (guide / "rendering.md").read_text(encoding="utf-8")
+    card = re.search(r"Save this as\n`my_card.xml`.*?```xml\n(.*?)```", authoring, re.S).group(1)
+    snippet = re.search(r'(<sensor type="vrr_eye">.*?</sensor>)', rendering, re.S).group(1)
     xml = re.sub(r'<sensor type="perspective">.*?</sensor>', lambda m: snippet, card, flags=re.S)
     assert 'type="vrr_eye"' in xml
     (tmp_path / "my_card.xml").write_text(xml, encoding="utf-8")
