@@ -17,6 +17,9 @@ from pathlib import Path
 
 from sphinx.util.inventory import InventoryFile
 
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # check this checkout's vrr, as conf.py documents it
+
 #: the packages with a page of their own in docs/api/ (vrr's own names are documented there)
 PACKAGES = ("optics", "optics.zernike", "pointspread", "layered", "render", "shack_hartmann",
             "io", "sweeps", "memory", "threads", "quality")

@@ -7,6 +7,10 @@ MyST markdown (``myst_parser``); the API reference comes from the numpydoc docst
 
 from __future__ import annotations
 
+import ast
+import importlib
+import inspect
+import re
 import sys
 from pathlib import Path
 
@@ -54,3 +58,45 @@ suppress_warnings = ["ref.python"]
 html_theme = "alabaster"
 html_title = f"vrr {release}"
 html_static_path: list[str] = []
+
+
+# --------------------------------------------------------------------------- re-exported data
+# autodoc documents a package's classes and functions from its __all__, but not the constants it
+# re-exports from its modules (it only sees data assigned in the module itself). Each API page
+# (``api/NAME.md``, whose ``automodule`` names the module) therefore gets an ``autodata`` line
+# for every such constant when it is read, so a constant added to a package's __all__ is
+# documented without editing the page.
+
+
+def _assigned_names(module) -> set[str]:
+    """Names assigned at the top level of a module's own source."""
+    tree = ast.parse(Path(inspect.getfile(module)).read_text(encoding="utf-8"))
+    names = set()
+    for node in tree.body:
+        targets = node.targets if isinstance(node, ast.Assign) else [getattr(node, "target", None)]
+        names |= {t.id for t in targets if isinstance(t, ast.Name)}
+    return names
+
+
+def reexported_data(module_name: str) -> list[str]:
+    """The data names in a module's ``__all__`` that it imports rather than assigns."""
+    module = importlib.import_module(module_name)
+    own = _assigned_names(module)
+    return [name for name in getattr(module, "__all__", ())
+            if name not in own and not (inspect.isclass(value := getattr(module, name))
+                                        or inspect.isroutine(value) or inspect.ismodule(value))]
+
+
+def _add_reexported_data(app, docname: str, source: list[str]) -> None:
+    found = re.search(r"^\.\. automodule:: (vrr\S*)$", source[0], re.M)
+    if not docname.startswith("api/") or found is None:
+        return
+    module_name = found.group(1)
+    names = reexported_data(module_name)
+    if names:
+        lines = "\n".join(f".. autodata:: {module_name}.{name}" for name in names)
+        source[0] += f"\n## Constants\n\n```{{eval-rst}}\n{lines}\n```\n"
+
+
+def setup(app) -> None:
+    app.connect("source-read", _add_reexported_data)
