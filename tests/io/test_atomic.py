@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import csv
 import os
 import stat
 
 import pytest
 
-from vrr.io.atomic import atomic_path
+from vrr.io.atomic import atomic_path, write_csv_rows
 
 
 def test_success_renames_with_plain_permissions(tmp_path):
@@ -58,3 +59,23 @@ def test_outputs_are_checked_for_format_and_folder(tmp_path):
     with pytest.raises(ValueError, match="must end in"), atomic_path(tmp_path / "a.txt", (".png",)):
         pass
     assert list(tmp_path.iterdir()) == []
+
+
+def test_csv_rows_read_back_with_every_column_in_first_seen_order(tmp_path):
+    rows = [{"case": "a", "psnr_db": 40.5}, {"case": "b", "seconds": 1.25, "psnr_db": 38.0}]
+    path = write_csv_rows(tmp_path / "t.csv", rows)
+    with open(path, newline="") as handle:
+        back = list(csv.DictReader(handle))
+    assert list(back[0]) == ["case", "psnr_db", "seconds"]
+    assert back == [{"case": "a", "psnr_db": "40.5", "seconds": ""},
+                    {"case": "b", "psnr_db": "38.0", "seconds": "1.25"}]
+
+
+def test_csv_rows_with_a_column_left_out_write_nothing(tmp_path):
+    (tmp_path / "t.csv").write_text("old\n")
+    with pytest.raises(ValueError, match="seconds"):
+        write_csv_rows(tmp_path / "t.csv", [{"case": "a", "seconds": 1.0}], fields=["case"])
+    assert (tmp_path / "t.csv").read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv"]
+    with pytest.raises(ValueError, match="no columns"):
+        write_csv_rows(tmp_path / "u.csv", [])

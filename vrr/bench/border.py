@@ -33,7 +33,6 @@ same run, with the probe's own time and the simulation's planned memory at that 
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import time
 import warnings
@@ -267,7 +266,7 @@ def _timing(args, rows: list[dict]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vrr.io.atomic import atomic_path
+    from vrr.io.atomic import write_csv_rows
 
     for name in ("width", "height", "truth_spp", "input_spp", "band"):
         if getattr(args, name) < 1:
@@ -287,12 +286,8 @@ def run(args: argparse.Namespace) -> int:
         _road_case(args, rows)
         if args.timing:
             _timing(args, rows)
-    fields = list(dict.fromkeys(key for row in rows for key in row))
     table = out / "border.csv"
-    with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=fields, restval="")
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv_rows(table, rows)
     _plot(rows, out / "border.png", args.band)
     print(f"wrote {table} and {out / 'border.png'} in {time.perf_counter() - started:.0f} s")
     return 0
@@ -304,7 +299,7 @@ def _plot(rows: list[dict], path: Path, band: int) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from vrr.io.atomic import atomic_path
+    from vrr.figures.sheet import save_figure
 
     cases = [r for r in rows if "psnr_frame_db" in r]
     fig, ax = plt.subplots(figsize=(8, 3.5))
@@ -317,6 +312,4 @@ def _plot(rows: list[dict], path: Path, band: int) -> None:
     ax.set_ylim(math.floor(low) - 2, None)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    with atomic_path(path) as temp:
-        fig.savefig(temp, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)

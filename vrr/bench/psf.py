@@ -27,7 +27,6 @@ Two more tables:
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import time
 from pathlib import Path
@@ -172,12 +171,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write(rows: list[dict], path: Path) -> None:
-    from vrr.io.atomic import atomic_path
+    from vrr.io.atomic import write_csv_rows
 
-    with atomic_path(path) as temp, open(temp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv_rows(path, rows)
 
 
 def _airy_pixels(n: int, diameter_mm: float) -> np.ndarray:
@@ -306,7 +302,7 @@ def _plot(rows: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from vrr.io.atomic import atomic_path
+    from vrr.figures.sheet import save_figure
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
     markers = {"auto": "*", "wave": "o", "wave-tol1e-3": "s", "hybrid": "P", "geometric-1e5": "v",
@@ -331,6 +327,4 @@ def _plot(rows: list[dict], path: Path) -> None:
     axes[0].set_ylabel("L1 error vs converged wave reference")
     axes[1].legend(fontsize=8)
     fig.tight_layout()
-    with atomic_path(path) as temp:
-        fig.savefig(temp, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120)

@@ -31,7 +31,6 @@ used.
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import os
 import platform
@@ -250,7 +249,7 @@ def _time_full_road(rows, base, front, depth, behind, focus, eye) -> None:
 # ------------------------------------------------------------------------------ run
 def run(args: argparse.Namespace) -> int:
     from vrr.bench.simulate_cases import CASES
-    from vrr.io.atomic import atomic_path
+    from vrr.io.atomic import write_csv_rows
 
     if args.quick:
         args.cases, args.truth_spp, args.eye_spp, args.full_size = "card", 1024, "64,256", False
@@ -271,10 +270,7 @@ def run(args: argparse.Namespace) -> int:
     if args.full_size:
         _full_size(args, rows)
     table = out / "simulate.csv"
-    with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(FIELDS))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv_rows(table, rows, fields=list(FIELDS))
     _plot(rows, out / "simulate.png", names)
     print(f"wrote {table} and {out / 'simulate.png'} in {time.perf_counter() - started:.0f} s")
     return 0
@@ -286,7 +282,7 @@ def _plot(rows: list[dict], path: Path, names: list[str]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from vrr.io.atomic import atomic_path
+    from vrr.figures.sheet import save_figure
 
     fig, axes = plt.subplots(1, len(names), figsize=(6 * len(names), 4.5), squeeze=False)
     for ax, name in zip(axes[0], names, strict=True):
@@ -310,13 +306,9 @@ def _plot(rows: list[dict], path: Path, names: list[str]) -> None:
             ax.axhline(floor[0]["psnr_db"], color="grey", ls="--", lw=0.8,
                        label="truth vs truth (noise floor)")
         ax.axhline(40.0, color="black", ls=":", lw=0.8, label="40 dB target")
-        ax.set_xscale("log")
-        ax.set_xlabel("seconds")
-        ax.set_ylabel("PSNR against the ray-traced eye, dB (sRGB)")
-        ax.set_title(f"{name}, 512x384 at 0.5'")
+        ax.set(xscale="log", xlabel="seconds", title=f"{name}, 512x384 at 0.5'",
+               ylabel="PSNR against the ray-traced eye, dB (sRGB)")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=6)
     fig.tight_layout()
-    with atomic_path(path) as temp:
-        fig.savefig(temp, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)

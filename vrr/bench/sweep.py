@@ -34,7 +34,6 @@ cores only add contention.
 from __future__ import annotations
 
 import argparse
-import csv
 import multiprocessing
 import os
 import platform
@@ -117,7 +116,7 @@ def _warm_imports() -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vrr.io.atomic import atomic_path
+    from vrr.io.atomic import write_csv_rows
     from vrr.pointspread.cache import cache_folder
 
     cores = os.cpu_count() or 1
@@ -156,10 +155,7 @@ def run(args: argparse.Namespace) -> int:
     for row in rows:
         print(_line(row))
     table = out / "sweep.csv"
-    with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv_rows(table, rows)
     _plot(rows, out / "sweep.png", cores)
     print(f"wrote {table} and {out / 'sweep.png'}")
     return 0
@@ -243,7 +239,7 @@ def _plot(rows: list[dict], path: Path, cores: int) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from vrr.io.atomic import atomic_path
+    from vrr.figures.sheet import save_figure
 
     dask = [r for r in rows if r["workers"]]
     loop = next(r for r in rows if r["path"] == "loop")
@@ -252,12 +248,9 @@ def _plot(rows: list[dict], path: Path, cores: int) -> None:
             label="vrr sweep on a local Dask cluster")
     ax.axhline(loop["frames_per_s"], color="grey", ls="--", label="plain loop, one process")
     ax.axvline(cores, color="tab:red", lw=0.8, ls=":", label=f"{cores} CPUs")
-    ax.set_xlabel("worker processes")
-    ax.set_ylabel("frames per second")
-    ax.set_title(f"{loop['frames']} frames, warm on-disk PSF cache")
+    ax.set(xlabel="worker processes", ylabel="frames per second",
+           title=f"{loop['frames']} frames, warm on-disk PSF cache")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    with atomic_path(path) as temp:
-        fig.savefig(temp, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)

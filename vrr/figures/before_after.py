@@ -13,7 +13,7 @@ import dataclasses
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, write_panel
+from vrr.figures.sheet import Panel, contact_sheet, pinhole_panel, write_panel
 
 __all__ = ["TITLE", "FOCUS", "VERTEX_MM", "make", "with_glasses"]
 
@@ -55,8 +55,7 @@ def make(context: FigureContext) -> list[Path]:
         ("lasik_night.png", vrr.load_eye("lasik-night"), "after LASIK, night"),
     ]
     where = f"{FOCUS} post ({render.targets[FOCUS]:.2g} m)"
-    panels = [Panel("pinhole render (all sharp)\nno eye, focus: all, pinhole",
-                    write_panel(folder / "pinhole.png", render.rgb))]
+    panels = [pinhole_panel(folder, render.rgb)]
     for name, eye, what in views:
         seen = context.see(render, eye, FOCUS)
         panels.append(Panel(view_label(eye, where, f"{what}, vrr occlusion"),

@@ -11,13 +11,12 @@ printed and written to ``chart/scores.csv``.
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
 from vrr.figures.sheet import Panel, contact_sheet, write_panel
-from vrr.io.atomic import atomic_path
+from vrr.io.atomic import write_csv_rows
 
 __all__ = ["TITLE", "DEFOCUS_DPT", "CHART_DISTANCE_M", "make", "panel_name"]
 
@@ -62,10 +61,7 @@ def make(context: FigureContext) -> list[Path]:
                      "defocus_dpt": delta, "focus_m": float(focus), "psnr_db": round(psnr, 4),
                      "ssim": round(ssim, 6)})
     table = folder / "scores.csv"
-    with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv_rows(table, rows)
     context.say("panel              defocus D   PSNR dB    SSIM")
     for row in rows:
         context.say(f"{row['panel']:<18s} {row['defocus_dpt']:+9g} {row['psnr_db']:9.2f} "

@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, write_panel
+from vrr.figures.sheet import Panel, contact_sheet, pinhole_panel, write_panel
 
 __all__ = ["TITLE", "CUBES", "VIEWS", "make"]
 
@@ -34,8 +34,7 @@ def make(context: FigureContext) -> list[Path]:
 
     render = context.render("cubes")
     folder = context.folder()
-    panels = [Panel("pinhole render (all sharp)\nno eye, focus: all, pinhole",
-                    write_panel(folder / "pinhole.png", render.rgb))]
+    panels = [pinhole_panel(folder, render.rgb)]
     for name, pupil, target in VIEWS:
         eye = vrr.load_eye(name, pupil_diameter_mm=pupil)
         cube, _, meridian = target.partition(", ")

@@ -12,13 +12,12 @@ against it (as displayed) are in its title and in ``occlusion/scores.csv``.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, write_panel
-from vrr.io.atomic import atomic_path
+from vrr.figures.sheet import Panel, contact_sheet, pinhole_panel, write_panel
+from vrr.io.atomic import write_csv_rows
 
 __all__ = ["TITLE", "FOCUS", "PUPIL_MM", "make"]
 
@@ -58,8 +57,7 @@ def make(context: FigureContext) -> list[Path]:
                                pupil_diameter_mm=PUPIL_MM, chromatic=False)
     folder = context.folder()
     where = f"{FOCUS} cube ({focus_m:.2g} m)"
-    panels = [Panel("pinhole render (all sharp)\nno eye, focus: all, pinhole",
-                    write_panel(folder / "pinhole.png", render.rgb))]
+    panels = [pinhole_panel(folder, render.rgb)]
     rows = []
     for mode, compositing in (("RAYS sum", "sum"), ("vrr occlusion + layer behind", "occlusion")):
         seen = context.see(render, eye, repr(focus_m), compositing=compositing,
@@ -75,10 +73,7 @@ def make(context: FigureContext) -> list[Path]:
                         + "\n(the ground truth)",
                         write_panel(folder / "ray_traced.png", truth.rgb)))
     table = folder / "scores.csv"
-    with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv_rows(table, rows)
     for row in rows:
         context.say(f"{row['mode']}: PSNR {row['psnr_db']:.2f} dB, SSIM {row['ssim']:.4f} "
                     "against the ray-traced eye")

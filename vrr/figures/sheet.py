@@ -20,7 +20,8 @@ import numpy.typing as npt
 
 from vrr.io.atomic import atomic_path
 
-__all__ = ["Panel", "write_panel", "contact_sheet", "save_figure", "pyplot", "PNG_METADATA"]
+__all__ = ["Panel", "write_panel", "pinhole_panel", "contact_sheet", "save_figure", "pyplot",
+           "PNG_METADATA"]
 
 #: PNG metadata for matplotlib: no software version, so bytes depend only on the pixels.
 PNG_METADATA = {"Software": None}
@@ -45,6 +46,12 @@ def write_panel(path: Path, rgb: npt.ArrayLike) -> Path:
         warnings.filterwarnings("ignore", message=".*brighter than white.*")
         write_png(path, np.asarray(rgb, dtype=np.float32))
     return path
+
+
+def pinhole_panel(folder: Path, rgb: npt.ArrayLike) -> Panel:
+    """A scene figure's first panel: the pinhole render, everything sharp."""
+    return Panel("pinhole render (all sharp)\nno eye, focus: all, pinhole",
+                 write_panel(folder / "pinhole.png", rgb))
 
 
 def pyplot():

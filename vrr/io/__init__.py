@@ -7,10 +7,10 @@ depth into metres of z-depth with :mod:`~vrr.io.exr_depth`, and calls OpenEXR on
 :mod:`~vrr.io.exr_file` (headers first, clear errors for unreadable files);
 :mod:`~vrr.io.png` encodes linear HDR to sRGB PNG, :mod:`~vrr.io.csv_table` reads the CSV tables
 aberrometers and wavefront sensors export, and :mod:`~vrr.io.atomic` makes every write atomic
-(a failed run never leaves a half-written file).
+(a failed run never leaves a half-written file), CSV tables of rows included.
 """
 
-from vrr.io.atomic import atomic_path
+from vrr.io.atomic import atomic_path, write_csv_rows
 from vrr.io.csv_table import CsvTable, read_csv_table
 from vrr.io.exr import (
     ExrPlan,
@@ -27,6 +27,7 @@ from vrr.io.png import read_png, to_display, write_png
 
 __all__ = [
     "atomic_path",
+    "write_csv_rows",
     "read_exr",
     "read_layers",
     "write_exr",

@@ -1,14 +1,19 @@
-"""Atomic file output: write to a temporary file beside the target, rename on success."""
+"""Atomic file output: write to a temporary file beside the target, rename on success.
+
+:func:`write_csv_rows` writes a table of dict rows that way (the benchmarks' and figures'
+CSV files).
+"""
 
 from __future__ import annotations
 
 import contextlib
+import csv
 import os
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
-__all__ = ["atomic_path", "check_output"]
+__all__ = ["atomic_path", "check_output", "write_csv_rows"]
 
 
 def check_output(
@@ -79,3 +84,31 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def write_csv_rows(
+    path: str | os.PathLike[str],
+    rows: Sequence[Mapping[str, object]],
+    *,
+    fields: Sequence[str] | None = None,
+) -> Path:
+    """Write ``rows`` as a CSV table with a header row, atomically; return the path.
+
+    ``fields`` are the columns in order (default: every key of the rows, in first-seen order);
+    a row without a column leaves its cell empty.
+
+    Raises
+    ------
+    ValueError
+        No rows and no fields, a row with a key not in ``fields``, or a bad target (as for
+        :func:`atomic_path`).
+    """
+    columns = list(fields) if fields is not None else list(
+        dict.fromkeys(key for row in rows for key in row))
+    if not columns:
+        raise ValueError("write_csv_rows: no columns (give rows or fields)")
+    with atomic_path(path) as temp, open(temp, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=columns, restval="")
+        writer.writeheader()
+        writer.writerows(rows)
+    return Path(path)
