@@ -22,6 +22,22 @@ __all__ = ["Case", "CASES", "CARD_XML", "scene_file", "input_render", "focus_m",
 
 WIDTH, HEIGHT = 512, 384
 
+def _checkerboard_rectangle(target: str, transform: str, colours: tuple[str, str],
+                            squares: int) -> str:
+    """An emissive checkerboard rectangle (black BSDF: exact radiance, no lighting noise)."""
+    return f"""
+    <shape type="rectangle" id="target:{target}">
+        <transform name="to_world">{transform}</transform>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>
+        <emitter type="area">
+            <texture type="checkerboard" name="radiance">
+                <rgb name="color0" value="{colours[0]}"/><rgb name="color1" value="{colours[1]}"/>
+                <transform name="to_uv"><scale x="{squares}" y="{squares}"/></transform>
+            </texture>
+        </emitter>
+    </shape>"""
+
+
 CARD_XML = """<?xml version="1.0" encoding="utf-8"?>
 <!-- vrr bench simulate's occlusion edge: a card at 0.5 m in front of a wall at 1 m, both
      emissive checkerboards (about 12 px squares on the card, 16 px on the wall at 0.5'/px);
@@ -36,31 +52,14 @@ CARD_XML = """<?xml version="1.0" encoding="utf-8"?>
             <lookat origin="0, 0, 0" target="0, 0, 1" up="0, 1, 0"/></transform>
         <film type="hdrfilm"><integer name="width" value="512"/><integer name="height" value="384"/>
             <string name="component_format" value="float32"/><rfilter type="box"/></film>
-    </sensor>
-    <shape type="rectangle" id="target:wall">
-        <transform name="to_world">
-            <scale value="0.2"/><rotate y="1" angle="180"/><translate z="1"/></transform>
-        <bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>
-        <emitter type="area">
-            <texture type="checkerboard" name="radiance">
-                <rgb name="color0" value="0.9, 0.25, 0.1"/>
-                <rgb name="color1" value="0.1, 0.45, 0.9"/>
-                <transform name="to_uv"><scale x="86" y="86"/></transform>
-            </texture>
-        </emitter>
-    </shape>
-    <shape type="rectangle" id="target:card">
-        <transform name="to_world"><scale x="0.05" y="0.05"/><rotate y="1" angle="180"/>
-            <translate x="0.05" y="-0.0465" z="0.5"/></transform>
-        <bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>
-        <emitter type="area">
-            <texture type="checkerboard" name="radiance">
-                <rgb name="color0" value="0.95, 0.95, 0.9"/>
-                <rgb name="color1" value="0.25, 0.25, 0.2"/>
-                <transform name="to_uv"><scale x="57" y="57"/></transform>
-            </texture>
-        </emitter>
-    </shape>
+    </sensor>""" + _checkerboard_rectangle(
+    "wall", '<scale value="0.2"/><rotate y="1" angle="180"/><translate z="1"/>',
+    ("0.9, 0.25, 0.1", "0.1, 0.45, 0.9"), 86,
+) + _checkerboard_rectangle(
+    "card", '<scale x="0.05" y="0.05"/><rotate y="1" angle="180"/>'
+    '<translate x="0.05" y="-0.0465" z="0.5"/>',
+    ("0.95, 0.95, 0.9", "0.25, 0.25, 0.2"), 57,
+) + """
 </scene>
 """
 
