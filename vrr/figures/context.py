@@ -23,6 +23,7 @@ import numpy.typing as npt
 from vrr.figures.cache import FigureCache
 from vrr.figures.sizes import FigureSize
 from vrr.optics.eye import Eye
+from vrr.render.scene import RenderResult
 from vrr.resources import scene_path
 
 __all__ = ["FigureContext", "Render", "Timings", "NATIVE_FRAMES", "view_label"]
@@ -55,22 +56,9 @@ class Timings:
                 f"blur {self.blur_s:.1f} s, plots and files {self.other_s:.1f} s")
 
 
-@dataclass
-class Render:
-    """One render: layers front to back ``[(rgb, depth_m), ...]``, targets, pitch, label."""
-
-    layers: list[tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]]
-    targets: dict[str, float]
-    pitch_arcmin: float
-    path: Path | None = None
-
-    @property
-    def rgb(self) -> npt.NDArray[np.float32]:
-        return self.layers[0][0]
-
-    @property
-    def depth_m(self) -> npt.NDArray[np.float32]:
-        return self.layers[0][1]
+#: One render of a figure, fresh or from the figure cache: what :func:`vrr.render_scene` returns
+#: (figures render no overscan margin).
+Render = RenderResult
 
 
 def view_label(eye: Eye, focus: str, mode: str) -> str:
@@ -127,7 +115,7 @@ class FigureContext:
 
     def _render(self, scene: str, **arguments: Any) -> Render:
         import vrr
-        from vrr.io.exr import read_exr_targets
+        from vrr.io.exr import read_exr_attributes, read_exr_targets
 
         path = scene_path(scene)
         width, height = self.size.frame(NATIVE_FRAMES[scene])
@@ -139,14 +127,16 @@ class FigureContext:
             what += f", ray-traced eye {arguments['eye']}"
         if kept is not None and kept.is_file():
             self.say(f"render {what}: from the cache")
-            return Render(vrr.read_layers(kept), read_exr_targets(kept), self.size.pitch_arcmin,
-                          kept)
+            attributes = read_exr_attributes(kept)
+            return Render(vrr.read_layers(kept), overscan_px=0, pitch_arcmin=self.size.pitch_arcmin,
+                          targets=read_exr_targets(kept), attributes=attributes, path=kept,
+                          variant=attributes.get("vrr.variant", ""))
         started = time.perf_counter()
         result = vrr.render_scene(path, kept, progress=self.progress, **arguments)
         seconds = time.perf_counter() - started
         self.timings.render_s += seconds
         self.say(f"render {what}: {seconds:.1f} s")
-        return Render(result.layers, dict(result.targets), self.size.pitch_arcmin, kept)
+        return result
 
     # ------------------------------------------------------------------ simulation
     def see(
