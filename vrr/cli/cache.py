@@ -12,11 +12,11 @@ __all__ = ["add_parser"]
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = add_command(
         subparsers, "cache", help="show or empty the on-disk PSF cache",
-        description=(
-            "The PSF cache on disk: $VRR_PSF_CACHE, else $XDG_CACHE_HOME/vrr/psf "
-            "(~/.cache/vrr/psf); VRR_PSF_CACHE=off turns it off. It is bounded by "
-            "$VRR_PSF_CACHE_MB megabytes (least recently used entries go first)."
-        ),
+        description="""
+            The PSF cache on disk: $VRR_PSF_CACHE, else $XDG_CACHE_HOME/vrr/psf (~/.cache/vrr/psf);
+            VRR_PSF_CACHE=off turns it off. It is bounded by $VRR_PSF_CACHE_MB megabytes (least
+            recently used entries go first).
+        """,
         examples=("vrr cache info", "vrr cache clear"),
     )
     inner = add_actions(parser, "cache commands")

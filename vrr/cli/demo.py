@@ -20,11 +20,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = add_command(
         subparsers, "demo",
         help="the main job: every figure at the small size (alias of 'vrr figure all')",
-        description=(
-            "Make every figure ('vrr figure --list') at the small size into the output folder "
-            "and say which file shows what. Same as 'vrr figure all --size small -o DIR'; "
-            "--quick makes them at the tiny size (a preview in about a minute)."
-        ),
+        description="""
+            Make every figure ('vrr figure --list') at the small size into the output folder
+            and say which file shows what. Same as 'vrr figure all --size small -o DIR';
+            --quick makes them at the tiny size (a preview in about a minute).
+        """,
         examples=("vrr demo", "vrr demo --quick -o out/preview"),
         func=run,
     )

@@ -29,10 +29,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     inner = add_actions(parser, "eye commands")
     show = add_command(
         inner, "show", help="coefficients, RMS, prescription and image quality of an eye",
-        description=(
-            "Print an eye's Zernike coefficients (OSA/ANSI, µm), total and higher-order RMS, the "
-            "equivalent prescription, pupil sizes, focusing, and its Strehl ratio."
-        ),
+        description="""
+            Print an eye's Zernike coefficients (OSA/ANSI, µm), total and higher-order RMS, the
+            equivalent prescription, pupil sizes, focusing, and its Strehl ratio.
+        """,
         examples=("vrr eye show typical-6mm", "vrr eye show myope-2d --pupil 3 --vertex 14"),
         func=_show,
     )
@@ -44,13 +44,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                 description="List the bundled eye presets with a one-line summary.", func=_list)
     population = add_command(
         inner, "population", help="write N eye files sampled from a normal population",
-        description=(
-            "Write N eye files (TOML) sampled from the Thibos et al. (2002) statistics of 200 "
-            "normal eyes (mean and SD of each Zernike coefficient, 6 mm pupil): independent "
-            "normal coefficients, since the table holds no covariance. With --pupil each "
-            "sampled eye is rescaled exactly to that smaller pupil. The same seed gives the "
-            "same eyes, and eye i is the same for any N."
-        ),
+        description="""
+            Write N eye files (TOML) sampled from the Thibos et al. (2002) statistics of 200 normal
+            eyes (mean and SD of each Zernike coefficient, 6 mm pupil): independent normal
+            coefficients, since the table holds no covariance. With --pupil each sampled eye is
+            rescaled exactly to that smaller pupil. The same seed gives the same eyes, and eye i is
+            the same for any N.
+        """,
         examples=("vrr eye population 100 --seed 1 -o pop/",
                   "vrr eye population 2000 --seed 7 --pupil 4 -o pop4mm/"),
         func=_population,

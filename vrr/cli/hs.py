@@ -23,11 +23,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = add_command(
         subparsers, "hs",
         help="Hartmann-Shack aberrometry: fit spot images or slopes to an eye file",
-        description=(
-            "Hartmann-Shack aberrometry input: centroid spot images against a reference, fit "
-            "OSA/ANSI Zernike coefficients by modal least squares with lenslet-averaged "
-            "slopes, and write an eye TOML file."
-        ),
+        description="""
+            Hartmann-Shack aberrometry input: centroid spot images against a reference, fit OSA/ANSI
+            Zernike coefficients by modal least squares with lenslet-averaged slopes, and write an
+            eye TOML file.
+        """,
         examples=(_FIT_EXAMPLES[0], _SYNTH_EXAMPLE),
     )
     inner = add_actions(parser, "hs commands")
@@ -38,14 +38,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def _add_fit(inner: argparse._SubParsersAction) -> None:
     fit = add_command(
         inner, "fit", help="fit a spot image (PNG) or a slope CSV and write an eye file",
-        description=(
-            "Fit Zernike coefficients to a Hartmann-Shack measurement and write an eye TOML file; "
-            "prints the fit report (lenslets, missing spots, condition number, residual).\n\n"
-            "Spot images: 8/16-bit grayscale; columns are OSA +x, rows run downward (OSA -y); "
-            "a spot moves f*dW/dx toward +x. Use --flip-x/--flip-y for mirrored sensors.\n\n"
-            "Slope CSV (INPUT ending in .csv): columns x_mm,y_mm,slope_x,slope_y[,weight], "
-            "lenslet centres relative to the pupil centre (mm, OSA axes), slopes in radians."
-        ),
+        description="""
+            Fit Zernike coefficients to a Hartmann-Shack measurement and write an eye TOML file;
+            prints the fit report (lenslets, missing spots, condition number, residual).
+
+            Spot images: 8/16-bit grayscale; columns are OSA +x, rows run downward (OSA -y); a spot
+            moves f*dW/dx toward +x. Use --flip-x/--flip-y for mirrored sensors.
+
+            Slope CSV (INPUT ending in .csv): columns x_mm,y_mm,slope_x,slope_y[,weight], lenslet
+            centres relative to the pupil centre (mm, OSA axes), slopes in radians.
+        """,
         examples=_FIT_EXAMPLES,
         func=_fit,
     )
@@ -78,10 +80,10 @@ def _add_synth(inner: argparse._SubParsersAction) -> None:
     synth = add_command(
         inner, "synth",
         help="render the spot image (and reference) of an eye, for demos and tests",
-        description=(
-            "Render a synthetic Hartmann-Shack spot image of an eye (preset or eye file) with "
-            "lenslet-averaged slopes, and optionally its reference image and slope CSV."
-        ),
+        description="""
+            Render a synthetic Hartmann-Shack spot image of an eye (preset or eye file) with
+            lenslet-averaged slopes, and optionally its reference image and slope CSV.
+        """,
         examples=(_SYNTH_EXAMPLE,),
         func=_synth,
     )

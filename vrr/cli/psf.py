@@ -25,16 +25,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = options.add_command(
         subparsers, "psf",
         help="an eye's wavefront, PSFs, MTF and through-focus curve (figure or numbers)",
-        description=(
-            "Draw one eye's optics: the wavefront map (µm, pupil axes marked, patient's view), "
-            "the PSF at each requested defocus (log scale, arcmin), the radial and 2-D MTF in "
-            "cycles/degree with the diffraction limit, and the Strehl ratio through focus with "
-            "the encircled energy within 1 arcmin at each requested defocus.\n\n"
-            "Defocus is the effective vergence error Δ = 1/d − 1/f (D; positive: the object is "
-            "nearer than the plane in focus). --focus F --distance D adds the Δ of an object at "
-            "D metres while the eye focuses at F (its focusing mode applies). .npy writes the "
-            "PSFs as one (k, n, n) float64 array; .csv writes every number of the figure."
-        ),
+        description="""
+            Draw one eye's optics: the wavefront map (µm, pupil axes marked, patient's view), the
+            PSF at each requested defocus (log scale, arcmin), the radial and 2-D MTF in
+            cycles/degree with the diffraction limit, and the Strehl ratio through focus with the
+            encircled energy within 1 arcmin at each requested defocus.
+
+            Defocus is the effective vergence error Δ = 1/d − 1/f (D; positive: the object is nearer
+            than the plane in focus). --focus F --distance D adds the Δ of an object at D metres
+            while the eye focuses at F (its focusing mode applies). .npy writes the PSFs as one (k,
+            n, n) float64 array; .csv writes every number of the figure.
+        """,
         examples=(
             "vrr psf typical-6mm -o typical.png",
             "vrr psf keratoconus --defocus 0 0.5 1 --pupil 4 -o kc.png",

@@ -14,13 +14,13 @@ __all__ = ["add_parser"]
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = options.add_command(
         subparsers, "render", help="render a scene to an EXR of HDR colour + exact depth",
-        description=(
-            "Render a Mitsuba scene (XML) at the eye's angular resolution to one EXR: linear "
-            "R, G, B and Z (z-depth in metres, inf for sky), plus layer1.* ... for depth "
-            "peeling. The eye's pose is the scene's first sensor; vrr sets the field so a "
-            "pixel is exactly --pitch arcmin at the centre. With --focus the scene is "
-            "ray-traced through the eye (vrr_eye sensor) instead of a pinhole."
-        ),
+        description="""
+            Render a Mitsuba scene (XML) at the eye's angular resolution to one EXR: linear R, G, B
+            and Z (z-depth in metres, inf for sky), plus layer1.* ... for depth peeling. The eye's
+            pose is the scene's first sensor; vrr sets the field so a pixel is exactly --pitch
+            arcmin at the centre. With --focus the scene is ray-traced through the eye (vrr_eye
+            sensor) instead of a pinhole.
+        """,
         examples=(
             "vrr render road -o road.exr",
             "vrr render chart -o chart.exr -D distance_m=0.4 -D letter_mm=1.164",

@@ -30,13 +30,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = options.add_command(
         subparsers, "simulate",
         help="what a person sees of a colour + depth EXR (layered, occlusion-aware)",
-        description=(
-            "Blur a rendered colour + depth EXR as the given eye sees it while focusing at "
-            "--focus: the image is cut into dioptric planes (RAYS: 0-10 D in 0.25 D steps), "
-            "each blurred with its PSF and composited. Uses every depth-peeled layer and the "
-            "overscan margin the EXR holds. PNG output is sRGB-encoded from linear; EXR output "
-            "stays linear HDR."
-        ),
+        description="""
+            Blur a rendered colour + depth EXR as the given eye sees it while focusing at --focus:
+            the image is cut into dioptric planes (RAYS: 0-10 D in 0.25 D steps), each blurred with
+            its PSF and composited. Uses every depth-peeled layer and the overscan margin the EXR
+            holds. PNG output is sRGB-encoded from linear; EXR output stays linear HDR.
+        """,
         examples=(
             "vrr simulate road.exr --eye typical-6mm --focus 20/160 -o road_160.png",
             "vrr simulate cubes.exr --eye myope-2d --focus inf --pupil 3 -o cubes_myope.exr",

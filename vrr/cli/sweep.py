@@ -14,19 +14,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = options.add_command(
         subparsers, "sweep",
         help="many frames on Dask: inputs x eyes x pupils x focus distances",
-        description=(
-            "Simulate every input EXR of a TOML spec for every eye (presets, eye files, folders "
-            "of eye files), pupil and focus distance, on Dask: an embedded local cluster of "
-            "worker processes (one per core by default), or an existing cluster started with "
-            "'dask scheduler' and 'dask worker' (--scheduler). Frames go to "
-            "DIR/frames/<input>/<eye>/<pupil>mm/<focus>.<png|exr> and one row per frame to "
-            "DIR/metrics.csv (seconds, PSNR and SSIM against the sharp input, the eye's Strehl "
-            "ratio and higher-order RMS, status).\n\n"
-            "A rerun skips every frame already made from the same contents (input bytes, eye, "
-            "focus, format), so an interrupted sweep resumes. Workers need the same vrr, but "
-            "not the inputs or DIR: the client sends each input to each worker once and writes "
-            "what they return. The exit status is 1 when a frame failed (its row says why)."
-        ),
+        description="""
+            Simulate every input EXR of a TOML spec for every eye (presets, eye files, folders of
+            eye files), pupil and focus distance, on Dask: an embedded local cluster of worker
+            processes (one per core by default), or an existing cluster started with 'dask
+            scheduler' and 'dask worker' (--scheduler). Frames go to
+            DIR/frames/<input>/<eye>/<pupil>mm/<focus>.<png|exr> and one row per frame to
+            DIR/metrics.csv (seconds, PSNR and SSIM against the sharp input, the eye's Strehl ratio
+            and higher-order RMS, status).
+
+            A rerun skips every frame already made from the same contents (input bytes, eye, focus,
+            format), so an interrupted sweep resumes. Workers need the same vrr, but not the inputs
+            or DIR: the client sends each input to each worker once and writes what they return. The
+            exit status is 1 when a frame failed (its row says why).
+        """,
         examples=(
             "vrr sweep study.toml -o out/study",
             "vrr sweep study.toml -o out/study --workers 4",
@@ -35,7 +36,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         ),
         func=run,
     )
-    parser.add_argument("spec", metavar="SPEC.toml", help="the sweep spec (see the README)")
+    parser.add_argument("spec", metavar="SPEC.toml", help="the sweep spec (docs/guide/sweeps.md)")
     parser.add_argument("-o", "--output", required=True, metavar="DIR",
                         help="output folder (created if missing; reruns resume in it)")
     where = parser.add_mutually_exclusive_group()
