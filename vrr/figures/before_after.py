@@ -13,7 +13,7 @@ import dataclasses
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, pinhole_panel, write_panel
+from vrr.figures.sheet import Panel, contact_sheet, write_panel
 
 __all__ = ["TITLE", "FOCUS", "VERTEX_MM", "make", "with_glasses"]
 
@@ -45,8 +45,7 @@ def with_glasses(eye, vertex_distance_mm: float = VERTEX_MM):
 def make(context: FigureContext) -> list[Path]:
     import vrr
 
-    render = context.render("road")
-    folder = context.folder()
+    render, folder, panels = context.scene_sheet("road")
     myope = vrr.load_eye("myope-2d")
     views = [
         ("uncorrected.png", myope, "uncorrected"),
@@ -55,7 +54,6 @@ def make(context: FigureContext) -> list[Path]:
         ("lasik_night.png", vrr.load_eye("lasik-night"), "after LASIK, night"),
     ]
     where = f"{FOCUS} post ({render.targets[FOCUS]:.2g} m)"
-    panels = [pinhole_panel(folder, render.rgb)]
     for name, eye, what in views:
         seen = context.see(render, eye, FOCUS)
         panels.append(Panel(view_label(eye, where, f"{what}, vrr occlusion"),

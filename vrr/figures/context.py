@@ -15,7 +15,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 import numpy as np
 import numpy.typing as npt
@@ -25,6 +25,9 @@ from vrr.figures.sizes import FigureSize
 from vrr.optics.eye import Eye
 from vrr.render.scene import RenderResult
 from vrr.resources import scene_path
+
+if TYPE_CHECKING:
+    from vrr.figures.sheet import Panel
 
 __all__ = ["FigureContext", "Render", "Timings", "NATIVE_FRAMES", "view_label"]
 
@@ -100,6 +103,15 @@ class FigureContext:
         path = self.out / self.figure
         path.mkdir(parents=True, exist_ok=True)
         return path
+
+    def scene_sheet(self, scene: str, **params: Any) -> tuple[Render, Path, list[Panel]]:
+        """A scene figure's start: its pinhole render (:meth:`render`), its panel folder, and
+        its panels so far, the pinhole render's (:func:`vrr.figures.sheet.pinhole_panel`)."""
+        from vrr.figures.sheet import pinhole_panel
+
+        render = self.render(scene, **params)
+        folder = self.folder()
+        return render, folder, [pinhole_panel(folder, render.rgb)]
 
     # ------------------------------------------------------------------ renders
     def render(self, scene: str, *, layers: int = 2, **params: Any) -> Render:

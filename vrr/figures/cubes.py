@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, pinhole_panel, write_panel
+from vrr.figures.sheet import Panel, contact_sheet, write_panel
 
 __all__ = ["TITLE", "CUBES", "VIEWS", "make"]
 
@@ -32,9 +32,7 @@ VIEWS = (
 def make(context: FigureContext) -> list[Path]:
     import vrr
 
-    render = context.render("cubes")
-    folder = context.folder()
-    panels = [pinhole_panel(folder, render.rgb)]
+    render, folder, panels = context.scene_sheet("cubes")
     for name, pupil, target in VIEWS:
         eye = vrr.load_eye(name, pupil_diameter_mm=pupil)
         cube, _, meridian = target.partition(", ")

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, pinhole_panel, write_panel
+from vrr.figures.sheet import Panel, contact_sheet, write_panel
 
 __all__ = ["TITLE", "VIEWS", "make", "panel_name"]
 
@@ -38,9 +38,7 @@ def make(context: FigureContext) -> list[Path]:
 
     import vrr
 
-    render = context.render("road")
-    folder = context.folder()
-    panels = [pinhole_panel(folder, render.rgb)]
+    render, folder, panels = context.scene_sheet("road")
     for name, pupil, focus in VIEWS:
         eye = vrr.load_eye(name, pupil_diameter_mm=pupil)
         seen = context.see(render, eye, focus)
