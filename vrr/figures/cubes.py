@@ -32,10 +32,7 @@ VIEWS = (
 def make(context: FigureContext) -> list[Path]:
     import vrr
 
-    render = context.render("cubes")
-    folder = context.folder()
-    panels = [Panel("pinhole render (all sharp)\nno eye, focus: all, pinhole",
-                    write_panel(folder / "pinhole.png", render.rgb))]
+    render, folder, panels = context.scene_sheet("cubes")
     for name, pupil, target in VIEWS:
         eye = vrr.load_eye(name, pupil_diameter_mm=pupil)
         cube, _, meridian = target.partition(", ")

@@ -38,10 +38,7 @@ def make(context: FigureContext) -> list[Path]:
 
     import vrr
 
-    render = context.render("road")
-    folder = context.folder()
-    panels = [Panel("pinhole render (all sharp)\nno eye, focus: all, pinhole",
-                    write_panel(folder / "pinhole.png", render.rgb))]
+    render, folder, panels = context.scene_sheet("road")
     for name, pupil, focus in VIEWS:
         eye = vrr.load_eye(name, pupil_diameter_mm=pupil)
         seen = context.see(render, eye, focus)
