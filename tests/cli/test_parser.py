@@ -22,6 +22,7 @@ COMMANDS = {
     ("bench",), ("bench", "psf"), ("bench", "simulate"), ("bench", "sweep"), ("bench", "border"),
     ("demo",),
     ("cache",), ("cache", "info"), ("cache", "clear"),
+    ("view",),
 }
 
 

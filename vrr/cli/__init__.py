@@ -4,7 +4,7 @@
 (:mod:`~vrr.cli.simulate`), ``vrr sweep`` (:mod:`~vrr.cli.sweep`), ``vrr psf``
 (:mod:`~vrr.cli.psf`), ``vrr figure`` (:mod:`~vrr.cli.figure`), ``vrr hs`` (:mod:`~vrr.cli.hs`),
 ``vrr bench`` (:mod:`~vrr.cli.bench`), ``vrr demo`` (:mod:`~vrr.cli.demo`, the main job) and
-``vrr cache`` (:mod:`~vrr.cli.cache`);
+``vrr cache`` (:mod:`~vrr.cli.cache`), ``vrr view`` (:mod:`~vrr.cli.view`, the interactive page);
 :mod:`~vrr.cli.options` holds ``--eye`` (with ``--chromatic``), ``--pupil``, ``--focus`` and ``-o``, and
 :mod:`~vrr.cli.parser` builds the parser and dispatches.
 """

@@ -27,7 +27,7 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The commands, in the order ``vrr --help`` lists them; each is the module ``vrr.cli.NAME``.
 COMMANDS = ("eye", "render", "simulate", "sweep", "psf", "figure", "hs", "bench", "demo",
-            "cache")
+            "cache", "view")
 
 
 def build_parser() -> argparse.ArgumentParser:

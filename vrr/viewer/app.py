@@ -1,0 +1,220 @@
+"""The viewer's web app: Starlette routes over a :class:`vrr.viewer.state.Viewer`.
+
+Starlette (an ASGI toolkit) and uvicorn (its server) do all of HTTP; this module only maps
+routes to the viewer's work. The page (``static/``) asks for:
+
+``GET /api/info``
+    the source, its size and targets, the eyes, the modes, the command line's eyes.
+``GET /api/image``
+    one image (``quality=preview|full``, ``format=png|webp``) of a :class:`ViewRequest`, for
+    ``client`` (one per tab), ``slot`` (``a``: the eye, ``b``: the compared one) and request
+    number ``request``; 409 when a newer request of the same channel overtook it.
+``GET /api/focus``, ``GET /api/psf``
+    what focusing at pixel ``x, y`` does, and the PSF inset at that pixel's depth.
+``GET /api/progress``
+    what each image of a client is computing.
+``POST /api/eye``
+    an eye file (the request body, ``filename`` in the query), size-limited and read by vrr's
+    checked reader.
+``GET /api/download``
+    the full frame as PNG or EXR, as an attachment.
+
+Files served: the page's own assets (Starlette's ``StaticFiles``, which refuses paths outside its
+folder) and nothing else; eyes are named by key (:mod:`vrr.viewer.eyes`). A request's errors
+are JSON ``{"error": "..."}`` with status 400 (bad value), 404 (unknown eye or route) or 413
+(upload too large); the server keeps running.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from importlib import resources
+
+from vrr.optics.eye import CHROMATIC_MODES
+from vrr.viewer.encoding import FORMATS, display_pixels, exr_bytes, image_bytes, psf_pixels
+from vrr.viewer.eyes import MAX_UPLOAD_BYTES, UnknownEyeError
+from vrr.viewer.state import Cancelled, Viewer, ViewRequest, focus_report
+
+__all__ = ["create_app", "static_dir"]
+
+LOCAL_HOSTS = ["127.0.0.1", "localhost", "[::1]", "::1"]
+
+
+def static_dir():
+    """The page's assets inside the package (``vrr/viewer/static``)."""
+    return resources.files("vrr.viewer") / "static"
+
+
+def create_app(viewer: Viewer, *, allowed_hosts: list[str] | None = None):
+    """The Starlette app of ``viewer``.
+
+    ``allowed_hosts``: the ``Host`` headers answered (default the loopback names, which also
+    shuts out DNS-rebinding pages); ``["*"]`` for a server reachable from other machines.
+    """
+    from starlette.applications import Starlette
+    from starlette.concurrency import run_in_threadpool
+    from starlette.middleware import Middleware
+    from starlette.middleware.trustedhost import TrustedHostMiddleware
+    from starlette.responses import FileResponse, JSONResponse, Response
+    from starlette.routing import Mount, Route
+    from starlette.staticfiles import StaticFiles
+
+    folder = static_dir()
+
+    def error(status: int, message: str) -> JSONResponse:
+        return JSONResponse({"error": message}, status_code=status)
+
+    def guarded(handler):
+        async def wrapped(request):
+            try:
+                return await handler(request)
+            except UnknownEyeError as exc:
+                return error(404, str(exc))
+            except Cancelled as exc:
+                return error(409, str(exc))
+            except ValueError as exc:
+                return error(400, str(exc))
+        return wrapped
+
+    async def index(request):
+        return FileResponse(str(folder / "index.html"), media_type="text/html")
+
+    async def info(request):
+        source = viewer.source
+        return JSONResponse(dict(
+            label=source.label, note=source.note, width=source.width, height=source.height,
+            pitch_arcmin=source.pitch_arcmin, targets=source.targets,
+            preview_factor=source.preview()[0],
+            eyes=[vars(choice) for choice in viewer.eyes.choices()],
+            started=viewer.eyes.started_keys, chromatic=list(CHROMATIC_MODES),
+            chromatic_start=viewer.chromatic or "",
+            compositing=["occlusion", "sum"], max_upload_bytes=MAX_UPLOAD_BYTES,
+        ))
+
+    async def image(request):
+        q = request.query_params
+        view = ViewRequest.from_query(q)
+        fmt = q.get("format", "png")
+        if fmt not in FORMATS:
+            raise ValueError(f"format must be one of {', '.join(FORMATS)}, got {fmt[:20]!r}")
+        eye = viewer.eye_of(view)
+        ticket = viewer.channels.begin(q.get("client", ""), q.get("slot", "a"),
+                                       _request_number(q), viewer.describe(view, eye))
+        started = time.perf_counter()
+        linear = await run_in_threadpool(viewer.image, view, ticket)
+        seconds = time.perf_counter() - started
+        pixels, clipped = display_pixels(linear, exposure_ev=_exposure(q),
+                                         tone=q.get("tone", "clip"))
+        body = await run_in_threadpool(image_bytes, pixels, fmt)
+        return Response(body, media_type=FORMATS[fmt], headers={
+            "X-VRR-What": ticket.what.encode("ascii", "replace").decode(),
+            "X-VRR-Seconds": f"{seconds:.3f}", "X-VRR-Clipped": f"{clipped:.4f}",
+            "X-VRR-Request": str(ticket.number), "Cache-Control": "no-store",
+        })
+
+    async def focus(request):
+        q = request.query_params
+        view = ViewRequest.from_query(q)
+        eye = viewer.eye_of(view)
+        distance = viewer.source.depth_at(_int(q, "x"), _int(q, "y"))
+        return JSONResponse(dict(focus_report(eye, distance), eye=eye.name))
+
+    async def psf(request):
+        q = request.query_params
+        view = ViewRequest.from_query(q)
+        kernel, facts = await run_in_threadpool(viewer.psf, view, _int(q, "x"), _int(q, "y"))
+        body = image_bytes(psf_pixels(kernel))
+        return Response(body, media_type="image/png",
+                        headers={"X-VRR-PSF": json.dumps(facts), "Cache-Control": "no-store"})
+
+    async def progress(request):
+        return JSONResponse(viewer.channels.status(request.query_params.get("client", "")))
+
+    async def upload(request):
+        declared = request.headers.get("content-length")
+        if declared is not None and declared.isdigit() and int(declared) > MAX_UPLOAD_BYTES:
+            return error(413, f"eye file is {declared} bytes; at most {MAX_UPLOAD_BYTES} are "
+                              f"accepted")
+        data = bytearray()
+        async for chunk in request.stream():
+            data += chunk
+            if len(data) > MAX_UPLOAD_BYTES:
+                return error(413, f"eye file is over {MAX_UPLOAD_BYTES} bytes; at most "
+                                  f"{MAX_UPLOAD_BYTES} are accepted")
+        choice = await run_in_threadpool(viewer.eyes.upload,
+                                         request.query_params.get("filename", ""), bytes(data))
+        return JSONResponse(vars(choice))
+
+    async def download(request):
+        q = request.query_params
+        fmt = q.get("format", "png")
+        if fmt not in ("png", "exr"):
+            raise ValueError(f"format must be png or exr, got {fmt[:20]!r}")
+        view = ViewRequest.from_query(dict(q, quality="full"))
+        eye = viewer.eye_of(view)
+        ticket = viewer.channels.begin(q.get("client", ""), "download", _request_number(q),
+                                       viewer.describe(view, eye))
+        linear = await run_in_threadpool(viewer.image, view, ticket)
+        name = f"vrr-{eye.name or 'eye'}-{_focus_name(view.focus_distance_m)}"
+        if fmt == "exr":
+            body = await run_in_threadpool(exr_bytes, linear, viewer.source.depth_m, {
+                "vrr.source": viewer.source.label, "vrr.eye": eye.name,
+                "vrr.focus_m": repr(view.focus_distance_m),
+                "vrr.pitch_arcmin": repr(viewer.source.pitch_arcmin),
+                "vrr.compositing": view.compositing,
+                "vrr.depth": "input first-surface z-depth (m)"})
+            media = "image/x-exr"
+        else:
+            pixels, _ = display_pixels(linear, exposure_ev=_exposure(q),
+                                       tone=q.get("tone", "clip"))
+            body, media = image_bytes(pixels, "png"), "image/png"
+        return Response(body, media_type=media, headers={
+            "Content-Disposition": f'attachment; filename="{name}.{fmt}"'})
+
+    async def not_found(request, exc):
+        return error(404, f"no such page {request.url.path[:80]!r}")
+
+    routes = [
+        Route("/", index),
+        Route("/api/info", guarded(info)),
+        Route("/api/image", guarded(image)),
+        Route("/api/focus", guarded(focus)),
+        Route("/api/psf", guarded(psf)),
+        Route("/api/progress", guarded(progress)),
+        Route("/api/eye", guarded(upload), methods=["POST"]),
+        Route("/api/download", guarded(download)),
+        Mount("/static", StaticFiles(directory=str(folder)), name="static"),
+    ]
+    hosts = LOCAL_HOSTS if allowed_hosts is None else allowed_hosts
+    return Starlette(routes=routes, middleware=[Middleware(TrustedHostMiddleware,
+                                                           allowed_hosts=hosts)],
+                     exception_handlers={404: not_found})
+
+
+def _int(query, name: str) -> int:
+    text = query.get(name)
+    try:
+        return int(text)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a whole number of pixels, got {str(text)[:20]!r}") \
+            from None
+
+
+def _request_number(query) -> int:
+    text = query.get("request", "0")
+    return int(text) if text.isdigit() and len(text) < 16 else 0
+
+
+def _exposure(query) -> float:
+    text = query.get("exposure", "0") or "0"
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"exposure must be a number of stops, got {text[:20]!r}") from None
+
+
+def _focus_name(distance_m: float) -> str:
+    return "inf" if distance_m == float("inf") else f"{distance_m:.3g}m"
+
+
