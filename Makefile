@@ -5,7 +5,7 @@
 PYTHON ?= python3
 PIP ?= $(PYTHON) -m pip
 
-.PHONY: demo test install llvm gallery gallery-check
+.PHONY: demo test install llvm chromium gallery gallery-check
 
 # Mitsuba's fast CPU variant needs libLLVM >= 17; Debian 12 ships 14/15. Install Debian's
 # libllvm19 when we can (root + apt-get); vrr falls back to the scalar variant without it.
@@ -17,6 +17,18 @@ llvm:
 	    || echo "warning: could not install libllvm19; vrr will use Mitsuba's scalar variant"; \
 	else \
 	  echo "note: libLLVM >= 17 not found and cannot apt-get; vrr will use Mitsuba's scalar variant"; \
+	fi
+
+# vrr view's browser tests drive Debian's Chromium through Playwright (which never downloads a
+# browser of its own). Install it when we can (root + apt-get); without it those tests skip.
+chromium:
+	@if [ -x /usr/bin/chromium ]; then \
+	  echo "chromium present"; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
+	    || echo "warning: could not install chromium; the viewer's browser tests will skip"; \
+	else \
+	  echo "note: chromium not found and cannot apt-get; the viewer's browser tests will skip"; \
 	fi
 
 install: llvm
@@ -31,6 +43,6 @@ gallery:
 gallery-check:
 	$(PYTHON) -m vrr.figures.gallery --out assets/gallery --check
 
-test: llvm
+test: llvm chromium
 	$(PIP) install -q -e ".[test]"
 	$(PYTHON) -m pytest -q
