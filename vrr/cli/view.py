@@ -86,20 +86,21 @@ def _run(args: argparse.Namespace) -> int:
 
     # everything that can be refused is refused before the server starts
     eyes = EyeRegistry([args.eye] + ([args.compare] if args.compare else []))
-    width, height = args.size
-    source = load_source(args.input, width=width, height=height, say=say)
-    host = LOCAL_HOST if args.host is None else args.host
-    allowed = None
-    if args.host is not None and args.host not in (LOCAL_HOST, "localhost", "::1"):
-        say(f"vrr: warning: --host {args.host}: the page is reachable from other machines "
-            f"on this network, with no login; anyone who can reach it can view the image and "
-            f"upload eye files")
-        allowed = ["*"]
-    app = create_app(Viewer(source, eyes, chromatic=args.chromatic_mode), allowed_hosts=allowed)
-    say(f"vrr view: {source.label}, {source.pitch_arcmin:g}′ per pixel; eye {args.eye}"
-        + (f", compared with {args.compare}" if args.compare else ""))
     try:
-        serve(app, host, args.port, open_browser=not args.no_browser, say=say)
+        width, height = args.size
+        source = load_source(args.input, width=width, height=height, say=say)
+        host = LOCAL_HOST if args.host is None else args.host
+        allowed = None
+        if args.host is not None and args.host not in (LOCAL_HOST, "localhost", "::1"):
+            say(f"vrr: warning: --host {args.host}: the page is reachable from other machines "
+                f"on this network, with no login; anyone who can reach it can view the image "
+                f"and upload eye files")
+            allowed = ["*"]
+        viewer = Viewer(source, eyes, chromatic=args.chromatic_mode)
+        say(f"vrr view: {source.label}, {source.pitch_arcmin:g}′ per pixel; eye {args.eye}"
+            + (f", compared with {args.compare}" if args.compare else ""))
+        serve(create_app(viewer, allowed_hosts=allowed), host, args.port,
+              open_browser=not args.no_browser, say=say)
     except KeyboardInterrupt:
         say("vrr view: stopped")
     finally:

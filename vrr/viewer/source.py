@@ -127,7 +127,7 @@ def load_source(scene_or_exr: str, *, width: int = 512, height: int = 384,
     if path.suffix.lower() == ".exr" or path.is_file():
         if not path.is_file():
             raise FileNotFoundError(f"EXR {scene_or_exr!r} does not exist")
-        return _read_exr(path)
+        return _read_exr(path, say)
     name = path.stem
     if name not in scene_names():
         raise FileNotFoundError(f"{scene_or_exr!r} is neither an EXR file nor a bundled scene "
@@ -136,7 +136,7 @@ def load_source(scene_or_exr: str, *, width: int = 512, height: int = 384,
                     integer(height, "height", minimum=16), say)
 
 
-def _read_exr(path: Path) -> Source:
+def _read_exr(path: Path, say: Callable[[str], None]) -> Source:
     import vrr
     from vrr.io.exr import file_pitch_arcmin, read_exr_attributes, read_exr_targets
 
@@ -146,11 +146,20 @@ def _read_exr(path: Path) -> Source:
         raise ValueError(f"{str(path)!r} does not say its pixel pitch (no vrr.pitch_arcmin "
                          f"attribute); simulate it with vrr simulate --pitch, or re-render it "
                          f"with vrr render")
-    layers = vrr.read_layers(path)
+    layers, window = vrr.read_layers(path, with_window=True)
+    # the frame only: a rendered overscan margin is left out (the page shows and clicks
+    # on the frame; its border is then as approximate as without a margin)
+    rows = slice(window.y, window.y + window.height)
+    cols = slice(window.x, window.x + window.width)
+    layers = [(rgb[rows, cols], depth[rows, cols]) for rgb, depth in layers]
     rgb, depth = layers[0]
+    note = f"read {path}"
+    if window.overscan_px:
+        note += f" (its {window.overscan_px} px overscan margin not used)"
+        say(f"vrr view: {note}")
     return Source(label=f"{path.name} ({rgb.shape[1]}x{rgb.shape[0]})", rgb=rgb, depth_m=depth,
                   pitch_arcmin=pitch, behind=list(layers[1:]), targets=read_exr_targets(path),
-                  note=f"read {path}")
+                  note=note)
 
 
 def _bundled(name: str, width: int, height: int, say: Callable[[str], None]) -> Source:
