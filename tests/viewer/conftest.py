@@ -14,11 +14,12 @@ under CI (``$CI`` set), where they fail.
 from __future__ import annotations
 
 import os
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+from vrr.viewer.browser import wait_for_full
 
 WIDTH, HEIGHT = 128, 96
 PITCH_ARCMIN = 2.0
@@ -27,9 +28,6 @@ NEAR_M, FAR_M = 0.5, 4.0
 NEAR_BOX = (slice(24, 72), slice(12, 60))
 #: A patch of the wall away from the square (beyond the square's blur).
 FAR_BOX = (slice(20, 76), slice(80, 120))
-CHROMIUM = os.environ.get("VRR_CHROMIUM", "/usr/bin/chromium")
-BROWSER_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                "--disable-component-update", "--disable-sync", "--no-first-run"]
 
 
 def scene_arrays() -> tuple[np.ndarray, np.ndarray]:
@@ -76,28 +74,20 @@ def server(viewer):
     running.stop()
 
 
-def _chromium_or_skip() -> str:
-    found = shutil.which(CHROMIUM) or (CHROMIUM if Path(CHROMIUM).is_file() else None)
-    if found is None:
-        reason = (f"Chromium not found at {CHROMIUM} (install it with 'make chromium', i.e. "
-                  f"apt-get install chromium, or set VRR_CHROMIUM)")
-        if os.environ.get("CI"):
-            pytest.fail(reason + "; CI must run the browser tests")
-        pytest.skip(reason)
-    return found
-
-
 @pytest.fixture(scope="module")
 def browser_context(tmp_path_factory):
     from playwright import sync_api
 
-    executable = _chromium_or_skip()
-    profile = tmp_path_factory.mktemp("chromium-profile")  # new and empty
+    from vrr.viewer.browser import chromium_path, launch_chromium
+
+    if chromium_path() is None:
+        reason = ("Chromium not found at /usr/bin/chromium (install it with 'make chromium', "
+                  "i.e. apt-get install chromium, or set VRR_CHROMIUM)")
+        if os.environ.get("CI"):
+            pytest.fail(reason + "; CI must run the browser tests")
+        pytest.skip(reason)
     with sync_api.sync_playwright() as playwright:
-        context = playwright.chromium.launch_persistent_context(
-            str(profile), executable_path=executable, headless=True, args=BROWSER_ARGS,
-            viewport={"width": 1280, "height": 900}, device_scale_factor=1,
-            accept_downloads=True)
+        context = launch_chromium(playwright, tmp_path_factory.mktemp("chromium-profile"))
         yield context
         context.close()
 
@@ -110,15 +100,6 @@ def page(browser_context, server):
     wait_for_full(tab, 1)
     yield tab
     tab.close()
-
-
-def wait_for_full(tab, request: int, slot: str = "A", timeout_ms: int = 60_000) -> None:
-    """Wait until image ``slot`` shows the full frame of request number >= ``request``."""
-    tab.wait_for_function(
-        """([id, n]) => { const img = document.getElementById(id);
-                          return img.dataset.quality === "full" &&
-                                 Number(img.dataset.request) >= n; }""",
-        arg=[f"img{slot}", request], timeout=timeout_ms)
 
 
 def shown_pixels(tab, slot: str = "A") -> np.ndarray:

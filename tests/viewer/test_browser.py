@@ -17,8 +17,8 @@ from tests.viewer.conftest import (
     WIDTH,
     gradient_energy,
     shown_pixels,
-    wait_for_full,
 )
+from vrr.viewer.browser import wait_for_full
 
 #: Gradient energy ratio taken as "sharper": defocus of 2 D over a 4 mm pupil blurs the 2-px
 #: texture over ~14 px, which removes nearly all of its gradient energy (a ratio of ~10 or more

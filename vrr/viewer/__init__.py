@@ -5,8 +5,9 @@ cached), :mod:`~vrr.viewer.eyes` holds the eyes the page may pick (presets, the 
 files, size-limited uploads read by vrr's checked reader), :mod:`~vrr.viewer.state` turns one
 frozen request into an image (previews, cancellation of stale requests, progress),
 :mod:`~vrr.viewer.encoding` makes PNG/WebP/EXR bytes, :mod:`~vrr.viewer.app` is the Starlette
-app and :mod:`~vrr.viewer.server` runs it with uvicorn. Starlette and uvicorn are the optional
-extra ``vrr[viewer]``; importing this package does not import them.
+app, :mod:`~vrr.viewer.server` runs it with uvicorn and :mod:`~vrr.viewer.browser` drives
+headless Chromium for the browser tests and the latency bench. Starlette and uvicorn are the
+optional extra ``vrr[viewer]``; importing this package does not import them.
 """
 
 from vrr.viewer.eyes import EyeRegistry

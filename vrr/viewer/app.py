@@ -9,6 +9,8 @@ routes to the viewer's work. The page (``static/``) asks for:
     one image (``quality=preview|full``, ``format=png|webp``) of a :class:`ViewRequest`, for
     ``client`` (one per tab), ``slot`` (``a``: the eye, ``b``: the compared one) and request
     number ``request``; 409 when a newer request of the same channel overtook it.
+``GET /api/depth``
+    the frame's z-depth, m, as little-endian float32 rows (a click focuses at once).
 ``GET /api/focus``, ``GET /api/psf``
     what focusing at pixel ``x, y`` does, and the PSF inset at that pixel's depth.
 ``GET /api/progress``
@@ -113,6 +115,12 @@ def create_app(viewer: Viewer, *, allowed_hosts: list[str] | None = None):
             "X-VRR-Request": str(ticket.number), "Cache-Control": "no-store",
         })
 
+    async def depth(request):
+        # the frame's depth once, so that a click focuses without asking the server first
+        data = viewer.source.depth_m.astype("<f4").tobytes()
+        return Response(data, media_type="application/octet-stream", headers={
+            "X-VRR-Width": str(viewer.source.width), "X-VRR-Height": str(viewer.source.height)})
+
     async def focus(request):
         q = request.query_params
         view = ViewRequest.from_query(q)
@@ -179,6 +187,7 @@ def create_app(viewer: Viewer, *, allowed_hosts: list[str] | None = None):
         Route("/", index),
         Route("/api/info", guarded(info)),
         Route("/api/image", guarded(image)),
+        Route("/api/depth", guarded(depth)),
         Route("/api/focus", guarded(focus)),
         Route("/api/psf", guarded(psf)),
         Route("/api/progress", guarded(progress)),

@@ -122,11 +122,13 @@ async function render() {
 async function fetchImage(slot, quality, number, since) {
   const controller = state.controllers[slot];
   if (!controller) throw new Stale();
+  const asked = performance.now();
   const response = await fetch(`/api/image?${query(slot, { quality, request: number })}`,
                                { signal: controller.signal });
   if (response.status === 409) throw new Stale();
   if (!response.ok) throw new Error(await jsonError(response));
   const blob = await response.blob();
+  const received = performance.now();
   if (number !== state.request) throw new Stale();
   const url = URL.createObjectURL(blob);
   const img = $(slot === "a" ? "imgA" : "imgB");
@@ -140,6 +142,7 @@ async function fetchImage(slot, quality, number, since) {
   const clipped = Number(response.headers.get("X-VRR-Clipped") || 0);
   const entry = {
     slot, quality, request: number, ms: performance.now() - since,
+    asked_ms: asked - since, received_ms: received - since,
     server_s: Number(response.headers.get("X-VRR-Seconds") || 0),
     what: response.headers.get("X-VRR-What") || "",
     clipped: clipped > 0 ? `; ${(100 * clipped).toFixed(1)}% of pixels above white, clipped` : "",
@@ -183,7 +186,18 @@ function pixelOf(event) {
           Math.min(Math.max(y, 0), state.info.height - 1)];
 }
 
-async function focusAt(x, y) {
+function focusAt(x, y) {
+  // the depth map is on the page: the images are asked for at once, the report alongside
+  const depth = state.depth[y * state.info.width + x];
+  state.focus = Number.isFinite(depth) ? depth : Infinity;
+  const distance = Number.isFinite(state.focus) ? `${state.focus.toPrecision(3)} m` : "infinity";
+  $("focus").textContent = `clicked pixel (${x}, ${y}) at ${distance}`;
+  $("targets").value = "";
+  render();
+  reportFocus(x, y, distance);
+}
+
+async function reportFocus(x, y, distance) {
   const lines = [];
   for (const slot of state.compare ? ["a", "b"] : ["a"]) {
     const response = await fetch(`/api/focus?${query(slot, { x, y })}`);
@@ -191,14 +205,9 @@ async function focusAt(x, y) {
       showMessage(await jsonError(response));
       return;
     }
-    const report = await response.json();
-    if (slot === "a") state.focus = report.distance_m === null ? Infinity : report.distance_m;
-    lines.push(`${slot.toUpperCase()}: ${report.text}`);
+    lines.push(`${slot.toUpperCase()}: ${(await response.json()).text}`);
   }
-  const distance = Number.isFinite(state.focus) ? `${state.focus.toPrecision(3)} m` : "infinity";
   $("focus").textContent = `clicked pixel (${x}, ${y}) at ${distance} — ${lines.join("; ")}`;
-  $("targets").value = "";
-  render();
 }
 
 async function showPsf(x, y) {
@@ -272,6 +281,7 @@ async function start() {
   const response = await fetch("/api/info");
   state.info = await response.json();
   const info = state.info;
+  state.depth = new Float32Array(await (await fetch("/api/depth")).arrayBuffer());
   $("source").textContent = `${info.label}, ${info.pitch_arcmin}′ per pixel — ${info.note}`;
   const zoom = Math.max(1, Math.min(4, Math.floor(720 / info.width)));
   for (const id of ["imgA", "imgB"]) {
