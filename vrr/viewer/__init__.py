@@ -6,7 +6,8 @@ files, size-limited uploads read by vrr's checked reader), :mod:`~vrr.viewer.sta
 frozen request into an image (previews, cancellation of stale requests, progress),
 :mod:`~vrr.viewer.encoding` makes PNG/WebP/EXR bytes, :mod:`~vrr.viewer.app` is the Starlette
 app, :mod:`~vrr.viewer.server` runs it with uvicorn and :mod:`~vrr.viewer.browser` drives
-headless Chromium for the browser tests and the latency bench. Starlette and uvicorn are the
+headless Chromium for the browser tests, the latency bench and the README's screenshot
+(:mod:`~vrr.viewer.screenshot`). Starlette and uvicorn are the
 optional extra ``vrr[viewer]``; importing this package does not import them.
 """
 

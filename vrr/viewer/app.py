@@ -132,7 +132,8 @@ def create_app(viewer: Viewer, *, allowed_hosts: list[str] | None = None):
         q = request.query_params
         view = ViewRequest.from_query(q)
         kernel, facts = await run_in_threadpool(viewer.psf, view, _int(q, "x"), _int(q, "y"))
-        body = image_bytes(psf_pixels(kernel))
+        pixels, facts["binned"] = psf_pixels(kernel)
+        body = image_bytes(pixels)
         return Response(body, media_type="image/png",
                         headers={"X-VRR-PSF": json.dumps(facts), "Cache-Control": "no-store"})
 

@@ -62,15 +62,24 @@ def exr_bytes(rgb: npt.ArrayLike, depth_m: npt.ArrayLike, attributes: dict[str, 
         return path.read_bytes()
 
 
-def psf_pixels(kernel: npt.ArrayLike, *, size_px: int = 65) -> npt.NDArray[np.uint8]:
-    """A PSF ``(3, n, n)`` as an 8-bit RGB inset: each channel over the set's peak, sRGB.
+def psf_pixels(kernel: npt.ArrayLike, *, size_px: int = 65) -> tuple[npt.NDArray[np.uint8], int]:
+    """A PSF ``(3, n, n)`` as an 8-bit RGB inset, and how many PSF pixels one inset pixel spans.
 
-    Cropped (or padded with black) to ``size_px`` around its centre, so a small PSF is seen
-    at the same scale as a large one; the page enlarges it with square pixels.
+    A PSF wider than ``size_px`` is binned by the smallest whole factor that fits (its light
+    summed over blocks, so its shape and extent are kept); a smaller one is padded with black,
+    so it is seen at the scale of the image. Each channel is shown over the set's peak, sRGB;
+    the page enlarges the inset with square pixels.
     """
     k = np.asarray(kernel, dtype=np.float64)
-    if k.ndim != 3 or k.shape[0] != 3:
+    if k.ndim != 3 or k.shape[0] != 3 or k.shape[1] != k.shape[2]:
         raise ValueError(f"kernel must be a (3, n, n) PSF set, got shape {k.shape}")
+    factor = max(1, -(-k.shape[-1] // size_px))
+    if factor > 1:
+        # pad symmetrically to whole blocks, the centre pixel in the middle block
+        blocks = -(-k.shape[-1] // factor) | 1
+        pad = blocks * factor - k.shape[-1]
+        k = np.pad(k, ((0, 0), (pad // 2, pad - pad // 2), (pad // 2, pad - pad // 2)))
+        k = k.reshape(3, blocks, factor, blocks, factor).sum(axis=(2, 4))
     n = k.shape[-1]
     canvas = np.zeros((3, size_px, size_px))
     half, c = size_px // 2, n // 2
@@ -79,4 +88,4 @@ def psf_pixels(kernel: npt.ArrayLike, *, size_px: int = 65) -> npt.NDArray[np.ui
         k[:, c - take:c + take + 1, c - take:c + take + 1]
     peak = float(canvas.max())
     scaled = canvas / peak if peak > 0 else canvas
-    return to_display(np.moveaxis(scaled, 0, -1))
+    return to_display(np.moveaxis(scaled, 0, -1)), factor

@@ -227,7 +227,8 @@ async function showPsf(x, y) {
       const at = facts.distance_m === null ? "infinity" : `${facts.distance_m.toPrecision(3)} m`;
       $("psfcaption").textContent = `PSF of eye A at the cursor's depth (${at}): defocus ` +
         `${facts.defocus_dpt.toFixed(2)} D, ${facts.size_px} px across at ` +
-        `${facts.pitch_arcmin}′/px (centre 65 px shown, normalised to its peak)`;
+        `${facts.pitch_arcmin}′/px` + (facts.binned > 1 ? `, shown binned ${facts.binned}x${facts.binned}`
+                                                         : "") + ", normalised to its peak";
     }
   } finally {
     state.psfBusy = false;
@@ -288,6 +289,7 @@ async function start() {
     $(id).style.width = `${info.width * zoom}px`;
     $(id).style.height = `${info.height * zoom}px`;
   }
+  $("stage").style.maxWidth = `${Math.max(info.width * zoom, 480)}px`;
   for (const eye of info.eyes) addEyeOption(eye);
   const keys = info.eyes.map((e) => e.key);
   const first = info.started[0] || (keys.includes("preset:typical-6mm") ? "preset:typical-6mm"
