@@ -45,15 +45,19 @@ def test_a_request_overtaken_while_computing_stops(viewer, monkeypatch):
     calls = []
 
     def newer_click_arrives(*args, **kwargs):
-        calls.append(args)
+        calls.append(viewer.channels.status("stopping"))  # what the page's status line polls
         viewer.channels.begin("stopping", "a", 2, "new")  # as a click would, mid-computation
         return original(*args, **kwargs)
 
     monkeypatch.setattr(vrr.pointspread, "psf_rgb_planes", newer_click_arrives)
-    request = ViewRequest(eye="preset:emmetrope", focus_distance_m=0.7)
+    # a pupil no other test uses: its PSFs are not computed yet
+    request = ViewRequest(eye="preset:emmetrope", focus_distance_m=0.7, pupil_diameter_mm=3.3)
     with pytest.raises(Cancelled):
         viewer.image(request, ticket)
     assert len(calls) == 1  # stopped at the next check, not after every batch
+    (progress,) = calls[0]
+    assert progress["what"] == "old" and progress["stage"] == "PSFs"
+    assert progress["done"] == 0 and progress["total"] >= 1
     monkeypatch.setattr(vrr.pointspread, "psf_rgb_planes", original)
     assert viewer.image(request).shape == (96, 128, 3)  # the lock was given back
 

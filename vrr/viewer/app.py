@@ -103,12 +103,17 @@ def create_app(viewer: Viewer, *, allowed_hosts: list[str] | None = None):
         eye = viewer.eye_of(view)
         ticket = viewer.channels.begin(q.get("client", ""), q.get("slot", "a"),
                                        _request_number(q), viewer.describe(view, eye))
-        started = time.perf_counter()
-        linear = await run_in_threadpool(viewer.image, view, ticket)
-        seconds = time.perf_counter() - started
-        pixels, clipped = display_pixels(linear, exposure_ev=_exposure(q),
-                                         tone=q.get("tone", "clip"))
-        body = await run_in_threadpool(image_bytes, pixels, fmt)
+        exposure, tone = _exposure(q), q.get("tone", "clip")
+
+        def work() -> tuple[bytes, float, float]:
+            # one worker thread does it all: a thread hop costs on a loaded machine
+            started = time.perf_counter()
+            linear = viewer.image(view, ticket)
+            seconds = time.perf_counter() - started
+            pixels, clipped = display_pixels(linear, exposure_ev=exposure, tone=tone)
+            return image_bytes(pixels, fmt), seconds, clipped
+
+        body, seconds, clipped = await run_in_threadpool(work)
         return Response(body, media_type=FORMATS[fmt], headers={
             "X-VRR-What": ticket.what.encode("ascii", "replace").decode(),
             "X-VRR-Seconds": f"{seconds:.3f}", "X-VRR-Clipped": f"{clipped:.4f}",

@@ -204,6 +204,9 @@ class Viewer:
         self.channels = Channels()
         self._compute = threading.Lock()
         self._vergences: dict[tuple[str, bool], list[np.ndarray]] = {}
+        # (eye key, pupil, chromatic, pitch) -> defocus values whose PSFs were computed; were
+        # the engine's cache to drop one, simulate computes it again (unreported, still right)
+        self._computed: dict[tuple, set[float]] = {}
 
     def eye_of(self, request: ViewRequest) -> Eye:
         return self.eyes.eye(request.eye, pupil_diameter_mm=request.pupil_diameter_mm,
@@ -253,8 +256,11 @@ class Viewer:
                 # the distinct vergences of the frame (and the layers behind), once per frame
                 self._vergences[key] = [np.unique(_vergence(d)) for d in
                                         [depth] + [b for _, b in behind]]
+            # the PSFs this eye (as the request names it) already has at this pitch
+            done = self._computed.setdefault(
+                (request.eye, request.pupil_diameter_mm, request.chromatic, pitch), set())
             self._psfs(eye, request.focus_distance_m, self._vergences[key], pitch, step,
-                       ticket)
+                       ticket, done)
             planes = [0]
 
             def on_plane(record) -> None:
@@ -274,9 +280,10 @@ class Viewer:
         return image
 
     def _psfs(self, eye: Eye, focus_m: float, vergences: list[np.ndarray], pitch: float,
-              step: float, ticket: Ticket) -> None:
+              step: float, ticket: Ticket, done: set[float]) -> None:
         """Compute the planes' PSFs in batches (progress, staleness); simulate then finds them
-        in the engine's cache. ``vergences``: the distinct vergences of each layer, D."""
+        in the engine's cache. ``vergences``: the distinct vergences of each layer, D;
+        ``done``: the defocus values computed before (skipped; those computed are added)."""
         from vrr.layered import planes_for, sharp_vergence_dpt
         from vrr.layered.planes import split
         from vrr.pointspread import psf_rgb_planes
@@ -290,12 +297,14 @@ class Viewer:
             used.update(int(j) for j in np.unique(lower))
             used.update(int(j) + 1 for j in np.unique(lower))
         # rounded as the pipeline rounds them, so the same keys hit the engine's cache
-        defocus = sorted({round(float(planes[j] - sharp), 9) for j in used if j < planes.size})
+        defocus = sorted({round(float(planes[j] - sharp), 9) for j in used if j < planes.size}
+                         - done)
         for start in range(0, len(defocus), PSF_BATCH):
             ticket.report("PSFs", start, len(defocus))
             ticket.check()
-            psf_rgb_planes(eye, defocus[start:start + PSF_BATCH], pitch_arcmin=pitch,
-                           method="auto")
+            batch = defocus[start:start + PSF_BATCH]
+            psf_rgb_planes(eye, batch, pitch_arcmin=pitch, method="auto")
+            done.update(batch)
         ticket.report("PSFs", len(defocus), len(defocus))
 
     def psf(self, request: ViewRequest, x: int, y: int) -> tuple[np.ndarray, dict]:

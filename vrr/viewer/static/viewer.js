@@ -152,22 +152,28 @@ async function fetchImage(slot, quality, number, since) {
 }
 
 function startPolling() {
+  // a preview is usually shown before the first poll would be answered: poll from 250 ms
   if (state.polling) return;
-  state.polling = setInterval(async () => {
-    const response = await fetch(`/api/progress?client=${state.client}`);
-    if (!response.ok || !state.polling) return;
-    const items = (await response.json()).filter((t) => t.request === state.request &&
-                                                        t.stage !== "done");
-    if (!items.length) return;
-    $("status").textContent = items.map((t) => {
-      const count = t.total ? ` ${t.done}/${t.total}` : (t.done ? ` ${t.done}` : "");
-      return `computing ${t.slot.toUpperCase()}: ${t.what} — ${t.stage}${count}`;
-    }).join("; ");
-  }, 150);
+  state.polling = setTimeout(() => {
+    if (state.polling) state.polling = setInterval(poll, 150);
+  }, 250);
   $("status").textContent = "computing…";
 }
 
+async function poll() {
+  const response = await fetch(`/api/progress?client=${state.client}`);
+  if (!response.ok || !state.polling) return;
+  const items = (await response.json()).filter((t) => t.request === state.request &&
+                                                      t.stage !== "done");
+  if (!items.length) return;
+  $("status").textContent = items.map((t) => {
+    const count = t.total ? ` ${t.done}/${t.total}` : (t.done ? ` ${t.done}` : "");
+    return `computing ${t.slot.toUpperCase()}: ${t.what} — ${t.stage}${count}`;
+  }).join("; ");
+}
+
 function stopPolling() {
+  clearTimeout(state.polling);
   clearInterval(state.polling);
   state.polling = null;
 }
