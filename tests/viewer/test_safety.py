@@ -4,16 +4,22 @@ state two tabs could corrupt, loopback hosts only."""
 from __future__ import annotations
 
 import http.client
+import io
 import json
 import threading
 from pathlib import Path
 from urllib.parse import urlencode
 
+import numpy as np
 import pytest
+from PIL import Image
 
+import vrr
 from vrr.optics.eyefile import read_eye_file
 from vrr.viewer.app import static_dir
+from vrr.viewer.encoding import display_pixels
 from vrr.viewer.eyes import MAX_UPLOAD_BYTES
+from vrr.viewer.state import ViewRequest
 
 #: Contents that must never come back: the repository's pyproject and the system's users.
 SECRETS = (b"[build-system]", b"root:x:", b"root:*:")
@@ -158,3 +164,21 @@ def test_two_clients_at_once_get_exactly_their_own_images(server):
     for client, answers in results.items():
         assert [status for status, _, _ in answers] == [200] * 4
         assert all(body == alone[client] for _, body, _ in answers), client
+
+
+def test_downloads_are_the_frame_shown(server, viewer, tmp_path):
+    ask = dict(eye="preset:emmetrope", focus="0.5", compositing="occlusion")
+    linear = viewer.image(ViewRequest.from_query(ask))
+    status, body, headers = _get(server, "/api/download", format="png", **ask)
+    assert status == 200 and "attachment" in headers["content-disposition"]
+    shown = np.asarray(Image.open(io.BytesIO(body)).convert("RGB"))
+    np.testing.assert_array_equal(shown, display_pixels(linear)[0])
+    status, body, headers = _get(server, "/api/download", format="exr", **ask)
+    assert status == 200 and headers["content-disposition"].endswith('.exr"')
+    path = tmp_path / "download.exr"
+    path.write_bytes(body)
+    rgb, depth = vrr.read_exr(path)
+    np.testing.assert_array_equal(rgb, linear)
+    np.testing.assert_array_equal(depth, viewer.source.depth_m)
+    status, _, _ = _get(server, "/api/download", format="../../etc/passwd", **ask)
+    assert status == 400
