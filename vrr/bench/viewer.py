@@ -10,7 +10,11 @@ the focus query, HTTP, PNG encoding and decoding: what a user waits for.
 For each eye: its first frame (cold: its PSFs computed), one warm-up pass over the click points,
 then ``--repeats`` measured passes (warm: the PSF engine's caches hold them). Then a double click
 (a second point 40 ms after the first): the first request must be cancelled (its full frame is
-never shown) and the second still shown. Targets: preview within 150 ms, full frame within 1 s.
+never shown) and the second still shown. Last, in the same process and run, ``vrr.simulate``
+alone (the preview's and the full frame's, warm, median of 3): what the engine costs on the
+machine at that moment, next to what the browser waited. Targets: preview within 150 ms, full
+frame within 1 s. "First frame" is the eye's first in this process: its PSFs come from the
+engine's disk cache when an earlier run left them there.
 
 Results: a table on stdout, and ``viewer_latency.csv``, ``viewer_latency.md`` and
 ``viewer_latency.png`` under ``--out``, each saying the machine and its load average.
@@ -88,7 +92,7 @@ def _measure(tab, source, eye: str, points, repeats: int) -> list[dict]:
     tab.select_option("#eyeA .eye-select", f"preset:{eye}")
     wait_for_full(tab, start + 1, timeout_ms=600_000)
     cold = _timings(tab, start + 1)
-    rows.append(dict(eye=eye, click="first frame (cold PSFs)", kind="cold",
+    rows.append(dict(eye=eye, click="first frame", kind="cold",
                      preview_ms=cold["preview"]["ms"], full_ms=cold["full"]["ms"],
                      server_preview_s=cold["preview"]["server_s"],
                      server_full_s=cold["full"]["server_s"]))
@@ -124,6 +128,41 @@ def _measure(tab, source, eye: str, points, repeats: int) -> list[dict]:
                      server_full_s=second["full"]["server_s"],
                      stale_full_shown="full" in stale))
     return rows
+
+
+def _engine_alone(viewer, eye: str, focus_m: float, runs: int = 3) -> dict[str, float]:
+    """Median seconds of the preview's and the full frame's ``vrr.simulate`` alone (warm), in
+    this process: what the engine costs on this machine now, without server or browser."""
+    import warnings
+
+    import vrr
+    from vrr.viewer.state import (
+        FULL_STEP_DPT,
+        PREVIEW_COMPOSITING,
+        PREVIEW_STEP_DPT,
+        ViewRequest,
+    )
+
+    source = viewer.source
+    factor, small_rgb, small_depth = source.preview()
+    eye_object = viewer.eye_of(ViewRequest(eye=f"preset:{eye}", focus_distance_m=focus_m))
+    cases = {
+        "preview": dict(rgb=small_rgb, depth_m=small_depth, pitch_arcmin=source.pitch_arcmin
+                        * factor, step_dpt=PREVIEW_STEP_DPT, compositing=PREVIEW_COMPOSITING),
+        "full": dict(rgb=source.rgb, depth_m=source.depth_m, pitch_arcmin=source.pitch_arcmin,
+                     step_dpt=FULL_STEP_DPT, compositing="occlusion", behind=source.behind),
+    }
+    seconds = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the unmargined frame's border, said by the table
+        for name, case in cases.items():
+            times = []
+            for _ in range(runs + 1):  # the first run makes sure the PSFs are warm
+                started = time.perf_counter()
+                vrr.simulate(eye=eye_object, focus_distance_m=focus_m, progress=False, **case)
+                times.append(time.perf_counter() - started)
+            seconds[name] = float(np.median(times[1:]))
+    return seconds
 
 
 def _machine() -> str:
@@ -199,7 +238,8 @@ def run(args: argparse.Namespace) -> int:
     registry = EyeRegistry(eyes[:1])
     rows: list[dict] = []
     try:
-        server = serve_in_thread(create_app(Viewer(source, registry)))
+        viewer = Viewer(source, registry)
+        server = serve_in_thread(create_app(viewer))
         try:
             with sync_playwright() as playwright, \
                     tempfile.TemporaryDirectory(prefix="vrr-bench-chromium-") as profile:
@@ -212,6 +252,9 @@ def run(args: argparse.Namespace) -> int:
                 context.close()
         finally:
             server.stop()
+        # the engine alone, in this process after the browser runs (same machine, same load)
+        focus = source.targets.get("20/80", 1.0)
+        engine = {eye: _engine_alone(viewer, eye, focus) for eye in eyes}
     finally:
         registry.close()
     machine = _machine()
@@ -226,6 +269,10 @@ def run(args: argparse.Namespace) -> int:
 
     print_table(header, lines, title=title)
     summary = _summary(rows)
+    for eye, seconds in engine.items():
+        summary.append(f"{eye:14s} vrr.simulate alone, same run (warm, focus {focus:.3g} m): "
+                       f"preview {1000 * seconds['preview']:.0f} ms, full frame "
+                       f"{1000 * seconds['full']:.0f} ms")
     cancelled = [r for r in rows if r["kind"] == "cancel"]
     summary.append(f"double clicks: {sum(not r['stale_full_shown'] for r in cancelled)} of "
                    f"{len(cancelled)} stale requests cancelled (their full frame never shown)")
