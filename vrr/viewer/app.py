@@ -33,6 +33,14 @@ import json
 import time
 from importlib import resources
 
+from starlette.applications import Starlette
+from starlette.concurrency import run_in_threadpool
+from starlette.middleware import Middleware
+from starlette.middleware.trustedhost import TrustedHostMiddleware
+from starlette.responses import FileResponse, JSONResponse, Response
+from starlette.routing import Mount, Route
+from starlette.staticfiles import StaticFiles
+
 from vrr.optics.eye import CHROMATIC_MODES
 from vrr.viewer.encoding import FORMATS, display_pixels, exr_bytes, image_bytes, psf_pixels
 from vrr.viewer.eyes import MAX_UPLOAD_BYTES, UnknownEyeError
@@ -48,42 +56,64 @@ def static_dir():
     return resources.files("vrr.viewer") / "static"
 
 
-def create_app(viewer: Viewer, *, allowed_hosts: list[str] | None = None):
+def create_app(viewer: Viewer, *, allowed_hosts: list[str] | None = None) -> Starlette:
     """The Starlette app of ``viewer``.
 
     ``allowed_hosts``: the ``Host`` headers answered (default the loopback names, which also
     shuts out DNS-rebinding pages); ``["*"]`` for a server reachable from other machines.
     """
-    from starlette.applications import Starlette
-    from starlette.concurrency import run_in_threadpool
-    from starlette.middleware import Middleware
-    from starlette.middleware.trustedhost import TrustedHostMiddleware
-    from starlette.responses import FileResponse, JSONResponse, Response
-    from starlette.routing import Mount, Route
-    from starlette.staticfiles import StaticFiles
+    api = _Api(viewer)
+    routes = [
+        Route("/", api.index),
+        Route("/api/info", _guarded(api.info)),
+        Route("/api/image", _guarded(api.image)),
+        Route("/api/depth", _guarded(api.depth)),
+        Route("/api/focus", _guarded(api.focus)),
+        Route("/api/psf", _guarded(api.psf)),
+        Route("/api/progress", _guarded(api.progress)),
+        Route("/api/eye", _guarded(api.upload), methods=["POST"]),
+        Route("/api/download", _guarded(api.download)),
+        Mount("/static", StaticFiles(directory=str(static_dir())), name="static"),
+    ]
+    hosts = LOCAL_HOSTS if allowed_hosts is None else allowed_hosts
+    return Starlette(routes=routes, middleware=[Middleware(TrustedHostMiddleware,
+                                                           allowed_hosts=hosts)],
+                     exception_handlers={404: _not_found})
 
-    folder = static_dir()
 
-    def error(status: int, message: str) -> JSONResponse:
-        return JSONResponse({"error": message}, status_code=status)
+def _error(status: int, message: str) -> JSONResponse:
+    return JSONResponse({"error": message}, status_code=status)
 
-    def guarded(handler):
-        async def wrapped(request):
-            try:
-                return await handler(request)
-            except UnknownEyeError as exc:
-                return error(404, str(exc))
-            except Cancelled as exc:
-                return error(409, str(exc))
-            except ValueError as exc:
-                return error(400, str(exc))
-        return wrapped
 
-    async def index(request):
-        return FileResponse(str(folder / "index.html"), media_type="text/html")
+def _guarded(handler):
+    """``handler`` with the viewer's errors as JSON: 404 unknown eye, 409 overtaken, 400 bad."""
+    async def wrapped(request):
+        try:
+            return await handler(request)
+        except UnknownEyeError as exc:
+            return _error(404, str(exc))
+        except Cancelled as exc:
+            return _error(409, str(exc))
+        except ValueError as exc:
+            return _error(400, str(exc))
+    return wrapped
 
-    async def info(request):
-        source = viewer.source
+
+async def _not_found(request, exc) -> JSONResponse:
+    return _error(404, f"no such page {request.url.path[:80]!r}")
+
+
+class _Api:
+    """The routes' handlers over one viewer."""
+
+    def __init__(self, viewer: Viewer) -> None:
+        self.viewer = viewer
+
+    async def index(self, request) -> FileResponse:
+        return FileResponse(str(static_dir() / "index.html"), media_type="text/html")
+
+    async def info(self, request) -> JSONResponse:
+        viewer, source = self.viewer, self.viewer.source
         return JSONResponse(dict(
             label=source.label, note=source.note, width=source.width, height=source.height,
             pitch_arcmin=source.pitch_arcmin, targets=source.targets,
@@ -94,8 +124,8 @@ def create_app(viewer: Viewer, *, allowed_hosts: list[str] | None = None):
             compositing=["occlusion", "sum"], max_upload_bytes=MAX_UPLOAD_BYTES,
         ))
 
-    async def image(request):
-        q = request.query_params
+    async def image(self, request) -> Response:
+        q, viewer = request.query_params, self.viewer
         view = ViewRequest.from_query(q)
         fmt = q.get("format", "png")
         if fmt not in FORMATS:
@@ -120,48 +150,48 @@ def create_app(viewer: Viewer, *, allowed_hosts: list[str] | None = None):
             "X-VRR-Request": str(ticket.number), "Cache-Control": "no-store",
         })
 
-    async def depth(request):
+    async def depth(self, request) -> Response:
         # the frame's depth once, so that a click focuses without asking the server first
-        data = viewer.source.depth_m.astype("<f4").tobytes()
-        return Response(data, media_type="application/octet-stream", headers={
-            "X-VRR-Width": str(viewer.source.width), "X-VRR-Height": str(viewer.source.height)})
+        source = self.viewer.source
+        return Response(source.depth_m.astype("<f4").tobytes(),
+                        media_type="application/octet-stream",
+                        headers={"X-VRR-Width": str(source.width),
+                                 "X-VRR-Height": str(source.height)})
 
-    async def focus(request):
+    async def focus(self, request) -> JSONResponse:
         q = request.query_params
-        view = ViewRequest.from_query(q)
-        eye = viewer.eye_of(view)
-        distance = viewer.source.depth_at(_int(q, "x"), _int(q, "y"))
+        eye = self.viewer.eye_of(ViewRequest.from_query(q))
+        distance = self.viewer.source.depth_at(_int(q, "x"), _int(q, "y"))
         return JSONResponse(dict(focus_report(eye, distance), eye=eye.name))
 
-    async def psf(request):
+    async def psf(self, request) -> Response:
         q = request.query_params
-        view = ViewRequest.from_query(q)
-        kernel, facts = await run_in_threadpool(viewer.psf, view, _int(q, "x"), _int(q, "y"))
+        kernel, facts = await run_in_threadpool(self.viewer.psf, ViewRequest.from_query(q),
+                                                _int(q, "x"), _int(q, "y"))
         pixels, facts["binned"] = psf_pixels(kernel)
-        body = image_bytes(pixels)
-        return Response(body, media_type="image/png",
+        return Response(image_bytes(pixels), media_type="image/png",
                         headers={"X-VRR-PSF": json.dumps(facts), "Cache-Control": "no-store"})
 
-    async def progress(request):
-        return JSONResponse(viewer.channels.status(request.query_params.get("client", "")))
+    async def progress(self, request) -> JSONResponse:
+        return JSONResponse(self.viewer.channels.status(request.query_params.get("client", "")))
 
-    async def upload(request):
+    async def upload(self, request) -> JSONResponse:
         declared = request.headers.get("content-length")
         if declared is not None and declared.isdigit() and int(declared) > MAX_UPLOAD_BYTES:
-            return error(413, f"eye file is {declared} bytes; at most {MAX_UPLOAD_BYTES} are "
-                              f"accepted")
+            return _error(413, f"eye file is {declared} bytes; at most {MAX_UPLOAD_BYTES} are "
+                               f"accepted")
         data = bytearray()
         async for chunk in request.stream():
             data += chunk
             if len(data) > MAX_UPLOAD_BYTES:
-                return error(413, f"eye file is over {MAX_UPLOAD_BYTES} bytes; at most "
-                                  f"{MAX_UPLOAD_BYTES} are accepted")
-        choice = await run_in_threadpool(viewer.eyes.upload,
+                return _error(413, f"eye file is over {MAX_UPLOAD_BYTES} bytes; at most "
+                                   f"{MAX_UPLOAD_BYTES} are accepted")
+        choice = await run_in_threadpool(self.viewer.eyes.upload,
                                          request.query_params.get("filename", ""), bytes(data))
         return JSONResponse(vars(choice))
 
-    async def download(request):
-        q = request.query_params
+    async def download(self, request) -> Response:
+        q, viewer = request.query_params, self.viewer
         fmt = q.get("format", "png")
         if fmt not in ("png", "exr"):
             raise ValueError(f"format must be png or exr, got {fmt[:20]!r}")
@@ -185,26 +215,6 @@ def create_app(viewer: Viewer, *, allowed_hosts: list[str] | None = None):
             body, media = image_bytes(pixels, "png"), "image/png"
         return Response(body, media_type=media, headers={
             "Content-Disposition": f'attachment; filename="{name}.{fmt}"'})
-
-    async def not_found(request, exc):
-        return error(404, f"no such page {request.url.path[:80]!r}")
-
-    routes = [
-        Route("/", index),
-        Route("/api/info", guarded(info)),
-        Route("/api/image", guarded(image)),
-        Route("/api/depth", guarded(depth)),
-        Route("/api/focus", guarded(focus)),
-        Route("/api/psf", guarded(psf)),
-        Route("/api/progress", guarded(progress)),
-        Route("/api/eye", guarded(upload), methods=["POST"]),
-        Route("/api/download", guarded(download)),
-        Mount("/static", StaticFiles(directory=str(folder)), name="static"),
-    ]
-    hosts = LOCAL_HOSTS if allowed_hosts is None else allowed_hosts
-    return Starlette(routes=routes, middleware=[Middleware(TrustedHostMiddleware,
-                                                           allowed_hosts=hosts)],
-                     exception_handlers={404: not_found})
 
 
 def _int(query, name: str) -> int:
