@@ -105,9 +105,11 @@ async function render() {
     }
     if (number === state.request) {
       stopPolling();
-      const last = window.vrr.timings[window.vrr.timings.length - 1];
-      $("status").textContent = `shown: ${last.what} (${(last.ms / 1000).toFixed(2)} s` +
-        ` since asked, server ${last.server_s.toFixed(2)} s)` + last.clipped;
+      const shown = window.vrr.timings.filter((t) => t.request === number &&
+                                                      t.quality === "full");
+      $("status").textContent = "shown: " + shown.map((t) =>
+        `${t.what} (${t.slot.toUpperCase()}: ${(t.ms / 1000).toFixed(2)} s since asked, ` +
+        `server ${t.server_s.toFixed(2)} s)${t.clipped}`).join("; ");
     }
   } catch (e) {
     if (e instanceof Stale || e.name === "AbortError") return;
