@@ -256,7 +256,10 @@ class Viewer:
                 # the distinct vergences of the frame (and the layers behind), once per frame
                 self._vergences[key] = [np.unique(_vergence(d)) for d in
                                         [depth] + [b for _, b in behind]]
-            # the PSFs this eye (as the request names it) already has at this pitch
+            # the PSFs this eye (as the request names it) already has at this pitch; forgotten
+            # all at once past MAX_CHANNELS eyes (a pupil slider makes a new one per step)
+            if len(self._computed) > MAX_CHANNELS:
+                self._computed.clear()
             done = self._computed.setdefault(
                 (request.eye, request.pupil_diameter_mm, request.chromatic, pitch), set())
             self._psfs(eye, request.focus_distance_m, self._vergences[key], pitch, step,
