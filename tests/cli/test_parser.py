@@ -20,8 +20,10 @@ COMMANDS = {
     ("figure",),
     ("hs",), ("hs", "fit"), ("hs", "synth"),
     ("bench",), ("bench", "psf"), ("bench", "simulate"), ("bench", "sweep"), ("bench", "border"),
+    ("bench", "viewer"),
     ("demo",),
     ("cache",), ("cache", "info"), ("cache", "clear"),
+    ("view",),
 }
 
 
