@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT))  # check this checkout's vrr, as conf.py documents
 
 #: the packages with a page of their own in docs/api/ (vrr's own names are documented there)
 PACKAGES = ("optics", "optics.zernike", "pointspread", "layered", "render", "shack_hartmann",
-            "io", "sweeps", "memory", "threads", "quality")
+            "io", "sweeps", "memory", "threads", "quality", "viewer")
 
 
 def missing_names(inventory: dict[str, dict]) -> list[str]:
