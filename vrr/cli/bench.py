@@ -14,7 +14,7 @@ from vrr.cli.options import add_actions, add_command
 __all__ = ["BENCHMARKS", "add_parser"]
 
 #: The benchmarks, each the module ``vrr.bench.NAME``.
-BENCHMARKS = ("psf", "simulate", "sweep", "border")
+BENCHMARKS = ("psf", "simulate", "sweep", "border", "accuracy")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -28,7 +28,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         module = importlib.import_module(f"vrr.bench.{name}")
         sub = add_command(inner, name, help=module.DESCRIPTION, description=module.DESCRIPTION,
                           func=module.run)
-        sub.add_argument(
-            "--out", default="out/bench", help="folder for the CSV table and PNG plot (default: out/bench)"
-        )
+        sub.add_argument("--out", default="out/bench",
+                         help="folder for the CSV table and PNG plot (default: out/bench)")
         module.add_arguments(sub)

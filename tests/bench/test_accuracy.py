@@ -1,0 +1,39 @@
+"""``vrr bench accuracy``'s own arithmetic: the truth's noise from two halves, its settings."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from vrr.bench.accuracy import _settings, truth_noise_db
+from vrr.io.png import srgb_encode
+
+#: 2 x 96 x 128 x 3 pixel errors: the estimate of a mean square from n samples has relative
+#: SD sqrt(2 / n) ~ 2e-3 (Gaussian), i.e. 0.01 dB; 0.1 dB leaves room for the sRGB curve's
+#: second-order term at this noise level.
+NOISE_DB_TOL = 0.1
+
+
+@pytest.mark.parametrize("sigma", [1e-3, 3e-3])
+def test_noise_of_the_mean_of_two_halves_is_its_true_error(rng, sigma):
+    truth = rng.uniform(0.05, 0.9, (96, 128, 3))
+    a = truth + sigma * rng.standard_normal(truth.shape)
+    b = truth + sigma * rng.standard_normal(truth.shape)
+    # the error the mean really has, as displayed, against the noiseless image
+    mse = np.mean((srgb_encode(0.5 * (a + b)) - srgb_encode(truth)) ** 2)
+    assert truth_noise_db(a, b) == pytest.approx(10 * math.log10(1 / mse), abs=NOISE_DB_TOL)
+
+
+def test_identical_halves_have_no_noise():
+    image = np.full((4, 4, 3), 0.5)
+    assert truth_noise_db(image, image) == math.inf
+
+
+def test_settings_are_checked():
+    assert _settings("1, auto,3,default") == ["1", "auto", "3", "default"]
+    with pytest.raises(ValueError, match="--subapertures"):
+        _settings("1,0")
+    with pytest.raises(ValueError, match="--subapertures"):
+        _settings("many")

@@ -1,0 +1,229 @@
+"""``vrr bench accuracy``: the layered simulation against the ray-traced eye on the random corpus.
+
+For each scene of the seeded corpus (:mod:`vrr.bench.corpus`; ``--seed``: the report seed
+:data:`~vrr.bench.corpus.REPORT_SEED` by default, the development seed
+:data:`~vrr.bench.corpus.DEVELOPMENT_SEED` for tuning) it renders, once (cached on disk under
+``--cache``, :mod:`vrr.bench.render_cache`):
+
+* the truth: the ray-traced ``vrr_eye`` at ``--truth-spp`` samples, as two independent halves
+  (seeds 1 and 2) whose mean is the truth and whose difference is its noise: with ``a``, ``b``
+  the halves, the mean's squared error is ``mean((a − b)²) / 4`` (each half has variance σ², the
+  mean σ²/2, the difference 2σ²), reported as the truth's own PSNR (target ≥ 50 dB);
+* the input as a user makes it (``vrr render --layers 2``, with the overscan this scene's
+  largest blur needs, :func:`margin_px`) at ``--input-spp`` (≥ 4096: its noise is not the
+  method's error);
+
+then runs ``vrr.simulate`` with geometric PSFs (the truth's physics; chromatic aberration off,
+the corpus eyes have none) and the behind layer, once to warm the PSFs and once timed (the warm
+time), for each ``--subapertures`` setting, and scores the displayed images
+(:func:`vrr.quality.display_scores`: sRGB, clipped; PSNR and SSIM). It prints and writes a
+table per scene (``accuracy.csv``), the minimum and median per setting, and the worst scene's
+truth, vrr image and ×4 difference as PNGs (``worst-<setting>-*.png``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from vrr.bench.corpus import REPORT_SEED, CorpusScene, corpus
+from vrr.quality import display_scores
+
+DESCRIPTION = "occlusion accuracy on a seeded random-scene corpus against the ray-traced eye"
+
+FIELDS = ("scene", "setting", "psnr_db", "ssim", "warm_s", "cold_s", "planes", "truth_noise_db",
+          "truth_spp", "input_spp", "margin_px", "description")
+#: The truth's own PSNR the issue asks for, dB.
+TRUTH_TARGET_DB = 50.0
+#: Amplification of the difference images.
+DIFFERENCE_GAIN = 4.0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenes", type=int, default=24, help="corpus scenes (default 24)")
+    parser.add_argument("--seed", type=int, default=REPORT_SEED,
+                        help=f"corpus seed (default {REPORT_SEED}, the report set; 22 is the "
+                             "development set)")
+    parser.add_argument("--first", type=int, default=0, help="index of the first scene (default 0)")
+    parser.add_argument("--width", type=int, default=256, help="frame width, px (default 256)")
+    parser.add_argument("--height", type=int, default=192, help="frame height, px (default 192)")
+    parser.add_argument("--truth-spp", type=int, default=16384,
+                        help="truth samples per pixel, rendered as two halves (default 16384)")
+    parser.add_argument("--input-spp", type=int, default=4096,
+                        help="samples per pixel of the pinhole input (default 4096)")
+    parser.add_argument("--subapertures", default="default",
+                        help="comma list of vrr.simulate subapertures settings to compare "
+                             "(integers, 'auto', or 'default' for simulate's default)")
+    parser.add_argument("--cache", default=None,
+                        help="folder of cached renders (default: <out>/cache)")
+    parser.add_argument("--variant", default="auto", help="Mitsuba variant (default auto)")
+
+
+def _settings(text: str) -> list[str]:
+    settings = [s.strip() for s in str(text).split(",") if s.strip()]
+    for s in settings:
+        if s not in ("default", "auto") and not (s.isdigit() and int(s) >= 1):
+            raise ValueError(f"--subapertures must list integers >= 1, 'auto' or 'default', "
+                             f"got {s!r}")
+    return settings
+
+
+def _options(setting: str) -> dict:
+    if setting == "default":
+        return {}
+    return {"subapertures": setting if setting == "auto" else int(setting)}
+
+
+def truth_noise_db(half_a: np.ndarray, half_b: np.ndarray) -> float:
+    """PSNR of the mean of two independent half-sample renders as displayed, dB (module notes)."""
+    from vrr.io.png import srgb_encode
+
+    a = srgb_encode(np.clip(np.asarray(half_a, dtype=np.float64), 0.0, 1.0))
+    b = srgb_encode(np.clip(np.asarray(half_b, dtype=np.float64), 0.0, 1.0))
+    mse = float(np.mean((a - b) ** 2)) / 4.0
+    return math.inf if mse == 0.0 else 10.0 * math.log10(1.0 / mse)
+
+
+def margin_px(scene: CorpusScene, eye) -> int:
+    """Overscan the input needs for this scene's focus: the radius of its largest PSF, px.
+
+    The largest blur is at the nearest or the farthest surface; its radius is that of the
+    geometric PSF :func:`vrr.simulate` uses there (the PSF's half-size, plus one pixel for the
+    bilinear splat). ``overscan_px="auto"`` would size the margin for any focus in 0-10 D,
+    several times the pixels to render at 4096 spp.
+    """
+    from vrr.layered.pipeline import sharp_vergence_dpt
+    from vrr.pointspread import psf
+
+    sharp = sharp_vergence_dpt(eye, scene.focus_distance_m)
+    nearest = min(o.depth_m for o in scene.objects)
+    sizes = [psf(eye, defocus_dpt=round(1.0 / d - sharp, 9), method="geometric",
+                 pitch_arcmin=scene.pitch_arcmin).shape[-1]
+             for d in (nearest, scene.backdrop.depth_m)]
+    return max(sizes) // 2 + 1
+
+
+def scene_renders(scene: CorpusScene, args) -> dict:
+    """The scene's truth halves and input, rendered or from the cache."""
+    from vrr.bench.render_cache import cached_render
+
+    folder = Path(args.cache)
+    path = scene.write(folder / "scenes")
+    eye = scene.eye_spec.eye()
+    frame = dict(width=scene.width, height=scene.height, pitch_arcmin=scene.pitch_arcmin,
+                 variant=args.variant)
+    half = max(1, args.truth_spp // 2)
+    halves = [cached_render(folder, f"{scene.name}-eye-{half}spp-seed{seed}", path, spp=half,
+                            seed=seed, eye=eye, focus_distance_m=scene.focus_distance_m, **frame)
+              for seed in (1, 2)]
+    source = cached_render(folder, f"{scene.name}-input-{args.input_spp}spp", path,
+                           spp=args.input_spp, layers=2, overscan_px=margin_px(scene, eye),
+                           **frame)
+    return dict(eye=eye, halves=halves, source=source)
+
+
+def _bench_scene(scene: CorpusScene, args, settings: list[str], rows: list[dict],
+                 images: dict) -> None:
+    import vrr
+
+    print(f"[{scene.name}] {scene.describe()}", flush=True)
+    renders = scene_renders(scene, args)
+    a, b = (h.rgb for h in renders["halves"])
+    truth = 0.5 * (a + b)
+    noise = truth_noise_db(a, b)
+    (front, depth), behind = renders["source"].layers[0], renders["source"].layers[1:]
+    margin = (front.shape[0] - scene.height) // 2
+    flag = "" if noise >= TRUTH_TARGET_DB else f" (below the {TRUTH_TARGET_DB:g} dB target)"
+    print(f"  truth {args.truth_spp} spp: its own noise {noise:.1f} dB{flag}; input "
+          f"{args.input_spp} spp, margin {margin} px; renders "
+          f"{sum(h.seconds for h in renders['halves']):.0f} s + "
+          f"{renders['source'].seconds:.0f} s", flush=True)
+    for setting in settings:
+        view = dict(focus_distance_m=scene.focus_distance_m, behind=behind, method="geometric",
+                    overscan_px=margin, progress=False, **_options(setting))
+        start = time.perf_counter()
+        vrr.simulate(front, depth, renders["eye"], **view)
+        cold = time.perf_counter() - start
+        record: list = []
+        start = time.perf_counter()
+        image = vrr.simulate(front, depth, renders["eye"], on_plane=record.append, **view)
+        warm = time.perf_counter() - start
+        psnr, ssim = display_scores(image, truth)
+        rows.append(dict(scene=scene.name, setting=setting, psnr_db=round(psnr, 2),
+                         ssim=round(ssim, 4), warm_s=round(warm, 3), cold_s=round(cold, 3),
+                         planes=len(record), truth_noise_db=round(noise, 1),
+                         truth_spp=args.truth_spp, input_spp=args.input_spp, margin_px=margin,
+                         description=scene.describe()))
+        print(f"  subapertures {setting:8s} {psnr:6.2f} dB  SSIM {ssim:.4f}  warm {warm:6.2f} s"
+              f"  (cold {cold:.2f} s, {len(record)} plane passes)", flush=True)
+        worst = images.get(setting)
+        if worst is None or psnr < worst[0]:
+            images[setting] = (psnr, scene.name, truth, image)
+
+
+def summary(rows: list[dict], settings: list[str]) -> list[str]:
+    """Lines of the minimum and median PSNR and SSIM per setting."""
+    lines = []
+    for setting in settings:
+        mine = [r for r in rows if r["setting"] == setting]
+        if not mine:
+            continue
+        psnr = np.array([r["psnr_db"] for r in mine])
+        ssim = np.array([r["ssim"] for r in mine])
+        warm = np.array([r["warm_s"] for r in mine])
+        worst = mine[int(np.argmin(psnr))]["scene"]
+        lines.append(f"subapertures {setting}: {len(mine)} scenes, PSNR min {psnr.min():.2f} dB "
+                     f"({worst}) median {np.median(psnr):.2f} dB; SSIM min {ssim.min():.4f} "
+                     f"median {np.median(ssim):.4f}; warm median {np.median(warm):.2f} s")
+    return lines
+
+
+def _write_worst(out: Path, images: dict) -> None:
+    from vrr.io.png import srgb_decode, srgb_encode, write_png
+
+    for setting, (psnr, name, truth, image) in images.items():
+        shown_truth = srgb_encode(np.clip(truth, 0.0, 1.0))
+        shown = srgb_encode(np.clip(image, 0.0, 1.0))
+        difference = np.clip(DIFFERENCE_GAIN * np.abs(shown - shown_truth), 0.0, 1.0)
+        # the difference is of displayed values: decoded, so that the PNG shows it as it is
+        for label, linear in (("truth", truth), ("vrr", image),
+                              ("difference-x4", srgb_decode(difference))):
+            write_png(out / f"worst-{setting}-{name}-{label}.png", linear)
+        print(f"  worst for subapertures {setting}: {name} {psnr:.2f} dB -> "
+              f"{out}/worst-{setting}-{name}-*.png")
+
+
+def run(args: argparse.Namespace) -> int:
+    from vrr.io.atomic import atomic_path
+
+    settings = _settings(args.subapertures)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    args.cache = args.cache or str(out / "cache")
+    scenes = corpus(args.first + args.scenes, seed=args.seed, width=args.width,
+                    height=args.height)[args.first:]
+    print(f"machine: {platform.machine()}, {os.cpu_count()} CPUs, load "
+          f"{os.getloadavg()[0]:.1f}; corpus seed {args.seed}, scenes {args.first}.."
+          f"{args.first + args.scenes - 1}, {args.width}x{args.height} at 0.5'", flush=True)
+    rows: list[dict] = []
+    images: dict = {}
+    started = time.perf_counter()
+    for scene in scenes:
+        _bench_scene(scene, args, settings, rows, images)
+        table = out / f"accuracy-seed{args.seed}.csv"
+        with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(FIELDS))
+            writer.writeheader()
+            writer.writerows(rows)
+    for line in summary(rows, settings):
+        print(line)
+    _write_worst(out, images)
+    print(f"wrote {table} in {time.perf_counter() - started:.0f} s")
+    return 0
