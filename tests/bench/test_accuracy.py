@@ -37,3 +37,16 @@ def test_settings_are_checked():
         _settings("1,0")
     with pytest.raises(ValueError, match="--subapertures"):
         _settings("many")
+
+
+def test_method_psnr_takes_the_truths_independent_noise_out(rng):
+    from vrr.bench.accuracy import method_psnr_db
+
+    truth = rng.uniform(0.2, 0.8, 200_000)
+    noisy_truth = truth + 0.004 * rng.standard_normal(truth.size)
+    test = truth + 0.002 * rng.standard_normal(truth.size)  # the "method's" error
+    psnr = -10 * math.log10(np.mean((test - noisy_truth) ** 2))
+    noise = -10 * math.log10(np.mean((noisy_truth - truth) ** 2))
+    exact = -10 * math.log10(np.mean((test - truth) ** 2))
+    assert method_psnr_db(psnr, noise) == pytest.approx(exact, abs=NOISE_DB_TOL)
+    assert method_psnr_db(noise, noise) == math.inf

@@ -18,7 +18,8 @@ the corpus eyes have none) and the behind layer, once to warm the PSFs and once 
 time), for each ``--subapertures`` setting, and scores the displayed images
 (:func:`vrr.quality.display_scores`: sRGB, clipped; PSNR and SSIM). It prints and writes a
 table per scene (``accuracy.csv``), the minimum and median per setting, and the worst scene's
-truth, vrr image and ×4 difference as PNGs (``worst-<setting>-*.png``).
+truth, vrr image and ×4 difference as PNGs (``worst-<setting>-*.png``). Next to each PSNR is
+the one against a noiseless truth (:func:`method_psnr_db`), for truths below 50 dB.
 """
 
 from __future__ import annotations
@@ -38,8 +39,8 @@ from vrr.quality import display_scores
 
 DESCRIPTION = "occlusion accuracy on a seeded random-scene corpus against the ray-traced eye"
 
-FIELDS = ("scene", "setting", "psnr_db", "ssim", "warm_s", "cold_s", "planes", "truth_noise_db",
-          "truth_spp", "input_spp", "margin_px", "description")
+FIELDS = ("scene", "setting", "psnr_db", "method_psnr_db", "ssim", "warm_s", "cold_s", "planes",
+          "truth_noise_db", "truth_spp", "input_spp", "margin_px", "description")
 #: The truth's own PSNR the issue asks for, dB.
 TRUTH_TARGET_DB = 50.0
 #: Amplification of the difference images.
@@ -110,6 +111,17 @@ def margin_px(scene: CorpusScene, eye) -> int:
     return max(sizes) // 2 + 1
 
 
+def method_psnr_db(psnr: float, noise_db: float) -> float:
+    """The PSNR against a noiseless truth: the truth's own noise taken out of the error, dB.
+
+    The truth's noise is independent of vrr's error, so the squared errors add:
+    ``MSE_measured = MSE_method + MSE_truth``. ``inf`` where the measured error is within the
+    truth's noise (the method's error is not resolved by this truth).
+    """
+    excess = 10.0 ** (-psnr / 10.0) - 10.0 ** (-noise_db / 10.0)
+    return math.inf if excess <= 0.0 else -10.0 * math.log10(excess)
+
+
 def scene_renders(scene: CorpusScene, args) -> dict:
     """The scene's truth halves and input, rendered or from the cache."""
     from vrr.bench.render_cache import cached_render
@@ -157,11 +169,13 @@ def _bench_scene(scene: CorpusScene, args, settings: list[str], rows: list[dict]
         warm = time.perf_counter() - start
         psnr, ssim = display_scores(image, truth)
         rows.append(dict(scene=scene.name, setting=setting, psnr_db=round(psnr, 2),
+                         method_psnr_db=round(method_psnr_db(psnr, noise), 2),
                          ssim=round(ssim, 4), warm_s=round(warm, 3), cold_s=round(cold, 3),
                          planes=len(record), truth_noise_db=round(noise, 1),
                          truth_spp=args.truth_spp, input_spp=args.input_spp, margin_px=margin,
                          description=scene.describe()))
-        print(f"  subapertures {setting:8s} {psnr:6.2f} dB  SSIM {ssim:.4f}  warm {warm:6.2f} s"
+        print(f"  subapertures {setting:8s} {psnr:6.2f} dB (noiseless truth: "
+              f"{method_psnr_db(psnr, noise):6.2f} dB)  SSIM {ssim:.4f}  warm {warm:6.2f} s"
               f"  (cold {cold:.2f} s, {len(record)} plane passes)", flush=True)
         worst = images.get(setting)
         if worst is None or psnr < worst[0]:
