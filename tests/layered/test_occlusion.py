@@ -186,11 +186,9 @@ def test_subapertures_approach_exact_partial_occlusion(scene):
     assert scores[3] > scores[1] + SUBAPERTURE_GAIN_DB, scores
 
 
-def test_subapertures_refuse_what_they_cannot_do(scene):
+def test_subapertures_refuse_bad_values(scene):
     front, depth, _, _ = scene
-    with pytest.raises(ValueError, match="subapertures"):
-        simulate(front, depth, Eye(Wavefront({}, PUPIL_MM), chromatic=True),
-                 focus_distance_m=WALL_M, method="geometric", subapertures=2)
-    with pytest.raises(ValueError, match="subapertures"):
-        simulate(front, depth, Eye(Wavefront({}, PUPIL_MM), chromatic=False),
-                 focus_distance_m=WALL_M, method="wave", subapertures=2)
+    for bad in ("many", 0, 1.5):
+        with pytest.raises(ValueError, match="subapertures"):
+            simulate(front, depth, Eye(Wavefront({}, PUPIL_MM), chromatic=False),
+                     focus_distance_m=WALL_M, method="geometric", subapertures=bad)

@@ -25,6 +25,15 @@ def _step(text: str) -> float | str:
         raise argparse.ArgumentTypeError(f"must be a number of dioptres or 'auto', got {text!r}")
 
 
+def _subapertures(text: str) -> int | str:
+    if text == "auto":
+        return text
+    if text.isdigit() and int(text) >= 1:
+        return int(text)
+    raise argparse.ArgumentTypeError(f"must be 'auto' or an integer >= 1 (cells per pupil "
+                                     f"side), got {text!r}")
+
+
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = options.add_command(
         subparsers, "simulate",
@@ -59,6 +68,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="occlusion-aware 'over' (default) or the RAYS sum")
     parser.add_argument("--method", choices=("auto", "wave", "geometric"), default="auto",
                         help="PSF method (default auto)")
+    parser.add_argument("--subapertures", type=_subapertures, default="auto", metavar="auto|K",
+                        help="split the pupil into K x K cells at occlusions; 'auto' (default) "
+                             "where a surface partly hidden by a blurred one is seen "
+                             "differently through each part of the pupil")
     parser.add_argument("--no-layers", action="store_true",
                         help="ignore depth-peeled layers (fill hidden background by pull-push)")
     parser.add_argument("--tolerance", type=float, default=None, metavar="TOL",
@@ -156,6 +169,7 @@ def _run(args: argparse.Namespace) -> int:
         focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=step,
         max_dpt="auto" if args.max_dpt is None else args.max_dpt, compositing=args.compositing,
         method=args.method, behind=behind, kernels=kernels, progress=None, overscan_px=margin,
+        subapertures=args.subapertures,
     )
     frame = result[window.y - margin : window.y - margin + window.height,
                    window.x - margin : window.x - margin + window.width]

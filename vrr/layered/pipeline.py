@@ -87,7 +87,7 @@ def simulate(
     overscan_px: int = 0,
     edge: str = EDGE_MODE,
     level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
-    subapertures: int = 1,
+    subapertures: int | str = "auto",
 ) -> npt.NDArray[np.float32]:
     """What ``eye`` sees of a colour + depth image while focusing at ``focus_distance_m``.
 
@@ -138,12 +138,15 @@ def simulate(
         Largest error bound (relative, per spatial frequency) a plane may take by being
         convolved on a coarser pyramid level (:mod:`vrr.layered.pyramid`); 0 convolves every
         plane at full resolution.
-    subapertures : int, default 1
+    subapertures : int or "auto", default "auto"
         ``g > 1`` splits the pupil into ``g × g`` cells, composites once per cell with that
-        sub-aperture's geometric PSFs (:mod:`vrr.pointspread.subaperture`) and sums them with
-        the cells' shares of the light: partial occlusion at a blurred edge then follows where
-        in the pupil each ray passes (the cost grows with the number of cells). Needs
-        ``method="geometric"``, no ``kernels`` and an eye without chromatic aberration.
+        cell's geometric PSFs and sums them with the cells' shares of the light: partial
+        occlusion at a blurred edge then follows where in the pupil each ray passes (the cost
+        grows with the number of cells). With wave PSFs, chromatic aberration or ``kernels``,
+        the cells' change at occlusions is added to the full pupil's composite
+        (:mod:`vrr.layered.subapertures`). ``"auto"``: ``g = 3`` where a surface is
+        partly hidden by a nearer blurred one and its PSF varies across the pupil, else 1
+        (:func:`vrr.layered.subapertures.auto_grid`).
 
     Returns
     -------
@@ -176,41 +179,38 @@ def simulate(
         step_dpt=step_dpt, max_dpt=max_dpt, compositing=compositing, method=method,
         behind=behind, kernels=kernels,
     )
-    grid = integer(subapertures, "subapertures", minimum=1)
-    weights = None
+    grid = _grid(subapertures, eye, prepared, focus_distance_m, pitch_arcmin)
+    options = dict(progress=progress, on_plane=on_plane,
+                   level_tolerance=at_least(level_tolerance, "level_tolerance", 0.0),
+                   overscan_px=margin, edge=edge, stacklevel=3)
     if grid > 1:
-        prepared["kernel_of_plane"], weights = _subaperture_kernels(
-            eye, grid, prepared["planes_dpt"], sharp_vergence_dpt(eye, focus_distance_m),
-            pitch_arcmin, method, kernels)
-        prepared["kernels_of_planes"] = None
-    result = composite(**prepared, progress=progress, on_plane=on_plane,
-                       level_tolerance=at_least(level_tolerance, "level_tolerance", 0.0),
-                       aperture_weights=weights, overscan_px=margin, edge=edge, stacklevel=3)
+        from vrr.layered.subapertures import composite_subapertures
+
+        sharp, planes = sharp_vergence_dpt(eye, focus_distance_m), prepared["planes_dpt"]
+        geometric = method == "geometric" and kernels is None and eye.chromatic == "none"
+        result = composite_subapertures(
+            composite, prepared, eye, grid, lambda j: round(float(planes[j] - sharp), 9),
+            pitch_arcmin, geometric=geometric, **options)
+    else:
+        result = composite(**prepared, **options)
     return result[margin:result.shape[0] - margin, margin:result.shape[1] - margin]
 
 
-def _subaperture_kernels(eye: Eye, grid: int, planes, sharp: float, pitch: float, method: str,
-                         kernels) -> tuple[Callable[[int], np.ndarray], np.ndarray]:
-    """Plane ``j`` -> ``(K, 3, n, n)`` sub-aperture PSFs, and the sub-apertures' weights."""
-    from vrr.pointspread import psf
-    from vrr.pointspread.subaperture import subaperture_psfs
+def _grid(subapertures, eye: Eye, prepared: dict, focus_distance_m: float,
+          pitch_arcmin: float) -> int:
+    """Cells per pupil side: ``subapertures`` itself, or :func:`~vrr.layered.subapertures.
+    auto_grid`'s choice for ``"auto"`` (1 for the RAYS sum, which has nothing to occlude)."""
+    if isinstance(subapertures, str):
+        if subapertures != "auto":
+            raise ValueError(f"subapertures must be an integer >= 1 or 'auto', got "
+                             f"{subapertures!r}")
+        if prepared["compositing"] != "occlusion":
+            return 1
+        from vrr.layered.subapertures import auto_grid
 
-    if method != "geometric" or kernels is not None or eye.chromatic != "none":
-        raise ValueError("subapertures > 1 needs method='geometric', no kernels and an eye "
-                         f"with chromatic='none'; got method={method!r}, "
-                         f"kernels={'given' if kernels is not None else None}, "
-                         f"chromatic={eye.chromatic!r}")
-    weights, _ = subaperture_psfs(eye, defocus_dpt=0.0, grid=grid, size_px=1,
-                                  pitch_arcmin=pitch)
-
-    def kernel_of_plane(j: int) -> np.ndarray:
-        defocus = round(float(planes[j] - sharp), 9)
-        n = psf(eye, defocus_dpt=defocus, method="geometric", pitch_arcmin=pitch).shape[-1]
-        _, psfs = subaperture_psfs(eye, defocus_dpt=defocus, grid=grid, size_px=n,
-                                   pitch_arcmin=pitch)
-        return np.repeat(psfs[:, None], 3, axis=1)
-
-    return kernel_of_plane, weights
+        return auto_grid(eye, prepared["vergence_dpt"], prepared["planes_dpt"],
+                         sharp_vergence_dpt(eye, focus_distance_m), pitch_arcmin=pitch_arcmin)
+    return integer(subapertures, "subapertures", minimum=1)
 
 
 def _prepare(

@@ -1,0 +1,108 @@
+"""Sub-apertures for any PSF and the automatic choice, against the ray gather's true occlusion.
+
+The scene is test_occlusion's: a textured card at 0.5 m over the left half of a wall at 1 m,
+with the wall behind the card as the behind layer; the truth is
+:func:`vrr.layered.reference.ray_gather` (pupil rays against the two textured planes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.helpers import PITCH_ARCMIN, PUPIL_MM, psnr
+from tests.layered.test_occlusion import BAND, BETWEEN_M, CARD_M, WALL_M, scene  # noqa: F401
+from vrr import Eye, Wavefront
+from vrr.layered import simulate
+from vrr.layered.pipeline import planes_for, sharp_vergence_dpt
+from vrr.layered.reference import ray_gather
+from vrr.layered.subapertures import AUTO_GRID, VARYING_PX, auto_grid, cell_spread_px
+
+#: Composites of values <= 1 summed in float32 (9 cells): a few float32 ulps of 1.
+FLOAT32_ATOL = 1e-5
+#: Geometric cells sum to the engine's full geometric PSF only within their ray grids'
+#: difference (L1 1e-3 .. 2e-2 of the PSF, measured): an image value <= 1 moves by less.
+GEOMETRIC_ATOL = 2e-3
+#: Focused between card and wall with wave PSFs, the 3 x 3 cells must gain at least this in
+#: the band over one aperture. The truth is geometric (the ray gather): the wave PSFs'
+#: diffraction (and the luminance mode's chromatic blur) already differ from it (one
+#: aperture: geometric 34.9 dB, wave 32.6, luminance 30.4), which bounds the gain; measured
+#: wave 32.6 -> 34.7 dB, luminance 30.4 -> 31.5 (geometric 34.9 -> 40.5). No correction, or
+#: one of the wrong sign, gains nothing or loses.
+WAVE_GAIN_DB = 0.5
+
+
+def _eye(**kw):
+    return Eye(Wavefront({}, PUPIL_MM), chromatic=kw.pop("chromatic", False), **kw)
+
+
+def test_with_nothing_to_occlude_subapertures_change_nothing(scene):  # noqa: F811
+    # a single surface (the wall alone, tilted in depth so it spans planes): every composite
+    # is linear in its PSFs, so the cells' correction vanishes and wave PSFs come back as they
+    # are, to float32 round-off
+    front, depth, _, _ = scene
+    ramp = np.linspace(0.8, 1.25, depth.shape[1], dtype=np.float32)[None, :]
+    tilted = np.broadcast_to(ramp, depth.shape).copy()
+    for eye, method, atol in ((_eye(chromatic="luminance"), "wave", FLOAT32_ATOL),
+                              (_eye(), "geometric", GEOMETRIC_ATOL)):
+        view = dict(focus_distance_m=BETWEEN_M, method=method)
+        one = simulate(front, tilted, eye, subapertures=1, **view)
+        three = simulate(front, tilted, eye, subapertures=3, **view)
+        np.testing.assert_allclose(three, one, atol=atol, err_msg=method)
+
+
+def test_cells_spread_by_the_aberrations_not_by_defocus():
+    # an aberration-free pupil of radius R, defocus D: rays land at D u, radius D R (rad);
+    # that is all parallax of a focus change, which the spread leaves out; astigmatism moves
+    # the cells apart
+    eye = _eye()
+    pitch = PITCH_ARCMIN * np.pi / 10800
+    spread, radius = cell_spread_px(eye, 1.0, pitch_arcmin=PITCH_ARCMIN)
+    assert radius == pytest.approx(1.0 * PUPIL_MM / 2 * 1e-3 / pitch, rel=0.05)
+    assert spread < 1e-9
+    astigmatic = Eye(Wavefront({3: 0.5}, PUPIL_MM), chromatic=False)
+    assert cell_spread_px(astigmatic, 0.0, pitch_arcmin=PITCH_ARCMIN)[0] > 3 * VARYING_PX
+
+
+def test_auto_chooses_subapertures_only_where_they_are_needed(scene):  # noqa: F811
+    front, depth, _, _ = scene
+    vergence = 1.0 / depth.astype(np.float64)
+    coma = Eye(Wavefront({7: 0.6, 3: 0.3}, PUPIL_MM), chromatic=False)
+    for eye, focus, expected in ((coma, WALL_M, AUTO_GRID), (coma, BETWEEN_M, AUTO_GRID),
+                                 (_eye(), CARD_M, 1), (_eye(), WALL_M, 1), (_eye(), BETWEEN_M, 1)):
+        # the aberration-free eye sees the hidden wall alike through every cell but for the
+        # parallax of defocus (module notes); focused on the card that card is sharp besides
+        planes = planes_for(eye, focus)
+        assert auto_grid(eye, vergence, planes, sharp_vergence_dpt(eye, focus),
+                         pitch_arcmin=PITCH_ARCMIN) == expected, (eye.wavefront, focus)
+    flat = np.full_like(vergence, 1.0 / WALL_M)
+    assert auto_grid(coma, flat, planes_for(coma, WALL_M), sharp_vergence_dpt(coma, WALL_M)) == 1
+
+
+def test_auto_is_the_grid_it_chooses(scene):  # noqa: F811
+    front, depth, behind, _ = scene
+    coma = Eye(Wavefront({7: 0.6, 3: 0.3}, PUPIL_MM), chromatic=False)
+    view = dict(focus_distance_m=WALL_M, method="geometric", behind=behind)
+    np.testing.assert_array_equal(simulate(front, depth, coma, **view),
+                                  simulate(front, depth, coma, subapertures=AUTO_GRID, **view))
+    plain = _eye()
+    np.testing.assert_array_equal(simulate(front, depth, plain, **view),
+                                  simulate(front, depth, plain, subapertures=1, **view))
+
+
+def test_wave_and_luminance_psfs_gain_from_subapertures_too(scene):  # noqa: F811
+    front, depth, behind, _ = scene
+    card = np.where(depth[..., None] < WALL_M, front, 0.0)
+    wall = np.where(depth[..., None] < WALL_M, behind[0][0], front)
+    coverage = (depth < WALL_M).astype(float)
+    truth = ray_gather([(CARD_M, card, coverage), (WALL_M, wall, np.ones_like(coverage))],
+                       pupil_diameter_mm=PUPIL_MM, sharp_dpt=1 / BETWEEN_M,
+                       pitch_arcmin=PITCH_ARCMIN, samples=1024)
+    for eye in (_eye(), _eye(chromatic="luminance")):
+        scores = {}
+        for grid in (1, 3):
+            out = simulate(front, depth, eye, focus_distance_m=BETWEEN_M, method="wave",
+                           subapertures=grid, behind=behind)
+            assert np.all(np.isfinite(out))
+            scores[grid] = psnr(out[BAND], truth[BAND])
+        assert scores[3] > scores[1] + WAVE_GAIN_DB, (eye.chromatic, scores)

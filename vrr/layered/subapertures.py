@@ -1,0 +1,225 @@
+"""Sub-aperture compositing for any PSF, and when it is needed (``subapertures="auto"``).
+
+Sub-apertures for any PSF
+    The layered composite runs once per cell ``a`` of a ``g × g`` split of the pupil with that
+    cell's geometric PSFs ``G_a`` (the rays through the cell,
+    :func:`vrr.pointspread.subaperture.subaperture_psfs`) and the results are summed with the
+    cells' shares ``π_a`` (:func:`vrr.layered.compositing.composite`, ``aperture_weights``):
+    partial occlusion then follows where in the pupil each ray passes. For geometric,
+    single-wavelength PSFs that is the result. For wave, luminance or retinal PSFs ``K`` (or a
+    caller's own), the cells give the parallax and the full aperture the diffraction and
+    chromatic blur::
+
+        out = C(K) + [C_cells(G_a) − C(Σ_a π_a G_a)]
+
+    ``C`` the composite. With nothing to occlude the bracket is zero exactly (a composite of
+    unoccluded planes is linear in the PSFs), so the result is the full-pupil one; at an
+    occlusion it adds what the cells change there. Cost: ``g² + 2`` composites.
+
+When sub-apertures are needed
+    Blocking the blurred planes behind by the blurred coverage of what is nearer treats the
+    two as independent over the pupil. That is exact when what is hidden is seen alike through
+    every part of the pupil, and wrong where a surface partly hidden by a nearer blurred one
+    has a PSF that varies across the pupil (its image through one part of the pupil is not the
+    same as through another, and the occluder takes away different parts at different
+    pixels). :func:`auto_grid` returns ``g = AUTO_GRID`` where both hold over at least
+    :data:`AUTO_MIN_FRACTION` of the frame, else 1:
+
+    * *partly hidden by a nearer blurred surface*: within the largest blur radius of a pixel
+      lies a surface at least ``SELF_OCCLUSION_DPT`` nearer whose geometric blur radius is at
+      least :data:`BLURRED_PX`;
+    * *its PSF varies across the pupil*: the centroids of its ``g × g`` cells' PSFs
+      (the mean ray slope over each cell, :func:`cell_spread_px`), less the parallax a focus
+      change alone gives, spread over at least :data:`VARYING_PX`: the eye's aberrations
+      (astigmatism, coma, spherical aberration) show the hidden surface differently through
+      each part of the pupil.
+
+    The parallax of defocus alone is left out on the evidence, not from the optics: sub-
+    apertures help an aberration-free eye focused between a card and a wall (the ray
+    gather's band: 34.9 → 40.5 dB, tests/layered/test_occlusion.py), but the issue-22 bench
+    measured the road (an aberration-free 4 mm eye) 6 dB worse with ``K = 3`` and they cost
+    ``g²`` composites; the cause on the road is not found yet. ``subapertures=3`` forces them.
+
+    Both are estimates from the wavefront's slopes on a coarse pupil grid and the vergence map
+    at a quarter of its resolution: a few milliseconds, before any PSF is computed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import numpy.typing as npt
+
+from vrr.layered.occlusion import SELF_OCCLUSION_DPT
+
+__all__ = ["AUTO_GRID", "AUTO_MIN_FRACTION", "BLURRED_PX", "VARYING_PX", "cell_kernels",
+           "composite_subapertures", "cell_spread_px", "needed_share", "auto_grid"]
+
+#: Cells per side ``subapertures="auto"`` uses where they are needed (K = 9).
+AUTO_GRID = 3
+#: Share of the frame that must be partly hidden and varying before sub-apertures are used.
+AUTO_MIN_FRACTION = 0.002
+#: A nearer surface whose geometric blur radius is below this (px) occludes as a sharp edge.
+BLURRED_PX = 1.5
+#: A hidden surface whose cells' centroids spread less than this (px) is seen alike through
+#: every cell.
+VARYING_PX = 1.0
+#: Pupil samples per side for the slope estimates of :func:`cell_spread_px`.
+_SLOPE_SAMPLES = 36
+
+
+def cell_kernels(eye, grid: int, defocus_of: Callable[[int], float], pitch_arcmin: float,
+                 size_of: Callable[[int], int]
+                 ) -> tuple[Callable[[int], np.ndarray], np.ndarray]:
+    """Plane ``j`` -> ``(K, 3, n, n)`` geometric cell PSFs ``G_a`` (``n = size_of(j)``), and
+    the cells' shares of the rays ``π``."""
+    from vrr.pointspread.subaperture import subaperture_psfs
+
+    weights, _ = subaperture_psfs(eye, defocus_dpt=0.0, grid=grid, size_px=1,
+                                  pitch_arcmin=pitch_arcmin)
+
+    def kernels(j: int) -> np.ndarray:
+        cell_weights, cells = subaperture_psfs(eye, defocus_dpt=defocus_of(j), grid=grid,
+                                               size_px=size_of(j), pitch_arcmin=pitch_arcmin)
+        if cell_weights.shape != weights.shape:  # (the cells of a pupil do not move)
+            raise RuntimeError("sub-aperture cells changed between planes")
+        return np.repeat(cells[:, None], 3, axis=1)
+
+    return kernels, weights
+
+
+def composite_subapertures(composite, prepared: dict, eye, grid: int,
+                           defocus_of: Callable[[int], float], pitch_arcmin: float, *,
+                           geometric: bool, **options) -> np.ndarray:
+    """The composite with ``grid × grid`` sub-apertures (module notes).
+
+    ``composite`` is :func:`vrr.layered.compositing.composite` and ``prepared`` its arguments
+    for the full pupil; ``geometric``: the plane PSFs are the eye's single-wavelength
+    geometric ones (then the cells' composites are summed as they are), else the cells'
+    geometric correction is added to the full-pupil composite of the given PSFs.
+    """
+    from vrr.pointspread import psf
+
+    def size_of(j: int) -> int:
+        return psf(eye, defocus_dpt=defocus_of(j), method="geometric",
+                   pitch_arcmin=pitch_arcmin).shape[-1]
+
+    cells, weights = cell_kernels(eye, grid, defocus_of, pitch_arcmin, size_of)
+    split = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None)
+    by_cells = composite(**split, aperture_weights=weights, **options)
+    if geometric:
+        return by_cells
+    # with nothing to occlude the cells' composite is the full one of Σ π_a G_a, exactly: the
+    # difference is what the cells change at occlusions, added to the given PSFs' composite
+    held: dict[int, np.ndarray] = {}
+
+    def whole(j: int) -> np.ndarray:
+        if j not in held:
+            held[j] = np.tensordot(weights, cells(j), axes=1)
+        return held[j]
+
+    by_whole = composite(**dict(prepared, kernel_of_plane=whole, kernels_of_planes=None),
+                         **options)
+    full = composite(**prepared, **options)
+    # the correction can take a dark pixel of the full composite a little below zero, where
+    # the cells' geometric occlusion differs from the full PSFs' diffraction: light is >= 0
+    return np.maximum(full + (by_cells - by_whole), 0.0)
+
+
+def _slopes(eye, defocus_dpt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Ray slopes ``(sx, sy)`` (rad) on a coarse pupil grid, the pupil mask and the cell labels."""
+    from vrr.pointspread.polynomial import TensorPolynomial
+    from vrr.pointspread.request import PSFRequest
+
+    request = PSFRequest.from_optics(eye, defocus_dpt=defocus_dpt, pitch_arcmin=0.5,
+                                     method="geometric")
+    poly = TensorPolynomial(request.wavefront)
+    radius = poly.radius_mm
+    n = _SLOPE_SAMPLES
+    axis = -radius + (np.arange(n) + 0.5) * (2.0 * radius / n)
+    gx, gy = poly.grid_slopes(axis, axis)
+    inside = axis[None, :] ** 2 + axis[:, None] ** 2 <= radius * radius
+    return gx, gy, inside, axis / radius
+
+
+def cell_spread_px(eye, defocus_dpt: float, *, grid: int = AUTO_GRID,
+                   pitch_arcmin: float = 0.5) -> tuple[float, float]:
+    """``(spread, radius)`` px: how far the ``grid × grid`` cells' PSF centroids lie from where
+    a focus change alone would put them (the largest), and the geometric PSF's radius (the
+    largest ray slope from its centroid).
+
+    A focus change moves the ray through ``u`` by ``β u`` (``β`` the vergence error, isotropic);
+    that part, fitted by least squares over the pupil, is taken out of the slopes before the
+    cells' centroids are measured: what is left is how differently the aberrations (and
+    astigmatism, an anisotropic ``B u``) show a surface through each part of the pupil.
+    """
+    gx, gy, inside, unit = _slopes(eye, defocus_dpt)
+    pitch = pitch_arcmin * math.pi / (180.0 * 60.0)
+    ux, uy = np.broadcast_to(unit[None, :], gx.shape), np.broadcast_to(unit[:, None], gx.shape)
+    cx, cy = gx[inside].mean(), gy[inside].mean()
+    radius = float(np.max(np.hypot(gx[inside] - cx, gy[inside] - cy))) / pitch
+    x, y = ux[inside], uy[inside]
+    beta = float(np.sum((gx[inside] - cx) * x + (gy[inside] - cy) * y) / np.sum(x * x + y * y))
+    rx, ry = gx - cx - beta * ux, gy - cy - beta * uy
+    cell = np.minimum(((unit + 1.0) / 2.0 * grid).astype(int), grid - 1)
+    label = cell[:, None] * grid + cell[None, :]
+    spread = 0.0
+    for a in range(grid * grid):
+        keep = inside & (label == a)
+        if keep.any():
+            spread = max(spread, math.hypot(rx[keep].mean(), ry[keep].mean()) / pitch)
+    return spread, radius
+
+
+def needed_share(eye, vergence_dpt: np.ndarray, planes_dpt: npt.ArrayLike, sharp_dpt: float,
+                 *, pitch_arcmin: float = 0.5) -> float:
+    """The share of the frame that is partly hidden by a nearer blurred surface and seen
+    differently through each cell (module notes).
+
+    An occluding edge is a jump of at least ``SELF_OCCLUSION_DPT`` between neighbouring pixels
+    (one continuous surface, a ground, has none: it does not occlude itself); its nearer side
+    hides, within its geometric blur radius, what lies at least that much farther.
+    """
+    from scipy.ndimage import distance_transform_edt
+
+    v = np.asarray(vergence_dpt, dtype=np.float64)
+    planes = np.asarray(planes_dpt, dtype=np.float64)
+    stats = np.array([cell_spread_px(eye, float(p - sharp_dpt), pitch_arcmin=pitch_arcmin)
+                      for p in planes])
+    spread, radius = stats[:, 0], stats[:, 1]
+    if not np.any(spread >= VARYING_PX):
+        return 0.0  # (an aberration-free eye: nothing is seen differently through a cell)
+    # the nearer pixel of each jump between neighbours (rows, then columns)
+    edge = np.zeros(v.shape, dtype=bool)
+    for axis in (0, 1):
+        jump = np.diff(v, axis=axis)
+        before = [slice(None)] * 2
+        after = [slice(None)] * 2
+        before[axis], after[axis] = slice(None, -1), slice(1, None)
+        edge[tuple(before)] |= jump <= -SELF_OCCLUSION_DPT  # this side nearer
+        edge[tuple(after)] |= jump >= SELF_OCCLUSION_DPT
+    if not edge.any():
+        return 0.0
+    varying = np.interp(v, planes, spread) >= VARYING_PX
+    level = np.clip(np.searchsorted(planes, v[edge]), 0, planes.size - 1)
+    needed = np.zeros(v.shape, dtype=bool)
+    for k in np.unique(level):
+        reach = float(radius[k])
+        if reach < BLURRED_PX:
+            continue
+        sources = np.zeros(v.shape, dtype=bool)
+        sources[np.flatnonzero(edge.ravel())[level == k] // v.shape[1],
+                np.flatnonzero(edge.ravel())[level == k] % v.shape[1]] = True
+        near = distance_transform_edt(~sources) <= reach
+        needed |= near & (v <= planes[k] - SELF_OCCLUSION_DPT) & varying
+    return float(needed.mean())
+
+
+def auto_grid(eye, vergence_dpt: np.ndarray, planes_dpt: npt.ArrayLike, sharp_dpt: float,
+              *, pitch_arcmin: float = 0.5) -> int:
+    """``AUTO_GRID`` where sub-apertures are needed (:func:`needed_share` at least
+    :data:`AUTO_MIN_FRACTION`), else 1. ``vergence_dpt``: the first visible surface's, D."""
+    share = needed_share(eye, vergence_dpt, planes_dpt, sharp_dpt, pitch_arcmin=pitch_arcmin)
+    return AUTO_GRID if share >= AUTO_MIN_FRACTION else 1
