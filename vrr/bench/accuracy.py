@@ -17,9 +17,9 @@ then runs ``vrr.simulate`` with geometric PSFs (the truth's physics; chromatic a
 the corpus eyes have none) and the behind layer, once to warm the PSFs and once timed (the warm
 time), for each ``--subapertures`` setting, and scores the displayed images
 (:func:`vrr.quality.display_scores`: sRGB, clipped; PSNR and SSIM). It prints and writes a
-table per scene (``accuracy.csv``), the minimum and median per setting, and the worst scene's
-truth, vrr image and ×4 difference as PNGs (``worst-<setting>-*.png``). Next to each PSNR is
-the one against a noiseless truth (:func:`method_psnr_db`), for truths below 50 dB.
+table per scene (``accuracy-seed<S>.csv``), the minimum and median per setting, and the
+worst scene's truth, vrr image and ×4 difference as PNGs (``worst-<setting>-*.png``). Next to
+each PSNR is the one against a noiseless truth (:func:`method_psnr_db`), for truths below 50 dB.
 """
 
 from __future__ import annotations
@@ -59,9 +59,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="truth samples per pixel, rendered as two halves (default 16384)")
     parser.add_argument("--input-spp", type=int, default=4096,
                         help="samples per pixel of the pinhole input (default 4096)")
-    parser.add_argument("--subapertures", default="default",
+    parser.add_argument("--subapertures", default="1,auto",
                         help="comma list of vrr.simulate subapertures settings to compare "
-                             "(integers, 'auto', or 'default' for simulate's default)")
+                             "(integers, 'auto', or 'default' for simulate's default; default "
+                             "1,auto: before and after)")
     parser.add_argument("--cache", default=None,
                         help="folder of cached renders (default: <out>/cache)")
     parser.add_argument("--variant", default="auto", help="Mitsuba variant (default auto)")
