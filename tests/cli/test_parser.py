@@ -21,6 +21,7 @@ COMMANDS = {
     ("hs",), ("hs", "fit"), ("hs", "synth"),
     ("bench",), ("bench", "psf"), ("bench", "simulate"), ("bench", "sweep"), ("bench", "border"),
     ("bench", "viewer"),
+    ("bench", "accuracy"),
     ("demo",),
     ("cache",), ("cache", "info"), ("cache", "clear"),
     ("view",),
