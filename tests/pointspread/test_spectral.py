@@ -79,11 +79,14 @@ def test_rgb_simple_mode_is_700_510_440() -> None:
 
 
 def test_spectral_weights() -> None:
-    # the Wyman-Sloan-Shirley fit of CIE 1931: ȳ(555) ≈ 1, x̄ peaks ≈ 1.06 near 600 nm
-    # (tabulated CIE 1931: ȳ(555) = 1.000, x̄(600) = 1.062; the fit is within ~2 %)
-    x, y, _ = spectral.cie_xyz(np.array([600.0, 555.0, 450.0]))
-    assert y[1] == pytest.approx(1.0, abs=0.02)
-    assert x[0] == pytest.approx(1.062, abs=0.03)
+    # the CIE 1931 table (CIE 018:2019): ȳ(555) = 1.0000, x̄(600) = 1.0622, z̄(450) = 1.7721
+    x, y, z = spectral.cie_xyz(np.array([600.0, 555.0, 450.0]))
+    assert y[1] == pytest.approx(1.0, abs=1e-4)
+    assert x[0] == pytest.approx(1.0622, abs=1e-4)
+    assert z[2] == pytest.approx(1.7721, abs=1e-4)
+    # and V(λ) is normalised so: ∫ ȳ dλ = 106.857 nm (the CIE 1931 table's sum, 1 nm steps)
+    grid, xyz = spectral.cie_table()
+    assert float(np.sum(xyz[1])) == pytest.approx(106.857, abs=1e-2)
     wavelengths, weights = spectral.channel_wavelengths(5)
     assert wavelengths.shape == weights.shape == (3, 5)
     np.testing.assert_allclose(weights.sum(axis=1), 1.0)
@@ -109,22 +112,24 @@ GREY_TOL = 1e-6
 
 @pytest.mark.parametrize("defocus", [0.0, 1.5, 5.0])
 def test_luminance_psf_is_the_photopic_sum_of_monochromatic_psfs(defocus: float) -> None:
-    from vrr.pointspread.spectral import cie_xyz, luminance_wavelengths
+    from vrr.optics.chromatic import chromatic_difference_dpt
+    from vrr.pointspread.focus_nodes import GRID_NM, focus_nodes
+    from vrr.pointspread.spectral import cie_xyz, luminance_node_count
 
     eye = vrr.Eye(vrr.Wavefront({12: 0.1, 7: 0.05}, 4.0), chromatic="luminance")
-    kernels = vrr.psf_rgb(eye, defocus_dpt=defocus, n_wavelengths=2, cache=False)
+    kernels, infos = vrr.psf_rgb(eye, defocus_dpt=defocus, n_wavelengths=2, cache=False,
+                                 return_info=True)
     n = kernels.shape[1]
-    from vrr.pointspread.spectral import luminance_node_count
-
-    wavelengths, weights = luminance_wavelengths(luminance_node_count(6, defocus))
-    assert wavelengths.size == {0.0: 6, 1.5: 5, 5.0: 3}[defocus]
-    # independent check of the nodes: equal V(λ) mass between consecutive band edges
+    v = cie_xyz(GRID_NM)[1]
+    total = defocus + chromatic_difference_dpt(GRID_NM, 555.0)
+    count = 2 * luminance_node_count(6, defocus)  # twice the cost before issue 21
+    wavelengths, weights = focus_nodes(v, total, 2.0, count)
+    assert [info.wavelength_nm for info in infos[0]] == [float(lam) for lam in wavelengths]
     assert np.all(np.diff(wavelengths) > 0) and np.isclose(weights.sum(), 1.0)
-    assert 540 < float(np.sum(wavelengths * weights)) < 575  # V(λ)'s centroid is near 560 nm
-    assert float(cie_xyz(wavelengths)[1].min()) > 0.1
+    assert 530 < float(np.sum(wavelengths * weights)) < 580  # V(λ)'s centroid is near 560 nm
     expected = sum(
         w * psf(eye, defocus_dpt=defocus, wavelength_nm=float(lam), size_px=n, cache=False)
-        for lam, w in zip(wavelengths, weights)
+        for lam, w in zip(wavelengths, weights, strict=True)
     )
     for channel in range(3):
         assert np.abs(kernels[channel] - expected / expected.sum()).max() < LUMINANCE_SUM_TOL
@@ -172,12 +177,12 @@ def test_fewer_luminance_nodes_at_large_defocus_stay_accurate() -> None:
 
     eye = vrr.Eye(vrr.Wavefront({}, 4.0), chromatic="luminance")
     kernels, infos = vrr.psf_rgb(eye, defocus_dpt=6.0, cache=False, return_info=True)
-    assert len(infos[0]) == 3
+    assert len(infos[0]) == 6  # 2 x 3: far from focus the spectral spread matters less
     n = kernels.shape[1]
     wavelengths, weights = luminance_wavelengths(24)
     reference = sum(
         w * psf(eye, defocus_dpt=6.0, wavelength_nm=float(lam), size_px=n, cache=False)
-        for lam, w in zip(wavelengths, weights)
+        for lam, w in zip(wavelengths, weights, strict=True)
     )
     assert np.abs(kernels[0] - reference / reference.sum()).sum() < FEW_NODES_L1_TOL
     single = psf(eye, defocus_dpt=6.0, wavelength_nm=float(wavelengths[12]), size_px=n,

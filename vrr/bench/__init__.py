@@ -1,7 +1,9 @@
 """Benchmarks: ``vrr bench NAME`` commands that print and save tables and plots (not tests).
 
-:mod:`~vrr.bench.psf` times each PSF method against its error to a converged reference, and
-(:mod:`~vrr.bench.full_sets`) the whole PSF set of a simulation cold and warm;
+:mod:`~vrr.bench.psf` times each PSF method against its error to the quadrature reference
+(issue 21's cases in :mod:`~vrr.bench.psf_reference`, the luminance mode's spectral sum in
+:mod:`~vrr.bench.psf_colour`), and (:mod:`~vrr.bench.full_sets`) the whole PSF set of a
+simulation cold and warm;
 :mod:`~vrr.bench.simulate` scores the layered simulation against the ray-traced eye and times
 it against the FFT floor of the same work, on the cases of :mod:`~vrr.bench.simulate_cases`
 whose renders :mod:`~vrr.bench.render_cache` keeps on disk; :mod:`~vrr.bench.sweep` times sweeps

@@ -15,6 +15,8 @@ More tables:
 * **Reference** (:mod:`vrr.bench.psf_reference`): issue 21's cases (clear, defocused and
   aberrated pupils), every method and the wave sampling before issue 21 against the quadrature
   reference on each method's own field, timed interleaved in the same process.
+* **Colour** (:mod:`vrr.bench.psf_colour`): the luminance PSF before and after issue 21
+  against the 5-nm ``V(λ)`` sum, L1 and peak.
 
 * **Airy**: the default wave PSF of a clear 2, 3 and 6 mm pupil against the exact
   pixel-integrated Airy pattern (16² Gauss-Legendre nodes per pixel), L1 and the light outside
@@ -41,7 +43,7 @@ from pathlib import Path
 import numpy as np
 from scipy.special import j1
 
-from vrr.bench import full_sets, psf_reference
+from vrr.bench import full_sets, psf_colour, psf_reference
 from vrr.bench.table import print_table
 from vrr.optics.eyefile import load_eye
 from vrr.optics.wavefront import Wavefront
@@ -91,7 +93,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeat", type=int, default=2,
                         help="timing repeats, best kept (default 2)")
     parser.add_argument("--reference-only", action="store_true",
-                        help="only the table against the quadrature reference (issue 21's cases)")
+                        help="only the tables against independent references (issue 21's "
+                             "cases against the quadrature, luminance against the 5-nm sum)")
 
 
 def _wavefront(pupil_mm: float) -> Wavefront:
@@ -145,8 +148,11 @@ def run(args: argparse.Namespace) -> int:
     reference = psf_reference.reference_rows(quick=args.quick, repeat=repeat)
     psf_reference.print_reference(reference)
     _write(reference, out / "psf_reference.csv")
+    colour = psf_colour.colour_rows(quick=args.quick)
+    psf_colour.print_colour(colour)
+    _write(colour, out / "psf_colour.csv")
     if getattr(args, "reference_only", False):
-        print(f"wrote {out / 'psf_reference.csv'}")
+        print(f"wrote {out / 'psf_reference.csv'} and {out / 'psf_colour.csv'}")
         return 0
     rows = []
     for pupil, defocus in tqdm(cases, desc="psf bench", disable=None):

@@ -20,9 +20,10 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.checks import one_of
+from vrr.optics.chromatic import chromatic_difference_dpt
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
-from vrr.pointspread import hybrid, spectral
+from vrr.pointspread import focus_nodes, hybrid, spectral
 from vrr.pointspread.cache import CacheStats, PSFCache, resolve_cache_dir
 from vrr.pointspread.engine import MAX_GROWTH, evaluate, grown_field_px, planned_field_px
 from vrr.pointspread.polynomial import TensorPolynomial
@@ -207,11 +208,11 @@ def psf_rgb(
     optics : Wavefront or Eye
         As :func:`psf`. An :class:`Eye`'s ``chromatic`` mode decides the channels:
         ``"retinal"`` and ``"none"`` give each channel its own PSF; ``"luminance"`` gives all
-        three the same PSF, the photopic ``V(λ)``-weighted mean over up to ``3 n_wavelengths``
-        wavelengths (3 for ``"simple"``; fewer beyond 1.25 D of defocus,
-        :func:`~vrr.pointspread.spectral.luminance_node_count`), each with its chromatic defocus
-        (:mod:`vrr.optics.eye`). A :class:`Wavefront` is treated as ``"retinal"`` without
-        chromatic defocus.
+        three the same PSF, the photopic ``V(λ)``-weighted mean over wavelengths placed by
+        their chromatic defocus, denser where one comes into focus
+        (:mod:`vrr.pointspread.focus_nodes`; up to ``6 n_wavelengths``, fewer beyond 1.25 D of
+        defocus), each with its chromatic defocus (:mod:`vrr.optics.eye`). A
+        :class:`Wavefront` is treated as ``"retinal"`` without chromatic defocus.
     spectrum : {"cie", "simple"}
         ``"cie"``: ``n_wavelengths`` wavelengths per channel, weighted by the clipped sRGB
         colour-matching functions (:mod:`vrr.pointspread.spectral`), each with its own chromatic
@@ -314,10 +315,10 @@ def _set_plan(
     else:
         wavelengths, weights = spectral.channel_wavelengths(n_wavelengths)
     if mode == "luminance":
-        # one photopic-weighted PSF for all three channels, from as many wavelengths as the
-        # three channels would use together
-        count = spectral.luminance_node_count(wavelengths.size, defocus_dpt)
-        nodes, node_weights = spectral.luminance_wavelengths(count)
+        # one photopic-weighted PSF for all three channels, its wavelengths placed by their
+        # chromatic defocus (vrr.pointspread.focus_nodes), at most twice as many as the three
+        # channels would use together
+        nodes, node_weights = _luminance_nodes(optics, defocus_dpt, wavelengths.size)
         wavelengths, weights = nodes[None, :], node_weights[None, :]
     options = dict(option_items)
     hybrid_set = options["method"] == "hybrid" and isinstance(optics, Eye) and spectrum == "cie"
@@ -334,6 +335,20 @@ def _set_plan(
     weights.flags.writeable = False
     key = _set_key(mode, requests, weights)
     return mode, wavelengths, weights, tuple(requests), hybrid_set, key
+
+
+def _luminance_nodes(
+    eye: Eye, defocus_dpt: float, n_channels: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The luminance mode's wavelengths and weights: V(λ) nodes placed by chromatic defocus,
+    twice :func:`spectral.luminance_node_count` of them (the cost budget of issue 21: the
+    spectral error still falls as ``n⁻²`` there, :mod:`vrr.pointspread.focus_nodes`)."""
+    grid = focus_nodes.GRID_NM
+    v = spectral.cie_xyz(grid)[1]
+    total = defocus_dpt + np.asarray(chromatic_difference_dpt(grid, eye.reference_wavelength_nm))
+    radius = 0.5 * eye.pupil_diameter_mm
+    n = 2 * spectral.luminance_node_count(n_channels, defocus_dpt)
+    return focus_nodes.focus_nodes(v, total, radius, n)
 
 
 def _hybrid_nodes(mode: str) -> tuple[np.ndarray, np.ndarray]:

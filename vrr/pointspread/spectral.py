@@ -9,8 +9,9 @@ by the XYZ -> linear sRGB matrix of IEC 61966-2-1. The blurred channel is then
     w_c(λ) = max(0, r̄_c(λ)),   380 nm ≤ λ ≤ 780 nm,
 
 clipping the negative lobes (which no physical light makes; the red channel's lobe near 440-540
-nm is what clipping removes), with ``x̄, ȳ, z̄`` from the multi-lobe Gaussian fit of Wyman, Sloan &
-Shirley (2013, JCGT 2(2):1-11), within a few % of the tabulated CIE 1931 functions. The
+nm is what clipping removes), with ``x̄, ȳ, z̄`` the CIE's own 1 nm table (CIE 018:2019,
+shipped as ``vrr/data/cie/cie1931_2deg.csv`` with its source; before issue 21 vrr used the
+Wyman-Sloan-Shirley fit, ~2e-3 off the table in ``V(λ)``). The
 wavelengths of a channel are ``n`` equal-weight nodes: the midpoints in cumulative weight of
 ``n`` bands that each hold ``1/n`` of the channel's weight (a quadrature of the weighted mean).
 
@@ -63,22 +64,32 @@ XYZ_TO_SRGB = np.array(
 )
 
 
-def _lobe(wavelength_nm: np.ndarray, mu: float, sigma_low: float, sigma_high: float) -> np.ndarray:
-    sigma = np.where(wavelength_nm < mu, sigma_low, sigma_high)
-    return np.exp(-0.5 * ((wavelength_nm - mu) / sigma) ** 2)
+@lru_cache(maxsize=1)
+def cie_table() -> tuple[np.ndarray, np.ndarray]:
+    """The CIE 1931 2° table shipped in ``vrr/data/cie/cie1931_2deg.csv``: wavelengths (nm,
+    1 nm steps, 360-830) and ``(x̄, ȳ, z̄)``, shape ``(3, n)``; read-only arrays.
+
+    The file's header cites its source (CIE 018:2019, the CIE data set, as tabulated by the
+    CVRL). ``ȳ`` is the CIE 1924 photopic luminous efficiency ``V(λ)``.
+    """
+    from vrr.resources import data_dir
+
+    lines = (data_dir() / "cie" / "cie1931_2deg.csv").read_text().splitlines()
+    rows = [line for line in lines if line and not line.startswith("#")][1:]  # past the header
+    table = np.array([[float(v) for v in row.split(",")] for row in rows])
+    wavelengths, xyz = table[:, 0].copy(), np.ascontiguousarray(table[:, 1:4].T)
+    return _read_only(wavelengths), _read_only(xyz)
 
 
 def cie_xyz(wavelength_nm: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """CIE 1931 2° colour-matching functions ``(x̄, ȳ, z̄)``, shape ``(3, ...)`` (Wyman 2013 fit)."""
+    """CIE 1931 2° colour-matching functions ``(x̄, ȳ, z̄)``, shape ``(3, ...)``.
+
+    Linear interpolation of the CIE's 1 nm table (:func:`cie_table`), 0 outside 360-830 nm.
+    ``ȳ`` is the photopic ``V(λ)`` (CIE 1924).
+    """
     lam = np.asarray(wavelength_nm, dtype=np.float64)
-    x = (
-        1.056 * _lobe(lam, 599.8, 37.9, 31.0)
-        + 0.362 * _lobe(lam, 442.0, 16.0, 26.7)
-        - 0.065 * _lobe(lam, 501.1, 20.4, 26.2)
-    )
-    y = 0.821 * _lobe(lam, 568.8, 46.9, 40.5) + 0.286 * _lobe(lam, 530.9, 16.3, 31.1)
-    z = 1.217 * _lobe(lam, 437.0, 11.8, 36.0) + 0.681 * _lobe(lam, 459.0, 26.0, 13.8)
-    return np.stack([x, y, z])
+    grid, xyz = cie_table()
+    return np.stack([np.interp(lam, grid, row, left=0.0, right=0.0) for row in xyz])
 
 
 def srgb_weights(wavelength_nm: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -130,7 +141,8 @@ def luminance_wavelengths(n: int) -> tuple[np.ndarray, np.ndarray]:
 def _luminance_nodes(n: int) -> tuple[np.ndarray, np.ndarray]:
     """:func:`luminance_wavelengths`, memoised like :func:`_channel_nodes`."""
     grid = np.linspace(*RANGE_NM, 4001)
-    return _read_only(_equal_weight_nodes(cie_xyz(grid)[1], grid, n)), _read_only(np.full(n, 1.0 / n))
+    nodes = _equal_weight_nodes(cie_xyz(grid)[1], grid, n)
+    return _read_only(nodes), _read_only(np.full(n, 1.0 / n))
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
