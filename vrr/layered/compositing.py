@@ -46,8 +46,11 @@ COMPOSITING_MODES = ("occlusion", "sum")
 #: Below this accumulated coverage the normalisation is skipped (no surface reaches the pixel).
 _EPS_COVERAGE = 1e-6
 
-KernelOfPlane = Callable[[int], npt.NDArray[np.float64]]
-KernelsOfPlanes = Callable[[Sequence[int], Callable[[], object]], Sequence[npt.NDArray[np.float64]]]
+#: ``kernel_of_plane(j, level=0)``: plane ``j``'s PSFs at the frame pitch × ``2**level``
+#: (the request's signature: /work/notes/psf-request.md, issue 21)
+KernelOfPlane = Callable[..., npt.NDArray[np.float64]]
+#: ``kernels_of_planes(js, done, *, levels=None)``: the same for many planes at once
+KernelsOfPlanes = Callable[..., Sequence[npt.NDArray[np.float64]]]
 #: Pyramid levels chosen so far, ``(level, bound)`` by PSF content and tolerance (_plane_blur)
 _LEVELS: dict[tuple, tuple[int, float]] = {}
 _LEVELS_HELD = 4096

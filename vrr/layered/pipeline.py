@@ -31,7 +31,7 @@ from vrr.layered.compositing import (
 )
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_for
 from vrr.layered.planes import jnd_step_dpt, plane_vergences, vergence_from_depth
-from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE
+from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, MAX_LEVEL
 from vrr.optics.eye import Eye
 from vrr.pointspread import METHODS, psf_rgb_planes
 
@@ -56,7 +56,8 @@ def planes_for(
 
 
 def nearest_vergence_dpt(vergences: Sequence[np.ndarray], step_dpt: float) -> float:
-    """``max_dpt`` of ``"auto"``: the largest finite vergence present (``step_dpt`` if all is sky)."""
+    """``max_dpt`` of ``"auto"``: the largest finite vergence present (``step_dpt`` if all is
+    sky)."""
     nearest = max(float(np.max(v)) for v in vergences)
     return nearest if nearest > 0.0 else float(step_dpt)
 
@@ -257,16 +258,32 @@ def _prepare(
         # rounded so that the same defocus hits the PSF cache from any focus distance
         return round(float(planes[j] - sharp), 9)
 
-    def kernels_of_planes(js, done) -> list[npt.NDArray[np.float64]]:
+    def kernels_of_planes(js, done, *, levels=None) -> list[npt.NDArray[np.float64]]:
         # vrr's engine computes the planes' sets over worker threads (a caller's own kernels
-        # are called one at a time: they need not be thread-safe)
-        return psf_rgb_planes(eye, [defocus_of(j) for j in js], pitch_arcmin=pitch,
-                              method=method, on_done=lambda _: done())
+        # are called one at a time: they need not be thread-safe); plane js[i]'s PSFs are
+        # integrated at the pitch of its pyramid level levels[i] (/work/notes/psf-request.md)
+        levels = [0] * len(js) if levels is None else list(levels)
+        if len(levels) != len(js):
+            raise ValueError(f"levels must give one pyramid level per plane ({len(js)}), "
+                             f"got {len(levels)}")
+        levels = [integer(level, "levels[i]", minimum=0, maximum=MAX_LEVEL) for level in levels]
+        out: list = [None] * len(js)
+        for level in sorted(set(levels)):
+            at = [i for i, lv in enumerate(levels) if lv == level]
+            sets = psf_rgb_planes(eye, [defocus_of(js[i]) for i in at],
+                                  pitch_arcmin=pitch * 2**level, method=method,
+                                  on_done=lambda _: done())
+            for i, k in zip(at, sets, strict=True):
+                out[i] = k
+        return out
 
-    def kernel_of_plane(j: int) -> npt.NDArray[np.float64]:
+    def kernel_of_plane(j: int, level: int = 0) -> npt.NDArray[np.float64]:
         if kernels is not None:
+            if level != 0:
+                raise ValueError(f"a caller's own kernels= are at the frame's pitch (level 0), "
+                                 f"got level {level!r}")
             return kernels(defocus_of(j))
-        return kernels_of_planes([j], lambda: None)[0]
+        return kernels_of_planes([j], lambda: None, levels=[level])[0]
 
     return dict(
         rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
