@@ -23,6 +23,7 @@ __all__ = ["colour_rows", "print_colour"]
 
 PUPILS_MM = (3.0, 7.0)
 DEFOCUS_DPT = (0.0, 1.0, 2.0, 3.0)
+#: --quick: the 3 mm pupil only, at these defocus values
 QUICK_DEFOCUS_DPT = (0.0, 1.0)
 REFERENCE_STEP_NM = 5.0
 
@@ -52,7 +53,7 @@ def _score(image: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
 def colour_rows(*, quick: bool = False) -> list[dict]:
     rows = []
     grid = np.arange(380.0, 780.0 + 1e-9, REFERENCE_STEP_NM)
-    for pupil in PUPILS_MM:
+    for pupil in PUPILS_MM[:1] if quick else PUPILS_MM:
         eye = Eye(Wavefront({}, pupil, 555.0), chromatic="luminance")
         for defocus in QUICK_DEFOCUS_DPT if quick else DEFOCUS_DPT:
             reference, _ = _weighted(eye, defocus, grid, spectral.cie_xyz(grid)[1])

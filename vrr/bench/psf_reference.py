@@ -42,7 +42,8 @@ CASES = (
     ("spherical j12 0.2", {12: 0.2}, 6.0, 0.0),
     ("keratoconus-like", {7: -0.5, 6: 0.25, 12: 0.15}, 6.0, 0.0),
 )
-QUICK_CASES = (0, 4, 7, 8, 10, 13)
+#: --quick: clear 3 mm, 1 D at 3 mm, coma (a few seconds)
+QUICK_CASES = (1, 4, 10)
 #: (label, psf() keyword arguments, sampling before issue 21)
 VARIANTS = (
     ("auto before", {"method": "auto"}, True),
