@@ -1,4 +1,5 @@
-"""The sign chain of vrr.pointspread.api: tilt and coma land where the slopes say, in the patient's view.
+"""The sign chain of vrr.pointspread.api: tilt and coma land where the slopes say, in the
+patient's view.
 
 OSA +x (the patient's LEFT) appears on the image's left, +y up; columns increase to the patient's
 right, rows downward. ``c(1,1) = +1 µm`` over 6 mm tilts the wavefront by 2/3 mrad = 2.29′, which
@@ -92,7 +93,8 @@ def test_geometric_coma_skew_matches_the_pupil_integral(j: int, axis: int) -> No
 
 @pytest.mark.parametrize(
     "coefficients, flip_axis",
-    [({8: 2.5, 4: -1.0}, 1), ({7: 2.5, 4: 1.0}, 0), ({2: 10.0, 4: 10.0}, 1), ({1: -10.0, 4: -10.0}, 0)],
+    [({8: 2.5, 4: -1.0}, 1), ({7: 2.5, 4: 1.0}, 0), ({2: 10.0, 4: 10.0}, 1),
+     ({1: -10.0, 4: -10.0}, 0)],
 )
 def test_wave_and_geometric_agree_for_large_aberrations(
     coefficients: dict[int, float], flip_axis: int
