@@ -106,9 +106,10 @@ def load_eye_arg(args: argparse.Namespace, name: str | None = None) -> Any:
     """The eye of ``args.eye`` (or ``name``) with ``--pupil`` and ``--chromatic`` applied."""
     from vrr.optics.eyefile import load_eye
 
+    pupil = getattr(args, "pupil", None)
     return load_eye(
         args.eye if name is None else name,
-        pupil_diameter_mm=getattr(args, "pupil", None),
+        pupil_diameter_mm=None if pupil == "auto" else pupil,
         chromatic=getattr(args, "chromatic_mode", None),
     )
 
@@ -118,10 +119,21 @@ def add_pupil(
     *,
     required: bool = False,
     help: str = "viewing pupil diameter, mm (default: the eye's; at most its measured pupil)",
+    auto: bool = False,
 ) -> None:
-    """``--pupil MM``."""
-    parser.add_argument("--pupil", type=float, default=None, required=required, metavar="MM",
-                        help=help)
+    """``--pupil MM`` (or ``--pupil auto`` with ``auto``: from the adapting luminance)."""
+    parser.add_argument("--pupil", type=_pupil_auto if auto else float, default=None,
+                        required=required, metavar="MM|auto" if auto else "MM", help=help)
+
+
+def _pupil_auto(text: str) -> float | str:
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"must be a diameter in mm or 'auto', got {text!r}") from None
 
 
 def add_focus(

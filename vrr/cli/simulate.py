@@ -49,7 +49,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                                       "multilayer (ViewLayer.Combined + Depth.Z), or others'")
     options.add_eye(parser, required=True)
     options.add_focus(parser, required=True)
-    options.add_pupil(parser)
+    options.add_pupil(parser, auto=True, help=(
+        "viewing pupil diameter, mm, or 'auto': Watson & Yellott's (2012) pupil for the "
+        "frame's mean luminance and the eye's age (needs an EXR in cd/m^2, as night-road's) "
+        "(default: the eye's; at most its measured pupil)"))
     parser.add_argument("--step", type=_step, default=0.25, metavar="D",
                         help="dioptric plane spacing, D, or 'auto' for the pupil (default 0.25)")
     parser.add_argument("--max-dpt", type=float, default=None, metavar="D",
@@ -98,9 +101,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     png = parser.add_argument_group("PNG output")
     png.add_argument("--exposure", type=float, default=None, metavar="EV",
                      help="exposure in stops applied before encoding (default 0)")
-    png.add_argument("--tone", choices=("clip", "reinhard"), default=None,
-                     help="highlights above white are clipped (with a warning) or compressed "
-                          "by x/(1+x) (default clip)")
+    png.add_argument("--tone", choices=("clip", "reinhard", "photographic"), default=None,
+                     help="highlights above white are clipped (with a warning), compressed "
+                          "by x/(1+x), or mapped by Reinhard's global operator on luminance "
+                          "with --adapting (default clip; photographic for an EXR in cd/m^2)")
+    png.add_argument("--adapting", type=float, default=None, metavar="CD_M2",
+                     help="adapting luminance of --tone photographic, cd/m^2 (default: 1 for "
+                          "an EXR in cd/m^2, else the input's log-average luminance; printed)")
     png.add_argument("--bits", type=int, choices=(8, 16), default=None,
                      help="bits per channel (default 8)")
     options.add_output(parser, suffixes=_OUTPUT_SUFFIXES)
@@ -126,7 +133,8 @@ def _run(args: argparse.Namespace) -> int:
     png = output.suffix.lower() == ".png"
     if not png:
         given = [flag for flag, value in (("--exposure", args.exposure), ("--tone", args.tone),
-                                          ("--bits", args.bits)) if value is not None]
+                                          ("--bits", args.bits), ("--adapting", args.adapting))
+                 if value is not None]
         if given:
             raise ValueError(f"{', '.join(given)} apply to PNG output only; EXR output stays "
                              f"linear HDR (drop {'them' if len(given) > 1 else 'it'} or write .png)")
@@ -154,6 +162,7 @@ def _run(args: argparse.Namespace) -> int:
     # the EXR's margin: simulate warns (one line) of the border it leaves approximate and
     # returns the data window less it on every side, in which the frame sits at (y, x) − margin
     margin = window.overscan_px
+    eye = _night_pupil(args, plan, eye, window.crop(rgb), pitch)
     result = vrr.simulate(
         rgb, depth, eye,
         focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=step,
@@ -164,8 +173,9 @@ def _run(args: argparse.Namespace) -> int:
     frame = result[window.y - margin : window.y - margin + window.height,
                    window.x - margin : window.x - margin + window.width]
     if png:
-        write_png(output, frame, exposure_ev=args.exposure or 0.0, tone=args.tone or "clip",
-                  bits=args.bits or 8)
+        tone, adapting = _tone(args, plan, window.crop(rgb))
+        write_png(output, frame, exposure_ev=args.exposure or 0.0, tone=tone,
+                  bits=args.bits or 8, adapting_cd_m2=adapting)
     else:
         # Z is the input's first-surface depth, so the file reads back with vrr.read_exr and
         # can be simulated again; the simulated colour itself has no single depth
@@ -177,6 +187,55 @@ def _run(args: argparse.Namespace) -> int:
     print(f"wrote {output} ({frame.shape[1]}x{frame.shape[0]}, eye {args.eye}, "
           f"focus {focus:g} m, {args.compositing})", file=sys.stderr)
     return 0
+
+
+def _in_cd_m2(plan) -> bool:
+    return plan.attributes.get("vrr.units", "") == "cd/m^2"
+
+
+def _night_pupil(args: argparse.Namespace, plan, eye, frame, pitch: float):
+    """The eye with ``--pupil auto``'s Watson & Yellott pupil (or as it is)."""
+    if args.pupil != "auto":
+        return eye
+    import dataclasses
+    import warnings
+
+    from vrr.optics.pupil_size import luminance_cd_m2, unified_pupil_mm
+
+    if not _in_cd_m2(plan):
+        raise ValueError(f"--pupil auto needs an EXR whose colour is in cd/m^2 (vrr.units, as "
+                         f"'vrr render night-road' writes); {plan.file!r} does not say so: "
+                         f"give --pupil MM")
+    mean = float(luminance_cd_m2(frame).mean())
+    field = frame.shape[0] * frame.shape[1] * (pitch / 60.0) ** 2
+    pupil = unified_pupil_mm(mean, field, eye.age_years)
+    measured = eye.wavefront.pupil_diameter_mm
+    age = "reference age 28.58" if eye.age_years is None else f"age {eye.age_years:g}"
+    print(f"vrr simulate: --pupil auto: {pupil:.2f} mm (Watson & Yellott 2012: mean "
+          f"{mean:.3g} cd/m^2 over {field:.0f} deg^2, both eyes, {age})", file=sys.stderr)
+    if pupil > measured:
+        warnings.warn(f"--pupil auto gives {pupil:.2f} mm, larger than the eye's measured "
+                      f"{measured:g} mm; simulating at {measured:g} mm", stacklevel=2)
+        pupil = measured
+    return dataclasses.replace(eye, pupil_diameter_mm=pupil)
+
+
+def _tone(args: argparse.Namespace, plan, frame) -> tuple[str, float | None]:
+    """``--tone`` (photographic by default for an EXR in cd/m^2) and its adapting luminance."""
+    tone = args.tone or ("photographic" if _in_cd_m2(plan) else "clip")
+    if args.adapting is not None and tone != "photographic":
+        raise ValueError("--adapting applies to --tone photographic only")
+    if tone != "photographic":
+        return tone, None
+    from vrr.io.tonemap import NIGHT_ADAPTING_CD_M2, log_average_cd_m2
+
+    if args.adapting is not None:
+        adapting = positive(args.adapting, "--adapting")
+    else:
+        adapting = NIGHT_ADAPTING_CD_M2 if _in_cd_m2(plan) else log_average_cd_m2(frame)
+    print(f"vrr simulate: PNG tone photographic (Reinhard 2002, global), adapting luminance "
+          f"{adapting:.3g} cd/m^2", file=sys.stderr)
+    return tone, adapting
 
 
 def read_exr_targets_of(plan) -> dict[str, float]:

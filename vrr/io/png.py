@@ -9,6 +9,10 @@ Linear colour ``x`` is scaled by ``2^exposure_ev``, then highlights above 1 are 
     ``x / (1 + x)`` per channel (Reinhard et al. 2002, global operator), which maps
     ``[0, ∞)`` onto ``[0, 1)`` smoothly: no clipping, highlights compressed, mid-tones darkened
     (0.18 → 0.15).
+``"photographic"``
+    Reinhard's global operator on luminance with a stated adapting luminance
+    ``adapting_cd_m2`` (default: the image's log-average), for HDR scenes in cd/m² such as
+    ``night-road`` (:mod:`vrr.io.tonemap`; after the exposure).
 
 The result is encoded with the sRGB transfer function (IEC 61966-2-1:
 ``12.92 x`` for ``x ≤ 0.0031308``, else ``1.055 x^(1/2.4) − 0.055``) and quantised with
@@ -30,7 +34,7 @@ from vrr.io.atomic import atomic_path, check_output
 
 __all__ = ["TONES", "srgb_encode", "srgb_decode", "to_display", "write_png", "read_png"]
 
-TONES = ("clip", "reinhard")
+TONES = ("clip", "reinhard", "photographic")
 
 
 def srgb_encode(linear: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -46,7 +50,8 @@ def srgb_decode(encoded: npt.ArrayLike) -> npt.NDArray[np.float64]:
 
 
 def to_display(
-    rgb: npt.ArrayLike, *, exposure_ev: float = 0.0, tone: str = "clip", bits: int = 8
+    rgb: npt.ArrayLike, *, exposure_ev: float = 0.0, tone: str = "clip", bits: int = 8,
+    adapting_cd_m2: float | None = None,
 ) -> npt.NDArray[np.integer]:
     """Linear HDR ``(H, W, 3)`` → sRGB-encoded integers (uint8 or uint16).
 
@@ -70,7 +75,12 @@ def to_display(
     if bits not in (8, 16):
         raise ValueError(f"bits must be 8 or 16, got {bits!r}")
     scaled = np.maximum(image * 2.0**exposure_ev, 0.0)
-    if tone == "reinhard":
+    if tone == "photographic":
+        from vrr.io.tonemap import log_average_cd_m2, photographic
+
+        adapting = log_average_cd_m2(scaled) if adapting_cd_m2 is None else adapting_cd_m2
+        scaled = photographic(scaled, adapting)
+    elif tone == "reinhard":
         scaled = scaled / (1.0 + scaled)
     else:
         over = np.any(scaled > 1.0, axis=-1)
@@ -94,12 +104,14 @@ def write_png(
     exposure_ev: float = 0.0,
     tone: str = "clip",
     bits: int = 8,
+    adapting_cd_m2: float | None = None,
 ) -> Path:
     """Write a linear HDR image as an sRGB PNG, atomically (see the module notes)."""
     from PIL import Image
 
     target = check_output(path, (".png",))  # before any work
-    pixels = to_display(rgb, exposure_ev=exposure_ev, tone=tone, bits=bits)
+    pixels = to_display(rgb, exposure_ev=exposure_ev, tone=tone, bits=bits,
+                        adapting_cd_m2=adapting_cd_m2)
     with atomic_path(target, (".png",)) as temp:
         if bits == 8:
             Image.fromarray(pixels, mode="RGB").save(temp, format="PNG")

@@ -419,6 +419,10 @@ def render_scene(
     }
     if margin_note is not None:
         attributes["vrr.overscan"] = margin_note
+    if not isinstance(scene, Mapping):  # a scene in physical units says so (night-road)
+        units = {**scene_defaults(scene_path(scene)), **scene_params}.get("units")
+        if units:
+            attributes["vrr.units"] = str(units)
     result = RenderResult(
         layers=list(zip(colours, depths, strict=True)), overscan_px=int(overscan_px),
         pitch_arcmin=pitch,
