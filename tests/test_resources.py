@@ -18,7 +18,7 @@ def test_bundled_names():
         "emmetrope", "myope-2d", "astigmatic", "lasik-night", "keratoconus", "typical-6mm",
         "presbyope-60",
     }
-    assert resources.scene_names() == ["chart", "cubes", "road"]
+    assert resources.scene_names() == ["chart", "cubes", "night-road", "road"]
     assert {p.name for p in resources.meshes_dir().glob("*.ply")} >= {"letter_E.ply"}
 
 
@@ -42,7 +42,7 @@ def test_scene_path_by_name_or_file(tmp_path, monkeypatch):
     assert resources.scene_path("road.xml") == Path("road.xml")  # a file here wins
     assert resources.scene_path(mine) == mine
     with pytest.raises(FileNotFoundError, match=r"'nowhere' is neither a file nor a bundled "
-                                                r"scene \(bundled: chart, cubes, road\)"):
+                                                r"scene \(bundled: chart, cubes, night-road, road\)"):
         resources.scene_path("nowhere")
     with pytest.raises(FileNotFoundError, match="bundled"):
         resources.scene_path("sub/road.xml")  # a path is never taken as a name

@@ -60,7 +60,7 @@ def test_bundled_scene_by_name_from_another_folder(variant, tmp_path, monkeypatc
     assert read_exr_targets(tmp_path / "c.exr")["white"] == pytest.approx(0.1, rel=1e-4)
     assert main(["render", "--list"]) == 0
     listed = dict(line.split("\t") for line in capsys.readouterr().out.splitlines())
-    assert set(listed) == {"chart", "cubes", "road", "meshes"}
+    assert set(listed) == {"chart", "cubes", "night-road", "road", "meshes"}
     assert listed["road"] == str(SCENES / "road.xml")
 
 

@@ -34,7 +34,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("scene", nargs="?", metavar="SCENE",
                         help="Mitsuba scene XML, or a bundled scene's name: "
-                             "road, cubes, chart ('vrr render --list')")
+                             "road, cubes, chart, night-road ('vrr render --list')")
     parser.add_argument("-D", dest="params", action="append", default=[], metavar="NAME=VALUE",
                         help="value for one of the scene's <default> parameters (repeatable; "
                         "as in Mitsuba's own command line)")
