@@ -206,3 +206,25 @@ def test_the_gallery_is_the_same_bytes_at_the_same_seed(figures, tmp_path, monke
     assert [p.name for p in first] == [image.name for image in cubes]
     for a, b in zip(first, second):
         assert a.read_bytes() == b.read_bytes(), a.name
+
+
+def test_night_veil_above_the_headlamps_grows_with_age_and_cataract(figures):
+    """The sky 5 deg above the oncoming headlamps: the veil orders the eyes as their log s."""
+    from vrr.figures.night import COARSER
+
+    folder = figures / "night"
+    width, height = (n // COARSER for n in TINY.frame(NATIVE_FRAMES["night-road"]))
+    pitch_deg = TINY.pitch_arcmin * COARSER / 60.0
+    # headlamps 58 m ahead, 3.5 m to the left (the image's left is world +x), 0.65 m below
+    col = int(round(width / 2 - np.degrees(np.arctan2(3.5, 58.0)) / pitch_deg))
+    row = int(round(height / 2 + np.degrees(np.arctan2(0.65, 58.0)) / pitch_deg - 5 / pitch_deg))
+    patch = (slice(row - 2, row + 3), slice(col - 3, col + 4))
+
+    def veil(stem):
+        image = pixels(folder / f"{stem}.png")
+        assert image.shape == (height, width, 3), stem
+        return float(image[patch].mean())
+
+    order = [veil(s) for s in ("pinhole", "young", "age70", "cataract_early", "cataract_advanced")]
+    assert order == sorted(order) and order[-1] > order[1] + 0.1, order
+    assert (folder / "glare.png").is_file()

@@ -28,7 +28,8 @@ from vrr.resources import scene_path
 __all__ = ["FigureContext", "Render", "Timings", "NATIVE_FRAMES", "view_label"]
 
 #: Native frame of each bundled scene at 0.5′ per pixel (width, height), as their films say.
-NATIVE_FRAMES = {"road": (1024, 768), "cubes": (640, 480), "chart": (640, 480)}
+NATIVE_FRAMES = {"road": (1024, 768), "cubes": (640, 480), "chart": (640, 480),
+                 "night-road": (2560, 1440)}
 
 
 @dataclass
@@ -114,9 +115,13 @@ class FigureContext:
         return path
 
     # ------------------------------------------------------------------ renders
-    def render(self, scene: str, *, layers: int = 2, **params: Any) -> Render:
-        """A pinhole render of a bundled scene at this size (colour, depth, peeled layers)."""
-        return self._render(scene, layers=layers, spp=self.size.spp, **params)
+    def render(self, scene: str, *, layers: int = 2, coarser: int = 1, **params: Any) -> Render:
+        """A pinhole render of a bundled scene at this size (colour, depth, peeled layers).
+
+        ``coarser`` pixels ``coarser`` times the size's pitch over the same field (the night
+        figure: glare spans degrees, not arcminutes).
+        """
+        return self._render(scene, layers=layers, spp=self.size.spp, coarser=coarser, **params)
 
     def ray_traced(self, scene: str, *, eye: str, focus_distance_m: float, **options: Any) -> Render:
         """A render through the ray-traced eye (``vrr_eye`` sensor) at ``truth_spp``."""
@@ -128,22 +133,24 @@ class FigureContext:
         from vrr.io.exr import read_exr_targets
 
         path = scene_path(scene)
-        width, height = self.size.frame(NATIVE_FRAMES[scene])
-        arguments = dict(arguments, width=width, height=height,
-                         pitch_arcmin=self.size.pitch_arcmin, seed=self.seed)
+        coarser = int(arguments.pop("coarser", 1))
+        width, height = (max(8, n // coarser) for n in self.size.frame(NATIVE_FRAMES[scene]))
+        pitch = self.size.pitch_arcmin * coarser
+        arguments = dict(arguments, width=width, height=height, pitch_arcmin=pitch,
+                         seed=self.seed)
         kept = self.cache.render_path(path, arguments)
-        what = f"{scene} {width}x{height} at {self.size.pitch_arcmin:g}′, {arguments['spp']} spp"
+        what = f"{scene} {width}x{height} at {pitch:g}′, {arguments['spp']} spp"
         if "eye" in arguments:
             what += f", ray-traced eye {arguments['eye']}"
         if kept is not None and kept.is_file():
             self.say(f"render {what}: from the cache")
-            return Render(vrr.read_layers(kept), read_exr_targets(kept), self.size.pitch_arcmin, kept)
+            return Render(vrr.read_layers(kept), read_exr_targets(kept), pitch, kept)
         started = time.perf_counter()
         result = vrr.render_scene(path, kept, progress=self.progress, **arguments)
         seconds = time.perf_counter() - started
         self.timings.render_s += seconds
         self.say(f"render {what}: {seconds:.1f} s")
-        return Render(result.layers, dict(result.targets), self.size.pitch_arcmin, kept)
+        return Render(result.layers, dict(result.targets), pitch, kept)
 
     # ------------------------------------------------------------------ simulation
     def see(

@@ -35,6 +35,7 @@ FIGURES = {
     "occlusion": "occlusion",
     "before-after": "before_after",
     "speed": "speed",
+    "night": "night",
 }
 #: The cache folder's name inside the output folder, unless one is given.
 DEFAULT_CACHE_NAME = ".cache"
