@@ -14,7 +14,7 @@ from vrr.cli.options import add_actions, add_command
 __all__ = ["BENCHMARKS", "add_parser"]
 
 #: The benchmarks, each the module ``vrr.bench.NAME``.
-BENCHMARKS = ("psf", "simulate", "sweep", "border")
+BENCHMARKS = ("psf", "simulate", "sweep", "border", "scatter")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

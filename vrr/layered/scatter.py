@@ -114,6 +114,25 @@ def scatter_kernel(glare: GlareSpread, pitch_arcmin: float,
     return kernel, fraction
 
 
+@lru_cache(maxsize=8)
+def _kernel_spectrum(glare: GlareSpread, pitch_arcmin: float, shape: tuple[int, int]):
+    """FFT size and the kernel's spectrum, the kernel wrapped about (0, 0) (a circular
+    convolution of size >= 2 h - 1 equals the linear one on the image: the kernel reaches
+    at most h - 1 pixels, so nothing wraps back into it)."""
+    kernel, _ = scatter_kernel(glare, pitch_arcmin, shape)
+    h, w = shape
+    size = (sfft.next_fast_len(2 * h - 1, real=True), sfft.next_fast_len(2 * w - 1, real=True))
+    ky, kx = kernel.shape[0] // 2, kernel.shape[1] // 2
+    wrapped = np.zeros(size)
+    wrapped[:ky + 1, :kx + 1] = kernel[ky:, kx:]
+    wrapped[size[0] - ky:, :kx + 1] = kernel[:ky, kx:]
+    wrapped[:ky + 1, size[1] - kx:] = kernel[ky:, :kx]
+    wrapped[size[0] - ky:, size[1] - kx:] = kernel[:ky, :kx]
+    spectrum = sfft.rfft2(wrapped, workers=-1)
+    spectrum.setflags(write=False)
+    return size, spectrum
+
+
 def scatter_light(image: npt.ArrayLike, glare: GlareSpread, *, pitch_arcmin: float,
                   coarse_pitch_arcmin: float = COARSE_PITCH_ARCMIN) -> npt.NDArray[np.float32]:
     """``image`` seen through the eye's intraocular scatter (module notes).
@@ -145,13 +164,9 @@ def scatter_light(image: npt.ArrayLike, glare: GlareSpread, *, pitch_arcmin: flo
     stack = np.moveaxis(rgb, -1, 0)
     coarse = (downsample(stack, s) if s > 1 else stack).astype(np.float64) * (s * s)
     hc, wc = coarse.shape[1:]
-    kernel, fraction = scatter_kernel(glare, pitch_arcmin * s, (hc, wc))
-    size = (sfft.next_fast_len(hc + kernel.shape[0] - 1, real=True),
-            sfft.next_fast_len(wc + kernel.shape[1] - 1, real=True))
-    spectrum = sfft.rfft2(coarse, s=size, workers=-1) * sfft.rfft2(kernel, s=size, workers=-1)
-    full = sfft.irfft2(spectrum, s=size, workers=-1)
-    ky, kx = kernel.shape[0] // 2, kernel.shape[1] // 2
-    scattered = np.maximum(full[:, ky:ky + hc, kx:kx + wc], 0.0)  # FFT round-off
+    size, spectrum = _kernel_spectrum(glare, pitch_arcmin * s, (hc, wc))
+    full = sfft.irfft2(sfft.rfft2(coarse, s=size, workers=-1) * spectrum, s=size, workers=-1)
+    scattered = np.maximum(full[:, :hc, :wc], 0.0)  # FFT round-off
     if s == 1:
         fine = scattered.astype(np.float32)
     else:
@@ -161,6 +176,7 @@ def scatter_light(image: npt.ArrayLike, glare: GlareSpread, *, pitch_arcmin: flo
         ratio = np.divide(scattered, blocks, out=np.zeros_like(blocks), where=blocks > 0.0)
         fine.reshape(3, hc, s, wc, s)[...] *= ratio.astype(np.float32)[:, :, None, :, None]
         fine = fine[:, :h, :w]
+    fraction = _disk(glare, float(pitch_arcmin * s))[1]
     out = rgb * np.float32(1.0 - fraction)
     out += np.moveaxis(fine, 0, -1)
     return out

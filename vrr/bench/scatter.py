@@ -1,0 +1,138 @@
+"""``vrr bench scatter``: what the eye's intraocular scatter adds to a warm frame, and its error.
+
+For each case a seeded RGB-D frame (a textured ground receding from 0.1 m to 60 m under a sky,
+as the road) is simulated with warm PSFs, ``scatter=False`` and ``scatter=True`` interleaved,
+``--repeats`` times each in the same process; the medians and their ratio are the cost, next
+to :func:`vrr.layered.scatter.scatter_light` alone (its kernel cached, as in a warm frame).
+The error row is the validation of the tests, printed: a point source's veil at 2°, 4°, 8°,
+12° through the coarse level against the CIE 146 General equation, at 2′ pixels.
+
+Saves ``scatter.csv`` (timings) and ``scatter_veil.csv`` (veil errors) under ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+DESCRIPTION = "intraocular scatter: seconds it adds to a warm frame, veil error against CIE 146"
+
+#: (name, width, height, pitch_arcmin, overscan_px, eye).
+CASES = (
+    ("road 0.5'", 1024, 768, 0.5, 8, "presbyope-60"),
+    ("night 2'", 640, 360, 2.0, 8, "cataract-advanced"),
+)
+ANGLES_DEG = (2.0, 4.0, 8.0, 12.0)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--repeats", type=int, default=5, help="timed runs of each (default 5)")
+    parser.add_argument("--quick", action="store_true", help="the night case only, 3 repeats")
+
+
+def _frame(width: int, height: int, pitch_arcmin: float, margin: int):
+    """Seeded texture on a ground plane 1.2 m below the eye under an infinitely far sky."""
+    rng = np.random.default_rng(25)
+    h, w = height + 2 * margin, width + 2 * margin
+    rgb = rng.random((h, w, 3)).astype(np.float32)
+    below = (np.arange(h) - (h - 1) / 2.0) * math.radians(pitch_arcmin / 60.0)
+    depth = np.where(below > 0, 1.2 / np.tan(np.maximum(below, 1e-9)), np.inf)
+    depth = np.clip(depth, 0.1, np.inf)
+    depth = np.where(depth > 60.0, np.inf, depth)
+    return rgb, np.repeat(depth[:, None], w, axis=1).astype(np.float32)
+
+
+def _time_case(name, width, height, pitch, margin, eye_name, repeats) -> dict:
+    import warnings
+
+    import vrr
+    from vrr.layered.scatter import scatter_light
+
+    rgb, depth = _frame(width, height, pitch, margin)
+    eye = vrr.load_eye(eye_name)
+    kwargs = dict(focus_distance_m=math.inf, pitch_arcmin=pitch, overscan_px=margin,
+                  progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for scatter in (False, True):  # warm: PSFs and the scatter kernel
+            vrr.simulate(rgb, depth, eye, scatter=scatter, **kwargs)
+        times = {False: [], True: []}
+        for _ in range(repeats):
+            for scatter in (False, True):
+                started = time.perf_counter()
+                vrr.simulate(rgb, depth, eye, scatter=scatter, **kwargs)
+                times[scatter].append(time.perf_counter() - started)
+    alone = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        scatter_light(rgb, eye.glare_spread, pitch_arcmin=pitch)
+        alone.append(time.perf_counter() - started)
+    off, on = float(np.median(times[False])), float(np.median(times[True]))
+    return {"case": name, "frame": f"{width}x{height}+{margin}", "pitch_arcmin": pitch,
+            "eye": eye_name, "off_s": off, "on_s": on, "ratio": on / off,
+            "scatter_alone_s": float(np.median(alone))}
+
+
+def veil_errors() -> list[dict]:
+    """The point-source veil at :data:`ANGLES_DEG` against CIE 146 (2′ pixels; as the tests)."""
+    from vrr.layered.scatter import scatter_light
+    from vrr.optics.scatter import GlareSpread, cie_general_deg_sr
+
+    pitch, n = 2.0, 2 * 370 + 1
+    image = np.zeros((n, n, 3), np.float32)
+    image[n // 2, n // 2] = 1.0
+    e_glare = math.radians(pitch / 60.0) ** 2
+    rows = []
+    for age in (25.0, 70.0):
+        for p in (0.5, 1.0):
+            glare = GlareSpread.from_age(age, p)
+            out = scatter_light(image, glare, pitch_arcmin=pitch)[..., 0]
+            c = n // 2
+            row = {"age": age, "pigmentation": p}
+            for theta in ANGLES_DEG:
+                k = int(round(theta * 60.0 / pitch))
+                veil = (out[c, c + k] + out[c, c - k] + out[c + k, c] + out[c - k, c]) / 4.0
+                cie = float(cie_general_deg_sr(theta, glare.age_factor, p))
+                row[f"err_{theta:g}deg"] = veil / e_glare / cie - 1.0
+            rows.append(row)
+    return rows
+
+
+def _write(path: Path, rows: list[dict]) -> None:
+    with open(path, "w", newline="") as handle:
+        handle.write(f"# vrr bench scatter, {platform.node()}, {os.cpu_count()} cpus\n")
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def run(args: argparse.Namespace) -> int:
+    from vrr.bench.table import print_table
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cases = CASES[1:] if args.quick else CASES
+    repeats = 3 if args.quick else max(1, int(args.repeats))
+    rows = [_time_case(*case, repeats) for case in cases]
+    print_table(f"{'case':10s} {'frame':>14s} {'eye':>18s} {'off s':>7s} {'on s':>7s} "
+                f"{'ratio':>6s} {'scatter s':>9s}",
+                (f"{r['case']:10s} {r['frame']:>14s} {r['eye']:>18s} {r['off_s']:7.3f} "
+                 f"{r['on_s']:7.3f} {r['ratio']:6.3f} {r['scatter_alone_s']:9.3f}" for r in rows),
+                title=f"warm frames, medians of {repeats} (same process, interleaved)")
+    _write(out / "scatter.csv", rows)
+    veils = veil_errors()
+    print_table(f"{'age':>4s} {'p':>4s} " + " ".join(f"{t:>7g}°" for t in ANGLES_DEG),
+                (f"{r['age']:4g} {r['pigmentation']:4g} "
+                 + " ".join(f"{100 * r[f'err_{t:g}deg']:+7.2f}%" for t in ANGLES_DEG)
+                 for r in veils),
+                title="point-source veil against the CIE 146 General equation (2' pixels)")
+    _write(out / "scatter_veil.csv", veils)
+    print(f"saved {out / 'scatter.csv'} and {out / 'scatter_veil.csv'}")
+    return 0
