@@ -82,15 +82,18 @@ def _full_sum(quadrant: np.ndarray) -> float:
                  + 2.0 * quadrant[1:, 0].sum() + quadrant[0, 0])
 
 
-@lru_cache(maxsize=16)
+@lru_cache(maxsize=4)
 def _disk(glare: GlareSpread, pitch_arcmin: float) -> tuple[np.ndarray, float]:
-    """The quadrant out to the GSF's 100° and its sum over the plane (cached per eye and pitch;
-    the key is the frozen GlareSpread and the pitch, all the inputs)."""
+    """The quadrant out to the GSF's 100° (float32: 9 MB at 4′) and its sum over the plane in
+    float64 (cached per eye and pitch; the key is the frozen GlareSpread and the pitch, all the
+    inputs)."""
     pitch_deg = pitch_arcmin / 60.0
     n = int(math.ceil(GSF_DOMAIN_DEG[1] / pitch_deg)) + 1
     quadrant = _quadrant(glare, pitch_deg, n, n)
+    total = _full_sum(quadrant)
+    quadrant = quadrant.astype(np.float32)
     quadrant.setflags(write=False)
-    return quadrant, _full_sum(quadrant)
+    return quadrant, total
 
 
 def scatter_kernel(glare: GlareSpread, pitch_arcmin: float,
@@ -108,7 +111,7 @@ def scatter_kernel(glare: GlareSpread, pitch_arcmin: float,
     quadrant, fraction = _disk(glare, float(pitch_arcmin))
     h, w = shape
     ny, nx = min(h, quadrant.shape[0]), min(w, quadrant.shape[1])
-    q = quadrant[:ny, :nx]
+    q = quadrant[:ny, :nx].astype(np.float64)
     half = np.concatenate([q[:0:-1], q], axis=0)
     kernel = np.concatenate([half[:, :0:-1], half], axis=1)
     return kernel, fraction
