@@ -36,9 +36,10 @@ if TYPE_CHECKING:
 __all__ = ["SIMULATE_SETTINGS", "PNG_SETTINGS", "SceneInput", "FrameResult", "read_scene",
            "render_frame"]
 
-#: :func:`vrr.simulate` options of every sweep frame (part of each frame's content key).
+#: :func:`vrr.simulate` options of every sweep frame (part of each frame's content key;
+#: ``scatter``: the eye's own intraocular scatter, on for an eye with an age or a log s).
 SIMULATE_SETTINGS = {"step_dpt": 0.25, "max_dpt": 10.0, "compositing": "occlusion",
-                     "method": "auto", "layers": "all"}
+                     "method": "auto", "layers": "all", "scatter": "eye"}
 #: :func:`vrr.io.png.write_png` options of PNG frames (part of the key).
 PNG_SETTINGS = {"exposure_ev": 0.0, "tone": "clip", "bits": 8}
 _CHUNK = 1 << 20
