@@ -175,7 +175,7 @@ def scatter_light(image: npt.ArrayLike, glare: GlareSpread, *, pitch_arcmin: flo
     else:
         # bilinear back up, then each coarse block rescaled to hold exactly its coarse light
         fine = upsample((scattered / (s * s)).astype(np.float32), s, (hc * s, wc * s))
-        blocks = fine.reshape(3, hc, s, wc, s).sum(axis=(2, 4), dtype=np.float64)
+        blocks = downsample(fine, s).astype(np.float64) * (s * s)
         ratio = np.divide(scattered, blocks, out=np.zeros_like(blocks), where=blocks > 0.0)
         fine.reshape(3, hc, s, wc, s)[...] *= ratio.astype(np.float32)[:, :, None, :, None]
         fine = fine[:, :h, :w]
