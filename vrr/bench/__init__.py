@@ -6,7 +6,9 @@
 it against the FFT floor of the same work, on the cases of :mod:`~vrr.bench.simulate_cases`
 whose renders :mod:`~vrr.bench.render_cache` keeps on disk; :mod:`~vrr.bench.sweep` times sweeps
 on Dask against the number of workers and a plain loop; :mod:`~vrr.bench.border` scores the
-frame's edge band with and without a margin; :mod:`~vrr.bench.table` prints their text tables.
+frame's edge band with and without a margin; :mod:`~vrr.bench.scatter` times the eye's
+intraocular scatter on a warm frame and prints its veil against CIE 146;
+:mod:`~vrr.bench.table` prints their text tables.
 The command is :mod:`vrr.cli.bench`.
 """
 

@@ -6,8 +6,9 @@ Figure modules, one per figure, each with ``TITLE`` and ``make(context)``:
 RAYS), :mod:`~vrr.figures.chart` (a letter chart through defocus, Krueger et al.),
 :mod:`~vrr.figures.psf_sheet` (every preset's wavefront, PSFs and MTF),
 :mod:`~vrr.figures.occlusion` (one depth edge: RAYS sum, vrr, ray-traced eye),
-:mod:`~vrr.figures.before_after` (a patient before and after correction) and
-:mod:`~vrr.figures.speed` (``vrr bench``'s speed against error).
+:mod:`~vrr.figures.before_after` (a patient before and after correction),
+:mod:`~vrr.figures.speed` (``vrr bench``'s speed against error) and
+:mod:`~vrr.figures.night` (the night road: glare by age, cataract and LASIK, against CIE 146).
 
 Shared parts: :mod:`~vrr.figures.registry` (the names, running them), :mod:`~vrr.figures.context`
 (renders, simulations, progress, timings), :mod:`~vrr.figures.cache` (renders and PSFs kept

@@ -5,7 +5,8 @@ multilayer and multipart files too) and re-exports :func:`write_exr` from
 :mod:`~vrr.io.exr_write`; it finds layers and channels with :mod:`~vrr.io.exr_channels`, turns
 depth into metres of z-depth with :mod:`~vrr.io.exr_depth`, and calls OpenEXR only through
 :mod:`~vrr.io.exr_file` (headers first, clear errors for unreadable files);
-:mod:`~vrr.io.png` encodes linear HDR to sRGB PNG, :mod:`~vrr.io.csv_table` reads the CSV tables
+:mod:`~vrr.io.png` encodes linear HDR to sRGB PNG (night scenes in cd/m² through the global
+tone curve of :mod:`~vrr.io.tonemap`), :mod:`~vrr.io.csv_table` reads the CSV tables
 aberrometers and wavefront sensors export, and :mod:`~vrr.io.atomic` makes every write atomic
 (a failed run never leaves a half-written file).
 """

@@ -11,8 +11,9 @@ sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground e
 :mod:`~vrr.layered.border` extends the image beyond the frame's edges (and says how wide a border
 that leaves approximate), and
 :mod:`~vrr.layered.compositing` runs the plane loop and :mod:`~vrr.layered.pipeline` turns depth,
-an eye and a focus into its input. :mod:`~vrr.layered.reference` holds the independent
-checks (analytic disk PSFs, a ray-gather eye).
+an eye and a focus into its input; :mod:`~vrr.layered.scatter` adds the eye's intraocular
+scatter (CIE 146 glare spread) to the composited image. :mod:`~vrr.layered.reference` holds
+the independent checks (analytic disk PSFs, a ray-gather eye).
 """
 
 from vrr.layered.compositing import (

@@ -9,7 +9,8 @@ pupil, focusing, chromatic aberration), :mod:`~vrr.optics.chromatic` (Thibos's c
 :mod:`~vrr.optics.strehl` (the Strehl ratio from the pupil integral) and
 :mod:`~vrr.optics.eyefile` (TOML/CSV eye files and the presets) and
 :mod:`~vrr.optics.population` (virtual eyes sampled from Thibos et al. 2002's statistics) and
-:mod:`~vrr.optics.scatter` (intraocular scatter: the CIE 146 glare spread function).
+:mod:`~vrr.optics.scatter` (intraocular scatter: the CIE 146 glare spread function) and
+:mod:`~vrr.optics.pupil_size` (the pupil from the adapting luminance, Watson & Yellott 2012).
 """
 
 from vrr.optics.chromatic import chromatic_difference_dpt, chromatic_refraction_dpt
