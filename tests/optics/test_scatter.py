@@ -191,3 +191,25 @@ def test_cataract_presets_grade_their_straylight():
     assert np.all(early.glare_spread.deg_sr(theta) < advanced.glare_spread.deg_sr(theta))
     # nuclear cataract: negative spherical aberration (Kuroda et al. 2002)
     assert advanced.wavefront.coefficient(4, 0) < 0 < early.wavefront.coefficient(4, 0)
+
+
+def test_sampled_angles_follow_the_gsf(rng):
+    """Importance samples for a ray tracer: the share beyond each angle is the GSF's."""
+    glare = GlareSpread.from_age(70, 1.0)
+    theta = glare.sample_deg(rng.random(200_000))
+    assert theta.min() >= 0.1 and theta.max() <= 100.0
+
+    def beyond(t0):
+        def f(t):
+            return cie_general(t, 70, 1.0) * math.sin(math.radians(t))
+
+        edges = [t0] + [e for e in (1.0, 10.0) if e > t0] + [100.0]
+        return sum(integrate.quad(f, a, b, epsrel=1e-10)[0] for a, b in zip(edges[:-1], edges[1:],
+                                                                          strict=True))
+
+    total = beyond(0.1)
+    for t0 in (0.3, 1.0, 5.0, 30.0):
+        share = beyond(t0) / total
+        # binomial noise of 2e5 samples: 4 sigma
+        sigma = math.sqrt(share * (1 - share) / theta.size)
+        assert np.mean(theta > t0) == pytest.approx(share, abs=4 * sigma + 1e-3), t0

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import numpy.typing as npt
@@ -118,6 +119,18 @@ def _ring_excess(pigmentation: float, n: int = 64) -> float:
     weight = 0.5 * (t2 - t1) * w * theta
     term = (5.0 + 0.1 * pigmentation * theta) * theta**2 / (theta**2 + EXCESS_KNEE_DEG**2)
     return float(np.sum(weight * term) / np.sum(weight))
+
+
+@lru_cache(maxsize=16)
+def _cdf_table(glare: GlareSpread) -> np.ndarray:
+    """``(θ, CDF)`` of ``GSF 2π sin θ`` on 4096 log-spaced angles (trapezoids in ``ln θ``)."""
+    theta = np.geomspace(*GSF_DOMAIN_DEG, 4096)
+    density = glare.deg_sr(theta) * 2.0 * np.pi * np.sin(np.radians(theta)) * np.radians(theta)
+    steps = 0.5 * (density[1:] + density[:-1]) * np.diff(np.log(theta))
+    cdf = np.concatenate([[0.0], np.cumsum(steps)])
+    table = np.stack([theta, cdf / cdf[-1]])
+    table.setflags(write=False)
+    return table
 
 
 @dataclass(frozen=True)
@@ -205,6 +218,16 @@ class GlareSpread:
         fixed, scaled = _ring_means(self.pigmentation)
         excess = self.cataract_factor * _ring_excess(self.pigmentation)
         return math.log10(fixed + scaled * self.age_factor + excess)
+
+    def sample_deg(self, u: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Scatter angles (deg) distributed as ``GSF(θ) 2π sin θ`` over 0.1°–100°, from
+        uniform ``u`` in ``[0, 1)`` (inverse CDF, tabulated on 4096 log-spaced angles).
+
+        For a renderer that scatters a ray with probability :attr:`scattered_fraction` (the
+        ray-traced eye's hook; ``φ`` uniform): the rays then carry this GSF.
+        """
+        table = _cdf_table(self)
+        return np.interp(np.asarray(u, dtype=np.float64), table[1], table[0])
 
     @property
     def scattered_fraction(self) -> float:
