@@ -40,7 +40,7 @@ def averaged_slopes_by_area(wavefront: Wavefront, x_mm, y_mm, pitch_mm):
     w = np.outer(weights, weights) / 4.0  # weights average over [-1, 1]^2
     sx = np.empty(len(x_mm))
     sy = np.empty(len(x_mm))
-    for i, (x0, y0) in enumerate(zip(x_mm, y_mm)):
+    for i, (x0, y0) in enumerate(zip(x_mm, y_mm, strict=True)):
         gx, gy = wavefront.slopes(x0 + u[None, :], y0 + u[:, None])
         sx[i], sy[i] = np.sum(w * gx), np.sum(w * gy)
     return sx, sy
@@ -98,7 +98,8 @@ class TestSlopeMatrix:
     def test_point_model_is_the_wavefront_gradient(self, grid, rng):
         x, y = grid
         wavefront = random_wavefront(rng)
-        s = slope_matrix(x, y, pupil_diameter_mm=PUPIL_MM, max_order=ORDER) @ wavefront.coefficients_um
+        matrix = slope_matrix(x, y, pupil_diameter_mm=PUPIL_MM, max_order=ORDER)
+        s = matrix @ wavefront.coefficients_um
         sx, sy = wavefront.slopes(x, y)
         np.testing.assert_allclose(np.concatenate([sx, sy]), s, rtol=QUADRATURE_RTOL, atol=1e-18)
 

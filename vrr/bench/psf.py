@@ -78,9 +78,11 @@ REFERENCE_NODES = 24
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--quick", action="store_true", help="fewer defocus values (0, 1, 3, 10 D), one repeat, the emmetrope's full set only"
+        "--quick", action="store_true",
+        help="fewer defocus values (0, 1, 3, 10 D), one repeat, the emmetrope's full set only",
     )
-    parser.add_argument("--repeat", type=int, default=2, help="timing repeats, best kept (default 2)")
+    parser.add_argument("--repeat", type=int, default=2,
+                        help="timing repeats, best kept (default 2)")
 
 
 def _wavefront(pupil_mm: float) -> Wavefront:
@@ -108,12 +110,15 @@ def _reference(wf: Wavefront, defocus: float) -> np.ndarray:
     return image
 
 
-def _time(wf: Wavefront, defocus: float, kwargs: dict, repeat: int) -> tuple[np.ndarray, object, float]:
+def _time(
+    wf: Wavefront, defocus: float, kwargs: dict, repeat: int
+) -> tuple[np.ndarray, object, float]:
     best = math.inf
     for _ in range(repeat):
         start = time.perf_counter()
         image, info = psf(
-            wf, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=False, return_info=True, **kwargs
+            wf, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN, cache=False, return_info=True,
+            **kwargs,
         )
         best = min(best, time.perf_counter() - start)
     return image, info, best
@@ -226,7 +231,7 @@ def _reference_set(eye, mode: str, defocus: float) -> np.ndarray:
     else:
         nodes, weights = spectral.channel_wavelengths(REFERENCE_NODES)
     channels = []
-    for lams, ws in zip(nodes, weights):
+    for lams, ws in zip(nodes, weights, strict=True):
         images = [
             compute_psf(PSFRequest.from_optics(eye, defocus_dpt=defocus, wavelength_nm=float(lam),
                                                method="wave", pitch_arcmin=PITCH_ARCMIN),
@@ -234,7 +239,7 @@ def _reference_set(eye, mode: str, defocus: float) -> np.ndarray:
             for lam in lams
         ]
         n = max(image.shape[0] for image in images)
-        channels.append(sum(w * _embed(image, n) for w, image in zip(ws, images)))
+        channels.append(sum(w * _embed(image, n) for w, image in zip(ws, images, strict=True)))
     n = max(channel.shape[0] for channel in channels)
     return np.stack([_embed(channel, n) for channel in channels])
 
@@ -291,7 +296,8 @@ def _print(rows: list[dict]) -> None:
         sel = [r for r in rows if r["method"] == label]
         t = np.array([r["seconds"] for r in sel]) * 1e3
         e = np.array([r["l1_error"] for r in sel])
-        print(f"{label:<14} {np.median(t):10.1f} {t.max():9.1f} {np.median(e):10.4f} {e.max():8.4f}")
+        print(f"{label:<14} {np.median(t):10.1f} {t.max():9.1f} "
+              f"{np.median(e):10.4f} {e.max():8.4f}")
 
 
 def _plot(rows: list[dict], path: Path) -> None:
@@ -305,7 +311,7 @@ def _plot(rows: list[dict], path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
     markers = {"auto": "*", "wave": "o", "wave-tol1e-3": "s", "hybrid": "P", "geometric-1e5": "v",
                "geometric": "^", "geometric-4e6": "D"}
-    for ax, pupil in zip(axes, PUPILS_MM):
+    for ax, pupil in zip(axes, PUPILS_MM, strict=True):
         for label, _ in METHODS:
             sel = [r for r in rows if r["method"] == label and r["pupil_mm"] == pupil]
             ax.scatter(

@@ -123,7 +123,9 @@ class FigureContext:
         """
         return self._render(scene, layers=layers, spp=self.size.spp, coarser=coarser, **params)
 
-    def ray_traced(self, scene: str, *, eye: str, focus_distance_m: float, **options: Any) -> Render:
+    def ray_traced(
+        self, scene: str, *, eye: str, focus_distance_m: float, **options: Any
+    ) -> Render:
         """A render through the ray-traced eye (``vrr_eye`` sensor) at ``truth_spp``."""
         return self._render(scene, layers=1, spp=self.size.truth_spp, eye=eye,
                             focus_distance_m=focus_distance_m, **options)

@@ -86,12 +86,13 @@ def contact_sheet(
     with Image.open(panels[0].path) as first:
         aspect = first.height / first.width
     figure, axes = plt.subplots(
-        rows, columns, figsize=(panel_inches * columns, (panel_inches * aspect + 0.75) * rows + 0.6),
+        rows, columns,
+        figsize=(panel_inches * columns, (panel_inches * aspect + 0.75) * rows + 0.6),
         squeeze=False,
     )
     for axis in axes.ravel():
         axis.axis("off")
-    for axis, panel in zip(axes.ravel(), panels):
+    for axis, panel in zip(axes.ravel(), panels, strict=False):
         with Image.open(panel.path) as image:
             axis.imshow(np.asarray(image.convert("RGB")), interpolation="lanczos")
         axis.set_title(panel.title, fontsize=8)

@@ -3,7 +3,8 @@
 ``vrr.simulate(rgb, depth_m, eye, focus_distance_m=...)`` is the entry point
 (:func:`vrr.layered.pipeline.simulate`). :mod:`~vrr.layered.planes` chooses the dioptric planes
 and splits each pixel between two of them, :mod:`~vrr.layered.domain` says where each plane
-lives in the image (its pixels listed once by :mod:`~vrr.layered.plane_pixels`), :mod:`~vrr.layered.convolve` blurs a plane with its PSFs (on a coarser level of
+lives in the image (its pixels listed once by :mod:`~vrr.layered.plane_pixels`),
+:mod:`~vrr.layered.convolve` blurs a plane with its PSFs (on a coarser level of
 :mod:`~vrr.layered.pyramid` when its blur allows),
 :mod:`~vrr.layered.occlusion` composites the blurred planes (into the accumulators of
 :mod:`~vrr.layered.canvas`, kept as coarse as the blur allows) back to front (or adds them, the RAYS
@@ -13,7 +14,8 @@ that leaves approximate), and
 :mod:`~vrr.layered.compositing` runs the plane loop and :mod:`~vrr.layered.pipeline` turns depth,
 an eye and a focus into its input; :mod:`~vrr.layered.scatter` adds the eye's intraocular
 scatter (CIE 146 glare spread) to the composited image. :mod:`~vrr.layered.reference` holds
-the independent checks (analytic disk PSFs, a ray-gather eye).
+the independent checks (analytic disk PSFs, a ray-gather eye); :mod:`~vrr.layered.exr_frame`
+simulates an EXR's frame with its margin (``vrr simulate`` and every sweep frame).
 """
 
 from vrr.layered.compositing import (

@@ -1,4 +1,5 @@
-"""The frame's edges: what the layered engine assumes beyond them, and how wide a border that makes approximate.
+"""The frame's edges: what the layered engine assumes beyond them, and how wide a border that makes
+approximate.
 
 A ray through the rim of the pupil looks past a pixel by that pixel's blur radius, so near the
 frame's edge the blurred image depends on what lies beyond it. An input rendered with a margin
@@ -232,8 +233,10 @@ def approximate_border_px(
     strip = EDGE_STRIP_PX
     height, width = lower.shape
     windows = {
-        "top": (slice(0, strip), slice(None)), "bottom": (slice(max(height - strip, 0), height), slice(None)),
-        "left": (slice(None), slice(0, strip)), "right": (slice(None), slice(max(width - strip, 0), width)),
+        "top": (slice(0, strip), slice(None)),
+        "bottom": (slice(max(height - strip, 0), height), slice(None)),
+        "left": (slice(None), slice(0, strip)),
+        "right": (slice(None), slice(max(width - strip, 0), width)),
     }
     n_planes = max(kernels, default=0) + 2
     widths = {}

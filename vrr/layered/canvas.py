@@ -6,7 +6,8 @@ level's scale, and the accumulators start on that level (:mod:`vrr.layered.pyram
 plane on a finer level comes, the blocking states are interpolated once onto it
 (:meth:`Canvas.refine`) and stay there, while the colour and coverage sums, which are only ever
 added to, stay on their level and are brought up once at the end (:meth:`Canvas.totals`); a
-plane on a coarser level than the canvas is brought up to it. Compositing a plane therefore costs its area at the resolution its blur or its occluders
+plane on a coarser level than the canvas is brought up to it. Compositing a plane therefore costs
+its area at the resolution its blur or its occluders
 need, not the frame's. The blocking that a plane meets is the blurred coverage of nearer
 planes, all on levels at least as coarse as the canvas, so nothing sharper is lost.
 """
@@ -100,7 +101,8 @@ def _refined(entry, ratio: int, region):
              box[3] - win[1].start)
     (r0, r1, c0, c1), coverage = _up_part(entry[1], ratio, local)
     _, upper = _up_part(entry[2], ratio, local)
-    return ((slice(win[0].start + r0, win[0].start + r1), slice(win[1].start + c0, win[1].start + c1)),
+    return ((slice(win[0].start + r0, win[0].start + r1),
+             slice(win[1].start + c0, win[1].start + c1)),
             coverage, upper)
 
 

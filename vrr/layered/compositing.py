@@ -65,7 +65,8 @@ class PlaneRecord:
     psf_px: int  #: the PSF's side, pixels
     shared: int  #: coverage arrays convolved (each with the three channel PSFs)
     colour: int  #: colour arrays convolved (each with its channel's PSF)
-    seconds: float  #: the loop's wall time from the plane before (waiting for its blur, compositing)
+    #: the loop's wall time from the plane before (waiting for its blur, compositing)
+    seconds: float
     level: int = 0  #: pyramid level the plane was convolved on (:mod:`vrr.layered.pyramid`)
     level_error: float = 0.0  #: the level's error bound (relative, per frequency)
 
@@ -147,7 +148,7 @@ def composite(
             for j in planes:
                 given.append(kernel_of_plane(j))
                 bar.update()
-        for j, k in zip(planes, given):
+        for j, k in zip(planes, given, strict=True):
             kernels[j] = _check_kernel(k, j) if aperture_weights is None else \
                 np.stack([_check_kernel(one, j) for one in k])
     n_max = max(k.shape[-1] for k in kernels.values())
@@ -189,7 +190,8 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
     blurs = {j: _plane_blur(k, level_tolerance) for j, k in kernels.items()}
     # a plane's light reaches its PSF's radius, plus two coarse pixels on a coarse level (the
     # coarse PSF's rounding and the bilinear interpolation)
-    radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0) for j, b in blurs.items()}
+    radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0)
+              for j, b in blurs.items()}
     domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
                             margin=max(radius.values()),
                             block=max(b.scale for b in blurs.values()), edge=edge,
@@ -293,7 +295,8 @@ def _grown(box, margin: int) -> tuple[int, int, int, int]:
 
 
 def _intersect(a, b) -> tuple[slice, slice]:
-    return tuple(slice(max(x.start, y.start), min(x.stop, y.stop)) for x, y in zip(a, b))  # type: ignore
+    return tuple(  # type: ignore
+        slice(max(x.start, y.start), min(x.stop, y.stop)) for x, y in zip(a, b, strict=True))
 
 
 def _whole_blocks(win, s: int) -> tuple[slice, slice]:
@@ -320,7 +323,8 @@ def _plane_blur(kernel: np.ndarray, tolerance: float) -> PlaneBlur:
 
 
 def estimate_memory_bytes(shape: tuple[int, int], n_max: int, compositing: str) -> int:
-    """Rough peak memory (bytes) of :func:`composite` for an image ``shape`` and largest PSF ``n_max``."""
+    """Rough peak memory (bytes) of :func:`composite` for an image ``shape`` and largest PSF
+    ``n_max``."""
     r = n_max // 2
     padded = (shape[0] + 2 * r) * (shape[1] + 2 * r)
     fast = math.prod(fft_shape((shape[0] + 2 * r, shape[1] + 2 * r), n_max))

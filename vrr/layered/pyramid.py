@@ -65,7 +65,8 @@ def _bound(spectrum, fy, fx, s: int) -> float:
 
 
 def choose_level(kernels: npt.ArrayLike, tolerance: float) -> tuple[int, float]:
-    """Coarsest level whose error bound is ``≤ tolerance``, and that bound (``(0, 0.0)`` if none)."""
+    """Coarsest level whose error bound is ``≤ tolerance``, and that bound (``(0, 0.0)`` if
+    none)."""
     k = np.asarray(kernels, dtype=np.float64)
     if tolerance <= 0.0 or k.shape[-1] < 2 * _MIN_COARSE_PX:
         return 0, 0.0
@@ -159,7 +160,8 @@ def _up_axis(coarse: np.ndarray, s: int, n_fine: int, axis: int) -> np.ndarray:
             continue
         # across rows each phase is whole rows: c[k] + δ step[k] (δ ≥ 0) or c[k] + δ step[k − 1],
         # the held edge row copied, with no padded step arrays
-        inner, edge = (slice(0, n - 1), slice(n - 1, n)) if delta >= 0 else (slice(1, n), slice(0, 1))
+        inner, edge = ((slice(0, n - 1), slice(n - 1, n)) if delta >= 0
+                       else (slice(1, n), slice(0, 1)))
         np.multiply(step, np.float32(delta), out=view[along(inner)])
         view[along(inner)] += coarse[along(inner)]
         view[along(edge)] = coarse[along(edge)]

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from vrr.checks import finite, non_negative, positive
+from vrr.checks import finite, non_negative, positive, pupil_diameter
 from vrr.optics import prescription
 from vrr.optics import zernike as zk
 from vrr.optics.pupil import disk_quadrature
@@ -70,7 +70,8 @@ def c20_um_to_defocus(c20_um: float, pupil_diameter_mm: float) -> float:
 
 
 def _astigmatism_to_c22_um(j_dpt: float, pupil_diameter_mm: float) -> float:
-    """``c(2,±2)`` (µm) of a power-vector component ``J0`` or ``J45`` (D): ``-J R^2 / (2 sqrt 6)``."""
+    """``c(2,±2)`` (µm) of a power-vector component ``J0`` or ``J45`` (D): ``-J R^2 / (2 sqrt
+    6)``."""
     radius = 0.5 * pupil_diameter_mm
     return -j_dpt * radius * radius / (2.0 * _SQRT6)
 
@@ -84,7 +85,8 @@ def _c22_um_to_astigmatism(c22_um: float, pupil_diameter_mm: float) -> float:
 def _pupil_coordinates(
     x_mm: npt.ArrayLike, y_mm: npt.ArrayLike, radius_mm: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    x, y = np.broadcast_arrays(np.asarray(x_mm, dtype=np.float64), np.asarray(y_mm, dtype=np.float64))
+    x, y = np.broadcast_arrays(np.asarray(x_mm, dtype=np.float64),
+                               np.asarray(y_mm, dtype=np.float64))
     for array, name in ((x, "x_mm"), (y, "y_mm")):
         if not np.all(np.isfinite(array)):
             raise ValueError(f"{name} must be finite (no NaN or inf)")
@@ -165,7 +167,7 @@ class Wavefront:
     def __post_init__(self) -> None:
         object.__setattr__(self, "coefficients_um", _coefficient_array(self.coefficients_um))
         object.__setattr__(
-            self, "pupil_diameter_mm", positive(self.pupil_diameter_mm, "pupil_diameter_mm")
+            self, "pupil_diameter_mm", pupil_diameter(self.pupil_diameter_mm, "pupil_diameter_mm")
         )
         object.__setattr__(
             self, "wavelength_nm", positive(self.wavelength_nm, "wavelength_nm")
@@ -224,7 +226,7 @@ class Wavefront:
         """
         x, y = _pupil_coordinates(x_mm, y_mm, self.pupil_radius_mm)
         total = np.zeros(x.shape, dtype=np.float64)
-        for j, n, m, c in self.modes():
+        for _, n, m, c in self.modes():
             total += c * zk.zernike_xy(n, m, x, y)
         return total
 
@@ -236,7 +238,7 @@ class Wavefront:
         x, y = _pupil_coordinates(x_mm, y_mm, radius)
         gx = np.zeros(x.shape, dtype=np.float64)
         gy = np.zeros(x.shape, dtype=np.float64)
-        for j, n, m, c in self.modes():
+        for _, n, m, c in self.modes():
             dx, dy = zk.gradient(n, m, x, y)
             gx += c * dx
             gy += c * dy
@@ -266,23 +268,35 @@ class Wavefront:
         return self.replace({4: self.coefficient(2, 0) + delta})
 
     def rescaled(self, pupil_diameter_mm: float) -> Wavefront:
-        """The same wavefront surface described over a smaller, concentric pupil.
+        """The same wavefront surface described over another, concentric pupil.
 
         Exact for every order present: the surface restricted to the smaller disk is a
         polynomial of the same degree, and its Zernike coefficients are obtained by projection
         with a quadrature that is exact for that degree (equivalent to Schwiegerling 2002 /
         Dai 2006 / Lundström & Unsbo 2007, and to the least-squares refit on the smaller disk).
 
+        A larger pupil is taken only by a wavefront without higher orders (every coefficient of
+        radial order 3 and above zero: an aberration-free eye, or a sphero-cylinder such as a
+        prescription). Its surface is a quadric fixed by dioptric powers, the same beyond the
+        measured rim (defocus and astigmatism scale with the pupil radius squared), so the
+        larger pupil shows only what the pupil's size does: less diffraction, more defocus
+        blur. Measured higher orders are known only inside the measured pupil and are never
+        extrapolated.
+
         Raises
         ------
         ValueError
-            If the new pupil is larger than the measured one (no extrapolation).
+            If the new pupil is larger than the measured one and the wavefront has higher
+            orders, or lies outside :data:`vrr.checks.PUPIL_RANGE_MM`.
         """
-        new_d = positive(pupil_diameter_mm, "pupil_diameter_mm")
-        if new_d > self.pupil_diameter_mm * (1.0 + 1e-12):
+        new_d = pupil_diameter(pupil_diameter_mm, "pupil_diameter_mm")
+        if new_d > self.pupil_diameter_mm * (1.0 + 1e-12) and np.any(self.coefficients_um[6:]):
             raise ValueError(
                 f"pupil_diameter_mm {new_d:g} is larger than the measured pupil "
-                f"{self.pupil_diameter_mm:g} mm; a wavefront cannot be extrapolated"
+                f"{self.pupil_diameter_mm:g} mm; higher-order aberrations (RMS "
+                f"{self.higher_order_rms_um:.3g} µm) are known only inside the measured pupil "
+                f"(only an eye of defocus and astigmatism alone, e.g. a prescription or an "
+                f"aberration-free eye, may be viewed through a larger one)"
             )
         if new_d == self.pupil_diameter_mm:
             return self

@@ -95,7 +95,7 @@ def nm_to_ansi(n: int, m: int) -> int:
 def noll_to_nm(j: int) -> tuple[int, int]:
     """Noll's index ``j`` (from 1) to ``(n, m)``, with m's sign giving cos (+) or sin (-).
 
-    Noll (1976) orders modes within an order by |m| and gives even ``j`` the cosine term.
+    Noll (1976) orders modes within an order by ``|m|`` and gives even ``j`` the cosine term.
     """
     j = _check_int(j, "j")
     if j < 1:
@@ -181,7 +181,7 @@ def zernike(
 def _coordinates(*arrays: npt.ArrayLike, names: tuple[str, ...]) -> list[np.ndarray]:
     """Broadcast float64 coordinate arrays; refuse NaN/inf so no NaN can come out."""
     out = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in arrays))
-    for array, name in zip(out, names):
+    for array, name in zip(out, names, strict=True):
         if not np.all(np.isfinite(array)):
             raise ValueError(f"{name} must be finite (no NaN or inf)")
     return out

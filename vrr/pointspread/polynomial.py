@@ -107,7 +107,8 @@ class TensorPolynomial:
         return self._slopes[samples]
 
     def slope_quantile_rad(self, fraction: float, samples: int = 129) -> float:
-        """Radius (rad) of ``|∇W|`` that a ``fraction`` of the (uniformly weighted) pupil stays within."""
+        """Radius (rad) of ``|∇W|`` that a ``fraction`` of the (uniformly weighted) pupil stays
+        within."""
         return float(np.quantile(self._disk_slopes(samples), fraction))
 
     def max_slope_rad(self, samples: int = 129) -> float:
@@ -137,7 +138,8 @@ def _mode_tensors(degree: int) -> np.ndarray:
     tensors = np.empty((zk.num_terms(degree), degree + 1, degree + 1))
     for j in range(tensors.shape[0]):
         n, m = zk.ansi_to_nm(j)
-        values = zk.zernike_xy(n, m, *np.broadcast_arrays(nodes[None, :], nodes[:, None]))  # [iy, ix]
+        # [iy, ix]
+        values = zk.zernike_xy(n, m, *np.broadcast_arrays(nodes[None, :], nodes[:, None]))
         # values = V C V^T  ->  C = V^-1 values V^-T
         c = np.linalg.solve(vander, values)
         tensors[j] = np.linalg.solve(vander, c.T).T

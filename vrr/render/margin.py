@@ -1,4 +1,5 @@
-"""The margin a render needs beyond the frame so that blur near its edges is exact (``--overscan auto``).
+"""The margin a render needs beyond the frame so that blur near its edges is exact (``--overscan
+auto``).
 
 What the eye sees at the frame's edge depends on what lies beyond it: a ray through the rim of
 a pupil of diameter ``p`` looks past a pixel by the blur radius ``p · |v − v_s| / 2`` (radians;
@@ -13,7 +14,8 @@ a depth probe (one pinhole ray per :data:`PROBE_STRIDE_PX` × :data:`PROBE_STRID
 vergence anywhere in ``[0, max_dpt]``: focused from infinity to 0.1 m, or a refractive error
 that puts it there), so the largest defocus is ``max(v_near, max_dpt − v_far)``, and a pupil of
 :data:`DEFAULT_MAX_PUPIL_MM` (the largest a dark-adapted young eye opens to; ``--max-pupil``).
-A scene at one distance (a chart) still gets the margin a blurred view of it needs. The probe covers the frame plus the margin
+A scene at one distance (a chart) still gets the margin a blurred view of it needs. The probe covers
+the frame plus the margin
 found so far, and is repeated until the margin stops growing, so a ground plane that comes
 nearer below the frame is seen as it is. ``margin = ceil(radius / pitch) + 1`` px (one pixel for
 the bilinear splat of the geometric PSF).
@@ -105,7 +107,8 @@ def margin_px(max_defocus_dpt: float, max_pupil_diameter_mm: float, pitch_arcmin
 
 
 def fitting_margin_px(frame_w: int, frame_h: int, needed_px: int, budget: float) -> int:
-    """Largest margin ``<= needed_px`` whose simulation at the blur of ``needed_px`` fits ``budget``.
+    """Largest margin ``<= needed_px`` whose simulation at the blur of ``needed_px`` fits
+    ``budget``.
 
     The simulation's peak memory (:func:`vrr.layered.estimate_memory_bytes`, occlusion
     compositing) for the frame plus margin, with PSFs of ``2 needed_px + 1`` px; -1 when even
@@ -114,7 +117,8 @@ def fitting_margin_px(frame_w: int, frame_h: int, needed_px: int, budget: float)
     n_max = 2 * needed_px + 1
 
     def fits(m: int) -> bool:
-        return estimate_memory_bytes((frame_h + 2 * m, frame_w + 2 * m), n_max, "occlusion") <= budget
+        shape = (frame_h + 2 * m, frame_w + 2 * m)
+        return estimate_memory_bytes(shape, n_max, "occlusion") <= budget
 
     if fits(needed_px):
         return needed_px
@@ -141,7 +145,8 @@ def _probe_vergence(scene, pose, full_w: int, full_h: int, pitch_arcmin: float, 
     # beyond the field's edges
     fov_x = camera.fov_x_for_pitch_deg(full_w, pitch_arcmin)
     sensor = mi.load_dict(camera.sensor_dict(pose, probe_w, probe_h, fov_x, near_clip, 1, None))
-    (depth,) = camera.depth_layers(scene, sensor, pose, probe_w, probe_h, 1, plugin_class("vrr_peel"))
+    (depth,) = camera.depth_layers(scene, sensor, pose, probe_w, probe_h, 1,
+                                   plugin_class("vrr_peel"))
     depth = np.asarray(depth, dtype=np.float64)
     hit = np.isfinite(depth) & (depth > 0.0)
     far = 0.0 if not hit.all() else float(1.0 / depth.max())
@@ -208,7 +213,8 @@ def auto_margin(
     if fitting >= needed:
         return Margin(needed, needed, near, far, pupil)
     chosen = max(fitting, 0)
-    reason = (f"capped from {needed} px: simulating {frame_w + 2 * needed}x{frame_h + 2 * needed} px "
+    reason = (f"capped from {needed} px: simulating "
+              f"{frame_w + 2 * needed}x{frame_h + 2 * needed} px "
               f"would exceed the {budget / (1 << 30):.1f} GiB memory budget")
     warnings.warn(
         f"overscan auto: the blur of a {pupil:g} mm pupil over {far:.3g}-{near:.3g} D needs a "

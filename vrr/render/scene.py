@@ -99,7 +99,8 @@ def load_scene(scene: str | os.PathLike[str] | Mapping, **scene_params: Any):
             f"scene {path.name} has no parameter {', '.join(map(repr, unknown))}; it declares "
             f"{', '.join(sorted(declared)) or 'none'}"
         )
-    params = {k: (repr(float(v)) if isinstance(v, float) else str(v)) for k, v in scene_params.items()}
+    params = {k: (repr(float(v)) if isinstance(v, float) else str(v))
+              for k, v in scene_params.items()}
     try:
         # optimize=False: Mitsuba would merge meshes that share a BSDF into one shape, and
         # shapes are the unit of depth peeling and of named targets
@@ -252,7 +253,8 @@ def check_render_work(width: int, height: int, overscan_px: int, layers: int, sp
     """Refuse a render that Mitsuba cannot take or that exceeds the memory budget.
 
     The estimate is :func:`vrr.render.camera.estimate_render_bytes` (pixels x layers), and
-    the samples of one render call (pixels x spp per call) must fit Dr.Jit; checked before Mitsuba allocates anything, because a
+    the samples of one render call (pixels x spp per call) must fit Dr.Jit; checked before Mitsuba
+    allocates anything, because a
     render too big for memory ends the whole Python process (SIGSEGV), not in an exception.
 
     Raises
