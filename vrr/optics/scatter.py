@@ -137,6 +137,8 @@ def _cdf_table(glare: GlareSpread) -> np.ndarray:
 class GlareSpread:
     """An eye's wide-angle scatter: the CIE General GSF, its age factor and a cataract excess.
 
+    Made with :meth:`from_age` or :meth:`from_log_s` (or ``vrr.Eye(...).glare_spread``).
+
     Parameters
     ----------
     age_factor : float
@@ -145,8 +147,6 @@ class GlareSpread:
         CIE pigmentation ``p`` in ``[0, MAX_PIGMENTATION]``.
     cataract_factor : float, default 0
         The excess ``ΔF ≥ 0`` over the age's straylight (module notes).
-
-    Use :meth:`from_age` or :meth:`from_log_s`.
     """
 
     age_factor: float
