@@ -22,6 +22,7 @@ COMMANDS = {
     ("bench",), ("bench", "psf"), ("bench", "simulate"), ("bench", "sweep"), ("bench", "border"),
     ("bench", "viewer"),
     ("bench", "accuracy"),
+    ("bench", "scatter"),
     ("demo",),
     ("cache",), ("cache", "info"), ("cache", "clear"),
     ("view",),

@@ -11,7 +11,8 @@ on Dask against the number of workers and a plain loop; :mod:`~vrr.bench.border`
 frame's edge band with and without a margin; :mod:`~vrr.bench.viewer` times ``vrr view`` in a
 browser, click to image; :mod:`~vrr.bench.accuracy` scores the simulation against the ray-traced
 eye on the seeded random scenes of :mod:`~vrr.bench.corpus` (:mod:`~vrr.bench.corpus_xml` writes
-their XML); :mod:`~vrr.bench.table` prints their text tables.
+their XML); :mod:`~vrr.bench.scatter` times the eye's intraocular scatter on a warm frame and
+prints its veil against CIE 146; :mod:`~vrr.bench.table` prints their text tables.
 The command is :mod:`vrr.cli.bench`.
 """
 

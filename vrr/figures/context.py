@@ -32,7 +32,8 @@ if TYPE_CHECKING:
 __all__ = ["FigureContext", "Render", "Timings", "NATIVE_FRAMES", "view_label"]
 
 #: Native frame of each bundled scene at 0.5′ per pixel (width, height), as their films say.
-NATIVE_FRAMES = {"road": (1024, 768), "cubes": (640, 480), "chart": (640, 480)}
+NATIVE_FRAMES = {"road": (1024, 768), "cubes": (640, 480), "chart": (640, 480),
+                 "night-road": (2560, 1440)}
 
 
 @dataclass
@@ -114,9 +115,13 @@ class FigureContext:
         return render, folder, [pinhole_panel(folder, render.rgb)]
 
     # ------------------------------------------------------------------ renders
-    def render(self, scene: str, *, layers: int = 2, **params: Any) -> Render:
-        """A pinhole render of a bundled scene at this size (colour, depth, peeled layers)."""
-        return self._render(scene, layers=layers, spp=self.size.spp, **params)
+    def render(self, scene: str, *, layers: int = 2, coarser: int = 1, **params: Any) -> Render:
+        """A pinhole render of a bundled scene at this size (colour, depth, peeled layers).
+
+        ``coarser`` pixels ``coarser`` times the size's pitch over the same field (the night
+        figure: glare spans degrees, not arcminutes).
+        """
+        return self._render(scene, layers=layers, spp=self.size.spp, coarser=coarser, **params)
 
     def ray_traced(
         self, scene: str, *, eye: str, focus_distance_m: float, **options: Any
@@ -130,17 +135,19 @@ class FigureContext:
         from vrr.io.exr import read_exr_attributes, read_exr_targets
 
         path = scene_path(scene)
-        width, height = self.size.frame(NATIVE_FRAMES[scene])
-        arguments = dict(arguments, width=width, height=height,
-                         pitch_arcmin=self.size.pitch_arcmin, seed=self.seed)
+        coarser = int(arguments.pop("coarser", 1))
+        width, height = (max(8, n // coarser) for n in self.size.frame(NATIVE_FRAMES[scene]))
+        pitch = self.size.pitch_arcmin * coarser
+        arguments = dict(arguments, width=width, height=height, pitch_arcmin=pitch,
+                         seed=self.seed)
         kept = self.cache.render_path(path, arguments)
-        what = f"{scene} {width}x{height} at {self.size.pitch_arcmin:g}′, {arguments['spp']} spp"
+        what = f"{scene} {width}x{height} at {pitch:g}′, {arguments['spp']} spp"
         if "eye" in arguments:
             what += f", ray-traced eye {arguments['eye']}"
         if kept is not None and kept.is_file():
             self.say(f"render {what}: from the cache")
             attributes = read_exr_attributes(kept)
-            return Render(vrr.read_layers(kept), overscan_px=0, pitch_arcmin=self.size.pitch_arcmin,
+            return Render(vrr.read_layers(kept), overscan_px=0, pitch_arcmin=pitch,
                           targets=read_exr_targets(kept), attributes=attributes, path=kept,
                           variant=attributes.get("vrr.variant", ""))
         started = time.perf_counter()
