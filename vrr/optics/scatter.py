@@ -37,7 +37,6 @@ Scattered fraction
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -97,7 +96,7 @@ def _ring_means(pigmentation: float) -> tuple[float, float]:
     return fixed / area, scaled / area
 
 
-@functools.lru_cache(maxsize=4)
+@lru_cache(maxsize=4)
 def _log_gauss(n: int = 400) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Legendre nodes (deg) and weights (rad) over the GSF domain in ``ln θ``.
 
