@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.checks import finite, positive
-from vrr.figures.metrics import cutoff_cpd, encircled_energy, radial_mtf
+from vrr.figures.metrics import MTF_PAD_PX, cutoff_cpd, encircled_energy, radial_mtf
 from vrr.io.atomic import atomic_path
 from vrr.optics.eye import Eye
 from vrr.optics.strehl import strehl_ratio
@@ -91,18 +91,20 @@ def eye_numbers(
     wavelength = eye.reference_wavelength_nm if wavelength_nm is None else positive(
         wavelength_nm, "wavelength_nm")
     pitch = positive(pitch_arcmin, "pitch_arcmin")
-    psfs, methods, ee, mtfs = [], [], [], []
-    frequency = None
+    psfs, methods, ee = [], [], []
     for delta in values:
         image, info = vrr.psf(eye, defocus_dpt=delta, wavelength_nm=wavelength,
                               pitch_arcmin=pitch, return_info=True)
         psfs.append(image)
         methods.append(info.method)
         ee.append(encircled_energy(image, pitch, EE_RADIUS_ARCMIN))
-        frequency, curve = radial_mtf(image, pitch)
-        mtfs.append(curve)
-    clear = Wavefront({}, eye.pupil_diameter_mm, wavelength)
-    _, diffraction = radial_mtf(vrr.psf(clear, pitch_arcmin=pitch, method="wave"), pitch)
+    clear = vrr.psf(Wavefront({}, eye.pupil_diameter_mm, wavelength), pitch_arcmin=pitch,
+                    method="wave")
+    # one transform size for every curve, so they share the frequency axis they are drawn on
+    # (a PSF wider than MTF_PAD_PX would otherwise get a longer one)
+    size = max([MTF_PAD_PX, clear.shape[0]] + [p.shape[0] for p in psfs])
+    frequency, diffraction = radial_mtf(clear, pitch, size_px=size)
+    mtfs = [radial_mtf(image, pitch, size_px=size)[1] for image in psfs]
     low = min(values) - _THROUGH_FOCUS_MARGIN_DPT
     high = max(values) + _THROUGH_FOCUS_MARGIN_DPT
     steps = int(math.ceil((high - low) / THROUGH_FOCUS_STEP_DPT)) if through_focus else -1

@@ -22,6 +22,7 @@ __all__ = [
     "draw_mtf_2d",
     "draw_through_focus",
     "eye_figure",
+    "eye_plot",
     "PSF_DYNAMIC_RANGE_DECADES",
 ]
 
@@ -133,10 +134,17 @@ def draw_through_focus(axis, numbers: EyeNumbers) -> None:
 
 def eye_figure(numbers: EyeNumbers, path: Path) -> Path:
     """``vrr psf``'s figure: wavefront, each PSF, radial and 2-D MTF, through-focus curve."""
+    return save_figure(eye_plot(numbers), path)
+
+
+def eye_plot(numbers: EyeNumbers):
+    """The matplotlib figure of :func:`eye_figure`, laid out (no panel's text on another's)."""
     plt = pyplot()
     k = len(numbers.psfs)
     columns = max(4, k + 1)
-    figure = plt.figure(figsize=(3.2 * columns, 6.6))
+    # constrained layout sizes the gap between the rows from the text in it (the PSF maps'
+    # axis labels above, the two-line 2-D MTF title below); tight_layout let them overlap
+    figure = plt.figure(figsize=(3.2 * columns, 6.8), layout="constrained")
     grid = figure.add_gridspec(2, columns)
     draw_wavefront(figure.add_subplot(grid[0, 0]), numbers)
     for i in range(k):
@@ -146,5 +154,4 @@ def eye_figure(numbers: EyeNumbers, path: Path) -> Path:
     draw_through_focus(figure.add_subplot(grid[1, 3:]), numbers)
     figure.suptitle(f"vrr psf: {eye_title(numbers)}, {numbers.pitch_arcmin:g}′ pixels "
                     "(patient's view: OSA +x on the left, +y up)", fontsize=10)
-    figure.tight_layout(rect=(0, 0, 1, 0.96))
-    return save_figure(figure, path)
+    return figure

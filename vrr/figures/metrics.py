@@ -62,17 +62,19 @@ def _check_psf(psf: npt.ArrayLike) -> np.ndarray:
 
 
 def mtf_2d(
-    psf: npt.ArrayLike, pitch_arcmin: float
+    psf: npt.ArrayLike, pitch_arcmin: float, *, size_px: int = MTF_PAD_PX
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """The 2-D MTF, centred (zero frequency in the middle), and its frequency axis, c/deg.
 
     Returns ``(frequencies (N,), mtf (N, N))``; ``mtf[i, j]`` is at ``(f_y, f_x) =
     (frequencies[i], frequencies[j])`` in image axes (columns to the patient's right). The
-    MTF is normalised to 1 at zero frequency.
+    MTF is normalised to 1 at zero frequency. The transform has ``max(size_px, n)`` samples
+    (``n`` the PSF's size), so PSFs of different sizes given one ``size_px`` at least as large
+    as each share one frequency axis.
     """
     image = _check_psf(psf)
     pitch_deg = positive(pitch_arcmin, "pitch_arcmin") / 60.0
-    n = max(MTF_PAD_PX, image.shape[0])
+    n = max(int(size_px), image.shape[0])
     padded = np.zeros((n, n))
     padded[: image.shape[0], : image.shape[1]] = image
     otf = np.abs(np.fft.fftshift(np.fft.fft2(padded)))
@@ -84,10 +86,11 @@ def mtf_2d(
 
 
 def radial_mtf(
-    psf: npt.ArrayLike, pitch_arcmin: float
+    psf: npt.ArrayLike, pitch_arcmin: float, *, size_px: int = MTF_PAD_PX
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """Azimuthal mean of the MTF up to the Nyquist frequency: ``(frequency c/deg, mtf)``."""
-    frequencies, mtf = mtf_2d(psf, pitch_arcmin)
+    """Azimuthal mean of the MTF up to the Nyquist frequency: ``(frequency c/deg, mtf)``
+    (``size_px`` as for :func:`mtf_2d`)."""
+    frequencies, mtf = mtf_2d(psf, pitch_arcmin, size_px=size_px)
     step = frequencies[1] - frequencies[0]
     fy, fx = np.meshgrid(frequencies, frequencies, indexing="ij")
     ring = np.rint(np.hypot(fx, fy) / step).astype(np.int64)
