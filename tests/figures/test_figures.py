@@ -170,12 +170,17 @@ def test_psf_sheet_has_every_preset_and_defocus_spreads_the_light(figures):
         with open(figures / "psf" / f"{name}.csv", newline="") as handle:
             rows = [r for r in csv.reader(line for line in handle if not line.startswith("#"))]
         ee = {float(r[1]): float(r[4]) for r in rows[1:] if r[0] == "ee"}
-        assert ee[0.0] > ee[3.0], (name, ee)
+        # the objects at infinity, 1 m and 33 cm, the eye focused at infinity: its least and
+        # its most defocused object (a myope's are at its far point and at infinity)
+        nearest, farthest = min(ee, key=abs), max(ee, key=abs)
+        assert ee[nearest] > ee[farthest], (name, ee)
 
 
 def test_speed_sheet_shows_the_bench_plots(figures):
     assert (figures / "speed" / "psf.png").is_file()
-    assert (figures / "speed" / "simulate.png").is_file()  # the "run this" panel at tiny size
+    # no placeholder: at the tiny size the simulation benchmark is not run, and its plot is
+    # not invented (the sheet's footer says how to add it)
+    assert not (figures / "speed" / "simulate.png").exists()
 
 
 def test_a_second_run_renders_nothing_and_computes_no_psf(figures, capsys):

@@ -58,7 +58,8 @@ def make(context: FigureContext) -> list[Path]:
                     write_panel(folder / "pinhole.png", render.rgb))]
     for name, eye, what in views:
         seen = context.see(render, eye, FOCUS)
-        panels.append(Panel(view_label(eye, where, f"{what}, vrr occlusion"),
+        panels.append(Panel(view_label(eye, where, f"{what}, vrr occlusion",
+                                       focus_distance_m=render.targets[FOCUS]),
                             write_panel(folder / name, seen)))
     sheet = contact_sheet(
         panels, context.out / "before-after.png", title=f"before-after: {TITLE}", columns=5,

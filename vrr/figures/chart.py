@@ -55,7 +55,8 @@ def make(context: FigureContext) -> list[Path]:
         what = f"Δ={delta:+g} D" if viewer is eye else "plano/−2.00×180, least confusion"
         where = "inf" if math.isinf(float(focus)) else f"{float(focus):.3g} m"
         panels.append(Panel(
-            view_label(viewer, f"{where} ({what})", "vrr") + f"\nPSNR {psnr:.1f} dB, SSIM {ssim:.3f}",
+            view_label(viewer, f"{where} ({what})", "vrr", focus_distance_m=float(focus))
+            + f"\nPSNR {psnr:.1f} dB, SSIM {ssim:.3f}",
             write_panel(folder / name, seen)))
         rows.append({"panel": name, "eye": viewer.name, "pupil_mm": viewer.pupil_diameter_mm,
                      "defocus_dpt": delta, "focus_m": float(focus), "psnr_db": round(psnr, 4),

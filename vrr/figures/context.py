@@ -73,9 +73,25 @@ class Render:
         return self.layers[0][1]
 
 
-def view_label(eye: Eye, focus: str, mode: str) -> str:
-    """A panel title: eye, pupil, focus and mode (every panel of every figure says all four)."""
-    return f"{eye.name or 'eye'}, {eye.pupil_diameter_mm:g} mm pupil\nfocus {focus}, {mode}"
+def view_label(eye: Eye, focus: str, mode: str, *, focus_distance_m: float | None = None) -> str:
+    """A panel title: eye, pupil, focus and mode (every panel of every figure says all four).
+
+    With ``focus_distance_m`` (where the eye tries to focus, m), a third line says where it
+    actually focuses when that differs by 0.01 D or more (a presbyope cannot reach a near
+    target, a myope never sees infinity sharp): :meth:`vrr.Eye.in_focus_distance_m`.
+    """
+    label = f"{eye.name or 'eye'}, {eye.pupil_diameter_mm:g} mm pupil\nfocus {focus}, {mode}"
+    if focus_distance_m is None:
+        return label
+    sharp = eye.in_focus_distance_m(focus_distance_m)
+    if abs(1.0 / sharp - 1.0 / focus_distance_m) >= _FOCUS_SHOWN_DPT:
+        label += f"\nbut sharp only at {distance_text(sharp)}"
+    return label
+
+
+def distance_text(distance_m: float) -> str:
+    """``"infinity"`` or ``"0.451 m"``."""
+    return "infinity" if math.isinf(distance_m) else f"{distance_m:.3g} m"
 
 
 def _channel_kernels(eye: Eye, pitch_arcmin: float, method: str, wavelengths: int):
@@ -87,6 +103,10 @@ def _channel_kernels(eye: Eye, pitch_arcmin: float, method: str, wavelengths: in
                                       method=method, n_wavelengths=wavelengths), dtype=np.float64)
 
     return kernels
+
+
+#: Smallest difference between the requested and the achieved focus a panel title shows, D.
+_FOCUS_SHOWN_DPT = 0.01
 
 
 @dataclass
@@ -181,7 +201,7 @@ class FigureContext:
         seconds = time.perf_counter() - started
         self.timings.blur_s += sum(blur)
         self.timings.psf_s += seconds - sum(blur)
-        shown = "inf" if math.isinf(focus_m) else f"{focus_m:.3g} m"
+        shown = distance_text(focus_m)
         if focus in render.targets:
             shown = f"{focus} ({shown})"
         self.say(f"{eye.name}, {eye.pupil_diameter_mm:g} mm, focus {shown}, "

@@ -45,7 +45,8 @@ def make(context: FigureContext) -> list[Path]:
         seen = context.see(render, eye, cube if not meridian else repr(distance))
         path = write_panel(folder / f"{name}_{eye.pupil_diameter_mm:g}mm_{cube}.png", seen)
         where = f"{target} cube" if not meridian else f"{cube} cube's {meridian}"
-        panels.append(Panel(view_label(eye, f"{where} ({distance:.2g} m)", "vrr occlusion"), path))
+        panels.append(Panel(view_label(eye, f"{where} ({distance:.2g} m)", "vrr occlusion",
+                                       focus_distance_m=distance), path))
     sheet = contact_sheet(
         panels, context.out / "cubes.png", title=f"cubes: {TITLE}",
         footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; view the panels from "

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import re
 import sys
 import time
 import warnings
@@ -24,7 +25,8 @@ from vrr.figures.cache import FigureCache
 from vrr.figures.context import FigureContext, Timings
 from vrr.figures.sizes import FigureSize, figure_size
 
-__all__ = ["FIGURES", "figure_title", "make_figures", "FigureRun", "DEFAULT_CACHE_NAME"]
+__all__ = ["FIGURES", "figure_title", "make_figures", "FigureRun", "DEFAULT_CACHE_NAME",
+           "figure_notes"]
 
 #: Figure name -> module of :mod:`vrr.figures`, in the order ``vrr figure all`` makes them.
 FIGURES = {
@@ -113,7 +115,7 @@ def make_figures(
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 run.files[name] = module.make(context)
-            for message in dict.fromkeys(str(w.message) for w in caught):
+            for message in figure_notes(caught):
                 context.say(f"note: {message}")
             timings = context.timings
             measured = timings.render_s + timings.psf_s + timings.blur_s
@@ -122,3 +124,20 @@ def make_figures(
             run.total.add(timings)
             context.say(f"wrote {run.files[name][0]} in {timings.line()}")
     return run
+
+
+def figure_notes(caught: list[warnings.WarningMessage]) -> list[str]:
+    """A figure's warnings as notes for its reader: each once, and the border warnings of its
+    panels as one line (the figures render no margin, so a figure user has nothing to apply;
+    ``vrr simulate``'s advice to render one is for its own users)."""
+    from vrr.layered.border import ApproximateBorderWarning
+
+    widths = [int(m.group(1)) for w in caught if issubclass(w.category, ApproximateBorderWarning)
+              and (m := re.search(r"outer (\d+) px", str(w.message)))]
+    notes = list(dict.fromkeys(str(w.message) for w in caught
+                               if not issubclass(w.category, ApproximateBorderWarning)))
+    if widths:
+        notes.append(f"{len(widths)} panel{'s' if len(widths) > 1 else ''}: the outer "
+                     f"{max(widths)} px or less approximate (the figures render no margin "
+                     f"beyond the frame, so the blur there extends the frame's edge)")
+    return notes

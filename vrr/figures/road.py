@@ -47,7 +47,8 @@ def make(context: FigureContext) -> list[Path]:
         distance = render.targets.get(focus, math.inf)
         where = "infinity" if math.isinf(distance) else f"{focus} post ({distance:.2g} m)"
         path = write_panel(folder / panel_name(name, eye.pupil_diameter_mm, focus), seen)
-        panels.append(Panel(view_label(eye, where, "vrr occlusion"), path))
+        panels.append(Panel(view_label(eye, where, "vrr occlusion", focus_distance_m=distance),
+                            path))
     sheet = contact_sheet(
         panels, context.out / "road.png", title=f"road: {TITLE}", columns=4,
         footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; view the panels from "

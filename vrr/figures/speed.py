@@ -4,8 +4,9 @@ The plots are the benchmarks' own (:mod:`vrr.bench.psf`, :mod:`vrr.bench.simulat
 the bench folder (``bench/`` in the figure cache, or ``$VRR_BENCH_DIR``, e.g. ``out/bench``
 after ``vrr bench ... --out out/bench``). A benchmark whose plot is missing is run there with
 ``--quick``: the PSF benchmark at every size (about half a minute), the simulation benchmark
-(minutes: it ray-traces its ground truth) only at the full size; at the other sizes its panel
-says the command that adds it.
+(minutes: it ray-traces its ground truth) only at the full size. At the other sizes the sheet
+holds only the plots it has (no placeholder panel) and its footer says the command that adds
+the simulation's; a panel names its source by the command that made it, not by a path.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import shutil
 from pathlib import Path
 
 from vrr.figures.context import FigureContext
-from vrr.figures.sheet import Panel, contact_sheet, pyplot, save_figure
+from vrr.figures.sheet import Panel, contact_sheet
 
 __all__ = ["TITLE", "BENCH_DIR_ENV", "BENCHES", "make"]
 
@@ -44,23 +45,13 @@ def _bench_folder(context: FigureContext) -> Path:
     return base / "bench"
 
 
-def _missing_panel(path: Path, name: str) -> Path:
-    plt = pyplot()
-    figure, axis = plt.subplots(figsize=(6, 4))
-    axis.axis("off")
-    axis.text(0.5, 0.5, f"no 'vrr bench {name}' results yet:\n\n"
-              f"vrr bench {name} --quick --out out/bench\n"
-              f"then: {BENCH_DIR_ENV}=out/bench vrr figure speed", ha="center", va="center",
-              fontsize=10, family="monospace")
-    return save_figure(figure, path)
-
-
 def make(context: FigureContext) -> list[Path]:
     import importlib
 
     bench = _bench_folder(context)
     folder = context.folder()
-    panels = []
+    panels, missing = [], []
+    given = bool(os.environ.get(BENCH_DIR_ENV, "").strip())
     for name, (plot, title, sizes) in BENCHES.items():
         source = bench / plot
         if not source.is_file() and context.size.name in sizes:
@@ -72,12 +63,18 @@ def make(context: FigureContext) -> list[Path]:
             module.add_arguments(parser)
             module.run(parser.parse_args(["--out", str(bench), "--quick"]))
         target = folder / plot
+        target.unlink(missing_ok=True)  # a plot of an earlier run is not this run's
         if source.is_file():
             shutil.copyfile(source, target)
-            panels.append(Panel(title, target, note=f"from {source}"))
+            origin = f"${BENCH_DIR_ENV}/{plot}" if given else f"'vrr bench {name} --quick'"
+            panels.append(Panel(title, target, note=f"from {origin}"))
         else:
-            panels.append(Panel(title, _missing_panel(target, name)))
-    sheet = contact_sheet(panels, context.out / "speed.png", title=f"speed: {TITLE}", columns=2,
-                          panel_inches=7.0,
-                          footer="Times from the machine that ran the benchmark; see its CSV.")
+            missing.append(name)
+    footer = "Times from the machine that ran the benchmark; see its CSV."
+    if missing:
+        footer += "".join(f" 'vrr bench {name} --out out/bench' adds its plot here with "
+                          f"{BENCH_DIR_ENV}=out/bench (minutes; run at --size full)."
+                          for name in missing)
+    sheet = contact_sheet(panels, context.out / "speed.png", title=f"speed: {TITLE}",
+                          columns=max(1, min(2, len(panels))), panel_inches=7.0, footer=footer)
     return [sheet, *(p.path for p in panels)]
