@@ -40,6 +40,7 @@ class PlainProgress:
         self._start = clock()
         self._last = self._start
         self._printed = False
+        self._printed_n = -1  # the count of the last line printed
         self._closed = False
 
     def _line(self) -> None:
@@ -48,6 +49,7 @@ class PlainProgress:
         print(f"{self.desc}: {self.n}/{self.total} {self.unit}{share}, {elapsed:.1f} s",
               file=self._file or sys.stderr, flush=True)
         self._printed = True
+        self._printed_n = self.n
 
     def update(self, n: int = 1) -> None:
         self.n += int(n)
@@ -57,10 +59,12 @@ class PlainProgress:
             self._line()
 
     def close(self) -> None:
-        """A last line, if any line was printed (so a log shows where the work ended)."""
+        """A last line, if any line was printed (so a log shows where the work ended) and the
+        last one printed does not already say it."""
         if self._printed and not self._closed:
             self._closed = True
-            self._line()
+            if self._printed_n != self.n:
+                self._line()
 
     def __enter__(self) -> PlainProgress:
         return self

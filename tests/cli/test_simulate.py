@@ -231,3 +231,12 @@ class TestOtherRenderers:
         assert np.abs(outs["tol"] - outs["plain"]).max() > 1e-4
         assert main(["simulate", str(path), *common, "--tolerance", "-1", "-o",
                      str(tmp_path / "x.exr")]) == 2
+
+
+def test_focus_at_infinity_is_said_as_infinity(scene_exr, tmp_path, capsys):
+    # issue 24, 15: the last line said "focus inf m"
+    path, _, _ = scene_exr
+    assert main(["simulate", str(path), "--eye", "emmetrope", "--pupil", "1.5", "--focus", "inf",
+                 "-o", str(tmp_path / "far.png")]) == 0
+    err = capsys.readouterr().err
+    assert "focus infinity" in err and "inf m" not in err

@@ -162,6 +162,17 @@ def test_before_after_glasses_sharpen_the_post_the_myope_reads(figures):
     assert energy["lasik_day"] > 2 * energy["uncorrected"], energy
 
 
+def test_the_sharp_charts_smallest_letters_are_legible(figures):
+    from vrr.figures.chart import SMALLEST_LETTER_PX
+
+    dark = pixels(figures / "chart" / "sharp.png").mean(axis=2) < 0.5
+    labels, count = ndimage.label(dark)
+    heights = [s[0].stop - s[0].start for s in ndimage.find_objects(labels)]
+    assert count >= 20  # four rows of five letters
+    # box-filtered edges may lose a pixel's row
+    assert min(heights) >= SMALLEST_LETTER_PX - 1, sorted(heights)
+
+
 def test_psf_sheet_has_every_preset_and_defocus_spreads_the_light(figures):
     from vrr.resources import preset_names
 

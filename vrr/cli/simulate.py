@@ -168,7 +168,8 @@ def _run(args: argparse.Namespace) -> int:
             "vrr.depth": "input first-surface z-depth (m)",
         })
     print(f"wrote {output} ({frame.shape[1]}x{frame.shape[0]}, eye {args.eye}, "
-          f"focus {focus:g} m, {args.compositing})", file=sys.stderr)
+          f"focus {'infinity' if focus == float('inf') else f'{focus:g} m'}, "
+          f"{args.compositing})", file=sys.stderr)
     return 0
 
 

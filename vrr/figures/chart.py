@@ -1,7 +1,10 @@
 """``chart``: a letter chart through −4…−1 and +1…+4 D of defocus and an astigmatic prescription.
 
 After Krueger et al.'s validation of low-order aberrations. The bundled chart is placed at
-25 cm (4 D, letters scaled so its rows stay 20/40 … 20/20) and an aberration-free 3 mm eye
+25 cm (4 D, letters scaled so its rows stay 20/40 … 20/20 at the full size's 0.5′ pixels, where
+a 20/20 letter is 10 px; at coarser pixels the letters grow with the pitch so the smallest row
+stays 10 px and legible when sharp: 20/80 … 20/40 at the small size's 1′, :func:`row_labels`)
+and an aberration-free 3 mm eye
 focuses at ``f = 1 / (4 − Δ)`` m, so every defocus ``Δ = 1/d − 1/f`` from −4 D (focused at
 12.5 cm, nearer than the chart: myopic blur) to +4 D (focused at infinity, beyond the chart:
 hyperopic blur without accommodation) is a real focus distance. Each panel's PSNR and SSIM
@@ -19,7 +22,8 @@ from vrr.figures.context import FigureContext, view_label
 from vrr.figures.sheet import Panel, contact_sheet, write_panel
 from vrr.io.atomic import atomic_path
 
-__all__ = ["TITLE", "DEFOCUS_DPT", "CHART_DISTANCE_M", "make", "panel_name"]
+__all__ = ["TITLE", "DEFOCUS_DPT", "CHART_DISTANCE_M", "make", "panel_name", "letter_scale",
+           "row_labels", "SMALLEST_LETTER_PX"]
 
 TITLE = "a letter chart through ±1…4 D of defocus and astigmatism, with PSNR and SSIM"
 #: The defocus values shown, D (negative: myopic blur).
@@ -28,6 +32,23 @@ DEFOCUS_DPT = (-4.0, -3.0, -2.0, -1.0, 1.0, 2.0, 3.0, 4.0)
 CHART_DISTANCE_M = 0.25
 _LETTER_MM = 2.909 * CHART_DISTANCE_M
 _PUPIL_MM = 3.0
+#: The smallest row's letter height, px: a 20/20 E (5′) at 0.5′ pixels; a 5-stroke E needs about
+#: 2 px a stroke to stay readable on a pixel grid.
+SMALLEST_LETTER_PX = 10
+#: The chart's rows at 0.5′ pixels, Snellen denominators (0.1 logMAR steps, 20/40 to 20/20).
+_ROWS_20 = (40, 32, 25, 20)
+_SMALLEST_ARCMIN = 5.0
+
+
+def letter_scale(pitch_arcmin: float) -> float:
+    """How much the chart's letters are enlarged at ``pitch_arcmin`` (1 at 0.5′ and finer)."""
+    return max(1.0, SMALLEST_LETTER_PX * pitch_arcmin / _SMALLEST_ARCMIN)
+
+
+def row_labels(pitch_arcmin: float) -> str:
+    """The rows the chart shows at ``pitch_arcmin``, e.g. ``"20/80 … 20/40"``."""
+    k = letter_scale(pitch_arcmin)
+    return f"20/{_ROWS_20[0] * k:.3g} … 20/{_ROWS_20[-1] * k:.3g}"
 
 
 def panel_name(defocus_dpt: float) -> str:
@@ -39,7 +60,9 @@ def make(context: FigureContext) -> list[Path]:
     import vrr
     from vrr.quality import display_scores
 
-    render = context.render("chart", layers=1, distance_m=CHART_DISTANCE_M, letter_mm=_LETTER_MM)
+    scale = letter_scale(context.size.pitch_arcmin)
+    render = context.render("chart", layers=1, distance_m=CHART_DISTANCE_M,
+                            letter_mm=_LETTER_MM * scale)
     folder = context.folder()
     panels = [Panel(f"sharp chart at {CHART_DISTANCE_M:g} m\nno eye, pinhole",
                     write_panel(folder / "sharp.png", render.rgb))]
@@ -72,7 +95,8 @@ def make(context: FigureContext) -> list[Path]:
                     f"{row['ssim']:7.3f}")
     sheet = contact_sheet(
         panels, context.out / "chart.png", title=f"chart: {TITLE}", columns=5,
-        footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; rows 20/40 … 20/20. "
+        footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; rows "
+               f"{row_labels(render.pitch_arcmin)} (the smallest {SMALLEST_LETTER_PX} px tall). "
                "Scores against the sharp chart as displayed (sRGB). Optics only, not neural "
                "processing.")
     return [sheet, table, *(p.path for p in panels)]
