@@ -21,6 +21,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import signal
+import threading
 from collections.abc import Callable, Iterator
 from concurrent.futures import CancelledError
 from dataclasses import dataclass
@@ -156,11 +158,14 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
 
     One thread per process: vrr's FFTs and PSFs are numpy work that holds the GIL in parts, so
     processes, not threads, use the cores (and ``VRR_THREADS=1`` in each worker keeps vrr's own
-    threads, :mod:`vrr.threads`, from contending with them). Each worker's memory budget (:mod:`vrr.memory`,
-    ``VRR_MEMORY_GB`` in its environment) is this process's budget divided by ``workers``, so
-    frames running side by side never plan more than the machine has. The scheduler's HTTP
-    server (the dashboard, where bokeh is installed) listens on a free port of 127.0.0.1.
+    threads, :mod:`vrr.threads`, from contending with them). Each worker's memory budget
+    (:mod:`vrr.memory`, ``VRR_MEMORY_GB`` in its environment) is this process's budget divided
+    by ``workers``, so frames running side by side never plan more than the machine has. The
+    scheduler's HTTP server (the dashboard, where bokeh is installed) listens on a free port of
+    127.0.0.1.
     Dask's own log lines below ERROR are silenced; the cluster is closed when the block ends.
+    The workers ignore Ctrl-C; an interrupt of this process closes them and silences Dask's
+    reports of what it dropped, so the command says one line.
     """
     import dask
     from distributed import Client, LocalCluster
@@ -180,12 +185,37 @@ def local_cluster(workers: int | None = None) -> Iterator[Any]:
             # (the nannies read it once, when they start; a restarted worker reuses theirs)
             # the scheduler's HTTP routes on a free local port: with dashboard_address=None
             # Dask still binds them to 8787, and warns when another cluster holds that port
-            cluster = stack.enter_context(LocalCluster(
-                n_workers=count, threads_per_worker=1, processes=True,
-                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
-                env={ENV_BUDGET_GB: f"{share_gib:.6g}", ENV_THREADS: "1"},
-            ))
-        yield stack.enter_context(Client(cluster))
+            # the worker processes ignore Ctrl-C (an ignored signal stays ignored in the
+            # processes they start): the terminal sends it to the whole process group, and
+            # each worker would print its traceback; this process stops them in order instead
+            with _sigint_ignored():
+                cluster = stack.enter_context(LocalCluster(
+                    n_workers=count, threads_per_worker=1, processes=True,
+                    dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
+                    env={ENV_BUDGET_GB: f"{share_gib:.6g}", ENV_THREADS: "1"},
+                ))
+        client = stack.enter_context(Client(cluster))
+        try:
+            yield client
+        except KeyboardInterrupt:
+            # closing a cluster mid-task makes Dask log the tasks and connections it drops;
+            # the user asked for it, so only "vrr: interrupted" is said
+            for name in ("distributed", "tornado", "asyncio"):
+                logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+            raise
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored within the block (in the main thread only, where signals are handled)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 @contextlib.contextmanager
