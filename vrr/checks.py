@@ -30,8 +30,12 @@ __all__ = [
     "parse_focus",
     "pupil_diameter",
     "focus_distance",
+    "pixel_pitch",
     "PUPIL_RANGE_MM",
     "NEAREST_FOCUS_M",
+    "MAX_PITCH_ARCMIN",
+    "MAX_FRAME_PX",
+    "MAX_LAYERS",
 ]
 
 #: Pupil diameters vrr takes, mm. A human pupil spans about 2 mm in bright light to 8 mm dark
@@ -42,6 +46,15 @@ PUPIL_RANGE_MM = (1.0, 10.0)
 #: accommodation of any age (Hofstetter's maximum 25 - 0.4 age is 25 D at birth, 18.5 - 0.3 age
 #: the average: 15.5 D at 10); nearer, the blur planes' PSFs outgrow any image.
 NEAREST_FOCUS_M = 0.05
+#: Coarsest pixel pitch vrr takes, arcmin: a 10′ pixel already holds a whole stroke of a 20/200
+#: letter, and vrr's PSFs and planes are sized for the eye's resolution (0.5′, RAYS).
+MAX_PITCH_ARCMIN = 10.0
+#: Largest frame side vrr renders, px: twice an 8K display's 7680 px (at 0.5′ a 16384 px frame
+#: already spans 137°, past where the eye sees at 0.5′ by far).
+MAX_FRAME_PX = 16384
+#: Most depth-peeled layers vrr renders: each is a whole render pass as long as the first, and a
+#: pixel rarely has more than two or three surfaces that blur can reveal.
+MAX_LAYERS = 8
 
 
 def _as_float(value: object, name: str) -> float:
@@ -91,6 +104,15 @@ def focus_distance(value: object, name: str) -> float:
         raise ValueError(
             f"{name} must be at least {NEAREST_FOCUS_M:g} m ({1 / NEAREST_FOCUS_M:g} D, more "
             f"than any eye accommodates) or inf, got {value!r}")
+    return number
+
+
+def pixel_pitch(value: object, name: str) -> float:
+    """``value`` as a pixel pitch in arcmin, > 0 and at most :data:`MAX_PITCH_ARCMIN`."""
+    number = positive(value, name)
+    if number > MAX_PITCH_ARCMIN:
+        raise ValueError(f"{name} must be at most {MAX_PITCH_ARCMIN:g} arcmin (a pixel the size "
+                         f"of a 20/200 letter's stroke), got {value!r}")
     return number
 
 

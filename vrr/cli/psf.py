@@ -89,10 +89,12 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from vrr.checks import pixel_pitch
     from vrr.figures.eye_numbers import eye_numbers, psf_stack, write_numbers_csv
     from vrr.io.atomic import atomic_path
 
     output = options.output_path(args.output, _OUTPUT_SUFFIXES)
+    pixel_pitch(args.pitch, "--pitch")
     eye = options.load_eye_arg(args)
     values = _defocus_values(args, eye)
     suffix = output.suffix.lower()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from vrr.checks import parse_focus
+from vrr.checks import MAX_FRAME_PX, MAX_LAYERS, integer, parse_focus, pixel_pitch
 from vrr.cli import options
 
 __all__ = ["add_parser"]
@@ -134,6 +134,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.max_pupil is not None and args.overscan != "auto":
         raise ValueError("--max-pupil sizes --overscan auto; drop it or use --overscan auto")
     margin = {} if args.max_pupil is None else {"max_pupil_diameter_mm": args.max_pupil}
+    check_work(args)
     with options.warnings_as_lines():  # a capped automatic margin says so in one line
         result = render_scene(
             args.scene, output, width=args.width, height=args.height, pitch_arcmin=args.pitch,
@@ -148,6 +149,17 @@ def _run(args: argparse.Namespace) -> int:
           f"{len(result.layers)} layer(s), {result.variant}, "
           f"{result.attributes.get('vrr.sensor', 'pinhole')})", file=sys.stderr)
     return 0
+
+
+def check_work(args: argparse.Namespace) -> None:
+    """Refuse what no eye needs before any work: a pitch above :data:`MAX_PITCH_ARCMIN`, a frame
+    side above :data:`MAX_FRAME_PX`, more than :data:`MAX_LAYERS` peeled layers (each a whole
+    render pass)."""
+    pixel_pitch(args.pitch, "--pitch")
+    for flag, value in (("--width", args.width), ("--height", args.height)):
+        if value is not None:
+            integer(value, flag, minimum=1, maximum=MAX_FRAME_PX)
+    integer(args.layers, "--layers", minimum=1, maximum=MAX_LAYERS)
 
 
 def _compare(args: argparse.Namespace) -> int:

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from vrr.checks import non_negative, parse_focus, positive
+from vrr.checks import non_negative, parse_focus, pixel_pitch, positive
 from vrr.cli import options
 from vrr.io.exr import UNCOVERED_MODES
 from vrr.io.exr_channels import DEPTH_KINDS
@@ -186,12 +186,13 @@ def _pitch(args: argparse.Namespace, plan) -> float:
     from vrr.render.camera import pitch_arcmin_for_fov_x
 
     if args.pitch is not None:
-        return positive(args.pitch, "--pitch")
+        return pixel_pitch(args.pitch, "--pitch")
     if args.fov is not None:
         fov = positive(args.fov, "--fov")
         if fov >= 180.0:
             raise ValueError(f"--fov must be < 180 degrees, got {args.fov!r}")
-        return pitch_arcmin_for_fov_x(plan.window.width, fov)
+        return pixel_pitch(pitch_arcmin_for_fov_x(plan.window.width, fov),
+                           f"the pitch of --fov {args.fov:g} over {plan.window.width} px")
     pitch = file_pitch_arcmin(plan.attributes, plan.file)
     if pitch is None:
         raise ValueError(

@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from vrr.checks import at_least, focus_distance, integer, one_of, positive
+from vrr.checks import at_least, focus_distance, integer, one_of, pixel_pitch, positive
 from vrr.layered.border import EDGE_MODE
 from vrr.layered.compositing import (
     COMPOSITING_MODES,
@@ -224,7 +224,7 @@ def _prepare(
     if not isinstance(eye, Eye):
         raise ValueError(f"eye must be a vrr.Eye (see vrr.load_eye), got {type(eye).__name__}")
     focus = focus_distance(focus_distance_m, "focus_distance_m")
-    pitch = positive(pitch_arcmin, "pitch_arcmin")
+    pitch = pixel_pitch(pitch_arcmin, "pitch_arcmin")
     auto_max = isinstance(max_dpt, str)
     if auto_max and max_dpt != "auto":
         raise ValueError(f"max_dpt must be a number > 0 or 'auto', got {max_dpt!r}")
