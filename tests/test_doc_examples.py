@@ -8,7 +8,9 @@ collected, so pages added later are tested too) is one test, named ``FILE:LINE``
   ``python3 -m vrr ...`` (this interpreter), a line ending in ``\\`` continued on the next;
   comment lines and ``make ...`` lines are not run;
 * other fences (```` ```text ````, ```` ```console ````, ```` ```toml ````, none) are not run;
-* a block whose preceding line is ``<!-- skip-test: reason -->`` is skipped with that reason.
+* a block whose preceding line is ``<!-- skip-test: reason -->`` is skipped with that reason;
+* a block of any language whose preceding line is ``<!-- test-file: NAME -->`` is written to
+  ``NAME`` in the file's folder (a spec or scene the next blocks use), not run.
 
 Each file's blocks run in one temporary folder of their own, in the file's order, so a block
 may use what an earlier one wrote (``vrr render ... -o road.exr``, then ``vrr simulate
@@ -36,6 +38,7 @@ LINE_TIMEOUT_S = 300
 
 _FENCE = re.compile(r"^(?P<indent>[ \t]*)(?P<ticks>`{3,}|~{3,})[ \t]*(?P<info>[^`\s]*)[^`]*$")
 _SKIP = re.compile(r"^\s*<!--\s*skip-test\s*:\s*(?P<reason>.*?)\s*-->\s*$")
+_FILE = re.compile(r"^\s*<!--\s*test-file\s*:\s*(?P<name>[\w./-]+?)\s*-->\s*$")
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,7 @@ class Block:
     language: str
     code: str
     skip: str | None  #: the skip marker's reason, or None
+    file: str | None = None  #: the test-file marker's file name, or None
 
     @property
     def name(self) -> str:
@@ -82,11 +86,12 @@ def fenced_blocks(path: Path) -> list[Block]:
             body.append(lines[j])
             j += 1
         previous = next((lines[k] for k in range(i - 1, -1, -1) if lines[k].strip()), "")
-        marker = _SKIP.match(previous)
+        marker, target = _SKIP.match(previous), _FILE.match(previous)
         code = textwrap.dedent("\n".join(line[indent:] if line[:indent].strip() == "" else line
                                          for line in body))
         blocks.append(Block(path, i + 1, opening["info"].lower(), code + "\n",
-                            marker["reason"] if marker else None))
+                            marker["reason"] if marker else None,
+                            target["name"] if target else None))
         i = j + 1
     return blocks
 
@@ -110,7 +115,7 @@ def shell_commands(code: str) -> list[str]:
 
 def _runnable() -> list[Block]:
     return [b for path in doc_files() for b in fenced_blocks(path)
-            if b.language in PYTHON_FENCES + SHELL_FENCES]
+            if b.language in PYTHON_FENCES + SHELL_FENCES or b.file is not None]
 
 
 BLOCKS = _runnable()
@@ -156,6 +161,11 @@ def test_doc_example_runs(block: Block, file_states, monkeypatch) -> None:
     if block.skip is not None:
         pytest.skip(f"skip-test: {block.skip}")
     state = file_states(block.path)
+    if block.file is not None:
+        target = state.folder / block.file
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(block.code, encoding="utf-8")
+        return
     if block.language in SHELL_FENCES:
         for command in shell_commands(block.code):
             done = run_shell(command, state.folder)
@@ -199,15 +209,21 @@ class TestExtraction:
         ````python
         y = x + 1  # ``` inside a four-tick fence
         ````
+
+        <!-- test-file: spec/study.toml -->
+        ```toml
+        a = 1
+        ```
         """)
 
     def test_blocks_languages_markers_and_lines(self, tmp_path):
         page = tmp_path / "page.md"
         page.write_text(self.PAGE, encoding="utf-8")
         blocks = fenced_blocks(page)
-        assert [(b.line, b.language, b.skip) for b in blocks] == [
-            (3, "python", None), (8, "sh", "too slow"), (14, "bash", None), (21, "text", None),
-            (25, "python", None)]
+        assert [(b.line, b.language, b.skip, b.file) for b in blocks] == [
+            (3, "python", None, None), (8, "sh", "too slow", None), (14, "bash", None, None),
+            (21, "text", None, None), (25, "python", None, None), (30, "toml", None,
+                                                                  "spec/study.toml")]
         assert blocks[0].code == "x = 1\n"
         assert blocks[2].code.startswith("# a comment\n")  # the list's indent removed
         assert shell_commands(blocks[2].code) == ["vrr eye list --help"]
