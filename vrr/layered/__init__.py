@@ -11,7 +11,8 @@ sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground e
 :mod:`~vrr.layered.border` extends the image beyond the frame's edges (and says how wide a border
 that leaves approximate), and
 :mod:`~vrr.layered.compositing` runs the plane loop and :mod:`~vrr.layered.pipeline` turns depth,
-an eye and a focus into its input. :mod:`~vrr.layered.reference` holds the independent
+an eye and a focus into its input; :mod:`~vrr.layered.exr_frame` simulates an EXR's frame with its
+margin, as ``vrr simulate`` and ``vrr sweep`` do. :mod:`~vrr.layered.reference` holds the independent
 checks (analytic disk PSFs, a ray-gather eye).
 """
 
