@@ -163,14 +163,20 @@ def test_before_after_glasses_sharpen_the_post_the_myope_reads(figures):
 
 
 def test_the_sharp_charts_smallest_letters_are_legible(figures):
-    from vrr.figures.chart import SMALLEST_LETTER_PX
+    from vrr.figures.chart import SMALLEST_LETTER_PX, letter_scale
 
+    # issue 24, 14: at the small size's 1' the 20/20 row was 5 px; now the letters grow with
+    # the pitch (20/80 ... 20/40 there), and as far as the chart fits the field at 2'
+    assert 5.0 * letter_scale(1.0) / 1.0 == SMALLEST_LETTER_PX
+    predicted_px = 5.0 * letter_scale(TINY.pitch_arcmin) / TINY.pitch_arcmin
     dark = pixels(figures / "chart" / "sharp.png").mean(axis=2) < 0.5
-    labels, count = ndimage.label(dark)
-    heights = [s[0].stop - s[0].start for s in ndimage.find_objects(labels)]
-    assert count >= 20  # four rows of five letters
-    # box-filtered edges may lose a pixel's row
-    assert min(heights) >= SMALLEST_LETTER_PX - 1, sorted(heights)
+    labels, _ = ndimage.label(dark)
+    letters = [s for s in ndimage.find_objects(labels)
+               if np.count_nonzero(labels[s]) >= predicted_px]  # not the render's noise
+    heights = [s[0].stop - s[0].start for s in letters]
+    assert len(letters) == 20, sorted(heights)  # four rows of five letters, all in the frame
+    # the render's letters are as tall as the geometry says (box-filtered edges: +-1 px)
+    assert min(heights) >= predicted_px - 1 and min(heights) >= 7, sorted(heights)
 
 
 def test_psf_sheet_has_every_preset_and_defocus_spreads_the_light(figures):

@@ -3,7 +3,8 @@
 After Krueger et al.'s validation of low-order aberrations. The bundled chart is placed at
 25 cm (4 D, letters scaled so its rows stay 20/40 … 20/20 at the full size's 0.5′ pixels, where
 a 20/20 letter is 10 px; at coarser pixels the letters grow with the pitch so the smallest row
-stays 10 px and legible when sharp: 20/80 … 20/40 at the small size's 1′, :func:`row_labels`)
+stays 10 px and legible when sharp: 20/80 … 20/40 at the small size's 1′, :func:`row_labels`;
+at the tiny size's 2′ as far as the chart fits its field, 8 px)
 and an aberration-free 3 mm eye
 focuses at ``f = 1 / (4 − Δ)`` m, so every defocus ``Δ = 1/d − 1/f`` from −4 D (focused at
 12.5 cm, nearer than the chart: myopic blur) to +4 D (focused at infinity, beyond the chart:
@@ -40,9 +41,20 @@ _ROWS_20 = (40, 32, 25, 20)
 _SMALLEST_ARCMIN = 5.0
 
 
+#: The chart's field (its native 640 px at 0.5′, the same at every size) and its widest row, in
+#: top-row letter widths (five letters, four one-letter gaps), with a tenth of the field spare.
+_FIELD_ARCMIN = 640 * 0.5
+_ROW_LETTERS = 9
+_TOP_ARCMIN = 10.0
+
+
 def letter_scale(pitch_arcmin: float) -> float:
-    """How much the chart's letters are enlarged at ``pitch_arcmin`` (1 at 0.5′ and finer)."""
-    return max(1.0, SMALLEST_LETTER_PX * pitch_arcmin / _SMALLEST_ARCMIN)
+    """How much the chart's letters are enlarged at ``pitch_arcmin``: 1 at 0.5′ and finer, else
+    enough for :data:`SMALLEST_LETTER_PX`, as far as the widest row still fits the field (2 at
+    the small size's 1′; 3.2 at the tiny size's 2′, whose smallest row is then 8 px)."""
+    wanted = SMALLEST_LETTER_PX * pitch_arcmin / _SMALLEST_ARCMIN
+    fits = 0.9 * _FIELD_ARCMIN / (_ROW_LETTERS * _TOP_ARCMIN)
+    return max(1.0, min(wanted, fits))
 
 
 def row_labels(pitch_arcmin: float) -> str:
@@ -96,7 +108,8 @@ def make(context: FigureContext) -> list[Path]:
     sheet = contact_sheet(
         panels, context.out / "chart.png", title=f"chart: {TITLE}", columns=5,
         footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; rows "
-               f"{row_labels(render.pitch_arcmin)} (the smallest {SMALLEST_LETTER_PX} px tall). "
+               f"{row_labels(render.pitch_arcmin)} (the smallest "
+               f"{_SMALLEST_ARCMIN * scale / render.pitch_arcmin:.3g} px tall). "
                "Scores against the sharp chart as displayed (sRGB). Optics only, not neural "
                "processing.")
     return [sheet, table, *(p.path for p in panels)]

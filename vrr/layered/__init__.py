@@ -12,8 +12,8 @@ sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground e
 that leaves approximate), and
 :mod:`~vrr.layered.compositing` runs the plane loop and :mod:`~vrr.layered.pipeline` turns depth,
 an eye and a focus into its input; :mod:`~vrr.layered.exr_frame` simulates an EXR's frame with its
-margin, as ``vrr simulate`` and ``vrr sweep`` do. :mod:`~vrr.layered.reference` holds the independent
-checks (analytic disk PSFs, a ray-gather eye).
+margin, as ``vrr simulate`` and ``vrr sweep`` do. :mod:`~vrr.layered.reference` holds the
+independent checks (analytic disk PSFs, a ray-gather eye).
 """
 
 from vrr.layered.compositing import (
