@@ -6,7 +6,8 @@ radial MTF with the diffraction limit, all at the size's pitch. Each eye's defoc
 (:meth:`vrr.Eye.defocus_dpt`): an ideal eye's is the object's vergence, 0, 1 and 3 D, but the
 uncorrected myope is blurred at infinity (about −2 D) and sharp near its far point, so every
 row shows its eye's condition rather than the same in-focus PSF. Each row is also its own PNG
-(``psf/NAME.png``) and its numbers a CSV (``psf/NAME.csv``, as ``vrr psf NAME -o NAME.csv`` writes them, without the through-focus curve).
+(``psf/NAME.png``) and its numbers a CSV (``psf/NAME.csv``, as ``vrr psf NAME -o NAME.csv``
+writes them, without the through-focus curve).
 """
 
 from __future__ import annotations
