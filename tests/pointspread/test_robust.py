@@ -23,7 +23,8 @@ def _check(image: np.ndarray) -> None:
     assert image.sum() == pytest.approx(1.0, abs=SUM_TOL)
 
 
-@pytest.mark.parametrize("diameter", [1.0, 0.1])
+# 1 mm is the smallest pupil vrr takes (vrr.checks.PUPIL_RANGE_MM; 0.1 mm is refused)
+@pytest.mark.parametrize("diameter", [1.0, 1.5])
 @pytest.mark.parametrize("method", ["auto", "wave", "geometric"])
 def test_zero_aberration_small_pupils(diameter: float, method: str) -> None:
     image, info = psf(vrr.Wavefront({}, diameter), method=method, return_info=True)
