@@ -162,6 +162,23 @@ def test_before_after_glasses_sharpen_the_post_the_myope_reads(figures):
     assert energy["lasik_day"] > 2 * energy["uncorrected"], energy
 
 
+def test_the_sharp_charts_smallest_letters_are_legible(figures):
+    from vrr.figures.chart import SMALLEST_LETTER_PX, letter_scale
+
+    # issue 24, 14: at the small size's 1' the 20/20 row was 5 px; now the letters grow with
+    # the pitch (20/80 ... 20/40 there), and as far as the chart fits the field at 2'
+    assert 5.0 * letter_scale(1.0) / 1.0 == SMALLEST_LETTER_PX
+    predicted_px = 5.0 * letter_scale(TINY.pitch_arcmin) / TINY.pitch_arcmin
+    dark = pixels(figures / "chart" / "sharp.png").mean(axis=2) < 0.5
+    labels, _ = ndimage.label(dark)
+    letters = [s for s in ndimage.find_objects(labels)
+               if np.count_nonzero(labels[s]) >= predicted_px]  # not the render's noise
+    heights = [s[0].stop - s[0].start for s in letters]
+    assert len(letters) >= 20, sorted(heights)  # four rows of five letters, all in the frame
+    # the render's letters are as tall as the geometry says (box-filtered edges: +-1 px)
+    assert min(heights) >= predicted_px - 1 and min(heights) >= 7, sorted(heights)
+
+
 def test_psf_sheet_has_every_preset_and_defocus_spreads_the_light(figures):
     from vrr.resources import preset_names
 
@@ -170,12 +187,17 @@ def test_psf_sheet_has_every_preset_and_defocus_spreads_the_light(figures):
         with open(figures / "psf" / f"{name}.csv", newline="") as handle:
             rows = [r for r in csv.reader(line for line in handle if not line.startswith("#"))]
         ee = {float(r[1]): float(r[4]) for r in rows[1:] if r[0] == "ee"}
-        assert ee[0.0] > ee[3.0], (name, ee)
+        # the objects at infinity, 1 m and 33 cm, the eye focused at infinity: its least and
+        # its most defocused object (a myope's are at its far point and at infinity)
+        nearest, farthest = min(ee, key=abs), max(ee, key=abs)
+        assert ee[nearest] > ee[farthest], (name, ee)
 
 
 def test_speed_sheet_shows_the_bench_plots(figures):
     assert (figures / "speed" / "psf.png").is_file()
-    assert (figures / "speed" / "simulate.png").is_file()  # the "run this" panel at tiny size
+    # no placeholder: at the tiny size the simulation benchmark is not run, and its plot is
+    # not invented (the sheet's footer says how to add it)
+    assert not (figures / "speed" / "simulate.png").exists()
 
 
 def test_a_second_run_renders_nothing_and_computes_no_psf(figures, capsys):
