@@ -14,7 +14,7 @@ from vrr.cli.options import add_actions, add_command
 __all__ = ["BENCHMARKS", "add_parser"]
 
 #: The benchmarks, each the module ``vrr.bench.NAME``.
-BENCHMARKS = ("psf", "simulate", "sweep", "border")
+BENCHMARKS = ("psf", "simulate", "sweep", "border", "noise")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -29,6 +29,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         sub = add_command(inner, name, help=module.DESCRIPTION, description=module.DESCRIPTION,
                           func=module.run)
         sub.add_argument(
-            "--out", default="out/bench", help="folder for the CSV table and PNG plot (default: out/bench)"
+            "--out", default="out/bench",
+            help="folder for the CSV table and PNG plot (default: out/bench)"
         )
         module.add_arguments(sub)

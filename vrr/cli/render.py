@@ -8,6 +8,13 @@ import sys
 from vrr.checks import parse_focus
 from vrr.cli import options
 
+#: Mitsuba's samplers, :data:`vrr.render.scene.SAMPLERS` (not imported while the parser is
+#: built; tests/render/test_noise.py keeps the two equal).
+SAMPLER_NAMES = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
+#: Estimated noise (dB PSNR against converged, as displayed) below which the grain can show:
+#: the issue's 45 dB between two seeds is about 48 dB for each render.
+VISIBLE_NOISE_DB = 45.0
+
 __all__ = ["add_parser"]
 
 
@@ -40,10 +47,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         "as in Mitsuba's own command line)")
     options.add_output(parser, suffixes=(".exr",), required=False, help="EXR file to write")
     parser.add_argument("--width", type=int, default=None, help="frame width, px (default: scene)")
-    parser.add_argument("--height", type=int, default=None, help="frame height, px (default: scene)")
+    parser.add_argument("--height", type=int, default=None,
+                        help="frame height, px (default: scene)")
     parser.add_argument("--pitch", type=float, default=0.5, metavar="ARCMIN",
                         help="pixel pitch at the image centre, arcmin (default 0.5)")
-    parser.add_argument("--spp", type=int, default=64, help="samples per pixel (default 64)")
+    parser.add_argument("--spp", type=int, default=None,
+                        help="samples per pixel (default 128; with --noise, the first pass's: 32)")
+    parser.add_argument("--noise", type=float, default=None, metavar="DB",
+                        help="render until the estimated noise is DB dB PSNR against converged "
+                             "(as displayed; 48 is invisible), up to --max-spp")
+    parser.add_argument("--max-spp", type=int, default=4096,
+                        help="most samples per pixel --noise may take (default 4096)")
+    parser.add_argument("--sampler", default="auto", choices=("auto", *SAMPLER_NAMES),
+                        help="Mitsuba sampler (default auto: the scene's own if its sensor sets "
+                             "one, else multijitter)")
     parser.add_argument("--layers", type=int, default=1,
                         help="depth-peeled layers (2 adds what lies behind the first object)")
     parser.add_argument("--overscan", type=_overscan, default="auto", metavar="PX|auto",
@@ -140,13 +157,22 @@ def _run(args: argparse.Namespace) -> int:
             spp=args.spp, variant=args.variant, layers=args.layers, overscan_px=args.overscan,
             eye=args.eye, pupil_diameter_mm=args.pupil, focus_distance_m=focus,
             stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic_mode, seed=args.seed,
-            **margin, **params,
+            sampler=args.sampler, noise_db=args.noise, max_spp=args.max_spp, **margin, **params,
         )
     height, width = result.rgb.shape[:2]
     how = result.attributes.get("vrr.overscan", f"{result.overscan_px} px")
     print(f"wrote {result.path} ({width}x{height} px incl. overscan {how}, "
           f"{len(result.layers)} layer(s), {result.variant}, "
           f"{result.attributes.get('vrr.sensor', 'pinhole')})", file=sys.stderr)
+    noise = result.noise
+    if noise is None:
+        print("noise: not estimated (1 spp has no two halves)", file=sys.stderr)
+    else:
+        print(f"{noise.describe()}, {result.attributes['vrr.sampler']} sampler; two renders "
+              f"with different seeds agree to about {noise.seeds_psnr_db:.1f} dB"
+              + ("" if noise.psnr_db >= VISIBLE_NOISE_DB else
+                 f"; below {VISIBLE_NOISE_DB:g} dB grain may show: try --noise 48"),
+              file=sys.stderr)
     return 0
 
 

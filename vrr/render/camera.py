@@ -13,7 +13,8 @@ from vrr.units import ARCMIN_RAD
 
 __all__ = ["pose", "fov_x_for_pitch_deg", "pitch_arcmin_for_fov_x", "estimate_render_bytes",
            "samples_per_call", "MAX_SAMPLES_PER_CALL", "sensor_dict", "load_quietly", "pixel_rays",
-           "depth_layers", "render_colour", "SAMPLES_PER_CHUNK", "DEFAULT_NEAR_CLIP_M"]
+           "depth_layers", "render_colour", "chunk_sizes", "SAMPLES_PER_CHUNK",
+           "DEFAULT_NEAR_CLIP_M"]
 
 #: Samples per render call when a render is split for the progress bar (about 2 s each in the
 #: llvm variant on 2 cores). One call per chunk costs a kernel launch, not a recompile; at
@@ -26,7 +27,9 @@ DEFAULT_NEAR_CLIP_M = 1e-3
 #: peak RSS on the 2-core machine (cubes, llvm_ad_rgb): 143 MiB at 256x192, 402 MiB at
 #: 2048x1536 with one layer, 442 MiB with two, i.e. ~86 B/px and ~13 B/px per extra layer;
 #: the same at 1 and 64 spp (Dr.Jit keeps the samples of a call inside one kernel, the film
-#: accumulates them). Rounded up by half for other scenes and integrators.
+#: accumulates them). Rounded up by half for other scenes and integrators. Since the colour is
+#: kept as two halves (:mod:`vrr.render.noise`) a second float64 sum adds 24 B/px: ~110 B/px,
+#: still within the rounding (not remeasured).
 BYTES_PER_PIXEL = 128
 BYTES_PER_PIXEL_LAYER = 24
 #: Most samples Dr.Jit takes in one array (32-bit sizes).
@@ -65,7 +68,8 @@ def pitch_arcmin_for_fov_x(width_px: int, fov_x_deg: float) -> float:
     return math.atan(half / (0.5 * width_px)) / ARCMIN_RAD
 
 
-def sensor_dict(pose, width, height, fov_x_deg, near_clip, spp, eye_options):
+def sensor_dict(pose, width, height, fov_x_deg, near_clip, spp, eye_options,
+                sampler="independent"):
     import mitsuba as mi
 
     sensor = {
@@ -78,7 +82,7 @@ def sensor_dict(pose, width, height, fov_x_deg, near_clip, spp, eye_options):
             "type": "hdrfilm", "width": width, "height": height, "pixel_format": "rgb",
             "component_format": "float32", "rfilter": {"type": "box"},
         },
-        "sampler": {"type": "independent", "sample_count": spp},
+        "sampler": {"type": sampler, "sample_count": spp},
     }
     if eye_options is not None:
         sensor["type"] = "vrr_eye"
@@ -150,7 +154,7 @@ def depth_layers(scene, sensor, pose, width, height, n_layers, peel_class):
 
 
 def samples_per_call(width: int, height: int, spp: int) -> int:
-    """Samples in one :func:`render_colour` call: whole passes of ``SAMPLES_PER_CHUNK`` or one spp."""
+    """Samples in one pass of :func:`render_colour`: whole spp up to ``SAMPLES_PER_CHUNK``, >= 1."""
     pixels = width * height
     return pixels * min(spp, max(1, SAMPLES_PER_CHUNK // max(1, pixels)))
 
@@ -165,22 +169,39 @@ def estimate_render_bytes(width: int, height: int, layers: int) -> int:
     return width * height * (BYTES_PER_PIXEL + layers * BYTES_PER_PIXEL_LAYER)
 
 
-def render_colour(scene, sensor, integrator, spp, seed, progress):
+def chunk_sizes(spp: int, per_chunk: int) -> list[int]:
+    """``spp`` split into the fewest passes of at most ``per_chunk``, as equal as they can be.
+
+    Equal passes keep a stratified sampler's strata fine in each of them (64 spp in passes of
+    at most 21 is 16 + 16 + 16 + 16, not 21 + 21 + 21 + 1).
+    """
+    count = -(-spp // max(1, per_chunk))
+    return [spp // count + (1 if k < spp % count else 0) for k in range(count)]
+
+
+def render_colour(scene, sensor, integrator, spp, seed, progress, halves=None):
+    """Render ``spp`` more samples per pixel into two halves (:class:`vrr.render.noise.HalfSums`).
+
+    The halves (:func:`vrr.render.noise.split_halves`) are rendered in passes of at most
+    :data:`SAMPLES_PER_CHUNK` samples, each pass with its own seed (``seed * 65537 + pass``,
+    counting the passes ``halves`` already holds), so the two halves are independent and their
+    difference estimates the noise (:mod:`vrr.render.noise`).
+    """
     import drjit as dr
     import mitsuba as mi
 
     from vrr.progress import progress_bar
+    from vrr.render.noise import HalfSums, split_halves
 
+    halves = HalfSums() if halves is None else halves
     size = sensor.film().crop_size()
     per_chunk = samples_per_call(int(size[0]), int(size[1]), spp) // (int(size[0]) * int(size[1]))
-    chunks = [min(per_chunk, spp - start) for start in range(0, spp, per_chunk)]
-    total = None
     with progress_bar(spp, "vrr render: samples", unit="spp", enabled=progress) as bar:
-        for k, n in enumerate(chunks):
-            image = mi.render(scene, sensor=sensor, integrator=integrator, spp=n,
-                              seed=(seed * 65537 + k) % (1 << 32))
-            part = np.array(image, dtype=np.float64)[..., :3] * n
-            dr.sync_thread()
-            total = part if total is None else total + part
-            bar.update(n)
-    return (total / spp).astype(np.float32)
+        for half, count in enumerate(split_halves(spp)):
+            for n in chunk_sizes(count, per_chunk) if count else []:
+                image = mi.render(scene, sensor=sensor, integrator=integrator, spp=n,
+                                  seed=(seed * 65537 + halves.passes) % (1 << 32))
+                dr.sync_thread()
+                halves.add(half, np.array(image, dtype=np.float64)[..., :3], n)
+                bar.update(n)
+    return halves

@@ -14,6 +14,7 @@ position, z-depth ``(p_hit - o) · forward`` along the optical axis, ``+inf`` on
 from __future__ import annotations
 
 import os
+import warnings
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -28,12 +29,31 @@ from vrr.io.atomic import check_output
 from vrr.io.exr import format_targets, write_exr
 from vrr.render import camera
 from vrr.render.margin import DEFAULT_MAX_PUPIL_MM, auto_margin
+from vrr.render.noise import NoiseEstimate, spp_for_noise
 from vrr.resources import meshes_dir, scene_path
 
 __all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene",
-           "check_render_work"]
+           "check_render_work", "scene_sampler", "SAMPLERS", "DEFAULT_SAMPLER", "DEFAULT_SPP"]
 
 TARGET_PREFIX = "target:"
+#: Mitsuba's samplers vrr renders with, by plugin name (and the class names they load as).
+SAMPLERS = {"independent": "IndependentSampler", "stratified": "StratifiedSampler",
+            "multijitter": "MultijitterSampler", "orthogonal": "OrthogonalSampler",
+            "ldsampler": "LowDiscrepancySampler"}
+#: The sampler of a scene that sets none (``sampler="auto"``). Measured (``vrr bench noise``,
+#: 512x384, 64 spp, two seeds' display PSNR): independent 29.8 / 31.6 / 33.1 dB on cubes /
+#: chart / road, multijitter 55.5 / 46.2 / 42.9, ldsampler 55.3 / 46.1 / 42.7, stratified
+#: 51.9 / 45.6 / 41.1, orthogonal (rounds 64 up to 121 spp) 52.9 / 53.9 / 47.2 at 3-12x the
+#: time: multijitter is the best at equal time and takes any sample count.
+DEFAULT_SAMPLER = "multijitter"
+#: Samples per pixel when neither ``spp`` nor ``noise_db`` is given.
+DEFAULT_SPP = 128
+#: Samples per pixel of the first pass of a render to a noise target (``noise_db``).
+NOISE_PILOT_SPP = 32
+#: Passes after the first that a noise target may take (each plans from the last estimate).
+NOISE_ROUNDS = 3
+#: Planned a little beyond the target so the estimate's own spread rarely costs another pass.
+NOISE_MARGIN_DB = 0.3
 
 
 @dataclass
@@ -51,6 +71,8 @@ class RenderResult:
     variant: str
     attributes: dict[str, str] = field(default_factory=dict)
     path: Path | None = None
+    #: The first layer's colour noise over the frame (:mod:`vrr.render.noise`); ``None`` at 1 spp.
+    noise: NoiseEstimate | None = None
 
     @property
     def rgb(self) -> npt.NDArray[np.float32]:
@@ -99,7 +121,8 @@ def load_scene(scene: str | os.PathLike[str] | Mapping, **scene_params: Any):
             f"scene {path.name} has no parameter {', '.join(map(repr, unknown))}; it declares "
             f"{', '.join(sorted(declared)) or 'none'}"
         )
-    params = {k: (repr(float(v)) if isinstance(v, float) else str(v)) for k, v in scene_params.items()}
+    params = {k: (repr(float(v)) if isinstance(v, float) else str(v))
+              for k, v in scene_params.items()}
     try:
         # optimize=False: Mitsuba would merge meshes that share a BSDF into one shape, and
         # shapes are the unit of depth peeling and of named targets
@@ -160,6 +183,39 @@ def targets(scene: str | os.PathLike[str], *, variant: str = "auto", **scene_par
 
 
 # --------------------------------------------------------------------------- sensors
+def _sets_sampler(scene: str | os.PathLike[str] | Mapping) -> bool:
+    """Whether the scene's description gives its first sensor a sampler."""
+    if isinstance(scene, Mapping):
+        return any(isinstance(value, Mapping) and "sampler" in value for value in scene.values())
+    root = ElementTree.parse(str(scene_path(scene))).getroot()
+    sensor = next(root.iter("sensor"), None)
+    return sensor is not None and sensor.find("sampler") is not None
+
+
+def scene_sampler(scene: str | os.PathLike[str] | Mapping, loaded, sampler: str = "auto") -> str:
+    """The sampler to render ``scene`` with: ``sampler``, or for ``"auto"`` the scene's own.
+
+    ``"auto"`` keeps the sampler a scene's XML (or dict) sets on its first sensor and gives
+    one that sets none :data:`DEFAULT_SAMPLER`. ``loaded`` is the scene as Mitsuba loaded it.
+
+    Raises
+    ------
+    ValueError
+        For a sampler that is not ``"auto"`` or one of :data:`SAMPLERS`.
+    """
+    if sampler != "auto":
+        if sampler not in SAMPLERS:
+            raise ValueError(f"sampler must be 'auto' or one of {', '.join(SAMPLERS)}, "
+                             f"got {sampler!r}")
+        return sampler
+    sensors = loaded.sensors()
+    if not sensors or not _sets_sampler(scene):
+        return DEFAULT_SAMPLER
+    kind = str(sensors[0].sampler()).split("[")[0].strip()
+    by_class = {name: plugin for plugin, name in SAMPLERS.items()}
+    return by_class.get(kind, DEFAULT_SAMPLER)
+
+
 # --------------------------------------------------------------------------- rendering
 def _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, chromatic,
                  layers) -> dict[str, Any] | None:
@@ -252,8 +308,9 @@ def check_render_work(width: int, height: int, overscan_px: int, layers: int, sp
     """Refuse a render that Mitsuba cannot take or that exceeds the memory budget.
 
     The estimate is :func:`vrr.render.camera.estimate_render_bytes` (pixels x layers), and
-    the samples of one render call (pixels x spp per call) must fit Dr.Jit; checked before Mitsuba allocates anything, because a
-    render too big for memory ends the whole Python process (SIGSEGV), not in an exception.
+    the samples of one render call (pixels x spp per call) must fit Dr.Jit; checked before
+    Mitsuba allocates anything, because a render too big for memory ends the whole Python
+    process (SIGSEGV), not in an exception.
 
     Raises
     ------
@@ -274,6 +331,26 @@ def check_render_work(width: int, height: int, overscan_px: int, layers: int, sp
             "use a smaller width, height, overscan_px or layers")
 
 
+def _render_to_noise(halves, noise_db: float, max_spp: int, frame, render_more) -> None:
+    """Add passes (``render_more(spp)``) until the frame's noise reaches ``noise_db`` dB.
+
+    Each pass is planned from the last estimate (:func:`vrr.render.noise.spp_for_noise`, aimed
+    :data:`NOISE_MARGIN_DB` beyond the target), at most :data:`NOISE_ROUNDS` of them and
+    ``max_spp`` in all; warns when the target is not reached.
+    """
+    for _ in range(NOISE_ROUNDS):
+        estimate = halves.estimate(frame)
+        if estimate.psnr_db >= noise_db or halves.spp >= max_spp:
+            break
+        wanted = min(max_spp, spp_for_noise(estimate, noise_db + NOISE_MARGIN_DB))
+        render_more(wanted - halves.spp)
+    estimate = halves.estimate(frame)
+    if estimate.psnr_db < noise_db:
+        warnings.warn(f"noise target {noise_db:g} dB not reached: {estimate.psnr_db:.1f} dB at "
+                      f"{halves.spp} spp (max_spp={max_spp}); raise max_spp, or see "
+                      f"docs/guide/render-noise.md for the scene's lights", stacklevel=3)
+
+
 def render_scene(
     scene: str | os.PathLike[str] | Mapping,
     out: str | os.PathLike[str] | None = None,
@@ -281,7 +358,7 @@ def render_scene(
     width: int | None = None,
     height: int | None = None,
     pitch_arcmin: float = 0.5,
-    spp: int = 64,
+    spp: int | None = None,
     variant: str = "auto",
     layers: int = 1,
     overscan_px: int | str = 0,
@@ -293,6 +370,9 @@ def render_scene(
     chromatic: str | bool | None = None,
     seed: int = 0,
     progress: bool | None = None,
+    sampler: str = "auto",
+    noise_db: float | None = None,
+    max_spp: int = 4096,
     **scene_params: Any,
 ) -> RenderResult:
     """Render colour + exact depth (+ peeled layers) of a Mitsuba scene and write one EXR.
@@ -308,8 +388,9 @@ def render_scene(
         Frame size in pixels; default the scene's first sensor's film.
     pitch_arcmin : float, default 0.5
         Angular size of a pixel at the image centre, arcmin (0.5′ = 120 px/degree).
-    spp : int, default 64
-        Samples per pixel.
+    spp : int, optional
+        Samples per pixel: default :data:`DEFAULT_SPP` (128), or with ``noise_db`` the first
+        pass's (default :data:`NOISE_PILOT_SPP`).
     variant : {"auto", "llvm_ad_rgb", "scalar_rgb"}
         Mitsuba variant (:func:`vrr.render.use_variant`).
     layers : int, default 1
@@ -331,13 +412,24 @@ def render_scene(
         Sampler seed.
     progress : bool, optional
         Show a progress bar (default: when stderr is a terminal).
+    sampler : str, default "auto"
+        Mitsuba sampler (one of :data:`SAMPLERS`); ``"auto"``: the one the scene's sensor
+        sets, else :data:`DEFAULT_SAMPLER` (:func:`scene_sampler`).
+    noise_db : float, optional
+        Noise target: render until the estimated noise (:mod:`vrr.render.noise`) is at least
+        this PSNR against converged, dB as displayed (48 is invisible; two such renders agree
+        to 45 dB), planning the samples from the first pass's estimate, up to ``max_spp``
+        (a warning says when that is not enough).
+    max_spp : int, default 4096
+        Most samples per pixel a noise target may take.
     **scene_params
         Values for the scene's ``<default>`` parameters (e.g. ``distance_m=2``).
 
     Returns
     -------
     RenderResult
-        The layers as arrays, targets, and the written path.
+        The layers as arrays, targets, the colour's estimated noise (``noise``, also in the
+        ``vrr.noise_psnr_db`` attribute) and the written path.
 
     Raises
     ------
@@ -351,7 +443,15 @@ def render_scene(
     if out is not None:
         check_output(out, (".exr",))
     pitch = positive(pitch_arcmin, "pitch_arcmin")
-    spp = integer(spp, "spp", minimum=1)
+    if noise_db is not None:
+        noise_db = positive(noise_db, "noise_db")
+        max_spp = integer(max_spp, "max_spp", minimum=2)
+        spp = integer(NOISE_PILOT_SPP if spp is None else spp, "spp", minimum=2)
+        if spp > max_spp:
+            raise ValueError(f"spp ({spp}) must be <= max_spp ({max_spp}) with noise_db")
+    else:
+        spp = integer(DEFAULT_SPP if spp is None else spp, "spp", minimum=1)
+    most_spp = spp if noise_db is None else max_spp
     layers = integer(layers, "layers", minimum=1)
     auto_overscan = isinstance(overscan_px, str)
     if auto_overscan:
@@ -362,7 +462,7 @@ def render_scene(
         overscan_px = integer(overscan_px, "overscan_px", minimum=0)
         if width is not None and height is not None:  # refuse before loading anything
             check_render_work(integer(width, "width", minimum=1),
-                              integer(height, "height", minimum=1), overscan_px, layers, spp)
+                              integer(height, "height", minimum=1), overscan_px, layers, most_spp)
     variant_name = use_variant(variant)
     import mitsuba as mi
 
@@ -385,7 +485,7 @@ def render_scene(
         plan = auto_margin(loaded, pose, frame_w, frame_h, pitch, near_clip,
                            max_pupil_diameter_mm=max_pupil, stacklevel=2)
         overscan_px, margin_note = plan.overscan_px, plan.describe()
-    check_render_work(frame_w, frame_h, overscan_px, layers, spp)
+    check_render_work(frame_w, frame_h, overscan_px, layers, most_spp)
     full_w, full_h = frame_w + 2 * overscan_px, frame_h + 2 * overscan_px
     fov_x = camera.fov_x_for_pitch_deg(full_w, pitch)
     if fov_x >= 179.0:
@@ -393,19 +493,26 @@ def render_scene(
             f"width {full_w} px at pitch_arcmin {pitch:g} needs a {fov_x:.0f}° field; at most 179°"
         )
     pinhole = mi.load_dict(camera.sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, None))
-    sensor = pinhole if eye_options is None else _eye_sensor(
-        camera.sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, eye_options))
+    sampler_name = scene_sampler(scene, loaded, sampler)
+    sensor = _eye_sensor(camera.sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp,
+                                            eye_options, sampler_name))
     base = loaded.integrator() or mi.load_dict({"type": "path"})
     from vrr.render.plugins import plugin_class
 
     peel_class = plugin_class("vrr_peel")
 
-    colours = []
-    for k in range(layers):
-        integrator = base if k == 0 else camera.load_quietly(
-            {"type": "vrr_peel", "skip": k, "inner": base})
-        colours.append(
-            camera.render_colour(loaded, sensor, integrator, spp, seed + 7919 * k, progress))
+    frame = (slice(overscan_px, overscan_px + frame_h), slice(overscan_px, overscan_px + frame_w))
+    halves = camera.render_colour(loaded, sensor, base, spp, seed, progress)
+    if noise_db is not None:
+        _render_to_noise(halves, noise_db, max_spp, frame,
+                         lambda more: camera.render_colour(loaded, sensor, base, more, seed,
+                                                           progress, halves))
+    spp, noise = halves.spp, halves.estimate(frame)
+    colours = [halves.mean()]
+    for k in range(1, layers):
+        integrator = camera.load_quietly({"type": "vrr_peel", "skip": k, "inner": base})
+        colours.append(camera.render_colour(loaded, sensor, integrator, spp, seed + 7919 * k,
+                                            progress).mean())
     depths = camera.depth_layers(loaded, pinhole, pose, full_w, full_h, layers, peel_class)
     found = _targets_of(loaded, pose)
     sensor_text = _sensor_text(eye_options)
@@ -414,15 +521,19 @@ def render_scene(
         "vrr.pitch_arcmin": repr(pitch),
         "vrr.variant": variant_name,
         "vrr.spp": str(spp),
+        "vrr.sampler": sampler_name,
         "vrr.sensor": sensor_text,
         "vrr.scene": str(scene) if not isinstance(scene, Mapping) else "<dict>",
     }
     if margin_note is not None:
         attributes["vrr.overscan"] = margin_note
+    if noise is not None:
+        attributes["vrr.noise_psnr_db"] = f"{noise.psnr_db:.2f}"
+        attributes["vrr.noise_rms"] = f"{noise.rms:.4g}"
     result = RenderResult(
         layers=list(zip(colours, depths, strict=True)), overscan_px=int(overscan_px),
         pitch_arcmin=pitch,
-        targets=found, variant=variant_name, attributes=attributes,
+        targets=found, variant=variant_name, attributes=attributes, noise=noise,
     )
     if out is not None:
         result.path = write_exr(out, colours[0], depths[0], layers=result.layers[1:],

@@ -13,7 +13,8 @@
 <scene version="3.0.0">
     <default name="width" value="640"/>
     <default name="height" value="480"/>
-    <default name="spp" value="64"/>
+    <default name="spp" value="128"/>
+    <default name="ambient_weight" value="0"/>
     <default name="max_depth" value="4"/>
 
     <integrator type="path">
@@ -28,7 +29,7 @@
         <transform name="to_world">
             <lookat origin="0, 0, 0" target="0, 0, 1" up="0, 1, 0"/>
         </transform>
-        <sampler type="independent">
+        <sampler type="multijitter">
             <integer name="sample_count" value="$spp"/>
         </sampler>
         <film type="hdrfilm">
@@ -44,7 +45,13 @@
         <vector name="direction" x="0.25" y="-0.5" z="1"/>
         <rgb name="irradiance" value="2.0, 2.0, 2.0"/>
     </emitter>
+    <!-- ambient_weight 0: next-event estimation always aims at the directional light (exact
+         but for its shadow); the constant light is found by the diffuse surfaces' cosine
+         sampling, which suits it. 1 (Mitsuba's default) sends half the light samples to the
+         constant light, and the directional light's share then flickers: most of a render's
+         noise (vrr bench noise) -->
     <emitter type="constant">
+        <float name="sampling_weight" value="$ambient_weight"/>
         <rgb name="radiance" value="0.25, 0.25, 0.25"/>
     </emitter>
 
