@@ -150,4 +150,20 @@ def test_vrr_render_prints_the_noise_and_records_it_in_the_exr(variant, tmp_path
     printed = capsys.readouterr().err
     header = read_exr_attributes(out)
     assert f"noise {float(header['vrr.noise_psnr_db']):.1f} dB PSNR" in printed
-    assert header["vrr.sampler"] == "multijitter" and header["vrr.spp"] == "8"
+    assert header["vrr.sampler"] == "ldsampler" and header["vrr.spp"] == "8"
+
+
+@pytest.mark.parametrize("sampler, asked, exact", [("ldsampler", 150, 64), ("ldsampler", 3, 1),
+                                                   ("multijitter", 32, 30), ("independent", 7, 7)])
+def test_passes_are_counts_the_sampler_takes_exactly(variant, sampler, asked, exact):
+    """Mitsuba rounds 32 up to 35 for multijitter, and ldsampler to powers of 4."""
+    import mitsuba as mi
+
+    from vrr.render.camera import exact_count
+
+    sensor = mi.load_dict({"type": "perspective", "sampler": {"type": sampler}})
+    assert exact_count(sensor, asked) == exact
+    scene = {"type": "scene", "light": {"type": "constant"},
+             "sensor": {"type": "perspective", "sampler": {"type": sampler}}}
+    result = render_scene(scene, width=4, height=4, spp=asked, variant=variant, progress=False)
+    assert result.attributes["vrr.spp"] == str(asked) == str(result.noise.spp)

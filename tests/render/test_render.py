@@ -250,12 +250,11 @@ def test_progress_bar_path_renders(variant, capsys):
 
 def test_impossible_work_is_refused_before_mitsuba_allocates(monkeypatch, tmp_path):
     # refused before a variant is even set: 20000^2 px would end the process (SIGSEGV)
-    from vrr.render.scene import DEFAULT_SPP
-
     monkeypatch.setenv("VRR_MEMORY_GB", "8")
     with pytest.raises(vrr.memory.MemoryBudgetError,
-                       match=r"rendering 20000x20000 px \(width=20000, height=20000, overscan_px=0\)"
-                             rf" x 1 layer\(s\) at spp={DEFAULT_SPP} needs about 5\d\.\d GiB.*8\.0 GiB budget"):
+                       match=r"rendering 20000x20000 px \(width=20000, height=20000, "
+                             r"overscan_px=0\) x 1 layer\(s\) at spp=1024 \(the noise target's "
+                             r"max_spp\) needs about 5\d\.\d GiB.*8\.0 GiB budget"):
         render_scene("cubes", width=20000, height=20000)
     with pytest.raises(ValueError, match=r"200640x200480 px .* limit of 2\^32"):
         render_scene("cubes", width=640, height=480, overscan_px=100000)

@@ -15,12 +15,13 @@ twice, with seeds 1 and 2, and scored on the image as displayed
   raises it, blur lowers it; the target is within 2 %).
 
 The configurations: vrr 0.x's default (``independent``, 64 spp, the constant light sampled as
-often as the directional one: ``ambient_weight=1``), each lever alone, today's default, and a
-noise target (``noise_db=48``). Times are the mean of the two seeds' renders after one warm-up
-render per scene (kernel compilation excluded), same process, same run. ``--full`` adds the
-scenes at their own sizes (two seeds each; no converged render). ``--crops DIR`` writes 4x
-nearest-neighbour crops of the chart's smallest letters (0.x default, today's default,
-converged) as PNG.
+often as the directional one: ``ambient_weight=1``), each lever alone, both, and today's
+default (``ldsampler``, ``ambient_weight=0``, spp planned for the noise target
+:data:`vrr.render.scene.DEFAULT_NOISE_DB`). Times are the mean of the two seeds' renders
+after one warm-up render per scene (kernel compilation excluded), same process, same run.
+``--full`` adds the scenes at their own sizes (two seeds each; no converged render).
+``--crops DIR`` writes 4x nearest-neighbour crops of the chart's smallest letters (0.x
+default, today's default, converged) as PNG.
 """
 
 from __future__ import annotations
@@ -40,12 +41,13 @@ SCENES = ("cubes", "chart", "road")
 CONFIGS = {
     "0.x default (independent, 64 spp)": dict(sampler="independent", spp=64, ambient_weight=1),
     "multijitter, 64 spp": dict(sampler="multijitter", spp=64, ambient_weight=1),
+    "ldsampler, 64 spp": dict(sampler="ldsampler", spp=64, ambient_weight=1),
     "light set-up, 64 spp": dict(sampler="independent", spp=64, ambient_weight=0),
-    "both, 64 spp": dict(sampler="multijitter", spp=64, ambient_weight=0),
-    "default (both, 128 spp)": {},
-    "noise_db=48": dict(noise_db=48.0),
+    "ldsampler + light set-up, 64 spp": dict(sampler="ldsampler", spp=64),
+    "ldsampler + light set-up, 128 spp": dict(sampler="ldsampler", spp=128),
+    "default (noise target 49 dB)": {},
 }
-OLD, NEW = "0.x default (independent, 64 spp)", "default (both, 128 spp)"
+OLD, NEW = "0.x default (independent, 64 spp)", "default (noise target 49 dB)"
 #: Pixels whose converged gradient magnitude exceeds this fraction of its maximum are edges.
 EDGE_FRACTION = 0.2
 #: The chart's crop (rows, columns of the 512 x 384 frame): the 20/20 and 20/25 rows' centres.
@@ -67,6 +69,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also the 0.x and today's defaults at the scenes' own sizes")
     parser.add_argument("--crops", default=None, metavar="DIR",
                         help="write 4x crops of the chart (0.x default, default, converged)")
+    parser.add_argument("--truth", action="store_true",
+                        help="also the ray-traced eye's truth: time at equal noise, 0.x and now")
+    parser.add_argument("--truth-spp", default="1024", metavar="N",
+                        help="spp of the 0.x truth (default 1024); today's is planned to match")
+    parser.add_argument("--truth-eye", default="keratoconus", help="eye preset (keratoconus)")
+    parser.add_argument("--truth-focus", default="20/80", help="road target focused on (20/80)")
 
 
 def _luminance(rgb: np.ndarray) -> np.ndarray:
@@ -134,11 +142,11 @@ def run(args: argparse.Namespace) -> int:
     if args.configs:
         names = [names[int(k)] for k in args.configs.split(",")]
     rows = []
-    header = (f"{'scene':14s} {'configuration':36s} {'seconds':>7s} {'x 0.x':>6s} "
+    header = (f"{'scene':14s} {'configuration':34s} {'seconds':>7s} {'x 0.x':>6s} "
               f"{'spp':>5s} {'PSNR':>6s} {'SSIM':>6s} {'seeds':>6s} {'est.':>6s} {'edges':>6s}")
     print(header)
     print("-" * len(header))
-    for scene in args.scenes.split(","):
+    for scene in [name for name in args.scenes.split(",") if name]:
         converged, converged_db, converged_s = _converged(scene, args, cache)
         print(f"{scene:14s} converged: {args.converged_spp} spp independent, estimated noise "
               f"{converged_db:.1f} dB, {converged_s:.0f} s", flush=True)
@@ -164,9 +172,54 @@ def run(args: argparse.Namespace) -> int:
         if args.crops and (args.width, args.height) == (512, 384) and scene == "chart":
             _write_crops(Path(args.crops), {"converged": converged})
     if args.full:
-        rows += _full_size(args.scenes.split(","))
+        rows += _full_size([name for name in args.scenes.split(",") if name])
+    if args.truth:
+        rows += _truth(args)
     _save(out, rows)
     return 0
+
+
+def _truth(args) -> list[dict]:
+    """The road through the eye (chromatic off): 0.x's truth, then today's at equal noise.
+
+    Today's spp is planned from a pilot (:func:`vrr.render.noise.spp_for_noise`) to the 0.x
+    truth's estimated noise, rendered, and both are timed (one render each, after a warm-up).
+    """
+    from vrr.quality import display_scores
+    from vrr.render import render_scene, targets
+    from vrr.render.noise import spp_for_noise
+
+    focus = targets("road")[args.truth_focus]
+    view = dict(width=args.width, height=args.height, eye=args.truth_eye, chromatic="none",
+                focus_distance_m=focus, progress=False)
+    render_scene("road", spp=4, **dict(view, width=64, height=48))  # warm-up
+    old_spp = int(args.truth_spp)
+    start = time.perf_counter()
+    old = render_scene("road", spp=old_spp, seed=1, sampler="independent", ambient_weight=1,
+                       **view)
+    old_s = time.perf_counter() - start
+    pilot = render_scene("road", spp=max(8, old_spp // 64), seed=2, **view)
+    spp = spp_for_noise(pilot.noise, old.noise.psnr_db)
+    start = time.perf_counter()
+    new = render_scene("road", spp=spp, seed=3, **view)
+    new_s = time.perf_counter() - start
+    agree, _ = display_scores(old.rgb, new.rgb)
+    print(f"truth: road {args.width}x{args.height} through {args.truth_eye} at "
+          f"{args.truth_focus}; the two truths agree to {agree:.2f} dB (noise of both: "
+          f"{-10 * np.log10(10 ** (-old.noise.psnr_db / 10) + 10 ** (-new.noise.psnr_db / 10)):.2f}"
+          f" dB expected)")
+    rows = []
+    nan = float("nan")
+    for name, result, seconds in (("truth 0.x (independent, ambient 1)", old, old_s),
+                                  ("truth default, equal noise", new, new_s)):
+        row = dict(scene="road+eye", size=f"{args.width}x{args.height}", config=name,
+                   seconds=seconds, relative_time=seconds / old_s, spp=result.noise.spp,
+                   psnr_db=nan, ssim=nan, seeds_psnr_db=nan,
+                   estimated_noise_db=result.noise.psnr_db, edge_energy_ratio=nan,
+                   converged_noise_db=nan)
+        rows.append(row)
+        _print_row(row)
+    return rows
 
 
 def _full_size(scenes: list[str]) -> list[dict]:
@@ -194,7 +247,7 @@ def _full_size(scenes: list[str]) -> list[dict]:
 
 
 def _print_row(row: dict) -> None:
-    print(f"{row['scene'] + ' ' + row['size']:14s} {row['config']:36s} {row['seconds']:7.2f} "
+    print(f"{row['scene'] + ' ' + row['size']:14s} {row['config']:34s} {row['seconds']:7.2f} "
           f"{row['relative_time']:6.2f} {row['spp']:5d} {row['psnr_db']:6.2f} {row['ssim']:6.3f} "
           f"{row['seeds_psnr_db']:6.2f} {row['estimated_noise_db']:6.2f} "
           f"{row['edge_energy_ratio']:6.3f}", flush=True)

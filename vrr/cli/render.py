@@ -52,15 +52,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--pitch", type=float, default=0.5, metavar="ARCMIN",
                         help="pixel pitch at the image centre, arcmin (default 0.5)")
     parser.add_argument("--spp", type=int, default=None,
-                        help="samples per pixel (default 128; with --noise, the first pass's: 32)")
+                        help="samples per pixel, exactly (default: what --noise needs; with "
+                             "--noise, the first pass's, default 32)")
     parser.add_argument("--noise", type=float, default=None, metavar="DB",
                         help="render until the estimated noise is DB dB PSNR against converged "
-                             "(as displayed; 48 is invisible), up to --max-spp")
-    parser.add_argument("--max-spp", type=int, default=4096,
-                        help="most samples per pixel --noise may take (default 4096)")
+                             "(as displayed; 48 is invisible), up to --max-spp (default 49 "
+                             "unless --spp is given)")
+    parser.add_argument("--max-spp", type=int, default=1024,
+                        help="most samples per pixel --noise may take (default 1024)")
     parser.add_argument("--sampler", default="auto", choices=("auto", *SAMPLER_NAMES),
                         help="Mitsuba sampler (default auto: the scene's own if its sensor sets "
-                             "one, else multijitter)")
+                             "one, else ldsampler)")
     parser.add_argument("--layers", type=int, default=1,
                         help="depth-peeled layers (2 adds what lies behind the first object)")
     parser.add_argument("--overscan", type=_overscan, default="auto", metavar="PX|auto",

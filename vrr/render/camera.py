@@ -13,7 +13,7 @@ from vrr.units import ARCMIN_RAD
 
 __all__ = ["pose", "fov_x_for_pitch_deg", "pitch_arcmin_for_fov_x", "estimate_render_bytes",
            "samples_per_call", "MAX_SAMPLES_PER_CALL", "sensor_dict", "load_quietly", "pixel_rays",
-           "depth_layers", "render_colour", "chunk_sizes", "SAMPLES_PER_CHUNK",
+           "depth_layers", "render_colour", "chunk_sizes", "exact_count", "SAMPLES_PER_CHUNK",
            "DEFAULT_NEAR_CLIP_M"]
 
 #: Samples per render call when a render is split for the progress bar (about 2 s each in the
@@ -198,10 +198,37 @@ def render_colour(scene, sensor, integrator, spp, seed, progress, halves=None):
     per_chunk = samples_per_call(int(size[0]), int(size[1]), spp) // (int(size[0]) * int(size[1]))
     with progress_bar(spp, "vrr render: samples", unit="spp", enabled=progress) as bar:
         for half, count in enumerate(split_halves(spp)):
-            for n in chunk_sizes(count, per_chunk) if count else []:
+            left = count
+            while left > 0:
+                planned = chunk_sizes(left, per_chunk)[0]
+                n = exact_count(sensor, min(planned, left))
                 image = mi.render(scene, sensor=sensor, integrator=integrator, spp=n,
                                   seed=(seed * 65537 + halves.passes) % (1 << 32))
                 dr.sync_thread()
                 halves.add(half, np.array(image, dtype=np.float64)[..., :3], n)
                 bar.update(n)
+                left -= n
     return halves
+
+
+def exact_count(sensor, spp: int) -> int:
+    """The largest pass ``<= spp`` samples per pixel that the sensor's sampler takes exactly.
+
+    Stratified samplers round a count up to one their strata allow (``multijitter`` 32 -> 35,
+    ``ldsampler`` to a power of 4, ``orthogonal`` to a prime squared); a render of ``spp`` is
+    then made of such passes (``ldsampler``: 150 = 64 + 64 + 16 + 4 + 1 + 1), each a complete
+    stratified set, so every pass's weight is its true count and no sample is wasted.
+    """
+    import mitsuba as mi
+
+    probe = sensor.sampler().fork()
+    level = mi.log_level()
+    mi.set_log_level(mi.LogLevel.Error)  # a rounded count is refused here, not an error
+    try:
+        for n in range(spp, 1, -1):
+            probe.set_sample_count(n)
+            if int(probe.sample_count()) == n:
+                return n
+    finally:
+        mi.set_log_level(level)
+    return 1

@@ -33,21 +33,27 @@ from vrr.render.noise import NoiseEstimate, spp_for_noise
 from vrr.resources import meshes_dir, scene_path
 
 __all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene",
-           "check_render_work", "scene_sampler", "SAMPLERS", "DEFAULT_SAMPLER", "DEFAULT_SPP"]
+           "check_render_work", "scene_sampler", "SAMPLERS", "DEFAULT_SAMPLER", "DEFAULT_NOISE_DB"]
 
 TARGET_PREFIX = "target:"
 #: Mitsuba's samplers vrr renders with, by plugin name (and the class names they load as).
 SAMPLERS = {"independent": "IndependentSampler", "stratified": "StratifiedSampler",
             "multijitter": "MultijitterSampler", "orthogonal": "OrthogonalSampler",
             "ldsampler": "LowDiscrepancySampler"}
-#: The sampler of a scene that sets none (``sampler="auto"``). Measured (``vrr bench noise``,
-#: 512x384, 64 spp, two seeds' display PSNR): independent 29.8 / 31.6 / 33.1 dB on cubes /
-#: chart / road, multijitter 55.5 / 46.2 / 42.9, ldsampler 55.3 / 46.1 / 42.7, stratified
-#: 51.9 / 45.6 / 41.1, orthogonal (rounds 64 up to 121 spp) 52.9 / 53.9 / 47.2 at 3-12x the
-#: time: multijitter is the best at equal time and takes any sample count.
-DEFAULT_SAMPLER = "multijitter"
-#: Samples per pixel when neither ``spp`` nor ``noise_db`` is given.
-DEFAULT_SPP = 128
+#: The sampler of a scene that sets none (``sampler="auto"``). Measured on the bundled scenes
+#: at 512x384, 64 spp, Mitsuba's light set-up, two seeds' display PSNR: independent 29.8 /
+#: 31.6 / 33.1 dB on cubes / chart / road, multijitter 55.5 / 46.2 / 42.9, ldsampler 55.3 /
+#: 46.1 / 42.7, stratified 51.9 / 45.6 / 41.1, orthogonal (64 rounded up to 121 spp) 52.9 /
+#: 53.9 / 47.2 at 3-12x the time. With the bundled light set-up at 256x192, 128 spp, the
+#: estimated noise: multijitter 70.3 / 58.2 / 49.8 dB, ldsampler 70.5 / 58.6 / 49.8; through
+#: the ray-traced eye (road, keratoconus at 20/80, 256 spp) independent 36.8 dB, stratified
+#: 40.6, multijitter 41.1, ldsampler 44.6: ldsampler is the best, and vrr renders it in
+#: passes of the counts it takes exactly (:func:`vrr.render.camera.exact_count`).
+DEFAULT_SAMPLER = "ldsampler"
+#: The noise target of a render given neither ``spp`` nor ``noise_db`` (dB PSNR against
+#: converged, as displayed): 1 dB above the 48 dB at which two renders agree to 45 dB, for
+#: the estimate's spread and the planning's.
+DEFAULT_NOISE_DB = 49.0
 #: Samples per pixel of the first pass of a render to a noise target (``noise_db``).
 NOISE_PILOT_SPP = 32
 #: Passes after the first that a noise target may take (each plans from the last estimate).
@@ -304,7 +310,8 @@ def _sensor_text(options: dict[str, Any] | None) -> str:
     return "vrr_eye " + " ".join(f"{k}={v}" for k, v in shown.items())
 
 
-def check_render_work(width: int, height: int, overscan_px: int, layers: int, spp: int) -> None:
+def check_render_work(width: int, height: int, overscan_px: int, layers: int, spp: int, *,
+                      noise_target: bool = False) -> None:
     """Refuse a render that Mitsuba cannot take or that exceeds the memory budget.
 
     The estimate is :func:`vrr.render.camera.estimate_render_bytes` (pixels x layers), and
@@ -322,7 +329,8 @@ def check_render_work(width: int, height: int, overscan_px: int, layers: int, sp
 
     full_w, full_h = width + 2 * overscan_px, height + 2 * overscan_px
     what = (f"rendering {full_w}x{full_h} px (width={width}, height={height}, "
-            f"overscan_px={overscan_px}) x {layers} layer(s) at spp={spp}")
+            f"overscan_px={overscan_px}) x {layers} layer(s) at spp={spp}"
+            + (" (the noise target's max_spp)" if noise_target else ""))
     samples = camera.samples_per_call(full_w, full_h, spp)
     if samples > camera.MAX_SAMPLES_PER_CALL:
         raise ValueError(f"{what} needs {samples:.3g} samples in one Mitsuba call, more than "
@@ -372,7 +380,7 @@ def render_scene(
     progress: bool | None = None,
     sampler: str = "auto",
     noise_db: float | None = None,
-    max_spp: int = 4096,
+    max_spp: int = 1024,
     **scene_params: Any,
 ) -> RenderResult:
     """Render colour + exact depth (+ peeled layers) of a Mitsuba scene and write one EXR.
@@ -389,8 +397,9 @@ def render_scene(
     pitch_arcmin : float, default 0.5
         Angular size of a pixel at the image centre, arcmin (0.5′ = 120 px/degree).
     spp : int, optional
-        Samples per pixel: default :data:`DEFAULT_SPP` (128), or with ``noise_db`` the first
-        pass's (default :data:`NOISE_PILOT_SPP`).
+        Samples per pixel. Default: as many as the noise target :data:`DEFAULT_NOISE_DB` needs
+        (see ``noise_db``); with ``noise_db``, the first pass's (default
+        :data:`NOISE_PILOT_SPP`).
     variant : {"auto", "llvm_ad_rgb", "scalar_rgb"}
         Mitsuba variant (:func:`vrr.render.use_variant`).
     layers : int, default 1
@@ -419,8 +428,9 @@ def render_scene(
         Noise target: render until the estimated noise (:mod:`vrr.render.noise`) is at least
         this PSNR against converged, dB as displayed (48 is invisible; two such renders agree
         to 45 dB), planning the samples from the first pass's estimate, up to ``max_spp``
-        (a warning says when that is not enough).
-    max_spp : int, default 4096
+        (a warning says when that is not enough). Default :data:`DEFAULT_NOISE_DB` when
+        ``spp`` is not given either; with ``spp`` alone, exactly ``spp`` samples.
+    max_spp : int, default 1024
         Most samples per pixel a noise target may take.
     **scene_params
         Values for the scene's ``<default>`` parameters (e.g. ``distance_m=2``).
@@ -443,6 +453,8 @@ def render_scene(
     if out is not None:
         check_output(out, (".exr",))
     pitch = positive(pitch_arcmin, "pitch_arcmin")
+    if spp is None and noise_db is None:
+        noise_db = DEFAULT_NOISE_DB
     if noise_db is not None:
         noise_db = positive(noise_db, "noise_db")
         max_spp = integer(max_spp, "max_spp", minimum=2)
@@ -450,7 +462,7 @@ def render_scene(
         if spp > max_spp:
             raise ValueError(f"spp ({spp}) must be <= max_spp ({max_spp}) with noise_db")
     else:
-        spp = integer(DEFAULT_SPP if spp is None else spp, "spp", minimum=1)
+        spp = integer(spp, "spp", minimum=1)
     most_spp = spp if noise_db is None else max_spp
     layers = integer(layers, "layers", minimum=1)
     auto_overscan = isinstance(overscan_px, str)
@@ -462,7 +474,8 @@ def render_scene(
         overscan_px = integer(overscan_px, "overscan_px", minimum=0)
         if width is not None and height is not None:  # refuse before loading anything
             check_render_work(integer(width, "width", minimum=1),
-                              integer(height, "height", minimum=1), overscan_px, layers, most_spp)
+                              integer(height, "height", minimum=1), overscan_px, layers, most_spp,
+                              noise_target=noise_db is not None)
     variant_name = use_variant(variant)
     import mitsuba as mi
 
@@ -485,7 +498,8 @@ def render_scene(
         plan = auto_margin(loaded, pose, frame_w, frame_h, pitch, near_clip,
                            max_pupil_diameter_mm=max_pupil, stacklevel=2)
         overscan_px, margin_note = plan.overscan_px, plan.describe()
-    check_render_work(frame_w, frame_h, overscan_px, layers, most_spp)
+    check_render_work(frame_w, frame_h, overscan_px, layers, most_spp,
+                      noise_target=noise_db is not None)
     full_w, full_h = frame_w + 2 * overscan_px, frame_h + 2 * overscan_px
     fov_x = camera.fov_x_for_pitch_deg(full_w, pitch)
     if fov_x >= 179.0:

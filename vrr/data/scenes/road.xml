@@ -16,7 +16,7 @@
 <scene version="3.0.0">
     <default name="width" value="1024"/>
     <default name="height" value="768"/>
-    <default name="spp" value="128"/>
+    <default name="spp" value="256"/>
     <default name="ambient_weight" value="0"/>
     <default name="max_depth" value="4"/>
 
@@ -32,7 +32,7 @@
         <transform name="to_world">
             <lookat origin="0, 0, 0" target="0, 0, 1" up="0, 1, 0"/>
         </transform>
-        <sampler type="multijitter">
+        <sampler type="ldsampler">
             <integer name="sample_count" value="$spp"/>
         </sampler>
         <film type="hdrfilm">
