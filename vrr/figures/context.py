@@ -63,6 +63,9 @@ class Render:
     targets: dict[str, float]
     pitch_arcmin: float
     path: Path | None = None
+    #: The colour's estimated noise, dB PSNR against converged as displayed
+    #: (:mod:`vrr.render.noise`); ``None`` where the render did not record one.
+    noise_db: float | None = None
 
     @property
     def rgb(self) -> npt.NDArray[np.float32]:
@@ -118,14 +121,15 @@ class FigureContext:
         """A pinhole render of a bundled scene at this size (colour, depth, peeled layers)."""
         return self._render(scene, layers=layers, spp=self.size.spp, **params)
 
-    def ray_traced(self, scene: str, *, eye: str, focus_distance_m: float, **options: Any) -> Render:
+    def ray_traced(self, scene: str, *, eye: str, focus_distance_m: float,
+                   **options: Any) -> Render:
         """A render through the ray-traced eye (``vrr_eye`` sensor) at ``truth_spp``."""
         return self._render(scene, layers=1, spp=self.size.truth_spp, eye=eye,
                             focus_distance_m=focus_distance_m, **options)
 
     def _render(self, scene: str, **arguments: Any) -> Render:
         import vrr
-        from vrr.io.exr import read_exr_targets
+        from vrr.io.exr import read_exr_attributes, read_exr_targets
 
         path = scene_path(scene)
         width, height = self.size.frame(NATIVE_FRAMES[scene])
@@ -137,13 +141,16 @@ class FigureContext:
             what += f", ray-traced eye {arguments['eye']}"
         if kept is not None and kept.is_file():
             self.say(f"render {what}: from the cache")
-            return Render(vrr.read_layers(kept), read_exr_targets(kept), self.size.pitch_arcmin, kept)
+            noise = read_exr_attributes(kept).get("vrr.noise_psnr_db")
+            return Render(vrr.read_layers(kept), read_exr_targets(kept), self.size.pitch_arcmin,
+                          kept, None if noise is None else float(noise))
         started = time.perf_counter()
         result = vrr.render_scene(path, kept, progress=self.progress, **arguments)
         seconds = time.perf_counter() - started
         self.timings.render_s += seconds
         self.say(f"render {what}: {seconds:.1f} s")
-        return Render(result.layers, dict(result.targets), self.size.pitch_arcmin, kept)
+        return Render(result.layers, dict(result.targets), self.size.pitch_arcmin, kept,
+                      None if result.noise is None else result.noise.psnr_db)
 
     # ------------------------------------------------------------------ simulation
     def see(

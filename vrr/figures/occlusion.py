@@ -46,6 +46,10 @@ def _geometric_kernels(eye, pitch_arcmin: float):
     return kernels
 
 
+def _noise(render) -> str:
+    return "not recorded" if render.noise_db is None else f"{render.noise_db:.1f} dB"
+
+
 def make(context: FigureContext) -> list[Path]:
     import vrr
     from vrr.quality import display_scores
@@ -72,7 +76,8 @@ def make(context: FigureContext) -> list[Path]:
                             + f"\nvs eye: PSNR {psnr:.1f} dB, SSIM {ssim:.3f}",
                             write_panel(folder / name, seen)))
     panels.append(Panel(view_label(eye, where, f"ray-traced eye, {context.size.truth_spp} spp")
-                        + "\n(the ground truth)", write_panel(folder / "ray_traced.png", truth.rgb)))
+                        + f"\n(the ground truth; noise {_noise(truth)})",
+                        write_panel(folder / "ray_traced.png", truth.rgb)))
     table = folder / "scores.csv"
     with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
@@ -81,8 +86,11 @@ def make(context: FigureContext) -> list[Path]:
     for row in rows:
         context.say(f"{row['mode']}: PSNR {row['psnr_db']:.2f} dB, SSIM {row['ssim']:.4f} "
                     "against the ray-traced eye")
+    context.say(f"noise (estimated PSNR against converged): pinhole input {_noise(render)}, "
+                f"ray-traced truth {_noise(truth)}")
     sheet = contact_sheet(
         panels, context.out / "occlusion.png", title=f"occlusion: {TITLE}", columns=4,
         footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels, non-chromatic eye. "
+               f"Render noise: input {_noise(render)}, truth {_noise(truth)}. "
                "Optics only, not neural processing.")
     return [sheet, table, *(p.path for p in panels)]
