@@ -167,3 +167,14 @@ def test_passes_are_counts_the_sampler_takes_exactly(variant, sampler, asked, ex
              "sensor": {"type": "perspective", "sampler": {"type": sampler}}}
     result = render_scene(scene, width=4, height=4, spp=asked, variant=variant, progress=False)
     assert result.attributes["vrr.spp"] == str(asked) == str(result.noise.spp)
+
+
+def test_a_benchmarks_cached_truth_keeps_its_noise(variant, tmp_path):
+    from vrr.bench.render_cache import cached_render
+
+    options = dict(width=16, height=12, spp=8, variant=variant, eye="emmetrope",
+                   focus_distance_m=0.3)
+    made = cached_render(tmp_path, "truth", "cubes", **options)
+    kept = cached_render(tmp_path, "truth", "cubes", **options)
+    assert not made.cached and kept.cached
+    assert kept.noise_db == made.noise_db and math.isfinite(made.noise_db)

@@ -28,6 +28,9 @@ class CachedRender:
     targets: dict  #: named focus targets of the scene, m
     seconds: float  #: wall time of the render when it was made
     cached: bool  #: whether it came from the cache
+    #: the colour's estimated noise, dB PSNR against converged as displayed
+    #: (:mod:`vrr.render.noise`); ``None`` for a render cached before vrr estimated it
+    noise_db: float | None = None
 
     @property
     def rgb(self) -> np.ndarray:
@@ -57,17 +60,20 @@ def cached_render(cache_dir: str | Path, label: str, scene: str | Path, **option
         with np.load(path) as data:
             count = int(data["count"])
             layers = [(data[f"rgb{k}"], data[f"depth{k}"]) for k in range(count)]
+            noise = float(data["noise_db"]) if "noise_db" in data.files else float("nan")
             return CachedRender(layers, json.loads(str(data["targets"])), float(data["seconds"]),
-                                True)
+                                True, None if np.isnan(noise) else noise)
     from vrr.render import render_scene
 
     start = time.perf_counter()
     result = render_scene(str(scene), progress=False, **options)
     seconds = time.perf_counter() - start
     arrays = {"count": np.array(len(result.layers)), "seconds": np.array(seconds),
-              "targets": np.array(json.dumps(result.targets))}
+              "targets": np.array(json.dumps(result.targets)),
+              "noise_db": np.array(np.nan if result.noise is None else result.noise.psnr_db)}
     for k, (rgb, depth) in enumerate(result.layers):
         arrays[f"rgb{k}"], arrays[f"depth{k}"] = rgb, depth
     with atomic_path(path) as temp, open(temp, "wb") as handle:
         np.savez(handle, **arrays)
-    return CachedRender(list(result.layers), dict(result.targets), seconds, False)
+    return CachedRender(list(result.layers), dict(result.targets), seconds, False,
+                        None if result.noise is None else result.noise.psnr_db)
