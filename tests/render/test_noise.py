@@ -178,3 +178,19 @@ def test_a_benchmarks_cached_truth_keeps_its_noise(variant, tmp_path):
     kept = cached_render(tmp_path, "truth", "cubes", **options)
     assert not made.cached and kept.cached
     assert kept.noise_db == made.noise_db and math.isfinite(made.noise_db)
+
+
+def test_the_ray_traced_eye_with_the_default_sampler_is_unbiased_and_its_noise_is_estimated(
+        variant):
+    """Pixel x pupil with ldsampler against the independent sampler through the same eye.
+
+    (How much faster it converges is ``vrr bench noise --truth``'s to say, at 512 x 384.)
+    """
+    view = dict(TINY, variant=variant, eye="keratoconus", chromatic="none",
+                focus_distance_m=0.5)
+    default = render_scene("road", seed=5, spp=64, **view)
+    reference = render_scene("road", seed=6, spp=256, sampler="independent", ambient_weight=1,
+                             **view)
+    assert default.attributes["vrr.sampler"] == "ldsampler"
+    mse = float(np.mean((default.rgb.astype(np.float64) - reference.rgb) ** 2))
+    assert mse / (default.noise.rms**2 + reference.noise.rms**2) < BIAS_RATIO_MAX
