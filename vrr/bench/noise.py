@@ -72,7 +72,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--truth", action="store_true",
                         help="also the ray-traced eye's truth: time at equal noise, 0.x and now")
     parser.add_argument("--truth-spp", default="1024", metavar="N",
-                        help="spp of the 0.x truth (default 1024); today's is planned to match")
+                        help="spp of the 0.x truth (default 1024)")
+    parser.add_argument("--truth-new-spp", default="128,256", metavar="N,N",
+                        help="spp of today's truths (default 128,256)")
     parser.add_argument("--truth-eye", default="keratoconus", help="eye preset (keratoconus)")
     parser.add_argument("--truth-focus", default="20/80", help="road target focused on (20/80)")
 
@@ -180,45 +182,55 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _truth(args) -> list[dict]:
-    """The road through the eye (chromatic off): 0.x's truth, then today's at equal noise.
+    """The road through the eye (chromatic off): 0.x's truth, and today's at fewer samples.
 
-    Today's spp is planned from a pilot (:func:`vrr.render.noise.spp_for_noise`) to the 0.x
-    truth's estimated noise, rendered, and both are timed (one render each, after a warm-up).
+    Each render is timed once (after a warm-up). The spp today's sampler needs for the 0.x
+    truth's noise is interpolated between today's two nearest renders on a log-log line
+    (its estimated noise against log spp), and its time is that spp at today's measured cost
+    per sample.
     """
     from vrr.quality import display_scores
     from vrr.render import render_scene, targets
-    from vrr.render.noise import spp_for_noise
 
     focus = targets("road")[args.truth_focus]
     view = dict(width=args.width, height=args.height, eye=args.truth_eye, chromatic="none",
                 focus_distance_m=focus, progress=False)
     render_scene("road", spp=4, **dict(view, width=64, height=48))  # warm-up
-    old_spp = int(args.truth_spp)
-    start = time.perf_counter()
-    old = render_scene("road", spp=old_spp, seed=1, sampler="independent", ambient_weight=1,
-                       **view)
-    old_s = time.perf_counter() - start
-    pilot = render_scene("road", spp=max(8, old_spp // 64), seed=2, **view)
-    spp = spp_for_noise(pilot.noise, old.noise.psnr_db)
-    start = time.perf_counter()
-    new = render_scene("road", spp=spp, seed=3, **view)
-    new_s = time.perf_counter() - start
-    agree, _ = display_scores(old.rgb, new.rgb)
-    print(f"truth: road {args.width}x{args.height} through {args.truth_eye} at "
-          f"{args.truth_focus}; the two truths agree to {agree:.2f} dB (noise of both: "
-          f"{-10 * np.log10(10 ** (-old.noise.psnr_db / 10) + 10 ** (-new.noise.psnr_db / 10)):.2f}"
-          f" dB expected)")
-    rows = []
+    rows, renders = [], []
     nan = float("nan")
-    for name, result, seconds in (("truth 0.x (independent, ambient 1)", old, old_s),
-                                  ("truth default, equal noise", new, new_s)):
+    runs = [("truth 0.x (independent, ambient 1)", int(args.truth_spp),
+             dict(sampler="independent", ambient_weight=1))]
+    runs += [("truth default sampler + lights", int(n), {}) for n in args.truth_new_spp.split(",")]
+    for k, (name, spp, options) in enumerate(runs):
+        start = time.perf_counter()
+        result = render_scene("road", spp=spp, seed=11 + k, **options, **view)
+        seconds = time.perf_counter() - start
+        renders.append((spp, seconds, result))
         row = dict(scene="road+eye", size=f"{args.width}x{args.height}", config=name,
-                   seconds=seconds, relative_time=seconds / old_s, spp=result.noise.spp,
+                   seconds=seconds, relative_time=seconds / renders[0][1], spp=result.noise.spp,
                    psnr_db=nan, ssim=nan, seeds_psnr_db=nan,
                    estimated_noise_db=result.noise.psnr_db, edge_energy_ratio=nan,
                    converged_noise_db=nan)
         rows.append(row)
         _print_row(row)
+    old_spp, old_s, old = renders[0]
+    new = sorted(renders[1:], key=lambda r: r[0])
+    db = np.array([r[2].noise.psnr_db for r in new])
+    log_spp = np.log10([r[0] for r in new])
+    slope = float(np.polyfit(log_spp, db, 1)[0]) if len(new) > 1 else 10.0
+    nearest = int(np.argmin(np.abs(db - old.noise.psnr_db)))
+    equal_spp = 10 ** (log_spp[nearest] + (old.noise.psnr_db - db[nearest]) / slope)
+    per_sample = new[nearest][1] / new[nearest][0]
+    agree, _ = display_scores(old.rgb, new[-1][2].rgb)
+    print(f"truth: road {args.width}x{args.height} through {args.truth_eye} at "
+          f"{args.truth_focus}: 0.x {old_spp} spp {old.noise.psnr_db:.2f} dB in {old_s:.1f} s; "
+          f"today's sampler gains {slope:.1f} dB per decade of spp and reaches that noise at "
+          f"~{equal_spp:.0f} spp, ~{equal_spp * per_sample:.1f} s "
+          f"({equal_spp * per_sample / old_s:.2f} of the time); 0.x and today's largest agree "
+          f"to {agree:.2f} dB", flush=True)
+    rows.append(dict(rows[-1], config="truth default, equal noise (interpolated)",
+                     seconds=equal_spp * per_sample, relative_time=equal_spp * per_sample / old_s,
+                     spp=int(round(equal_spp)), estimated_noise_db=old.noise.psnr_db))
     return rows
 
 

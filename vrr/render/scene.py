@@ -41,14 +41,16 @@ SAMPLERS = {"independent": "IndependentSampler", "stratified": "StratifiedSample
             "multijitter": "MultijitterSampler", "orthogonal": "OrthogonalSampler",
             "ldsampler": "LowDiscrepancySampler"}
 #: The sampler of a scene that sets none (``sampler="auto"``). Measured on the bundled scenes
-#: at 512x384, 64 spp, Mitsuba's light set-up, two seeds' display PSNR: independent 29.8 /
-#: 31.6 / 33.1 dB on cubes / chart / road, multijitter 55.5 / 46.2 / 42.9, ldsampler 55.3 /
-#: 46.1 / 42.7, stratified 51.9 / 45.6 / 41.1, orthogonal (64 rounded up to 121 spp) 52.9 /
-#: 53.9 / 47.2 at 3-12x the time. With the bundled light set-up at 256x192, 128 spp, the
-#: estimated noise: multijitter 70.3 / 58.2 / 49.8 dB, ldsampler 70.5 / 58.6 / 49.8; through
-#: the ray-traced eye (road, keratoconus at 20/80, 256 spp) independent 36.8 dB, stratified
-#: 40.6, multijitter 41.1, ldsampler 44.6: ldsampler is the best, and vrr renders it in
-#: passes of the counts it takes exactly (:func:`vrr.render.camera.exact_count`).
+#: at 512x384, 64 spp, Mitsuba's light set-up, two seeds' display PSNR (first run, before
+#: passes took exact counts): independent 29.8 / 31.6 / 33.1 dB on cubes / chart / road,
+#: multijitter 55.5 / 46.2 / 42.9, ldsampler 55.3 / 46.1 / 42.7, stratified 51.9 / 45.6 /
+#: 41.1, orthogonal (64 rounded up to 121 spp) 52.9 / 53.9 / 47.2 at 3-12x the time. With the
+#: bundled light set-up at 256x192, 128 spp, estimated noise: multijitter 70.3 / 58.2 /
+#: 49.8 dB, ldsampler 70.5 / 58.6 / 49.8; through the ray-traced eye (road, keratoconus at
+#: 20/80, 256x192, passes of exact counts) multijitter 33.3 / 40.7 dB at 64 / 256 spp,
+#: ldsampler 32.5 / 40.3, independent (Mitsuba's light set-up) 29.7 / 35.7. multijitter and
+#: ldsampler are equal; ldsampler's sample counts are simple (powers of 4, see
+#: :func:`vrr.render.camera.exact_count`), multijitter rounds most counts up.
 DEFAULT_SAMPLER = "ldsampler"
 #: The noise target of a render given neither ``spp`` nor ``noise_db`` (dB PSNR against
 #: converged, as displayed): 1 dB above the 48 dB at which two renders agree to 45 dB, for
