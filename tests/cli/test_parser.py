@@ -20,6 +20,7 @@ COMMANDS = {
     ("figure",),
     ("hs",), ("hs", "fit"), ("hs", "synth"),
     ("bench",), ("bench", "psf"), ("bench", "simulate"), ("bench", "sweep"), ("bench", "border"),
+    ("bench", "noise"),
     ("demo",),
     ("cache",), ("cache", "info"), ("cache", "clear"),
 }

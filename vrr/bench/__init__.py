@@ -6,7 +6,9 @@
 it against the FFT floor of the same work, on the cases of :mod:`~vrr.bench.simulate_cases`
 whose renders :mod:`~vrr.bench.render_cache` keeps on disk; :mod:`~vrr.bench.sweep` times sweeps
 on Dask against the number of workers and a plain loop; :mod:`~vrr.bench.border` scores the
-frame's edge band with and without a margin; :mod:`~vrr.bench.table` prints their text tables.
+frame's edge band with and without a margin; :mod:`~vrr.bench.noise` measures the default
+render's noise, time and bias against a converged render (and the ray-traced eye's truths at
+equal noise); :mod:`~vrr.bench.table` prints their text tables.
 The command is :mod:`vrr.cli.bench`.
 """
 
