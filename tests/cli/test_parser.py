@@ -23,6 +23,7 @@ COMMANDS = {
     ("bench", "viewer"),
     ("bench", "accuracy"),
     ("bench", "scatter"),
+    ("bench", "noise"),
     ("demo",),
     ("cache",), ("cache", "info"), ("cache", "clear"),
     ("view",),

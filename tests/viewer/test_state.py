@@ -90,9 +90,11 @@ def test_bad_requests_name_the_parameter(query, name):
 
 
 def test_a_pupil_larger_than_measured_is_refused(viewer):
+    # measured higher orders are never extrapolated beyond the measured 6 mm (an eye without
+    # them, such as the emmetrope, may be viewed through a larger pupil: Wavefront.rescaled)
     with pytest.raises(ValueError, match="pupil_diameter_mm"):
-        viewer.image(ViewRequest(eye="preset:emmetrope", focus_distance_m=1.0,
-                                 pupil_diameter_mm=9.0))
+        viewer.image(ViewRequest(eye="preset:typical-6mm", focus_distance_m=1.0,
+                                 pupil_diameter_mm=7.0))
 
 
 def test_the_preview_frame_keeps_mean_colour_and_vergence(rng):

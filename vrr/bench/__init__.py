@@ -12,7 +12,9 @@ frame's edge band with and without a margin; :mod:`~vrr.bench.viewer` times ``vr
 browser, click to image; :mod:`~vrr.bench.accuracy` scores the simulation against the ray-traced
 eye on the seeded random scenes of :mod:`~vrr.bench.corpus` (:mod:`~vrr.bench.corpus_xml` writes
 their XML); :mod:`~vrr.bench.scatter` times the eye's intraocular scatter on a warm frame and
-prints its veil against CIE 146; :mod:`~vrr.bench.table` prints their text tables.
+prints its veil against CIE 146; :mod:`~vrr.bench.noise` measures the default render's noise,
+time and bias against a converged render (and the ray-traced eye's truths at equal noise);
+:mod:`~vrr.bench.table` prints their text tables.
 The command is :mod:`vrr.cli.bench`.
 """
 
