@@ -122,18 +122,23 @@ def add_pupil(
     auto: bool = False,
 ) -> None:
     """``--pupil MM`` (or ``--pupil auto`` with ``auto``: from the adapting luminance)."""
-    parser.add_argument("--pupil", type=_pupil_auto if auto else float, default=None,
-                        required=required, metavar="MM|auto" if auto else "MM", help=help)
+    parser.add_argument("--pupil", type=number_or_auto("a diameter in mm") if auto else float,
+                        default=None, required=required, metavar="MM|auto" if auto else "MM",
+                        help=help)
 
 
-def _pupil_auto(text: str) -> float | str:
-    if text == "auto":
-        return text
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"must be a diameter in mm or 'auto', got {text!r}") from None
+def number_or_auto(what: str) -> Callable[[str], float | str]:
+    """An argparse ``type`` taking a number or ``'auto'``; ``what`` names the number."""
+
+    def parse(text: str) -> float | str:
+        if text == "auto":
+            return text
+        try:
+            return float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {what} or 'auto', got {text!r}") from None
+
+    return parse
 
 
 def add_focus(

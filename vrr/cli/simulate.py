@@ -16,14 +16,6 @@ __all__ = ["add_parser", "run", "check_work"]
 _OUTPUT_SUFFIXES = (".png", ".exr")
 
 
-def _step(text: str) -> float | str:
-    if text == "auto":
-        return text
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"must be a number of dioptres or 'auto', got {text!r}") from None
 
 
 def _subapertures(text: str) -> int | str:
@@ -62,7 +54,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "viewing pupil diameter, mm, or 'auto': Watson & Yellott's (2012) pupil for the "
         "frame's mean luminance and the eye's age (needs an EXR in cd/m^2, as night-road's) "
         "(default: the eye's; at most its measured pupil)"))
-    parser.add_argument("--step", type=_step, default=0.25, metavar="D",
+    parser.add_argument("--step", type=options.number_or_auto("a number of dioptres"),
+                        default=0.25, metavar="D",
                         help="dioptric plane spacing, D, or 'auto' for the pupil (default 0.25)")
     parser.add_argument("--max-dpt", type=float, default=None, metavar="D",
                         help="nearest vergence represented, D; nearer pixels are clamped "
