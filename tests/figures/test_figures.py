@@ -56,6 +56,12 @@ def gradient_energy(image: np.ndarray, mask: np.ndarray) -> float:
     return float(np.mean((gx * gx + gy * gy)[mask]))
 
 
+def colour_gradient_energy(image: np.ndarray, mask: np.ndarray) -> float:
+    """Mean over ``mask`` of the squared gradient summed over the three channels."""
+    gy, gx = np.gradient(image, axis=(0, 1))
+    return float(np.mean((gx * gx + gy * gy).sum(axis=2)[mask]))
+
+
 def pinhole_layers(out: Path, scene: str):
     """The pinhole render a figure used, from the figure cache (the one with a layer behind)."""
     for path in sorted((out / ".cache" / "renders").glob(f"{scene}-*.exr")):
@@ -93,11 +99,18 @@ def test_cubes_each_cube_is_sharpest_where_the_eye_focuses_on_it(figures):
     for cube in cubes:
         near = targets[cube]
         face = (depth >= near * 0.995) & (depth <= near * (1 + 1 / 40) * 1.005)
-        # the face's inside: its border pixels hold the nearer cube's occluding edge
-        region = ndimage.binary_erosion(face, iterations=2)
+        # the cubes' faces are uniform (a converged render has no texture inside them): the
+        # energy is in the face's own silhouette against the backdrop, a band across its edge,
+        # away from every other cube's edges (each is sharpest with the eye on its own cube);
+        # in colour, since the green face is nearly isoluminant with the grey backdrop
+        band = ndimage.binary_dilation(face) & ~ndimage.binary_erosion(face)
+        cube_depth = depth < targets["backdrop"] * 0.99
+        others = ndimage.binary_dilation(cube_depth & ~ndimage.binary_dilation(face),
+                                         iterations=4)
+        region = band & ~others
         assert region.sum() > 100, cube
-        energy = {f: gradient_energy(pixels(figures / "cubes" / f"emmetrope_3mm_{f}.png"), region)
-                  for f in cubes}
+        energy = {f: colour_gradient_energy(pixels(figures / "cubes" / f"emmetrope_3mm_{f}.png"),
+                                            region) for f in cubes}
         assert max(energy, key=energy.get) == cube, (cube, energy)
 
 
@@ -169,8 +182,11 @@ def test_the_sharp_charts_smallest_letters_are_legible(figures):
     # the pitch (20/80 ... 20/40 there), and as far as the chart fits the field at 2'
     assert 5.0 * letter_scale(1.0) / 1.0 == SMALLEST_LETTER_PX
     predicted_px = 5.0 * letter_scale(TINY.pitch_arcmin) / TINY.pitch_arcmin
-    dark = pixels(figures / "chart" / "sharp.png").mean(axis=2) < 0.5
-    labels, _ = ndimage.label(dark)
+    grey = pixels(figures / "chart" / "sharp.png").mean(axis=2)
+    # ink where a pixel is nearer the ink's level than the paper's (a 1.6 px stroke's pixels
+    # are partly covered: a fixed 0.5 splits the smallest letters); strokes touch diagonally
+    ink, paper = np.percentile(grey, [1, 99])
+    labels, _ = ndimage.label(grey < 0.5 * (ink + paper), structure=np.ones((3, 3)))
     letters = [s for s in ndimage.find_objects(labels)
                if np.count_nonzero(labels[s]) >= predicted_px]  # not the render's noise
     heights = [s[0].stop - s[0].start for s in letters]

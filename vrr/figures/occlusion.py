@@ -46,7 +46,10 @@ def _geometric_kernels(eye, pitch_arcmin: float):
 
 
 def _noise(render) -> str:
-    return "not recorded" if render.noise_db is None else f"{render.noise_db:.1f} dB"
+    """A render's estimated noise: fresh (``render.noise``) or read back from its EXR header."""
+    db = render.attributes.get("vrr.noise_psnr_db") if render.noise is None else \
+        render.noise.psnr_db
+    return "not recorded" if db is None else f"{float(db):.1f} dB"
 
 
 def make(context: FigureContext) -> list[Path]:
