@@ -219,6 +219,12 @@ def run(args: argparse.Namespace) -> int:
     from vrr.io.atomic import atomic_path
 
     settings = _settings(args.subapertures)
+    for flag, value, least in (("--scenes", args.scenes, 1), ("--first", args.first, 0),
+                               ("--truth-spp", args.truth_spp, 2),
+                               ("--input-spp", args.input_spp, 1),
+                               ("--width", args.width, 256), ("--height", args.height, 192)):
+        if value < least:
+            raise ValueError(f"{flag} must be at least {least}, got {value}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     args.cache = args.cache or str(out / "cache")
