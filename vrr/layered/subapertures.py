@@ -38,7 +38,18 @@ When sub-apertures are needed
     apertures help an aberration-free eye focused between a card and a wall (the ray
     gather's band: 34.9 → 40.5 dB, tests/layered/test_occlusion.py), but the issue-22 bench
     measured the road (an aberration-free 4 mm eye) 6 dB worse with ``K = 3`` and they cost
-    ``g²`` composites; the cause on the road is not found yet. ``subapertures=3`` forces them.
+    ``g²`` composites. ``subapertures=3`` forces them.
+
+    Why ``K = 3`` loses on the road (found, not fixed): on the full road, ``K = 3`` against
+    ``K = 1`` moves the continuous ground by up to 0.06 (sRGB) in bands at the planes'
+    boundaries, where nothing occludes. Through one cell, neighbouring planes of one
+    surface are shifted apart by the difference of their parallax (``Δv · u``: 0.25 D and a
+    1.3 mm cell offset give 2.3 px at 0.5′), so the self-occlusion exemption
+    (``SELF_OCCLUSION_DPT``, sized for the symmetric full-pupil blur) no longer keeps the
+    nearer pieces of the ground from blocking the farther ones, and the gaps they open
+    between them are filled by the normalisation. Masking the cells' change to the pixels
+    near occluding edges did not help (the road's edges reach most of its ground); the fix
+    is an exemption that follows the cells' parallax.
 
     Both are estimates from the wavefront's slopes on a coarse pupil grid and the vergence map
     at a quarter of its resolution: a few milliseconds, before any PSF is computed.
