@@ -3,6 +3,8 @@
 "use strict";
 
 const $ = (id) => document.getElementById(id);
+// both eyes' fieldsets hold the same controls, written once in the page's <template>
+for (const id of ["eyeA", "eyeB"]) $(id).append($("eye-controls").content.cloneNode(true));
 const state = {
   info: null,
   client: Math.random().toString(36).slice(2) + Date.now().toString(36),
