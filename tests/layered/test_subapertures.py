@@ -83,11 +83,14 @@ def test_auto_is_the_grid_it_chooses(scene):  # noqa: F811
     front, depth, behind, _ = scene
     coma = Eye(Wavefront({7: 0.6, 3: 0.3}, PUPIL_MM), chromatic=False)
     view = dict(focus_distance_m=WALL_M, method="geometric", behind=behind)
-    np.testing.assert_array_equal(simulate(front, depth, coma, **view),
+    np.testing.assert_array_equal(simulate(front, depth, coma, subapertures="auto", **view),
                                   simulate(front, depth, coma, subapertures=AUTO_GRID, **view))
     plain = _eye()
-    np.testing.assert_array_equal(simulate(front, depth, plain, **view),
+    np.testing.assert_array_equal(simulate(front, depth, plain, subapertures="auto", **view),
                                   simulate(front, depth, plain, subapertures=1, **view))
+    # not the default (one aperture): auto costs the road ~18x for aberrated eyes
+    np.testing.assert_array_equal(simulate(front, depth, coma, **view),
+                                  simulate(front, depth, coma, subapertures=1, **view))
 
 
 def test_wave_and_luminance_psfs_gain_from_subapertures_too(scene):  # noqa: F811

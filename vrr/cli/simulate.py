@@ -64,10 +64,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="occlusion-aware 'over' (default) or the RAYS sum")
     parser.add_argument("--method", choices=("auto", "wave", "geometric"), default="auto",
                         help="PSF method (default auto)")
-    parser.add_argument("--subapertures", type=_subapertures, default="auto", metavar="auto|K",
-                        help="split the pupil into K x K cells at occlusions; 'auto' (default) "
-                             "where a surface partly hidden by a blurred one is seen "
-                             "differently through each part of the pupil")
+    parser.add_argument("--subapertures", type=_subapertures, default=1, metavar="auto|K",
+                        help="split the pupil into K x K cells at occlusions (default 1); "
+                             "'auto': 3 x 3 where a surface partly hidden by a blurred one is "
+                             "seen differently through each part of the pupil (slow: each "
+                             "cell composites the whole frame)")
     parser.add_argument("--no-layers", action="store_true",
                         help="ignore depth-peeled layers (fill hidden background by pull-push)")
     parser.add_argument("--tolerance", type=float, default=None, metavar="TOL",

@@ -89,7 +89,7 @@ def simulate(
     overscan_px: int = 0,
     edge: str = EDGE_MODE,
     level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
-    subapertures: int | str = "auto",
+    subapertures: int | str = 1,
     scatter: bool | None = None,
 ) -> npt.NDArray[np.float32]:
     """What ``eye`` sees of a colour + depth image while focusing at ``focus_distance_m``.
@@ -142,7 +142,7 @@ def simulate(
         Largest error bound (relative, per spatial frequency) a plane may take by being
         convolved on a coarser pyramid level (:mod:`vrr.layered.pyramid`); 0 convolves every
         plane at full resolution.
-    subapertures : int or "auto", default "auto"
+    subapertures : int or "auto", default 1
         ``g > 1`` splits the pupil into ``g × g`` cells, composites once per cell with that
         cell's geometric PSFs and sums them with the cells' shares of the light: partial
         occlusion at a blurred edge then follows where in the pupil each ray passes (the cost
@@ -150,7 +150,9 @@ def simulate(
         the cells' change at occlusions is added to the full pupil's composite
         (:mod:`vrr.layered.subapertures`). ``"auto"``: ``g = 3`` where a surface is
         partly hidden by a nearer blurred one and its PSF varies across the pupil, else 1
-        (:func:`vrr.layered.subapertures.auto_grid`).
+        (:func:`vrr.layered.subapertures.auto_grid`). Not the default: on the road it takes
+        ``g = 3`` for any aberrated eye, where it costs ~18× the warm frame and ``g = 3`` bands
+        the continuous ground (the notes of :mod:`vrr.layered.subapertures`).
     scatter : bool, optional
         The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over
         the composited image and its margin. Default: on for an eye that states ``age_years``
