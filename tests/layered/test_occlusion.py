@@ -174,14 +174,20 @@ SUBAPERTURE_GAIN_DB = 3.0
 BETWEEN_M = 0.7
 
 
-def test_subapertures_approach_exact_partial_occlusion(scene):
-    front, depth, behind, _ = scene
+def partial_occlusion_truth(front, depth, behind):
+    """The card over the wall seen by the ray-gather eye focused between them (exact partial
+    occlusion: every pupil ray sees the card or, past its edge, the wall behind it)."""
     card = np.where(depth[..., None] < WALL_M, front, 0.0)
     wall = np.where(depth[..., None] < WALL_M, behind[0][0], front)
     coverage = (depth < WALL_M).astype(float)
-    truth = ray_gather([(CARD_M, card, coverage), (WALL_M, wall, np.ones_like(coverage))],
-                       pupil_diameter_mm=PUPIL_MM, sharp_dpt=1 / BETWEEN_M,
-                       pitch_arcmin=PITCH_ARCMIN, samples=1024)
+    return ray_gather([(CARD_M, card, coverage), (WALL_M, wall, np.ones_like(coverage))],
+                      pupil_diameter_mm=PUPIL_MM, sharp_dpt=1 / BETWEEN_M,
+                      pitch_arcmin=PITCH_ARCMIN, samples=1024)
+
+
+def test_subapertures_approach_exact_partial_occlusion(scene):
+    front, depth, behind, _ = scene
+    truth = partial_occlusion_truth(front, depth, behind)
     eye = Eye(Wavefront({}, PUPIL_MM), chromatic=False)
     scores = {}
     for grid in (1, 3):

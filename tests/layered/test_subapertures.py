@@ -11,11 +11,17 @@ import numpy as np
 import pytest
 
 from tests.helpers import PITCH_ARCMIN, PUPIL_MM, psnr
-from tests.layered.test_occlusion import BAND, BETWEEN_M, CARD_M, WALL_M, scene  # noqa: F401
+from tests.layered.test_occlusion import (  # noqa: F401
+    BAND,
+    BETWEEN_M,
+    CARD_M,
+    WALL_M,
+    partial_occlusion_truth,
+    scene,
+)
 from vrr import Eye, Wavefront
 from vrr.layered import simulate
 from vrr.layered.pipeline import planes_for, sharp_vergence_dpt
-from vrr.layered.reference import ray_gather
 from vrr.layered.subapertures import AUTO_GRID, VARYING_PX, auto_grid, cell_spread_px
 
 #: Composites of values <= 1 summed in float32 (9 cells): a few float32 ulps of 1.
@@ -95,12 +101,7 @@ def test_auto_is_the_grid_it_chooses(scene):  # noqa: F811
 
 def test_wave_and_luminance_psfs_gain_from_subapertures_too(scene):  # noqa: F811
     front, depth, behind, _ = scene
-    card = np.where(depth[..., None] < WALL_M, front, 0.0)
-    wall = np.where(depth[..., None] < WALL_M, behind[0][0], front)
-    coverage = (depth < WALL_M).astype(float)
-    truth = ray_gather([(CARD_M, card, coverage), (WALL_M, wall, np.ones_like(coverage))],
-                       pupil_diameter_mm=PUPIL_MM, sharp_dpt=1 / BETWEEN_M,
-                       pitch_arcmin=PITCH_ARCMIN, samples=1024)
+    truth = partial_occlusion_truth(front, depth, behind)
     for eye in (_eye(), _eye(chromatic="luminance")):
         scores = {}
         for grid in (1, 3):
