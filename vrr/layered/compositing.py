@@ -47,7 +47,7 @@ COMPOSITING_MODES = ("occlusion", "sum")
 _EPS_COVERAGE = 1e-6
 
 #: ``kernel_of_plane(j, level=0)``: plane ``j``'s PSFs at the frame pitch × ``2**level``
-#: (the request's signature: /work/notes/psf-request.md, issue 21)
+#: (the pyramid level is chosen before the PSF is asked for)
 KernelOfPlane = Callable[..., npt.NDArray[np.float64]]
 #: ``kernels_of_planes(js, done, *, levels=None)``: the same for many planes at once
 KernelsOfPlanes = Callable[..., Sequence[npt.NDArray[np.float64]]]

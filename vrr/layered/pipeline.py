@@ -200,13 +200,19 @@ def simulate(
         sharp, planes = sharp_vergence_dpt(eye, focus_distance_m), prepared["planes_dpt"]
         geometric = method == "geometric" and kernels is None and eye.chromatic == "none"
         result = composite_subapertures(
-            composite, prepared, eye, grid, lambda j: round(float(planes[j] - sharp), 9),
+            composite, prepared, eye, grid, lambda j: plane_defocus_dpt(planes, sharp, j),
             pitch_arcmin, geometric=geometric, **options)
     else:
         result = composite(**prepared, **options)
     if glare is not None:
         result = scatter_light(result, glare, pitch_arcmin=pitch_arcmin)
     return result[margin:result.shape[0] - margin, margin:result.shape[1] - margin]
+
+
+def plane_defocus_dpt(planes_dpt: npt.ArrayLike, sharp_dpt: float, j: int) -> float:
+    """Plane ``j``'s defocus, D: its vergence less the sharp one, rounded to 1e-9 D so that the
+    same defocus hits the PSF cache from any focus distance."""
+    return round(float(np.asarray(planes_dpt)[j] - sharp_dpt), 9)
 
 
 def _grid(subapertures, eye: Eye, prepared: dict, focus_distance_m: float,
@@ -267,13 +273,12 @@ def _prepare(
     planes = plane_vergences(sharp, step, max_v)
 
     def defocus_of(j: int) -> float:
-        # rounded so that the same defocus hits the PSF cache from any focus distance
-        return round(float(planes[j] - sharp), 9)
+        return plane_defocus_dpt(planes, sharp, j)
 
     def kernels_of_planes(js, done, *, levels=None) -> list[npt.NDArray[np.float64]]:
         # vrr's engine computes the planes' sets over worker threads (a caller's own kernels
         # are called one at a time: they need not be thread-safe); plane js[i]'s PSFs are
-        # integrated at the pitch of its pyramid level levels[i] (/work/notes/psf-request.md)
+        # integrated at the pitch of its pyramid level levels[i] (pitch × 2**level)
         levels = [0] * len(js) if levels is None else list(levels)
         if len(levels) != len(js):
             raise ValueError(f"levels must give one pyramid level per plane ({len(js)}), "

@@ -288,6 +288,7 @@ class Viewer:
         in the engine's cache. ``vergences``: the distinct vergences of each layer, D;
         ``done``: the defocus values computed before (skipped; those computed are added)."""
         from vrr.layered import planes_for, sharp_vergence_dpt
+        from vrr.layered.pipeline import plane_defocus_dpt
         from vrr.layered.planes import split
         from vrr.pointspread import psf_rgb_planes
 
@@ -299,8 +300,8 @@ class Viewer:
             lower, _ = split(v, planes)
             used.update(int(j) for j in np.unique(lower))
             used.update(int(j) + 1 for j in np.unique(lower))
-        # rounded as the pipeline rounds them, so the same keys hit the engine's cache
-        defocus = sorted({round(float(planes[j] - sharp), 9) for j in used if j < planes.size}
+        # the pipeline's own defocus values, so the same keys hit the engine's cache
+        defocus = sorted({plane_defocus_dpt(planes, sharp, j) for j in used if j < planes.size}
                          - done)
         for start in range(0, len(defocus), PSF_BATCH):
             ticket.report("PSFs", start, len(defocus))
