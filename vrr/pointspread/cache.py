@@ -43,6 +43,7 @@ __all__ = [
     "resolve_cache_dir",
     "cache_folder",
     "default_cache_dir",
+    "user_cache_root",
     "limit_bytes",
     "disk_usage",
     "clear_disk",
@@ -160,11 +161,15 @@ class PSFCache:
             self.stats = CacheStats()
 
 
+def user_cache_root() -> Path:
+    """vrr's folder in the user's cache: ``$XDG_CACHE_HOME/vrr`` (``~/.cache/vrr``)."""
+    base = os.environ.get("XDG_CACHE_HOME", "").strip()
+    return (Path(base) if base else Path.home() / ".cache") / "vrr"
+
+
 def default_cache_dir() -> Path:
     """The user's PSF cache folder: ``$XDG_CACHE_HOME/vrr/psf`` (``~/.cache/vrr/psf``)."""
-    base = os.environ.get("XDG_CACHE_HOME", "").strip()
-    root = Path(base) if base else Path.home() / ".cache"
-    return root / "vrr" / "psf"
+    return user_cache_root() / "psf"
 
 
 def resolve_cache_dir(cache_dir: str | os.PathLike[str] | None) -> Path | None:

@@ -9,7 +9,6 @@ half of :class:`vrr.figures.cache.FigureCache`), so a second ``vrr view road`` s
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -106,8 +105,9 @@ def downsampled(rgb: npt.ArrayLike, depth_m: npt.ArrayLike, factor: int
 
 def render_cache_dir() -> Path:
     """vrr's cache folder for renders: ``$XDG_CACHE_HOME/vrr`` (``~/.cache/vrr``)."""
-    base = os.environ.get("XDG_CACHE_HOME", "").strip()
-    return (Path(base) if base else Path.home() / ".cache") / "vrr"
+    from vrr.pointspread.cache import user_cache_root
+
+    return user_cache_root()
 
 
 def load_source(scene_or_exr: str, *, width: int = 512, height: int = 384,
