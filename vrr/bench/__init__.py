@@ -14,7 +14,8 @@ eye on the seeded random scenes of :mod:`~vrr.bench.corpus` (:mod:`~vrr.bench.co
 their XML); :mod:`~vrr.bench.scatter` times the eye's intraocular scatter on a warm frame and
 prints its veil against CIE 146; :mod:`~vrr.bench.noise` measures the default render's noise,
 time and bias against a converged render (and the ray-traced eye's truths at equal noise);
-:mod:`~vrr.bench.table` prints their text tables.
+:mod:`~vrr.bench.table` prints their text tables and :mod:`~vrr.bench.repeat` reads their
+``--repeat``.
 The command is :mod:`vrr.cli.bench`.
 """
 

@@ -43,7 +43,8 @@ import numpy as np
 from scipy.special import j1
 
 from vrr.bench import full_sets, psf_colour, psf_reference
-from vrr.bench.table import print_table
+from vrr.bench.repeat import add_repeat, repeat_count
+from vrr.bench.table import Column, print_rows
 from vrr.optics.eyefile import load_eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread import PSFRequest, compute_psf, psf, psf_rgb, reference_psf, spectral
@@ -89,8 +90,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--quick", action="store_true",
         help="fewer cases (defocus 0, 1, 3 D), one repeat, the emmetrope's full set only",
     )
-    parser.add_argument("--repeat", type=int, default=2,
-                        help="timing repeats, best kept (default 2)")
+    add_repeat(parser)
     parser.add_argument("--reference-only", action="store_true",
                         help="only the tables against independent references (issue 21's "
                              "cases against the quadrature, luminance against the 5-nm sum)")
@@ -142,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     defocus_values = QUICK_DEFOCUS_DPT if args.quick else DEFOCUS_DPT
-    repeat = 1 if args.quick else max(1, int(args.repeat))
+    repeat = repeat_count(args)
     cases = [(p, d) for p in PUPILS_MM for d in defocus_values]
     reference = psf_reference.reference_rows(quick=args.quick, repeat=repeat)
     psf_reference.print_reference(reference)
@@ -232,12 +232,20 @@ def _airy_rows() -> list[dict]:
     return rows
 
 
+_D = Column("defocus_dpt", "D", "5.2f")
+_PX = Column("size_px", "px", "5d")
+_L1 = Column("l1_error", "L1 err", "8.4f")
+
+
+def _ms(width: int) -> Column:
+    return Column("seconds", "ms", f"{width}.1f", 1e3)
+
+
 def _print_airy(rows: list[dict]) -> None:
-    print_table(
-        f"{'pupil':>5} {'px':>4} {'ms':>7} {'L1 err':>9} {'outside':>8} {'truth':>8} {'peak':>9}",
-        (f"{r['pupil_mm']:5.1f} {r['size_px']:4d} {1e3 * r['seconds']:7.1f} "
-         f"{r['l1_error']:9.2e} {r['energy_outside']:8.4%} {r['true_outside']:8.4%} "
-         f"{r['peak_rel_error']:+9.1e}" for r in rows),
+    print_rows(
+        rows, (Column("pupil_mm", "pupil", "5.1f"), Column("size_px", "px", "4d"), _ms(7),
+               Column("l1_error", "L1 err", "9.2e"), Column("energy_outside", "outside", "8.4%"),
+               Column("true_outside", "truth", "8.4%"), Column("peak_rel_error", "peak", "+9.1e")),
         title="Airy: default wave PSF of a clear pupil vs the exact pixel-integrated Airy",
     )
 
@@ -292,23 +300,18 @@ def _set_rows(defocus_values: tuple[float, ...], repeat: int) -> list[dict]:
 
 
 def _print_sets(rows: list[dict]) -> None:
-    print_table(
-        f"{'eye':<12} {'D':>5} {'variant':<17} {'px':>5} {'ms':>9} {'L1 err':>8}",
-        (f"{r['eye']:<12} {r['defocus_dpt']:5.2f} {r['variant']:<17} {r['size_px']:5d} "
-         f"{1e3 * r['seconds']:9.1f} {r['l1_error']:8.4f}" for r in rows),
+    print_rows(
+        rows, (Column("eye", "eye", "<12"), _D, Column("variant", "variant", "<17"), _PX, _ms(9),
+               _L1),
         title=f"Sets: psf_rgb against {REFERENCE_NODES} wave wavelengths per channel (mean L1 "
               "over channels)",
     )
 
 
 def _print(rows: list[dict]) -> None:
-    print_table(
-        f"{'pupil':>5} {'D':>5} {'method':<14} {'chosen':<9} {'eng':<4} {'px':>5} {'ms':>9} "
-        f"{'L1 err':>8} {'outside':>8}",
-        (f"{r['pupil_mm']:5.1f} {r['defocus_dpt']:5.2f} {r['method']:<14} {r['chosen']:<9} "
-         f"{r['engine']:<4} {r['size_px']:5d} {1e3 * r['seconds']:9.1f} {r['l1_error']:8.4f} "
-         f"{r['energy_outside']:8.4f}" for r in rows),
-    )
+    print_rows(rows, (Column("pupil_mm", "pupil", "5.1f"), _D, Column("method", "method", "<14"),
+                      Column("chosen", "chosen", "<9"), Column("engine", "eng", "<4"), _PX, _ms(9),
+                      _L1, Column("energy_outside", "outside", "8.4f")))
     print()
     print(f"{'method':<14} {'median ms':>10} {'max ms':>9} {'median L1':>10} {'max L1':>8}")
     for label, _ in METHODS:

@@ -44,6 +44,9 @@ from pathlib import Path
 
 import numpy as np
 
+from vrr.bench.repeat import add_repeat, repeat_count
+from vrr.cli.options import add_pupil
+
 DESCRIPTION = "sweeps on Dask: frames per second against workers, and overhead per task"
 
 EYES = ("emmetrope", "myope-2d", "typical-6mm", "astigmatic")
@@ -56,10 +59,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="2 eyes x 4 focus at 64x48 (default 4 x 4 at 128x96)")
     parser.add_argument("--workers", default=None, metavar="N,N,...",
                         help="worker counts to time (default 1 to the CPU count)")
-    parser.add_argument("--pupil", type=float, default=3.0, metavar="MM",
-                        help="viewing pupil, mm (default 3)")
-    parser.add_argument("--repeat", type=int, default=2, metavar="R",
-                        help="timed runs per path, the fastest kept (default 2; quick 1)")
+    add_pupil(parser, default=3.0, help="viewing pupil, mm (default 3)")
+    add_repeat(parser)
 
 
 def _input(folder: Path, width: int, height: int) -> Path:
@@ -124,9 +125,7 @@ def run(args: argparse.Namespace) -> int:
               else [int(n) for n in str(args.workers).split(",") if n.strip()])
     if not counts or min(counts) < 1:
         raise ValueError(f"--workers must list counts >= 1, got {args.workers!r}")
-    repeat = 1 if args.quick else args.repeat
-    if repeat < 1:
-        raise ValueError(f"--repeat must be >= 1, got {args.repeat!r}")
+    repeat = repeat_count(args)
     width, height = (64, 48) if args.quick else (128, 96)
     eyes = EYES[:2] if args.quick else EYES
     out = Path(args.out)

@@ -120,11 +120,25 @@ def add_pupil(
     required: bool = False,
     help: str = "viewing pupil diameter, mm (default: the eye's; at most its measured pupil)",
     auto: bool = False,
+    default: float | None = None,
 ) -> None:
     """``--pupil MM`` (or ``--pupil auto`` with ``auto``: from the adapting luminance)."""
     parser.add_argument("--pupil", type=number_or_auto("a diameter in mm") if auto else float,
-                        default=None, required=required, metavar="MM|auto" if auto else "MM",
+                        default=default, required=required, metavar="MM|auto" if auto else "MM",
                         help=help)
+
+
+def add_pitch(
+    parser: argparse.ArgumentParser | argparse._ArgumentGroup,
+    *,
+    default: float | None,
+    default_text: str,
+    of: str = "at the image centre",
+) -> None:
+    """``--pitch ARCMIN``, the pixel pitch ``of`` what is made (checked where it is used, by
+    :func:`vrr.checks.pixel_pitch`, so that the refusal comes before any work)."""
+    parser.add_argument("--pitch", type=float, default=default, metavar="ARCMIN",
+                        help=f"pixel pitch {of}, arcmin (default {default_text})")
 
 
 def number_or_auto(what: str) -> Callable[[str], float | str]:

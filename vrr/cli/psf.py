@@ -55,8 +55,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     options.add_pupil(parser)
     parser.add_argument("--wavelength", type=float, default=None, metavar="NM",
                         help="wavelength, nm (default: the eye's reference wavelength)")
-    parser.add_argument("--pitch", type=float, default=0.5, metavar="ARCMIN",
-                        help="PSF pixel pitch, arcmin (default 0.5)")
+    options.add_pitch(parser, default=0.5, default_text="0.5", of="of the PSF image")
     options.add_output(parser, suffixes=_OUTPUT_SUFFIXES)
 
 

@@ -49,8 +49,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--width", type=int, default=None, help="frame width, px (default: scene)")
     parser.add_argument("--height", type=int, default=None,
                         help="frame height, px (default: scene)")
-    parser.add_argument("--pitch", type=float, default=0.5, metavar="ARCMIN",
-                        help="pixel pitch at the image centre, arcmin (default 0.5)")
+    options.add_pitch(parser, default=0.5, default_text="0.5")
     parser.add_argument("--spp", type=int, default=None,
                         help="samples per pixel, exactly (default: what --noise needs; with "
                              "--noise, the first pass's, default 32)")

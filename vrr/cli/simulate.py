@@ -82,9 +82,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     source = parser.add_argument_group(
         "input EXR (vrr's own, Blender/Cycles multilayer, multipart, other renderers')")
     field = source.add_mutually_exclusive_group()
-    field.add_argument("--pitch", type=float, default=None, metavar="ARCMIN",
-                       help="pixel pitch at the image centre, arcmin (default: the EXR's "
-                            "vrr.pitch_arcmin; required for files without it, or --fov)")
+    options.add_pitch(field, default=None, default_text="the EXR's vrr.pitch_arcmin; required "
+                                                       "for files without it, or --fov")
     field.add_argument("--fov", type=float, default=None, metavar="DEG",
                        help="the camera's horizontal field of view over the frame, degrees "
                             "(Blender: the camera's Field of View with sensor fit Horizontal, "

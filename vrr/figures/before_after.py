@@ -13,7 +13,7 @@ import dataclasses
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, write_panel
+from vrr.figures.sheet import Panel, write_panel
 
 __all__ = ["TITLE", "FOCUS", "VERTEX_MM", "make", "with_glasses"]
 
@@ -59,9 +59,6 @@ def make(context: FigureContext) -> list[Path]:
         panels.append(Panel(view_label(eye, where, f"{what}, vrr occlusion",
                                        focus_distance_m=render.targets[FOCUS]),
                             write_panel(folder / name, seen)))
-    sheet = contact_sheet(
-        panels, context.out / "before-after.png", title=f"before-after: {TITLE}", columns=5,
-        footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; view from "
-               f"{context.size.picture_widths(render.rgb.shape[1]):.1f} picture widths. "
-               "Optics only, not neural processing.")
+    sheet = context.sheet(panels, render, title=TITLE, columns=5,
+                          detail=f"; {context.viewing(render)}")
     return [sheet, *(p.path for p in panels)]

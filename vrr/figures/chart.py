@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, write_panel
+from vrr.figures.sheet import Panel, write_panel
 from vrr.io.atomic import write_csv_rows
 
 __all__ = ["TITLE", "DEFOCUS_DPT", "CHART_DISTANCE_M", "make", "panel_name", "letter_scale",
@@ -101,11 +101,9 @@ def make(context: FigureContext) -> list[Path]:
     for row in rows:
         context.say(f"{row['panel']:<18s} {row['defocus_dpt']:+9g} {row['psnr_db']:9.2f} "
                     f"{row['ssim']:7.3f}")
-    sheet = contact_sheet(
-        panels, context.out / "chart.png", title=f"chart: {TITLE}", columns=5,
-        footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; rows "
-               f"{row_labels(render.pitch_arcmin)} (the smallest "
-               f"{_SMALLEST_ARCMIN * scale / render.pitch_arcmin:.3g} px tall). "
-               "Scores against the sharp chart as displayed (sRGB). Optics only, not neural "
-               "processing.")
+    smallest = _SMALLEST_ARCMIN * scale / render.pitch_arcmin
+    sheet = context.sheet(
+        panels, render, title=TITLE, columns=5,
+        detail=f"; rows {row_labels(render.pitch_arcmin)} (the smallest {smallest:.3g} px "
+               "tall). Scores against the sharp chart as displayed (sRGB)")
     return [sheet, table, *(p.path for p in panels)]

@@ -125,6 +125,24 @@ class FigureContext:
         path.mkdir(parents=True, exist_ok=True)
         return path
 
+    def sheet(self, panels: list[Panel], render: Render, *, title: str, detail: str = "",
+              columns: int = 4, scope: str = "Optics") -> Path:
+        """This figure's contact sheet ``out/<figure>.png`` titled ``"<figure>: title"``, its
+        footer the size and pitch of ``render``, then ``detail``, then what is modelled
+        (``scope``, "only, not neural processing")."""
+        from vrr.figures.sheet import contact_sheet
+
+        return contact_sheet(
+            panels, self.out / f"{self.figure}.png", title=f"{self.figure}: {title}",
+            columns=columns, footer=f"{self.size.name} size, {render.pitch_arcmin:g}′ pixels"
+                                    f"{detail}. {scope} only, not neural processing.")
+
+    def viewing(self, render: Render) -> str:
+        """How far to view the panels of ``render`` from: "view the panels from N picture
+        widths" (:meth:`vrr.figures.sizes.FigureSize.picture_widths`)."""
+        widths = self.size.picture_widths(render.rgb.shape[1])
+        return f"view the panels from {widths:.1f} picture widths"
+
     def scene_sheet(self, scene: str, **params: Any) -> tuple[Render, Path, list[Panel]]:
         """A scene figure's start: its pinhole render (:meth:`render`), its panel folder, and
         its panels so far, the pinhole render's (:func:`vrr.figures.sheet.pinhole_panel`)."""

@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, write_panel
+from vrr.figures.sheet import Panel, write_panel
 
 __all__ = ["TITLE", "CUBES", "VIEWS", "make"]
 
@@ -44,9 +44,5 @@ def make(context: FigureContext) -> list[Path]:
         where = f"{target} cube" if not meridian else f"{cube} cube's {meridian}"
         panels.append(Panel(view_label(eye, f"{where} ({distance:.2g} m)", "vrr occlusion",
                                        focus_distance_m=distance), path))
-    sheet = contact_sheet(
-        panels, context.out / "cubes.png", title=f"cubes: {TITLE}",
-        footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; view the panels from "
-               f"{context.size.picture_widths(render.rgb.shape[1]):.1f} picture widths. "
-               "Optics only, not neural processing.")
+    sheet = context.sheet(panels, render, title=TITLE, detail=f"; {context.viewing(render)}")
     return [sheet, *(p.path for p in panels)]

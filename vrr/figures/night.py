@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, pyplot, save_figure
+from vrr.figures.sheet import Panel, pyplot, save_figure
 
 __all__ = ["TITLE", "COARSER", "make", "night_eyes"]
 
@@ -85,11 +85,9 @@ def make(context: FigureContext) -> list[Path]:
                             _write(folder / f"{stem}.png", seen), note))
     panels.append(Panel("glare: point-source veil vs CIE 146", _glare_panel(
         folder / "glare.png", eyes, render.pitch_arcmin), ""))
-    sheet = contact_sheet(
-        panels, context.out / "night.png", title=f"night: {TITLE}", columns=4,
-        footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels over 21°×12°; "
-               "luminance in cd/m² (sky 0.003, lamps 1e4, headlamps 1e5). Optics and "
-               "intraocular scatter only, not neural processing.")
+    sheet = context.sheet(panels, render, title=TITLE, scope="Optics and intraocular scatter",
+                          detail=" over 21°×12°; luminance in cd/m² (sky 0.003, lamps 1e4, "
+                                 "headlamps 1e5)")
     return [sheet, *(p.path for p in panels)]
 
 

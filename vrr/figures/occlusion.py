@@ -16,7 +16,7 @@ import dataclasses
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, pinhole_panel, write_panel
+from vrr.figures.sheet import Panel, pinhole_panel, write_panel
 from vrr.io.atomic import write_csv_rows
 
 __all__ = ["TITLE", "FOCUS", "PUPIL_MM", "make"]
@@ -86,9 +86,7 @@ def make(context: FigureContext) -> list[Path]:
                     "against the ray-traced eye")
     context.say(f"noise (estimated PSNR against converged): pinhole input {_noise(render)}, "
                 f"ray-traced truth {_noise(truth)}")
-    sheet = contact_sheet(
-        panels, context.out / "occlusion.png", title=f"occlusion: {TITLE}", columns=4,
-        footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels, non-chromatic eye. "
-               f"Render noise: input {_noise(render)}, truth {_noise(truth)}. "
-               "Optics only, not neural processing.")
+    sheet = context.sheet(panels, render, title=TITLE,
+                          detail=f", non-chromatic eye. Render noise: input {_noise(render)}, "
+                                 f"truth {_noise(truth)}")
     return [sheet, table, *(p.path for p in panels)]

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from vrr.figures.context import FigureContext, view_label
-from vrr.figures.sheet import Panel, contact_sheet, write_panel
+from vrr.figures.sheet import Panel, write_panel
 
 __all__ = ["TITLE", "VIEWS", "make", "panel_name"]
 
@@ -47,10 +47,6 @@ def make(context: FigureContext) -> list[Path]:
         path = write_panel(folder / panel_name(name, eye.pupil_diameter_mm, focus), seen)
         panels.append(Panel(view_label(eye, where, "vrr occlusion", focus_distance_m=distance),
                             path))
-    sheet = contact_sheet(
-        panels, context.out / "road.png", title=f"road: {TITLE}", columns=4,
-        footer=f"{context.size.name} size, {render.pitch_arcmin:g}′ pixels; view the panels from "
-               f"{context.size.picture_widths(render.rgb.shape[1]):.1f} picture widths "
-               "(RAYS: 6.7). "
-               "Optics only, not neural processing.")
+    sheet = context.sheet(panels, render, title=TITLE,
+                          detail=f"; {context.viewing(render)} (RAYS: 6.7)")
     return [sheet, *(p.path for p in panels)]

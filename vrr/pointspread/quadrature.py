@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -191,6 +192,11 @@ def pixel_intensity(
     Pixel ``k`` of each axis is centred at ``s = (k − size_px // 2) · pitch``. The second value
     is the Parseval total ``∫ I d²s = λ² ∫ |A|² d²u``, so
     ``pitch² · sum(I) / total`` is the fraction of the light inside the field.
+
+    ``stiles_crawford_rho`` is the Stiles–Crawford ρ, mm⁻² (amplitude ``10^(−ρ r²/2)``,
+    :mod:`vrr.optics.pupil`); ``n_pupil`` and ``n_pixel`` the Gauss–Legendre nodes per pupil
+    chord (the rows get π/2 times as many) and per pixel axis, by default :func:`pupil_nodes`
+    and :func:`pixel_nodes` (converged to ~1e-9 in L1).
     """
     pitch = positive(pitch_arcmin, "pitch_arcmin") * ARCMIN_RAD
     size = integer(size_px, "size_px", minimum=1, odd=True)
@@ -243,13 +249,7 @@ def _row_count(n: int) -> int:
 
 
 def reference_psf(
-    wavefront: Wavefront,
-    *,
-    pitch_arcmin: float,
-    size_px: int,
-    stiles_crawford_rho: float = 0.0,
-    n_pupil: int | None = None,
-    n_pixel: int | None = None,
+    wavefront: Wavefront, *, pitch_arcmin: float, size_px: int, **quadrature: Any
 ) -> npt.NDArray[np.float64]:
     """The quadrature reference PSF: ``(size_px, size_px)`` float64, patient's view, sum 1.
 
@@ -262,12 +262,9 @@ def reference_psf(
         Pixel pitch, arcmin.
     size_px : int
         Odd field side, pixels; the PSF is normalised over this field.
-    stiles_crawford_rho : float, default 0
-        Stiles–Crawford ρ, mm⁻² (amplitude ``10^(−ρ r²/2)``, :mod:`vrr.optics.pupil`).
-    n_pupil, n_pixel : int, optional
-        Gauss–Legendre nodes per pupil chord (the rows get π/2 times as many) and per pixel
-        axis; default
-        :func:`pupil_nodes` and :func:`pixel_nodes` (converged to ~1e-9 in L1).
+    **quadrature
+        ``stiles_crawford_rho`` (mm⁻², default 0), ``n_pupil`` and ``n_pixel``, as for
+        :func:`pixel_intensity`.
 
     Returns
     -------
@@ -288,9 +285,7 @@ def reference_psf(
     """
     if not isinstance(wavefront, Wavefront):
         raise ValueError(f"wavefront must be a vrr.Wavefront, got {type(wavefront).__name__}")
-    pixels, _ = pixel_intensity(
-        wavefront, pitch_arcmin=pitch_arcmin, size_px=size_px,
-        stiles_crawford_rho=stiles_crawford_rho, n_pupil=n_pupil, n_pixel=n_pixel,
-    )
+    pixels, _ = pixel_intensity(wavefront, pitch_arcmin=pitch_arcmin, size_px=size_px,
+                                **quadrature)
     pixels = pixels[::-1, ::-1]  # OSA [s_y, s_x] -> patient's view
     return np.ascontiguousarray(pixels / np.sum(pixels))

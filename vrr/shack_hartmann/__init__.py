@@ -11,7 +11,7 @@ files, and :mod:`~vrr.shack_hartmann.synth` is the forward model.
 from vrr.shack_hartmann.fit import MAX_CONDITION, FitReport, fit_slopes, slope_matrix
 from vrr.shack_hartmann.images import fit_images, read_spot_image, write_spot_image
 from vrr.shack_hartmann.slope_files import read_slopes_csv, write_slopes_csv
-from vrr.shack_hartmann.spots import centroid, find_spots
+from vrr.shack_hartmann.spots import Detection, centroid, find_spots
 from vrr.shack_hartmann.synth import lenslet_grid, lenslet_slopes, synthesize_spots
 
 __all__ = [
@@ -19,6 +19,7 @@ __all__ = [
     "fit_images",
     "find_spots",
     "centroid",
+    "Detection",
     "synthesize_spots",
     "lenslet_grid",
     "lenslet_slopes",

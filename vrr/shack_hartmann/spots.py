@@ -22,6 +22,7 @@ window keeps neighbouring spots out.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -30,7 +31,7 @@ from skimage.feature import peak_local_max
 
 from vrr.checks import at_least
 
-__all__ = ["as_image", "noise_sigma", "find_spots", "centroid", "spot_sigma_px"]
+__all__ = ["as_image", "noise_sigma", "Detection", "find_spots", "centroid", "spot_sigma_px"]
 
 #: Smoothing (Gaussian sigma, px) used only to locate peaks, never for the centroid itself.
 _PEAK_SMOOTHING_PX = 1.0
@@ -91,15 +92,42 @@ def _com(image: np.ndarray, window: tuple[slice, slice], level: float) -> np.nda
     return offset + np.array(ndimage.center_of_mass(patch))
 
 
+@dataclass(frozen=True)
+class Detection:
+    """How a spot is told from the background (:func:`centroid`, :func:`find_spots`).
+
+    A spot is present when its smoothed peak above the local background exceeds both
+    ``detect_sigma`` times the smoothed noise and ``detect_fraction`` times a reference peak
+    (:func:`centroid`: the 90th percentile of all the spots' peaks, so an empty cell of a
+    noise-free image is missing; :func:`find_spots`: the brightest peak). The centre of mass
+    is taken of what lies above ``b + threshold_sigma σ`` (``b`` local background, ``σ``
+    noise).
+    """
+
+    threshold_sigma: float = 3.0
+    detect_sigma: float = 6.0
+    detect_fraction: float = 0.2
+
+    def peak_level(self, smooth_sigma: float, reference_peak: float) -> float:
+        """Height above the background a smoothed peak must exceed."""
+        return max(self.detect_sigma * smooth_sigma, self.detect_fraction * reference_peak)
+
+
+def _smoothed(data: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """The image smoothed for peak finding, its noise ``σ`` and the smoothed image's noise."""
+    sigma = noise_sigma(data)
+    # noise of a Gaussian-smoothed white-noise image: sigma / (2 sqrt(pi) s)
+    return (ndimage.gaussian_filter(data, _PEAK_SMOOTHING_PX), sigma,
+            sigma / (2.0 * math.sqrt(math.pi) * _PEAK_SMOOTHING_PX))
+
+
 def centroid(
     image: npt.ArrayLike,
     guesses_rc: npt.ArrayLike,
     *,
     window_px: float,
     search_px: float | None = None,
-    threshold_sigma: float = 3.0,
-    detect_sigma: float = 6.0,
-    detect_fraction: float = 0.2,
+    detection: Detection = Detection(),
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
     """Sub-pixel spot centroids near given positions, and which spots are present.
 
@@ -114,13 +142,8 @@ def centroid(
     search_px : float, optional
         Half-width of the square searched for each spot, px (half the lenslet spacing, the
         sensor's dynamic range). Default ``2 * window_px``.
-    threshold_sigma : float, default 3
-        Level ``b + k σ`` subtracted before the centre of mass (``b`` local background,
-        ``σ`` noise).
-    detect_sigma, detect_fraction : float
-        A spot is present when its smoothed peak above the local background exceeds both
-        ``detect_sigma`` times the smoothed noise and ``detect_fraction`` times the 90th
-        percentile of all the spots' peaks (so an empty cell in a noise-free image is missing).
+    detection : Detection, optional
+        When a spot is present, and the level subtracted before the centre of mass.
 
     Returns
     -------
@@ -135,10 +158,7 @@ def centroid(
         raise ValueError("guesses_rc must be finite (row, col) positions")
     window_px = at_least(window_px, "window_px", 1.0)
     search = 2.0 * window_px if search_px is None else at_least(search_px, "search_px", window_px)
-    sigma = noise_sigma(data)
-    smooth = ndimage.gaussian_filter(data, _PEAK_SMOOTHING_PX)
-    # noise of a Gaussian-smoothed white-noise image: sigma / (2 sqrt(pi) s)
-    smooth_sigma = sigma / (2.0 * math.sqrt(math.pi) * _PEAK_SMOOTHING_PX)
+    smooth, sigma, smooth_sigma = _smoothed(data)
     peaks = np.zeros(len(guesses))
     starts = guesses.copy()
     backgrounds = np.zeros(len(guesses))
@@ -153,11 +173,10 @@ def centroid(
         starts[i] = (window[0].start + r, window[1].start + c)
         peaks[i] = patch[r, c] - backgrounds[i]
     reference_peak = float(np.percentile(peaks, 90)) if peaks.size else 0.0
-    detect = max(detect_sigma * smooth_sigma, detect_fraction * reference_peak)
-    found = (peaks > detect) & (peaks > 0.0)
+    found = (peaks > detection.peak_level(smooth_sigma, reference_peak)) & (peaks > 0.0)
     positions = guesses.copy()
     for i in np.flatnonzero(found):
-        level = backgrounds[i] + threshold_sigma * sigma
+        level = backgrounds[i] + detection.threshold_sigma * sigma
         center = starts[i]
         half = search
         for _ in range(_MAX_ITERATIONS):
@@ -205,9 +224,7 @@ def find_spots(
     *,
     spacing_px: float,
     window_px: float | None = None,
-    threshold_sigma: float = 3.0,
-    detect_sigma: float = 6.0,
-    detect_fraction: float = 0.2,
+    detection: Detection = Detection(),
 ) -> npt.NDArray[np.float64]:
     """Detect and centroid the spots of a Hartmann-Shack image (e.g. the reference).
 
@@ -221,10 +238,8 @@ def find_spots(
     window_px : float, optional
         Final centroid half-window, px. Default: 4 times the measured spot sigma, between
         2 px and a quarter of the spacing.
-    threshold_sigma, detect_sigma : float
-        As in :func:`centroid`.
-    detect_fraction : float, default 0.2
-        Peaks below this fraction of the brightest (smoothed) peak are not spots.
+    detection : Detection, optional
+        As in :func:`centroid`, the reference peak being the brightest (smoothed) one.
 
     Returns
     -------
@@ -239,16 +254,14 @@ def find_spots(
     """
     data = as_image(image)
     spacing = at_least(spacing_px, "spacing_px", 4.0)
-    smooth = ndimage.gaussian_filter(data, _PEAK_SMOOTHING_PX)
+    smooth, _, smooth_sigma = _smoothed(data)
     background = float(np.median(data))
-    sigma = noise_sigma(data)
-    smooth_sigma = sigma / (2.0 * math.sqrt(math.pi) * _PEAK_SMOOTHING_PX)
     heights = smooth - background
     top = float(heights.max())
     # a flat image smooths to round-off ripples: demand a peak well above float64 noise
     if top <= 1e-9 * max(float(np.abs(data).max()), np.finfo(np.float64).tiny):
         raise ValueError("no spots found: the image is flat")
-    level = max(detect_sigma * smooth_sigma, detect_fraction * top)
+    level = detection.peak_level(smooth_sigma, top)
     # local maxima above the level, brightest first, none within half a spacing of a brighter
     # one (flat-topped spots give one peak)
     chosen = peak_local_max(
@@ -263,8 +276,7 @@ def find_spots(
         window_px = min(max(4.0 * sigma_px, 2.0), 0.25 * spacing)
     positions, found = centroid(
         data, guesses, window_px=window_px, search_px=max(window_px, 0.25 * spacing),
-        threshold_sigma=threshold_sigma, detect_sigma=detect_sigma,
-        detect_fraction=detect_fraction,
+        detection=detection,
     )
     positions = positions[found]
     if positions.size == 0:
