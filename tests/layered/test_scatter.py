@@ -79,27 +79,41 @@ def test_energy_is_conserved_in_a_frame_that_holds_the_gsf(wide_frame):
 
 
 def test_scattered_fraction_is_the_gsf_integral(wide_frame):
+    # beyond 3 deg (7.5 of the 24' level's pixels): the level's bilinear return moves light by
+    # about a coarse pixel (variance 1/6 px^2), which shifts the share beyond theta by
+    # ~0.25 (px/theta)^2 of it, 0.5 % here; the 2' frame below checks 0.5 and 1 deg at 4'
     image, out, pitch, glare = wide_frame
     n = image.shape[0]
     yy, xx = np.mgrid[:n, :n] - n // 2
     theta = np.hypot(yy, xx) * pitch / 60.0
-    for start in (1.0, 3.0, 10.0):
+    for start in (3.0, 10.0):
         found = out[theta >= start, 0].sum(dtype=np.float64)
         assert found == pytest.approx(_beyond(start, 70.0, 1.0), rel=FRACTION_TOL), start
-    # the whole disk is the eye's scattered fraction: what the core lost came back out there
-    assert out[theta >= 0.5, 0].sum(dtype=np.float64) == pytest.approx(
-        _beyond(0.5, 70.0, 1.0), rel=FRACTION_TOL)
     assert _beyond(0.1, 70.0, 1.0) == pytest.approx(glare.scattered_fraction, rel=1e-6)
 
 
-def test_scattered_fraction_in_an_annulus_at_two_arcmin():
+@pytest.mark.parametrize("start", [0.5, 1.0, 3.0])
+def test_scattered_fraction_in_an_annulus_at_two_arcmin(start):
     pitch, n = 2.0, 2 * 370 + 1
     out = scatter_light(point_source(n), GlareSpread.from_age(25.0, 0.5), pitch_arcmin=pitch)
     yy, xx = np.mgrid[:n, :n] - n // 2
     theta = np.hypot(yy, xx) * pitch / 60.0
-    found = out[(theta >= 0.5) & (theta <= 12.0), 0].sum(dtype=np.float64)
-    assert found == pytest.approx(_beyond(0.5, 25.0, 0.5) - _beyond(12.0, 25.0, 0.5),
+    found = out[(theta >= start) & (theta <= 12.0), 0].sum(dtype=np.float64)
+    assert found == pytest.approx(_beyond(start, 25.0, 0.5) - _beyond(12.0, 25.0, 0.5),
                                   rel=FRACTION_TOL)
+
+
+def test_a_margin_only_crops_the_result():
+    glare = GlareSpread.from_age(60.0)
+    rng = np.random.default_rng(3)
+    image = rng.random((70, 90, 3)).astype(np.float32)
+    whole = scatter_light(image, glare, pitch_arcmin=1.0)
+    for margin in (3, 8, 9):
+        np.testing.assert_allclose(scatter_light(image, glare, pitch_arcmin=1.0,
+                                                 margin_px=margin),
+                                   whole[margin:-margin, margin:-margin], rtol=1e-6)
+    with pytest.raises(ValueError, match="margin_px must leave a frame"):
+        scatter_light(image, glare, pitch_arcmin=1.0, margin_px=35)
 
 
 def test_light_from_the_margin_scatters_into_the_frame():
@@ -113,14 +127,14 @@ def test_light_from_the_margin_scatters_into_the_frame():
 
 
 def test_scatter_is_linear():
-    # to 1e-4: the block rescaling that conserves energy exactly is a ratio of two sums
+    # to float32's round-off: every step (box sums, FFTs, bilinear returns) is linear
     glare = GlareSpread.from_age(40.0)
     rng = np.random.default_rng(1)
     a = rng.random((64, 96, 3)).astype(np.float32)
     b = rng.random((64, 96, 3)).astype(np.float32)
     sa, sb = (scatter_light(x, glare, pitch_arcmin=1.0) for x in (a, b))
     np.testing.assert_allclose(scatter_light(a + 2 * b, glare, pitch_arcmin=1.0), sa + 2 * sb,
-                               rtol=1e-4, atol=1e-6)
+                               rtol=1e-5, atol=1e-6)
 
 
 def _flat_scene(n=241):

@@ -204,8 +204,8 @@ def simulate(
             pitch_arcmin, geometric=geometric, **options)
     else:
         result = composite(**prepared, **options)
-    if glare is not None:
-        result = scatter_light(result, glare, pitch_arcmin=pitch_arcmin)
+    if glare is not None:  # the margin's light scatters into the frame
+        return scatter_light(result, glare, pitch_arcmin=pitch_arcmin, margin_px=margin)
     return result[margin:result.shape[0] - margin, margin:result.shape[1] - margin]
 
 
