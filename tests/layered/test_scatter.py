@@ -126,6 +126,32 @@ def test_light_from_the_margin_scatters_into_the_frame():
     assert np.allclose(out[..., 0], out[..., 2])  # grey scatter on grey light
 
 
+def test_a_lamp_just_outside_the_frame_veils_its_edge_as_the_gsf_says():
+    # through vrr.simulate with a render margin: the lamp 1 deg beyond the frame's edge adds
+    # L dOmega GSF(theta) to the edge pixel in line with it; without the margin, nothing
+    pitch, margin, lamp = 2.0, 40, 1.0e4
+    glare = GlareSpread.from_age(70.0)
+    eye = vrr.Eye(vrr.Wavefront({}, 3.0), age_years=70)
+    rgb = np.full((200 + 2 * margin, 300 + 2 * margin, 3), 1e-3, np.float32)
+    depth = np.full(rgb.shape[:2], 10.0, np.float32)
+    row, col = margin + 100, margin - 30  # 30 px = 1 deg left of the frame
+    rgb[row, col] = lamp
+    common = dict(focus_distance_m=10.0, pitch_arcmin=pitch, overscan_px=margin)
+    seen = vrr.simulate(rgb, depth, eye, **common)
+    dark = rgb.copy()
+    dark[row, col] = 1e-3
+    unlit = vrr.simulate(dark, depth, eye, **common)
+    cropped = vrr.simulate(rgb[margin:-margin, margin:-margin], depth[margin:-margin,
+                                                                     margin:-margin], eye,
+                           focus_distance_m=10.0, pitch_arcmin=pitch)
+    added = seen[100, 0, 1] - unlit[100, 0, 1]
+    omega = math.radians(pitch / 60.0) ** 2
+    assert added == pytest.approx(lamp * omega * cie_general(1.0, 70.0, glare.pigmentation),
+                                  rel=VEIL_TOL)
+    assert added > 10.0 * abs(cropped[100, 0, 1] - unlit[100, 0, 1])
+    assert seen[100, 0, 1] > seen[100, 150, 1] > unlit[100, 150, 1]  # fading into the frame
+
+
 def test_scatter_is_linear():
     # to float32's round-off: every step (box sums, FFTs, bilinear returns) is linear
     glare = GlareSpread.from_age(40.0)

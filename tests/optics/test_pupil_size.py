@@ -1,10 +1,19 @@
-"""Watson & Yellott (2012) unified pupil formula: its anchors, limits and the age effect."""
+"""Watson & Yellott (2012) unified pupil formula: its anchors, limits, the age effect, and the
+``--pupil auto`` rule (the adapting luminance, the cap at the measured pupil)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from vrr.optics.pupil_size import REFERENCE_AGE_YEARS, luminance_cd_m2, unified_pupil_mm
+from vrr.optics.pupil_size import (
+    REFERENCE_AGE_YEARS,
+    UNITS_CD_M2,
+    adapted_pupil,
+    adapting_luminance_cd_m2,
+    luminance_cd_m2,
+    unified_pupil_mm,
+)
 
 
 def test_stanley_davies_anchors_at_the_reference_age():
@@ -48,3 +57,38 @@ def test_bad_input_is_named(kwargs, match):
 
 def test_luminance_weights_sum_to_one():
     assert float(luminance_cd_m2([2.0, 2.0, 2.0])) == pytest.approx(2.0)
+
+
+def _eye(pupil_mm: float, age: float | None):
+    import vrr
+
+    return vrr.Eye(vrr.Wavefront({}, pupil_mm), age_years=age)
+
+
+def test_adapted_pupil_is_the_unified_one_for_the_eye_age_below_its_measured_pupil():
+    chosen = adapted_pupil(_eye(8.0, 70), 0.5, 250.0)
+    assert chosen.pupil_diameter_mm == chosen.unified_mm == unified_pupil_mm(0.5, 250.0, 70)
+    assert "age 70" in chosen.describe() and "capped" not in chosen.describe()
+    reference = adapted_pupil(_eye(8.0, None), 0.5, 250.0)
+    assert reference.pupil_diameter_mm == unified_pupil_mm(0.5, 250.0)
+
+
+def test_adapted_pupil_is_capped_at_the_measured_pupil_with_a_warning():
+    eye = _eye(4.0, 25)
+    assert unified_pupil_mm(0.01, 250.0, 25) > 4.0
+    with pytest.warns(UserWarning, match="larger than the eye's measured 4 mm"):
+        chosen = adapted_pupil(eye, 0.01, 250.0)
+    assert chosen.pupil_diameter_mm == 4.0 and chosen.unified_mm > 4.0
+    assert "capped at the measured 4 mm" in chosen.describe()
+
+
+def test_adapting_luminance_stated_or_the_mean_of_a_frame_in_cd_m2():
+    rgb = np.zeros((4, 5, 3))
+    rgb[0, 0] = 20.0  # one lamp pixel of 20 cd/m^2 among 20
+    assert adapting_luminance_cd_m2(rgb, units=UNITS_CD_M2) == (pytest.approx(1.0), "mean")
+    assert adapting_luminance_cd_m2(rgb, units=None, stated_cd_m2=0.3) == (0.3, "stated")
+    with pytest.raises(ValueError, match="--pupil auto needs the adapting luminance: x.exr is "
+                                         "not in cd/m"):
+        adapting_luminance_cd_m2(rgb, units=None, what="x.exr")
+    with pytest.raises(ValueError, match="--adapting"):
+        adapting_luminance_cd_m2(rgb, stated_cd_m2=-1.0)

@@ -76,7 +76,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     eye = parser.add_argument_group("ray-traced eye (vrr_eye sensor)")
     options.add_focus(eye, help="focus distance: metres, a scene target name (e.g. 20/160) or inf")
     options.add_eye(eye, help="eye preset or eye file (default: an aberration-free eye)")
-    options.add_pupil(eye, help="pupil diameter, mm (default: the eye's, or 3)")
+    options.add_pupil(eye, auto=True, help=(
+        "pupil diameter, mm, or 'auto': Watson & Yellott's (2012) pupil for the adapting "
+        "luminance (--adapting, else the mean of a quick pinhole preview of a scene in cd/m^2, "
+        "as night-road) and the eye's age (default: the eye's, or 3)"))
+    eye.add_argument("--adapting", type=float, default=None, metavar="CD_M2",
+                     help="adapting luminance of --pupil auto, cd/m^2")
     eye.add_argument("--stiles-crawford", type=float, default=None, metavar="RHO",
                      help="Stiles-Crawford rho, mm^-2 (default: the eye's, or 0)")
     eye.add_argument("--no-chromatic", dest="chromatic_mode", action="store_const", const="none",
@@ -149,6 +154,9 @@ def _run(args: argparse.Namespace) -> int:
         focus = parse_focus(args.focus, named)
     elif args.eye is not None or args.pupil is not None or args.chromatic_mode is not None:
         raise ValueError("--eye/--pupil/--chromatic need --focus (metres, a target, or inf)")
+    if args.adapting is not None and args.pupil != "auto":
+        raise ValueError("--adapting sets --pupil auto's adapting luminance; add --pupil auto")
+    pupil = _auto_pupil(args, params) if args.pupil == "auto" else args.pupil
     if args.max_pupil is not None and args.overscan != "auto":
         raise ValueError("--max-pupil sizes --overscan auto; drop it or use --overscan auto")
     margin = {} if args.max_pupil is None else {"max_pupil_diameter_mm": args.max_pupil}
@@ -157,7 +165,7 @@ def _run(args: argparse.Namespace) -> int:
         result = render_scene(
             args.scene, output, width=args.width, height=args.height, pitch_arcmin=args.pitch,
             spp=args.spp, variant=args.variant, layers=args.layers, overscan_px=args.overscan,
-            eye=args.eye, pupil_diameter_mm=args.pupil, focus_distance_m=focus,
+            eye=args.eye, pupil_diameter_mm=pupil, focus_distance_m=focus,
             stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic_mode, seed=args.seed,
             sampler=args.sampler, noise_db=args.noise, max_spp=args.max_spp, **margin, **params,
         )
@@ -176,6 +184,48 @@ def _run(args: argparse.Namespace) -> int:
                  f"; below {VISIBLE_NOISE_DB:g} dB grain may show: try --noise 48"),
               file=sys.stderr)
     return 0
+
+
+#: The preview ``--pupil auto`` takes a scene's mean luminance from: this many times coarser
+#: (the same field), with this many samples per pixel (the mean of ~1e4 pixels' estimates).
+PREVIEW_COARSER, PREVIEW_SPP = 8, 16
+
+
+def _auto_pupil(args: argparse.Namespace, params: dict[str, str]) -> float:
+    """``--pupil auto`` through the ray-traced eye: the rule of :func:`vrr.optics.pupil_size.
+    adapted_pupil` for ``--adapting``, else a pinhole preview's mean (scene in cd/m²)."""
+    import math
+
+    from vrr.optics.eye import Eye
+    from vrr.optics.eyefile import load_eye
+    from vrr.optics.pupil_size import adapted_pupil, adapting_luminance_cd_m2
+    from vrr.optics.wavefront import Wavefront
+    from vrr.render.scene import render_scene, scene_defaults
+    from vrr.resources import scene_path
+
+    defaults = {**scene_defaults(scene_path(args.scene)), **params}
+    width = args.width or int(defaults.get("width", 0) or 0)
+    height = args.height or int(defaults.get("height", 0) or 0)
+    if not (width and height):
+        raise ValueError(f"--pupil auto needs the frame's field: scene {args.scene!r} states no "
+                         f"width and height; give --width and --height")
+    preview = None
+    if args.adapting is None and defaults.get("units"):
+        coarse = dict(width=math.ceil(width / PREVIEW_COARSER),
+                      height=math.ceil(height / PREVIEW_COARSER))
+        preview = render_scene(args.scene, None, pitch_arcmin=args.pitch * PREVIEW_COARSER,
+                               spp=PREVIEW_SPP, variant=args.variant, overscan_px=0,
+                               progress=False, **coarse, **params).rgb
+    luminance, source = adapting_luminance_cd_m2(
+        preview, units=defaults.get("units"), stated_cd_m2=args.adapting,
+        what=f"scene {args.scene!r}")
+    # no eye: the aberration-free eye, whose wavefront no measured pupil bounds
+    eye = load_eye(args.eye) if args.eye else Eye(Wavefront({}, 10.0))
+    field = width * height * (args.pitch / 60.0) ** 2
+    chosen = adapted_pupil(eye, luminance, field, source=source)
+    print(f"vrr render: --pupil auto: {chosen.describe()}"
+          + (" (a pinhole preview)" if preview is not None else ""), file=sys.stderr)
+    return round(chosen.pupil_diameter_mm, 3)
 
 
 def check_work(args: argparse.Namespace) -> None:

@@ -52,8 +52,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     options.add_focus(parser, required=True)
     options.add_pupil(parser, auto=True, help=(
         "viewing pupil diameter, mm, or 'auto': Watson & Yellott's (2012) pupil for the "
-        "frame's mean luminance and the eye's age (needs an EXR in cd/m^2, as night-road's) "
-        "(default: the eye's; at most its measured pupil)"))
+        "adapting luminance (--adapting, else the frame's mean of an EXR in cd/m^2, as "
+        "night-road's) and the eye's age (default: the eye's; at most its measured pupil)"))
     parser.add_argument("--step", type=options.number_or_auto("a number of dioptres"),
                         default=0.25, metavar="D",
                         help="dioptric plane spacing, D, or 'auto' for the pupil (default 0.25)")
@@ -112,8 +112,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                           "by x/(1+x), or mapped by Reinhard's global operator on luminance "
                           "with --adapting (default clip; photographic for an EXR in cd/m^2)")
     png.add_argument("--adapting", type=float, default=None, metavar="CD_M2",
-                     help="adapting luminance of --tone photographic, cd/m^2 (default: 1 for "
-                          "an EXR in cd/m^2, else the input's log-average luminance; printed)")
+                     help="adapting luminance, cd/m^2: --tone photographic's (default: 1 for "
+                          "an EXR in cd/m^2, else the input's log-average luminance; printed) "
+                          "and --pupil auto's (default: the frame's mean in cd/m^2)")
     png.add_argument("--bits", type=int, choices=(8, 16), default=None,
                      help="bits per channel (default 8)")
     options.add_output(parser, suffixes=_OUTPUT_SUFFIXES)
@@ -138,8 +139,9 @@ def _run(args: argparse.Namespace) -> int:
     output = options.output_path(args.output, _OUTPUT_SUFFIXES, inputs=(args.input,))
     png = output.suffix.lower() == ".png"
     if not png:
+        adapting = None if args.pupil == "auto" else args.adapting  # also --pupil auto's
         given = [flag for flag, value in (("--exposure", args.exposure), ("--tone", args.tone),
-                                          ("--bits", args.bits), ("--adapting", args.adapting))
+                                          ("--bits", args.bits), ("--adapting", adapting))
                  if value is not None]
         if given:
             many = len(given) > 1
@@ -193,7 +195,9 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _in_cd_m2(plan) -> bool:
-    return plan.attributes.get("vrr.units", "") == "cd/m^2"
+    from vrr.optics.pupil_size import UNITS_CD_M2
+
+    return plan.attributes.get("vrr.units", "") == UNITS_CD_M2
 
 
 def _night_pupil(args: argparse.Namespace, plan, eye, frame, pitch: float):
@@ -201,33 +205,23 @@ def _night_pupil(args: argparse.Namespace, plan, eye, frame, pitch: float):
     if args.pupil != "auto":
         return eye
     import dataclasses
-    import warnings
 
-    from vrr.optics.pupil_size import luminance_cd_m2, unified_pupil_mm
+    from vrr.optics.pupil_size import adapted_pupil, adapting_luminance_cd_m2
 
-    if not _in_cd_m2(plan):
-        raise ValueError(f"--pupil auto needs an EXR whose colour is in cd/m^2 (vrr.units, as "
-                         f"'vrr render night-road' writes); {plan.file!r} does not say so: "
-                         f"give --pupil MM")
-    mean = float(luminance_cd_m2(frame).mean())
+    luminance, source = adapting_luminance_cd_m2(
+        frame, units=plan.attributes.get("vrr.units"), stated_cd_m2=args.adapting,
+        what=repr(str(plan.file)))
     field = frame.shape[0] * frame.shape[1] * (pitch / 60.0) ** 2
-    pupil = unified_pupil_mm(mean, field, eye.age_years)
-    measured = eye.wavefront.pupil_diameter_mm
-    age = "reference age 28.58" if eye.age_years is None else f"age {eye.age_years:g}"
-    print(f"vrr simulate: --pupil auto: {pupil:.2f} mm (Watson & Yellott 2012: mean "
-          f"{mean:.3g} cd/m^2 over {field:.0f} deg^2, both eyes, {age})", file=sys.stderr)
-    if pupil > measured:
-        warnings.warn(f"--pupil auto gives {pupil:.2f} mm, larger than the eye's measured "
-                      f"{measured:g} mm; simulating at {measured:g} mm", stacklevel=2)
-        pupil = measured
-    return dataclasses.replace(eye, pupil_diameter_mm=pupil)
+    chosen = adapted_pupil(eye, luminance, field, source=source)
+    print(f"vrr simulate: --pupil auto: {chosen.describe()}", file=sys.stderr)
+    return dataclasses.replace(eye, pupil_diameter_mm=chosen.pupil_diameter_mm)
 
 
 def _tone(args: argparse.Namespace, plan, frame) -> tuple[str, float | None]:
     """``--tone`` (photographic by default for an EXR in cd/m^2) and its adapting luminance."""
     tone = args.tone or ("photographic" if _in_cd_m2(plan) else "clip")
-    if args.adapting is not None and tone != "photographic":
-        raise ValueError("--adapting applies to --tone photographic only")
+    if args.adapting is not None and tone != "photographic" and args.pupil != "auto":
+        raise ValueError("--adapting applies to --tone photographic and --pupil auto only")
     if tone != "photographic":
         return tone, None
     from vrr.io.tonemap import NIGHT_ADAPTING_CD_M2, log_average_cd_m2

@@ -170,7 +170,7 @@ class FigureContext:
 
     def _render(self, scene: str, **arguments: Any) -> Render:
         import vrr
-        from vrr.io.exr import read_exr_attributes, read_exr_targets
+        from vrr.io.exr import read_exr_attributes, read_exr_targets, read_exr_window
 
         path = scene_path(scene)
         coarser = int(arguments.pop("coarser", 1))
@@ -185,7 +185,8 @@ class FigureContext:
         if kept is not None and kept.is_file():
             self.say(f"render {what}: from the cache")
             attributes = read_exr_attributes(kept)
-            return Render(vrr.read_layers(kept), overscan_px=0, pitch_arcmin=pitch,
+            return Render(vrr.read_layers(kept), overscan_px=read_exr_window(kept).overscan_px,
+                          pitch_arcmin=pitch,
                           targets=read_exr_targets(kept), attributes=attributes, path=kept,
                           variant=attributes.get("vrr.variant", ""))
         started = time.perf_counter()

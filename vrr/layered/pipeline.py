@@ -155,7 +155,8 @@ def simulate(
         the continuous ground (the notes of :mod:`vrr.layered.subapertures`).
     scatter : bool, optional
         The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over
-        the composited image and its margin. Default: on for an eye that states ``age_years``
+        the composited frame and the input's margin (light from outside the frame scatters
+        into it). Default: on for an eye that states ``age_years``
         or ``straylight_log_s``; ``False`` turns it off.
 
     Returns
@@ -204,8 +205,15 @@ def simulate(
             pitch_arcmin, geometric=geometric, **options)
     else:
         result = composite(**prepared, **options)
-    if glare is not None:  # the margin's light scatters into the frame
-        return scatter_light(result, glare, pitch_arcmin=pitch_arcmin, margin_px=margin)
+    if glare is not None:
+        # the composite holds the frame; the margin's own light (as rendered: its optical blur
+        # is far below the scatter's 4') scatters into it
+        light = result
+        if margin:
+            light = np.array(rgb, dtype=np.float32)
+            inner = (slice(margin, -margin), slice(margin, -margin))
+            light[inner] = result[inner]
+        return scatter_light(light, glare, pitch_arcmin=pitch_arcmin, margin_px=margin)
     return result[margin:result.shape[0] - margin, margin:result.shape[1] - margin]
 
 
