@@ -77,8 +77,9 @@ def unified_pupil_mm(luminance_cd_m2: float, field_deg2: float, age_years: float
 
 
 def adapting_luminance_cd_m2(rgb: npt.ArrayLike | None = None, *, units: str | None = None,
-                             stated_cd_m2: float | None = None,
-                             what: str = "the input") -> tuple[float, str]:
+                             stated_cd_m2: float | None = None, what: str = "the input",
+                             hint: str = "give --adapting CD_M2 or --pupil MM"
+                             ) -> tuple[float, str]:
     """The adapting luminance of ``--pupil auto``, cd/m², and where it came from.
 
     ``stated_cd_m2`` (``--adapting``) when given; else the mean luminance of ``rgb`` when its
@@ -93,12 +94,11 @@ def adapting_luminance_cd_m2(rgb: npt.ArrayLike | None = None, *, units: str | N
         return non_negative(stated_cd_m2, "--adapting"), "stated"
     if units != UNITS_CD_M2 or rgb is None:
         raise ValueError(f"--pupil auto needs the adapting luminance: {what} is not in cd/m^2 "
-                         f"(vrr.units, as 'vrr render night-road' writes); give --adapting "
-                         f"CD_M2 or --pupil MM")
+                         f"(vrr.units, as 'vrr render night-road' writes); {hint}")
     mean = float(np.mean(luminance_cd_m2(rgb)))
     if not math.isfinite(mean):
         raise ValueError(f"--pupil auto: the mean luminance of {what} is {mean} (inf or NaN "
-                         f"pixels); give --adapting CD_M2 or --pupil MM")
+                         f"pixels); {hint}")
     return mean, "mean"
 
 

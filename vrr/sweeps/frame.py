@@ -57,6 +57,7 @@ class SceneInput:
     window: ExrWindow
     targets: dict[str, float]
     pitch_arcmin: float
+    units: str = ""  #: what the colour is in (``vrr.units``: ``cd/m^2`` for the night road)
 
     @property
     def nbytes(self) -> int:
@@ -91,7 +92,8 @@ def read_scene(path: str | Path) -> SceneInput:
     layers, window = read_layers(path, with_window=True)
     attributes = read_exr_attributes(path)
     return SceneInput(str(path), file_digest(path), layers, window, read_exr_targets(path),
-                      float(attributes.get("vrr.pitch_arcmin", 0.5)))
+                      float(attributes.get("vrr.pitch_arcmin", 0.5)),
+                      attributes.get("vrr.units", ""))
 
 
 def render_frame(scene: SceneInput, task: FrameTask) -> FrameResult:

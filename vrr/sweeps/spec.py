@@ -5,7 +5,7 @@
     inputs = ["road.exr"]                      # vrr render EXRs (relative to the spec file)
     eyes = ["emmetrope", "myope-2d", "pop/"]   # presets, eye files, or folders of eye files
     focus = [1.0, "inf", "20/160"]             # metres, "inf", or target names in the EXRs
-    pupils_mm = [3.0, 5.0]                     # optional; default each eye's own pupil
+    pupils_mm = [3.0, 5.0, "auto"]             # optional; default each eye's own pupil
     format = "png"                             # optional, "png" (default) or "exr"
 
 Any other key is an error naming it. Paths are relative to the spec file's folder (or to the
@@ -13,7 +13,10 @@ Any other key is an error naming it. Paths are relative to the spec file's folde
 in ``/`` or names an existing folder (every ``*.toml`` and ``*.csv`` in it, sorted by name); a
 file when it ends in ``.toml``/``.csv`` or contains a path separator; else a preset name.
 Target names are checked against each input when the sweep is planned
-(:mod:`vrr.sweeps.tasks`), where the file contents are read.
+(:mod:`vrr.sweeps.tasks`), where the file contents are read. A pupil ``"auto"`` is
+``--pupil auto``'s (:func:`vrr.optics.pupil_size.adapted_pupil`): Watson & Yellott's for each
+input's mean luminance (an input in cd/m², as ``vrr render night-road`` writes) and each eye's
+age, to 0.01 mm; its frames go in that pupil's folder.
 """
 
 from __future__ import annotations
@@ -35,6 +38,8 @@ __all__ = ["FORMATS", "SPEC_KEYS", "EyeSource", "SweepSpec", "read_spec"]
 FORMATS = ("png", "exr")
 #: The keys a spec may hold (``inputs``, ``eyes`` and ``focus`` are required).
 SPEC_KEYS = ("inputs", "eyes", "focus", "pupils_mm", "format")
+#: The ``pupils_mm`` entry that takes each input's adapted pupil (module notes).
+AUTO_PUPIL = "auto"
 _REQUIRED = ("inputs", "eyes", "focus")
 _EYE_SUFFIXES = (".toml", ".csv")
 
@@ -60,15 +65,15 @@ class SweepSpec:
         Every eye, folders expanded, labels unique.
     focus : tuple of float or str
         Distances in metres (``inf`` allowed) and target names, in the spec's order.
-    pupils_mm : tuple of float, or None
-        Viewing pupils, mm; None for each eye's own.
+    pupils_mm : tuple of float or "auto", or None
+        Viewing pupils, mm, or ``"auto"`` (module notes); None for each eye's own.
     format : {"png", "exr"}
     """
 
     inputs: tuple[Path, ...]
     eyes: tuple[EyeSource, ...]
     focus: tuple[float | str, ...]
-    pupils_mm: tuple[float, ...] | None
+    pupils_mm: tuple[float | str, ...] | None
     format: str
 
     @classmethod
@@ -109,7 +114,8 @@ class SweepSpec:
         pupils = None
         if "pupils_mm" in data:
             pupils = tuple(positive(v, f"{where}: pupils_mm[{i}]") if not isinstance(v, str)
-                           else _fail(f"{where}: pupils_mm[{i}]", f"must be a number, got {v!r}")
+                           else v if v == AUTO_PUPIL else _fail(
+                               f"{where}: pupils_mm[{i}]", f"must be a number or 'auto', got {v!r}")
                            for i, v in enumerate(_list(data, "pupils_mm", where, strings=False)))
             _unique([pupil_label(p) for p in pupils], [repr(p) for p in pupils],
                     f"{where}: pupils_mm", "pupils share the folder name")
@@ -151,9 +157,9 @@ def focus_label(focus: float | str) -> str:
     return "inf" if math.isinf(focus) else f"{focus:g}m"
 
 
-def pupil_label(pupil_mm: float) -> str:
-    """Folder name of a pupil: ``3mm``, ``2.5mm``."""
-    return f"{pupil_mm:g}mm"
+def pupil_label(pupil_mm: float | str) -> str:
+    """Folder name of a pupil: ``3mm``, ``2.5mm`` (``auto`` before it is chosen)."""
+    return pupil_mm if pupil_mm == AUTO_PUPIL else f"{pupil_mm:g}mm"
 
 
 # ------------------------------------------------------------------------------ checks

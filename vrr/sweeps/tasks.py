@@ -30,7 +30,7 @@ from pathlib import Path
 from vrr.checks import parse_focus
 from vrr.optics.eye import Eye
 from vrr.sweeps.frame import PNG_SETTINGS, SIMULATE_SETTINGS, SceneInput, read_scene
-from vrr.sweeps.spec import SweepSpec, focus_label, pupil_label
+from vrr.sweeps.spec import AUTO_PUPIL, SweepSpec, focus_label, pupil_label
 
 __all__ = ["FrameTask", "SweepPlan", "plan_sweep", "frame_key", "RECORDS", "FRAMES"]
 
@@ -108,25 +108,35 @@ def plan_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str]) -> SweepPlan:
 
     out = Path(out_dir)
     scenes = [read_scene(path) for path in spec.inputs]
-    eyes: dict[tuple[str, float | None], Eye] = {}
-    optics: dict[tuple[str, float | None], tuple[float, float]] = {}
-    for source in spec.eyes:
-        for pupil in spec.pupils_mm or (None,):
+    eyes: dict[tuple, tuple[Eye, float, float]] = {}
+
+    def eye_of(source, pupil, i: int) -> tuple[Eye, float, float]:
+        """The eye at ``pupil`` (``"auto"``: input ``i``'s adapted one), its Strehl ratio and
+        higher-order RMS, made once."""
+        key = (source.label, pupil, i if pupil == AUTO_PUPIL else None)
+        if key not in eyes:
             try:
-                eye = load_eye(source.source, pupil_diameter_mm=pupil)
+                eye = load_eye(source.source,
+                               pupil_diameter_mm=None if pupil == AUTO_PUPIL else pupil)
+                if pupil == AUTO_PUPIL:
+                    eye = _adapted(eye, scenes[i], spec.inputs[i])
             except ValueError as exc:
                 raise ValueError(f"eyes: {source.entry!r} at pupil {pupil} mm: {exc}") from None
-            eyes[source.label, pupil] = eye
             strehl = strehl_ratio(eye.wavefront_at(0.0),
                                   stiles_crawford_rho=eye.stiles_crawford_rho)
-            optics[source.label, pupil] = (strehl, eye.viewing_wavefront.higher_order_rms_um)
+            eyes[key] = (eye, strehl, eye.viewing_wavefront.higher_order_rms_um)
+        return eyes[key]
+
+    for source in spec.eyes:  # every eye's errors before any input's
+        for pupil in spec.pupils_mm or (None,):
+            if pupil != AUTO_PUPIL:
+                eye_of(source, pupil, 0)
     tasks = []
     for i, (path, scene) in enumerate(zip(spec.inputs, scenes, strict=True)):
         distances = [_focus_m(f, scene, path) for f in spec.focus]
         for source in spec.eyes:
             for pupil in spec.pupils_mm or (None,):
-                eye = eyes[source.label, pupil]
-                strehl, ho_rms = optics[source.label, pupil]
+                eye, strehl, ho_rms = eye_of(source, pupil, i)
                 for focus, focus_m in zip(spec.focus, distances, strict=True):
                     output = "/".join((FRAMES, path.stem, source.label,
                                        pupil_label(eye.pupil_diameter_mm),
@@ -139,6 +149,23 @@ def plan_sweep(spec: SweepSpec, out_dir: str | os.PathLike[str]) -> SweepPlan:
     plan = SweepPlan(out, scenes, tasks)
     _mark_done(plan)
     return plan
+
+
+def _adapted(eye: Eye, scene: SceneInput, path: Path) -> Eye:
+    """``eye`` at ``--pupil auto``'s pupil for the input (floored to 0.01 mm, its folder)."""
+    import dataclasses
+    import math
+
+    from vrr.optics.pupil_size import adapted_pupil, adapting_luminance_cd_m2
+
+    window = scene.window
+    luminance, source = adapting_luminance_cd_m2(
+        window.crop(scene.layers[0][0]), units=scene.units, what=f"input {path.name}",
+        hint="give pupils_mm numbers")
+    field = window.width * window.height * (scene.pitch_arcmin / 60.0) ** 2
+    chosen = adapted_pupil(eye, luminance, field, source=source)
+    return dataclasses.replace(eye, pupil_diameter_mm=math.floor(
+        chosen.pupil_diameter_mm * 100.0) / 100.0)
 
 
 def _focus_m(focus: float | str, scene: SceneInput, path: Path) -> float:
