@@ -208,12 +208,10 @@ def simulate(
     if glare is not None:
         # the composite holds the frame; the margin's own light (as rendered: its optical blur
         # is far below the scatter's 4') scatters into it
-        light = result
-        if margin:
-            light = np.array(rgb, dtype=np.float32)
-            inner = (slice(margin, -margin), slice(margin, -margin))
-            light[inner] = result[inner]
-        return scatter_light(light, glare, pitch_arcmin=pitch_arcmin, margin_px=margin)
+        for edge in (slice(0, margin), slice(-margin, None)) if margin else ():
+            result[edge] = np.asarray(rgb, dtype=np.float32)[edge]
+            result[:, edge] = np.asarray(rgb, dtype=np.float32)[:, edge]
+        return scatter_light(result, glare, pitch_arcmin=pitch_arcmin, margin_px=margin)
     return result[margin:result.shape[0] - margin, margin:result.shape[1] - margin]
 
 
