@@ -3,8 +3,8 @@
 For each case a seeded RGB-D frame (a textured ground receding from 0.1 m to 60 m under a sky,
 as the road; the night case in cd/m²: a 0.003 cd/m² sky, a ground of 0.01-1 cd/m², street
 lamps of 1e4 and a pair of headlamps of 1e5 cd/m²) is simulated with warm PSFs,
-``scatter=False`` and ``scatter=True`` interleaved, ``--repeats`` times each in the same
-process; the medians and their ratio are the cost, next to
+``scatter=False`` and ``scatter=True`` interleaved (off-on, then on-off), ``--repeats`` times
+each in the same process; the medians and their ratio are the cost, next to
 :func:`vrr.layered.scatter.scatter_light` alone (its kernels cached, as in a warm frame). A
 machine unit, the median seconds of a fixed float64 FFT convolution (512 × 512) timed between
 the runs, gives the seconds in units of the same run's machine (``off_units``, ``on_units``).
@@ -92,8 +92,10 @@ def _time_case(name, width, height, pitch, margin, eye_name, night, repeats) -> 
             vrr.simulate(rgb, depth, eye, scatter=scatter, **kwargs)
         times = {False: [], True: []}
         units = []
-        for _ in range(repeats):
-            for scatter in (False, True):
+        for rep in range(repeats):
+            # alternately off-on and on-off: a frame runs after each kind equally often (the
+            # allocator's state after the scatter's FFTs changes the next composite's time)
+            for scatter in (False, True) if rep % 2 == 0 else (True, False):
                 started = time.perf_counter()
                 vrr.simulate(rgb, depth, eye, scatter=scatter, **kwargs)
                 times[scatter].append(time.perf_counter() - started)
@@ -158,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
                 (f"{r['case']:10s} {r['frame']:>14s} {r['eye']:>18s} {r['off_s']:7.3f} "
                  f"{r['on_s']:7.3f} {r['ratio']:6.3f} {r['scatter_alone_s']:9.3f} "
                  f"{r['unit_s']:7.4f} {r['off_units']:6.1f} {r['on_units']:6.1f}" for r in rows),
-                title=f"warm frames, medians of {repeats} (same process, interleaved; unit: a "
+                title=f"warm frames, medians of {repeats} (same process, ABBA-interleaved; unit: a "
                       f"512x512 float64 FFT convolution; load {os.getloadavg()[0]:.1f})")
     _write(out / "scatter.csv", rows)
     veils = veil_errors()
