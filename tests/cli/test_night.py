@@ -47,6 +47,15 @@ def test_pupil_auto_needs_physical_units(night_exr, tmp_path, capsys):
     assert stop.value.code == 2
 
 
+def test_a_stated_adapting_luminance_sets_the_pupil_of_any_exr(night_exr, tmp_path, capsys):
+    _, plain, eye, _ = night_exr
+    assert main(["simulate", str(plain), "--eye", str(eye), "--pupil", "auto", "--adapting",
+                 "0.5", "--focus", "inf", "-o", str(tmp_path / "o.exr")]) == 0
+    want = unified_pupil_mm(0.5, 41 * 61 * (2.0 / 60.0) ** 2, 70)
+    assert f"--pupil auto: {want:.2f} mm (Watson & Yellott 2012: stated luminance 0.5 " in \
+        capsys.readouterr().err
+
+
 def test_render_pupil_auto_through_the_eye_takes_a_preview_of_a_scene_in_cd_m2(
         variant, tmp_path, capsys):
     from vrr.cli.render import PREVIEW_COARSER, PREVIEW_SPP
