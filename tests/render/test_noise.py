@@ -12,6 +12,7 @@ from vrr.quality import display_scores
 from vrr.render import render_scene
 from vrr.render.camera import chunk_sizes
 from vrr.render.noise import NoiseEstimate, estimate_noise, split_halves, spp_for_noise
+from vrr.render.scene import EYE_SAMPLER
 
 #: Gaussian halves: the estimate's relative spread is sqrt(2 / pixels) (chi-square with one
 #: degree of freedom per value): 0.6 % for 64 x 64 x 3 values; 5 % in MSE (0.2 dB) is 8 sigma.
@@ -127,7 +128,7 @@ def test_a_scene_that_sets_a_sampler_keeps_it_and_one_that_does_not_gets_the_def
         warnings.simplefilter("ignore")
         assert render_scene(xml, **options).attributes["vrr.sampler"] == "orthogonal"
     with pytest.raises(ValueError, match="sampler must be 'auto' or one of .*multijitter"):
-        render_scene(scene, sampler="sobol", **options)
+        render_scene(scene, sampler="halton", **options)
     with pytest.raises(ValueError, match="noise_db must be a finite number > 0"):
         render_scene(scene, noise_db=-1.0, **options)
 
@@ -182,7 +183,7 @@ def test_a_benchmarks_cached_truth_keeps_its_noise(variant, tmp_path):
 
 def test_the_ray_traced_eye_with_the_default_sampler_is_unbiased_and_its_noise_is_estimated(
         variant):
-    """Pixel x pupil with ldsampler against the independent sampler through the same eye.
+    """Pixel x pupil jointly (vrr's "sobol") against the independent sampler, the same eye.
 
     (How much faster it converges is ``vrr bench noise --truth``'s to say, at 512 x 384.)
     """
@@ -191,6 +192,6 @@ def test_the_ray_traced_eye_with_the_default_sampler_is_unbiased_and_its_noise_i
     default = render_scene("road", seed=5, spp=64, **view)
     reference = render_scene("road", seed=6, spp=256, sampler="independent", ambient_weight=1,
                              **view)
-    assert default.attributes["vrr.sampler"] == "ldsampler"
+    assert default.attributes["vrr.sampler"] == EYE_SAMPLER
     mse = float(np.mean((default.rgb.astype(np.float64) - reference.rgb) ** 2))
     assert mse / (default.noise.rms**2 + reference.noise.rms**2) < BIAS_RATIO_MAX

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import time
 from pathlib import Path
 
@@ -73,8 +74,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also the ray-traced eye's truth: time at equal noise, 0.x and now")
     parser.add_argument("--truth-spp", default="1024", metavar="N",
                         help="spp of the 0.x truth (default 1024)")
-    parser.add_argument("--truth-new-spp", default="128,256", metavar="N,N",
-                        help="spp of today's truths (default 128,256)")
+    parser.add_argument("--truth-new-spp", default="1024,4096", metavar="N,N",
+                        help="spp of today's truths (default 1024,4096)")
+    parser.add_argument("--truth-sampler", default="sobol",
+                        help="today's sampler for the truths (default sobol, the eye's default)")
+    parser.add_argument("--truth-equal-spp", default="16384", metavar="N",
+                        help="also the time at the noise of a 0.x truth of N spp (default "
+                             "16384, the benchmarks' truths)")
+    parser.add_argument("--truth-scenes", default="road", metavar="NAMES",
+                        help="truth scenes: road, cubes, corpus (default road)")
     parser.add_argument("--truth-eye", default="keratoconus", help="eye preset (keratoconus)")
     parser.add_argument("--truth-focus", default="20/80", help="road target focused on (20/80)")
 
@@ -181,56 +189,94 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _truth(args) -> list[dict]:
-    """The road through the eye (chromatic off): 0.x's truth, and today's at fewer samples.
+def _truth_view(name: str, args) -> tuple[object, dict, dict]:
+    """``(scene, render_scene options, old light set-up)`` of a truth scene of ``--truth-scenes``.
 
-    Each render is timed once (after a warm-up). The spp today's sampler needs for the 0.x
-    truth's noise is interpolated between today's two nearest renders on a log-log line
-    (its estimated noise against log spp), and its time is that spp at today's measured cost
-    per sample.
+    ``road`` and ``cubes`` through ``--truth-eye`` (chromatic off) focused on ``--truth-focus``
+    (the cubes: their nearest target); ``corpus``: the report set's first occlusion scene
+    (:mod:`vrr.bench.corpus`), emissive, through its own eye at its own focus.
     """
-    from vrr.quality import display_scores
-    from vrr.render import render_scene, targets
+    from vrr.render import targets
 
-    focus = targets("road")[args.truth_focus]
-    view = dict(width=args.width, height=args.height, eye=args.truth_eye, chromatic="none",
-                focus_distance_m=focus, progress=False)
-    render_scene("road", spp=4, **dict(view, width=64, height=48))  # warm-up
-    rows, renders = [], []
+    frame = dict(width=args.width, height=args.height, progress=False)
+    if name == "corpus":
+        from vrr.bench.corpus import REPORT_SEED, corpus_scene
+
+        scene = corpus_scene(REPORT_SEED, 0, width=args.width, height=args.height)
+        path = scene.write(Path(args.cache) / "corpus")
+        return path, dict(frame, eye=scene.eye_spec.eye(), pitch_arcmin=scene.pitch_arcmin,
+                          focus_distance_m=scene.focus_distance_m), {}
+    named = targets(name)
+    focus = named[args.truth_focus] if args.truth_focus in named else min(named.values())
+    return name, dict(frame, eye=args.truth_eye, chromatic="none", focus_distance_m=focus), dict(
+        ambient_weight=1)
+
+
+def _equal_noise(target_db: float, renders: list[tuple[int, float, float]]) -> tuple[float, float]:
+    """Samples and CPU seconds at which ``renders`` ``(spp, noise_db, cpu_s)`` reach ``target_db``.
+
+    Interpolated (extrapolated beyond them) on the line through the two renders nearest the
+    target in noise, dB against log spp; the time at that spp's CPU cost per sample.
+    """
+    ranked = sorted(renders, key=lambda r: abs(r[1] - target_db))[:2]
+    (n0, db0, s0), (n1, db1, s1) = sorted(ranked)
+    slope = (db1 - db0) / math.log10(n1 / n0)
+    spp = n0 * 10.0 ** ((target_db - db0) / slope)
+    nearest = min(ranked, key=lambda r: abs(r[1] - target_db))
+    return spp, spp * nearest[2] / nearest[0]
+
+
+def _truth(args) -> list[dict]:
+    """The ray-traced eye's truths: vrr 0.x's sampler against today's, time at equal noise.
+
+    For each of ``--truth-scenes``: 0.x's truth (``independent``, Mitsuba's light set-up) at
+    ``--truth-spp`` and today's (``--truth-sampler``, default the eye's default) at each of
+    ``--truth-new-spp``, one after the other in this process after a warm-up, each with its
+    noise estimated from its two halves. Times are CPU seconds of this process (the machine is
+    shared; wall seconds are printed too). Equal noise: today's spp for 0.x's measured noise,
+    and for the noise of 0.x's truth at ``--truth-equal-spp`` (the benchmarks' 16384), whose
+    noise and time follow exactly from the measured one (independent samples: variance and
+    time both scale as 1/spp and spp); today's from :func:`_equal_noise`.
+    """
+    from vrr.render import render_scene
+
+    rows = []
     nan = float("nan")
-    runs = [("truth 0.x (independent, ambient 1)", int(args.truth_spp),
-             dict(sampler="independent", ambient_weight=1))]
-    runs += [("truth default sampler + lights", int(n), {}) for n in args.truth_new_spp.split(",")]
-    for k, (name, spp, options) in enumerate(runs):
-        start = time.perf_counter()
-        result = render_scene("road", spp=spp, seed=11 + k, **options, **view)
-        seconds = time.perf_counter() - start
-        renders.append((spp, seconds, result))
-        row = dict(scene="road+eye", size=f"{args.width}x{args.height}", config=name,
-                   seconds=seconds, relative_time=seconds / renders[0][1], spp=result.noise.spp,
-                   psnr_db=nan, ssim=nan, seeds_psnr_db=nan,
-                   estimated_noise_db=result.noise.psnr_db, edge_energy_ratio=nan,
-                   converged_noise_db=nan)
-        rows.append(row)
-        _print_row(row)
-    old_spp, old_s, old = renders[0]
-    new = sorted(renders[1:], key=lambda r: r[0])
-    db = np.array([r[2].noise.psnr_db for r in new])
-    log_spp = np.log10([r[0] for r in new])
-    slope = float(np.polyfit(log_spp, db, 1)[0]) if len(new) > 1 else 10.0
-    nearest = int(np.argmin(np.abs(db - old.noise.psnr_db)))
-    equal_spp = 10 ** (log_spp[nearest] + (old.noise.psnr_db - db[nearest]) / slope)
-    per_sample = new[nearest][1] / new[nearest][0]
-    agree, _ = display_scores(old.rgb, new[-1][2].rgb)
-    print(f"truth: road {args.width}x{args.height} through {args.truth_eye} at "
-          f"{args.truth_focus}: 0.x {old_spp} spp {old.noise.psnr_db:.2f} dB in {old_s:.1f} s; "
-          f"today's sampler gains {slope:.1f} dB per decade of spp and reaches that noise at "
-          f"~{equal_spp:.0f} spp, ~{equal_spp * per_sample:.1f} s "
-          f"({equal_spp * per_sample / old_s:.2f} of the time); 0.x and today's largest agree "
-          f"to {agree:.2f} dB", flush=True)
-    rows.append(dict(rows[-1], config="truth default, equal noise (interpolated)",
-                     seconds=equal_spp * per_sample, relative_time=equal_spp * per_sample / old_s,
-                     spp=int(round(equal_spp)), estimated_noise_db=old.noise.psnr_db))
+    for name in [n for n in args.truth_scenes.split(",") if n]:
+        scene, view, old_lights = _truth_view(name, args)
+        for sampler in ("independent", args.truth_sampler):  # warm-up: kernels compiled once
+            render_scene(scene, spp=4, sampler=sampler, **dict(view, width=64, height=48))
+        runs = [("truth 0.x (independent, Mitsuba's lights)", int(args.truth_spp),
+                 dict(sampler="independent", **old_lights))]
+        runs += [(f"truth {args.truth_sampler}", int(n), dict(sampler=args.truth_sampler))
+                 for n in args.truth_new_spp.split(",")]
+        measured = []
+        for k, (config, spp, options) in enumerate(runs):
+            wall, cpu = time.perf_counter(), time.process_time()
+            result = render_scene(scene, spp=spp, seed=11 + k, **options, **view)
+            wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+            measured.append((spp, result.noise.psnr_db, cpu))
+            row = dict(scene=f"{name}+eye", size=f"{args.width}x{args.height}", config=config,
+                       seconds=wall, cpu_seconds=cpu, relative_time=cpu / measured[0][2],
+                       spp=result.noise.spp, psnr_db=nan, ssim=nan, seeds_psnr_db=nan,
+                       estimated_noise_db=result.noise.psnr_db, edge_energy_ratio=nan,
+                       converged_noise_db=nan)
+            rows.append(row)
+            _print_row(row)
+        old_spp, old_db, old_cpu = measured[0]
+        for equal_spp in (old_spp, int(args.truth_equal_spp)):
+            target = old_db + 10.0 * math.log10(equal_spp / old_spp)
+            old_s = old_cpu * equal_spp / old_spp
+            spp, cpu = _equal_noise(target, measured[1:])
+            how = "measured" if equal_spp == old_spp else "from the measured one, 1/spp"
+            print(f"truth {name}: 0.x at {equal_spp} spp ({how}) {target:.2f} dB, "
+                  f"{old_s:.1f} CPU s; "
+                  f"{args.truth_sampler} reaches it at ~{spp:.0f} spp, {cpu:.1f} CPU s: "
+                  f"{cpu / old_s:.2f} of the time", flush=True)
+            rows.append(dict(rows[-1], config=f"{args.truth_sampler} at 0.x {equal_spp} spp's "
+                             "noise (interpolated)", seconds=nan, cpu_seconds=cpu,
+                             relative_time=cpu / old_s, spp=int(round(spp)),
+                             estimated_noise_db=target))
     return rows
 
 
@@ -275,7 +321,8 @@ def _save(out: Path, rows: list[dict]) -> None:
 
     table = out / "render_noise.csv"
     with atomic_path(table) as temp, open(temp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        fields = list(dict.fromkeys(key for row in rows for key in row))
+        writer = csv.DictWriter(handle, fieldnames=fields, restval=float("nan"))
         writer.writeheader()
         writer.writerows(rows)
     figure, axis = plt.subplots(figsize=(8, 4))

@@ -8,9 +8,9 @@ import sys
 from vrr.checks import MAX_FRAME_PX, MAX_LAYERS, integer, parse_focus, pixel_pitch
 from vrr.cli import options
 
-#: Mitsuba's samplers, :data:`vrr.render.scene.SAMPLERS` (not imported while the parser is
-#: built; tests/render/test_noise.py keeps the two equal).
-SAMPLER_NAMES = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
+#: The samplers of :data:`vrr.render.scene.SAMPLERS` (not imported while the parser is
+#: built; tests/render/test_noise.py keeps the two equal): Mitsuba's, and vrr's "sobol".
+SAMPLER_NAMES = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler", "sobol")
 #: Estimated noise (dB PSNR against converged, as displayed) below which the grain can show:
 #: the issue's 45 dB between two seeds is about 48 dB for each render.
 VISIBLE_NOISE_DB = 45.0
@@ -61,8 +61,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--max-spp", type=int, default=1024,
                         help="most samples per pixel --noise may take (default 1024)")
     parser.add_argument("--sampler", default="auto", choices=("auto", *SAMPLER_NAMES),
-                        help="Mitsuba sampler (default auto: the scene's own if its sensor sets "
-                             "one, else ldsampler)")
+                        help="sampler (default auto: the scene's own if its sensor sets one, "
+                             "else ldsampler; through the eye, sobol: vrr's own, pixel x pupil "
+                             "jointly)")
     parser.add_argument("--layers", type=int, default=1,
                         help="depth-peeled layers (2 adds what lies behind the first object)")
     parser.add_argument("--overscan", type=_overscan, default="auto", metavar="PX|auto",
@@ -82,6 +83,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                      help="Stiles-Crawford rho, mm^-2 (default: the eye's, or 0)")
     eye.add_argument("--no-chromatic", dest="chromatic_mode", action="store_const", const="none",
                      help="ignore the eye's chromatic aberration (the same as --chromatic none)")
+    eye.add_argument("--no-scatter", dest="scatter", action="store_false", default=None,
+                     help="leave out the eye's intraocular scatter (CIE 146 glare spread; "
+                          "sampled for an eye with an age or a straylight log s, as vrr "
+                          "simulate applies it)")
     tools = parser.add_argument_group("other actions")
     tools.add_argument("--targets", action="store_true", help="list the scene's named targets")
     tools.add_argument("--list", action="store_true",
@@ -148,8 +153,10 @@ def _run(args: argparse.Namespace) -> int:
     if args.focus is not None:
         named = targets(args.scene, variant=args.variant, **params)
         focus = parse_focus(args.focus, named)
-    elif args.eye is not None or args.pupil is not None or args.chromatic_mode is not None:
-        raise ValueError("--eye/--pupil/--chromatic need --focus (metres, a target, or inf)")
+    elif (args.eye is not None or args.pupil is not None or args.chromatic_mode is not None
+          or args.scatter is not None):
+        raise ValueError("--eye/--pupil/--chromatic/--no-scatter need --focus (metres, a "
+                         "target, or inf)")
     if args.max_pupil is not None and args.overscan != "auto":
         raise ValueError("--max-pupil sizes --overscan auto; drop it or use --overscan auto")
     margin = {} if args.max_pupil is None else {"max_pupil_diameter_mm": args.max_pupil}
@@ -160,7 +167,8 @@ def _run(args: argparse.Namespace) -> int:
             spp=args.spp, variant=args.variant, layers=args.layers, overscan_px=args.overscan,
             eye=args.eye, pupil_diameter_mm=args.pupil, focus_distance_m=focus,
             stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic_mode, seed=args.seed,
-            sampler=args.sampler, noise_db=args.noise, max_spp=args.max_spp, **margin, **params,
+            sampler=args.sampler, noise_db=args.noise, max_spp=args.max_spp,
+            scatter=args.scatter, **margin, **params,
         )
     height, width = result.rgb.shape[:2]
     how = result.attributes.get("vrr.overscan", f"{result.overscan_px} px")

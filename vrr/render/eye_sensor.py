@@ -21,7 +21,8 @@ default the eye's viewing pupil, or 3 mm with no eye), ``eye`` (string: preset n
 file, loaded with :func:`vrr.load_eye`), ``chromatic`` (string ``luminance``, ``retinal`` or
 ``none``, or a boolean: true = retinal), ``stiles_crawford_rho`` (float, mm⁻²; default the
 eye's), ``to_world``, ``fov`` (degrees), ``fov_axis`` (``x``, ``y``, ``diagonal``,
-``smaller``, ``larger``), ``near_clip``, ``far_clip``, plus ``film`` and ``sampler`` children.
+``smaller``, ``larger``), ``near_clip``, ``far_clip``, ``scatter`` (boolean; below), plus
+``film`` and ``sampler`` children.
 
 The residual wavefront for an eye focused at ``f`` is
 ``eye.wavefront_at(eye.defocus_dpt(f, f))``: the thin-lens term ``u / f`` carries the
@@ -49,6 +50,17 @@ eye's chromatic vergence shift ``ΔRx(λ)`` (:meth:`Eye.chromatic_defocus_dpt`) 
 
 Cost: a gather per ray.
 
+Intraocular scatter (property ``scatter``; default on for an eye that states an age or a
+straylight value, :attr:`vrr.Eye.glare_spread`, as :func:`vrr.simulate` does; ``false`` turns
+it off; ``true`` for an eye without one is an error): a ray is scattered with the GSF's
+probability :attr:`~vrr.optics.scatter.GlareSpread.scattered_fraction` ``f``, drawn from the
+aperture sample's y (``y < f``; the rest is remapped to the pupil's y). A scattered ray leaves
+the pupil's centre along the pixel's chief direction turned by ``θ`` from
+:meth:`~vrr.optics.scatter.GlareSpread.sample_deg` (tabulated at :data:`SCATTER_TABLE`
+equal steps of ``u = y/f``) at an azimuth ``2π x``, weight 1: each pixel gathers
+``(1 − f) ×`` the optical image plus ``∫ GSF(θ) L dΩ``, the same energy-conserving scatter
+:mod:`vrr.layered.scatter` applies, so truths stay comparable with ``vrr.simulate``.
+
 Stiles-Crawford apodisation is importance-sampled (weight 1 per ray), so it reshapes the blur
 without darkening the image, as a PSF normalised to unit sum does.
 """
@@ -69,6 +81,9 @@ __all__ = ["make_eye_sensor_class", "fov_x_deg"]
 DEFAULT_PUPIL_MM = 3.0
 #: Wavelengths per sRGB channel for chromatic aberration (equal-weight quadrature nodes).
 CHROMATIC_NODES = 16
+#: Entries of the scatter angle's inverse-CDF table (linear between them): 8193 steps of
+#: ``u`` put the table's own interpolation error far below the 4096-angle CDF it reads.
+SCATTER_TABLE = 8193
 
 
 def fov_x_deg(fov_deg: float, axis: str, width: int, height: int) -> float:
@@ -149,6 +164,7 @@ def make_eye_sensor_class():
                 raise ValueError(
                     f"vrr_eye: chromatic={mode!r} needs an eye (its reference wavelength)")
             self.chromatic = mode
+            self._init_scatter(props)
             if mode != "none":
                 from vrr.pointspread import spectral
 
@@ -172,8 +188,38 @@ def make_eye_sensor_class():
             self.sample_to_camera = mi.Transform4f(camera_to_sample.inverse())
             self.m_needs_sample_3 = True
 
+        def _init_scatter(self, props):
+            from vrr.layered.scatter import eye_glare
+
+            wanted = bool(props["scatter"]) if "scatter" in props else None
+            try:
+                glare = eye_glare(self.eye, wanted) if self.eye is not None or wanted else None
+            except ValueError as exc:
+                raise ValueError(f"vrr_eye: {exc}") from None
+            self.glare = glare
+            self.scatter_fraction = 0.0 if glare is None else float(glare.scattered_fraction)
+            if glare is not None:
+                u = np.linspace(0.0, 1.0, SCATTER_TABLE)
+                self.scatter_rad = mi.Float(np.radians(glare.sample_deg(u)).astype(np.float32))
+
+        def _scatter_angle(self, v):
+            # linear interpolation in the inverse-CDF table at v in [0, 1)
+            t = v * (SCATTER_TABLE - 1)
+            k = dr.minimum(mi.UInt32(t), SCATTER_TABLE - 2)
+            w = t - mi.Float(k)
+            low = dr.gather(mi.Float, self.scatter_rad, k)
+            return dr.fma(w, dr.gather(mi.Float, self.scatter_rad, k + 1) - low, low)
+
         def sample_ray(self, time, wavelength_sample, position_sample, aperture_sample,
                        active=True):
+            scattered = None
+            if self.scatter_fraction > 0.0:
+                f = self.scatter_fraction
+                scattered = aperture_sample.y < f
+                scatter_v = dr.clip(aperture_sample.y / f, 0.0, 1.0)
+                aperture_sample = mi.Point2f(
+                    aperture_sample.x,
+                    dr.clip((aperture_sample.y - f) / (1.0 - f), 0.0, 1.0))
             radius_mm = 0.5 * self.pupil_diameter_mm
             weight = mi.Spectrum(1.0)
             if self.chromatic == "luminance":
@@ -223,12 +269,23 @@ def make_eye_sensor_class():
                 slope_x -= horner(self.slope_x, xi, eta)
                 slope_y -= horner(self.slope_y, xi, eta)
             d_local = dr.normalize(mi.Vector3f(slope_x, slope_y, 1.0))
+            inv_dz = dr.rcp(d_local.z)
+            if scattered is not None:
+                # the chief ray turned by the GSF's angle; from the pupil's centre
+                chief = mi.Frame3f(dr.normalize(mi.Vector3f(near_p.x * inv_z,
+                                                            near_p.y * inv_z, 1.0)))
+                theta = self._scatter_angle(scatter_v)
+                sin_t, cos_t = dr.sincos(theta)
+                sin_p, cos_p = dr.sincos(dr.two_pi * aperture_sample.x)
+                turned = chief.to_world(mi.Vector3f(sin_t * cos_p, sin_t * sin_p, cos_t))
+                d_local = dr.select(scattered, turned, d_local)
+                u = dr.select(scattered, mi.Point2f(0.0), u)
+                inv_dz = dr.select(scattered, 1.0, inv_dz)  # near clip along the ray
             to_world = self.world_transform()
             ray = mi.Ray3f()
             ray.time = time
             ray.d = to_world @ d_local
             ray.o = to_world @ mi.Point3f(u.x, u.y, 0.0)
-            inv_dz = dr.rcp(d_local.z)
             ray.o += ray.d * (self.near_clip * inv_dz)
             ray.maxt = (self.far_clip - self.near_clip) * inv_dz
             return ray, weight
@@ -247,6 +304,7 @@ def make_eye_sensor_class():
                     f"chromatic={self.chromatic}, "
                     f"focus_distance_m={self.focus_distance_m:g}, "
                     f"eye={getattr(self.eye, 'name', None)!r}, "
-                    f"stiles_crawford_rho={self.stiles_crawford_rho:g}, fov_x={self.fov_x:g}]")
+                    f"stiles_crawford_rho={self.stiles_crawford_rho:g}, "
+                    f"scatter_fraction={self.scatter_fraction:g}, fov_x={self.fov_x:g}]")
 
     return VrrEyeSensor

@@ -33,13 +33,14 @@ from vrr.render.noise import NoiseEstimate, spp_for_noise
 from vrr.resources import meshes_dir, scene_path
 
 __all__ = ["render_scene", "RenderResult", "targets", "scene_defaults", "load_scene",
-           "check_render_work", "scene_sampler", "SAMPLERS", "DEFAULT_SAMPLER", "DEFAULT_NOISE_DB"]
+           "check_render_work", "scene_sampler", "SAMPLERS", "DEFAULT_SAMPLER", "DEFAULT_NOISE_DB",
+           "EYE_SAMPLER"]
 
 TARGET_PREFIX = "target:"
 #: Mitsuba's samplers vrr renders with, by plugin name (and the class names they load as).
 SAMPLERS = {"independent": "IndependentSampler", "stratified": "StratifiedSampler",
             "multijitter": "MultijitterSampler", "orthogonal": "OrthogonalSampler",
-            "ldsampler": "LowDiscrepancySampler"}
+            "ldsampler": "LowDiscrepancySampler", "sobol": None}
 #: The sampler of a scene that sets none (``sampler="auto"``). Measured on the bundled scenes
 #: at 512x384, 64 spp, Mitsuba's light set-up, two seeds' display PSNR (first run, before
 #: passes took exact counts): independent 29.8 / 31.6 / 33.1 dB on cubes / chart / road,
@@ -52,6 +53,11 @@ SAMPLERS = {"independent": "IndependentSampler", "stratified": "StratifiedSample
 #: ldsampler are equal; ldsampler's sample counts are simple (powers of 4, see
 #: :func:`vrr.render.camera.exact_count`), multijitter rounds most counts up.
 DEFAULT_SAMPLER = "ldsampler"
+#: The sampler of a render through the ray-traced eye whose scene sets none: vrr's own
+#: (:mod:`vrr.render.pixel_pupil`), an Owen-scrambled Sobol set per pixel jointly over pixel x
+#: pupil, Mitsuba's ``ldsampler`` for the integrator's own dimensions. Measured in
+#: docs/guide/render-noise.md ("The ray-traced eye's truths").
+EYE_SAMPLER = "sobol"
 #: The noise target of a render given neither ``spp`` nor ``noise_db`` (dB PSNR against
 #: converged, as displayed): 1 dB above the 48 dB at which two renders agree to 45 dB, for
 #: the estimate's spread and the planning's.
@@ -200,11 +206,15 @@ def _sets_sampler(scene: str | os.PathLike[str] | Mapping) -> bool:
     return sensor is not None and sensor.find("sampler") is not None
 
 
-def scene_sampler(scene: str | os.PathLike[str] | Mapping, loaded, sampler: str = "auto") -> str:
+def scene_sampler(scene: str | os.PathLike[str] | Mapping, loaded, sampler: str = "auto", *,
+                  eye: bool = False) -> str:
     """The sampler to render ``scene`` with: ``sampler``, or for ``"auto"`` the scene's own.
 
     ``"auto"`` keeps the sampler a scene's XML (or dict) sets on its first sensor and gives
-    one that sets none :data:`DEFAULT_SAMPLER`. ``loaded`` is the scene as Mitsuba loaded it.
+    one that sets none :data:`DEFAULT_SAMPLER`. Through the ray-traced eye (``eye=True``) a
+    scene that sets none or ``ldsampler`` gets :data:`EYE_SAMPLER`. ``loaded`` is the scene
+    as Mitsuba loaded it. ``"sobol"`` is vrr's own (:mod:`vrr.render.pixel_pupil`); the others
+    are Mitsuba's.
 
     Raises
     ------
@@ -216,17 +226,20 @@ def scene_sampler(scene: str | os.PathLike[str] | Mapping, loaded, sampler: str 
             raise ValueError(f"sampler must be 'auto' or one of {', '.join(SAMPLERS)}, "
                              f"got {sampler!r}")
         return sampler
+    default = EYE_SAMPLER if eye else DEFAULT_SAMPLER
     sensors = loaded.sensors()
     if not sensors or not _sets_sampler(scene):
-        return DEFAULT_SAMPLER
+        return default
     kind = str(sensors[0].sampler()).split("[")[0].strip()
-    by_class = {name: plugin for plugin, name in SAMPLERS.items()}
-    return by_class.get(kind, DEFAULT_SAMPLER)
+    by_class = {name: plugin for plugin, name in SAMPLERS.items() if name}
+    found = by_class.get(kind, default)
+    # the bundled scenes set ldsampler (for plain mitsuba); "sobol" uses it and does more
+    return EYE_SAMPLER if eye and found == DEFAULT_SAMPLER else found
 
 
 # --------------------------------------------------------------------------- rendering
 def _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, chromatic,
-                 layers) -> dict[str, Any] | None:
+                 layers, scatter=None) -> dict[str, Any] | None:
     """Validated ``vrr_eye`` properties, or ``None`` for the pinhole.
 
     ``eye`` is an :class:`~vrr.optics.eye.Eye`, a preset name or an eye file; an ``Eye`` is
@@ -265,6 +278,16 @@ def _eye_options(eye, pupil_diameter_mm, focus_distance_m, stiles_crawford_rho, 
         if mode != "none" and eye is None:
             raise ValueError(f"chromatic={mode!r} needs an eye (its chromatic aberration)")
         options["chromatic"] = mode
+    if scatter is not None:
+        from vrr.layered.scatter import eye_glare
+
+        loaded_eye = options.get("eye")
+        if isinstance(loaded_eye, (str, os.PathLike)):
+            from vrr.optics.eyefile import load_eye
+
+            loaded_eye = load_eye(str(loaded_eye))
+        eye_glare(loaded_eye, scatter)  # a bad value, or True for an eye without, fails here
+        options["scatter"] = bool(scatter)
     return options
 
 
@@ -282,7 +305,8 @@ def _scene_eye(loaded) -> dict[str, Any]:
     sensor = sensors[0]
     found = {"focus_distance_m": sensor.focus_distance_m,
              "pupil_diameter_mm": sensor.pupil_diameter_mm,
-             "stiles_crawford_rho": sensor.stiles_crawford_rho, "chromatic": sensor.chromatic}
+             "stiles_crawford_rho": sensor.stiles_crawford_rho, "chromatic": sensor.chromatic,
+             "scatter": sensor.scatter_fraction > 0.0}
     if sensor.eye is not None:
         found["eye"] = sensor.eye
     return found
@@ -383,6 +407,7 @@ def render_scene(
     sampler: str = "auto",
     noise_db: float | None = None,
     max_spp: int = 1024,
+    scatter: bool | None = None,
     **scene_params: Any,
 ) -> RenderResult:
     """Render colour + exact depth (+ peeled layers) of a Mitsuba scene and write one EXR.
@@ -434,6 +459,11 @@ def render_scene(
         ``spp`` is not given either; with ``spp`` alone, exactly ``spp`` samples.
     max_spp : int, default 1024
         Most samples per pixel a noise target may take.
+    scatter : bool, optional
+        Through the ray-traced eye: sample the eye's intraocular scatter (CIE 146 glare
+        spread, :mod:`vrr.render.eye_sensor`), as :func:`vrr.simulate` applies it. Default:
+        on for an eye that states an age or a straylight value; ``False`` turns it off,
+        ``True`` for an eye without one is an error.
     **scene_params
         Values for the scene's ``<default>`` parameters (e.g. ``distance_m=2``).
 
@@ -486,6 +516,10 @@ def render_scene(
                  stiles_crawford_rho=stiles_crawford_rho, chromatic=chromatic)
     if all(value is None for value in given.values()):
         given.update(_scene_eye(loaded))
+        if scatter is not None and "scatter" in given:
+            given["scatter"] = scatter
+    else:
+        given["scatter"] = scatter
         if given["focus_distance_m"] is not None and layers > 1:
             raise ValueError("the scene's sensor is vrr_eye, and layers > 1 needs the pinhole "
                              "sensor: give the scene a perspective sensor to peel layers")
@@ -509,26 +543,32 @@ def render_scene(
             f"width {full_w} px at pitch_arcmin {pitch:g} needs a {fov_x:.0f}° field; at most 179°"
         )
     pinhole = mi.load_dict(camera.sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp, None))
-    sampler_name = scene_sampler(scene, loaded, sampler)
+    sampler_name = scene_sampler(scene, loaded, sampler, eye=eye_options is not None)
+    # "sobol" draws pixel x pupil itself; the sensor's ldsampler serves the integrator
+    mitsuba_sampler = DEFAULT_SAMPLER if SAMPLERS[sampler_name] is None else sampler_name
     sensor = _eye_sensor(camera.sensor_dict(pose, full_w, full_h, fov_x, near_clip, spp,
-                                            eye_options, sampler_name))
+                                            eye_options, mitsuba_sampler))
+    if SAMPLERS[sampler_name] is None:
+        from vrr.render.pixel_pupil import render_colour_sobol as render_colour
+    else:
+        render_colour = camera.render_colour
     base = loaded.integrator() or mi.load_dict({"type": "path"})
     from vrr.render.plugins import plugin_class
 
     peel_class = plugin_class("vrr_peel")
 
     frame = (slice(overscan_px, overscan_px + frame_h), slice(overscan_px, overscan_px + frame_w))
-    halves = camera.render_colour(loaded, sensor, base, spp, seed, progress)
+    halves = render_colour(loaded, sensor, base, spp, seed, progress)
     if noise_db is not None:
         _render_to_noise(halves, noise_db, max_spp, frame,
-                         lambda more: camera.render_colour(loaded, sensor, base, more, seed,
-                                                           progress, halves))
+                         lambda more: render_colour(loaded, sensor, base, more, seed, progress,
+                                                    halves))
     spp, noise = halves.spp, halves.estimate(frame)
     colours = [halves.mean()]
     for k in range(1, layers):
         integrator = camera.load_quietly({"type": "vrr_peel", "skip": k, "inner": base})
-        colours.append(camera.render_colour(loaded, sensor, integrator, spp, seed + 7919 * k,
-                                            progress).mean())
+        colours.append(render_colour(loaded, sensor, integrator, spp, seed + 7919 * k,
+                                     progress).mean())
     depths = camera.depth_layers(loaded, pinhole, pose, full_w, full_h, layers, peel_class)
     found = _targets_of(loaded, pose)
     sensor_text = _sensor_text(eye_options)
