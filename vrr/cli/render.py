@@ -64,6 +64,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="sampler (default auto: the scene's own if its sensor sets one, "
                              "else ldsampler; through the eye, sobol: vrr's own, pixel x pupil "
                              "jointly)")
+    parser.add_argument("--denoise", action="store_true",
+                        help="denoise the colour with Intel Open Image Denoise (pip install "
+                             "'vrr[denoise]'), for figures: pinhole, one layer; never depth or "
+                             "a render through the eye; recorded in the EXR header")
     parser.add_argument("--layers", type=int, default=1,
                         help="depth-peeled layers (2 adds what lies behind the first object)")
     parser.add_argument("--overscan", type=_overscan, default="auto", metavar="PX|auto",
@@ -168,7 +172,7 @@ def _run(args: argparse.Namespace) -> int:
             eye=args.eye, pupil_diameter_mm=args.pupil, focus_distance_m=focus,
             stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic_mode, seed=args.seed,
             sampler=args.sampler, noise_db=args.noise, max_spp=args.max_spp,
-            scatter=args.scatter, **margin, **params,
+            scatter=args.scatter, denoise=args.denoise, **margin, **params,
         )
     height, width = result.rgb.shape[:2]
     how = result.attributes.get("vrr.overscan", f"{result.overscan_px} px")

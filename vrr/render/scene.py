@@ -365,6 +365,23 @@ def check_render_work(width: int, height: int, overscan_px: int, layers: int, sp
             "use a smaller width, height, overscan_px or layers")
 
 
+def _denoiser(denoise: bool, eye_options, layers: int) -> str | None:
+    """The ``vrr.denoised`` note of a render asked to be denoised, or ``None``; refuses misuse."""
+    if not isinstance(denoise, (bool, np.bool_)):
+        raise ValueError(f"denoise must be True or False, got {denoise!r}")
+    if not denoise:
+        return None
+    if eye_options is not None:
+        raise ValueError("denoise is for figures: a render through the ray-traced eye is a "
+                         "truth and is never denoised; drop denoise or the eye")
+    if layers > 1:
+        raise ValueError("denoise takes one layer (the first surface's colour); use layers=1")
+    from vrr.render.denoise import AOV_SPP, oidn_version
+
+    return (f"Intel Open Image Denoise (pyoidn {oidn_version()}), colour only, RT filter, HDR, "
+            f"albedo and normal AOVs at {AOV_SPP} spp")
+
+
 def _render_to_noise(halves, noise_db: float, max_spp: int, frame, render_more) -> None:
     """Add passes (``render_more(spp)``) until the frame's noise reaches ``noise_db`` dB.
 
@@ -408,6 +425,7 @@ def render_scene(
     noise_db: float | None = None,
     max_spp: int = 1024,
     scatter: bool | None = None,
+    denoise: bool = False,
     **scene_params: Any,
 ) -> RenderResult:
     """Render colour + exact depth (+ peeled layers) of a Mitsuba scene and write one EXR.
@@ -464,6 +482,11 @@ def render_scene(
         spread, :mod:`vrr.render.eye_sensor`), as :func:`vrr.simulate` applies it. Default:
         on for an eye that states an age or a straylight value; ``False`` turns it off,
         ``True`` for an eye without one is an error.
+    denoise : bool, default False
+        Denoise the colour with Intel Open Image Denoise (:mod:`vrr.render.denoise`; needs
+        ``pyoidn``), for figures: a pinhole render of one layer only, never depth or a render
+        through the eye (a truth). Recorded in the ``vrr.denoised`` attribute; ``noise`` stays
+        the estimate before denoising.
     **scene_params
         Values for the scene's ``<default>`` parameters (e.g. ``distance_m=2``).
 
@@ -524,6 +547,7 @@ def render_scene(
             raise ValueError("the scene's sensor is vrr_eye, and layers > 1 needs the pinhole "
                              "sensor: give the scene a perspective sensor to peel layers")
     eye_options = _eye_options(**given, layers=layers)
+    denoiser = _denoiser(denoise, eye_options, layers)
     pose, (film_w, film_h), near_clip = camera.pose(loaded)
     frame_w = integer(film_w if width is None else width, "width", minimum=1)
     frame_h = integer(film_h if height is None else height, "height", minimum=1)
@@ -565,6 +589,10 @@ def render_scene(
                                                     halves))
     spp, noise = halves.spp, halves.estimate(frame)
     colours = [halves.mean()]
+    if denoiser is not None:
+        from vrr.render.denoise import denoise_colour, render_aovs
+
+        colours[0] = denoise_colour(colours[0], *render_aovs(loaded, sensor, seed))
     for k in range(1, layers):
         integrator = camera.load_quietly({"type": "vrr_peel", "skip": k, "inner": base})
         colours.append(render_colour(loaded, sensor, integrator, spp, seed + 7919 * k,
@@ -583,6 +611,8 @@ def render_scene(
     }
     if margin_note is not None:
         attributes["vrr.overscan"] = margin_note
+    if denoiser is not None:
+        attributes["vrr.denoised"] = denoiser
     if not isinstance(scene, Mapping):  # a scene in physical units says so (night-road)
         units = {**scene_defaults(scene_path(scene)), **scene_params}.get("units")
         if units:
