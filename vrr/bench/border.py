@@ -120,7 +120,7 @@ def _road_case(args, rows: list[dict]) -> None:
     from vrr.layered.border import EDGE_MODE, EDGE_MODES, ApproximateBorderWarning
     from vrr.render import camera, load_scene, render_scene, use_variant
     from vrr.render.margin import auto_margin
-    from vrr.render.scene import targets
+    from vrr.render.scene import EYE_SAMPLER, targets
 
     use_variant(args.variant)
     width, height = args.width, args.height
@@ -135,12 +135,15 @@ def _road_case(args, rows: list[dict]) -> None:
           f"(probe {time.perf_counter() - started:.2f} s)", flush=True)
     cache = Path(args.cache)
     tag = f"road_{width}x{height}"
-    truth = _cached(cache / f"truth_{tag}_{args.eye}_{args.focus.replace('/', '-')}_nochrom_"
-                            f"{args.truth_spp}spp.npz",
-                    lambda: {"rgb": render_scene(
-                        "road", width=width, height=height, spp=args.truth_spp, seed=1,
-                        eye=args.eye, focus_distance_m=focus, chromatic=False,
-                        variant=args.variant).rgb})["rgb"]
+    def render_truth() -> dict:
+        result = render_scene("road", width=width, height=height, spp=args.truth_spp, seed=1,
+                              eye=args.eye, focus_distance_m=focus, chromatic=False,
+                              variant=args.variant)
+        return {"rgb": result.rgb, "noise_db": result.noise.psnr_db}
+
+    truth_data = _cached(cache / f"truth_{tag}_{args.eye}_{args.focus.replace('/', '-')}_"
+                                 f"nochrom_{EYE_SAMPLER}_{args.truth_spp}spp.npz", render_truth)
+    truth = truth_data["rgb"]
     wide = max(plan.overscan_px, FIXED_MARGIN_PX)
     layered = "" if args.layers == 1 else f"_layers{args.layers}"
 
@@ -148,12 +151,19 @@ def _road_case(args, rows: list[dict]) -> None:
         result = render_scene("road", width=width, height=height, spp=args.input_spp, seed=5,
                               overscan_px=wide, layers=args.layers, variant=args.variant)
         arrays = dict(zip(("rgb", "depth"), result.layers[0], strict=True))
+        arrays["noise_db"] = result.noise.psnr_db
         if args.layers > 1:
             arrays.update(zip(("behind_rgb", "behind_depth"), result.layers[1], strict=True))
         return arrays
 
     pinhole = _cached(cache / f"pinhole_{tag}_m{wide}_{args.input_spp}spp{layered}.npz",
                       render_input)
+    noises = {name: float(data.pop("noise_db", math.nan))
+              for name, data in (("truth", truth_data), ("input", pinhole))}
+    print(f"  noise (estimated from two halves, dB PSNR against converged as displayed; nan: a "
+          f"cache from before vrr recorded it): truth vrr_eye {args.truth_spp} spp "
+          f"{noises['truth']:.1f} dB, input pinhole {args.input_spp} spp {noises['input']:.1f} dB",
+          flush=True)
     eye = dataclasses.replace(vrr.load_eye(args.eye), chromatic=False)
     mask = band_mask(height, width, args.band)
     source = _source_hash()
@@ -187,6 +197,8 @@ def _road_case(args, rows: list[dict]) -> None:
         images[label] = image
         whole, edge_band = _scores(image, truth, mask)
         rows.append({"case": label, "margin_px": margin, "edge": mode,
+                     "truth_noise_db": round(noises["truth"], 2),
+                     "input_noise_db": round(noises["input"], 2),
                      "approximate_border_px": border[0],
                      "psnr_frame_db": round(whole, 2),
                      f"psnr_band{args.band}_db": round(edge_band, 2),

@@ -108,6 +108,10 @@ def _bench_case(name: str, args, rows: list[dict]) -> None:
     view = dict(focus_distance_m=focus, variant=args.variant)
     truth = eye_render(case, cache, spp=args.truth_spp, seed=1, **view)
     base = dict(case=name, truth=f"vrr_eye {args.truth_spp} spp")
+    noises = [f"{r.noise_db:.1f} dB" if r.noise_db is not None else "not recorded"
+              for r in (truth, source)]
+    print(f"  noise (two-half estimates, against converged as displayed): truth {noises[0]}, "
+          f"pinhole input {noises[1]}", flush=True)
 
     def add(method, seconds, image, **extra):
         psnr, ssim = display_scores(image, truth.rgb)
