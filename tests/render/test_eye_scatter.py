@@ -110,3 +110,15 @@ def test_the_scattered_fraction_leaves_a_source_and_no_scatter_keeps_it(variant)
     assert float(_render(scene, eye, variant, scatter=False).mean()) == pytest.approx(1.0)
     with pytest.raises(ValueError, match="scatter=True needs an eye"):
         _render(scene, Eye(Wavefront({}, 3.0)), variant, scatter=True)
+
+
+def test_scatter_needs_the_eye_and_the_cli_says_so(variant, tmp_path, capsys):
+    from vrr.cli import main
+
+    with pytest.raises(ValueError, match="scatter=True needs the ray-traced eye"):
+        render_scene("cubes", width=8, height=6, spp=2, scatter=True, variant=variant,
+                     progress=False)
+    code = main(["render", "cubes", "-o", str(tmp_path / "c.exr"), "--no-scatter",
+                 "--width", "8", "--height", "6", "--spp", "2"])
+    assert code != 0 and "--no-scatter need --focus" in capsys.readouterr().err
+    assert not (tmp_path / "c.exr").exists()

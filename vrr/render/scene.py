@@ -539,14 +539,17 @@ def render_scene(
                  stiles_crawford_rho=stiles_crawford_rho, chromatic=chromatic)
     if all(value is None for value in given.values()):
         given.update(_scene_eye(loaded))
+        if given["focus_distance_m"] is not None and layers > 1:
+            raise ValueError("the scene's sensor is vrr_eye, and layers > 1 needs the pinhole "
+                             "sensor: give the scene a perspective sensor to peel layers")
         if scatter is not None and "scatter" in given:
             given["scatter"] = scatter
     else:
         given["scatter"] = scatter
-        if given["focus_distance_m"] is not None and layers > 1:
-            raise ValueError("the scene's sensor is vrr_eye, and layers > 1 needs the pinhole "
-                             "sensor: give the scene a perspective sensor to peel layers")
     eye_options = _eye_options(**given, layers=layers)
+    if scatter and eye_options is None:
+        raise ValueError("scatter=True needs the ray-traced eye: give focus_distance_m and an eye "
+                         "with age_years or straylight_log_s")
     denoiser = _denoiser(denoise, eye_options, layers)
     pose, (film_w, film_h), near_clip = camera.pose(loaded)
     frame_w = integer(film_w if width is None else width, "width", minimum=1)
