@@ -95,14 +95,19 @@ def test_the_eyes_veil_around_a_source_follows_the_cie_equation(variant, age_yea
         expected = _cone_integral(theta - RING_HALF_WIDTH_DEG, theta + RING_HALF_WIDTH_DEG,
                                   age_years, p)
         assert rgb[channel] == pytest.approx(expected, rel=VEIL_RTOL), (theta, rgb, expected)
-    off = _render(_rings(), eye, variant, scatter=False)
-    assert np.all(off == 0.0)  # no scatter: the rings are outside the (unblurred) frame
+    off = render_scene(_rings(), eye=eye, focus_distance_m=math.inf, pitch_arcmin=2.0, spp=16,
+                       variant=variant, progress=False, scatter=False)
+    assert np.all(off.rgb == 0.0)  # no scatter: the rings are outside the (unblurred) frame
+    assert off.attributes["vrr.scatter"] == "none"
 
 
 def test_the_scattered_fraction_leaves_a_source_and_no_scatter_keeps_it(variant):
     eye = Eye(Wavefront({}, 3.0), age_years=70.0, pigmentation=0.5)
     scene = _scene([_disc(DISC_RADIUS_DEG, DISTANCE_M, [1.0, 1.0, 1.0])])
-    kept = float(_render(scene, eye, variant).mean())
+    result = render_scene(scene, eye=eye, focus_distance_m=math.inf, pitch_arcmin=2.0,
+                          spp=SPP, variant=variant, progress=False, seed=5)
+    kept = float(result.rgb.mean())
+    assert "scattered fraction" in result.attributes["vrr.scatter"]
     inside = _cone_integral(0.1, DISC_RADIUS_DEG, 70.0, 0.5)
     fraction = eye.glare_spread.scattered_fraction
     assert fraction == pytest.approx(_cone_integral(0.1, 100.0, 70.0, 0.5), rel=1e-3)

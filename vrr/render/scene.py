@@ -616,6 +616,11 @@ def render_scene(
         attributes["vrr.overscan"] = margin_note
     if denoiser is not None:
         attributes["vrr.denoised"] = denoiser
+    glare = getattr(sensor, "glare", None)  # the ray-traced eye's sampled scatter
+    if eye_options is not None:
+        attributes["vrr.scatter"] = "none" if glare is None else (
+            f"CIE 146 glare spread, log s {glare.straylight_log_s:.2f}, scattered fraction "
+            f"{glare.scattered_fraction:.3f} (sampled by the ray-traced eye)")
     if not isinstance(scene, Mapping):  # a scene in physical units says so (night-road)
         units = {**scene_defaults(scene_path(scene)), **scene_params}.get("units")
         if units:
