@@ -21,7 +21,10 @@ default (``ldsampler``, ``ambient_weight=0``, spp planned for the noise target
 after one warm-up render per scene (kernel compilation excluded), same process, same run.
 ``--full`` adds the scenes at their own sizes (two seeds each; no converged render).
 ``--crops DIR`` writes 4x nearest-neighbour crops of the chart's smallest letters (0.x
-default, today's default, converged) as PNG.
+default, today's default, converged) as PNG. ``--truth`` adds the ray-traced eye's truths:
+vrr 0.x's sampler against today's (``sobol``, :mod:`vrr.render.pixel_pupil`) on
+``--truth-scenes`` (road, cubes, a corpus scene), each render's noise estimated from its halves,
+and the CPU time today's takes at equal noise (:func:`_truth`).
 """
 
 from __future__ import annotations
@@ -246,7 +249,8 @@ def _truth(args) -> list[dict]:
         scene, view, old_lights = _truth_view(name, args)
         for sampler in ("independent", args.truth_sampler):  # warm-up: kernels compiled once
             render_scene(scene, spp=4, sampler=sampler, **dict(view, width=64, height=48))
-        runs = [("truth 0.x (independent, Mitsuba's lights)", int(args.truth_spp),
+        lights = ", Mitsuba's lights" if old_lights else ""
+        runs = [(f"truth 0.x (independent{lights})", int(args.truth_spp),
                  dict(sampler="independent", **old_lights))]
         runs += [(f"truth {args.truth_sampler}", int(n), dict(sampler=args.truth_sampler))
                  for n in args.truth_new_spp.split(",")]

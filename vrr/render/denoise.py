@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["denoise_colour", "render_aovs", "oidn_version", "AOV_SPP"]
+__all__ = ["denoise_colour", "render_aovs", "oidn_version", "denoise_note", "AOV_SPP"]
 
 #: Samples per pixel of the albedo and normal images the denoiser is guided by.
 AOV_SPP = 16
@@ -39,6 +39,28 @@ def oidn_version() -> str:
 
     _pyoidn()
     return version("pyoidn")
+
+
+def denoise_note(denoise: bool, *, through_eye: bool, layers: int) -> str | None:
+    """The ``vrr.denoised`` note of a render asked to be denoised, or ``None``.
+
+    Raises
+    ------
+    ValueError
+        For a ``denoise`` that is not a boolean, a render through the ray-traced eye (a truth),
+        more than one layer, or ``pyoidn`` not installed (checked before anything renders).
+    """
+    if not isinstance(denoise, (bool, np.bool_)):
+        raise ValueError(f"denoise must be True or False, got {denoise!r}")
+    if not denoise:
+        return None
+    if through_eye:
+        raise ValueError("denoise is for figures: a render through the ray-traced eye is a "
+                         "truth and is never denoised; drop denoise or the eye")
+    if layers > 1:
+        raise ValueError("denoise takes one layer (the first surface's colour); use layers=1")
+    return (f"Intel Open Image Denoise (pyoidn {oidn_version()}), colour only, RT filter, HDR, "
+            f"albedo and normal AOVs at {AOV_SPP} spp")
 
 
 def render_aovs(scene, sensor, seed: int = 0) -> tuple[npt.NDArray[np.float32],

@@ -365,23 +365,6 @@ def check_render_work(width: int, height: int, overscan_px: int, layers: int, sp
             "use a smaller width, height, overscan_px or layers")
 
 
-def _denoiser(denoise: bool, eye_options, layers: int) -> str | None:
-    """The ``vrr.denoised`` note of a render asked to be denoised, or ``None``; refuses misuse."""
-    if not isinstance(denoise, (bool, np.bool_)):
-        raise ValueError(f"denoise must be True or False, got {denoise!r}")
-    if not denoise:
-        return None
-    if eye_options is not None:
-        raise ValueError("denoise is for figures: a render through the ray-traced eye is a "
-                         "truth and is never denoised; drop denoise or the eye")
-    if layers > 1:
-        raise ValueError("denoise takes one layer (the first surface's colour); use layers=1")
-    from vrr.render.denoise import AOV_SPP, oidn_version
-
-    return (f"Intel Open Image Denoise (pyoidn {oidn_version()}), colour only, RT filter, HDR, "
-            f"albedo and normal AOVs at {AOV_SPP} spp")
-
-
 def _render_to_noise(halves, noise_db: float, max_spp: int, frame, render_more) -> None:
     """Add passes (``render_more(spp)``) until the frame's noise reaches ``noise_db`` dB.
 
@@ -550,7 +533,9 @@ def render_scene(
     if scatter and eye_options is None:
         raise ValueError("scatter=True needs the ray-traced eye: give focus_distance_m and an eye "
                          "with age_years or straylight_log_s")
-    denoiser = _denoiser(denoise, eye_options, layers)
+    from vrr.render.denoise import denoise_note
+
+    denoiser = denoise_note(denoise, through_eye=eye_options is not None, layers=layers)
     pose, (film_w, film_h), near_clip = camera.pose(loaded)
     frame_w = integer(film_w if width is None else width, "width", minimum=1)
     frame_h = integer(film_h if height is None else height, "height", minimum=1)
