@@ -2,7 +2,8 @@
 
 The veil a point source casts at ``θ`` is, by reciprocity, what a pixel gathers from a source
 at ``θ`` from it. So a dark scene holds three thin emitting rings around the view axis, at 2°,
-4° and 8° (red, green and blue), and a tiny frame of pixels on the axis (2′ pitch) gathers
+4° and 8° (red, green and blue; a second scene a ring at 12°), and a tiny frame of pixels on
+the axis (2′ pitch) gathers
 
     ``L_ring × 2π ∫ GSF(θ) sin θ dθ``  over the ring's angles,
 
@@ -34,6 +35,7 @@ VEIL_RTOL = 0.10
 #: dimension: 1 % of the light is several standard deviations.
 FRACTION_ATOL = 0.01
 RING_DEG = (2.0, 4.0, 8.0)
+WIDE_RING_DEG = 12.0
 RING_HALF_WIDTH_DEG = 0.25
 DISC_RADIUS_DEG = 0.5
 DISTANCE_M = 10.0
@@ -71,14 +73,15 @@ def _scene(shapes):
     return scene
 
 
-def _rings():
+def _rings(rings=tuple((theta, RING_HALF_WIDTH_DEG) for theta in RING_DEG)):
+    """Rings ``(angle, half width)``, deg, in red, green and blue, nearest first."""
     shapes = []
-    for k, theta in enumerate(RING_DEG):
+    for k, (theta, half) in enumerate(rings):
         # an emitting disc out to the ring's outer edge, a black one in front of it inside
         far = DISTANCE_M * 2.0**k
         colour = [1.0 if c == k else 0.0 for c in range(3)]
-        shapes.append(_disc(theta + RING_HALF_WIDTH_DEG, far, colour))
-        shapes.append(_disc(theta - RING_HALF_WIDTH_DEG, far * 0.999))
+        shapes.append(_disc(theta + half, far, colour))
+        shapes.append(_disc(theta - half, far * 0.999))
     return _scene(shapes)
 
 
@@ -95,6 +98,11 @@ def test_the_eyes_veil_around_a_source_follows_the_cie_equation(variant, age_yea
         expected = _cone_integral(theta - RING_HALF_WIDTH_DEG, theta + RING_HALF_WIDTH_DEG,
                                   age_years, p)
         assert rgb[channel] == pytest.approx(expected, rel=VEIL_RTOL), (theta, rgb, expected)
+    # 12°, on a ring twice as wide (the GSF is lower there: ~1.1e3 hits, 1σ about 3 %)
+    wide = _render(_rings(((WIDE_RING_DEG, 2.0 * RING_HALF_WIDTH_DEG),)), eye, variant)
+    expected = _cone_integral(WIDE_RING_DEG - 2.0 * RING_HALF_WIDTH_DEG,
+                              WIDE_RING_DEG + 2.0 * RING_HALF_WIDTH_DEG, age_years, p)
+    assert float(wide[..., 0].mean()) == pytest.approx(expected, rel=VEIL_RTOL)
     off = render_scene(_rings(), eye=eye, focus_distance_m=math.inf, pitch_arcmin=2.0, spp=16,
                        variant=variant, progress=False, scatter=False)
     assert np.all(off.rgb == 0.0)  # no scatter: the rings are outside the (unblurred) frame
