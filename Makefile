@@ -51,7 +51,7 @@ gallery-check:
 	$(PYTHON) -m vrr.figures.gallery --out assets/gallery --check
 
 test: llvm chromium
-	$(PIP) install -q -e ".[test,docs]"
+	$(PIP) install -q -e ".[test,docs,denoise]"
 	$(PYTHON) -m ruff check .
 	$(MAKE) docs
 	$(PYTHON) -m pytest -q
