@@ -62,11 +62,12 @@ def test_rgb_shapes_and_normalisation() -> None:
     assert rgb.shape[0] == 3 and rgb.shape[1] == rgb.shape[2] and rgb.shape[1] % 2 == 1
     assert np.all(rgb >= 0) and np.all(np.isfinite(rgb))
     np.testing.assert_allclose(rgb.sum(axis=(1, 2)), 1.0, atol=1e-12)
-    assert [len(channel) for channel in infos] == [3, 3, 3]
+    # as many nodes per channel, placed by chromatic defocus (vrr.pointspread.focus_nodes)
+    assert len({len(channel) for channel in infos}) == 1 and len(infos[0]) >= 3
     # every wavelength has its own chromatic defocus: blue is the most myopic channel
     blue = [info.wavelength_nm for info in infos[2]]
     red = [info.wavelength_nm for info in infos[0]]
-    assert max(blue) < min(red)
+    assert np.median(blue) < np.median(red)  # (red has a small blue lobe, with its own nodes)
 
 
 def test_rgb_simple_mode_is_700_510_440() -> None:
@@ -112,18 +113,13 @@ GREY_TOL = 1e-6
 
 @pytest.mark.parametrize("defocus", [0.0, 1.5, 5.0])
 def test_luminance_psf_is_the_photopic_sum_of_monochromatic_psfs(defocus: float) -> None:
-    from vrr.optics.chromatic import chromatic_difference_dpt
-    from vrr.pointspread.focus_nodes import GRID_NM, focus_nodes
-    from vrr.pointspread.spectral import cie_xyz, luminance_node_count
+    from vrr.pointspread.focus_nodes import eye_nodes
 
     eye = vrr.Eye(vrr.Wavefront({12: 0.1, 7: 0.05}, 4.0), chromatic="luminance")
     kernels, infos = vrr.psf_rgb(eye, defocus_dpt=defocus, n_wavelengths=2, cache=False,
                                  return_info=True)
     n = kernels.shape[1]
-    v = cie_xyz(GRID_NM)[1]
-    total = defocus + chromatic_difference_dpt(GRID_NM, 555.0)
-    count = 2 * luminance_node_count(6, defocus)  # twice the cost before issue 21
-    wavelengths, weights = focus_nodes(v, total, 2.0, count)
+    wavelengths, weights = (row[0] for row in eye_nodes(eye, defocus, 2, 1))
     assert [info.wavelength_nm for info in infos[0]] == [float(lam) for lam in wavelengths]
     assert np.all(np.diff(wavelengths) > 0) and np.isclose(weights.sum(), 1.0)
     assert 530 < float(np.sum(wavelengths * weights)) < 580  # V(λ)'s centroid is near 560 nm
@@ -166,25 +162,15 @@ def test_chromatic_modes_and_their_booleans() -> None:
         vrr.Eye(wf, chromatic="yes")
 
 
-#: Fewer luminance nodes at large defocus: the luminance PSF stays within this L1 of a
-#: 24-node one. Measured 0.018 (4 mm, 3 nodes at 6 D); one node (V(λ)'s median) is 0.063 off,
-#: so the bound tells too few nodes apart.
-FEW_NODES_L1_TOL = 0.03
+def test_luminance_node_count_follows_the_chromatic_spread() -> None:
+    """More nodes where the defocus changes faster with λ (a larger pupil), fewer far from
+    focus (:func:`vrr.pointspread.focus_nodes.node_count`); their accuracy against the 5-nm
+    sums is tests/pointspread/test_focus_nodes.py's."""
+    def count(pupil: float, defocus: float) -> int:
+        eye = vrr.Eye(vrr.Wavefront({}, pupil), chromatic="luminance")
+        _, infos = vrr.psf_rgb(eye, defocus_dpt=defocus, cache=False, return_info=True,
+                               size_px=15)
+        return len(infos[0])
 
-
-def test_fewer_luminance_nodes_at_large_defocus_stay_accurate() -> None:
-    from vrr.pointspread.spectral import luminance_wavelengths
-
-    eye = vrr.Eye(vrr.Wavefront({}, 4.0), chromatic="luminance")
-    kernels, infos = vrr.psf_rgb(eye, defocus_dpt=6.0, cache=False, return_info=True)
-    assert len(infos[0]) == 6  # 2 x 3: far from focus the spectral spread matters less
-    n = kernels.shape[1]
-    wavelengths, weights = luminance_wavelengths(24)
-    reference = sum(
-        w * psf(eye, defocus_dpt=6.0, wavelength_nm=float(lam), size_px=n, cache=False)
-        for lam, w in zip(wavelengths, weights, strict=True)
-    )
-    assert np.abs(kernels[0] - reference / reference.sum()).sum() < FEW_NODES_L1_TOL
-    single = psf(eye, defocus_dpt=6.0, wavelength_nm=float(wavelengths[12]), size_px=n,
-                 cache=False)
-    assert np.abs(single - reference / reference.sum()).sum() > FEW_NODES_L1_TOL
+    assert count(7.0, 0.0) > count(3.0, 0.0)
+    assert count(4.0, 6.0) < count(4.0, 0.5)

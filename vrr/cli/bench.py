@@ -15,7 +15,7 @@ __all__ = ["BENCHMARKS", "add_parser"]
 
 #: The benchmarks, each the module ``vrr.bench.NAME``.
 BENCHMARKS = ("psf", "simulate", "sweep", "border", "viewer", "accuracy", "scatter",
-              "noise")
+              "noise", "psf_colour")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

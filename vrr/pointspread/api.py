@@ -20,7 +20,6 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.checks import one_of
-from vrr.optics.chromatic import chromatic_difference_dpt
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread import focus_nodes, hybrid, spectral
@@ -314,12 +313,12 @@ def _set_plan(
         weights = np.ones((3, 1))
     else:
         wavelengths, weights = spectral.channel_wavelengths(n_wavelengths)
+        if mode == "retinal" and isinstance(optics, Eye):  # nodes by chromatic defocus
+            wavelengths, weights = focus_nodes.eye_nodes(optics, defocus_dpt, n_wavelengths, 3)
     if mode == "luminance":
         # one photopic-weighted PSF for all three channels, its wavelengths placed by their
-        # chromatic defocus (vrr.pointspread.focus_nodes), at most twice as many as the three
-        # channels would use together
-        nodes, node_weights = _luminance_nodes(optics, defocus_dpt, wavelengths.size)
-        wavelengths, weights = nodes[None, :], node_weights[None, :]
+        # chromatic defocus (vrr.pointspread.focus_nodes), as many as its error needs
+        wavelengths, weights = focus_nodes.eye_nodes(optics, defocus_dpt, n_wavelengths, 1)
     options = dict(option_items)
     hybrid_set = options["method"] == "hybrid" and isinstance(optics, Eye) and spectrum == "cie"
     if hybrid_set:
@@ -335,20 +334,6 @@ def _set_plan(
     weights.flags.writeable = False
     key = _set_key(mode, requests, weights)
     return mode, wavelengths, weights, tuple(requests), hybrid_set, key
-
-
-def _luminance_nodes(
-    eye: Eye, defocus_dpt: float, n_channels: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """The luminance mode's wavelengths and weights: V(λ) nodes placed by chromatic defocus,
-    twice :func:`spectral.luminance_node_count` of them (the cost budget of issue 21: the
-    spectral error still falls as ``n⁻²`` there, :mod:`vrr.pointspread.focus_nodes`)."""
-    grid = focus_nodes.GRID_NM
-    v = spectral.cie_xyz(grid)[1]
-    total = defocus_dpt + np.asarray(chromatic_difference_dpt(grid, eye.reference_wavelength_nm))
-    radius = 0.5 * eye.pupil_diameter_mm
-    n = 2 * spectral.luminance_node_count(n_channels, defocus_dpt)
-    return focus_nodes.focus_nodes(v, total, radius, n)
 
 
 def _hybrid_nodes(mode: str) -> tuple[np.ndarray, np.ndarray]:
