@@ -32,7 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vrr.bench.table import print_table
+from vrr.bench.repeat import add_repeat, repeat_count
+from vrr.bench.table import Column, print_rows
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread import PSFRequest, psf, psf_rgb, spectral
@@ -176,12 +177,14 @@ def colour_rows(*, quick: bool = False, repeat: int = 1) -> list[dict]:
 
 def print_colour(rows: list[dict]) -> None:
     """Print :func:`colour_rows`' table."""
-    print_table(
-        f"{'pupil':>5} {'D':>4} {'method':<13} {'nodes':>5} {'L1':>7} {'peak':>7} "
-        f"{'s/set':>6} {'cost':>5} ok",
-        (f"{r['pupil_mm']:5.1f} {r['defocus_dpt']:4.1f} {r['method']:<13} {r['nodes']:5d} "
-         f"{r['l1_error']:7.4f} {r['peak_rel_error']:+7.1%} {r['seconds']:6.2f} "
-         f"{r['cost_ratio']:5.2f} {'✓' if r['meets'] else '✗'}" for r in rows),
+    marked = [{**r, "ok": "yes" if r["meets"] else "no"} for r in rows]
+    print_rows(
+        marked,
+        (Column("pupil_mm", "pupil", "5.1f"), Column("defocus_dpt", "D", "4.1f"),
+         Column("method", "method", "<13"), Column("nodes", "nodes", "5d"),
+         Column("l1_error", "L1", "7.4f"), Column("peak_rel_error", "peak", "+7.1%"),
+         Column("seconds", "s/set", "6.2f"), Column("cost_ratio", "cost", "5.2f"),
+         Column("ok", "ok", ">3")),
         title="Colour: psf_rgb sets vs the 5-nm weighted sums (clear chromatic eye, wave PSFs; "
               "cost = time / luminance-old's, same run)",
     )
@@ -189,10 +192,8 @@ def print_colour(rows: list[dict]) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """``vrr bench psf_colour``'s options."""
-    parser.add_argument("--quick", action="store_true",
-                        help="3 mm at 0 and 1 D only, one run each")
-    parser.add_argument("--repeat", type=int, default=2,
-                        help="runs per method, interleaved; the best time counts (default 2)")
+    parser.add_argument("--quick", action="store_true", help="3 mm at 0 and 1 D only, one run")
+    add_repeat(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -201,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rows = colour_rows(quick=args.quick, repeat=1 if args.quick else args.repeat)
+    rows = colour_rows(quick=args.quick, repeat=repeat_count(args))
     print_colour(rows)
     write_csv_rows(out / "psf_colour.csv", rows)
     print(f"wrote {out / 'psf_colour.csv'}")
