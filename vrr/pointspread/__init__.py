@@ -13,7 +13,7 @@ normalisation), :mod:`~vrr.pointspread.wave`, :mod:`~vrr.pointspread.geometric` 
 wavefront evaluation),
 :mod:`~vrr.pointspread.cache` (memory + disk) and :mod:`~vrr.pointspread.spectral` (sRGB
 channel weights and the photopic V(λ) of the luminance mode, from the CIE table), whose
-luminance wavelengths :mod:`~vrr.pointspread.focus_nodes` places by chromatic defocus.
+luminance and retinal wavelengths :mod:`~vrr.pointspread.focus_nodes` places by chromatic defocus.
 :mod:`~vrr.pointspread.sets` computes many planes' sets over worker threads
 (:func:`psf_rgb_planes`). :mod:`~vrr.pointspread.subaperture` splits a geometric PSF by pupil
 cell (for the layered engine).

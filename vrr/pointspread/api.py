@@ -208,17 +208,18 @@ def psf_rgb(
         As :func:`psf`. An :class:`Eye`'s ``chromatic`` mode decides the channels:
         ``"retinal"`` and ``"none"`` give each channel its own PSF; ``"luminance"`` gives all
         three the same PSF, the photopic ``V(λ)``-weighted mean over wavelengths placed by
-        their chromatic defocus, denser where one comes into focus
-        (:mod:`vrr.pointspread.focus_nodes`; up to ``6 n_wavelengths``, fewer beyond 1.25 D of
-        defocus), each with its chromatic defocus (:mod:`vrr.optics.eye`). A
-        :class:`Wavefront` is treated as ``"retinal"`` without chromatic defocus.
+        their chromatic defocus, denser where one comes into focus, as many as the spectral
+        error needs (:mod:`vrr.pointspread.focus_nodes`), each with its chromatic defocus
+        (:mod:`vrr.optics.eye`). A :class:`Wavefront` is treated as ``"retinal"`` without
+        chromatic defocus.
     spectrum : {"cie", "simple"}
-        ``"cie"``: ``n_wavelengths`` wavelengths per channel, weighted by the clipped sRGB
-        colour-matching functions (:mod:`vrr.pointspread.spectral`), each with its own chromatic
-        defocus when ``optics`` is a chromatic :class:`Eye`. ``"simple"``: one wavelength per
-        channel, 700 / 510 / 440 nm.
+        ``"cie"``: wavelengths weighted by the clipped sRGB colour-matching functions
+        (:mod:`vrr.pointspread.spectral`): through a chromatic :class:`Eye` placed by their
+        chromatic defocus like the luminance mode's, else ``n_wavelengths`` equal-weight ones
+        per channel. ``"simple"``: one wavelength per channel, 700 / 510 / 440 nm.
     n_wavelengths : int, default 3
-        Wavelengths per channel for ``"cie"``.
+        Wavelengths per channel for ``"cie"``; through a chromatic :class:`Eye` it scales the
+        count :mod:`~vrr.pointspread.focus_nodes` calibrates (``n_wavelengths / 3`` of it).
     Other parameters
         As :func:`psf`; ``size_px`` (or the automatic field, the largest any wavelength needs)
         is shared by the three channels.

@@ -16,10 +16,12 @@ wavelengths of a channel are ``n`` equal-weight nodes: the midpoints in cumulati
 ``n`` bands that each hold ``1/n`` of the channel's weight (a quadrature of the weighted mean).
 
 The luminance mode weights by the photopic luminous efficiency ``V(λ) = ȳ(λ)`` (CIE 1924, the
-``ȳ`` of the 1931 observer) with the same equal-weight nodes (:func:`luminance_wavelengths`):
-one polychromatic PSF, as the achromatic (luminance) pathway sees the retinal image. Its node
-count falls with the defocus (:func:`luminance_node_count`): the chromatic spread of focus
-(about 0.55 D between the outer nodes) matters less the larger the blur it adds to.
+``ȳ`` of the 1931 observer): one polychromatic PSF, as the achromatic (luminance) pathway sees
+the retinal image. Through a chromatic eye both modes place their wavelengths by chromatic
+defocus (:mod:`vrr.pointspread.focus_nodes`); the equal-weight nodes here
+(:func:`channel_wavelengths`, :func:`luminance_wavelengths`) serve optics without chromatic
+defocus, the ray-traced eye sensor and the hybrid sets, and :func:`luminance_node_count` is the
+luminance mode's count before issue 21 (kept as ``vrr bench psf_colour``'s baseline).
 
 The simple mode uses one wavelength per channel: 700, 510 and 440 nm (one representative
 wavelength per channel; the centroids of the clipped weights above are about 601, 541 and
