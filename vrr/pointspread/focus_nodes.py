@@ -33,6 +33,9 @@ piecewise-linear weight there: the weights sum to the weight's integral over 380
 
 The node count follows the error (:func:`node_count`): it falls as ``S³ / n²`` and the measured
 counts that reach L1 4e-3 and the peak within 2 % of the 5-nm sums fit ``n ≈ 2 S + 1.75 R``.
+Beyond 3 D (:data:`FULL_COUNT_DPT`, outside the calibrated range) :func:`eye_nodes` lets the
+count fall as ``1/|Δ|``, as the rule before issue 21 did beyond 1.25 D: a simulation has many
+far planes, each with a large field.
 
 Before issue 21 the luminance mode used 9 nodes of equal ``V(λ)`` weight from 496 nm: at +1 D
 the wavelength in focus (~436 nm) had none, and the peak was 31-55 % too low.
@@ -76,6 +79,13 @@ COUNT_PER_SPREAD = 2.0
 COUNT_PER_MM = 1.75
 #: Most nodes :func:`node_count` gives.
 MAX_NODES = 64
+#: :func:`eye_nodes`' full count up to this defocus (D; issue 21's range, where the count is
+#: calibrated); beyond, it falls as ``1/|Δ|`` to keep a simulation's many far planes cheap.
+#: Measured at 6 D against the 5-nm sum: 5 nodes 0.0083 (3 mm), 7 nodes 0.0077 (7 mm); the
+#: full count (9, 14) 0.0044 and 0.0027; the count before issue 21 (3) 0.020 and 0.027.
+FULL_COUNT_DPT = 3.0
+#: Fewest nodes beyond :data:`FULL_COUNT_DPT`.
+MIN_NODES = 3
 
 
 def _waves(defocus_dpt: np.ndarray, pupil_radius_mm: float) -> np.ndarray:
@@ -184,19 +194,22 @@ def focus_nodes(
 
 def channel_nodes(
     weights: npt.ArrayLike, defocus_dpt: npt.ArrayLike, pupil_radius_mm: float, *,
-    scale: float = 1.0,
+    scale: float = 1.0, count: int | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """Wavelengths (nm) and weights (each row sums to 1), shape ``(c, n)``, for ``c`` channels.
 
     Each channel (a row of ``weights``, shape ``(c, 801)`` on :data:`GRID_NM`) gets its own
     :func:`focus_nodes`; all take the same count (so the set is one rectangular array):
-    ``ceil(scale · max node_count)`` (``scale`` > 0; :func:`vrr.psf_rgb` passes its
-    ``n_wavelengths / 3``, so the default is the calibrated count).
+    ``count`` if given, else ``ceil(scale · max node_count)`` (``scale`` > 0:
+    :func:`vrr.psf_rgb` passes its ``n_wavelengths / 3``, so the default is the calibrated
+    count).
     """
     rows = np.atleast_2d(np.asarray(weights, dtype=np.float64))
-    scale = positive(scale, "scale")
-    counts = [node_count(row, defocus_dpt, pupil_radius_mm) for row in rows]
-    n = min(MAX_NODES, max(1, math.ceil(scale * max(counts) - 1e-9)))
+    if count is None:
+        scale = positive(scale, "scale")
+        most = max(node_count(row, defocus_dpt, pupil_radius_mm) for row in rows)
+        count = math.ceil(scale * most - 1e-9)
+    n = min(MAX_NODES, max(1, integer(count, "count", minimum=1)))
     nodes = [_exactly(row, defocus_dpt, pupil_radius_mm, n) for row in rows]
     return np.stack([lam for lam, _ in nodes]), np.stack([w for _, w in nodes])
 
@@ -209,15 +222,23 @@ def eye_nodes(
     ``channels`` 1: the luminance mode's ``V(λ)``; 3: the retinal mode's clipped sRGB
     functions (:func:`vrr.pointspread.spectral.srgb_weights`). Each wavelength's defocus is
     ``defocus_dpt`` plus the eye's chromatic difference from its reference wavelength;
-    ``n_wavelengths`` 3 (:func:`vrr.psf_rgb`'s default) gives the calibrated count.
+    ``n_wavelengths`` 3 (:func:`vrr.psf_rgb`'s default) gives the calibrated count. Beyond
+    :data:`FULL_COUNT_DPT` the count is that at its edge times ``FULL_COUNT_DPT / |Δ|`` (at
+    least :data:`MIN_NODES`).
     """
     if channels == 1:
         weight = spectral.cie_xyz(GRID_NM)[1:2]
     else:
         weight = spectral.srgb_weights(GRID_NM)
-    total = defocus_dpt + chromatic_difference_dpt(GRID_NM, eye.reference_wavelength_nm)
+    shift = chromatic_difference_dpt(GRID_NM, eye.reference_wavelength_nm)
+    radius = 0.5 * eye.pupil_diameter_mm
     scale = integer(n_wavelengths, "n_wavelengths", minimum=1) / 3
-    return channel_nodes(weight, total, 0.5 * eye.pupil_diameter_mm, scale=scale)
+    count = None
+    if abs(defocus_dpt) > FULL_COUNT_DPT:
+        edge = math.copysign(FULL_COUNT_DPT, defocus_dpt) + shift
+        most = max(node_count(row, edge, radius) for row in weight)
+        count = max(MIN_NODES, math.ceil(scale * most * FULL_COUNT_DPT / abs(defocus_dpt)))
+    return channel_nodes(weight, defocus_dpt + shift, radius, scale=scale, count=count)
 
 
 def _exactly(
