@@ -149,3 +149,17 @@ def test_bad_grids_are_refused() -> None:
         focus_nodes(-np.ones(GRID_NM.size), np.zeros(GRID_NM.size), 1.5, 5)
     with pytest.raises(ValueError, match="pupil_radius_mm"):
         focus_nodes(np.ones(GRID_NM.size), np.zeros(GRID_NM.size), 0.0, 5)
+
+
+def test_the_count_falls_beyond_the_calibrated_range() -> None:
+    """Beyond 3 D the count falls as 1/|Δ| (half of 3 D's at ±6 D), never below 3."""
+    from vrr.pointspread.focus_nodes import eye_nodes
+
+    eye = vrr.Eye(vrr.Wavefront({}, 7.0, 555.0), chromatic="luminance")
+
+    def count(defocus: float) -> int:
+        return eye_nodes(eye, defocus, 3, 1)[0].shape[1]
+
+    for sign in (1.0, -1.0):
+        assert abs(count(6.0 * sign) - count(3.0 * sign) / 2) <= 1
+    assert count(300.0) == 3
