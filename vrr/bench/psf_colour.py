@@ -205,5 +205,36 @@ def run(args: argparse.Namespace) -> int:
     rows = colour_rows(quick=args.quick, repeat=repeat_count(args))
     print_colour(rows)
     write_csv_rows(out / "psf_colour.csv", rows)
-    print(f"wrote {out / 'psf_colour.csv'}")
+    _plot(rows, out / "psf_colour.png")
+    print(f"wrote {out / 'psf_colour.csv'} and {out / 'psf_colour.png'}")
     return 0
+
+
+def _plot(rows: list[dict], path: Path) -> None:
+    """L1 against the cost ratio, one panel per pupil, the targets as lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from vrr.figures.sheet import save_figure
+
+    pupils = sorted({r["pupil_mm"] for r in rows})
+    fig, axes = plt.subplots(1, len(pupils), figsize=(5.5 * len(pupils), 4.5), squeeze=False)
+    for ax, pupil in zip(axes[0], pupils, strict=True):
+        for method, marker in (("luminance-old", "o"), ("luminance", "*"),
+                               ("retinal-old", "s"), ("retinal", "P")):
+            sel = [r for r in rows if r["method"] == method and r["pupil_mm"] == pupil]
+            ax.scatter([r["cost_ratio"] for r in sel], [r["l1_error"] for r in sel],
+                       marker=marker, s=80, label=method, alpha=0.8)
+        ax.axhline(L1_TARGET, color="k", lw=0.8, ls="--")
+        ax.axvline(2.0, color="k", lw=0.8, ls=":")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("time per set / luminance-old's (same run)")
+        ax.set_title(f"{pupil:g} mm pupil, 0-3 D")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].set_ylabel("L1 vs the 5-nm sum (worst channel)")
+    axes[0][-1].legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=120)
