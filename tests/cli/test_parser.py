@@ -24,6 +24,7 @@ COMMANDS = {
     ("bench", "accuracy"),
     ("bench", "scatter"),
     ("bench", "noise"),
+    ("bench", "psf_colour"),
     ("demo",),
     ("cache",), ("cache", "info"), ("cache", "clear"),
     ("view",),
