@@ -20,7 +20,6 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.checks import one_of
-from vrr.optics.chromatic import chromatic_difference_dpt
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread import focus_nodes, hybrid, spectral
@@ -209,17 +208,18 @@ def psf_rgb(
         As :func:`psf`. An :class:`Eye`'s ``chromatic`` mode decides the channels:
         ``"retinal"`` and ``"none"`` give each channel its own PSF; ``"luminance"`` gives all
         three the same PSF, the photopic ``V(λ)``-weighted mean over wavelengths placed by
-        their chromatic defocus, denser where one comes into focus
-        (:mod:`vrr.pointspread.focus_nodes`; up to ``6 n_wavelengths``, fewer beyond 1.25 D of
-        defocus), each with its chromatic defocus (:mod:`vrr.optics.eye`). A
-        :class:`Wavefront` is treated as ``"retinal"`` without chromatic defocus.
+        their chromatic defocus, denser where one comes into focus, as many as the spectral
+        error needs (:mod:`vrr.pointspread.focus_nodes`), each with its chromatic defocus
+        (:mod:`vrr.optics.eye`). A :class:`Wavefront` is treated as ``"retinal"`` without
+        chromatic defocus.
     spectrum : {"cie", "simple"}
-        ``"cie"``: ``n_wavelengths`` wavelengths per channel, weighted by the clipped sRGB
-        colour-matching functions (:mod:`vrr.pointspread.spectral`), each with its own chromatic
-        defocus when ``optics`` is a chromatic :class:`Eye`. ``"simple"``: one wavelength per
-        channel, 700 / 510 / 440 nm.
+        ``"cie"``: wavelengths weighted by the clipped sRGB colour-matching functions
+        (:mod:`vrr.pointspread.spectral`): through a chromatic :class:`Eye` placed by their
+        chromatic defocus like the luminance mode's, else ``n_wavelengths`` equal-weight ones
+        per channel. ``"simple"``: one wavelength per channel, 700 / 510 / 440 nm.
     n_wavelengths : int, default 3
-        Wavelengths per channel for ``"cie"``.
+        Wavelengths per channel for ``"cie"``; through a chromatic :class:`Eye` it scales the
+        count :mod:`~vrr.pointspread.focus_nodes` calibrates (``n_wavelengths / 3`` of it).
     Other parameters
         As :func:`psf`; ``size_px`` (or the automatic field, the largest any wavelength needs)
         is shared by the three channels.
@@ -314,12 +314,12 @@ def _set_plan(
         weights = np.ones((3, 1))
     else:
         wavelengths, weights = spectral.channel_wavelengths(n_wavelengths)
+        if mode == "retinal" and isinstance(optics, Eye):  # nodes by chromatic defocus
+            wavelengths, weights = focus_nodes.eye_nodes(optics, defocus_dpt, n_wavelengths, 3)
     if mode == "luminance":
         # one photopic-weighted PSF for all three channels, its wavelengths placed by their
-        # chromatic defocus (vrr.pointspread.focus_nodes), at most twice as many as the three
-        # channels would use together
-        nodes, node_weights = _luminance_nodes(optics, defocus_dpt, wavelengths.size)
-        wavelengths, weights = nodes[None, :], node_weights[None, :]
+        # chromatic defocus (vrr.pointspread.focus_nodes), as many as its error needs
+        wavelengths, weights = focus_nodes.eye_nodes(optics, defocus_dpt, n_wavelengths, 1)
     options = dict(option_items)
     hybrid_set = options["method"] == "hybrid" and isinstance(optics, Eye) and spectrum == "cie"
     if hybrid_set:
@@ -335,20 +335,6 @@ def _set_plan(
     weights.flags.writeable = False
     key = _set_key(mode, requests, weights)
     return mode, wavelengths, weights, tuple(requests), hybrid_set, key
-
-
-def _luminance_nodes(
-    eye: Eye, defocus_dpt: float, n_channels: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """The luminance mode's wavelengths and weights: V(λ) nodes placed by chromatic defocus,
-    twice :func:`spectral.luminance_node_count` of them (the cost budget of issue 21: the
-    spectral error still falls as ``n⁻²`` there, :mod:`vrr.pointspread.focus_nodes`)."""
-    grid = focus_nodes.GRID_NM
-    v = spectral.cie_xyz(grid)[1]
-    total = defocus_dpt + np.asarray(chromatic_difference_dpt(grid, eye.reference_wavelength_nm))
-    radius = 0.5 * eye.pupil_diameter_mm
-    n = 2 * spectral.luminance_node_count(n_channels, defocus_dpt)
-    return focus_nodes.focus_nodes(v, total, radius, n)
 
 
 def _hybrid_nodes(mode: str) -> tuple[np.ndarray, np.ndarray]:
