@@ -25,7 +25,11 @@ its default luminance mode, ``auto`` PSFs, occlusion + behind, focus 20/160) wit
 empty PSF cache folder) and a warm PSF cache at the default level tolerance, warm at 0.05 and
 without pyramid levels, next to
 the floor measured in the same run: three full-frame ``rfft2`` + ``irfft2`` pairs per plane
-used.
+used. Then the PSF request's two paths (``vrr.simulate``'s ``psf_pitch``: ``"frame"``, every
+PSF at 0.5′ and resampled onto its level, the way before; ``"level"``, the level chosen first
+and the PSFs computed at its pitch) for the emmetrope and ``keratoconus``, cold and warm, with
+the PSNR of one path's frame against the other's and each time in *machine units*
+(:func:`machine_unit_s`, measured in the same process before and after).
 """
 
 from __future__ import annotations
@@ -54,7 +58,9 @@ MODES = (("sum", "sum", False), ("occlusion", "occlusion", False), ("behind", "o
 #: Margin of the full-size road's input, px (returned as overscan: the frame is 1024 x 768).
 FULL_OVERSCAN_PX = 8
 FIELDS = ("case", "method", "step_dpt", "level_tolerance", "spp", "planes", "seconds", "psnr_db",
-          "ssim", "truth")
+          "ssim", "truth", "machine_units")
+#: Eyes of the full road's PSF-pitch comparison (name, pupil mm or None for the eye's own).
+PITCH_EYES = (("emmetrope", 4.0), ("keratoconus", None))
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -196,6 +202,12 @@ def fft_floor_s(shape: tuple[int, int], planes: int, *, repeat: int = 3) -> floa
     return best
 
 
+def machine_unit_s() -> float:
+    """The machine unit, s: ten full-frame (3 × 768 × 1024 float32) ``rfft2`` + ``irfft2``
+    pairs, best of three (:func:`fft_floor_s`), timed in the calling process."""
+    return fft_floor_s((768, 1024), 10)
+
+
 def _full_size(args, rows: list[dict]) -> None:
     import vrr
     from vrr.bench.render_cache import cached_render
@@ -213,6 +225,46 @@ def _full_size(args, rows: list[dict]) -> None:
     # cold means cold on disk too: a fresh, empty PSF cache folder for these runs
     with tempfile.TemporaryDirectory(prefix="vrr-bench-psf-") as fresh, cache_folder(fresh):
         _time_full_road(rows, base, front, depth, behind, focus, eye)
+    _compare_psf_pitch(rows, base, front, depth, behind, focus)
+
+
+def _compare_psf_pitch(rows, base, front, depth, behind, focus) -> None:
+    """The full road with ``psf_pitch="frame"`` (before) and ``"level"``, cold and warm, per
+    eye of :data:`PITCH_EYES`, in seconds and machine units, and the PSNR between the two."""
+    import vrr
+    from vrr.layered.level_choice import plane_level
+    from vrr.pointspread import clear_cache
+
+    unit = machine_unit_s()
+    print(f"  machine unit (10 full-frame rfft2+irfft2 pairs): {unit:.3f} s", flush=True)
+    view = dict(focus_distance_m=focus, behind=behind, progress=False,
+                overscan_px=FULL_OVERSCAN_PX)
+    for name, pupil in PITCH_EYES:
+        eye = vrr.load_eye(name) if pupil is None else vrr.load_eye(name, pupil_diameter_mm=pupil)
+        frames = {}
+        for mode in ("frame", "level"):
+            clear_cache()
+            plane_level.cache_clear()
+            with tempfile.TemporaryDirectory(prefix="vrr-bench-psf-") as fresh, \
+                    cache_folder(fresh):
+                frames[mode], cold = _timed(vrr.simulate, front, depth, eye, psf_pitch=mode,
+                                            **view)
+                warm = min(_timed(vrr.simulate, front, depth, eye, psf_pitch=mode, **view)[1]
+                           for _ in range(2))
+            for label, seconds in (("cold", cold), ("warm", warm)):
+                rows.append({**base, "method": f"vrr auto behind, {name}, psf_pitch={mode}, "
+                             f"{label}", "level_tolerance": DEFAULT_LEVEL_TOLERANCE,
+                             "seconds": round(seconds, 3),
+                             "machine_units": round(seconds / unit, 2)})
+            print(f"  {name} psf_pitch={mode}: cold {cold:.2f} s ({cold / unit:.2f} units), "
+                  f"warm {warm:.2f} s ({warm / unit:.2f} units)", flush=True)
+        psnr, _ = display_scores(frames["level"], frames["frame"])
+        print(f"  {name}: the level path's frame against the frame path's: {psnr:.1f} dB",
+              flush=True)
+    after = machine_unit_s()
+    rows.append({**base, "method": "machine unit: 10 full-frame rfft2+irfft2 pairs (before, "
+                 "after)", "seconds": f"{unit:.3f} {after:.3f}", "machine_units": 1.0})
+    print(f"  machine unit after: {after:.3f} s", flush=True)
 
 
 def _time_full_road(rows, base, front, depth, behind, focus, eye) -> None:
@@ -271,7 +323,8 @@ def run(args: argparse.Namespace) -> int:
         _full_size(args, rows)
     table = out / "simulate.csv"
     write_csv_rows(table, rows, fields=list(FIELDS))
-    _plot(rows, out / "simulate.png", names)
+    if names:  # (--cases "" times only the full-size road)
+        _plot(rows, out / "simulate.png", names)
     print(f"wrote {table} and {out / 'simulate.png'} in {time.perf_counter() - started:.0f} s")
     return 0
 

@@ -51,6 +51,9 @@ _EPS_COVERAGE = 1e-6
 KernelOfPlane = Callable[..., npt.NDArray[np.float64]]
 #: ``kernels_of_planes(js, done, *, levels=None)``: the same for many planes at once
 KernelsOfPlanes = Callable[..., Sequence[npt.NDArray[np.float64]]]
+#: ``levels_of_planes(js, tolerance)``: each plane's ``(level, bound)``, chosen before its PSFs
+#: are asked for (:func:`vrr.layered.level_choice.plane_levels`)
+LevelsOfPlanes = Callable[[list[int], float], Sequence[tuple[int, float]]]
 #: Pyramid levels chosen so far, ``(level, bound)`` by PSF content and tolerance (_plane_blur)
 _LEVELS: dict[tuple, tuple[int, float]] = {}
 _LEVELS_HELD = 4096
@@ -92,6 +95,7 @@ def composite(
     aperture_weights: Sequence[float] | None = None,
     separate_planes: int = 1,
     kernels_of_planes: KernelsOfPlanes | None = None,
+    levels_of_planes: LevelsOfPlanes | None = None,
 ) -> npt.NDArray[np.float32]:
     """Blur and composite an RGB + vergence image plane by plane (:mod:`vrr.layered.occlusion`).
 
@@ -125,7 +129,17 @@ def composite(
         ``kernels_of_planes(planes, done) -> list`` of the PSFs of the plane indices ``planes``
         at once, calling ``done()`` as each is ready (``vrr.simulate`` passes vrr's engine's,
         :func:`vrr.pointspread.psf_rgb_planes`, which computes them over threads); replaces
-        ``kernel_of_plane`` when given.
+        ``kernel_of_plane`` when given. It takes ``levels=`` (one pyramid level per plane) and
+        then returns each plane's PSFs integrated at its level's pitch.
+    levels_of_planes : callable, optional
+        ``levels_of_planes(planes, level_tolerance) -> [(level, bound), ...]``: each plane's
+        pyramid level chosen before its PSFs are asked for
+        (:func:`vrr.layered.level_choice.plane_levels`). With ``kernels_of_planes`` the PSFs
+        are then asked for at those levels' pitches and convolved as they come; with
+        ``kernel_of_plane`` (PSFs at the frame's pitch: a caller's own, or the sub-apertures')
+        they are resampled onto the levels (:func:`vrr.layered.pyramid.coarse_kernels`).
+        Without it each level is chosen from the frame-pitch PSFs' MTF
+        (:func:`vrr.layered.pyramid.choose_level`).
 
     Returns
     -------
@@ -142,10 +156,20 @@ def composite(
         if occlusion else []
     used = used_planes([(lower, t)] + [(lo, tt) for _, lo, tt, _ in layers], planes_dpt.size)
     kernels: dict[int, np.ndarray] = {}
+    planes = [int(j) for j in used]
+    # (level, bound) of the planes whose level is chosen before their PSFs; None: chosen from
+    # their MTF (vrr.layered.level_choice)
+    chosen: dict[int, tuple[int, float] | None] = dict.fromkeys(planes)
+    if levels_of_planes is not None and level_tolerance > 0.0:
+        chosen = {j: None if c is None else (int(c[0]), float(c[1])) for j, c in
+                  zip(planes, levels_of_planes(planes, level_tolerance), strict=True)}
+    # the planes whose PSFs are asked for at their level's pitch
+    at_level = {j: kernels_of_planes is not None and chosen[j] is not None and chosen[j][0] > 0
+                for j in planes}
     with _progress(used.size, "vrr simulate: PSFs", progress) as bar:
-        planes = [int(j) for j in used]
         if kernels_of_planes is not None:
-            given = kernels_of_planes(planes, bar.update)
+            given = kernels_of_planes(planes, bar.update, levels=[
+                chosen[j][0] if at_level[j] else 0 for j in planes])
         else:
             given = []
             for j in planes:
@@ -154,7 +178,10 @@ def composite(
         for j, k in zip(planes, given, strict=True):
             kernels[j] = _check_kernel(k, j) if aperture_weights is None else \
                 np.stack([_check_kernel(one, j) for one in k])
-    n_max = max(k.shape[-1] for k in kernels.values())
+    # the planes' PSFs in the frame's pixels (those asked for at a level's pitch spread over
+    # 2**level times as many)
+    scales = {j: 2 ** chosen[j][0] if at_level[j] else 1 for j in kernels}
+    n_max = max(_frame_side(k.shape[-1], scales[j]) for j, k in kernels.items())
     require(
         estimate_memory_bytes((height, width), n_max, compositing),
         f"simulating a {width}x{height} image with PSFs up to {n_max} px across",
@@ -163,10 +190,12 @@ def composite(
     whole = kernels if aperture_weights is None else {
         j: np.tensordot(np.asarray(aperture_weights, dtype=np.float64), k, axes=1)
         for j, k in kernels.items()}
+    whole = {j: _on_frame_pixels(k, scales[j]) for j, k in whole.items()}
     warn_approximate_border(approximate_border_px(whole, lower, t, overscan_px=overscan_px),
                             overscan_px=overscan_px, mode=edge, stacklevel=stacklevel)
+    levels = {j: None if chosen[j] is None else (*chosen[j], at_level[j]) for j in kernels}
     args = (rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes, occlusion,
-            level_tolerance, progress, on_plane, separate_planes, edge, overscan_px)
+            (level_tolerance, levels), progress, on_plane, separate_planes, edge, overscan_px)
     if aperture_weights is None:
         colour, coverage = _accumulate(kernels, *args)
     else:
@@ -190,11 +219,12 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
                 occlusion, level_tolerance, progress, on_plane, separate_planes, edge, overscan):
     """Blur and composite every plane; the frame's colour sum and coverage, channel-first."""
     height, width = vergence_dpt.shape
-    blurs = {j: _plane_blur(k, level_tolerance) for j, k in kernels.items()}
+    tolerance, levels = level_tolerance
+    blurs = {j: _plane_blur(k, tolerance, levels[j]) for j, k in kernels.items()}
     # a plane's light reaches its PSF's radius, plus two coarse pixels on a coarse level (the
     # coarse PSF's rounding and the bilinear interpolation)
-    radius = {j: b.kernels.shape[-1] // 2 + (2 * b.scale if b.level else 0)
-              for j, b in blurs.items()}
+    radius = {j: _frame_side(b.kernels.shape[-1], _own_scale(b)) // 2
+              + (2 * b.scale if b.level else 0) for j, b in blurs.items()}
     domain = Domain.padded(rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
                             margin=max(radius.values()),
                             block=max(b.scale for b in blurs.values()), edge=edge,
@@ -242,7 +272,8 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
                 on_plane(PlaneRecord(
                     plane=j, vergence_dpt=float(planes_dpt[j]),
                     window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
-                    psf_px=int(plane.kernels.shape[-1]), shared=counts[0], colour=counts[1],
+                    psf_px=_frame_side(plane.kernels.shape[-1], _own_scale(plane)),
+                    shared=counts[0], colour=counts[1],
                     seconds=time.perf_counter() - started, level=plane.level,
                     level_error=plane.bound,
                 ))
@@ -307,10 +338,52 @@ def _whole_blocks(win, s: int) -> tuple[slice, slice]:
     return tuple(slice(w.start // s * s, -(-w.stop // s) * s) for w in win)  # type: ignore
 
 
-def _plane_blur(kernel: np.ndarray, tolerance: float) -> PlaneBlur:
+@dataclass(frozen=True)
+class _AtLevel(PlaneBlur):
+    """A plane's PSFs asked for at its level's pitch: convolved as they are, not resampled."""
+
+    @property
+    def reach(self) -> int:
+        return self.kernels.shape[-1] // 2
+
+    @property
+    def level_kernels(self) -> np.ndarray:
+        return self.kernels
+
+
+def _own_scale(blur: PlaneBlur) -> int:
+    """Frame pixels per pixel of the blur's PSFs (its level's scale if asked for there)."""
+    return blur.scale if isinstance(blur, _AtLevel) else 1
+
+
+def _frame_side(n: int, scale: int) -> int:
+    """Side, in frame pixels, of an odd ``n``-pixel PSF whose pixels are ``scale`` frame
+    pixels wide."""
+    return (n // 2) * scale * 2 + 1
+
+
+def _on_frame_pixels(kernel: np.ndarray, scale: int) -> np.ndarray:
+    """A PSF on pixels ``scale`` frame pixels wide spread evenly over frame pixels (an odd
+    side; for the border's reach, :func:`vrr.layered.border.approximate_border_px`)."""
+    if scale == 1:
+        return kernel
+    fine = np.repeat(np.repeat(kernel, scale, axis=-1), scale, axis=-2) / float(scale * scale)
+    side = _frame_side(kernel.shape[-1], scale)
+    lo = (fine.shape[-1] - side) // 2
+    return fine[..., lo : lo + side, lo : lo + side]
+
+
+def _plane_blur(kernel: np.ndarray, tolerance: float,
+                chosen: tuple[int, float, bool] | None = None) -> PlaneBlur:
+    """Plane's PSFs and level: ``chosen = (level, bound, at_level)`` when the level was chosen
+    before the PSFs were asked for (``at_level``: they are at its pitch), else chosen here
+    from their MTF."""
     distinct = 1 if np.array_equal(kernel[0], kernel[1]) and np.array_equal(kernel[0], kernel[2]) \
         else 3
     kernels = np.ascontiguousarray(kernel[:distinct])
+    if chosen is not None:
+        level, bound, at_level = chosen
+        return (_AtLevel if at_level and level > 0 else PlaneBlur)(kernels, level, bound)
     # the level is a pure function of the PSFs and the tolerance, so it is memoised under their
     # content: a simulation meets the same PSFs on every frame, and the MTF behind the choice
     # cost 0.1 s of the full road's 1.2 s (hashing its 40 planes' PSFs costs a few ms)

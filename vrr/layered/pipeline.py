@@ -29,6 +29,7 @@ from vrr.layered.compositing import (
     PlaneRecord,
     composite,
 )
+from vrr.layered.level_choice import plane_levels
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_for
 from vrr.layered.planes import jnd_step_dpt, plane_vergences, vergence_from_depth
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, MAX_LEVEL
@@ -39,6 +40,8 @@ from vrr.pointspread import METHODS, psf_rgb_planes
 __all__ = ["simulate", "planes_for", "sharp_vergence_dpt"]
 
 _CALLER_OF_SIMULATE = 4
+#: Where vrr's own PSFs are computed (:func:`simulate`'s ``psf_pitch``).
+PSF_PITCHES = ("level", "frame")
 
 KernelProvider = Callable[[float], npt.NDArray[np.float64]]
 
@@ -91,6 +94,7 @@ def simulate(
     level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
     subapertures: int | str = 1,
     scatter: bool | None = None,
+    psf_pitch: str = "level",
 ) -> npt.NDArray[np.float32]:
     """What ``eye`` sees of a colour + depth image while focusing at ``focus_distance_m``.
 
@@ -127,7 +131,8 @@ def simulate(
         behind blurred foreground edges (else it is filled by pull-push).
     kernels : callable, optional
         ``kernels(defocus_dpt) -> (3, n, n)`` PSFs replacing ``vrr.psf_rgb`` (for custom or
-        analytic PSFs).
+        analytic PSFs), at the frame's pitch: on a coarse pyramid level they are resampled
+        (:func:`vrr.layered.pyramid.coarse_kernels`).
     progress : bool, optional
         Progress bar over planes on stderr (default: only on a terminal).
     on_plane : callable, optional
@@ -157,6 +162,12 @@ def simulate(
         The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over
         the composited image and its margin. Default: on for an eye that states ``age_years``
         or ``straylight_log_s``; ``False`` turns it off.
+    psf_pitch : {"level", "frame"}, default "level"
+        ``"level"``: each plane's pyramid level is chosen first
+        (:func:`vrr.layered.level_choice.plane_level`) and vrr's PSFs are computed at that
+        level's pitch (``pitch_arcmin × 2**level``) and convolved as they are. ``"frame"``:
+        every PSF at the frame's pitch, the level chosen from its MTF and the PSF resampled
+        onto it (the way before; kept for comparison, ``vrr bench simulate``).
 
     Returns
     -------
@@ -187,7 +198,7 @@ def simulate(
     prepared = _prepare(
         rgb, depth_m, eye, focus_distance_m=focus_distance_m, pitch_arcmin=pitch_arcmin,
         step_dpt=step_dpt, max_dpt=max_dpt, compositing=compositing, method=method,
-        behind=behind, kernels=kernels,
+        behind=behind, kernels=kernels, psf_pitch=psf_pitch,
     )
     glare = eye_glare(eye, scatter)
     grid = _grid(subapertures, eye, prepared, focus_distance_m, pitch_arcmin)
@@ -234,7 +245,7 @@ def _grid(subapertures, eye: Eye, prepared: dict, focus_distance_m: float,
 
 def _prepare(
     rgb, depth_m, eye, *, focus_distance_m, pitch_arcmin=0.5, step_dpt=0.25, max_dpt="auto",
-    compositing="occlusion", method="auto", behind=None, kernels=None,
+    compositing="occlusion", method="auto", behind=None, kernels=None, psf_pitch="level",
 ) -> dict:
     """Validate :func:`simulate`'s arguments and return :func:`composite`'s."""
     image = _image(rgb, "rgb")
@@ -250,6 +261,7 @@ def _prepare(
     step = _step(step_dpt, eye)
     one_of(compositing, "compositing", COMPOSITING_MODES)
     one_of(method, "method", METHODS)
+    one_of(psf_pitch, "psf_pitch", PSF_PITCHES)
     layers = []
     for i, item in enumerate(behind or ()):
         try:
@@ -294,6 +306,12 @@ def _prepare(
                 out[i] = k
         return out
 
+    def levels_of_planes(js, tolerance: float) -> list[tuple[int, float]]:
+        # chosen from the PSF of each set's sharpest wavelength at the frame's pitch
+        # (vrr.layered.level_choice), before the sets are asked for at the levels' pitches
+        return plane_levels(eye, [defocus_of(j) for j in js], pitch_arcmin=pitch,
+                            tolerance=tolerance, method=method)
+
     def kernel_of_plane(j: int, level: int = 0) -> npt.NDArray[np.float64]:
         if kernels is not None:
             if level != 0:
@@ -305,6 +323,7 @@ def _prepare(
     return dict(
         rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
         kernels_of_planes=None if kernels is not None else kernels_of_planes,
+        levels_of_planes=levels_of_planes if kernels is None and psf_pitch == "level" else None,
         compositing=compositing, behind=layers, exempt_planes=exempt_planes_for(step),
         separate_planes=separate_planes_for(step),
     )

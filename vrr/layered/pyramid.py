@@ -28,6 +28,7 @@ __all__ = [
     "DEFAULT_LEVEL_TOLERANCE",
     "MAX_LEVEL",
     "choose_level",
+    "level_of_spectrum",
     "downsample",
     "coarse_kernels",
     "upsample",
@@ -55,9 +56,9 @@ def _mtf(kernels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return spectrum, fy, fx
 
 
-def _bound(spectrum, fy, fx, s: int) -> float:
+def _bound(spectrum, fy, fx, s: int, power: int = 5) -> float:
     def h(f):
-        return np.sinc(s * f) ** 5
+        return np.sinc(s * f) ** power
 
     band = (np.abs(fy) <= 0.5 / s) & (np.abs(fx) <= 0.5 / s)
     inside = spectrum * np.abs(1.0 - h(fy) * h(fx))
@@ -70,13 +71,26 @@ def choose_level(kernels: npt.ArrayLike, tolerance: float) -> tuple[int, float]:
     k = np.asarray(kernels, dtype=np.float64)
     if tolerance <= 0.0 or k.shape[-1] < 2 * _MIN_COARSE_PX:
         return 0, 0.0
-    spectrum, fy, fx = _mtf(k)
+    return level_of_spectrum(*_mtf(k), k.shape[-1], tolerance)
+
+
+def level_of_spectrum(spectrum: np.ndarray, fy: np.ndarray, fx: np.ndarray, n_px: int,
+                      tolerance: float, *, at_level: bool = False) -> tuple[int, float]:
+    """:func:`choose_level` from an MTF ``spectrum`` sampled at ``fy`` × ``fx`` (cycles per
+    frame pixel, shapes ``(ny, 1)`` and ``(1, nx)``) of a PSF ``n_px`` wide.
+
+    ``at_level``: the PSF is integrated over the level's own pixels (asked for at its pitch)
+    instead of splatted onto them from the frame's, so the transfer function of the steps is
+    ``sinc⁴(s f)`` (box average, coarse pixel, bilinear interpolation) instead of ``sinc⁵``.
+    """
     best = (0, 0.0)
+    if tolerance <= 0.0 or n_px < 2 * _MIN_COARSE_PX:
+        return best
     for level in range(1, MAX_LEVEL + 1):
         s = 2**level
-        if k.shape[-1] / s < _MIN_COARSE_PX:
+        if n_px / s < _MIN_COARSE_PX:
             break
-        bound = _bound(spectrum, fy, fx, s)
+        bound = _bound(spectrum, fy, fx, s, 4 if at_level else 5)
         if bound > tolerance:
             break
         best = (level, bound)

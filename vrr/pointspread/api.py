@@ -25,9 +25,17 @@ from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread import focus_nodes, hybrid, spectral
 from vrr.pointspread.cache import CacheStats, PSFCache, resolve_cache_dir
-from vrr.pointspread.engine import MAX_GROWTH, evaluate, grown_field_px, planned_field_px
+from vrr.pointspread.engine import (
+    AUTO_HYBRID_MIN_PITCH_ARCMIN,
+    MAX_GROWTH,
+    evaluate,
+    grown_field_px,
+    hybrid_suits,
+    planned_field_px,
+)
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import DEFAULT_TOLERANCE, PSFInfo, PSFRequest
+from vrr.pointspread.wave import defocus_blur_rad
 from vrr.units import ARCMIN_RAD
 
 __all__ = ["psf", "psf_rgb", "compute_psf", "clear_cache", "cache_stats", "SPECTRA"]
@@ -325,6 +333,10 @@ def _set_plan(
     if hybrid_set:
         # one shared ray set per channel integrates many wavelengths (vrr.pointspread.hybrid)
         wavelengths, weights = _hybrid_nodes(mode)
+    elif options["method"] == "auto" and isinstance(optics, Eye) and spectrum == "cie":
+        # at a coarse pyramid level's pitch, a blur of many waves: the hybrid on the set's own
+        # nodes (engine.hybrid_suits)
+        hybrid_set = _auto_hybrid(optics, defocus_dpt, wavelengths, options)
     requests = [
         PSFRequest.from_optics(optics, defocus_dpt=defocus_dpt, wavelength_nm=float(lam), **options)
         for lam in wavelengths.ravel()
@@ -335,6 +347,17 @@ def _set_plan(
     weights.flags.writeable = False
     key = _set_key(mode, requests, weights)
     return mode, wavelengths, weights, tuple(requests), hybrid_set, key
+
+
+def _auto_hybrid(eye: Eye, defocus_dpt: float, wavelengths: np.ndarray, options: dict) -> bool:
+    """Whether ``auto`` takes the hybrid for this set (:func:`~vrr.pointspread.engine.
+    hybrid_suits`, from the node of least RMS wavefront error)."""
+    if options["pitch_arcmin"] < AUTO_HYBRID_MIN_PITCH_ARCMIN:
+        return False
+    fronts = [eye.wavefront_at(defocus_dpt, float(lam)) for lam in np.ravel(wavelengths)]
+    sharpest = min(fronts, key=lambda wf: wf.rms_um / wf.wavelength_nm)
+    return hybrid_suits(rms_waves=sharpest.rms_um * 1e3 / sharpest.wavelength_nm,
+                        blur_rad=defocus_blur_rad(sharpest), pitch_arcmin=options["pitch_arcmin"])
 
 
 def _luminance_nodes(
@@ -394,7 +417,9 @@ def _hybrid_channels(
     for c in range(channels):
         outside, rays, mean_nm = details[c]
         infos.append([PSFInfo(
-            method="hybrid", requested=first.method, reason="requested (polychromatic set)",
+            method="hybrid", requested=first.method,
+            reason="requested (polychromatic set)" if first.method == "hybrid"
+            else "auto: a blur of many waves at a coarse pitch (polychromatic set)",
             engine="rays+fft", size_px=n, pitch_arcmin=first.pitch_arcmin,
             wavelength_nm=mean_nm, pupil_diameter_mm=wf.pupil_diameter_mm,
             energy_outside=outside, tolerance=first.tolerance, pupil_samples=0, oversample=1,

@@ -31,7 +31,7 @@ from vrr.pointspread.request import (
 from vrr.pointspread.wave import WavePlan, plan_wave, subsamples, wave_intensity
 from vrr.units import ARCMIN_RAD
 
-__all__ = ["choose_method", "evaluate", "planned_field_px", "grown_field_px"]
+__all__ = ["choose_method", "hybrid_suits", "evaluate", "planned_field_px", "grown_field_px"]
 
 logger = logging.getLogger("vrr.psf")
 
@@ -55,6 +55,22 @@ AUTO_MIN_RMS_WAVES = 50.0
 AUTO_MIN_TOLERANCE = 0.01
 #: Field grows by at most this many re-computations to meet the tolerance.
 MAX_GROWTH = 3
+#: ``auto`` takes the polychromatic hybrid for a set (:func:`vrr.pointspread.psf_rgb`) asked
+#: for at a pitch of at least this many arcmin (a coarse pyramid level's: the layered engine
+#: measures its error per spatial frequency, :mod:`vrr.layered.pyramid`) ...
+AUTO_HYBRID_MIN_PITCH_ARCMIN = 1.0
+#: ... when its sharpest wavelength node's wavefront error is at least this many waves RMS ...
+AUTO_HYBRID_MIN_RMS_WAVES = 15.0
+#: ... and its defocus blurs over at least this radius in those pixels. Then its transfer
+#: function is within :data:`AUTO_HYBRID_TRANSFER_ERROR` of the wave set's at every frequency
+#: (the largest ``|DFT|`` of the two PSFs' difference; ``vrr bench simulate``'s calibration in
+#: docs/guide/psf-accuracy.md: 0.004-0.008 on keratoconus at 7-10 D and 2-16′; 0.010-0.015 on
+#: the 4 mm emmetrope at 4-10 D, 5-10 waves; 0.04-0.19 below 3 px), though its L1 error stays
+#: 0.03-0.05: the Fresnel ringing is not averaged away by pixels a few times smaller than the
+#: blur, only its effect on the transfer function is small.
+AUTO_HYBRID_MIN_BLUR_PX = 4.0
+#: The hybrid set's largest transfer-function error where ``auto`` takes it (above).
+AUTO_HYBRID_TRANSFER_ERROR = 0.01
 
 
 # ------------------------------------------------------------------------ method choice
@@ -80,6 +96,15 @@ def choose_method(
         f"tolerance {tolerance:g} (needs >= {AUTO_MIN_TOLERANCE:g})"
     )
     return ("geometric" if geometric else "wave"), reason
+
+
+def hybrid_suits(*, rms_waves: float, blur_rad: float, pitch_arcmin: float) -> bool:
+    """Whether ``auto`` takes the polychromatic hybrid for a set (see
+    :data:`AUTO_HYBRID_MIN_PITCH_ARCMIN`): ``rms_waves`` and ``blur_rad`` (the defocus term's
+    blur radius) of the set's sharpest node, at ``pitch_arcmin``."""
+    return (pitch_arcmin >= AUTO_HYBRID_MIN_PITCH_ARCMIN
+            and rms_waves >= AUTO_HYBRID_MIN_RMS_WAVES
+            and blur_rad / (pitch_arcmin * ARCMIN_RAD) >= AUTO_HYBRID_MIN_BLUR_PX)
 
 
 # ------------------------------------------------------------------------ one PSF

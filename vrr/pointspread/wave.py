@@ -48,8 +48,10 @@ import scipy.fft as sfft
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.pupil_samples import pupil_field, pupil_rows
+from vrr.units import ARCMIN_RAD
 
-__all__ = ["WavePlan", "plan_wave", "subsamples", "nyquist_subsamples", "wave_intensity"]
+__all__ = ["WavePlan", "plan_wave", "subsamples", "nyquist_subsamples", "wave_intensity",
+           "defocus_blur_rad"]
 
 #: The DFT period λ/du is at least this times the computed field, so replicas stay outside it.
 #: Against the quadrature reference (``vrr bench psf``) 1.25 left ~1e-3 of L1 from the
@@ -69,6 +71,12 @@ _MFT_COST_PER_MAC = 0.4
 #: alone blurs over this radius (pixels), ... (40 px took 2 D at 6 mm coarse, L1 7e-3 against
 #: the quadrature reference; 60 px keeps every pupil up to 7 mm at <= 2 D on the Nyquist rate)
 COARSE_MIN_BLUR_PX = 60.0
+#: ... pixels of at most this pitch, arcmin: at a coarser pitch (a PSF asked for at a pyramid
+#: level's pitch) the blur is still counted in pixels of this size, as the rim's aliased fine
+#: fringes that set the limit are summed over the larger pixels. Measured against the Nyquist
+#: rate on the same field at 2-8': L1 <= 8e-4 (4 and 6 mm, 3-10 D; 1e-4 to 2.7e-3 at 0.5'),
+#: where counting coarse pixels would have kept the Nyquist rate at 1.3-2x the time
+COARSE_REFERENCE_PITCH_ARCMIN = 0.5
 #: ... its coefficient is this many times the RMS of the other non-tilt terms, ...
 COARSE_DEFOCUS_RATIO = 3.0
 #: ... and the tolerance is at least this. The L1 cost against the Nyquist-rate PSF on the same
@@ -171,7 +179,8 @@ def subsamples(
     c = wavefront.coefficients_um
     c20 = abs(wavefront.coefficient(2, 0))
     others = math.sqrt(float(np.sum(c[3:4] ** 2) + np.sum(c[5:] ** 2)))
-    blur_px = 4.0 * math.sqrt(3.0) * c20 * 1e-3 / wavefront.pupil_radius_mm / pitch_rad
+    counted_rad = min(pitch_rad, COARSE_REFERENCE_PITCH_ARCMIN * ARCMIN_RAD)
+    blur_px = defocus_blur_rad(wavefront) / counted_rad
     coarse = (
         tolerance >= COARSE_MIN_TOLERANCE
         and blur_px >= COARSE_MIN_BLUR_PX
@@ -181,6 +190,13 @@ def subsamples(
         return full
     amplitude = max(1, math.ceil(diameter * pitch_rad / wavelength_mm - 1e-9))
     return min(full, max(2, amplitude))
+
+
+def defocus_blur_rad(wavefront: Wavefront) -> float:
+    """Radius of the defocus term's blur, rad: the largest slope of ``c₂₀ √3 (2ρ² − 1)``,
+    ``4√3 |c₂₀| / R`` (µm over mm)."""
+    return 4.0 * math.sqrt(3.0) * abs(wavefront.coefficient(2, 0)) * 1e-3 \
+        / wavefront.pupil_radius_mm
 
 
 def fine_samples(n_px: int, q: int) -> int:
