@@ -76,19 +76,23 @@ def plane_level(
         return 0, 0.0
     if method != "auto" or not isinstance(optics, Eye):
         return None
-    from vrr.pointspread.api import _hybrid_channels, _set_plan
+    from vrr.pointspread.api import _hybrid_channels, _set_plan, sharpest_node
+    from vrr.pointspread.engine import hybrid_suits
+
+    options = (("pitch_arcmin", pitch_arcmin), ("method", "auto"), ("size_px", None),
+               ("tolerance", DEFAULT_TOLERANCE), ("n_rays", PROBE_RAYS))
+    _, wavelengths, weights, requests, _, _ = _set_plan(optics, float(defocus_dpt), "cie", 3,
+                                                        options)
+    # the set's nodes do not depend on the pitch: auto's choice on each level is arithmetic
+    rms_waves, blur_rad = sharpest_node(optics, float(defocus_dpt), wavelengths)
 
     def hybrid_at(level: int) -> bool:
-        options = (("pitch_arcmin", pitch_arcmin * 2**level), ("method", "auto"),
-                   ("size_px", None), ("tolerance", DEFAULT_TOLERANCE), ("n_rays", None))
-        return _set_plan(optics, float(defocus_dpt), "cie", 3, options)[4]
+        return hybrid_suits(rms_waves=rms_waves, blur_rad=blur_rad,
+                            pitch_arcmin=pitch_arcmin * 2**level)
 
     coarsest = max((lv for lv in range(1, MAX_LEVEL + 1) if hybrid_at(lv)), default=0)
     if coarsest == 0:
         return None
-    options = (("pitch_arcmin", pitch_arcmin), ("method", "auto"), ("size_px", None),
-               ("tolerance", DEFAULT_TOLERANCE), ("n_rays", PROBE_RAYS))
-    _, _, weights, requests, _, _ = _set_plan(optics, float(defocus_dpt), "cie", 3, options)
     probe, _ = _hybrid_channels(list(requests), weights, None)
     distinct = probe[:1] if np.array_equal(probe[0], probe[2]) else probe
     spectrum, fy, fx = _mtf(distinct)

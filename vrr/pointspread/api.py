@@ -354,10 +354,18 @@ def _auto_hybrid(eye: Eye, defocus_dpt: float, wavelengths: np.ndarray, options:
     hybrid_suits`, from the node of least RMS wavefront error)."""
     if options["pitch_arcmin"] < AUTO_HYBRID_MIN_PITCH_ARCMIN:
         return False
+    rms_waves, blur_rad = sharpest_node(eye, defocus_dpt, wavelengths)
+    return hybrid_suits(rms_waves=rms_waves, blur_rad=blur_rad,
+                        pitch_arcmin=options["pitch_arcmin"])
+
+
+def sharpest_node(eye: Eye, defocus_dpt: float, wavelengths: npt.ArrayLike
+                  ) -> tuple[float, float]:
+    """RMS wavefront error (waves) and defocus blur radius (rad) of the node of ``wavelengths``
+    (nm) with the least RMS error in waves, for ``eye`` at ``defocus_dpt``."""
     fronts = [eye.wavefront_at(defocus_dpt, float(lam)) for lam in np.ravel(wavelengths)]
     sharpest = min(fronts, key=lambda wf: wf.rms_um / wf.wavelength_nm)
-    return hybrid_suits(rms_waves=sharpest.rms_um * 1e3 / sharpest.wavelength_nm,
-                        blur_rad=defocus_blur_rad(sharpest), pitch_arcmin=options["pitch_arcmin"])
+    return sharpest.rms_um * 1e3 / sharpest.wavelength_nm, defocus_blur_rad(sharpest)
 
 
 def _luminance_nodes(
