@@ -11,8 +11,11 @@ import numpy as np
 import pytest
 
 import vrr
+from tests.helpers import texture
+from vrr.layered.compositing import composite
 from vrr.layered.level_choice import plane_level
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, _bound, _mtf
+from vrr.layered.reference import disk_psf
 from vrr.optics.population import sample_population
 
 PITCH_ARCMIN = 0.5
@@ -59,3 +62,42 @@ def test_planes_auto_computes_by_waves_keep_the_frame_pitch(name, pupil, defocus
 def test_no_tolerance_gives_level_0_without_a_psf() -> None:
     eye = vrr.load_eye("emmetrope", pupil_diameter_mm=4.0)
     assert plane_level(eye, 6.0, pitch_arcmin=PITCH_ARCMIN, tolerance=0.0) == (0, 0.0)
+
+
+def _composite_of(rgb, kernels_at, *, level: int | None):
+    """One plane holding the whole image, blurred by ``kernels_at(pitch_arcmin)``: on ``level``
+    with the PSF asked for at its pitch, or (None) at full resolution."""
+    height, width = rgb.shape[:2]
+    vergence = np.full((height, width), 2.0)
+    planes = np.array([0.0, 1.0, 2.0])
+
+    def kernels_of_planes(js, done, *, levels=None):
+        levels = levels or [0] * len(js)
+        return [kernels_at(PITCH_ARCMIN * 2**lv) for lv in levels]
+
+    options = dict(compositing="sum", progress=False, kernels_of_planes=kernels_of_planes)
+    if level is None:
+        return composite(rgb, vergence, planes, None, level_tolerance=0.0, **options)
+    return composite(rgb, vergence, planes, None,
+                     levels_of_planes=lambda js, tol: [(level, 0.0)] * len(js), **options)
+
+
+def test_a_psf_asked_for_at_the_levels_pitch_is_convolved_as_it_is(rng) -> None:
+    """The analytic defocus disk (3 D, 3 mm: 31 px radius) integrated over 2′ pixels, used on
+    level 2 as it comes, against the full-resolution blur: the same light (sum kept to round-off)
+    and, in RMS, within the level's bound (a relative error per frequency of the input's
+    sinusoids, so by Parseval of the input's RMS contrast) of the full-resolution result."""
+    rgb = texture(rng, (96, 128), scale=4)
+
+    def kernels_at(pitch: float) -> np.ndarray:
+        return np.stack([disk_psf(3.0, 3.0, pitch)] * 3)
+
+    full = _composite_of(rgb, kernels_at, level=None)
+    coarse = _composite_of(rgb, kernels_at, level=2)
+    inner = (slice(40, 56), slice(40, 88))  # away from the frame's clamped border
+    bound = _bound(*_mtf(kernels_at(PITCH_ARCMIN)[:1]), 4, 4)
+    error = np.sqrt(np.mean((coarse[inner] - full[inner]) ** 2))
+    contrast = np.sqrt(np.mean((rgb - rgb.mean()) ** 2))
+    assert 0.0 < bound < 0.05
+    assert error <= bound * contrast
+    assert abs(float(coarse.sum() - full.sum())) <= 1e-4 * float(full.sum())

@@ -79,8 +79,9 @@ def plane_level(
     from vrr.pointspread.api import _hybrid_channels, _set_plan, sharpest_node
     from vrr.pointspread.engine import hybrid_suits
 
+    # the plan psf_rgb makes for the frame's pitch (memoised: shared with a level-0 plane's)
     options = (("pitch_arcmin", pitch_arcmin), ("method", "auto"), ("size_px", None),
-               ("tolerance", DEFAULT_TOLERANCE), ("n_rays", PROBE_RAYS))
+               ("tolerance", DEFAULT_TOLERANCE), ("n_rays", None))
     _, wavelengths, weights, requests, _, _ = _set_plan(optics, float(defocus_dpt), "cie", 3,
                                                         options)
     # the set's nodes do not depend on the pitch: auto's choice on each level is arithmetic
@@ -93,7 +94,7 @@ def plane_level(
     coarsest = max((lv for lv in range(1, MAX_LEVEL + 1) if hybrid_at(lv)), default=0)
     if coarsest == 0:
         return None
-    probe, _ = _hybrid_channels(list(requests), weights, None)
+    probe, _ = _hybrid_channels([r.replace(n_rays=PROBE_RAYS) for r in requests], weights, None)
     distinct = probe[:1] if np.array_equal(probe[0], probe[2]) else probe
     spectrum, fy, fx = _mtf(distinct)
     level, bound = level_of_spectrum(spectrum, fy, fx, probe.shape[-1], tolerance,

@@ -47,7 +47,11 @@ Methods
     The ray histogram convolved with the clear pupil's diffraction pattern,
     :mod:`vrr.pointspread.hybrid`: diffraction's core and halo, but not the Fresnel ringing of
     the blur's edge. ``vrr bench psf`` measures it at L1 ≈ 0.1 against the converged wave PSF
-    (that ringing, and the rays' noise), so ``auto`` does not choose it.
+    (that ringing, and the rays' noise), so ``auto`` does not choose it at the image's pitch;
+    for a :func:`psf_rgb` set asked for at a coarse pyramid level's pitch (1′ or more) whose
+    sharpest wavelength has a blur of many waves, ``auto`` takes the polychromatic hybrid on
+    the set's own nodes: its transfer function is then within 0.01 of the wave set's at every
+    frequency (:func:`~vrr.pointspread.engine.hybrid_suits`).
 ``"auto"``
     Geometric when diffraction is negligible at this pitch, wave otherwise. The criterion
     (:func:`choose_method`): the diffraction scale ``λ/D`` is below
