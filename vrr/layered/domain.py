@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vrr.layered.border import EDGE_MODE, extend_frame
+from vrr.layered.edges import edge_distance_px
 from vrr.layered.plane_pixels import PlanePixels, bin_values
 from vrr.layered.planes import split
 from vrr.layered.pyramid import downsample
@@ -93,6 +94,16 @@ def used_planes(splits, n_planes: int) -> np.ndarray:
     return np.flatnonzero(used)
 
 
+def _slack(vergence, lower, t, reach_px) -> np.ndarray:
+    """A pixel's distance to the front's nearest occluding edge less the blur radius of its
+    planes, px (:mod:`vrr.layered.edges`; ``reach_px`` ``(P + 1,)`` each plane's radius)."""
+    reach = np.asarray(reach_px, dtype=np.float32)
+    # the radius of the planes the front pixel has weight on (a plane without a PSF holds none)
+    own = np.maximum(np.where(t < 1.0, reach[lower], 0.0),
+                     np.where(t > 0.0, reach[np.minimum(lower + 1, reach.size - 1)], 0.0))
+    return edge_distance_px(vergence) - own
+
+
 @dataclass
 class Domain:
     """The image and its layers, extended by ``margin`` beyond the frame, split onto the planes."""
@@ -109,6 +120,11 @@ class Domain:
     pixels: list  #: :class:`PlanePixels` of the front surface, then of each behind layer
     farthest: np.ndarray  #: (H, W) the farthest vergence of any layer at each pixel
     frame: tuple  #: ``(r0, r1, c0, c1)`` of the frame returned (the input less its overscan)
+    #: (H, W) a pixel's distance to the front's nearest occluding edge less its own blur radius,
+    #: px, and ``(P + 1,)`` each plane's blur radius: what plane ``j`` holds behind the front at
+    #: a pixel can be seen only where ``slack <= reach[j]`` (:mod:`vrr.layered.edges`)
+    slack: np.ndarray | None = None
+    reach: np.ndarray | None = None
 
     @classmethod
     def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin, block=1,
@@ -146,8 +162,10 @@ class Domain:
         farthest = vergence_p
         for _, _, _, bv in layers_p:
             farthest = np.minimum(farthest, bv)
+        slack = None if reach_px is None else _slack(vergence_p, lower_p, t_p, reach_px)
         return cls(rgb_p, vergence_p, lower_p, t_p, layers_p, planes, exempt_planes, margin,
-                   _plane_boxes(pixels, planes.size), pixels, farthest, frame)
+                   _plane_boxes(pixels, planes.size), pixels, farthest, frame, slack,
+                   None if reach_px is None else np.asarray(reach_px))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -188,8 +206,11 @@ class Domain:
         front_v = self.vergence.ravel()
         for k, (b_rgb, _, _, bv) in enumerate(self.layers):
             flat, weight, up, cell, hc, wc = self.pixels[k + 1].within(j, win, s)
-            # hidden by the front and by every layer before this one, and this one behind
+            # hidden by the front and by every layer before this one, this one behind, and
+            # near enough an occluding edge of the front to be seen past it
             take = (front_v[flat] >= edge) & (bv.ravel()[flat] < edge)
+            if self.slack is not None:
+                take &= self.slack.ravel()[flat] <= self.reach[j]
             for b_earlier in self.layers[:k]:
                 take &= b_earlier[3].ravel()[flat] >= edge
             if not take.any():
@@ -197,10 +218,12 @@ class Domain:
             binned = _binned(b_rgb, flat[take], weight[take], up[take] if upper else None,
                              cell[take], (hc, wc), s)
             fill = binned if fill is None else fill + binned
-        return fill, self._unknown(edge, win, s)
+        return fill, self._unknown(j, edge, win, s)
 
-    def _unknown(self, edge: float, win, s: int) -> np.ndarray | None:
+    def _unknown(self, j: int, edge: float, win, s: int) -> np.ndarray | None:
         mask = self.farthest[win] >= edge
+        if self.slack is not None:
+            mask &= self.slack[win] <= self.reach[j]
         box = bounding_box(mask)
         if box is None:
             return None

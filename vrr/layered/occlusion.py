@@ -66,6 +66,7 @@ import numpy as np
 from vrr.layered.canvas import Canvas
 from vrr.layered.convolve import convolve_pairs
 from vrr.layered.domain import Domain, bounding_box, grow_box
+from vrr.layered.edges import SELF_OCCLUSION_DPT
 from vrr.layered.fill import pull_push
 from vrr.layered.pyramid import coarse_kernels, upsample
 
@@ -84,8 +85,6 @@ __all__ = [
 
 #: Known pixels around the hidden ones that the pull-push fill draws on, px (fine pixels).
 FILL_MARGIN_PX = 32
-#: Surfaces nearer than this (D) do not block a plane (see the module notes).
-SELF_OCCLUSION_DPT = 0.5
 #: Surfaces at least this much nearer (D) count as separate occluders: what they hide of a
 #: plane does not block the planes behind it again (see the module notes).
 SEPARATE_SURFACE_DPT = 2.0

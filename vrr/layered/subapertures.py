@@ -63,7 +63,7 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from vrr.layered.occlusion import SELF_OCCLUSION_DPT
+from vrr.layered.edges import SELF_OCCLUSION_DPT, occluding_edges
 
 __all__ = ["AUTO_GRID", "AUTO_MIN_FRACTION", "BLURRED_PX", "VARYING_PX", "cell_kernels",
            "composite_subapertures", "cell_spread_px", "needed_share", "auto_grid"]
@@ -202,15 +202,7 @@ def needed_share(eye, vergence_dpt: np.ndarray, planes_dpt: npt.ArrayLike, sharp
     spread, radius = stats[:, 0], stats[:, 1]
     if not np.any(spread >= VARYING_PX):
         return 0.0  # (an aberration-free eye: nothing is seen differently through a cell)
-    # the nearer pixel of each jump between neighbours (rows, then columns)
-    edge = np.zeros(v.shape, dtype=bool)
-    for axis in (0, 1):
-        jump = np.diff(v, axis=axis)
-        before = [slice(None)] * 2
-        after = [slice(None)] * 2
-        before[axis], after[axis] = slice(None, -1), slice(1, None)
-        edge[tuple(before)] |= jump <= -SELF_OCCLUSION_DPT  # this side nearer
-        edge[tuple(after)] |= jump >= SELF_OCCLUSION_DPT
+    edge = occluding_edges(v)
     if not edge.any():
         return 0.0
     varying = np.interp(v, planes, spread) >= VARYING_PX
