@@ -10,11 +10,20 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
+from scipy.signal import fftconvolve
 
 from tests.helpers import PUPIL_MM, texture
 from vrr import Eye, Wavefront
 from vrr.layered import simulate
 from vrr.layered.edges import EDGE_BLOCK_PX, SELF_OCCLUSION_DPT, edge_distance_px, occluding_edges
+from vrr.layered.pipeline import planes_for, sharp_vergence_dpt
+from vrr.layered.planes import split
+from vrr.pointspread import psf
+
+#: A continuous ground against its plane-by-plane linear blur, normalised: the pyramid levels'
+#: error (tolerance 0.02 of a frequency's amplitude) on values <= 1 stays below this; the
+#: self-blocking of the ground's own planes that the edge rule removes was 0.02 on this ground.
+GROUND_ATOL = 1e-2
 
 
 def test_edges_are_the_nearer_side_of_jumps_and_not_slopes():
@@ -45,14 +54,42 @@ def test_nothing_behind_a_continuous_ground_is_seen():
     # bundled road's), focused at 2 m, with "sky" behind it (the depth-peeled second layer)
     rows, cols = 64, 48
     vergence = np.linspace(1.0, 5.0, rows)[:, None] * np.ones((1, cols))
+    focus_m = 0.5
     depth = (1.0 / vergence).astype(np.float32)
     ground = texture(np.random.default_rng(3), (rows, cols)).astype(np.float32)
     far = np.full((rows, cols), 1e3, dtype=np.float32)
     eye = Eye(Wavefront({}, PUPIL_MM), chromatic=False)
-    view = dict(focus_distance_m=0.5, method="geometric", progress=False)
+    view = dict(focus_distance_m=focus_m, method="geometric", progress=False)
     images = {}
     for k in (1, 3):
         for sky in (0.0, 1.0):
             behind = [(np.full_like(ground, sky), far)]
             images[k, sky] = simulate(ground, depth, eye, subapertures=k, behind=behind, **view)
         np.testing.assert_array_equal(images[k, 0.0], images[k, 1.0], err_msg=f"K = {k}")
+    # no ray of the pupil meets the ground twice: the image is each plane's share blurred by
+    # its PSF, normalised by the blurred shares (the foreshortening through each pupil point)
+    truth = _linear_blur(ground, vergence, eye, focus_m)
+    inner = np.s_[16:-16, 16:-16]  # (beyond the largest PSF's radius of the frame's edge)
+    for k in (1, 3):
+        np.testing.assert_allclose(images[k, 0.0][inner], truth[inner], atol=GROUND_ATOL,
+                                   err_msg=f"K = {k}")
+
+
+def _linear_blur(rgb, vergence, eye, focus_m, pad=40):
+    planes = planes_for(eye, focus_m, max_dpt=float(vergence.max()))
+    sharp = sharp_vergence_dpt(eye, focus_m)
+    lower, t = split(vergence, planes)
+    colour, cover = np.zeros(rgb.shape), np.zeros(vergence.shape)
+    edge = np.s_[pad:-pad, pad:-pad]
+    for j, plane in enumerate(planes):
+        share = np.where(lower == j, 1.0 - t, 0.0) + np.where(lower + 1 == j, t, 0.0)
+        if not share.any():
+            continue
+        kernel = psf(eye, defocus_dpt=round(float(plane) - sharp, 9), method="geometric")
+        kernel = kernel if kernel.ndim == 2 else kernel[0]
+        w = np.pad(share, pad, mode="edge")
+        c = np.pad(rgb, ((pad, pad), (pad, pad), (0, 0)), mode="edge")
+        for ch in range(3):
+            colour[..., ch] += fftconvolve(w * c[..., ch], kernel, mode="same")[edge]
+        cover += fftconvolve(w, kernel, mode="same")[edge]
+    return colour / cover[..., None]

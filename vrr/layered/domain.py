@@ -94,14 +94,14 @@ def used_planes(splits, n_planes: int) -> np.ndarray:
     return np.flatnonzero(used)
 
 
-def _slack(vergence, lower, t, reach_px) -> np.ndarray:
+def _slack(distance, lower, t, reach_px) -> np.ndarray:
     """A pixel's distance to the front's nearest occluding edge less the blur radius of its
     planes, px (:mod:`vrr.layered.edges`; ``reach_px`` ``(P + 1,)`` each plane's radius)."""
     reach = np.asarray(reach_px, dtype=np.float32)
     # the radius of the planes the front pixel has weight on (a plane without a PSF holds none)
     own = np.maximum(np.where(t < 1.0, reach[lower], 0.0),
                      np.where(t > 0.0, reach[np.minimum(lower + 1, reach.size - 1)], 0.0))
-    return edge_distance_px(vergence) - own
+    return distance - own
 
 
 @dataclass
@@ -125,6 +125,8 @@ class Domain:
     #: a pixel can be seen only where ``slack <= reach[j]`` (:mod:`vrr.layered.edges`)
     slack: np.ndarray | None = None
     reach: np.ndarray | None = None
+    #: (H, W) a lower bound of each pixel's distance to the front's nearest occluding edge, px
+    edge_px: np.ndarray | None = None
 
     @classmethod
     def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin, block=1,
@@ -162,10 +164,13 @@ class Domain:
         farthest = vergence_p
         for _, _, _, bv in layers_p:
             farthest = np.minimum(farthest, bv)
-        slack = None if reach_px is None else _slack(vergence_p, lower_p, t_p, reach_px)
+        distance = slack = None
+        if reach_px is not None:
+            distance = edge_distance_px(vergence_p)
+            slack = _slack(distance, lower_p, t_p, reach_px)
         return cls(rgb_p, vergence_p, lower_p, t_p, layers_p, planes, exempt_planes, margin,
                    _plane_boxes(pixels, planes.size), pixels, farthest, frame, slack,
-                   None if reach_px is None else np.asarray(reach_px))
+                   None if reach_px is None else np.asarray(reach_px), distance)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -219,6 +224,20 @@ class Domain:
                              cell[take], (hc, wc), s)
             fill = binned if fill is None else fill + binned
         return fill, self._unknown(j, edge, win, s)
+
+    def edge_free(self, j: int, win, s: int) -> np.ndarray | None:
+        """``(h, w)`` on ``win`` in blocks of ``s``: where plane ``j`` can be blocked by nothing,
+        no occluding edge of the front lying within its blur radius and that of the nearest
+        planes (:mod:`vrr.layered.edges`); None where that is nowhere."""
+        if self.edge_px is None:
+            return None
+        nearer = [int(self.reach[k]) for k in self.boxes if k > j]
+        reach = float(self.reach[j]) + (max(nearer) if nearer else 0.0)
+        part = self.edge_px[win]
+        if s > 1:
+            part = part.reshape(part.shape[0] // s, s, part.shape[1] // s, s).min(axis=(1, 3))
+        free = part > reach
+        return free if free.any() else None
 
     def _unknown(self, j: int, edge: float, win, s: int) -> np.ndarray | None:
         mask = self.farthest[win] >= edge

@@ -160,6 +160,9 @@ class BlurredPlane:
     #: window on the canvas grid and its place in :attr:`window`; None when nothing is hidden
     fill: tuple | None
     counts: tuple[int, int]  #: coverage and colour arrays convolved
+    #: (h, w) where nothing can block the plane (no occluding edge within reach,
+    #: :meth:`vrr.layered.domain.Domain.edge_free`); None where that is nowhere
+    free: np.ndarray | None = None
 
 
 def blur_plane(domain: Domain, j: int, blur: PlaneBlur, win, level: int, *,
@@ -197,7 +200,8 @@ def blur_plane(domain: Domain, j: int, blur: PlaneBlur, win, level: int, *,
                      for c, w in zip(cwin, local, strict=True))
         blurred_fill = (csub, (slice(None), *local), cov_fill, up_fill, colour_fill)
         counts = (2 * counts[0], 6)
-    return BlurredPlane(cwin, raw, raw_upper, colour, blurred_fill, counts)
+    free = domain.edge_free(j, win, 2**level)
+    return BlurredPlane(cwin, raw, raw_upper, colour, blurred_fill, counts, free)
 
 
 def sum_plane(plane: BlurredPlane, canvas: Canvas) -> tuple[int, int]:
@@ -221,6 +225,10 @@ def occlusion_plane(plane: BlurredPlane, canvas: Canvas, *, last: bool = False) 
     out_c, out_a = canvas.colour, canvas.coverage
     raw, raw_upper, colour = plane.coverage, plane.upper, plane.colour
     transmit = own_t.transmittance(cwin)
+    if plane.free is not None:
+        # no occluding edge within reach: whatever is nearer is this surface's own continuation
+        # (a ground), which no ray of the pupil meets (vrr.layered.edges)
+        transmit[:, plane.free] = 1.0
     # (in place where an operand is not needed again: fresh large temporaries cost page faults)
     out_c[(slice(None), *cwin)] += np.multiply(colour, transmit, out=colour)
     seen = transmit * raw
