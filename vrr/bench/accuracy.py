@@ -159,8 +159,10 @@ def _bench_scene(scene: CorpusScene, args, settings: list[str], rows: list[dict]
           f"{sum(h.seconds for h in renders['halves']):.0f} s + "
           f"{renders['source'].seconds:.0f} s", flush=True)
     for setting in settings:
+        # the ray-traced truth has no intraocular scatter: vrr.simulate adds it by default for
+        # an eye that states its age (presbyope-60), which alone cost s2026-016 16 dB
         view = dict(focus_distance_m=scene.focus_distance_m, behind=behind, method="geometric",
-                    overscan_px=margin, progress=False, **_options(setting))
+                    overscan_px=margin, progress=False, scatter=False, **_options(setting))
         start = time.perf_counter()
         vrr.simulate(front, depth, renders["eye"], **view)
         cold = time.perf_counter() - start

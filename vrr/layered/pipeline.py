@@ -151,8 +151,8 @@ def simulate(
         (:mod:`vrr.layered.subapertures`). ``"auto"``: ``g = 3`` where a surface is
         partly hidden by a nearer blurred one and its PSF varies across the pupil, else 1
         (:func:`vrr.layered.subapertures.auto_grid`). Not the default: on the road it takes
-        ``g = 3`` for any aberrated eye, where it costs ~18× the warm frame and ``g = 3`` bands
-        the continuous ground (the notes of :mod:`vrr.layered.subapertures`).
+        ``g = 3`` for any aberrated eye, where it costs ~18× the warm frame
+        (docs/guide/occlusion-accuracy.md).
     scatter : bool, optional
         The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over
         the composited image and its margin. Default: on for an eye that states ``age_years``

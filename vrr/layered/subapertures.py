@@ -40,16 +40,15 @@ When sub-apertures are needed
     measured the road (an aberration-free 4 mm eye) 6 dB worse with ``K = 3`` and they cost
     ``g²`` composites. ``subapertures=3`` forces them.
 
-    Why ``K = 3`` loses on the road (found, not fixed): on the full road, ``K = 3`` against
-    ``K = 1`` moves the continuous ground by up to 0.06 (sRGB) in bands at the planes'
-    boundaries, where nothing occludes. Through one cell, neighbouring planes of one
-    surface are shifted apart by the difference of their parallax (``Δv · u``: 0.25 D and a
-    1.3 mm cell offset give 2.3 px at 0.5′), so the self-occlusion exemption
-    (``SELF_OCCLUSION_DPT``, sized for the symmetric full-pupil blur) no longer keeps the
-    nearer pieces of the ground from blocking the farther ones, and the gaps they open
-    between them are filled by the normalisation. Masking the cells' change to the pixels
-    near occluding edges did not help (the road's edges reach most of its ground); the fix
-    is an exemption that follows the cells' parallax.
+    Why ``K = 3`` lost 6 dB on the road (fixed): through one cell, neighbouring planes of one
+    surface are displaced apart by the difference of their parallax (``Δv · u``: 0.25 D and a
+    1.3 mm cell offset give 2.3 px at 0.5′), so the ground's planes no longer partition unity:
+    their blurred coverages overlap and part in bands. The sky that the depth-peeled second
+    layer puts behind the ground leaked through the bands, and the ground's farther planes
+    were blocked by its nearer ones. Neither can happen in the eye: no pupil ray meets a
+    continuous surface twice, and what lies behind it shows only past an occluding edge within
+    the two surfaces' parallax (:mod:`vrr.layered.edges`). With both rules on the road's
+    ground ``K = 3`` agrees with ``K = 1`` (a crop of the ground: 30.9 → 43.3 dB between them).
 
     Both are estimates from the wavefront's slopes on a coarse pupil grid and the vergence map
     at a quarter of its resolution: a few milliseconds, before any PSF is computed.
