@@ -47,8 +47,10 @@ When sub-apertures are needed
     layer puts behind the ground leaked through the bands, and the ground's farther planes
     were blocked by its nearer ones. Neither can happen in the eye: no pupil ray meets a
     continuous surface twice, and what lies behind it shows only past an occluding edge within
-    the two surfaces' parallax (:mod:`vrr.layered.edges`). With both rules on the road's
-    ground ``K = 3`` agrees with ``K = 1`` (a crop of the ground: 30.9 → 43.3 dB between them).
+    the two surfaces' parallax (:mod:`vrr.layered.edges`). With both rules, on a crop of the
+    road's ground ``K = 3`` and ``K = 1`` agree to 43.3 dB (30.9 before). Against the ray-traced
+    eye on the 512 × 384 road, ``K = 3`` loses 3.6 dB to ``K = 1`` (5.9 before); the rest is
+    not yet explained.
 
     Both are estimates from the wavefront's slopes on a coarse pupil grid and the vergence map
     at a quarter of its resolution: a few milliseconds, before any PSF is computed.
