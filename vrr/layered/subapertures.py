@@ -40,16 +40,17 @@ When sub-apertures are needed
     measured the road (an aberration-free 4 mm eye) 6 dB worse with ``K = 3`` and they cost
     ``g²`` composites. ``subapertures=3`` forces them.
 
-    Why ``K = 3`` loses on the road (found, not fixed): on the full road, ``K = 3`` against
-    ``K = 1`` moves the continuous ground by up to 0.06 (sRGB) in bands at the planes'
-    boundaries, where nothing occludes. Through one cell, neighbouring planes of one
-    surface are shifted apart by the difference of their parallax (``Δv · u``: 0.25 D and a
-    1.3 mm cell offset give 2.3 px at 0.5′), so the self-occlusion exemption
-    (``SELF_OCCLUSION_DPT``, sized for the symmetric full-pupil blur) no longer keeps the
-    nearer pieces of the ground from blocking the farther ones, and the gaps they open
-    between them are filled by the normalisation. Masking the cells' change to the pixels
-    near occluding edges did not help (the road's edges reach most of its ground); the fix
-    is an exemption that follows the cells' parallax.
+    Why ``K = 3`` lost 6 dB on the road (fixed): through one cell, neighbouring planes of one
+    surface are displaced apart by the difference of their parallax (``Δv · u``: 0.25 D and a
+    1.3 mm cell offset give 2.3 px at 0.5′), so the ground's planes no longer partition unity:
+    their blurred coverages overlap and part in bands. The sky that the depth-peeled second
+    layer puts behind the ground leaked through the bands, and the ground's farther planes
+    were blocked by its nearer ones. Neither can happen in the eye: no pupil ray meets a
+    continuous surface twice, and what lies behind it shows only past an occluding edge within
+    the two surfaces' parallax (:mod:`vrr.layered.edges`). With both rules, on a crop of the
+    road's ground ``K = 3`` and ``K = 1`` agree to 43.3 dB (30.9 before). Against the ray-traced
+    eye on the 512 × 384 road, ``K = 3`` loses 3.6 dB to ``K = 1`` (5.9 before); the rest is
+    not yet explained.
 
     Both are estimates from the wavefront's slopes on a coarse pupil grid and the vergence map
     at a quarter of its resolution: a few milliseconds, before any PSF is computed.
@@ -63,7 +64,7 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from vrr.layered.occlusion import SELF_OCCLUSION_DPT
+from vrr.layered.edges import SELF_OCCLUSION_DPT, occluding_edges
 
 __all__ = ["AUTO_GRID", "AUTO_MIN_FRACTION", "BLURRED_PX", "VARYING_PX", "cell_kernels",
            "composite_subapertures", "cell_spread_px", "needed_share", "auto_grid"]
@@ -202,15 +203,7 @@ def needed_share(eye, vergence_dpt: np.ndarray, planes_dpt: npt.ArrayLike, sharp
     spread, radius = stats[:, 0], stats[:, 1]
     if not np.any(spread >= VARYING_PX):
         return 0.0  # (an aberration-free eye: nothing is seen differently through a cell)
-    # the nearer pixel of each jump between neighbours (rows, then columns)
-    edge = np.zeros(v.shape, dtype=bool)
-    for axis in (0, 1):
-        jump = np.diff(v, axis=axis)
-        before = [slice(None)] * 2
-        after = [slice(None)] * 2
-        before[axis], after[axis] = slice(None, -1), slice(1, None)
-        edge[tuple(before)] |= jump <= -SELF_OCCLUSION_DPT  # this side nearer
-        edge[tuple(after)] |= jump >= SELF_OCCLUSION_DPT
+    edge = occluding_edges(v)
     if not edge.any():
         return 0.0
     varying = np.interp(v, planes, spread) >= VARYING_PX
