@@ -133,8 +133,11 @@ def scene_renders(scene: CorpusScene, args) -> dict:
     frame = dict(width=scene.width, height=scene.height, pitch_arcmin=scene.pitch_arcmin,
                  variant=args.variant)
     half = max(1, args.truth_spp // 2)
+    # the truth samples pixel x pupil jointly (vrr's sobol, not the XML's independent sampler)
+    # and, like the simulation it is compared with, leaves out intraocular scatter
     halves = [cached_render(folder, f"{scene.name}-eye-{half}spp-seed{seed}", path, spp=half,
-                            seed=seed, eye=eye, focus_distance_m=scene.focus_distance_m, **frame)
+                            seed=seed, eye=eye, focus_distance_m=scene.focus_distance_m,
+                            sampler="sobol", scatter=False, **frame)
               for seed in (1, 2)]
     source = cached_render(folder, f"{scene.name}-input-{args.input_spp}spp", path,
                            spp=args.input_spp, layers=2, overscan_px=margin_px(scene, eye),
