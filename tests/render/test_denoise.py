@@ -18,7 +18,7 @@ SIZE = dict(width=96, height=72, progress=False)
 
 
 def test_a_denoised_render_is_closer_to_converged_and_says_so(variant, tmp_path):
-    pytest.importorskip("pyoidn")
+    # pyoidn is the opt-in extra vrr[denoise]; make test installs it, so its absence fails here
     from vrr.io.exr import read_exr_attributes
 
     # a grainy render (vrr 0.x's sampler and lights) for the denoiser to work on

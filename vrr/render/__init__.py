@@ -8,8 +8,10 @@ the pixel-centre depth, :mod:`~vrr.render.variant` picks Mitsuba's variant, and 
 ``vrr_peel`` (integrator, :mod:`~vrr.render.peel`) are registered by :func:`use_variant`
 (:mod:`~vrr.render.plugins`). :mod:`~vrr.render.margin` sizes the margin rendered beyond the frame
 (``overscan_px="auto"``), :mod:`~vrr.render.noise` estimates a render's noise from its two
-half renders (and plans the samples a noise target needs), :mod:`~vrr.render.meshes` builds
-the letter meshes and
+half renders (and plans the samples a noise target needs), :mod:`~vrr.render.pixel_pupil`
+renders through the eye with one Owen-scrambled Sobol set per pixel over pixel × pupil
+(:mod:`~vrr.render.sobol`), :mod:`~vrr.render.denoise` is the opt-in denoiser (Intel Open Image
+Denoise, colour only), :mod:`~vrr.render.meshes` builds the letter meshes and
 :mod:`~vrr.render.compare` benchmarks ``vrr_eye`` against Mitsuba's ``thinlens``.
 """
 
