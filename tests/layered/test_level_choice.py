@@ -13,7 +13,7 @@ import pytest
 import vrr
 from tests.helpers import texture
 from vrr.layered.compositing import composite
-from vrr.layered.level_choice import plane_level
+from vrr.layered.level_choice import SET_WAVELENGTHS, plane_level
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, _bound, _mtf
 from vrr.layered.reference import disk_psf
 from vrr.optics.population import sample_population
@@ -22,7 +22,8 @@ PITCH_ARCMIN = 0.5
 
 
 def _exact_bound(eye, defocus: float, level: int) -> float:
-    kernels = vrr.psf_rgb(eye, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN)
+    kernels = vrr.psf_rgb(eye, defocus_dpt=defocus, pitch_arcmin=PITCH_ARCMIN,
+                          n_wavelengths=SET_WAVELENGTHS)
     distinct = kernels[:1] if np.array_equal(kernels[0], kernels[2]) else kernels
     return _bound(*_mtf(distinct), 2**level, 4)
 

@@ -17,6 +17,7 @@ import vrr
 from tests.helpers import PITCH_ARCMIN, PUPIL_MM, ROUND_OFF, disk_kernels, psnr, texture
 from vrr import Eye, Wavefront
 from vrr.layered import composite, simulate
+from vrr.layered.level_choice import SET_WAVELENGTHS
 from vrr.layered.reference import disk_psf
 
 #: "Unchanged" in the issue's sense: PSNR above 60 dB for unit-range images.
@@ -61,7 +62,7 @@ class TestPhysics:
         depth = np.full((size, size), distance, np.float32)
         out = simulate(rgb, depth, eye, focus_distance_m=focus, compositing=compositing,
                        level_tolerance=0.0)
-        kernels = vrr.psf_rgb(eye, defocus_dpt=delta)
+        kernels = vrr.psf_rgb(eye, defocus_dpt=delta, n_wavelengths=SET_WAVELENGTHS)
         r = kernels.shape[-1] // 2
         interior = (slice(r, size - r), slice(r, size - r))
         assert interior[0].stop - interior[0].start >= 10
@@ -72,7 +73,8 @@ class TestPhysics:
         expected = convolved(kernels)
         error = np.abs(out[interior] - expected[interior]).max()
         assert error < 1e-4
-        for wrong in (vrr.psf_rgb(eye, defocus_dpt=-delta), kernels[:, ::-1, ::-1]):
+        opposite = vrr.psf_rgb(eye, defocus_dpt=-delta, n_wavelengths=SET_WAVELENGTHS)
+        for wrong in (opposite, kernels[:, ::-1, ::-1]):
             assert np.abs(out[interior] - convolved(wrong)[interior]).max() > 50 * max(error, 1e-6)
         # on a coarser pyramid level the error stays within the level's reported bound
         records = []

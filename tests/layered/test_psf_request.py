@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import vrr
+from vrr.layered.level_choice import SET_WAVELENGTHS
 from vrr.layered.pipeline import _prepare
 
 #: The request runs the same engine on the same arguments: identical to round-off.
@@ -28,7 +29,8 @@ def test_a_planes_psf_at_level_l_is_integrated_at_the_pitch_times_2_to_the_l() -
     defocus = float(planes[j]) - 0.5  # sharp at 2 m
     for level in (0, 2):
         got = prepared["kernel_of_plane"](j, level)
-        expected = vrr.psf_rgb(eye, defocus_dpt=round(defocus, 9), pitch_arcmin=0.5 * 2**level)
+        expected = vrr.psf_rgb(eye, defocus_dpt=round(defocus, 9), pitch_arcmin=0.5 * 2**level,
+                               n_wavelengths=SET_WAVELENGTHS)
         assert got.shape == expected.shape
         assert np.abs(got - expected).max() < SAME_TOL
     counted = []

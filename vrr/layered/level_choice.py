@@ -31,11 +31,19 @@ from vrr.optics.wavefront import Wavefront
 from vrr.pointspread.request import DEFAULT_TOLERANCE
 from vrr.threads import Workers, thread_count
 
-__all__ = ["plane_level", "plane_levels", "PROBE_RAYS"]
+__all__ = ["plane_level", "plane_levels", "PROBE_RAYS", "SET_WAVELENGTHS"]
 
 #: Rays of the probe (the hybrid set at the frame's pitch whose MTF chooses the level): its
 #: MTF's noise is then ~1/sqrt(2e6) = 7e-4, well under the level tolerance.
 PROBE_RAYS = 2_000_000
+#: ``n_wavelengths`` of the sets :func:`vrr.simulate` asks for (:func:`vrr.psf_rgb`'s default
+#: is 3): two thirds of the spectral nodes calibrated for a PSF's L1 at 0.5′. A plane's error
+#: in the frame is its transfer function's, per frequency, at the pitch of use: against twice
+#: the calibrated count, the largest ``|OTF|`` error is 0.0005-0.0037 (keratoconus, 6 mm, -2 to
+#: 5 D; the 4 mm emmetrope, -0.5 to 4 D; in the chosen level's band 0.0003-0.0024), a fifth of
+#: the level tolerance (0.02) or less; one third of the count erred up to 0.019 (0.0146 in band).
+#: The road's cold PSFs then cost about two thirds (docs/guide/psf-accuracy.md, "The cold road").
+SET_WAVELENGTHS = 2
 
 
 @lru_cache(maxsize=4096)
@@ -82,8 +90,8 @@ def plane_level(
     # the plan psf_rgb makes for the frame's pitch (memoised: shared with a level-0 plane's)
     options = (("pitch_arcmin", pitch_arcmin), ("method", "auto"), ("size_px", None),
                ("tolerance", DEFAULT_TOLERANCE), ("n_rays", None))
-    _, wavelengths, weights, requests, _, _ = _set_plan(optics, float(defocus_dpt), "cie", 3,
-                                                        options)
+    _, wavelengths, weights, requests, _, _ = _set_plan(optics, float(defocus_dpt), "cie",
+                                                        SET_WAVELENGTHS, options)
     # the set's nodes do not depend on the pitch: auto's choice on each level is arithmetic
     rms_waves, blur_rad = sharpest_node(optics, float(defocus_dpt), wavelengths)
 

@@ -1,7 +1,8 @@
 """``vrr.simulate``: an RGB-D image and an eye in, what that person sees out.
 
 Pipeline: depth → vergence ``1/Z`` (:mod:`.planes`) → dioptric planes on a lattice anchored at
-the sharp vergence → one PSF per plane and channel (``vrr.psf_rgb``, cached by the PSF engine)
+the sharp vergence → one PSF per plane and channel (``vrr.psf_rgb`` with ``n_wavelengths`` of
+:data:`~vrr.layered.level_choice.SET_WAVELENGTHS`, cached by the PSF engine)
 → each plane blurred over its box (:mod:`.domain`, :mod:`.convolve`) → composited back to
 front (:mod:`.occlusion`; or the RAYS sum) → normalised by the accumulated coverage.
 
@@ -29,7 +30,7 @@ from vrr.layered.compositing import (
     PlaneRecord,
     composite,
 )
-from vrr.layered.level_choice import plane_levels
+from vrr.layered.level_choice import SET_WAVELENGTHS, plane_levels
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_for
 from vrr.layered.planes import jnd_step_dpt, plane_vergences, vergence_from_depth
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, MAX_LEVEL
@@ -307,7 +308,7 @@ def _prepare(
             at = [i for i, lv in enumerate(levels) if lv == level]
             sets = psf_rgb_planes(eye, [defocus_of(js[i]) for i in at],
                                   pitch_arcmin=pitch * 2**level, method=method,
-                                  on_done=lambda _: done())
+                                  n_wavelengths=SET_WAVELENGTHS, on_done=lambda _: done())
             for i, k in zip(at, sets, strict=True):
                 out[i] = k
         return out

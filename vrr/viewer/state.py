@@ -28,6 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.checks import one_of, positive
+from vrr.layered.level_choice import SET_WAVELENGTHS
 from vrr.optics.eye import CHROMATIC_MODES, Eye
 from vrr.viewer.eyes import EyeRegistry
 from vrr.viewer.source import Source
@@ -307,7 +308,8 @@ class Viewer:
             ticket.report("PSFs", start, len(defocus))
             ticket.check()
             batch = defocus[start:start + PSF_BATCH]
-            psf_rgb_planes(eye, batch, pitch_arcmin=pitch, method="auto")
+            psf_rgb_planes(eye, batch, pitch_arcmin=pitch, method="auto",
+                           n_wavelengths=SET_WAVELENGTHS)
             done.update(batch)
         ticket.report("PSFs", len(defocus), len(defocus))
 
