@@ -235,3 +235,15 @@ def test_polychromatic_hybrid_is_the_mean_of_its_wavelengths() -> None:
     flipped = vrr.psf_rgb(vrr.Eye(vrr.Wavefront({12: 0.1}, 6.0), chromatic="none"),
                           defocus_dpt=6.0, method="hybrid", size_px=n, cache=False)
     assert np.abs(flipped[0] - mean).sum() > 2 * HYBRID_SET_L1_TOL  # the LCA is visible
+
+
+def test_the_hybrids_convolution_is_the_direct_full_sum() -> None:
+    from vrr.pointspread.hybrid import _full_convolution
+
+    rng = np.random.default_rng(7)
+    a, b = rng.random((9, 7)), rng.random((4, 5))
+    direct = np.zeros((12, 11))
+    for i, j in np.ndindex(*b.shape):  # the shifted copies of a, one per tap of b
+        direct[i : i + 9, j : j + 7] += b[i, j] * a
+    assert np.abs(_full_convolution(a, b) - direct).max() < 1e-12
+    assert np.abs(_full_convolution(a, b[::-1, ::-1]) - direct).max() > 1e-3

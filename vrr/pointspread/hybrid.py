@@ -28,6 +28,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
+import scipy.fft as sfft
 
 from vrr.memory import require
 from vrr.pointspread.geometric import (
@@ -110,10 +111,17 @@ def hybrid_intensity(
     histogram, inside, rays = geometric_intensity(
         poly, n_px=side, pitch_rad=pitch_rad, n_samples=n_samples, rho_per_mm2=rho_per_mm2
     )
-    import scipy.signal  # ~1 s to import; only this kernel needs it
+    return _full_convolution(histogram, kernel[::-1, ::-1]), inside, rays
 
-    image = scipy.signal.fftconvolve(histogram, kernel[::-1, ::-1], mode="full")
-    return image, inside, rays
+
+def _full_convolution(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The full 2-D linear convolution of ``a`` and ``b`` by real FFTs (``scipy.signal.
+    fftconvolve(a, b, mode="full")``, without importing ``scipy.signal``: 1-2 s on a cold
+    process, most of the first hybrid PSF's time)."""
+    shape = tuple(int(p + q - 1) for p, q in zip(a.shape, b.shape, strict=True))
+    fast = tuple(sfft.next_fast_len(n, real=True) for n in shape)
+    product = sfft.rfft2(a, s=fast) * sfft.rfft2(b, s=fast)
+    return sfft.irfft2(product, s=fast)[: shape[0], : shape[1]]
 
 
 def _node_pattern(cells: int, weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -227,10 +235,8 @@ def polychromatic_hybrid(
     kernel, kernel_outside = _combined_kernel(
         pupil_diameter_mm, wavelengths_nm, weights, rho_per_mm2, pitch_arcmin, tolerance
     )
-    import scipy.signal  # ~1 s to import; only this kernel needs it
-
     # OSA order [s_y, s_x] -> patient's view (flip both axes), then blur by diffraction
-    image = scipy.signal.fftconvolve(histogram[::-1, ::-1], kernel, mode="full")
+    image = _full_convolution(histogram[::-1, ::-1], kernel)
     image = np.maximum(image, 0.0)
     image /= image.sum()
     outside = max(0.0, 1.0 - inside_fraction * (1.0 - kernel_outside))
