@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from vrr.optics.pupil import disk_cell_coverage
+from vrr.optics.pupil import disk_cell_coverage, disk_cell_coverage_rim
 
 #: Brute force: 800² sub-cells per cell count the area to ~1/800 of the rim's length through
 #: the cell in sub-cells, about 1e-3 of a cell at worst (measured under 2e-5 at 1000²).
@@ -26,6 +26,18 @@ def test_rim_cells_match_brute_force_area(step: float, radius: float, rng) -> No
         xs, ys = u[j] + offsets, u[i] + offsets
         brute = np.mean(np.hypot(xs[None, :], ys[:, None]) <= radius)
         assert coverage[i, j] == pytest.approx(brute, abs=BRUTE_TOL)
+
+
+@pytest.mark.parametrize("step, radius", [(0.1, 2.03), (0.037, 2.0), (0.3, 1.0)])
+def test_rim_indices_are_the_partly_covered_cells(step: float, radius: float) -> None:
+    half = math.ceil(radius / step) + 1
+    u = np.arange(-half, half + 1) * step
+    coverage, rim = disk_cell_coverage_rim(u[half - 2 :], u, radius)  # a block, as the PSF's
+    expected = np.nonzero((coverage > 0) & (coverage < 1))
+    assert len(rim[0]) > 8
+    np.testing.assert_array_equal(rim[0], expected[0])
+    np.testing.assert_array_equal(rim[1], expected[1])
+    np.testing.assert_array_equal(coverage, disk_cell_coverage(u[half - 2 :], u, radius))
 
 
 @pytest.mark.parametrize("step, radius", [(0.1, 2.03), (0.037, 2.0), (0.3, 1.0)])

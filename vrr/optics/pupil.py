@@ -38,6 +38,7 @@ __all__ = [
     "stiles_crawford_radius2",
     "disk_rule",
     "disk_quadrature",
+    "disk_cell_coverage_rim",
     "disk_cell_coverage",
 ]
 
@@ -142,6 +143,15 @@ def disk_cell_coverage(
     >>> round(float(disk_cell_coverage(u, u, 1.5).sum()) * 0.01 / (np.pi * 1.5**2), 12)
     1.0
     """
+    return disk_cell_coverage_rim(x_mm, y_mm, radius_mm)[0]
+
+
+def disk_cell_coverage_rim(
+    x_mm: npt.ArrayLike, y_mm: npt.ArrayLike, radius_mm: float
+) -> tuple[npt.NDArray[np.float64], tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]]:
+    """:func:`disk_cell_coverage` and the indices ``(iy, ix)`` of the cells the rim crosses
+    (coverage strictly between 0 and 1, in row-major order), found without a second pass over
+    the grid."""
     x = np.asarray(x_mm, dtype=np.float64)
     y = np.asarray(y_mm, dtype=np.float64)
     step = float(x[1] - x[0]) if x.size > 1 else 2.0 * radius_mm
@@ -158,5 +168,8 @@ def disk_cell_coverage(
         for xs in _halves(xc - 0.5 * step, xc + 0.5 * step):
             for ys in _halves(yc - 0.5 * step, yc + 0.5 * step):
                 area += _quadrant_area(xs[0], xs[1], ys[0], ys[1], radius_mm)
-        coverage[rim] = np.clip(area / (step * step), 0.0, 1.0)
-    return coverage
+        partial = np.clip(area / (step * step), 0.0, 1.0)
+        coverage[rim] = partial
+        crossed = (partial > 0.0) & (partial < 1.0)
+        rim = (rim[0][crossed], rim[1][crossed])
+    return coverage, rim

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vrr.optics.pupil import disk_cell_coverage, stiles_crawford_amplitude
+from vrr.optics.pupil import disk_cell_coverage_rim, stiles_crawford_amplitude
 from vrr.pointspread.polynomial import TensorPolynomial
 
 __all__ = [
@@ -100,21 +100,25 @@ def pupil_block(
     """
     radius = poly.radius_mm
     x_in = x_mm[1:-1]
-    amplitude = disk_cell_coverage(x_in, y_mm, radius)
-    rim = np.nonzero((amplitude > 0.0) & (amplitude < 1.0)) if RIM_PHASE == "covered" else None
+    amplitude, partial = disk_cell_coverage_rim(x_in, y_mm, radius)  # partial: the rim's cells
+    rim = partial if RIM_PHASE == "covered" else None
     if rho_per_mm2 > 0.0:
         # the Stiles-Crawford amplitude, as Eye.pupil_amplitude: 10^(-ρ r²/2) is the outer
         # product of its two axes' factors (rim cells use the rim value rather than 0, so that
         # the coverage weight alone shapes the edge: the amplitude falls with r², so clamping
-        # r² at R² is taking the larger of the two)
+        # r² at R² is taking the larger of the two; a fully covered cell's centre is inside,
+        # so only the rim cells are clamped)
         along_x = stiles_crawford_amplitude(x_in * x_in, rho_per_mm2)
         along_y = stiles_crawford_amplitude(y_mm * y_mm, rho_per_mm2)
-        transmission = np.multiply.outer(along_y, along_x)
-        np.maximum(transmission, stiles_crawford_amplitude(radius * radius, rho_per_mm2),
-                   out=transmission)
-        amplitude *= transmission
-        energy = float(np.vdot(amplitude.ravel(), transmission.ravel()))
-        del transmission
+        coverage = amplitude[partial]
+        unclamped = along_y[partial[0]] * along_x[partial[1]]
+        clamped = np.maximum(unclamped, stiles_crawford_amplitude(radius * radius, rho_per_mm2))
+        # the light, Σ coverage T²: a matrix-vector product, corrected at the clamped cells
+        energy = float(np.square(along_y) @ amplitude @ np.square(along_x))
+        energy += float(np.sum(coverage * (clamped * clamped - unclamped * unclamped)))
+        amplitude *= along_y[:, None]
+        amplitude *= along_x
+        amplitude[partial] = coverage * clamped
     else:
         energy = float(np.sum(amplitude))
     rim_amplitude = amplitude[rim] if rim is not None else None
@@ -123,23 +127,28 @@ def pupil_block(
     # the phase step across a cell, ∂W/∂x du / λ in waves: the central difference of W on the
     # grid (exact for a quadratic W; the rest errs by du² times W's third derivative over 6,
     # far below 1e-6 waves)
-    step_x = 0.5 * (waves[:, 2:] - waves[:, :-2])
-    rim_x = step_x[rim] if rim is not None else None
-    amplitude *= sinc32(step_x)
-    del step_x
+    step = np.subtract(waves[:, 2:], waves[:, :-2])
+    step *= 0.5
+    rim_x = step[rim] if rim is not None else None
+    factor = sinc32(step)  # float32 scratch, reused below (in place: no temporaries)
+    amplitude *= factor
     waves = waves[:, 1:-1]
-    step_y = np.gradient(waves, axis=0)
-    rim_y = step_y[rim] if rim is not None else None
-    amplitude *= sinc32(step_y)
-    del step_y
+    # along y the same central difference (one-sided on the first and last rows, which lie
+    # outside the rim), into the same buffer
+    np.subtract(waves[2:], waves[:-2], out=step[1:-1])
+    step[1:-1] *= 0.5
+    np.subtract(waves[1], waves[0], out=step[0])
+    np.subtract(waves[-1], waves[-2], out=step[-1])
+    rim_y = step[rim] if rim is not None else None
+    amplitude *= sinc32(step, out=factor)
     # the phase reduced to [-1/2, 1/2] waves in float64 (no precision lost however many waves W
     # holds); the phasor then in float32, whose SIMD sin/cos are ~20x faster than float64's,
     # at a phasor error near 1e-7 (the transform and the PSF stay float64)
-    waves -= np.rint(waves)
-    angle = (2.0 * np.pi * waves).astype(np.float32)
-    del waves
-    out.real = np.cos(angle) * amplitude
-    out.imag = np.sin(angle) * amplitude
+    waves -= np.rint(waves, out=step)
+    angle = np.multiply(waves, 2.0 * np.pi, out=np.empty_like(factor), casting="same_kind")
+    del waves, step
+    np.multiply(np.cos(angle, out=factor), amplitude, out=out.real, casting="same_kind")
+    np.multiply(np.sin(angle, out=factor), amplitude, out=out.imag, casting="same_kind")
     if rim is not None and rim[0].size:
         # a cell the rim crosses: its exact coverage times the average of the locally linear
         # phase over the covered part only (the full cell's sinc and centre phase describe
@@ -178,32 +187,39 @@ def covered_phasor(
                            x0[:, None], x1[:, None]), axis=1)  # [cell, 8]
     t, w = np.polynomial.legendre.leggauss(RIM_NODES)
     half = 0.5 * (cuts[:, 1:] - cuts[:, :-1])  # [cell, piece]
-    centre = 0.5 * (cuts[:, 1:] + cuts[:, :-1])
-    x = centre[:, :, None] + half[:, :, None] * t  # [cell, piece, node]
-    weight = (half[:, :, None] * w) / step_mm  # dξ
+    # most of a cell's 7 pieces are empty (the cuts outside it are clipped onto its sides):
+    # only the others are integrated, as a flat list of pieces with their cell's index
+    cell, piece = np.nonzero(half > 0.0)
+    half = half[cell, piece][:, None]
+    x = 0.5 * (cuts[cell, piece + 1] + cuts[cell, piece])[:, None] + half * t  # [piece, node]
+    weight = (half * w) / step_mm  # dξ
     h = np.sqrt(np.maximum(r2 - x * x, 0.0))
-    lo = np.maximum(y0[:, None, None], -h)
-    hi = np.minimum(y1[:, None, None], h)
+    lo = np.maximum(y0[cell, None], -h)
+    hi = np.minimum(y1[cell, None], h)
     length = np.maximum(hi - lo, 0.0) / step_mm  # covered chord, in cells
-    mid = (0.5 * (lo + hi) - y_mm[:, None, None]) / step_mm
-    xi = (x - x_mm[:, None, None]) / step_mm
-    gx = np.asarray(slope_x_waves, dtype=np.float64)[:, None, None]
-    gy = np.asarray(slope_y_waves, dtype=np.float64)[:, None, None]
+    mid = (0.5 * (lo + hi) - y_mm[cell, None]) / step_mm
+    xi = (x - x_mm[cell, None]) / step_mm
+    gx = np.asarray(slope_x_waves, dtype=np.float64)[cell, None]
+    gy = np.asarray(slope_y_waves, dtype=np.float64)[cell, None]
     # ∫ exp(i 2π g_y η) dη over the chord [mid ± length / 2]:
     # length · exp(i 2π g_y mid) · sinc(g_y length)
-    chord = length * np.sinc(gy * length) * np.exp(2j * np.pi * (gx * xi + gy * mid))
-    area = np.sum(length * weight, axis=(1, 2))
-    total = np.sum(chord * weight, axis=(1, 2))
+    chord = np.sum(length * np.sinc(gy * length) * np.exp(2j * np.pi * (gx * xi + gy * mid))
+                   * weight, axis=1)
+    cells = x_mm.size
+    area = np.bincount(cell, np.sum(length * weight, axis=1), minlength=cells)
+    total = (np.bincount(cell, chord.real, minlength=cells)
+             + 1j * np.bincount(cell, chord.imag, minlength=cells))
     return np.where(area > 0.0, total / np.where(area > 0.0, area, 1.0), 1.0)
 
 
-def sinc32(x: np.ndarray) -> np.ndarray:
-    """``sin(πx) / (πx)`` in float32 (1 at 0); ``x`` float64 in, a new float32 array out."""
-    y = (np.pi * x).astype(np.float32)
+def sinc32(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``sin(πx) / (πx)`` in float32 (1 at 0); ``x`` float64 in, a float32 array out (``out``,
+    of ``x``'s shape, or a new one)."""
+    y = np.multiply(x, np.pi, out=np.empty(x.shape, np.float32), casting="same_kind")
     # sinc is even, and below 1e-30 sin(y) / y is 1 in float32: so |y| raised to 1e-30 gives
     # the limit at 0 without a masked division
     np.abs(y, out=y)
     np.maximum(y, np.float32(1e-30), out=y)
-    out = np.sin(y)
+    out = np.sin(y, out=out)
     out /= y
     return out
