@@ -8,29 +8,29 @@ PIP ?= $(PYTHON) -m pip
 
 .PHONY: demo test install llvm chromium gallery gallery-check docs
 
+# $(call apt_get,PACKAGE,WITHOUT IT): install a Debian package when we can (root + apt-get),
+# else say what is missing and what follows (WITHOUT IT); never fails the build
+apt_get = if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(1)) \
+	    || echo "warning: could not install $(1); $(2)"; \
+	else \
+	  echo "note: $(1) not found and cannot apt-get; $(2)"; \
+	fi
+
 # Mitsuba's fast CPU variant needs libLLVM >= 17; Debian 12 ships 14/15. Install Debian's
 # libllvm19 when we can (root + apt-get); vrr falls back to the scalar variant without it.
 llvm:
-	@if ls /usr/lib/*/libLLVM-1[7-9]*.so* /usr/lib/*/libLLVM-2[0-9]*.so* >/dev/null 2>&1; then \
+	@if ls /usr/lib/*/libLLVM-1[7-9]*.so* /usr/lib/*/libLLVM-2[0-9]*.so* /usr/lib/*/libLLVM.so.1[7-9]* \
+	     /usr/lib/*/libLLVM.so.2[0-9]* 2>/dev/null | grep -q .; then \
 	  echo "libLLVM >= 17 present"; \
-	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libllvm19) \
-	    || echo "warning: could not install libllvm19; vrr will use Mitsuba's scalar variant"; \
-	else \
-	  echo "note: libLLVM >= 17 not found and cannot apt-get; vrr will use Mitsuba's scalar variant"; \
-	fi
+	else $(call apt_get,libllvm19,vrr will use Mitsuba's scalar variant); fi
 
 # vrr view's browser tests drive Debian's Chromium through Playwright (which never downloads a
 # browser of its own). Install it when we can (root + apt-get); without it those tests skip.
 chromium:
 	@if [ -x /usr/bin/chromium ]; then \
 	  echo "chromium present"; \
-	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
-	    || echo "warning: could not install chromium; the viewer's browser tests will skip"; \
-	else \
-	  echo "note: chromium not found and cannot apt-get; the viewer's browser tests will skip"; \
-	fi
+	else $(call apt_get,chromium,the viewer's browser tests will skip); fi
 
 install: llvm
 	$(PIP) install -q -e .
