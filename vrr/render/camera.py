@@ -203,7 +203,7 @@ def render_colour(scene, sensor, integrator, spp, seed, progress, halves=None):
                 planned = chunk_sizes(left, per_chunk)[0]
                 n = exact_count(sensor, min(planned, left))
                 image = mi.render(scene, sensor=sensor, integrator=integrator, spp=n,
-                                  seed=(seed * 65537 + halves.passes) % (1 << 32))
+                                  seed=halves.pass_seed(seed))
                 dr.sync_thread()
                 halves.add(half, np.array(image, dtype=np.float64)[..., :3], n)
                 bar.update(n)

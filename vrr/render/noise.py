@@ -86,6 +86,10 @@ class HalfSums:
     def spp(self) -> int:
         return self.counts[0] + self.counts[1]
 
+    def pass_seed(self, seed: int) -> int:
+        """The next pass's seed: ``seed * 65537 + passes`` (mod 2³²), its own for every pass."""
+        return (seed * 65537 + self.passes) % (1 << 32)
+
     def mean(self) -> npt.NDArray[np.float32]:
         """The render: all samples' mean, float32."""
         total = self.sums[0] if self.sums[1] is None else self.sums[0] + self.sums[1]

@@ -90,7 +90,7 @@ def render_colour_sobol(scene, sensor, integrator, spp, seed, progress, halves=N
         for half, count in enumerate(split_halves(spp)):
             if count == 0:
                 continue
-            pass_seed = (seed * 65537 + halves.passes) % (1 << 32)
+            pass_seed = halves.pass_seed(seed)
             rows_per_call = max(1, SAMPLES_PER_CHUNK // (width * count))
             image = np.empty((height, width, 3), dtype=np.float64)
             for row0 in range(0, height, rows_per_call):
