@@ -92,9 +92,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _luminance(rgb: np.ndarray) -> np.ndarray:
     from vrr.io.png import srgb_encode
+    from vrr.optics.pupil_size import luminance_cd_m2
 
-    shown = srgb_encode(np.clip(rgb.astype(np.float64), 0.0, 1.0))
-    return shown @ np.array([0.2126, 0.7152, 0.0722])
+    # the display's luma: Rec. 709 weights on the sRGB-encoded values
+    return luminance_cd_m2(srgb_encode(np.clip(rgb.astype(np.float64), 0.0, 1.0)))
 
 
 def edge_energy_ratio(image: np.ndarray, converged: np.ndarray) -> float:
