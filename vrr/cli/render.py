@@ -210,7 +210,7 @@ def _auto_pupil(args: argparse.Namespace, params: dict[str, str]) -> float:
 
     from vrr.optics.eye import Eye
     from vrr.optics.eyefile import load_eye
-    from vrr.optics.pupil_size import adapted_pupil, adapting_luminance_cd_m2
+    from vrr.optics.pupil_size import adapted_pupil, adapting_luminance_cd_m2, frame_field_deg2
     from vrr.optics.wavefront import Wavefront
     from vrr.render.scene import render_scene, scene_defaults
     from vrr.resources import scene_path
@@ -233,8 +233,8 @@ def _auto_pupil(args: argparse.Namespace, params: dict[str, str]) -> float:
         what=f"scene {args.scene!r}")
     # no eye: the aberration-free eye, whose wavefront no measured pupil bounds
     eye = load_eye(args.eye) if args.eye else Eye(Wavefront({}, 10.0))
-    field = width * height * (args.pitch / 60.0) ** 2
-    chosen = adapted_pupil(eye, luminance, field, source=source)
+    chosen = adapted_pupil(eye, luminance, frame_field_deg2(height, width, args.pitch),
+                           source=source)
     print(f"vrr render: --pupil auto: {chosen.describe()}"
           + (" (a pinhole preview)" if preview is not None else ""), file=sys.stderr)
     return round(chosen.pupil_diameter_mm, 3)

@@ -206,13 +206,13 @@ def _night_pupil(args: argparse.Namespace, plan, eye, frame, pitch: float):
         return eye
     import dataclasses
 
-    from vrr.optics.pupil_size import adapted_pupil, adapting_luminance_cd_m2
+    from vrr.optics.pupil_size import adapted_pupil, adapting_luminance_cd_m2, frame_field_deg2
 
     luminance, source = adapting_luminance_cd_m2(
         frame, units=plan.attributes.get("vrr.units"), stated_cd_m2=args.adapting,
         what=repr(str(plan.file)))
-    field = frame.shape[0] * frame.shape[1] * (pitch / 60.0) ** 2
-    chosen = adapted_pupil(eye, luminance, field, source=source)
+    chosen = adapted_pupil(eye, luminance, frame_field_deg2(*frame.shape[:2], pitch),
+                           source=source)
     print(f"vrr simulate: --pupil auto: {chosen.describe()}", file=sys.stderr)
     return dataclasses.replace(eye, pupil_diameter_mm=chosen.pupil_diameter_mm)
 

@@ -64,11 +64,16 @@ def night_eyes() -> list[tuple[str, object, bool]]:
 
 
 def _with_scene_pupil(eye, rgb, pitch_arcmin: float):
-    from vrr.optics.pupil_size import UNITS_CD_M2, adapted_pupil, adapting_luminance_cd_m2
+    from vrr.optics.pupil_size import (
+        UNITS_CD_M2,
+        adapted_pupil,
+        adapting_luminance_cd_m2,
+        frame_field_deg2,
+    )
 
     luminance, source = adapting_luminance_cd_m2(rgb, units=UNITS_CD_M2, what="the night road")
-    field = rgb.shape[0] * rgb.shape[1] * (pitch_arcmin / 60.0) ** 2
-    chosen = adapted_pupil(eye, luminance, field, source=source, warn=False)
+    chosen = adapted_pupil(eye, luminance, frame_field_deg2(*rgb.shape[:2], pitch_arcmin),
+                           source=source, warn=False)
     pupil = round(chosen.pupil_diameter_mm, 1)  # as a label shows it
     return dataclasses.replace(eye, pupil_diameter_mm=pupil)
 

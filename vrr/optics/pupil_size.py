@@ -31,7 +31,7 @@ import numpy.typing as npt
 from vrr.checks import integer, non_negative, positive
 
 __all__ = ["unified_pupil_mm", "luminance_cd_m2", "adapting_luminance_cd_m2", "adapted_pupil",
-           "AdaptedPupil", "REFERENCE_AGE_YEARS", "UNITS_CD_M2"]
+           "frame_field_deg2", "AdaptedPupil", "REFERENCE_AGE_YEARS", "UNITS_CD_M2"]
 
 #: Watson & Yellott's reference age: no age adjustment at it.
 REFERENCE_AGE_YEARS = 28.58
@@ -121,6 +121,12 @@ class AdaptedPupil:
         return (f"{self.unified_mm:.2f} mm (Watson & Yellott 2012: {self.source} luminance "
                 f"{self.adapting_cd_m2:.3g} cd/m^2 over {self.field_deg2:.0f} deg^2, both eyes, "
                 f"{age}{capped})")
+
+
+def frame_field_deg2(height_px: int, width_px: int, pitch_arcmin: float) -> float:
+    """The field of a frame of ``height_px × width_px`` pixels at ``pitch_arcmin``, deg²
+    (the ``a`` of :func:`unified_pupil_mm`)."""
+    return height_px * width_px * (pitch_arcmin / 60.0) ** 2
 
 
 def adapted_pupil(eye, adapting_cd_m2: float, field_deg2: float, *, source: str = "stated",

@@ -156,14 +156,15 @@ def _adapted(eye: Eye, scene: SceneInput, path: Path) -> Eye:
     import dataclasses
     import math
 
-    from vrr.optics.pupil_size import adapted_pupil, adapting_luminance_cd_m2
+    from vrr.optics.pupil_size import adapted_pupil, adapting_luminance_cd_m2, frame_field_deg2
 
     window = scene.window
     luminance, source = adapting_luminance_cd_m2(
         window.crop(scene.layers[0][0]), units=scene.units, what=f"input {path.name}",
         hint="give pupils_mm numbers")
-    field = window.width * window.height * (scene.pitch_arcmin / 60.0) ** 2
-    chosen = adapted_pupil(eye, luminance, field, source=source)
+    chosen = adapted_pupil(eye, luminance,
+                           frame_field_deg2(window.height, window.width, scene.pitch_arcmin),
+                           source=source)
     return dataclasses.replace(eye, pupil_diameter_mm=math.floor(
         chosen.pupil_diameter_mm * 100.0) / 100.0)
 
