@@ -89,8 +89,12 @@ def test_auto_is_the_grid_it_chooses(scene):  # noqa: F811
     front, depth, behind, _ = scene
     coma = Eye(Wavefront({7: 0.6, 3: 0.3}, PUPIL_MM), chromatic=False)
     view = dict(focus_distance_m=WALL_M, method="geometric", behind=behind)
-    np.testing.assert_array_equal(simulate(front, depth, coma, subapertures="auto", **view),
-                                  simulate(front, depth, coma, subapertures=AUTO_GRID, **view))
+    # "auto" adds the cells' correction to the full pupil's composite on crops around the
+    # card's edge (tests/layered/test_crops.py): the full geometric PSF is the cells' sum
+    # within their ray grids' difference
+    np.testing.assert_allclose(simulate(front, depth, coma, subapertures="auto", **view),
+                               simulate(front, depth, coma, subapertures=AUTO_GRID, **view),
+                               atol=GEOMETRIC_ATOL)
     plain = _eye()
     np.testing.assert_array_equal(simulate(front, depth, plain, subapertures="auto", **view),
                                   simulate(front, depth, plain, subapertures=1, **view))

@@ -15,7 +15,8 @@ that leaves approximate), and
 an eye and a focus into its input; :mod:`~vrr.layered.scatter` adds the eye's intraocular
 scatter (CIE 146 glare spread) to the composited image; :mod:`~vrr.layered.subapertures`
 composites by pupil cells where a surface is partly hidden by a nearer blurred one
-(``subapertures="auto"`` or ``g``), :mod:`~vrr.layered.edges` finds the occluding edges
+(``subapertures="auto"`` or ``g``; ``"auto"`` only on the crops of
+:mod:`~vrr.layered.crops`), :mod:`~vrr.layered.edges` finds the occluding edges
 within a blur's reach (what lies behind is kept and blocks only near them), and
 :mod:`~vrr.layered.level_choice` picks a plane's pyramid level before its PSFs are made (at
 that level's pitch). :mod:`~vrr.layered.reference` holds

@@ -203,18 +203,19 @@ def simulate(
         behind=behind, kernels=kernels, psf_pitch=psf_pitch,
     )
     glare = eye_glare(eye, scatter)
-    grid = _grid(subapertures, eye, prepared, focus_distance_m, pitch_arcmin)
+    grid, crops = _grid(subapertures, eye, prepared, focus_distance_m, pitch_arcmin)
     options = dict(progress=progress, on_plane=on_plane,
                    level_tolerance=at_least(level_tolerance, "level_tolerance", 0.0),
                    overscan_px=margin, edge=edge, stacklevel=3)
     if grid > 1:
-        from vrr.layered.subapertures import composite_subapertures
+        from vrr.layered.subapertures import AUTO_LEVEL, composite_subapertures
 
         sharp, planes = sharp_vergence_dpt(eye, focus_distance_m), prepared["planes_dpt"]
         geometric = method == "geometric" and kernels is None and eye.chromatic == "none"
         result = composite_subapertures(
             composite, prepared, eye, grid, lambda j: plane_defocus_dpt(planes, sharp, j),
-            pitch_arcmin, geometric=geometric, **options)
+            pitch_arcmin, geometric=geometric, crops=crops,
+            level=0 if crops is None else AUTO_LEVEL, **options)
     else:
         result = composite(**prepared, **options)
     if glare is not None:
@@ -234,20 +235,23 @@ def plane_defocus_dpt(planes_dpt: npt.ArrayLike, sharp_dpt: float, j: int) -> fl
 
 
 def _grid(subapertures, eye: Eye, prepared: dict, focus_distance_m: float,
-          pitch_arcmin: float) -> int:
-    """Cells per pupil side: ``subapertures`` itself, or :func:`~vrr.layered.subapertures.
-    auto_grid`'s choice for ``"auto"`` (1 for the RAYS sum, which has nothing to occlude)."""
+          pitch_arcmin: float) -> tuple[int, list | None]:
+    """Cells per pupil side and where their correction is computed: ``subapertures`` itself
+    over the whole frame (None), or for ``"auto"`` ``AUTO_GRID`` on the crops of
+    :func:`~vrr.layered.subapertures.auto_crops` (1 where there are none, and for the RAYS
+    sum, which has nothing to occlude)."""
     if isinstance(subapertures, str):
         if subapertures != "auto":
             raise ValueError(f"subapertures must be an integer >= 1 or 'auto', got "
                              f"{subapertures!r}")
         if prepared["compositing"] != "occlusion":
-            return 1
-        from vrr.layered.subapertures import auto_grid
+            return 1, None
+        from vrr.layered.subapertures import AUTO_GRID, auto_crops
 
-        return auto_grid(eye, prepared["vergence_dpt"], prepared["planes_dpt"],
-                         sharp_vergence_dpt(eye, focus_distance_m), pitch_arcmin=pitch_arcmin)
-    return integer(subapertures, "subapertures", minimum=1)
+        crops = auto_crops(eye, prepared, sharp_vergence_dpt(eye, focus_distance_m),
+                           pitch_arcmin=pitch_arcmin)
+        return (AUTO_GRID, crops) if crops else (1, None)
+    return integer(subapertures, "subapertures", minimum=1), None
 
 
 def _prepare(

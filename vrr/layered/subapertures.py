@@ -59,7 +59,7 @@ When sub-apertures are needed
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -67,7 +67,8 @@ import numpy.typing as npt
 from vrr.layered.edges import SELF_OCCLUSION_DPT, occluding_edges
 
 __all__ = ["AUTO_GRID", "AUTO_MIN_FRACTION", "BLURRED_PX", "VARYING_PX", "cell_kernels",
-           "composite_subapertures", "cell_spread_px", "needed_share", "auto_grid"]
+           "composite_subapertures", "cell_spread_px", "plane_spreads_px", "hidden_reach_px",
+           "needed_share", "auto_grid", "auto_crops", "AUTO_LEVEL"]
 
 #: Cells per side ``subapertures="auto"`` uses where they are needed (K = 9).
 AUTO_GRID = 3
@@ -78,6 +79,9 @@ BLURRED_PX = 1.5
 #: A hidden surface whose cells' centroids spread less than this (px) is seen alike through
 #: every cell.
 VARYING_PX = 1.0
+#: Pyramid level on which ``"auto"`` computes the cells' correction (its crops box-averaged by
+#: ``2**AUTO_LEVEL``).
+AUTO_LEVEL = 0
 #: Pupil samples per side for the slope estimates of :func:`cell_spread_px`.
 _SLOPE_SAMPLES = 36
 
@@ -87,14 +91,10 @@ def cell_kernels(eye, grid: int, defocus_of: Callable[[int], float], pitch_arcmi
                  ) -> tuple[Callable[[int], np.ndarray], np.ndarray]:
     """Plane ``j`` -> ``(K, 3, n, n)`` geometric cell PSFs ``G_a`` (``n = size_of(j)``), and
     the cells' shares of the rays ``π``."""
-    from vrr.pointspread.subaperture import subaperture_psfs
-
-    weights, _ = subaperture_psfs(eye, defocus_dpt=0.0, grid=grid, size_px=1,
-                                  pitch_arcmin=pitch_arcmin)
+    weights, _ = _cell_psfs(eye, 0.0, grid, 1, pitch_arcmin)
 
     def kernels(j: int) -> np.ndarray:
-        cell_weights, cells = subaperture_psfs(eye, defocus_dpt=defocus_of(j), grid=grid,
-                                               size_px=size_of(j), pitch_arcmin=pitch_arcmin)
+        cell_weights, cells = _cell_psfs(eye, defocus_of(j), grid, size_of(j), pitch_arcmin)
         if cell_weights.shape != weights.shape:  # (the cells of a pupil do not move)
             raise RuntimeError("sub-aperture cells changed between planes")
         return np.repeat(cells[:, None], 3, axis=1)
@@ -102,16 +102,76 @@ def cell_kernels(eye, grid: int, defocus_of: Callable[[int], float], pitch_arcmi
     return kernels, weights
 
 
+#: Cell PSFs computed so far, by their request's key and the grid (a simulation meets the same
+#: ones on every frame; they cost a fifth of a warm corpus frame with sub-apertures)
+_CELLS: dict[tuple[str, int], tuple[np.ndarray, np.ndarray]] = {}
+_CELLS_HELD_BYTES = 256 * 2**20
+
+
+def _cell_psfs(eye, defocus_dpt: float, grid: int, size_px: int,
+               pitch_arcmin: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`vrr.pointspread.subaperture.subaperture_psfs`, memoised under the request's key."""
+    from vrr.pointspread.request import PSFRequest
+    from vrr.pointspread.subaperture import subaperture_psfs
+
+    key = (PSFRequest.from_optics(eye, defocus_dpt=defocus_dpt, pitch_arcmin=pitch_arcmin,
+                                  method="geometric", size_px=size_px).key, grid)
+    held = _CELLS.get(key)
+    if held is None:
+        held = subaperture_psfs(eye, defocus_dpt=defocus_dpt, grid=grid, size_px=size_px,
+                                pitch_arcmin=pitch_arcmin)
+        while _CELLS and sum(c.nbytes for _, c in _CELLS.values()) + held[1].nbytes \
+                > _CELLS_HELD_BYTES:
+            del _CELLS[next(iter(_CELLS))]  # the oldest
+        _CELLS[key] = held
+    return held
+
+
 def composite_subapertures(composite, prepared: dict, eye, grid: int,
                            defocus_of: Callable[[int], float], pitch_arcmin: float, *,
-                           geometric: bool, **options) -> np.ndarray:
+                           geometric: bool, crops: Sequence | None = None, level: int = 0,
+                           **options) -> np.ndarray:
     """The composite with ``grid × grid`` sub-apertures (module notes).
 
     ``composite`` is :func:`vrr.layered.compositing.composite` and ``prepared`` its arguments
     for the full pupil; ``geometric``: the plane PSFs are the eye's single-wavelength
     geometric ones (then the cells' composites are summed as they are), else the cells'
     geometric correction is added to the full-pupil composite of the given PSFs.
+    ``crops``: ``[(context, interior), ...]`` boxes (:func:`vrr.layered.crops.bracket_crops`):
+    the correction is computed on each context and kept on its interior only (zero elsewhere),
+    for any PSFs, on pyramid level ``level`` (the context box-averaged by ``2**level``, the
+    cells' PSFs at that pitch, the correction interpolated back); None: over the whole frame.
     """
+    if geometric and crops is None:
+        cells, weights = _cells_and_sum(eye, grid, defocus_of, pitch_arcmin)[:2]
+        split = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None)
+        return composite(**split, aperture_weights=weights, **options)
+    full = composite(**prepared, **options)
+    if crops is None:
+        # with nothing to occlude the cells' composite is the full one of Σ π_a G_a, exactly:
+        # the difference is what the cells change at occlusions, added to the given PSFs'
+        correction = _correction(composite, prepared, eye, grid, defocus_of, pitch_arcmin, 0,
+                                 options)
+    else:
+        correction = np.zeros_like(full)
+        local = dict(options, overscan_px=0, progress=False)
+        for context, interior in crops:
+            rows, cols = slice(context[0], context[1]), slice(context[2], context[3])
+            inner = (slice(interior[0] - context[0], interior[1] - context[0]),
+                     slice(interior[2] - context[2], interior[3] - context[2]))
+            cropped = dict(prepared, rgb=prepared["rgb"][rows, cols],
+                           vergence_dpt=prepared["vergence_dpt"][rows, cols],
+                           behind=[(b[rows, cols], v[rows, cols]) for b, v in prepared["behind"]])
+            correction[interior[0]:interior[1], interior[2]:interior[3]] = _correction(
+                _quiet(composite), cropped, eye, grid, defocus_of, pitch_arcmin, level,
+                local)[inner]
+    # the correction can take a dark pixel of the full composite a little below zero, where
+    # the cells' geometric occlusion differs from the full PSFs' diffraction: light is >= 0
+    return np.maximum(full + correction, 0.0)
+
+
+def _cells_and_sum(eye, grid: int, defocus_of: Callable[[int], float], pitch_arcmin: float):
+    """Plane -> cells' PSFs, their shares, and plane -> ``Σ_a π_a G_a`` (at ``pitch_arcmin``)."""
     from vrr.pointspread import psf
 
     def size_of(j: int) -> int:
@@ -119,25 +179,78 @@ def composite_subapertures(composite, prepared: dict, eye, grid: int,
                    pitch_arcmin=pitch_arcmin).shape[-1]
 
     cells, weights = cell_kernels(eye, grid, defocus_of, pitch_arcmin, size_of)
-    split = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None)
-    by_cells = composite(**split, aperture_weights=weights, **options)
-    if geometric:
-        return by_cells
-    # with nothing to occlude the cells' composite is the full one of Σ π_a G_a, exactly: the
-    # difference is what the cells change at occlusions, added to the given PSFs' composite
     held: dict[int, np.ndarray] = {}
 
     def whole(j: int) -> np.ndarray:
         if j not in held:
-            held[j] = np.tensordot(weights, cells(j), axes=1)
+            # one channel summed and repeated: summed per channel, the dot's round-off can
+            # make the three differ, and the plane then counts as chromatic
+            held[j] = np.repeat(np.tensordot(weights, cells(j)[:, 0], axes=1)[None], 3, axis=0)
         return held[j]
 
-    by_whole = composite(**dict(prepared, kernel_of_plane=whole, kernels_of_planes=None),
-                         **options)
-    full = composite(**prepared, **options)
-    # the correction can take a dark pixel of the full composite a little below zero, where
-    # the cells' geometric occlusion differs from the full PSFs' diffraction: light is >= 0
-    return np.maximum(full + (by_cells - by_whole), 0.0)
+    return cells, weights, whole
+
+
+def _correction(composite, prepared: dict, eye, grid: int, defocus_of, pitch_arcmin: float,
+                level: int, options: dict) -> np.ndarray:
+    """``C_cells(G_a) − C(Σ_a π_a G_a)`` of ``prepared``'s input, computed on pyramid level
+    ``level`` and interpolated back to its pixels."""
+    s = 2**level
+    cells, weights, whole = _cells_and_sum(eye, grid, defocus_of, pitch_arcmin * s)
+    coarse = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None)
+    if s > 1:
+        chosen = prepared.get("levels_of_planes")
+        coarse.update(rgb=_box_mean(prepared["rgb"], s),
+                      vergence_dpt=_box_mean(prepared["vergence_dpt"], s),
+                      behind=[(_box_mean(b, s), _box_mean(v, s)) for b, v in prepared["behind"]],
+                      levels_of_planes=None if chosen is None else
+                      lambda js, tolerance: [(max(lv - level, 0), bound)
+                                             for lv, bound in chosen(js, tolerance)])
+    difference = composite(**coarse, aperture_weights=weights, **options) \
+        - composite(**dict(coarse, kernel_of_plane=whole), **options)
+    if s == 1:
+        return difference
+    from vrr.layered.pyramid import upsample
+
+    shape = prepared["vergence_dpt"].shape
+    return np.moveaxis(upsample(np.moveaxis(difference, -1, 0), s, shape), 0, -1)
+
+
+def _box_mean(image: np.ndarray, s: int) -> np.ndarray:
+    """``(H, W, ...)`` averaged over ``s × s`` blocks (the last ones edge-extended)."""
+    h, w = image.shape[:2]
+    hc, wc = -(-h // s), -(-w // s)
+    pad = ((0, hc * s - h), (0, wc * s - w)) + ((0, 0),) * (image.ndim - 2)
+    grown = np.pad(image, pad, mode="edge")
+    return grown.reshape(hc, s, wc, s, *image.shape[2:]).mean(axis=(1, 3)).astype(image.dtype)
+
+
+def _quiet(composite):
+    """A crop's composite: the frame's border warning is the full composite's to give."""
+    import warnings
+
+    from vrr.layered.border import ApproximateBorderWarning
+
+    def quiet(**arguments) -> np.ndarray:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ApproximateBorderWarning)
+            return composite(**arguments)
+
+    return quiet
+
+
+def auto_crops(eye, prepared: dict, sharp_dpt: float, *, pitch_arcmin: float = 0.5) -> list:
+    """``subapertures="auto"``: the crops where the cells' correction is computed
+    (:func:`vrr.layered.crops.bracket_crops`), ``[]`` where none is needed
+    (:func:`needed_share` below :data:`AUTO_MIN_FRACTION`)."""
+    from vrr.layered.crops import bracket_crops
+
+    v, planes = prepared["vergence_dpt"], prepared["planes_dpt"]
+    spread, radius = plane_spreads_px(eye, planes, sharp_dpt, pitch_arcmin=pitch_arcmin)
+    if _needed(v, planes, spread, radius).mean() < AUTO_MIN_FRACTION:
+        return []
+    return bracket_crops(v, planes, radius, hidden_reach_px(planes, spread, radius),
+                         behind_dpt=[b for _, b in prepared["behind"]])
 
 
 def _slopes(eye, defocus_dpt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -185,6 +298,29 @@ def cell_spread_px(eye, defocus_dpt: float, *, grid: int = AUTO_GRID,
     return spread, radius
 
 
+def plane_spreads_px(eye, planes_dpt: npt.ArrayLike, sharp_dpt: float, *,
+                     pitch_arcmin: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """``(spread, radius)``, ``(P,)`` px each: :func:`cell_spread_px` of every plane."""
+    stats = np.array([cell_spread_px(eye, float(p - sharp_dpt), pitch_arcmin=pitch_arcmin)
+                      for p in np.asarray(planes_dpt, dtype=np.float64)])
+    return stats[:, 0], stats[:, 1]
+
+
+def hidden_reach_px(planes_dpt: npt.ArrayLike, spread_px: np.ndarray,
+                    radius_px: np.ndarray) -> np.ndarray:
+    """``(P,)`` px: for an occluding edge at each plane, the largest blur radius of the varying
+    surfaces at least ``SELF_OCCLUSION_DPT`` farther that it can hide (0 where the edge is
+    sharp, below :data:`BLURRED_PX`, or hides nothing varying: the cells change nothing
+    there)."""
+    planes = np.asarray(planes_dpt, dtype=np.float64)
+    reach = np.zeros(planes.size)
+    for k in range(planes.size):
+        behind = (planes <= planes[k] - SELF_OCCLUSION_DPT) & (spread_px >= VARYING_PX)
+        if radius_px[k] >= BLURRED_PX and behind.any():
+            reach[k] = float(radius_px[behind].max())
+    return reach
+
+
 def needed_share(eye, vergence_dpt: np.ndarray, planes_dpt: npt.ArrayLike, sharp_dpt: float,
                  *, pitch_arcmin: float = 0.5) -> float:
     """The share of the frame that is partly hidden by a nearer blurred surface and seen
@@ -194,21 +330,25 @@ def needed_share(eye, vergence_dpt: np.ndarray, planes_dpt: npt.ArrayLike, sharp
     (one continuous surface, a ground, has none: it does not occlude itself); its nearer side
     hides, within its geometric blur radius, what lies at least that much farther.
     """
-    from scipy.ndimage import distance_transform_edt
-
     v = np.asarray(vergence_dpt, dtype=np.float64)
     planes = np.asarray(planes_dpt, dtype=np.float64)
-    stats = np.array([cell_spread_px(eye, float(p - sharp_dpt), pitch_arcmin=pitch_arcmin)
-                      for p in planes])
-    spread, radius = stats[:, 0], stats[:, 1]
+    spread, radius = plane_spreads_px(eye, planes, sharp_dpt, pitch_arcmin=pitch_arcmin)
+    return float(_needed(v, planes, spread, radius).mean())
+
+
+def _needed(v: np.ndarray, planes: np.ndarray, spread: np.ndarray,
+            radius: np.ndarray) -> np.ndarray:
+    """``(H, W)`` bool: :func:`needed_share`'s pixels, given the planes' spreads and radii."""
+    from scipy.ndimage import distance_transform_edt
+
+    needed = np.zeros(v.shape, dtype=bool)
     if not np.any(spread >= VARYING_PX):
-        return 0.0  # (an aberration-free eye: nothing is seen differently through a cell)
+        return needed  # (an aberration-free eye: nothing is seen differently through a cell)
     edge = occluding_edges(v)
     if not edge.any():
-        return 0.0
+        return needed
     varying = np.interp(v, planes, spread) >= VARYING_PX
     level = np.clip(np.searchsorted(planes, v[edge]), 0, planes.size - 1)
-    needed = np.zeros(v.shape, dtype=bool)
     for k in np.unique(level):
         reach = float(radius[k])
         if reach < BLURRED_PX:
@@ -218,7 +358,7 @@ def needed_share(eye, vergence_dpt: np.ndarray, planes_dpt: npt.ArrayLike, sharp
                 np.flatnonzero(edge.ravel())[level == k] % v.shape[1]] = True
         near = distance_transform_edt(~sources) <= reach
         needed |= near & (v <= planes[k] - SELF_OCCLUSION_DPT) & varying
-    return float(needed.mean())
+    return needed
 
 
 def auto_grid(eye, vergence_dpt: np.ndarray, planes_dpt: npt.ArrayLike, sharp_dpt: float,
