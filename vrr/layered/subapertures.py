@@ -204,8 +204,8 @@ def _correction(composite, prepared: dict, eye, grid: int, defocus_of, pitch_arc
                       vergence_dpt=_box_mean(prepared["vergence_dpt"], s),
                       behind=[(_box_mean(b, s), _box_mean(v, s)) for b, v in prepared["behind"]],
                       levels_of_planes=None if chosen is None else
-                      lambda js, tolerance: [(max(lv - level, 0), bound)
-                                             for lv, bound in chosen(js, tolerance)])
+                      lambda js, tolerance: [None if c is None else (max(c[0] - level, 0), c[1])
+                                             for c in chosen(js, tolerance)])
     difference = composite(**coarse, aperture_weights=weights, **options) \
         - composite(**dict(coarse, kernel_of_plane=whole), **options)
     if s == 1:
@@ -280,7 +280,11 @@ def cell_spread_px(eye, defocus_dpt: float, *, grid: int = AUTO_GRID,
     cells' centroids are measured: what is left is how differently the aberrations (and
     astigmatism, an anisotropic ``B u``) show a surface through each part of the pupil.
     """
-    gx, gy, inside, unit = _slopes(eye, defocus_dpt)
+    return _spread_and_radius(*_slopes(eye, defocus_dpt), grid, pitch_arcmin)
+
+
+def _spread_and_radius(gx, gy, inside, unit, grid: int, pitch_arcmin: float) -> tuple[float, float]:
+    """:func:`cell_spread_px` from the ray slopes on the coarse pupil grid."""
     pitch = pitch_arcmin * math.pi / (180.0 * 60.0)
     ux, uy = np.broadcast_to(unit[None, :], gx.shape), np.broadcast_to(unit[:, None], gx.shape)
     cx, cy = gx[inside].mean(), gy[inside].mean()
@@ -300,9 +304,17 @@ def cell_spread_px(eye, defocus_dpt: float, *, grid: int = AUTO_GRID,
 
 def plane_spreads_px(eye, planes_dpt: npt.ArrayLike, sharp_dpt: float, *,
                      pitch_arcmin: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
-    """``(spread, radius)``, ``(P,)`` px each: :func:`cell_spread_px` of every plane."""
-    stats = np.array([cell_spread_px(eye, float(p - sharp_dpt), pitch_arcmin=pitch_arcmin)
-                      for p in np.asarray(planes_dpt, dtype=np.float64)])
+    """``(spread, radius)``, ``(P,)`` px each: :func:`cell_spread_px` of every plane.
+
+    The slopes are linear in the defocus (it adds to one Zernike coefficient), so they are
+    computed at two defocuses and the planes' interpolated: two slope grids, not ``P``.
+    """
+    planes = np.asarray(planes_dpt, dtype=np.float64)
+    gx0, gy0, inside, unit = _slopes(eye, 0.0)
+    gx1, gy1 = _slopes(eye, 1.0)[:2]
+    stats = np.array([_spread_and_radius(gx0 + d * (gx1 - gx0), gy0 + d * (gy1 - gy0), inside,
+                                         unit, AUTO_GRID, pitch_arcmin)
+                      for d in planes - sharp_dpt])
     return stats[:, 0], stats[:, 1]
 
 
