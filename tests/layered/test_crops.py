@@ -15,7 +15,7 @@ import pytest
 
 from tests.helpers import PITCH_ARCMIN, PUPIL_MM, disk_kernels
 from vrr import Eye, Wavefront
-from vrr.layered import simulate
+from vrr.layered import simulate, subapertures
 from vrr.layered.crops import bracket_crops
 from vrr.layered.pipeline import planes_for, sharp_vergence_dpt
 from vrr.layered.subapertures import hidden_reach_px, plane_spreads_px
@@ -24,6 +24,12 @@ CARD_M, WALL_M = 0.5, 1.0
 HEIGHT, WIDTH = 64, 224
 #: the card covers the columns left of this
 CARD_COLUMNS = 24
+#: On a level twice as coarse the correction keeps at least this share of its energy right
+#: (rms of its error against the fine level's over rms of the fine correction): its band is as
+#: wide as the card's blur, 0.5 · 3 mm · 1 D = 10 px, so sampled every 2 px it loses little of
+#: its envelope but some of the wall's 4-px texture that it carries; measured 0.09 (a zero or
+#: misplaced correction scores 1 or more).
+COARSE_SHARE = 0.5
 #: Composites of values <= 1 in float32, 9 cells summed: a few float32 ulps of 1 (as
 #: test_subapertures).
 FLOAT32_ATOL = 1e-5
@@ -62,7 +68,8 @@ def _interiors(depth) -> np.ndarray:
     return inside
 
 
-def test_the_correction_on_crops_is_the_whole_frames(strip):
+def test_the_correction_on_crops_is_the_whole_frames(strip, monkeypatch):
+    monkeypatch.setattr(subapertures, "AUTO_LEVEL", 0)  # (the coarse level: the next test)
     front, depth, behind = strip
     view = dict(focus_distance_m=WALL_M, behind=behind, kernels=disk_kernels,
                 pitch_arcmin=PITCH_ARCMIN, progress=False)
@@ -87,3 +94,18 @@ def test_with_nothing_to_occlude_auto_is_one_aperture_to_the_bit(strip):
     view = dict(focus_distance_m=WALL_M, method="geometric", progress=False)
     np.testing.assert_array_equal(simulate(front, tilted, _eye(), subapertures="auto", **view),
                                   simulate(front, tilted, _eye(), subapertures=1, **view))
+
+
+def test_on_a_coarser_level_the_correction_stays_close(strip, monkeypatch):
+    front, depth, behind = strip
+    view = dict(focus_distance_m=WALL_M, behind=behind, kernels=disk_kernels,
+                pitch_arcmin=PITCH_ARCMIN, progress=False)
+    eye = _eye()
+    one = simulate(front, depth, eye, subapertures=1, **view)
+    by_level = {}
+    for level in (0, 1):
+        monkeypatch.setattr(subapertures, "AUTO_LEVEL", level)
+        by_level[level] = simulate(front, depth, eye, subapertures="auto", **view)
+    fine = by_level[0] - one
+    error = by_level[1] - by_level[0]
+    assert np.sqrt(np.mean(error**2)) < (1.0 - COARSE_SHARE) * np.sqrt(np.mean(fine**2))

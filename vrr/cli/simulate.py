@@ -65,10 +65,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--method", choices=("auto", "wave", "geometric"), default="auto",
                         help="PSF method (default auto)")
     parser.add_argument("--subapertures", type=_subapertures, default=1, metavar="auto|K",
-                        help="split the pupil into K x K cells at occlusions (default 1); "
-                             "'auto': 3 x 3 where a surface partly hidden by a blurred one is "
-                             "seen differently through each part of the pupil (slow: each "
-                             "cell composites the whole frame)")
+                        help="split the pupil into K x K cells at occlusions (default 1; "
+                             "each cell composites the whole frame); 'auto': 3 x 3 where a "
+                             "surface partly hidden by a blurred one is seen differently "
+                             "through each part of the pupil, their change computed only "
+                             "around those edges, at half resolution")
     parser.add_argument("--no-layers", action="store_true",
                         help="ignore depth-peeled layers (fill hidden background by pull-push)")
     parser.add_argument("--tolerance", type=float, default=None, metavar="TOL",

@@ -155,9 +155,11 @@ def simulate(
         grows with the number of cells). With wave PSFs, chromatic aberration or ``kernels``,
         the cells' change at occlusions is added to the full pupil's composite
         (:mod:`vrr.layered.subapertures`). ``"auto"``: ``g = 3`` where a surface is
-        partly hidden by a nearer blurred one and its PSF varies across the pupil, else 1
-        (:func:`vrr.layered.subapertures.auto_grid`). Not the default: on the road it takes
-        ``g = 3`` for any aberrated eye, where it costs ~18× the warm frame
+        partly hidden by a nearer blurred one and its PSF varies across the pupil
+        (:func:`vrr.layered.subapertures.auto_grid`), the cells' change computed only on crops
+        around those edges and on a coarser pyramid level (:mod:`vrr.layered.crops`); else
+        exactly the one-aperture image. Not the default: on the corpus it does not reach the
+        issue-22 goals, and an aberrated eye on the full road costs ~6× the warm frame
         (docs/guide/occlusion-accuracy.md).
     scatter : bool, optional
         The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over

@@ -16,6 +16,14 @@ Sub-apertures for any PSF
     unoccluded planes is linear in the PSFs), so the result is the full-pupil one; at an
     occlusion it adds what the cells change there. Cost: ``g² + 2`` composites.
 
+    ``subapertures="auto"`` computes the bracket only where it can differ from zero: on crops
+    around the occluding edges that hide a varying surface (:mod:`vrr.layered.crops`; to
+    float32 round-off the whole frame's bracket there, and zero elsewhere, so the image there
+    is the one-aperture one to the bit), and on pyramid level :data:`AUTO_LEVEL` (the crop
+    box-averaged by 2, the cells' PSFs at twice the pitch, the bracket interpolated back). The
+    full-pupil composite ``C(K)`` is the one-aperture image, for geometric PSFs too. Cost: one
+    composite of the frame and ``g² + 1`` of the crops at a quarter of their pixels.
+
 When sub-apertures are needed
     Blocking the blurred planes behind by the blurred coverage of what is nearer treats the
     two as independent over the pupil. That is exact when what is hidden is seen alike through
@@ -80,8 +88,10 @@ BLURRED_PX = 1.5
 #: every cell.
 VARYING_PX = 1.0
 #: Pyramid level on which ``"auto"`` computes the cells' correction (its crops box-averaged by
-#: ``2**AUTO_LEVEL``).
-AUTO_LEVEL = 0
+#: ``2**AUTO_LEVEL``). On the development corpus (seed 22, scenes 0-5) level 1 kept 0.0-0.6 dB
+#: less of the cells' gain than level 0 on four scenes, 1.4 dB less on one and 0.6 dB more on
+#: one, at 40-95 % of its time; level 2 lost up to 4 dB.
+AUTO_LEVEL = 1
 #: Pupil samples per side for the slope estimates of :func:`cell_spread_px`.
 _SLOPE_SAMPLES = 36
 
