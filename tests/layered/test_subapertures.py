@@ -20,7 +20,7 @@ from tests.layered.test_occlusion import (  # noqa: F401
     scene,
 )
 from vrr import Eye, Wavefront
-from vrr.layered import simulate
+from vrr.layered import simulate, subapertures
 from vrr.layered.pipeline import planes_for, sharp_vergence_dpt
 from vrr.layered.subapertures import AUTO_GRID, VARYING_PX, auto_grid, cell_spread_px
 
@@ -85,7 +85,9 @@ def test_auto_chooses_subapertures_only_where_they_are_needed(scene):  # noqa: F
     assert auto_grid(coma, flat, planes_for(coma, WALL_M), sharp_vergence_dpt(coma, WALL_M)) == 1
 
 
-def test_auto_is_the_grid_it_chooses(scene):  # noqa: F811
+def test_auto_is_the_grid_it_chooses(scene, monkeypatch):  # noqa: F811
+    # (on full resolution; its coarser level is checked in tests/layered/test_crops.py)
+    monkeypatch.setattr(subapertures, "AUTO_LEVEL", 0)
     front, depth, behind, _ = scene
     coma = Eye(Wavefront({7: 0.6, 3: 0.3}, PUPIL_MM), chromatic=False)
     view = dict(focus_distance_m=WALL_M, method="geometric", behind=behind)

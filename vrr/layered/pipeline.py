@@ -159,8 +159,8 @@ def simulate(
         (:func:`vrr.layered.subapertures.auto_grid`), the cells' change computed only on crops
         around those edges and on a coarser pyramid level (:mod:`vrr.layered.crops`); else
         exactly the one-aperture image. Not the default: on the corpus it does not reach the
-        issue-22 goals, and an aberrated eye on the full road costs ~6× the warm frame
-        (docs/guide/occlusion-accuracy.md).
+        issue-22 goals and costs ~7× the warm frame, and on the full road keratoconus costs
+        5–6× (docs/guide/occlusion-accuracy.md).
     scatter : bool, optional
         The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over
         the composited frame and the input's margin (light from outside the frame scatters
