@@ -29,7 +29,7 @@ from numpy.polynomial import chebyshev as cheb
 from vrr.optics import zernike as zk
 from vrr.optics.wavefront import Wavefront
 
-__all__ = ["TensorPolynomial", "tensor_polynomial"]
+__all__ = ["TensorPolynomial", "tensor_polynomial", "outer_sum"]
 
 
 class TensorPolynomial:
@@ -64,7 +64,7 @@ class TensorPolynomial:
         """``W`` in µm on the tensor grid ``[iy, ix]`` of 1-D coordinates (mm)."""
         tx = self._vander(x_mm, self.degree)
         ty = self._vander(y_mm, self.degree)
-        return ty @ self.coeffs @ tx.T
+        return outer_sum(ty @ self.coeffs, tx)
 
     def grid_slopes(
         self, x_mm: npt.ArrayLike, y_mm: npt.ArrayLike
@@ -75,8 +75,8 @@ class TensorPolynomial:
         ty = self._vander(y_mm, self.degree)
         tx1 = self._vander(x_mm, self.degree - 1)
         ty1 = self._vander(y_mm, self.degree - 1)
-        gx = ty @ self.dx @ tx1.T
-        gy = ty1 @ self.dy @ tx.T
+        gx = outer_sum(ty @ self.dx, tx1)
+        gy = outer_sum(ty1 @ self.dy, tx)
         return gx * scale, gy * scale
 
     def point_slopes(
@@ -126,6 +126,18 @@ class TensorPolynomial:
         rx, ry = self.point_slopes(r * np.cos(theta), r * np.sin(theta))
         self._max_slope[samples] = max(best, float(np.sqrt(np.max(rx * rx + ry * ry))))
         return self._max_slope[samples]
+
+
+def outer_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b.T`` for two tall, thin matrices (``(m, k)`` and ``(n, k)``, ``k`` a polynomial's
+    degree + 1) by einsum's own loop rather than BLAS.
+
+    The product is an ``m × n`` grid of the pupil (up to ~3000²) from ``k`` ≤ 21 terms, which
+    BLAS splits over its threads; on a loaded 2-core machine, with the PSF sets already
+    computed in worker threads, those threads stall: the road's cold PSFs spent 8 of 77 s in
+    this product (~10 ms per grid, against 0.2-0.4 ms in einsum's loop). Equal to round-off.
+    """
+    return np.einsum("ip,jp->ij", a, b)
 
 
 @lru_cache(maxsize=32)

@@ -114,7 +114,8 @@ def pupil_block(
         unclamped = along_y[partial[0]] * along_x[partial[1]]
         clamped = np.maximum(unclamped, stiles_crawford_amplitude(radius * radius, rho_per_mm2))
         # the light, Σ coverage T²: a matrix-vector product, corrected at the clamped cells
-        energy = float(np.square(along_y) @ amplitude @ np.square(along_x))
+        # (einsum's loop, not BLAS's threads: vrr.pointspread.polynomial.outer_sum)
+        energy = float(np.square(along_y) @ np.einsum("ij,j->i", amplitude, np.square(along_x)))
         energy += float(np.sum(coverage * (clamped * clamped - unclamped * unclamped)))
         amplitude *= along_y[:, None]
         amplitude *= along_x
