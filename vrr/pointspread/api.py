@@ -22,15 +22,12 @@ import numpy.typing as npt
 from vrr.checks import one_of
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
-from vrr.pointspread import focus_nodes, hybrid, spectral
+from vrr.pointspread import focus_nodes, hybrid, node_fields, spectral
 from vrr.pointspread.cache import CacheStats, PSFCache, resolve_cache_dir
 from vrr.pointspread.engine import (
     AUTO_HYBRID_MIN_PITCH_ARCMIN,
-    MAX_GROWTH,
     evaluate,
-    grown_field_px,
     hybrid_suits,
-    planned_field_px,
 )
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import DEFAULT_TOLERANCE, PSFInfo, PSFRequest
@@ -230,7 +227,10 @@ def psf_rgb(
         count :mod:`~vrr.pointspread.focus_nodes` calibrates (``n_wavelengths / 3`` of it).
     Other parameters
         As :func:`psf`; ``size_px`` (or the automatic field, the largest any wavelength needs)
-        is shared by the three channels.
+        is shared by the three channels. On the automatic field a wavelength whose own field
+        is set by a smaller geometric spread is computed on that field and zero-padded, if it
+        leaves at most 0.15 % of its light outside (:mod:`vrr.pointspread.node_fields`; its
+        info's ``size_px`` says which).
 
     Returns
     -------
@@ -266,23 +266,10 @@ def psf_rgb(
             _CACHE.put(set_key, out, stored, folder)
         return (out, infos) if return_info else out
 
-    def run(field: int) -> list[tuple[np.ndarray, PSFInfo]]:
-        # the set is cached as a whole (below); its wavelengths are not stored on their own
-        return [compute_psf(request.replace(size_px=field), cache=False) for request in requests]
-
-    if requests[0].size_px is not None:
-        results = run(requests[0].size_px)
-    else:
-        # the channels share one field: the largest any wavelength plans for, computed once
-        field = max(planned_field_px(request) for request in requests)
-        results = run(field)
-        tol = requests[0].tolerance
-        for _ in range(MAX_GROWTH):
-            worst = max(info.energy_outside for _, info in results)
-            if worst <= tol:
-                break
-            field = grown_field_px(field, worst, tol)
-            results = run(field)
+    # the channels share one field, the largest any wavelength needs; a wavelength whose own
+    # blur is smaller may be computed on its own field (vrr.pointspread.node_fields). The set
+    # is cached as a whole (below); its wavelengths are not stored on their own
+    results = node_fields.node_psfs(requests, lambda request: compute_psf(request, cache=False))
     n = results[0][0].shape[0]
     channels = wavelengths.shape[0]
     out = np.zeros((channels, n, n), dtype=np.float64)

@@ -31,7 +31,8 @@ from vrr.pointspread.request import (
 from vrr.pointspread.wave import WavePlan, plan_wave, subsamples, wave_intensity
 from vrr.units import ARCMIN_RAD
 
-__all__ = ["choose_method", "hybrid_suits", "evaluate", "planned_field_px", "grown_field_px"]
+__all__ = ["choose_method", "hybrid_suits", "evaluate", "planned_field_px", "planned_halo_share",
+           "grown_field_px"]
 
 logger = logging.getLogger("vrr.psf")
 
@@ -127,10 +128,16 @@ def _auto_field_px(
 ) -> int:
     """The automatic field (pixels) of one PSF, before any growth to meet the tolerance."""
     pitch_rad = request.pitch_arcmin * ARCMIN_RAD
-    tol = request.tolerance
     if method == "geometric":
         # one pixel margin: the bilinear splat spreads a ray over its 4 neighbours
         return _field_px(max_slope, 1.5 * pitch_rad, pitch_rad)
+    return _field_px(*_wave_field_parts(request, poly), pitch_rad)
+
+
+def _wave_field_parts(request: PSFRequest, poly: TensorPolynomial) -> tuple[float, float]:
+    """The two parts of a wave PSF's automatic field radius, rad: its geometric spread and its
+    diffraction halo's margin (:mod:`vrr.pointspread`, "Field")."""
+    tol = request.tolerance
     # the field holds the rays of all but a quarter of the tolerance (a steep rim, as in an
     # order-20 wavefront, would otherwise set the field by a sliver of the pupil); the pupil is
     # still sampled for the steepest slope, so the light outside is measured, not aliased in
@@ -139,7 +146,7 @@ def _auto_field_px(
         HALO_CONSTANT * request.wavelength_nm * 1e-6
         / (request.wavefront.pupil_diameter_mm * tol)
     )
-    return _field_px(spread, margin, pitch_rad)
+    return spread, margin
 
 
 def _check_memory(bytes_needed: float, what: str) -> None:
@@ -328,3 +335,14 @@ def planned_field_px(request: PSFRequest) -> int:
     poly = tensor_polynomial(request.wavefront)
     method, _ = _resolve_method(request)
     return _auto_field_px(request, poly, method, poly.max_slope_rad())
+
+
+def planned_halo_share(request: PSFRequest) -> float:
+    """The share of ``request``'s automatic field radius that is the diffraction halo's margin
+    (0 to 1; no PSF computed): small where the geometric spread sets the field. 1 for a method
+    other than the wave method (its field is not planned in these two parts)."""
+    method, _ = _resolve_method(request)
+    if method != "wave":
+        return 1.0
+    spread, margin = _wave_field_parts(request, tensor_polynomial(request.wavefront))
+    return margin / (spread + margin)
