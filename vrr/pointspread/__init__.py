@@ -16,8 +16,9 @@ channel weights and the photopic V(λ) of the luminance mode, from the CIE table
 luminance and retinal wavelengths :mod:`~vrr.pointspread.focus_nodes` places by chromatic defocus.
 :mod:`~vrr.pointspread.sets` computes many planes' sets over worker threads
 (:func:`psf_rgb_planes`); :mod:`~vrr.pointspread.node_fields` gives a set's wavelengths their
-fields (their own where the geometric spread sets it, else the set's shared one). :mod:`~vrr.pointspread.subaperture` splits a geometric PSF by pupil
-cell (for the layered engine).
+fields (their own where the geometric spread sets it, else the set's shared one).
+:mod:`~vrr.pointspread.subaperture` splits a geometric PSF by pupil cell (for the layered
+engine).
 :mod:`~vrr.pointspread.quadrature` is the independent reference (:func:`reference_psf`: the
 pupil integral by Gauss–Legendre quadrature, no FFT) that the engine is tested against.
 

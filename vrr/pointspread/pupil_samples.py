@@ -11,6 +11,8 @@ into the zero-padded buffer of the row transforms; :func:`pupil_field` gives the
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from vrr.optics.pupil import disk_cell_coverage_rim, stiles_crawford_amplitude
@@ -186,7 +188,7 @@ def covered_phasor(
     kinks = [np.sqrt(np.maximum(r2 - y * y, 0.0)) for y in (y0, y1)] + [np.full_like(x0, radius_mm)]
     cuts = np.sort(np.clip(np.stack([x0, x1, *kinks, *(-k for k in kinks)], axis=1),
                            x0[:, None], x1[:, None]), axis=1)  # [cell, 8]
-    t, w = np.polynomial.legendre.leggauss(RIM_NODES)
+    t, w = _gauss_legendre(RIM_NODES)
     half = 0.5 * (cuts[:, 1:] - cuts[:, :-1])  # [cell, piece]
     # most of a cell's 7 pieces are empty (the cuts outside it are clipped onto its sides):
     # only the others are integrated, as a flat list of pieces with their cell's index
@@ -211,6 +213,16 @@ def covered_phasor(
     total = (np.bincount(cell, chord.real, minlength=cells)
              + 1j * np.bincount(cell, chord.imag, minlength=cells))
     return np.where(area > 0.0, total / np.where(area > 0.0, area, 1.0), 1.0)
+
+
+@lru_cache(maxsize=8)
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n``-point Gauss–Legendre nodes and weights on [-1, 1], read-only; memoised (numpy
+    solves an eigenproblem for them: 6 % of a small pupil's PSF when asked per call)."""
+    t, w = np.polynomial.legendre.leggauss(n)
+    t.flags.writeable = False
+    w.flags.writeable = False
+    return t, w
 
 
 def sinc32(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
