@@ -54,9 +54,19 @@ def node_psfs(requests: Sequence[PSFRequest], compute: Compute
               ) -> list[tuple[np.ndarray, PSFInfo]]:
     """Each request's PSF and info, all on one field (the module notes say which on their own).
 
-    ``compute`` evaluates one request (:func:`vrr.pointspread.compute_psf`, uncached). Every
-    returned image has the side of the largest; ``info.size_px`` is the field the node was
-    computed on.
+    Parameters
+    ----------
+    requests : sequence of PSFRequest
+        A set's wavelength nodes, all with the same ``size_px`` and tolerance.
+    compute : callable
+        Evaluates one request (:func:`vrr.pointspread.compute_psf`, uncached).
+
+    Returns
+    -------
+    list of (ndarray, PSFInfo)
+        In the order of ``requests``; every image ``(n, n)`` float64 with the set's side ``n``
+        (``size_px`` if given), each summing to 1; ``info.size_px`` is the field the node was
+        computed on.
     """
     if requests[0].size_px is not None:
         return [compute(request) for request in requests]
