@@ -28,26 +28,35 @@ class Occluders:
     size) and planes ``j+1 … j+m``'s blurred coverage and upper-half coverage (windows), so that
     ``T_j = clip(1 − S − K_{j+m} * w̃⁺_{j+m}, 0, 1)``. Channel-first: ``channels`` is 1 when
     every plane's PSFs are equal across channels, else 3.
+
+    ``exempt_planes`` is one ``m`` for every plane, or a sequence of one ``m_j ≥ 1`` per plane
+    (``len`` the number of planes; the planes are then pushed or skipped from the last one
+    down, as :func:`vrr.layered.compositing.composite` does).
     """
 
-    def __init__(self, shape: tuple[int, int], exempt_planes: int = 1, channels: int = 3) -> None:
+    def __init__(self, shape: tuple[int, int], exempt_planes=1, channels: int = 3) -> None:
         self.total = np.zeros((channels, *shape), dtype=np.float32)
-        self.lag = int(exempt_planes)
-        # planes j+1 … j+m, nearest to plane j first; None for a plane without pixels
+        lags = [int(exempt_planes)] if np.ndim(exempt_planes) == 0 else \
+            [int(m) for m in exempt_planes]
+        self.lags = lags
+        self.lag = max(lags)  # the queue's length
+        self.plane = len(lags) - 1  # the plane composited next (per-plane lags only)
+        # planes j+1 … j+lag, nearest to plane j first; None for a plane without pixels
         self.queue: list = []
+
+    def _lag(self) -> int:
+        return self.lags[0] if len(self.lags) == 1 else self.lags[self.plane]
 
     def transmittance(self, win: tuple[slice, slice]) -> np.ndarray:
         blocked = self.total[(slice(None), *win)].copy()
-        if len(self.queue) == self.lag and self.queue[-1] is not None:
-            pwin, _, upper = self.queue[-1]
-            rows = slice(max(win[0].start, pwin[0].start), min(win[0].stop, pwin[0].stop))
-            cols = slice(max(win[1].start, pwin[1].start), min(win[1].stop, pwin[1].stop))
-            if rows.start < rows.stop and cols.start < cols.stop:
-                blocked[:, rows.start - win[0].start : rows.stop - win[0].start,
-                        cols.start - win[1].start : cols.stop - win[1].start] += upper[
-                    :, rows.start - pwin[0].start : rows.stop - pwin[0].start,
-                    cols.start - pwin[1].start : cols.stop - pwin[1].start,
-                ]
+        lag = self._lag()
+        # planes j+lag+1 … j+self.lag are still queued: their whole coverage blocks too
+        for entry in self.queue[lag:]:
+            if entry is not None:
+                _add_overlap(blocked, win, entry[0], entry[1])
+        if len(self.queue) >= lag and self.queue[lag - 1] is not None:
+            pwin, _, upper = self.queue[lag - 1]
+            _add_overlap(blocked, win, pwin, upper)
         np.subtract(np.float32(1), blocked, out=blocked)
         return np.clip(blocked, 0.0, 1.0, out=blocked)
 
@@ -74,6 +83,19 @@ class Occluders:
                 pwin, coverage, _ = oldest
                 self.total[(slice(None), *pwin)] += coverage
         self.queue.insert(0, entry)
+        self.plane -= 1
+
+
+def _add_overlap(blocked: np.ndarray, win, pwin, array: np.ndarray) -> None:
+    """``blocked`` (window ``win``) += ``array`` (window ``pwin``) where the windows overlap."""
+    rows = slice(max(win[0].start, pwin[0].start), min(win[0].stop, pwin[0].stop))
+    cols = slice(max(win[1].start, pwin[1].start), min(win[1].stop, pwin[1].stop))
+    if rows.start < rows.stop and cols.start < cols.stop:
+        blocked[:, rows.start - win[0].start : rows.stop - win[0].start,
+                cols.start - win[1].start : cols.stop - win[1].start] += array[
+            :, rows.start - pwin[0].start : rows.stop - pwin[0].start,
+            cols.start - pwin[1].start : cols.stop - pwin[1].start,
+        ]
 
 
 def _up(a: np.ndarray, ratio: int) -> np.ndarray:
@@ -130,7 +152,7 @@ class Canvas:
         # the colour and coverage sums of the coarser levels left behind, (level, colour,
         # coverage): only ever added to, so each is brought up once, at the end (totals)
         self.coarser: list = []
-        separate = max(exempt_planes, separate_planes)
+        separate = np.maximum(exempt_planes, separate_planes)  # one for all, or per plane
         self.states = (Occluders(coarse, exempt_planes, channels), Occluders(coarse, 1, channels),
                        Occluders(coarse, separate, channels)) if occlusion else ()
 

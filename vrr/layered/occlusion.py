@@ -69,6 +69,7 @@ from vrr.layered.domain import Domain, bounding_box, grow_box
 from vrr.layered.edges import SELF_OCCLUSION_DPT
 from vrr.layered.fill import pull_push
 from vrr.layered.pyramid import coarse_kernels, upsample
+from vrr.units import ARCMIN_RAD
 
 __all__ = [
     "SELF_OCCLUSION_DPT",
@@ -88,6 +89,8 @@ FILL_MARGIN_PX = 32
 #: Surfaces at least this much nearer (D) count as separate occluders: what they hide of a
 #: plane does not block the planes behind it again (see the module notes).
 SEPARATE_SURFACE_DPT = 2.0
+#: Which rule gives what a plane shows to the planes behind (see the module notes).
+BLOCKING_RULE = "2D"
 
 
 def exempt_planes_for(step_dpt: float) -> int:
@@ -98,6 +101,28 @@ def exempt_planes_for(step_dpt: float) -> int:
 def separate_planes_for(step_dpt: float) -> int:
     """``n = max(1, round(SEPARATE_SURFACE_DPT / step_dpt))`` (see the module notes)."""
     return max(1, round(SEPARATE_SURFACE_DPT / step_dpt))
+
+
+def separate_planes_of(planes_dpt, sharp_dpt: float, *, pupil_diameter_mm: float,
+                       pitch_arcmin: float, step_dpt: float, rule: str | None = None):
+    """Per plane ``k``, how many planes nearer its separate occluders begin."""
+    rule = BLOCKING_RULE if rule is None else rule
+    if rule in ("2D", "hidden"):
+        return separate_planes_for(step_dpt)
+    planes = np.asarray(planes_dpt, dtype=np.float64)
+    radius_m = 0.5e-3 * pupil_diameter_mm
+    pixel_dpt = pitch_arcmin * ARCMIN_RAD / radius_m  # a pixel of parallax, in D
+    out = []
+    for k, p_k in enumerate(planes):
+        nearer = planes[k + 1:] - p_k
+        blur_k = abs(p_k - sharp_dpt)
+        if rule == "parallax":
+            need = np.maximum(blur_k, pixel_dpt)
+        else:  # parallax-min: against the sharper of the two planes' blur
+            need = np.maximum(np.minimum(blur_k, np.abs(planes[k + 1:] - sharp_dpt)), pixel_dpt)
+        ok = np.flatnonzero(nearer >= need - 1e-9)
+        out.append(int(ok[0]) + 1 if ok.size else max(1, planes.size - k))
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -233,17 +258,29 @@ def occlusion_plane(plane: BlurredPlane, canvas: Canvas, *, last: bool = False) 
     out_c[(slice(None), *cwin)] += np.multiply(colour, transmit, out=colour)
     seen = transmit * raw
     seen_upper = None if last else transmit * raw_upper
+    hidden = BLOCKING_RULE == "hidden"
     if plane.fill is not None:
         csub, here, cov_fill, up_fill, colour_fill = plane.fill
         t_fill = fill_t.transmittance(csub)
         out_c[(slice(None), *csub)] += np.multiply(colour_fill, t_fill, out=colour_fill)
-        if not last:
+        if not last and not hidden:
             raw[here] += cov_fill
             raw_upper[here] += up_fill
+        if not last:
             seen_upper[here] += np.multiply(up_fill, t_fill, out=up_fill)
         seen[here] += np.multiply(cov_fill, t_fill, out=cov_fill)
+        if not last and hidden:
+            # what is hidden blocks the planes behind as far as it is itself seen (T^1)
+            raw[here] += cov_fill
+            raw_upper[here] += up_fill
     out_a[(slice(None), *cwin)] += seen
     if last:
+        return plane.counts
+    if hidden:
+        # the own coverage blocks undiscounted: the planes' own shares partition the image
+        own_t.push(cwin, seen, seen_upper)
+        fill_t.push(cwin, raw, raw_upper)
+        apart_t.skip()
         return plane.counts
     # what blocks the planes behind: the coverage shown past separate occluders (at least
     # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes

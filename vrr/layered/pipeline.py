@@ -31,7 +31,7 @@ from vrr.layered.compositing import (
     composite,
 )
 from vrr.layered.level_choice import SET_WAVELENGTHS, plane_levels
-from vrr.layered.occlusion import exempt_planes_for, separate_planes_for
+from vrr.layered.occlusion import exempt_planes_for, separate_planes_of
 from vrr.layered.planes import jnd_step_dpt, plane_vergences, vergence_from_depth
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, MAX_LEVEL
 from vrr.layered.scatter import eye_glare, scatter_light
@@ -332,7 +332,8 @@ def _prepare(
         kernels_of_planes=None if kernels is not None else kernels_of_planes,
         levels_of_planes=levels_of_planes if kernels is None and psf_pitch == "level" else None,
         compositing=compositing, behind=layers, exempt_planes=exempt_planes_for(step),
-        separate_planes=separate_planes_for(step),
+        separate_planes=separate_planes_of(planes, sharp, pupil_diameter_mm=eye.pupil_diameter_mm,
+                                           pitch_arcmin=pitch, step_dpt=step),
     )
 
 def _image(rgb, name: str) -> np.ndarray:
