@@ -93,9 +93,35 @@ SEPARATE_SURFACE_DPT = 2.0
 BLOCKING_RULE = "2D"
 
 
-def exempt_planes_for(step_dpt: float) -> int:
-    """``m = max(1, round(SELF_OCCLUSION_DPT / step_dpt))`` (see the module notes)."""
+def exempt_planes_for(step_dpt: float, planes_dpt=None):
+    """``m = max(1, round(SELF_OCCLUSION_DPT / step_dpt))`` (see the module notes); one per
+    plane (:func:`planes_apart`) when ``planes_dpt`` are not ``step_dpt`` apart throughout."""
+    if planes_dpt is not None and _uneven(planes_dpt):
+        return planes_apart(planes_dpt, SELF_OCCLUSION_DPT)
     return max(1, round(SELF_OCCLUSION_DPT / step_dpt))
+
+
+def _uneven(planes_dpt) -> bool:
+    """Whether the inner planes are not equally spaced (the two end planes may be closer)."""
+    inner = np.diff(np.asarray(planes_dpt, dtype=np.float64))[1:-1]
+    return inner.size > 0 and float(inner.max() - inner.min()) > 1e-9
+
+
+def planes_apart(planes_dpt, apart_dpt: float) -> tuple[int, ...] | int:
+    """Per plane ``k``, the planes from ``k`` to the first at least ``apart_dpt`` nearer
+    (to within half the local step: ``round(apart_dpt / step)`` on a uniform lattice)."""
+    planes = np.asarray(planes_dpt, dtype=np.float64)
+    steps = np.diff(planes)
+    out = []
+    for k in range(planes.size):
+        if k == planes.size - 1:
+            out.append(1)
+            continue
+        gaps = planes[k + 1:] - planes[k]
+        local = steps[k:]
+        ok = np.flatnonzero(gaps >= apart_dpt - 0.5 * local - 1e-9)
+        out.append(max(1, int(ok[0]) + 1) if ok.size else planes.size - k)
+    return tuple(out)
 
 
 def separate_planes_for(step_dpt: float) -> int:
@@ -108,6 +134,8 @@ def separate_planes_of(planes_dpt, sharp_dpt: float, *, pupil_diameter_mm: float
     """Per plane ``k``, how many planes nearer its separate occluders begin."""
     rule = BLOCKING_RULE if rule is None else rule
     if rule in ("2D", "hidden"):
+        if _uneven(planes_dpt):
+            return planes_apart(planes_dpt, SEPARATE_SURFACE_DPT)
         return separate_planes_for(step_dpt)
     planes = np.asarray(planes_dpt, dtype=np.float64)
     radius_m = 0.5e-3 * pupil_diameter_mm
