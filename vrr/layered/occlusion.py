@@ -138,6 +138,12 @@ def separate_planes_of(planes_dpt, sharp_dpt: float, *, pupil_diameter_mm: float
             return planes_apart(planes_dpt, SEPARATE_SURFACE_DPT)
         return separate_planes_for(step_dpt)
     planes = np.asarray(planes_dpt, dtype=np.float64)
+    if rule.startswith("same-side"):
+        from vrr.layered.canvas import PlaneGroups
+
+        lags = planes_apart(planes, SELF_OCCLUSION_DPT) if _uneven(planes) else \
+            (exempt_planes_for(step_dpt),) * planes.size
+        return PlaneGroups(tuple(lags), tuple(int(p < sharp_dpt - 1e-9) for p in planes))
     radius_m = 0.5e-3 * pupil_diameter_mm
     pixel_dpt = pitch_arcmin * ARCMIN_RAD / radius_m  # a pixel of parallax, in D
     out = []
@@ -314,8 +320,14 @@ def occlusion_plane(plane: BlurredPlane, canvas: Canvas, *, last: bool = False) 
     # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes
     # (a ground) do not discount each other, or the sky behind would leak between them
     t_apart = apart_t.transmittance(cwin)
-    shown = np.multiply(raw, t_apart, out=raw)
-    shown_upper = np.multiply(raw_upper, t_apart, out=raw_upper)
+    if BLOCKING_RULE == "same-side-max":
+        # nested shadows in the pupil: the union is the larger, max(0, b − blocked)
+        t_apart -= 1.0
+        shown = np.maximum(np.add(raw, t_apart, out=raw), 0.0, out=raw)
+        shown_upper = np.maximum(np.add(raw_upper, t_apart, out=raw_upper), 0.0, out=raw_upper)
+    else:
+        shown = np.multiply(raw, t_apart, out=raw)
+        shown_upper = np.multiply(raw_upper, t_apart, out=raw_upper)
     own_t.push(cwin, seen, seen_upper)
     fill_t.push(cwin, shown, shown_upper)
     apart_t.push(cwin, shown, shown_upper)
