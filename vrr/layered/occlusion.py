@@ -138,6 +138,12 @@ def separate_planes_of(planes_dpt, sharp_dpt: float, *, pupil_diameter_mm: float
             return planes_apart(planes_dpt, SEPARATE_SURFACE_DPT)
         return separate_planes_for(step_dpt)
     planes = np.asarray(planes_dpt, dtype=np.float64)
+    if rule.startswith("side-"):  # the parallax rules, and only on the same side of the focus
+        from vrr.layered.canvas import PlaneGroups
+
+        lags = separate_planes_of(planes, sharp_dpt, pupil_diameter_mm=pupil_diameter_mm,
+                                  pitch_arcmin=pitch_arcmin, step_dpt=step_dpt, rule=rule[5:])
+        return PlaneGroups(tuple(lags), tuple(int(p < sharp_dpt - 1e-9) for p in planes))
     if rule.startswith("same-side"):
         from vrr.layered.canvas import PlaneGroups
 
