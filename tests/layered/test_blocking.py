@@ -10,14 +10,7 @@ import numpy as np
 import pytest
 
 from vrr.layered.canvas import Occluders
-from vrr.layered.occlusion import (
-    SELF_OCCLUSION_DPT,
-    SEPARATE_SURFACE_DPT,
-    exempt_planes_for,
-    planes_apart,
-    separate_planes_for,
-    separate_planes_of,
-)
+from vrr.layered.occlusion import separate_planes_for, separate_planes_of
 from vrr.layered.planes import plane_vergences
 
 SHAPE = (6, 7)
@@ -76,25 +69,31 @@ def test_one_lag_for_all_is_the_same_as_that_lag_per_plane():
             state.skip() if planes[j] is None else state.push(*planes[j])
 
 
-@pytest.mark.parametrize("step", [0.0625, 0.125, 0.25, 0.5])
-def test_counts_in_dioptres_on_a_uniform_lattice_are_the_step_counts(step):
-    planes = np.arange(0.0, 6.0 + 1e-9, step)
-    for apart, count in ((SELF_OCCLUSION_DPT, exempt_planes_for(step)),
-                         (SEPARATE_SURFACE_DPT, separate_planes_for(step))):
-        # the last planes have fewer than ``count`` planes nearer
-        inner = planes_apart(planes, apart)[: planes.size - count]
-        assert set(inner) == {count}
-
-
-def test_the_parallax_rule_separates_where_the_parallax_passes_the_blur():
-    sharp, step, pupil_mm, pitch = 1.1, 0.25, 5.0, 0.5
+@pytest.mark.parametrize("pupil_mm", [2.0, 5.0])
+def test_in_front_of_the_focus_planes_separate_where_the_parallax_passes_the_blur(pupil_mm):
+    sharp, step, pitch = 1.1, 0.25, 0.5
     planes = plane_vergences(sharp, step, 6.0)
     counts = separate_planes_of(planes, sharp, pupil_diameter_mm=pupil_mm, pitch_arcmin=pitch,
-                                step_dpt=step, rule="parallax")
+                                step_dpt=step)
+    two = separate_planes_for(step)
+    # a pixel of parallax across the pupil radius, in D: pitch (rad) / radius (m)
     pixel_dpt = pitch * np.pi / (180 * 60) / (0.5e-3 * pupil_mm)
     for k, n in enumerate(counts):
-        need = max(abs(planes[k] - sharp), pixel_dpt)
-        if k + n < planes.size:
+        if planes[k] < sharp - 1e-9:  # behind the focus: the 2 D rule
+            assert n == two
+            continue
+        need = max(planes[k] - sharp, pixel_dpt)
+        assert 1 <= n <= two
+        if n < two and k + n < planes.size:
             assert planes[k + n] - planes[k] >= need - 1e-9
-        if n > 1:
+        if 1 < n < planes.size - k:  # nothing nearer than that is separate
             assert planes[k + n - 1] - planes[k] < need
+
+
+def test_the_2d_rule_is_kept_behind_a_switch(monkeypatch):
+    import vrr.layered.occlusion as occlusion
+
+    planes = plane_vergences(1.1, 0.25, 6.0)
+    monkeypatch.setattr(occlusion, "BLOCKING_RULE", "2D")
+    assert separate_planes_of(planes, 1.1, pupil_diameter_mm=5.0, pitch_arcmin=0.5,
+                              step_dpt=0.25) == separate_planes_for(0.25)

@@ -14,21 +14,11 @@ planes, all on levels at least as coarse as the canvas, so nothing sharper is lo
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
 from vrr.layered.pyramid import upsample
 
-__all__ = ["Canvas", "Occluders", "PlaneGroups"]
-
-
-class PlaneGroups(NamedTuple):
-    """Per plane, the lag of the separate-occluder state and a group: a plane's coverage
-    blocks, in that state, only the planes of its own group (:mod:`vrr.layered.occlusion`)."""
-
-    lags: tuple
-    groups: tuple
+__all__ = ["Canvas", "Occluders"]
 
 
 class Occluders:
@@ -44,14 +34,11 @@ class Occluders:
     down, as :func:`vrr.layered.compositing.composite` does).
     """
 
-    def __init__(self, shape: tuple[int, int], exempt_planes=1, channels: int = 3,
-                 groups=None) -> None:
+    def __init__(self, shape: tuple[int, int], exempt_planes=1, channels: int = 3) -> None:
         self.total = np.zeros((channels, *shape), dtype=np.float32)
         lags = [int(exempt_planes)] if np.ndim(exempt_planes) == 0 else \
             [int(m) for m in exempt_planes]
         self.lags = lags
-        # one group per plane: a plane blocks only the planes of its own group
-        self.groups = None if groups is None else list(groups)
         self.lag = max(lags)  # the queue's length
         self.plane = len(lags) - 1  # the plane composited next (per-plane lags only)
         # planes j+1 … j+lag, nearest to plane j first; None for a plane without pixels
@@ -97,10 +84,6 @@ class Occluders:
                 self.total[(slice(None), *pwin)] += coverage
         self.queue.insert(0, entry)
         self.plane -= 1
-        if self.groups is not None and 0 <= self.plane < len(self.groups) - 1 and \
-                self.groups[self.plane] != self.groups[self.plane + 1]:
-            self.total[...] = 0.0
-            self.queue = []
 
 
 def _add_overlap(blocked: np.ndarray, win, pwin, array: np.ndarray) -> None:
@@ -169,12 +152,9 @@ class Canvas:
         # the colour and coverage sums of the coarser levels left behind, (level, colour,
         # coverage): only ever added to, so each is brought up once, at the end (totals)
         self.coarser: list = []
-        groups = None
-        if isinstance(separate_planes, PlaneGroups):
-            separate_planes, groups = separate_planes.lags, separate_planes.groups
         separate = np.maximum(exempt_planes, separate_planes)  # one for all, or per plane
         self.states = (Occluders(coarse, exempt_planes, channels), Occluders(coarse, 1, channels),
-                       Occluders(coarse, separate, channels, groups)) if occlusion else ()
+                       Occluders(coarse, separate, channels)) if occlusion else ()
 
     def refine(self, level: int, region: tuple[int, int, int, int] | None = None) -> None:
         """Interpolate everything onto the finer ``level`` (no-op if not finer), the blocking

@@ -178,8 +178,7 @@ class Domain:
 
     def near_edge(self, j: int) -> float:
         """``p_{j+m}``: front surfaces at or nearer than this hide plane ``j``."""
-        m = self.exempt_planes
-        k = j + (m if np.ndim(m) == 0 else m[j])  # one m for all planes, or one per plane
+        k = j + self.exempt_planes
         return float(self.planes[k]) if k < self.planes.size else math.inf
 
     def spare(self, win, s: int) -> tuple[tuple[int, int], tuple[int, int]]:

@@ -62,12 +62,14 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import numpy.typing as npt
 
 from vrr.layered.canvas import Canvas
 from vrr.layered.convolve import convolve_pairs
 from vrr.layered.domain import Domain, bounding_box, grow_box
 from vrr.layered.edges import SELF_OCCLUSION_DPT
 from vrr.layered.fill import pull_push
+from vrr.layered.planes import blur_angle_rad
 from vrr.layered.pyramid import coarse_kernels, upsample
 from vrr.units import ARCMIN_RAD
 
@@ -76,6 +78,8 @@ __all__ = [
     "FILL_MARGIN_PX",
     "exempt_planes_for",
     "separate_planes_for",
+    "separate_planes_of",
+    "BLOCKING_RULE",
     "SEPARATE_SURFACE_DPT",
     "PlaneBlur",
     "BlurredPlane",
@@ -89,39 +93,16 @@ FILL_MARGIN_PX = 32
 #: Surfaces at least this much nearer (D) count as separate occluders: what they hide of a
 #: plane does not block the planes behind it again (see the module notes).
 SEPARATE_SURFACE_DPT = 2.0
-#: Which rule gives what a plane shows to the planes behind (see the module notes).
-BLOCKING_RULE = "2D"
+#: Which planes are separate occluders (the module notes): "optics", or "2D" alone (the
+#: rule before, kept to compare with: ``vrr.layered.occlusion.BLOCKING_RULE = "2D"``).
+BLOCKING_RULE = "optics"
+#: Vergences within this of each other are equal (the plane lattice's round-off), D.
+_ROUND_OFF_DPT = 1e-9
 
 
-def exempt_planes_for(step_dpt: float, planes_dpt=None):
-    """``m = max(1, round(SELF_OCCLUSION_DPT / step_dpt))`` (see the module notes); one per
-    plane (:func:`planes_apart`) when ``planes_dpt`` are not ``step_dpt`` apart throughout."""
-    if planes_dpt is not None and _uneven(planes_dpt):
-        return planes_apart(planes_dpt, SELF_OCCLUSION_DPT)
+def exempt_planes_for(step_dpt: float) -> int:
+    """``m = max(1, round(SELF_OCCLUSION_DPT / step_dpt))`` (see the module notes)."""
     return max(1, round(SELF_OCCLUSION_DPT / step_dpt))
-
-
-def _uneven(planes_dpt) -> bool:
-    """Whether the inner planes are not equally spaced (the two end planes may be closer)."""
-    inner = np.diff(np.asarray(planes_dpt, dtype=np.float64))[1:-1]
-    return inner.size > 0 and float(inner.max() - inner.min()) > 1e-9
-
-
-def planes_apart(planes_dpt, apart_dpt: float) -> tuple[int, ...] | int:
-    """Per plane ``k``, the planes from ``k`` to the first at least ``apart_dpt`` nearer
-    (to within half the local step: ``round(apart_dpt / step)`` on a uniform lattice)."""
-    planes = np.asarray(planes_dpt, dtype=np.float64)
-    steps = np.diff(planes)
-    out = []
-    for k in range(planes.size):
-        if k == planes.size - 1:
-            out.append(1)
-            continue
-        gaps = planes[k + 1:] - planes[k]
-        local = steps[k:]
-        ok = np.flatnonzero(gaps >= apart_dpt - 0.5 * local - 1e-9)
-        out.append(max(1, int(ok[0]) + 1) if ok.size else planes.size - k)
-    return tuple(out)
 
 
 def separate_planes_for(step_dpt: float) -> int:
@@ -129,39 +110,31 @@ def separate_planes_for(step_dpt: float) -> int:
     return max(1, round(SEPARATE_SURFACE_DPT / step_dpt))
 
 
-def separate_planes_of(planes_dpt, sharp_dpt: float, *, pupil_diameter_mm: float,
-                       pitch_arcmin: float, step_dpt: float, rule: str | None = None):
-    """Per plane ``k``, how many planes nearer its separate occluders begin."""
-    rule = BLOCKING_RULE if rule is None else rule
-    if rule in ("2D", "hidden"):
-        if _uneven(planes_dpt):
-            return planes_apart(planes_dpt, SEPARATE_SURFACE_DPT)
-        return separate_planes_for(step_dpt)
+def separate_planes_of(planes_dpt: npt.ArrayLike, sharp_dpt: float, *,
+                       pupil_diameter_mm: float, pitch_arcmin: float,
+                       step_dpt: float) -> tuple[int, ...] | int:
+    """Per plane ``k``, ``N_k``: the planes at least ``N_k`` nearer are its separate occluders.
+
+    In front of the focus (``p_k ≥ v_s``) the first plane ``i`` whose parallax against ``k``
+    across the pupil passes ``k``'s blur and a pixel, ``p_i − p_k ≥ max(p_k − v_s, δ)``
+    (``δ`` the vergence difference whose parallax across the pupil radius is one pixel),
+    if that comes before the ``SEPARATE_SURFACE_DPT`` rule's plane; behind the focus, and
+    everywhere with ``BLOCKING_RULE = "2D"``, :func:`separate_planes_for` (the module notes).
+    """
+    two = separate_planes_for(step_dpt)
+    if BLOCKING_RULE == "2D":
+        return two
     planes = np.asarray(planes_dpt, dtype=np.float64)
-    if rule.startswith("side-"):  # the parallax rules, and only on the same side of the focus
-        from vrr.layered.canvas import PlaneGroups
-
-        lags = separate_planes_of(planes, sharp_dpt, pupil_diameter_mm=pupil_diameter_mm,
-                                  pitch_arcmin=pitch_arcmin, step_dpt=step_dpt, rule=rule[5:])
-        return PlaneGroups(tuple(lags), tuple(int(p < sharp_dpt - 1e-9) for p in planes))
-    if rule.startswith("same-side"):
-        from vrr.layered.canvas import PlaneGroups
-
-        lags = planes_apart(planes, SELF_OCCLUSION_DPT) if _uneven(planes) else \
-            (exempt_planes_for(step_dpt),) * planes.size
-        return PlaneGroups(tuple(lags), tuple(int(p < sharp_dpt - 1e-9) for p in planes))
-    radius_m = 0.5e-3 * pupil_diameter_mm
-    pixel_dpt = pitch_arcmin * ARCMIN_RAD / radius_m  # a pixel of parallax, in D
+    # the vergence difference whose parallax across the pupil radius is one pixel
+    pixel_dpt = pitch_arcmin * ARCMIN_RAD / (0.5 * blur_angle_rad(pupil_diameter_mm, 1.0))
     out = []
     for k, p_k in enumerate(planes):
-        nearer = planes[k + 1:] - p_k
-        blur_k = abs(p_k - sharp_dpt)
-        if rule == "parallax":
-            need = np.maximum(blur_k, pixel_dpt)
-        else:  # parallax-min: against the sharper of the two planes' blur
-            need = np.maximum(np.minimum(blur_k, np.abs(planes[k + 1:] - sharp_dpt)), pixel_dpt)
-        ok = np.flatnonzero(nearer >= need - 1e-9)
-        out.append(int(ok[0]) + 1 if ok.size else max(1, planes.size - k))
+        if p_k < sharp_dpt - _ROUND_OFF_DPT:
+            out.append(two)
+            continue
+        apart = np.flatnonzero(planes[k + 1:] - p_k >= max(p_k - sharp_dpt, pixel_dpt)
+                               - _ROUND_OFF_DPT)
+        out.append(min(two, int(apart[0]) + 1) if apart.size else two)
     return tuple(out)
 
 
@@ -298,42 +271,24 @@ def occlusion_plane(plane: BlurredPlane, canvas: Canvas, *, last: bool = False) 
     out_c[(slice(None), *cwin)] += np.multiply(colour, transmit, out=colour)
     seen = transmit * raw
     seen_upper = None if last else transmit * raw_upper
-    hidden = BLOCKING_RULE == "hidden"
     if plane.fill is not None:
         csub, here, cov_fill, up_fill, colour_fill = plane.fill
         t_fill = fill_t.transmittance(csub)
         out_c[(slice(None), *csub)] += np.multiply(colour_fill, t_fill, out=colour_fill)
-        if not last and not hidden:
+        if not last:
             raw[here] += cov_fill
             raw_upper[here] += up_fill
-        if not last:
             seen_upper[here] += np.multiply(up_fill, t_fill, out=up_fill)
         seen[here] += np.multiply(cov_fill, t_fill, out=cov_fill)
-        if not last and hidden:
-            # what is hidden blocks the planes behind as far as it is itself seen (T^1)
-            raw[here] += cov_fill
-            raw_upper[here] += up_fill
     out_a[(slice(None), *cwin)] += seen
     if last:
-        return plane.counts
-    if hidden:
-        # the own coverage blocks undiscounted: the planes' own shares partition the image
-        own_t.push(cwin, seen, seen_upper)
-        fill_t.push(cwin, raw, raw_upper)
-        apart_t.skip()
         return plane.counts
     # what blocks the planes behind: the coverage shown past separate occluders (at least
     # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes
     # (a ground) do not discount each other, or the sky behind would leak between them
     t_apart = apart_t.transmittance(cwin)
-    if BLOCKING_RULE == "same-side-max":
-        # nested shadows in the pupil: the union is the larger, max(0, b − blocked)
-        t_apart -= 1.0
-        shown = np.maximum(np.add(raw, t_apart, out=raw), 0.0, out=raw)
-        shown_upper = np.maximum(np.add(raw_upper, t_apart, out=raw_upper), 0.0, out=raw_upper)
-    else:
-        shown = np.multiply(raw, t_apart, out=raw)
-        shown_upper = np.multiply(raw_upper, t_apart, out=raw_upper)
+    shown = np.multiply(raw, t_apart, out=raw)
+    shown_upper = np.multiply(raw_upper, t_apart, out=raw_upper)
     own_t.push(cwin, seen, seen_upper)
     fill_t.push(cwin, shown, shown_upper)
     apart_t.push(cwin, shown, shown_upper)

@@ -32,12 +32,7 @@ from vrr.layered.compositing import (
 )
 from vrr.layered.level_choice import SET_WAVELENGTHS, plane_levels
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_of
-from vrr.layered.planes import (
-    jnd_step_dpt,
-    near_focus_split,
-    plane_vergences,
-    vergence_from_depth,
-)
+from vrr.layered.planes import jnd_step_dpt, plane_vergences, vergence_from_depth
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, MAX_LEVEL
 from vrr.layered.scatter import eye_glare, scatter_light
 from vrr.optics.eye import Eye
@@ -294,8 +289,7 @@ def _prepare(
         max_v = nearest_vergence_dpt([vergence] + [v for _, v in layers], step)
 
     sharp = sharp_vergence_dpt(eye, focus)
-    planes = plane_vergences(sharp, step, max_v, split=near_focus_split(
-        eye.pupil_diameter_mm, step, pitch))
+    planes = plane_vergences(sharp, step, max_v)
 
     def defocus_of(j: int) -> float:
         return plane_defocus_dpt(planes, sharp, j)
@@ -337,7 +331,7 @@ def _prepare(
         rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
         kernels_of_planes=None if kernels is not None else kernels_of_planes,
         levels_of_planes=levels_of_planes if kernels is None and psf_pitch == "level" else None,
-        compositing=compositing, behind=layers, exempt_planes=exempt_planes_for(step, planes),
+        compositing=compositing, behind=layers, exempt_planes=exempt_planes_for(step),
         separate_planes=separate_planes_of(planes, sharp, pupil_diameter_mm=eye.pupil_diameter_mm,
                                            pitch_arcmin=pitch, step_dpt=step),
     )

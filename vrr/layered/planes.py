@@ -83,22 +83,9 @@ def jnd_step_dpt(pupil_diameter_mm: float, *, angle_arcmin: float = JND_ANGLE_AR
 #: Most dioptric planes a simulation may use: 0.01 D over 10 D, six times finer than the finest
 #: ``jnd_step_dpt`` (0.0625 D); more is a typo (``--step 1e-6``), not a finer simulation.
 MAX_PLANES = 1002
-#: Each of the two steps next to the focus is split into this many (1: a uniform lattice;
-#: "optics": :func:`near_focus_split`).
-NEAR_FOCUS_SPLIT: int | str = 1
 
 
-def near_focus_split(pupil_diameter_mm: float, step_dpt: float, pitch_arcmin: float) -> int:
-    """Into how many finer steps the two steps next to the focus are split."""
-    if NEAR_FOCUS_SPLIT != "optics":
-        return int(NEAR_FOCUS_SPLIT)
-    # a step's change of the geometric blur radius, px: a * step / pitch
-    change_px = 0.5e-3 * pupil_diameter_mm * step_dpt / (pitch_arcmin * ARCMIN_RAD)
-    return max(1, 2 ** math.ceil(math.log2(change_px) - 1e-9)) if change_px > 1 else 1
-
-
-def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float, *,
-                    split: int = 1) -> npt.NDArray[np.float64]:
+def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float) -> npt.NDArray[np.float64]:
     """Vergences of the dioptric planes, ascending (far to near), D.
 
     Parameters
@@ -132,9 +119,6 @@ def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float, *,
     k_lo = math.ceil((0.0 - sharp_dpt) / step_dpt - 1e-9)
     k_hi = math.floor((max_dpt - sharp_dpt) / step_dpt + 1e-9)
     lattice = sharp_dpt + step_dpt * np.arange(k_lo, k_hi + 1, dtype=np.float64)
-    if split > 1:  # the two steps next to the focus split into finer ones
-        fine = sharp_dpt + step_dpt / split * np.arange(1 - split, split, dtype=np.float64)
-        lattice = np.union1d(lattice, fine)
     # snap lattice points within round-off of the ends onto them
     tol = 1e-9 * max(1.0, max_dpt)
     inner = lattice[(lattice > tol) & (lattice < max_dpt - tol)]
