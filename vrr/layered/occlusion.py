@@ -13,7 +13,7 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
 
         out = Σ_j [T_j^m · K_j * (w_j c) + T_j^1 · K_j * (h_j c_h)]  /  (the same with c = 1)
         T_j^n = clip(1 − Σ_{k > j+n} A_k − A⁺_{j+n}, 0, 1)
-        A_k = T_k^N · K_k * w̃_k      (what plane k shows past separate occluders, N ≥ 2 D)
+        A_k = T_k^{N_k} · K_k * w̃_k   (what plane k shows past its separate occluders)
 
     ``w_j c`` is plane ``j``'s own premultiplied colour; ``h_j c_h`` is what the plane holds
     *behind its occluders*, where the front surface lies at or nearer than ``p_{j+m}`` (the
@@ -29,8 +29,8 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     normalisation short, and a bright rim shows along the edge. But the pieces of one
     continuous surface split across planes (a ground) must not discount each other, or the sky
     completed behind them leaks through the gap: so what plane ``k`` shows to the planes behind
-    is its blurred coverage past the occluders at least :data:`SEPARATE_SURFACE_DPT` nearer
-    (``A_k = T_k^N · K_k * w̃_k``, ``N = max(m, round(2 D / step))`` planes). Against the
+    is its blurred coverage past its separate occluders only (``A_k = T_k^{N_k} · K_k * w̃_k``,
+    the blocking rule below; before it, ``N = max(m, round(2 D / step))`` planes). Against the
     ray-traced eye at 0.5′ with the behind layer: cubes 40.1 → 43.4 dB, road 41.7 → 42.9,
     card 52.4 → 52.0 (whose 0.4 dB is the pyramid levels'); with the seen coverage everywhere
     the road fell to 30.7. The shares of one pixel on neighbouring planes never block each
@@ -52,6 +52,31 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     bench's road and cubes (3 mm pupil, against the ray-traced eye) 0.5 D gave the best result
     without behind layers at every step and no loss with them; 1 D lost up to 2 dB, and
     ``m = 1`` up to 4 dB on the road at 0.125 D.
+
+    The blocking rule: which nearer planes are separate occluders of plane ``k``
+    (:func:`separate_planes_of`). Through pupil point ``u`` (``|u| ≤ a``, the pupil radius) a
+    plane at vergence ``p`` is displaced by ``(p − v_s) u``, so an edge of plane ``i`` blocks,
+    of the rays that reach a point behind, those in a half of the pupil bounded by a line whose
+    offset scales as ``1 / (p_i − v_s)``: its shadow in the pupil. Where plane ``k`` continues
+    behind ``i`` (its completed coverage), the pair blocks the union of two shadows. "Over"
+    (``A_i + (1 − A_i) · A_k``, the discount) takes them as independent; the plain sum as
+    disjoint. The independent product is exact when one shadow is all-or-nothing over the
+    pupil, i.e. when plane ``k`` is sharp against the parallax between the two planes; the sum
+    is exact for shadows that never meet, such as the pieces of one surface (a ground) split
+    across planes with nearly equal blur. In front of the focus both planes move the same way
+    across the pupil, and the parallax between them, ``(p_i − p_k) a``, passes ``k``'s own blur
+    radius ``(p_k − v_s) a`` exactly when ``i``'s blur is at least twice ``k``'s. So plane ``i``
+    is a separate occluder of a plane ``k`` at or in front of the focus once
+    ``p_i − p_k ≥ max(p_k − v_s, δ)``, with ``δ`` the vergence difference whose parallax across
+    the pupil radius is one pixel (below a pixel nothing moves); it is then discounted by the
+    blurred coverage of every plane from there on. Behind the focus the derivation decides
+    nothing clear (a nearer plane's shadow faces the other way, or is the sharper one), and
+    there the 2 D rule stays: extending the parallax test behind the focus cost 0.38 dB on one
+    development scene, no discount there cost the road 0.41 dB. The separation is never
+    farther than the 2 D rule's, nor nearer than ``m`` planes. Measured against the ray-traced
+    eye (docs/guide/occlusion-accuracy.md, "The blocking rule"): on the 24 report scenes
+    never worse than the 2 D rule (by at most 0.00 dB), the minimum 34.56 → 36.01 dB and the
+    median 42.65 → 43.22 dB with one aperture; the road unchanged (42.76 dB).
 
 """
 
@@ -91,7 +116,8 @@ __all__ = [
 #: Known pixels around the hidden ones that the pull-push fill draws on, px (fine pixels).
 FILL_MARGIN_PX = 32
 #: Surfaces at least this much nearer (D) count as separate occluders: what they hide of a
-#: plane does not block the planes behind it again (see the module notes).
+#: plane does not block the planes behind it again (see the module notes; in front of the
+#: focus the blocking rule may separate them sooner).
 SEPARATE_SURFACE_DPT = 2.0
 #: Which planes are separate occluders (the module notes): "optics", or "2D" alone (the
 #: rule before, kept to compare with: ``vrr.layered.occlusion.BLOCKING_RULE = "2D"``).
@@ -283,8 +309,8 @@ def occlusion_plane(plane: BlurredPlane, canvas: Canvas, *, last: bool = False) 
     out_a[(slice(None), *cwin)] += seen
     if last:
         return plane.counts
-    # what blocks the planes behind: the coverage shown past separate occluders (at least
-    # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes
+    # what blocks the planes behind: the coverage shown past separate occluders (the blocking
+    # rule, separate_planes_of); the pieces of one continuous surface split across planes
     # (a ground) do not discount each other, or the sky behind would leak between them
     t_apart = apart_t.transmittance(cwin)
     shown = np.multiply(raw, t_apart, out=raw)
