@@ -97,3 +97,51 @@ def test_the_2d_rule_is_kept_behind_a_switch(monkeypatch):
     monkeypatch.setattr(occlusion, "BLOCKING_RULE", "2D")
     assert separate_planes_of(planes, 1.1, pupil_diameter_mm=5.0, pitch_arcmin=0.5,
                               step_dpt=0.25) == separate_planes_for(0.25)
+
+
+#: The rule from the optics must beat the 2 D rule by at least this against the ray gather on
+#: the three cards below (measured 2.8 and 3.1 dB at 6 and 12 px; the 2 D rule counts the
+#: middle card's hidden part as blocking the wall a second time along the near card's blur).
+OPTICS_GAIN_DB = 1.0
+
+
+@pytest.mark.parametrize("visible_px", [6, 12])
+def test_in_front_of_the_focus_the_optics_rule_is_closer_to_the_ray_gather(monkeypatch,
+                                                                             visible_px):
+    """A card at 3.3 D over a card at 2 D over a sharp wall at 1 D (all at or in front of the
+    focus, 1.3 D apart: the 2 D rule does not separate the cards); the middle card shows
+    ``visible_px`` beyond the near one, inside the near card's blur (24 px)."""
+    import vrr.layered.occlusion as occlusion
+    from tests.helpers import PITCH_ARCMIN, disk_kernels, psnr, texture
+    from vrr import Eye, Wavefront
+    from vrr.layered import simulate
+    from vrr.layered.reference import ray_gather
+
+    size, pupil_mm = 96, 3.0
+    near_m, mid_m, wall_m = 0.3, 0.5, 1.0
+    rng = np.random.default_rng(22)
+    wall, mid, near = (lo + (0.9 - lo) * texture(rng, (size, size), s)
+                       for lo, s in ((0.1, 4), (0.2, 5), (0.3, 6)))
+    on_near = np.zeros((size, size))
+    on_near[:, : size // 3] = 1.0
+    on_mid = np.zeros((size, size))
+    on_mid[:, : size // 3 + visible_px] = 1.0
+    truth = ray_gather([(near_m, near, on_near), (mid_m, mid, on_mid),
+                        (wall_m, wall, np.ones((size, size)))],
+                       pupil_diameter_mm=pupil_mm, sharp_dpt=1 / wall_m,
+                       pitch_arcmin=PITCH_ARCMIN, samples=1024)
+    n, m = on_near[..., None] > 0, on_mid[..., None] > 0
+    front = np.where(n, near, np.where(m, mid, wall)).astype(np.float32)
+    depth = np.where(on_near > 0, near_m, np.where(on_mid > 0, mid_m, wall_m)).astype(np.float32)
+    behind = (np.where(n, mid, np.where(m, wall, 0.0)).astype(np.float32),
+              np.where(on_near > 0, mid_m, np.where(on_mid > 0, wall_m, np.inf))
+              .astype(np.float32))
+    eye = Eye(Wavefront({}, pupil_mm), chromatic=False)
+    inner = (slice(8, -8), slice(8, -8))
+    scores = {}
+    for rule in ("2D", "optics"):
+        monkeypatch.setattr(occlusion, "BLOCKING_RULE", rule)
+        out = simulate(front, depth, eye, focus_distance_m=wall_m, behind=[behind],
+                       kernels=lambda d: disk_kernels(d, pupil_mm), progress=False)
+        scores[rule] = psnr(out[inner], truth[inner])
+    assert scores["optics"] > scores["2D"] + OPTICS_GAIN_DB, scores
