@@ -146,6 +146,23 @@ def separate_planes_of(planes_dpt: npt.ArrayLike, sharp_dpt: float, *,
     (``δ`` the vergence difference whose parallax across the pupil radius is one pixel),
     if that comes before the ``SEPARATE_SURFACE_DPT`` rule's plane; behind the focus, and
     everywhere with ``BLOCKING_RULE = "2D"``, :func:`separate_planes_for` (the module notes).
+
+    Parameters
+    ----------
+    planes_dpt : (P,) array_like
+        Plane vergences, ascending, D.
+    sharp_dpt : float
+        The vergence in focus ``v_s``, D.
+    pupil_diameter_mm, pitch_arcmin : float
+        Pupil diameter (mm) and pixel pitch (arcmin): a pixel of parallax, ``δ``.
+    step_dpt : float
+        The plane step, D (the 2 D rule's count).
+
+    Returns
+    -------
+    tuple of int, or int
+        ``N_k`` for each plane (``P`` of them), or one ``N`` for all with the 2 D rule. The
+        canvas raises each to at least the self-occlusion count ``m``.
     """
     two = separate_planes_for(step_dpt)
     if BLOCKING_RULE == "2D":
