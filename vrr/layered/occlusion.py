@@ -13,7 +13,7 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
 
         out = Σ_j [T_j^m · K_j * (w_j c) + T_j^1 · K_j * (h_j c_h)]  /  (the same with c = 1)
         T_j^n = clip(1 − Σ_{k > j+n} A_k − A⁺_{j+n}, 0, 1)
-        A_k = T_k^N · K_k * w̃_k      (what plane k shows past separate occluders, N ≥ 2 D)
+        A_k = T_k^{N_k} · K_k * w̃_k   (what plane k shows past its separate occluders)
 
     ``w_j c`` is plane ``j``'s own premultiplied colour; ``h_j c_h`` is what the plane holds
     *behind its occluders*, where the front surface lies at or nearer than ``p_{j+m}`` (the
@@ -29,8 +29,8 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     normalisation short, and a bright rim shows along the edge. But the pieces of one
     continuous surface split across planes (a ground) must not discount each other, or the sky
     completed behind them leaks through the gap: so what plane ``k`` shows to the planes behind
-    is its blurred coverage past the occluders at least :data:`SEPARATE_SURFACE_DPT` nearer
-    (``A_k = T_k^N · K_k * w̃_k``, ``N = max(m, round(2 D / step))`` planes). Against the
+    is its blurred coverage past its separate occluders only (``A_k = T_k^{N_k} · K_k * w̃_k``,
+    the blocking rule below; before it, ``N = max(m, round(2 D / step))`` planes). Against the
     ray-traced eye at 0.5′ with the behind layer: cubes 40.1 → 43.4 dB, road 41.7 → 42.9,
     card 52.4 → 52.0 (whose 0.4 dB is the pyramid levels'); with the seen coverage everywhere
     the road fell to 30.7. The shares of one pixel on neighbouring planes never block each
@@ -53,6 +53,31 @@ Notation: planes ``p_0 < p_1 < … < p_{P−1}`` (vergence, far to near), ``K_j`
     without behind layers at every step and no loss with them; 1 D lost up to 2 dB, and
     ``m = 1`` up to 4 dB on the road at 0.125 D.
 
+    The blocking rule: which nearer planes are separate occluders of plane ``k``
+    (:func:`separate_planes_of`). Through pupil point ``u`` (``|u| ≤ a``, the pupil radius) a
+    plane at vergence ``p`` is displaced by ``(p − v_s) u``, so an edge of plane ``i`` blocks,
+    of the rays that reach a point behind, those in a half of the pupil bounded by a line whose
+    offset scales as ``1 / (p_i − v_s)``: its shadow in the pupil. Where plane ``k`` continues
+    behind ``i`` (its completed coverage), the pair blocks the union of two shadows. "Over"
+    (``A_i + (1 − A_i) · A_k``, the discount) takes them as independent; the plain sum as
+    disjoint. The independent product is exact when one shadow is all-or-nothing over the
+    pupil, i.e. when plane ``k`` is sharp against the parallax between the two planes; the sum
+    is exact for shadows that never meet, such as the pieces of one surface (a ground) split
+    across planes with nearly equal blur. In front of the focus both planes move the same way
+    across the pupil, and the parallax between them, ``(p_i − p_k) a``, passes ``k``'s own blur
+    radius ``(p_k − v_s) a`` exactly when ``i``'s blur is at least twice ``k``'s. So plane ``i``
+    is a separate occluder of a plane ``k`` at or in front of the focus once
+    ``p_i − p_k ≥ max(p_k − v_s, δ)``, with ``δ`` the vergence difference whose parallax across
+    the pupil radius is one pixel (below a pixel nothing moves); it is then discounted by the
+    blurred coverage of every plane from there on. Behind the focus the derivation decides
+    nothing clear (a nearer plane's shadow faces the other way, or is the sharper one), and
+    there the 2 D rule stays: extending the parallax test behind the focus cost 0.38 dB on one
+    development scene, no discount there cost the road 0.41 dB. The separation is never
+    farther than the 2 D rule's, nor nearer than ``m`` planes. Measured against the ray-traced
+    eye (docs/guide/occlusion-accuracy.md, "The blocking rule"): on the 24 report scenes
+    never worse than the 2 D rule (by at most 0.00 dB), the minimum 34.56 → 36.01 dB and the
+    median 42.65 → 43.22 dB with one aperture; the road unchanged (42.76 dB).
+
 """
 
 from __future__ import annotations
@@ -62,19 +87,24 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import numpy.typing as npt
 
 from vrr.layered.canvas import Canvas
 from vrr.layered.convolve import convolve_pairs
 from vrr.layered.domain import Domain, bounding_box, grow_box
 from vrr.layered.edges import SELF_OCCLUSION_DPT
 from vrr.layered.fill import pull_push
+from vrr.layered.planes import blur_angle_rad
 from vrr.layered.pyramid import coarse_kernels, upsample
+from vrr.units import ARCMIN_RAD
 
 __all__ = [
     "SELF_OCCLUSION_DPT",
     "FILL_MARGIN_PX",
     "exempt_planes_for",
     "separate_planes_for",
+    "separate_planes_of",
+    "BLOCKING_RULE",
     "SEPARATE_SURFACE_DPT",
     "PlaneBlur",
     "BlurredPlane",
@@ -86,8 +116,14 @@ __all__ = [
 #: Known pixels around the hidden ones that the pull-push fill draws on, px (fine pixels).
 FILL_MARGIN_PX = 32
 #: Surfaces at least this much nearer (D) count as separate occluders: what they hide of a
-#: plane does not block the planes behind it again (see the module notes).
+#: plane does not block the planes behind it again (see the module notes; in front of the
+#: focus the blocking rule may separate them sooner).
 SEPARATE_SURFACE_DPT = 2.0
+#: Which planes are separate occluders (the module notes): "optics", or "2D" alone (the
+#: rule before, kept to compare with: ``vrr.layered.occlusion.BLOCKING_RULE = "2D"``).
+BLOCKING_RULE = "optics"
+#: Vergences within this of each other are equal (the plane lattice's round-off), D.
+_ROUND_OFF_DPT = 1e-9
 
 
 def exempt_planes_for(step_dpt: float) -> int:
@@ -98,6 +134,51 @@ def exempt_planes_for(step_dpt: float) -> int:
 def separate_planes_for(step_dpt: float) -> int:
     """``n = max(1, round(SEPARATE_SURFACE_DPT / step_dpt))`` (see the module notes)."""
     return max(1, round(SEPARATE_SURFACE_DPT / step_dpt))
+
+
+def separate_planes_of(planes_dpt: npt.ArrayLike, sharp_dpt: float, *,
+                       pupil_diameter_mm: float, pitch_arcmin: float,
+                       step_dpt: float) -> tuple[int, ...] | int:
+    """Per plane ``k``, ``N_k``: the planes at least ``N_k`` nearer are its separate occluders.
+
+    In front of the focus (``p_k ≥ v_s``) the first plane ``i`` whose parallax against ``k``
+    across the pupil passes ``k``'s blur and a pixel, ``p_i − p_k ≥ max(p_k − v_s, δ)``
+    (``δ`` the vergence difference whose parallax across the pupil radius is one pixel),
+    if that comes before the ``SEPARATE_SURFACE_DPT`` rule's plane; behind the focus, and
+    everywhere with ``BLOCKING_RULE = "2D"``, :func:`separate_planes_for` (the module notes).
+
+    Parameters
+    ----------
+    planes_dpt : (P,) array_like
+        Plane vergences, ascending, D.
+    sharp_dpt : float
+        The vergence in focus ``v_s``, D.
+    pupil_diameter_mm, pitch_arcmin : float
+        Pupil diameter (mm) and pixel pitch (arcmin): a pixel of parallax, ``δ``.
+    step_dpt : float
+        The plane step, D (the 2 D rule's count).
+
+    Returns
+    -------
+    tuple of int, or int
+        ``N_k`` for each plane (``P`` of them), or one ``N`` for all with the 2 D rule. The
+        canvas raises each to at least the self-occlusion count ``m``.
+    """
+    two = separate_planes_for(step_dpt)
+    if BLOCKING_RULE == "2D":
+        return two
+    planes = np.asarray(planes_dpt, dtype=np.float64)
+    # the vergence difference whose parallax across the pupil radius is one pixel
+    pixel_dpt = pitch_arcmin * ARCMIN_RAD / (0.5 * blur_angle_rad(pupil_diameter_mm, 1.0))
+    out = []
+    for k, p_k in enumerate(planes):
+        if p_k < sharp_dpt - _ROUND_OFF_DPT:
+            out.append(two)
+            continue
+        apart = np.flatnonzero(planes[k + 1:] - p_k >= max(p_k - sharp_dpt, pixel_dpt)
+                               - _ROUND_OFF_DPT)
+        out.append(min(two, int(apart[0]) + 1) if apart.size else two)
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -245,8 +326,8 @@ def occlusion_plane(plane: BlurredPlane, canvas: Canvas, *, last: bool = False) 
     out_a[(slice(None), *cwin)] += seen
     if last:
         return plane.counts
-    # what blocks the planes behind: the coverage shown past separate occluders (at least
-    # SEPARATE_SURFACE_DPT nearer); the pieces of one continuous surface split across planes
+    # what blocks the planes behind: the coverage shown past separate occluders (the blocking
+    # rule, separate_planes_of); the pieces of one continuous surface split across planes
     # (a ground) do not discount each other, or the sky behind would leak between them
     t_apart = apart_t.transmittance(cwin)
     shown = np.multiply(raw, t_apart, out=raw)
