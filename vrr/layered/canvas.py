@@ -143,7 +143,7 @@ class Canvas:
     """
 
     def __init__(self, shape, level: int, channels: int, occlusion: bool, exempt_planes: int,
-                 separate_planes: int = 1):
+                 separate_planes: int | np.ndarray = 1):
         self.level = int(level)
         s = 2**self.level
         coarse = (shape[0] // s, shape[1] // s)

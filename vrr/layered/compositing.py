@@ -93,7 +93,7 @@ def composite(
     stacklevel: int = 2,
     level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
     aperture_weights: Sequence[float] | None = None,
-    separate_planes: int = 1,
+    separate_planes: int | Sequence[int] = 1,
     kernels_of_planes: KernelsOfPlanes | None = None,
     levels_of_planes: LevelsOfPlanes | None = None,
 ) -> npt.NDArray[np.float32]:
@@ -122,9 +122,10 @@ def composite(
         As for :func:`simulate` (the result is not cropped here).
     stacklevel : int, default 2
         Of the :class:`~vrr.layered.border.ApproximateBorderWarning`, counted from the caller.
-    separate_planes : int, default 1
+    separate_planes : int or sequence of int, default 1
         ``N`` of :mod:`vrr.layered.occlusion`: a plane shows the planes behind its coverage past
-        the occluders at least ``N`` planes nearer.
+        the occluders at least ``N`` planes nearer; one count for all planes, or one per plane
+        (:func:`vrr.layered.occlusion.separate_planes_of`, what :func:`vrr.simulate` passes).
     kernels_of_planes : callable, optional
         ``kernels_of_planes(planes, done) -> list`` of the PSFs of the plane indices ``planes``
         at once, calling ``done()`` as each is ready (``vrr.simulate`` passes vrr's engine's,
