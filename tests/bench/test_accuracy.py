@@ -50,3 +50,25 @@ def test_method_psnr_takes_the_truths_independent_noise_out(rng):
     exact = -10 * math.log10(np.mean((test - truth) ** 2))
     assert method_psnr_db(psnr, noise) == pytest.approx(exact, abs=NOISE_DB_TOL)
     assert method_psnr_db(noise, noise) == math.inf
+
+
+def test_method_ssim_recovers_the_score_against_the_noiseless_truth(rng):
+    """A blurred-texture "method" against a truth seen through noise as SSIM is sensitive to it
+    (smooth regions, noise ~ 50 dB): the estimate from two halves lands on the score against
+    the noiseless truth, much closer than the score against the noisy mean does."""
+    from scipy.ndimage import gaussian_filter
+
+    from vrr.bench.accuracy import method_ssim
+    from vrr.quality import display_scores
+
+    base = gaussian_filter(rng.uniform(0.1, 0.6, (96, 128, 3)), (3, 3, 0))
+    truth = base + 0.02 * np.sin(np.arange(128) / 3.0)[None, :, None]
+    test = gaussian_filter(truth, (1.5, 1.5, 0))  # the method's own error
+    sigma = 0.005  # each half's noise (linear)
+    a = truth + sigma * rng.standard_normal(truth.shape)
+    b = truth + sigma * rng.standard_normal(truth.shape)
+    exact = display_scores(test, truth)[1]
+    measured = display_scores(test, 0.5 * (a + b))[1]
+    estimate = method_ssim(test, a, b)
+    assert exact - measured > 0.005  # the truth's noise matters here
+    assert estimate == pytest.approx(exact, abs=0.1 * (exact - measured))

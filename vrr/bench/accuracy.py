@@ -19,7 +19,10 @@ time), for each ``--subapertures`` setting, and scores the displayed images
 (:func:`vrr.quality.display_scores`: sRGB, clipped; PSNR and SSIM). It prints and writes a
 table per scene (``accuracy-seed<S>.csv``), the minimum and median per setting, and the
 worst scene's truth, vrr image and ×4 difference as PNGs (``worst-<setting>-*.png``). Next to
-each PSNR is the one against a noiseless truth (:func:`method_psnr_db`), for truths below 50 dB.
+each PSNR is the one against a noiseless truth (:func:`method_psnr_db`), for truths below 50 dB,
+and next to each SSIM its estimate against a noiseless truth (:func:`method_ssim`): SSIM is
+sensitive to noise in smooth regions, and against 4096-spp truths a perfect method scores
+0.988–0.999 on the report corpus.
 """
 
 from __future__ import annotations
@@ -39,7 +42,8 @@ from vrr.quality import display_scores
 
 DESCRIPTION = "occlusion accuracy on a seeded random-scene corpus against the ray-traced eye"
 
-FIELDS = ("scene", "setting", "psnr_db", "method_psnr_db", "ssim", "warm_s", "cold_s", "planes",
+FIELDS = ("scene", "setting", "psnr_db", "method_psnr_db", "ssim", "method_ssim", "warm_s",
+          "cold_s", "planes",
           "truth_noise_db", "truth_spp", "input_spp", "margin_px", "description")
 #: The truth's own PSNR the issue asks for, dB.
 TRUTH_TARGET_DB = 50.0
@@ -123,6 +127,21 @@ def method_psnr_db(psnr: float, noise_db: float) -> float:
     return math.inf if excess <= 0.0 else -10.0 * math.log10(excess)
 
 
+def method_ssim(image: np.ndarray, half_a: np.ndarray, half_b: np.ndarray) -> float:
+    """SSIM against a noiseless truth, estimated from the truth's two independent halves.
+
+    Against the mean of the halves the truth's noise variance is ``σ²/2``, against one half
+    ``σ²``: a score linear in that variance extrapolates to none as
+    ``2 S(mean) − (S(a) + S(b)) / 2``. Exact in expectation for the mean squared error (the
+    same argument as :func:`method_psnr_db`); for SSIM, whose deficit from the truth's noise is
+    to first order proportional to its variance, an estimate (checked against a known
+    noiseless image in tests/bench/test_accuracy.py). Capped at 1.
+    """
+    mean = display_scores(image, 0.5 * (half_a + half_b))[1]
+    halves = 0.5 * (display_scores(image, half_a)[1] + display_scores(image, half_b)[1])
+    return min(1.0, 2.0 * mean - halves)
+
+
 def scene_renders(scene: CorpusScene, args) -> dict:
     """The scene's truth halves and input, rendered or from the cache."""
     from vrr.bench.render_cache import cached_render
@@ -174,14 +193,17 @@ def _bench_scene(scene: CorpusScene, args, settings: list[str], rows: list[dict]
         image = vrr.simulate(front, depth, renders["eye"], on_plane=record.append, **view)
         warm = time.perf_counter() - start
         psnr, ssim = display_scores(image, truth)
+        clean_ssim = method_ssim(image, a, b)
         rows.append(dict(scene=scene.name, setting=setting, psnr_db=round(psnr, 2),
                          method_psnr_db=round(method_psnr_db(psnr, noise), 2),
-                         ssim=round(ssim, 4), warm_s=round(warm, 3), cold_s=round(cold, 3),
+                         ssim=round(ssim, 4), method_ssim=round(clean_ssim, 4),
+                         warm_s=round(warm, 3), cold_s=round(cold, 3),
                          planes=len(record), truth_noise_db=round(noise, 1),
                          truth_spp=args.truth_spp, input_spp=args.input_spp, margin_px=margin,
                          description=scene.describe()))
         print(f"  subapertures {setting:8s} {psnr:6.2f} dB (noiseless truth: "
-              f"{method_psnr_db(psnr, noise):6.2f} dB)  SSIM {ssim:.4f}  warm {warm:6.2f} s"
+              f"{method_psnr_db(psnr, noise):6.2f} dB)  SSIM {ssim:.4f} (noiseless truth: "
+              f"{clean_ssim:.4f})  warm {warm:6.2f} s"
               f"  (cold {cold:.2f} s, {len(record)} plane passes)", flush=True)
         worst = images.get(setting)
         if worst is None or psnr < worst[0]:
@@ -197,11 +219,14 @@ def summary(rows: list[dict], settings: list[str]) -> list[str]:
             continue
         psnr = np.array([r["psnr_db"] for r in mine])
         ssim = np.array([r["ssim"] for r in mine])
+        clean = np.array([r["method_ssim"] for r in mine])
         warm = np.array([r["warm_s"] for r in mine])
         worst = mine[int(np.argmin(psnr))]["scene"]
         lines.append(f"subapertures {setting}: {len(mine)} scenes, PSNR min {psnr.min():.2f} dB "
                      f"({worst}) median {np.median(psnr):.2f} dB; SSIM min {ssim.min():.4f} "
-                     f"median {np.median(ssim):.4f}; warm median {np.median(warm):.2f} s")
+                     f"median {np.median(ssim):.4f}, below 0.99 {int(np.sum(ssim < 0.99))} "
+                     f"(noiseless truth: min {clean.min():.4f}, below 0.99 "
+                     f"{int(np.sum(clean < 0.99))}); warm median {np.median(warm):.2f} s")
     return lines
 
 
