@@ -116,3 +116,20 @@ def test_wave_and_luminance_psfs_gain_from_subapertures_too(scene):  # noqa: F81
             assert np.all(np.isfinite(out))
             scores[grid] = psnr(out[BAND], truth[BAND])
         assert scores[3] > scores[1] + WAVE_GAIN_DB, (eye.chromatic, scores)
+
+
+def test_cells_share_one_plane_loop_to_the_bit(scene, monkeypatch):  # noqa: F811
+    # the cells (and their summed PSFs' composite, for "auto") are blurred in one plane loop
+    # that makes each plane's arrays, pull-push fill and forward transforms once; against one
+    # loop per cell (what a plane-set mismatch falls back to) nothing may change
+    from vrr.layered import compositing
+
+    front, depth, behind, _ = scene
+    coma = Eye(Wavefront({7: 0.6, 3: 0.3}, PUPIL_MM), chromatic=False)
+    views = [dict(focus_distance_m=WALL_M, method="geometric", behind=behind, subapertures=3),
+             dict(focus_distance_m=WALL_M, method="wave", behind=behind, subapertures="auto")]
+    shared = [simulate(front, depth, coma, **view) for view in views]
+    apart = iter(range(10**6))
+    monkeypatch.setattr(compositing, "_shape_of", lambda blurs: next(apart))
+    for view, image in zip(views, shared, strict=True):
+        np.testing.assert_array_equal(simulate(front, depth, coma, **view), image)

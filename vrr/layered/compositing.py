@@ -34,7 +34,13 @@ from vrr.layered.border import (
 from vrr.layered.canvas import Canvas
 from vrr.layered.convolve import fft_shape
 from vrr.layered.domain import Domain, grow_box, used_planes
-from vrr.layered.occlusion import PlaneBlur, blur_plane, occlusion_plane, sum_plane
+from vrr.layered.occlusion import (
+    PlaneBlur,
+    blur_inputs,
+    occlusion_plane,
+    plane_inputs,
+    sum_plane,
+)
 from vrr.layered.planes import split
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, choose_level
 from vrr.memory import require
@@ -96,7 +102,8 @@ def composite(
     separate_planes: int | Sequence[int] = 1,
     kernels_of_planes: KernelsOfPlanes | None = None,
     levels_of_planes: LevelsOfPlanes | None = None,
-) -> npt.NDArray[np.float32]:
+    with_summed: bool = False,
+) -> npt.NDArray[np.float32] | tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
     """Blur and composite an RGB + vergence image plane by plane (:mod:`vrr.layered.occlusion`).
 
     Parameters
@@ -141,10 +148,15 @@ def composite(
         they are resampled onto the levels (:func:`vrr.layered.pyramid.coarse_kernels`).
         Without it each level is chosen from the frame-pitch PSFs' MTF
         (:func:`vrr.layered.pyramid.choose_level`).
+    with_summed : bool, default False
+        With ``aperture_weights``: also return the composite of the apertures' weighted sum of
+        PSFs ``Σ_a π_a K_a`` (channel 0's, for all three), from the same plane loop
+        (:mod:`vrr.layered.subapertures`' bracket).
 
     Returns
     -------
     (H, W, 3) float32
+        Or ``(apertures', summed PSFs')`` with ``with_summed``.
     """
     one_of(compositing, "compositing", COMPOSITING_MODES)
     exempt_planes = integer(exempt_planes, "exempt_planes", minimum=1)
@@ -198,14 +210,27 @@ def composite(
     args = (rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes, occlusion,
             (level_tolerance, levels), progress, on_plane, separate_planes, edge, overscan_px)
     if aperture_weights is None:
-        colour, coverage = _accumulate(kernels, *args)
-    else:
-        # one composite per sub-aperture with its own PSFs, summed with the apertures' weights
-        colour = coverage = 0.0
-        for a, weight in enumerate(aperture_weights):
-            c, w = _accumulate({j: k[a] for j, k in kernels.items()}, *args)
-            colour = colour + weight * c
-            coverage = coverage + weight * w if occlusion else None
+        return _normalised(*_accumulate([kernels], *args)[0], occlusion, rgb)
+    # one composite per sub-aperture with its own PSFs, summed with the apertures' weights (in
+    # one plane loop: what does not depend on the PSFs is made once per plane)
+    weights = np.asarray(aperture_weights, dtype=np.float64)
+    sets = [{j: k[a] for j, k in kernels.items()} for a in range(len(aperture_weights))]
+    if with_summed:
+        # one channel summed and repeated: summed per channel, the dot's round-off can make
+        # the three differ, and the plane then counts as chromatic
+        sets.append({j: np.repeat(np.tensordot(weights, k[:, 0], axes=1)[None], 3, axis=0)
+                     for j, k in kernels.items()})
+    sums = _accumulate(sets, *args)
+    colour = coverage = 0.0
+    for weight, (c, w) in zip(aperture_weights, sums, strict=False):
+        colour = colour + weight * c
+        coverage = coverage + weight * w if occlusion else None
+    result = _normalised(colour, coverage, occlusion, rgb)
+    return (result, _normalised(*sums[-1], occlusion, rgb)) if with_summed else result
+
+
+def _normalised(colour, coverage, occlusion: bool, rgb) -> np.ndarray:
+    """The accumulated colour over its coverage, ``(H, W, 3)`` float32."""
     result = colour
     if occlusion:
         result = np.where(coverage > _EPS_COVERAGE,
@@ -216,12 +241,23 @@ def composite(
     return np.ascontiguousarray(np.moveaxis(result, 0, -1), dtype=np.float32)
 
 
-def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
+def _accumulate(kernel_sets, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,
                 occlusion, level_tolerance, progress, on_plane, separate_planes, edge, overscan):
-    """Blur and composite every plane; the frame's colour sum and coverage, channel-first."""
-    height, width = vergence_dpt.shape
+    """Blur and composite every plane with each set of PSFs (a dict plane -> PSFs); per set
+    the frame's colour sum and coverage, channel-first.
+
+    The sets share one plane loop, and with it each plane's arrays and pull-push fill, where
+    their planes' levels and PSF sizes agree (the sub-apertures' cells); else each set has its
+    own loop."""
     tolerance, levels = level_tolerance
-    blurs = {j: _plane_blur(k, tolerance, levels[j]) for j, k in kernels.items()}
+    blur_sets = _on_finest([{j: _plane_blur(k, tolerance, levels[j]) for j, k in kernels.items()}
+                            for kernels in kernel_sets])
+    if any(_shape_of(b) != _shape_of(blur_sets[0]) for b in blur_sets[1:]):
+        return [_accumulate([k], rgb, vergence_dpt, lower, t, layers, planes_dpt,
+                            exempt_planes, occlusion, level_tolerance, progress, on_plane,
+                            separate_planes, edge, overscan)[0] for k in kernel_sets]
+    height, width = vergence_dpt.shape
+    blurs = blur_sets[0]
     # a plane's light reaches its PSF's radius, plus two coarse pixels on a coarse level (the
     # coarse PSF's rounding and the bilinear interpolation)
     radius = {j: _frame_side(b.kernels.shape[-1], _own_scale(b)) // 2
@@ -230,60 +266,100 @@ def _accumulate(kernels, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt
                             margin=max(radius.values()),
                             block=max(b.scale for b in blurs.values()), edge=edge,
                             inset=overscan, reach_px=_reach_of_planes(radius, planes_dpt.size))
-    channels = max(b.distinct for b in blurs.values())
     # the nearest plane's level first (see vrr.layered.canvas)
     nearest = max(blurs)
-    canvas = Canvas(domain.shape, blurs[nearest].level, channels, occlusion, exempt_planes,
-                    separate_planes)
+    canvases = [Canvas(domain.shape, blurs[nearest].level,
+                       max(b.distinct for b in one.values()), occlusion, exempt_planes,
+                       separate_planes) for one in blur_sets]
     frame = domain.frame
-    farthest = min(j for j in kernels if domain.boxes.get(j) is not None)
+    farthest = min(j for j in blurs if domain.boxes.get(j) is not None)
 
-    jobs = _plane_jobs(domain, blurs, radius, occlusion, farthest, canvas.level)
+    jobs = _plane_jobs(domain, blurs, radius, occlusion, farthest, canvases[0].level)
     ahead = frame_threads(domain.shape[0] * domain.shape[1], _BLURRED_AHEAD)
-    with _progress(len(kernels), "vrr simulate: planes", progress) as bar, \
+    with _progress(len(blurs) * len(blur_sets), "vrr simulate: planes", progress) as bar, \
             Workers(ahead) as worker:
         # a plane's blur reads only the domain: the next planes are blurred in worker threads
         # while this one is composited (numpy's binning, FFTs and interpolation release the
         # GIL), so the loop itself only multiplies by the blocking states and accumulates
         def blur(job):
             j, plane, win, last, level = job
-            return worker.submit(blur_plane, domain, j, plane, win, level,
-                                 occlusion=occlusion, last=last)
+            return worker.submit(_blur_sets, domain, j, [b[j] for b in blur_sets], win, level,
+                                 occlusion, last)
 
         planned = iter([job for job in jobs if job is not None])
         pending = deque(blur(job) for job in islice(planned, ahead))
         started = time.perf_counter()
         for job in jobs:
             if job is None:
-                canvas.skip()
+                for canvas in canvases:
+                    canvas.skip()
                 continue
             j, plane, win, last, level = job
-            blurred = pending.popleft().result()
+            blurred_sets = pending.popleft().result()
             following = next(planned, None)
             if following is not None:
                 pending.append(blur(following))
-            # later planes read the blocking states only within their radius of the frame
-            canvas.refine(level, _grown(frame, max(radius[i] for i in kernels if i <= j)))
-            if occlusion:
-                counts = occlusion_plane(blurred, canvas, last=last)
-            else:
-                counts = sum_plane(blurred, canvas)
-            del blurred
-            if on_plane is not None:
-                on_plane(PlaneRecord(
-                    plane=j, vergence_dpt=float(planes_dpt[j]),
-                    window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
-                    psf_px=_frame_side(plane.kernels.shape[-1], _own_scale(plane)),
-                    shared=counts[0], colour=counts[1],
-                    seconds=time.perf_counter() - started, level=plane.level,
-                    level_error=plane.bound,
-                ))
+            for canvas, blurred, planes in zip(canvases, blurred_sets, blur_sets, strict=True):
+                # later planes read the blocking states only within their radius of the frame
+                canvas.refine(level, _grown(frame, max(radius[i] for i in blurs if i <= j)))
+                if occlusion:
+                    counts = occlusion_plane(blurred, canvas, last=last)
+                else:
+                    counts = sum_plane(blurred, canvas)
+                if on_plane is not None:
+                    on_plane(PlaneRecord(
+                        plane=j, vergence_dpt=float(planes_dpt[j]),
+                        window=(win[0].stop - win[0].start, win[1].stop - win[1].start),
+                        psf_px=_frame_side(planes[j].kernels.shape[-1], _own_scale(planes[j])),
+                        shared=counts[0], colour=counts[1],
+                        seconds=time.perf_counter() - started, level=plane.level,
+                        level_error=plane.bound,
+                    ))
+                    started = time.perf_counter()
+                bar.update()
+            del blurred_sets
             started = time.perf_counter()
-            bar.update()
 
-    canvas.refine(0, frame)
-    return canvas.totals((domain.margin, domain.margin + height, domain.margin,
-                          domain.margin + width))
+    out = []
+    for canvas in canvases:
+        canvas.refine(0, frame)
+        out.append(canvas.totals((domain.margin, domain.margin + height, domain.margin,
+                                  domain.margin + width)))
+    return out
+
+
+def _shape_of(blurs: dict) -> dict:
+    """What a shared plane loop needs equal across PSF sets: each plane's level, PSF side and
+    kind (at its level's pitch or not)."""
+    return {j: (b.level, b.kernels.shape[-1], type(b)) for j, b in blurs.items()}
+
+
+def _on_finest(blur_sets: list[dict]) -> list[dict]:
+    """Each plane of every set on the finest of the levels the sets chose for it (each set's
+    choice keeps its error within the tolerance; a finer level only lowers it), so that the
+    sets can share one plane loop. Planes whose PSFs were asked for at a level's pitch, or
+    differ in size between the sets, are left as they are."""
+    if len(blur_sets) == 1:
+        return blur_sets
+    out = [dict(b) for b in blur_sets]
+    for j in blur_sets[0]:
+        planes = [b[j] for b in blur_sets]
+        if any(type(p) is not PlaneBlur or p.kernels.shape[-1] != planes[0].kernels.shape[-1]
+               for p in planes):
+            continue
+        finest = min(planes, key=lambda p: p.level)
+        for one, p in zip(out, planes, strict=True):
+            if p.level != finest.level:
+                one[j] = PlaneBlur(p.kernels, finest.level, finest.bound)
+    return out
+
+
+def _blur_sets(domain, j, blurs, win, level, occlusion, last):
+    """Plane ``j`` blurred with each of ``blurs`` (its arrays and fill made once)."""
+    inputs = plane_inputs(domain, j, win, blurs[0].scale, level, occlusion=occlusion, last=last)
+    if all(b.distinct == blurs[0].distinct for b in blurs):
+        return blur_inputs(blurs, inputs, level)
+    return [blur_inputs([b], inputs, level)[0] for b in blurs]
 
 
 def _plane_jobs(domain: Domain, blurs: dict, radius: dict, occlusion: bool, farthest: int,

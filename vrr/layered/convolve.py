@@ -28,6 +28,7 @@ from scipy import ndimage
 __all__ = [
     "DIRECT_MAX_PX",
     "convolve_pairs",
+    "convolve_pairs_sets",
     "padding_px",
     "FLOAT32_MAX_RMS_OVER_MEAN",
     "fft_shape",
@@ -126,13 +127,29 @@ def convolve_pairs(
     spare : ((top, bottom), (left, right))
         Output margins, px, that the caller discards: they may hold wrapped light.
     """
-    kernels = np.asarray(kernels, dtype=np.float64)
-    n = kernels.shape[-1]
+    return convolve_pairs_sets(arrays, pairs, [kernels], spare=spare)[0]
+
+
+def convolve_pairs_sets(
+    arrays: npt.NDArray[np.float32],
+    pairs: Sequence[tuple[int, int]],
+    kernel_sets: Sequence[npt.NDArray[np.float64]],
+    *,
+    spare: tuple[tuple[int, int], tuple[int, int]] = ((0, 0), (0, 0)),
+) -> list[npt.NDArray[np.float32]]:
+    """:func:`convolve_pairs` with each of several ``(k, n, n)`` PSF sets of one size ``n``
+    (the sub-apertures' cells), the arrays transformed once for all: each set's result is the
+    one :func:`convolve_pairs` gives it alone, to the bit."""
+    sets = [np.asarray(k, dtype=np.float64) for k in kernel_sets]
+    n = sets[0].shape[-1]
+    if any(k.shape[-1] != n for k in sets):
+        raise ValueError(f"kernel_sets must share one PSF size, got {[k.shape for k in sets]}")
     a, h, w = arrays.shape
     if n == 1:
-        return np.stack([arrays[i] * np.float32(kernels[c, 0, 0]) for i, c in pairs])
+        return [np.stack([arrays[i] * np.float32(k[c, 0, 0]) for i, c in pairs]) for k in sets]
     if n <= DIRECT_MAX_PX:
-        return np.stack([_direct(arrays[i], kernels[c]) for i, c in pairs]).astype(np.float32)
+        return [np.stack([_direct(arrays[i], k[c]) for i, c in pairs]).astype(np.float32)
+                for k in sets]
     r = n // 2
     zeros = _zero_margins(arrays)
     shape = tuple(sfft.next_fast_len(max(size + padding_px(size, r, zeros[k], spare[k]), n),
@@ -141,11 +158,14 @@ def convolve_pairs(
     dtype = np.float64 if _needs_float64([arrays[i] for i in colour]) else np.float32
     spectra = sfft.rfft2(arrays.astype(dtype, copy=False), s=shape, workers=FFT_WORKERS)
     used = sorted({c for _, c in pairs})
-    kspec = dict(zip(used, sfft.rfft2(_centred(kernels[used], shape, dtype),
-                                      workers=FFT_WORKERS), strict=True))
-    products = np.empty((len(pairs), *spectra.shape[1:]), dtype=spectra.dtype)
-    for p, (i, c) in enumerate(pairs):
-        np.multiply(spectra[i], kspec[c], out=products[p])
-    del spectra
-    full = sfft.irfft2(products, s=shape, workers=FFT_WORKERS, overwrite_x=True)
-    return full[:, :h, :w].astype(np.float32)
+    out = []
+    for kernels in sets:
+        kspec = dict(zip(used, sfft.rfft2(_centred(kernels[used], shape, dtype),
+                                          workers=FFT_WORKERS), strict=True))
+        products = np.empty((len(pairs), *spectra.shape[1:]), dtype=spectra.dtype)
+        for p, (i, c) in enumerate(pairs):
+            np.multiply(spectra[i], kspec[c], out=products[p])
+        full = sfft.irfft2(products, s=shape, workers=FFT_WORKERS, overwrite_x=True)
+        out.append(full[:, :h, :w].astype(np.float32))
+        del products, full
+    return out

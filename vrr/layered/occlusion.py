@@ -90,7 +90,7 @@ import numpy as np
 import numpy.typing as npt
 
 from vrr.layered.canvas import Canvas
-from vrr.layered.convolve import convolve_pairs
+from vrr.layered.convolve import convolve_pairs_sets
 from vrr.layered.domain import Domain, bounding_box, grow_box
 from vrr.layered.edges import SELF_OCCLUSION_DPT
 from vrr.layered.fill import pull_push
@@ -109,6 +109,10 @@ __all__ = [
     "PlaneBlur",
     "BlurredPlane",
     "blur_plane",
+    "PlaneInputs",
+    "plane_inputs",
+    "blur_inputs",
+    "apply_sets",
     "occlusion_plane",
     "sum_plane",
 ]
@@ -216,13 +220,21 @@ class PlaneBlur:
         """``kernels[c] * arrays[i]`` for each ``(i, c)``; ``arrays`` on the plane's level,
         the result on ``out_level`` (at most the plane's); ``spare`` as for
         :func:`~vrr.layered.convolve.convolve_pairs`, in the plane's pixels."""
-        if self.distinct == 1:  # one PSF serves the three channels
-            pairs = [(i, 0) for i, _ in pairs]
-        out = convolve_pairs(arrays, pairs, self.level_kernels, spare=spare)
-        ratio = 2 ** (self.level - out_level)
-        if ratio == 1:
-            return out
-        return upsample(out, ratio, (out.shape[1] * ratio, out.shape[2] * ratio))
+        return apply_sets([self], arrays, pairs, out_level, spare)[0]
+
+
+def apply_sets(blurs, arrays: np.ndarray, pairs, out_level: int,
+               spare=((0, 0), (0, 0))) -> list[np.ndarray]:
+    """:meth:`PlaneBlur.apply` of each of ``blurs`` (one level, PSF size and channel count),
+    the arrays transformed once for all (:func:`~vrr.layered.convolve.convolve_pairs_sets`)."""
+    first = blurs[0]
+    if first.distinct == 1:  # one PSF serves the three channels
+        pairs = [(i, 0) for i, _ in pairs]
+    outs = convolve_pairs_sets(arrays, pairs, [b.level_kernels for b in blurs], spare=spare)
+    ratio = 2 ** (first.level - out_level)
+    if ratio == 1:
+        return outs
+    return [upsample(out, ratio, (out.shape[1] * ratio, out.shape[2] * ratio)) for out in outs]
 
 
 def _coverage_pairs(first: int, count: int, distinct: int) -> list[tuple[int, int]]:
@@ -255,34 +267,64 @@ def blur_plane(domain: Domain, j: int, blur: PlaneBlur, win, level: int, *,
     threads. The own arrays have no ``w⁺`` for the last plane (it blocks nothing) nor for the
     sum, which composites no coverage.
     """
-    s = blur.scale
-    # (5, h, w) on the plane's level: colour, w, w⁺
+    return blur_inputs([blur], plane_inputs(domain, j, win, blur.scale, level,
+                                            occlusion=occlusion, last=last), level)[0]
+
+
+@dataclass(frozen=True)
+class PlaneInputs:
+    """What :func:`blur_plane` convolves of a plane, before any PSF (:func:`plane_inputs`):
+    the same for every set of PSFs the plane is blurred with (the sub-apertures' cells)."""
+
+    domain: Domain  #: the frame's (for the windows' discarded margins, :meth:`Domain.spare`)
+    win: tuple[slice, slice]  #: the plane's window, fine pixels
+    own: np.ndarray  #: (5, h, w) its own colour, ``w``, ``w⁺`` on its level
+    fill: np.ndarray | None  #: what it holds behind its occluders, like ``own``; or None
+    free: np.ndarray | None  #: :attr:`BlurredPlane.free`
+    occlusion: bool
+    last: bool
+
+
+def plane_inputs(domain: Domain, j: int, win, s: int, level: int, *, occlusion: bool = True,
+                 last: bool = False) -> PlaneInputs:
+    """Plane ``j``'s arrays on its level ``s = 2**plane level`` (:class:`PlaneInputs`)."""
     own = domain.own(j, win, s, upper=occlusion and not last)
-    ratio = 2 ** (blur.level - level)
-    cwin = tuple(slice(w.start // s * ratio, w.stop // s * ratio) for w in win)
     if not occlusion:
-        colour = blur.apply(own[:3], [(c, c) for c in range(3)], level)
-        return BlurredPlane(cwin, None, None, colour, None, (0, 3))
+        return PlaneInputs(domain, win, own, None, None, False, last)
     fill = _completion(domain, j, win, s, own, upper=not last)
-    raw, raw_upper, colour = _blurred(blur, own, level, domain.spare(win, s), last)
+    return PlaneInputs(domain, win, own, fill, domain.edge_free(j, win, 2**level), True, last)
+
+
+def blur_inputs(blurs, inputs: PlaneInputs, level: int) -> list[BlurredPlane]:
+    """A plane's :class:`PlaneInputs` blurred with each of ``blurs`` (PlaneBlur; one level,
+    PSF size and channel count) onto ``level``."""
+    first = blurs[0]
+    s = first.scale
+    win, own, fill, last = inputs.win, inputs.own, inputs.fill, inputs.last
+    ratio = 2 ** (first.level - level)
+    cwin = tuple(slice(w.start // s * ratio, w.stop // s * ratio) for w in win)
+    if not inputs.occlusion:
+        return [BlurredPlane(cwin, None, None, colour, None, (0, 3)) for colour in
+                apply_sets(blurs, own[:3], [(c, c) for c in range(3)], level)]
+    own_blurred = _blurred(blurs, own, level, inputs.domain.spare(win, s), last)
     counts = (1 if last else 2, 3)
-    blurred_fill = None
+    fills = [None] * len(blurs)
     if fill is not None:
         # what is completed behind the occluders lies near their edges: it is blurred over its
         # own box grown by the PSF's reach (and one coarse pixel for the interpolation), where
         # everything it sends lands
-        sub = grow_box(bounding_box(np.any(fill != 0, axis=0)), blur.reach + 1, fill.shape[1:])
+        sub = grow_box(bounding_box(np.any(fill != 0, axis=0)), first.reach + 1, fill.shape[1:])
         fine = tuple(slice(w.start + u.start * s, w.start + u.stop * s)
                      for w, u in zip(win, sub, strict=True))
-        cov_fill, up_fill, colour_fill = _blurred(blur, fill[:, sub[0], sub[1]], level,
-                                                  domain.spare(fine, s), last)
         local = tuple(slice(w.start * ratio, w.stop * ratio) for w in sub)
         csub = tuple(slice(c.start + w.start, c.start + w.stop)
                      for c, w in zip(cwin, local, strict=True))
-        blurred_fill = (csub, (slice(None), *local), cov_fill, up_fill, colour_fill)
+        fills = [(csub, (slice(None), *local), *blurred) for blurred in
+                 _blurred(blurs, fill[:, sub[0], sub[1]], level, inputs.domain.spare(fine, s),
+                          last)]
         counts = (2 * counts[0], 6)
-    free = domain.edge_free(j, win, 2**level)
-    return BlurredPlane(cwin, raw, raw_upper, colour, blurred_fill, counts, free)
+    return [BlurredPlane(cwin, raw, raw_upper, colour, blurred_fill, counts, inputs.free)
+            for (raw, raw_upper, colour), blurred_fill in zip(own_blurred, fills, strict=True)]
 
 
 def sum_plane(plane: BlurredPlane, canvas: Canvas) -> tuple[int, int]:
@@ -349,13 +391,14 @@ def _completion(domain: Domain, j: int, win, s: int, own: np.ndarray,
     return None if fill is None or not fill[3].any() else fill
 
 
-def _blurred(blur: PlaneBlur, arrays: np.ndarray, level: int, spare, last: bool):
-    """Blurred ``w``, ``w⁺`` (None when ``last``) and colour of ``(5, h, w)`` ``arrays``."""
-    d = blur.distinct
+def _blurred(blurs, arrays: np.ndarray, level: int, spare, last: bool) -> list[tuple]:
+    """Per blur, blurred ``w``, ``w⁺`` (None when ``last``) and colour of ``(5, h, w)``
+    ``arrays``."""
+    d = blurs[0].distinct
     k = 1 if last else 2  # w, w⁺, then the colour
-    out = blur.apply(np.concatenate([arrays[3 : 3 + k], arrays[:3]]),
-                     _coverage_pairs(0, k, d) + [(k + c, c) for c in range(3)], level, spare)
-    return out[:d], (None if last else out[d : 2 * d]), out[k * d :]
+    outs = apply_sets(blurs, np.concatenate([arrays[3 : 3 + k], arrays[:3]]),
+                      _coverage_pairs(0, k, d) + [(k + c, c) for c in range(3)], level, spare)
+    return [(out[:d], (None if last else out[d : 2 * d]), out[k * d :]) for out in outs]
 
 
 def _pull_push(own, fill, unknown, margin: int):

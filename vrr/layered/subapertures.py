@@ -153,7 +153,7 @@ def composite_subapertures(composite, prepared: dict, eye, grid: int,
     cells' PSFs at that pitch, the correction interpolated back); None: over the whole frame.
     """
     if geometric and crops is None:
-        cells, weights = _cells_and_sum(eye, grid, defocus_of, pitch_arcmin)[:2]
+        cells, weights = _cells(eye, grid, defocus_of, pitch_arcmin)
         split = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None)
         return composite(**split, aperture_weights=weights, **options)
     full = composite(**prepared, **options)
@@ -180,25 +180,15 @@ def composite_subapertures(composite, prepared: dict, eye, grid: int,
     return np.maximum(full + correction, 0.0)
 
 
-def _cells_and_sum(eye, grid: int, defocus_of: Callable[[int], float], pitch_arcmin: float):
-    """Plane -> cells' PSFs, their shares, and plane -> ``Σ_a π_a G_a`` (at ``pitch_arcmin``)."""
+def _cells(eye, grid: int, defocus_of: Callable[[int], float], pitch_arcmin: float):
+    """Plane -> cells' PSFs and their shares (at ``pitch_arcmin``)."""
     from vrr.pointspread import psf
 
     def size_of(j: int) -> int:
         return psf(eye, defocus_dpt=defocus_of(j), method="geometric",
                    pitch_arcmin=pitch_arcmin).shape[-1]
 
-    cells, weights = cell_kernels(eye, grid, defocus_of, pitch_arcmin, size_of)
-    held: dict[int, np.ndarray] = {}
-
-    def whole(j: int) -> np.ndarray:
-        if j not in held:
-            # one channel summed and repeated: summed per channel, the dot's round-off can
-            # make the three differ, and the plane then counts as chromatic
-            held[j] = np.repeat(np.tensordot(weights, cells(j)[:, 0], axes=1)[None], 3, axis=0)
-        return held[j]
-
-    return cells, weights, whole
+    return cell_kernels(eye, grid, defocus_of, pitch_arcmin, size_of)
 
 
 def _correction(composite, prepared: dict, eye, grid: int, defocus_of, pitch_arcmin: float,
@@ -206,7 +196,7 @@ def _correction(composite, prepared: dict, eye, grid: int, defocus_of, pitch_arc
     """``C_cells(G_a) − C(Σ_a π_a G_a)`` of ``prepared``'s input, computed on pyramid level
     ``level`` and interpolated back to its pixels."""
     s = 2**level
-    cells, weights, whole = _cells_and_sum(eye, grid, defocus_of, pitch_arcmin * s)
+    cells, weights = _cells(eye, grid, defocus_of, pitch_arcmin * s)
     coarse = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None)
     if s > 1:
         chosen = prepared.get("levels_of_planes")
@@ -216,8 +206,10 @@ def _correction(composite, prepared: dict, eye, grid: int, defocus_of, pitch_arc
                       levels_of_planes=None if chosen is None else
                       lambda js, tolerance: [None if c is None else (max(c[0] - level, 0), c[1])
                                              for c in chosen(js, tolerance)])
-    difference = composite(**coarse, aperture_weights=weights, **options) \
-        - composite(**dict(coarse, kernel_of_plane=whole), **options)
+    # the cells' and their summed PSFs' composites from one plane loop (compositing.composite)
+    cells_image, summed = composite(**coarse, aperture_weights=weights, with_summed=True,
+                                    **options)
+    difference = cells_image - summed
     if s == 1:
         return difference
     from vrr.layered.pyramid import upsample
