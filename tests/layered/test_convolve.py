@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scipy.signal import fftconvolve
 
 from tests.helpers import ROUND_OFF
-from vrr.layered.convolve import DIRECT_MAX_PX, convolve_pairs, padding_px
+from vrr.layered.convolve import (
+    DIRECT_MAX_PX,
+    convolve_pairs,
+    convolve_pairs_sets,
+    padding_px,
+)
 
 
 class TestConvolve:
@@ -32,6 +38,20 @@ class TestConvolve:
         for c in range(3):
             ref = fftconvolve(a[..., c], kernels[c], mode="same")
             np.testing.assert_allclose(out[c], ref, atol=ROUND_OFF * ref.max())
+
+    def test_kernel_sets_match_scipy_each(self, rng):
+        # several PSF sets against arrays transformed once (the sub-apertures' cells): each
+        # set's result is scipy's linear convolution with it; sizes must agree
+        arrays = rng.random((2, 21, 26)).astype(np.float32)
+        for n in (1, 3, 11):
+            sets = [rng.random((2, n, n)) for _ in range(3)]
+            pairs = [(0, 1), (1, 0), (1, 1)]
+            for out, kernels in zip(convolve_pairs_sets(arrays, pairs, sets), sets, strict=True):
+                for p, (i, c) in enumerate(pairs):
+                    ref = fftconvolve(arrays[i].astype(np.float64), kernels[c], mode="same")
+                    np.testing.assert_allclose(out[p], ref, atol=ROUND_OFF * ref.max())
+        with pytest.raises(ValueError, match="kernel_sets"):
+            convolve_pairs_sets(arrays, pairs, [np.ones((1, 3, 3)), np.ones((1, 5, 5))])
 
 
 class TestCyclicPadding:
