@@ -5,6 +5,9 @@ pixels between planes (:mod:`.planes`), places each plane in the image (:mod:`.d
 its pyramid level (:mod:`.pyramid`) and blurs and composites the planes nearest first
 (:mod:`.occlusion`, into the accumulators of :mod:`.canvas`), then normalises by the accumulated
 coverage. :func:`vrr.layered.pipeline.simulate` prepares its arguments from depth and an eye.
+With several sets of PSFs (the sub-apertures' cells, ``aperture_weights``) the sets share one
+plane loop: what does not depend on the PSFs (the plane's arrays, its fill, their forward FFTs)
+is made once per plane, and each set keeps its own canvas.
 
 Memory: the peak working memory is estimated from the image and the largest PSF
 (:func:`estimate_memory_bytes`) and checked against vrr's one budget (:mod:`vrr.memory`) before

@@ -276,7 +276,9 @@ class PlaneInputs:
     """What :func:`blur_plane` convolves of a plane, before any PSF (:func:`plane_inputs`):
     the same for every set of PSFs the plane is blurred with (the sub-apertures' cells)."""
 
-    domain: Domain  #: the frame's (for the windows' discarded margins, :meth:`Domain.spare`)
+    #: the frame's domain (for the windows' discarded margins,
+    #: :meth:`vrr.layered.domain.Domain.spare`)
+    domain: Domain
     win: tuple[slice, slice]  #: the plane's window, fine pixels
     own: np.ndarray  #: (5, h, w) its own colour, ``w``, ``w⁺`` on its level
     fill: np.ndarray | None  #: what it holds behind its occluders, like ``own``; or None

@@ -14,7 +14,13 @@ Sub-apertures for any PSF
 
     ``C`` the composite. With nothing to occlude the bracket is zero exactly (a composite of
     unoccluded planes is linear in the PSFs), so the result is the full-pupil one; at an
-    occlusion it adds what the cells change there. Cost: ``g² + 2`` composites.
+    occlusion it adds what the cells change there. Cost: ``g² + 2`` composites, the cells'
+    and the summed PSFs' in one plane loop (:func:`vrr.layered.compositing.composite`,
+    ``with_summed``): each plane's split, arrays, pull-push fill and forward FFTs are made
+    once for all of them, and only the PSFs' transforms and products, the inverse FFTs and the
+    blocking states are repeated per cell (to the bit what one loop per cell gives, where the
+    cells' planes share a pyramid level; else each plane takes the finest level any of them
+    chose, which only lowers the level's error).
 
     ``subapertures="auto"`` computes the bracket only where it can differ from zero: on crops
     around the occluding edges that hide a varying surface (:mod:`vrr.layered.crops`; to
