@@ -100,9 +100,9 @@ def test_auto_is_the_grid_it_chooses(scene, monkeypatch):  # noqa: F811
     plain = _eye()
     np.testing.assert_array_equal(simulate(front, depth, plain, subapertures="auto", **view),
                                   simulate(front, depth, plain, subapertures=1, **view))
-    # not the default (one aperture): auto costs the road ~18x for aberrated eyes
+    # the default is auto
     np.testing.assert_array_equal(simulate(front, depth, coma, **view),
-                                  simulate(front, depth, coma, subapertures=1, **view))
+                                  simulate(front, depth, coma, subapertures="auto", **view))
 
 
 def test_wave_and_luminance_psfs_gain_from_subapertures_too(scene):  # noqa: F811

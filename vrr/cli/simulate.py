@@ -64,12 +64,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="occlusion-aware 'over' (default) or the RAYS sum")
     parser.add_argument("--method", choices=("auto", "wave", "geometric"), default="auto",
                         help="PSF method (default auto)")
-    parser.add_argument("--subapertures", type=_subapertures, default=1, metavar="auto|K",
-                        help="split the pupil into K x K cells at occlusions (default 1; "
-                             "each cell composites the whole frame); 'auto': 3 x 3 where a "
+    parser.add_argument("--subapertures", type=_subapertures, default="auto", metavar="auto|K",
+                        help="'auto' (default): split the pupil into 3 x 3 cells where a "
                              "surface partly hidden by a blurred one is seen differently "
                              "through each part of the pupil, their change computed only "
-                             "around those edges, at half resolution")
+                             "around those edges, at half resolution; K: K x K cells over the "
+                             "whole frame (1: one aperture, the fastest)")
     parser.add_argument("--no-layers", action="store_true",
                         help="ignore depth-peeled layers (fill hidden background by pull-push)")
     parser.add_argument("--tolerance", type=float, default=None, metavar="TOL",

@@ -93,7 +93,7 @@ def simulate(
     overscan_px: int = 0,
     edge: str = EDGE_MODE,
     level_tolerance: float = DEFAULT_LEVEL_TOLERANCE,
-    subapertures: int | str = 1,
+    subapertures: int | str = "auto",
     scatter: bool | None = None,
     psf_pitch: str = "level",
 ) -> npt.NDArray[np.float32]:
@@ -148,7 +148,7 @@ def simulate(
         Largest error bound (relative, per spatial frequency) a plane may take by being
         convolved on a coarser pyramid level (:mod:`vrr.layered.pyramid`); 0 convolves every
         plane at full resolution.
-    subapertures : int or "auto", default 1
+    subapertures : int or "auto", default "auto"
         ``g > 1`` splits the pupil into ``g × g`` cells, composites once per cell with that
         cell's geometric PSFs and sums them with the cells' shares of the light: partial
         occlusion at a blurred edge then follows where in the pupil each ray passes (the cost
@@ -158,9 +158,11 @@ def simulate(
         partly hidden by a nearer blurred one and its PSF varies across the pupil
         (:func:`vrr.layered.subapertures.auto_grid`), the cells' change computed only on crops
         around those edges and on a coarser pyramid level (:mod:`vrr.layered.crops`); else
-        exactly the one-aperture image. Not the default: on the corpus it does not reach the
-        issue-22 goals and costs ~7× the warm frame, and on the full road keratoconus costs
-        5–6× (docs/guide/occlusion-accuracy.md).
+        exactly the one-aperture image. On the issue-22 report corpus it raises the minimum
+        from 36.0 to 39.1 dB and the median from 43.2 to 45.2 dB at 3.7× one aperture's warm
+        time; the bundled road (emmetrope) takes no cells (same frame, same time), an
+        aberrated eye on the full road costs ~3× (docs/guide/occlusion-accuracy.md). ``1``
+        is the one-aperture composite.
     scatter : bool, optional
         The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over
         the composited frame and the input's margin (light from outside the frame scatters

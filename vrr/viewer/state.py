@@ -277,9 +277,12 @@ class Viewer:
                 # the frame's border is approximate (no overscan in a viewer's frame); the page
                 # shows the frame as the EXR holds it
                 warnings.simplefilter("ignore", ApproximateBorderWarning)
+                # one aperture: "auto" sub-apertures cost an aberrated eye ~3x the frame,
+                # past the viewer's latency targets (docs/guide/viewer.md)
                 image = vrr.simulate(rgb, depth, eye, focus_distance_m=request.focus_distance_m,
                                      pitch_arcmin=pitch, step_dpt=step, compositing=compositing,
-                                     behind=behind, progress=False, on_plane=on_plane)
+                                     behind=behind, progress=False, on_plane=on_plane,
+                                     subapertures=1)
             ticket.report("done")
         return image
 
