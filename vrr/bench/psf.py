@@ -49,6 +49,7 @@ from vrr.optics.eyefile import load_eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread import PSFRequest, compute_psf, psf, psf_rgb, reference_psf, spectral
 from vrr.pointspread.engine import planned_field_px
+from vrr.pointspread.node_fields import fit
 from vrr.units import ARCMIN_RAD
 
 DESCRIPTION = "PSF engine: time per PSF and error vs a converged reference, per method"
@@ -100,18 +101,6 @@ def _wavefront(pupil_mm: float) -> Wavefront:
     return Wavefront({12: 0.1}, 7.0, WAVELENGTH_NM).rescaled(pupil_mm)
 
 
-def _embed(image: np.ndarray, n: int) -> np.ndarray:
-    """``image`` centred in an ``n × n`` field (cropped if larger)."""
-    out = np.zeros((n, n))
-    m = image.shape[0]
-    if m >= n:
-        lo = (m - n) // 2
-        return image[lo : lo + n, lo : lo + n].copy()
-    lo = (n - m) // 2
-    out[lo : lo + m, lo : lo + m] = image
-    return out
-
-
 def _reference(wf: Wavefront, defocus: float) -> np.ndarray:
     """The quadrature reference on the field the wave method plans at the reference tolerance."""
     request = PSFRequest.from_optics(
@@ -161,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
         for label, kwargs in METHODS:
             image, info, seconds = _time(wf, defocus, kwargs, repeat)
             n = max(n_ref, image.shape[0])
-            error = float(np.abs(_embed(image, n) - _embed(reference, n)).sum())
+            error = float(np.abs(fit(image, n) - fit(reference, n)).sum())
             rows.append(
                 {
                     "pupil_mm": pupil,
@@ -266,9 +255,9 @@ def _reference_set(eye, mode: str, defocus: float) -> np.ndarray:
             for lam in lams
         ]
         n = max(image.shape[0] for image in images)
-        channels.append(sum(w * _embed(image, n) for w, image in zip(ws, images, strict=True)))
+        channels.append(sum(w * fit(image, n) for w, image in zip(ws, images, strict=True)))
     n = max(channel.shape[0] for channel in channels)
-    return np.stack([_embed(channel, n) for channel in channels])
+    return np.stack([fit(channel, n) for channel in channels])
 
 
 def _set_rows(defocus_values: tuple[float, ...], repeat: int) -> list[dict]:
@@ -292,7 +281,7 @@ def _set_rows(defocus_values: tuple[float, ...], repeat: int) -> list[dict]:
             n = max(kernels.shape[1], reference.shape[1])
             channels = range(reference.shape[0])
             error = float(np.mean([
-                np.abs(_embed(kernels[c], n) - _embed(reference[c], n)).sum() for c in channels
+                np.abs(fit(kernels[c], n) - fit(reference[c], n)).sum() for c in channels
             ]))
             rows.append({"eye": name, "defocus_dpt": defocus, "variant": label,
                          "size_px": kernels.shape[1], "seconds": best, "l1_error": error})

@@ -38,6 +38,7 @@ from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread import PSFRequest, psf, psf_rgb, spectral
 from vrr.pointspread.engine import planned_field_px
+from vrr.pointspread.node_fields import fit
 
 __all__ = ["DESCRIPTION", "add_arguments", "run", "colour_rows", "print_colour",
            "monochromatic_psfs", "weighted_sum"]
@@ -52,18 +53,6 @@ REFERENCE_STEP_NM = 5.0
 #: L1 and peak targets of issue 21 (marked in the table).
 L1_TARGET = 5e-3
 PEAK_TARGET = 0.03
-
-
-def _fit(image: np.ndarray, n: int) -> np.ndarray:
-    """``image`` (odd side) centred in an ``n × n`` field, cropped or zero-padded."""
-    m = image.shape[-1]
-    if m >= n:
-        lo = (m - n) // 2
-        return image[..., lo : lo + n, lo : lo + n]
-    out = np.zeros((*image.shape[:-2], n, n))
-    lo = (n - m) // 2
-    out[..., lo : lo + m, lo : lo + m] = image
-    return out
 
 
 def _old_sets(eye: Eye, defocus: float) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -108,7 +97,7 @@ def monochromatic_psfs(eye: Eye, defocus: float, field: int) -> tuple[np.ndarray
 
 def weighted_sum(images: np.ndarray, weight: np.ndarray, n: int) -> np.ndarray:
     """``Σ weight_k PSF_k`` with each PSF cut to ``n`` pixels and normalised there."""
-    cut = _fit(images, n)
+    cut = fit(images, n)
     cut = cut / cut.sum(axis=(1, 2), keepdims=True)
     total = np.tensordot(weight, cut, 1)
     return total / total.sum()

@@ -388,7 +388,7 @@ def _hybrid_channels(
     n = size_px if size_px is not None else max(image.shape[0] for image in images)
     out = np.zeros((channels, n, n))
     for c, image in enumerate(images):
-        out[c] = _fit(image, n)
+        out[c] = node_fields.fit(image, n)
         if size_px is not None:
             kept = float(out[c].sum())
             details[c] = (1.0 - kept * (1.0 - details[c][0]), *details[c][1:])
@@ -412,18 +412,6 @@ def _hybrid_channels(
         out = np.repeat(out, 3, axis=0)
         infos = infos * 3
     return out, infos
-
-
-def _fit(image: np.ndarray, n: int) -> np.ndarray:
-    """``image`` (odd side) centred in an ``n × n`` field, cropped or zero-padded."""
-    m = image.shape[0]
-    if m >= n:
-        lo = (m - n) // 2
-        return image[lo : lo + n, lo : lo + n]
-    out = np.zeros((n, n))
-    lo = (n - m) // 2
-    out[lo : lo + m, lo : lo + m] = image
-    return out
 
 
 def _set_key(mode: str, requests: list[PSFRequest], weights: np.ndarray) -> str:

@@ -36,7 +36,7 @@ from vrr.pointspread.engine import (
 )
 from vrr.pointspread.request import PSFInfo, PSFRequest
 
-__all__ = ["node_psfs", "embed", "OWN_FIELD_MAX_HALO_SHARE", "OWN_FIELD_MAX_OUTSIDE"]
+__all__ = ["node_psfs", "embed", "fit", "OWN_FIELD_MAX_HALO_SHARE", "OWN_FIELD_MAX_OUTSIDE"]
 
 #: A node is tried on its own field only when its planned halo margin is at most this share of
 #: its planned radius (measured at the default tolerance: keratoconus 0.1-0.15, leaving
@@ -92,12 +92,20 @@ def node_psfs(requests: Sequence[PSFRequest], compute: Compute
 
 def embed(image: np.ndarray, n: int) -> np.ndarray:
     """``image`` (odd side ``<= n``) centred in an ``n × n`` field of zeros (itself if ``n``)."""
-    m = image.shape[0]
-    if m == n:
-        return image
+    m = image.shape[-1]
     if m > n:
         raise ValueError(f"a {m} px PSF does not fit in a {n} px field")
-    out = np.zeros((n, n), dtype=image.dtype)
+    return fit(image, n)
+
+
+def fit(image: np.ndarray, n: int) -> np.ndarray:
+    """``image`` (odd sides, any leading axes) centred in an ``n × n`` field: the central
+    ``n × n`` of a larger one (a view), a smaller one zero-padded, itself if its side is ``n``."""
+    m = image.shape[-1]
+    if m >= n:
+        lo = (m - n) // 2
+        return image if m == n else image[..., lo : lo + n, lo : lo + n]
+    out = np.zeros((*image.shape[:-2], n, n), dtype=image.dtype)
     lo = (n - m) // 2
-    out[lo : lo + m, lo : lo + m] = image
+    out[..., lo : lo + m, lo : lo + m] = image
     return out
