@@ -10,7 +10,12 @@ import numpy as np
 import pytest
 
 from vrr.layered.canvas import Occluders
-from vrr.layered.occlusion import separate_planes_for, separate_planes_of
+from vrr.layered.occlusion import (
+    exempt_planes_for,
+    lattice_counts,
+    separate_planes_for,
+    separate_planes_of,
+)
 from vrr.layered.planes import plane_vergences
 
 SHAPE = (6, 7)
@@ -88,6 +93,40 @@ def test_in_front_of_the_focus_planes_separate_where_the_parallax_passes_the_blu
             assert planes[k + n] - planes[k] >= need - 1e-9
         if 1 < n < planes.size - k:  # nothing nearer than that is separate
             assert planes[k + n - 1] - planes[k] < need
+
+
+@pytest.mark.parametrize("finest", [0.125, 0.0625])
+def test_on_a_lattice_finer_near_the_focus_coarse_planes_are_blocked_as_on_the_uniform_one(
+        finest):
+    sharp, step = 1.1, 0.25
+    fine = plane_vergences(sharp, step, 6.0, finest_dpt=finest)
+    coarse = plane_vergences(sharp, step, 6.0)
+    for count in (exempt_planes_for(step), separate_planes_for(step)):
+        per_plane = lattice_counts(fine, sharp, step, count)
+        assert lattice_counts(coarse, sharp, step, count) == tuple(
+            count if k + count < coarse.size else coarse.size - k for k in range(coarse.size))
+        for k, n in enumerate(per_plane):
+            assert n >= 1
+            i = int(np.searchsorted(coarse, fine[k] + 1e-9)) - 1  # the coarse plane at or below
+            if i + count >= coarse.size:  # nothing that far nearer, on either lattice
+                assert k + n == fine.size
+            else:  # blocked from the same vergence as the coarse plane below it
+                assert fine[k + n] == pytest.approx(coarse[i + count], abs=1e-12)
+    assert exempt_planes_for(step, fine, sharp) == lattice_counts(fine, sharp, step, 2)
+    assert exempt_planes_for(step, coarse, sharp) == 2  # a uniform lattice: one count
+
+
+def test_a_uniform_colour_stays_uniform_on_a_lattice_finer_near_the_focus(rng):
+    # the per-plane counts must keep the normalised composite exact for one colour over any
+    # depth map (geometric disks' defocus from a clear 5 mm eye)
+    from vrr import Eye, Wavefront, simulate
+
+    depth = np.exp(rng.uniform(np.log(0.4), np.log(4.0), (40, 40))).astype(np.float32)
+    depth[:, :20] = np.sort(depth[:, :20], axis=0)  # a slanted part and a noisy part
+    eye = Eye(Wavefront({}, 5.0), chromatic=False)
+    out = simulate(np.full((40, 40, 3), 0.3, np.float32), depth, eye, focus_distance_m=1.0,
+                   step_dpt="auto", method="geometric", progress=False, subapertures=1)
+    np.testing.assert_allclose(out, 0.3, rtol=1e-5)
 
 
 def test_the_2d_rule_is_kept_behind_a_switch(monkeypatch):

@@ -10,7 +10,15 @@ import pytest
 from tests.helpers import PUPIL_MM
 from vrr import Eye, Wavefront
 from vrr.layered import jnd_step_dpt, planes_for, simulate
-from vrr.layered.planes import plane_vergences, split
+from vrr.layered.planes import (
+    RAYS_STEP_DPT,
+    WEBER_FRACTION,
+    auto_steps_dpt,
+    blur_angle_rad,
+    plane_vergences,
+    split,
+)
+from vrr.units import ARCMIN_RAD
 
 
 @pytest.fixture
@@ -33,9 +41,15 @@ class TestStratify:
         assert all(a >= b for a, b in zip(steps, steps[1:], strict=False))
 
     def test_auto_step_follows_the_pupil(self):
+        # next to the focus the pupil's just-noticeable step, RAYS's 0.25 D from 2 · 0.25 / w out
         eye = Eye(Wavefront({}, 6.0), chromatic=False)
         planes = planes_for(eye, math.inf, step_dpt="auto")
-        np.testing.assert_allclose(np.diff(planes), jnd_step_dpt(6.0))
+        steps = np.diff(planes)
+        np.testing.assert_allclose(steps[planes[:-1] < 0.5 - 1e-9], jnd_step_dpt(6.0))
+        np.testing.assert_allclose(steps[planes[:-1] > 0.5 - 1e-9], RAYS_STEP_DPT)
+        assert auto_steps_dpt(2.4) == (0.25, 0.125)  # at most half RAYS's step
+        assert auto_steps_dpt(7.0) == (0.25, jnd_step_dpt(7.0))
+        assert auto_steps_dpt(1.0) == (jnd_step_dpt(1.0), jnd_step_dpt(1.0) / 2)
 
     def test_lattice_holds_the_sharp_vergence(self):
         planes = plane_vergences(2.22, 0.25, 10.0)
@@ -94,3 +108,91 @@ def test_a_step_that_would_make_too_many_planes_is_refused_before_any_work(clear
     with pytest.raises(ValueError, match="step_dpt"):  # the Python API too, not only the CLI
         simulate(rgb, np.ones((8, 8), np.float32), clear_eye, focus_distance_m=1.0,
                  step_dpt=1e-6, max_dpt=10.0, progress=False)
+
+
+#: Vergences within this are one plane (the lattice's round-off is ~1e-15 D).
+SAME_DPT = 1e-9
+#: Largest RMS error of a surface between planes on the finer lattice relative to the uniform
+#: one's. Two disks' blend differs from the midway disk on the annulus between their edges,
+#: whose width is the step: first order in it, so a half step takes off about a third (0.62
+#: next to the focus, 0.73 one fine step out, 5 mm pupil, 0.5'); 0.8 leaves room for the
+#: disks' pixel rounding, and a lattice that were not finer there would give 1.
+BLEND_RATIO = 0.8
+
+
+class TestFinerNearTheFocus:
+    """The lattice with ``finest_dpt``: nested, anchored, and its relative step bounded."""
+
+    @pytest.mark.parametrize("sharp", [0.0, 0.37, 2.2, 9.9, -0.4])
+    @pytest.mark.parametrize("finest", [0.125, 0.0625, 0.03125])
+    def test_nested_anchored_and_whole_finest_steps(self, sharp, finest):
+        fine = plane_vergences(sharp, 0.25, 10.0, finest_dpt=finest)
+        coarse = plane_vergences(sharp, 0.25, 10.0)
+        coarser_floor = plane_vergences(sharp, 0.25, 10.0, finest_dpt=2 * finest)
+        for subset in (coarse, coarser_floor):
+            assert np.all(np.min(np.abs(subset[:, None] - fine[None]), axis=1) < SAME_DPT)
+        if 0.0 < sharp < 10.0:
+            assert np.min(np.abs(fine - sharp)) < SAME_DPT
+        inner = (fine[1:-1] - sharp) / finest
+        np.testing.assert_allclose(inner, np.round(inner), atol=1e-9)
+        assert np.all(np.diff(fine) > 0) and np.all(np.diff(fine) <= 0.25 + SAME_DPT)
+
+    @pytest.mark.parametrize("finest", [0.125, 0.0625])
+    def test_relative_step_is_bounded_and_uniform_far_out(self, finest):
+        sharp = 4.1
+        planes = plane_vergences(sharp, 0.25, 10.0, finest_dpt=finest)
+        a, b = planes[1:-2], planes[2:-1]  # consecutive planes, the ends left out
+        defocus = np.minimum(np.abs(a - sharp), np.abs(b - sharp))
+        # a step is the floor, or at most WEBER_FRACTION of the defocus nearer the focus
+        assert np.all((b - a <= finest + SAME_DPT)
+                      | (b - a <= WEBER_FRACTION * defocus + SAME_DPT))
+        # from 2 · step / w out it is the uniform lattice; within 2 finest / w only the floor
+        far = np.abs(planes - sharp) >= 2 * 0.25 / WEBER_FRACTION - SAME_DPT
+        coarse = plane_vergences(sharp, 0.25, 10.0)
+        np.testing.assert_allclose(planes[far], coarse[np.abs(coarse - sharp)
+                                                       >= 2 * 0.25 / WEBER_FRACTION - SAME_DPT])
+        near = np.abs(a - sharp) < 2 * finest / WEBER_FRACTION - SAME_DPT
+        np.testing.assert_allclose((b - a)[near], finest)
+
+    def test_split_weights_partition_unity_and_interpolate(self, rng):
+        planes = plane_vergences(1.3, 0.25, 4.0, finest_dpt=0.0625)
+        v = rng.uniform(0, 4.0, 2000)
+        lower, t = split(v, planes)
+        assert np.all((t >= 0) & (t <= 1))
+        weights = np.zeros((v.size, planes.size))
+        np.add.at(weights, (np.arange(v.size), lower), 1 - t)
+        np.add.at(weights, (np.arange(v.size), lower + 1), t)
+        np.testing.assert_allclose(weights.sum(axis=1), 1.0, atol=1e-12)
+        np.testing.assert_allclose(weights @ planes, v, atol=1e-12)
+
+    def test_a_floor_that_is_not_a_power_of_two_fraction_is_refused(self):
+        with pytest.raises(ValueError, match="finest_dpt must be step_dpt"):
+            plane_vergences(1.0, 0.25, 4.0, finest_dpt=0.1)
+        with pytest.raises(ValueError, match="finest_dpt must be step_dpt"):
+            plane_vergences(1.0, 0.25, 4.0, finest_dpt=0.5)
+
+    # next to the focus, and one fine step further out
+    @pytest.mark.parametrize("defocus", [0.0625, 0.3125])
+    def test_blend_error_near_the_focus_shrinks(self, defocus):
+        # a textured surface between two planes gets a blend of their PSFs; against the PSF at
+        # its own vergence (disks of the geometric blur, RAYS §6.1) the finer lattice errs less
+        pitch = 0.5
+
+        def disk(defocus_dpt):
+            radius = 0.5 * blur_angle_rad(5.0, defocus_dpt) / (pitch * ARCMIN_RAD)
+            n = 2 * math.ceil(radius) + 3
+            y, x = np.mgrid[: n, : n] - n // 2
+            k = np.clip(radius + 0.5 - np.hypot(x, y), 0.0, 1.0) if radius > 0.5 else \
+                (np.hypot(x, y) == 0).astype(float)
+            return np.repeat((k / k.sum())[None], 3, axis=0)
+
+        rng = np.random.default_rng(5)
+        rgb = rng.uniform(0.2, 0.8, (64, 64, 3)).astype(np.float32)
+        depth = np.full((64, 64), 1.0 / (1.0 + defocus), np.float32)
+        eye = Eye(Wavefront({}, 5.0), chromatic=False)
+        view = dict(focus_distance_m=1.0, max_dpt=3.0, progress=False, subapertures=1)
+        exact = simulate(rgb, depth, eye, kernels=lambda d: disk(defocus), **view)
+        errors = [float(np.sqrt(np.mean((simulate(rgb, depth, eye, kernels=disk, step_dpt=step,
+                                                  **view) - exact)[12:-12, 12:-12] ** 2)))
+                  for step in (0.25, "auto")]
+        assert errors[1] < BLEND_RATIO * errors[0]

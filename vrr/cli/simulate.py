@@ -266,8 +266,9 @@ def _pitch(args: argparse.Namespace, plan) -> float:
     return pitch
 
 
-def check_work(plan, eye, args: argparse.Namespace) -> float:
-    """The plane step, once the planes and the frame are known to fit (before any pixel is read).
+def check_work(plan, eye, args: argparse.Namespace) -> float | str:
+    """The plane step (a number, or "auto"), once the planes and the frame are known to fit
+    (before any pixel is read).
 
     Raises
     ------
@@ -277,22 +278,24 @@ def check_work(plan, eye, args: argparse.Namespace) -> float:
         smallest PSF) exceeds the budget.
     """
     from vrr.layered.compositing import estimate_memory_bytes
-    from vrr.layered.planes import jnd_step_dpt, plane_vergences
+    from vrr.layered.pipeline import plane_steps_dpt
+    from vrr.layered.planes import plane_vergences
     from vrr.memory import require
 
     # with --max-dpt auto the nearest depth is not known before the pixels are read: the plane
     # count is checked here for the usual 10 D, and exactly by the simulation itself
     max_dpt = 10.0 if args.max_dpt is None else positive(args.max_dpt, "--max-dpt")
-    step = (jnd_step_dpt(eye.pupil_diameter_mm) if args.step == "auto"
-            else positive(args.step, "--step"))
-    planes = plane_vergences(0.0, step, max_dpt).size  # refuses more than MAX_PLANES
+    step, finest = plane_steps_dpt(args.step, eye.pupil_diameter_mm, name="--step")
+    # refuses more than MAX_PLANES
+    planes = plane_vergences(0.0, step, max_dpt, finest_dpt=finest).size
     height, width = plan.arrays.height, plan.arrays.width
     require(
         plan.bytes_needed + estimate_memory_bytes((height, width), 1, args.compositing),
         f"simulating {plan.file!r} ({width}x{height} px, {planes} planes)",
         "use a smaller image (or crop it), or --compositing sum",
     )
-    return step
+    # "auto" stays for the simulation: its lattice is the viewing pupil's (after --pupil auto)
+    return args.step if isinstance(args.step, str) else step
 
 
 def _kernels(eye, pitch: float, method: str, tolerance: float):

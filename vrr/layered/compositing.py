@@ -96,7 +96,7 @@ def composite(
     behind: Sequence[tuple[np.ndarray, np.ndarray]] = (),
     progress: bool | None = None,
     on_plane: Callable[[PlaneRecord], None] | None = None,
-    exempt_planes: int = 1,
+    exempt_planes: int | Sequence[int] = 1,
     overscan_px: int = 0,
     edge: str = EDGE_MODE,
     stacklevel: int = 2,
@@ -126,8 +126,10 @@ def composite(
         Show a progress bar (None: only on a terminal).
     on_plane : callable, optional
         Called with a :class:`PlaneRecord` after each plane is composited.
-    exempt_planes : int, default 1
-        ``m`` of :mod:`vrr.layered.occlusion`: planes ``j+1 … j+m−1`` never block plane ``j``.
+    exempt_planes : int or sequence of int, default 1
+        ``m`` of :mod:`vrr.layered.occlusion`: planes ``j+1 … j+m−1`` never block plane ``j``;
+        one count for all planes, or one per plane (a lattice finer near the focus,
+        :func:`vrr.layered.occlusion.exempt_planes_for`).
     overscan_px, edge
         As for :func:`simulate` (the result is not cropped here).
     stacklevel : int, default 2
@@ -162,7 +164,8 @@ def composite(
         Or ``(apertures', summed PSFs')`` with ``with_summed``.
     """
     one_of(compositing, "compositing", COMPOSITING_MODES)
-    exempt_planes = integer(exempt_planes, "exempt_planes", minimum=1)
+    exempt_planes = integer(exempt_planes, "exempt_planes", minimum=1) \
+        if np.ndim(exempt_planes) == 0 else _per_plane(exempt_planes, planes_dpt.size)
     one_of(edge, "edge", EDGE_MODES)
     overscan_px = integer(overscan_px, "overscan_px", minimum=0)
     occlusion = compositing == "occlusion"
@@ -242,6 +245,15 @@ def _normalised(colour, coverage, occlusion: bool, rgb) -> np.ndarray:
         # non-negative light through non-negative PSFs: negatives are FFT round-off
         np.maximum(result, 0.0, out=result)
     return np.ascontiguousarray(np.moveaxis(result, 0, -1), dtype=np.float32)
+
+
+def _per_plane(counts, planes: int) -> tuple[int, ...]:
+    """``exempt_planes`` given per plane: ``planes`` integers ``>= 1``."""
+    counts = tuple(integer(m, "exempt_planes[j]", minimum=1) for m in counts)
+    if len(counts) != planes:
+        raise ValueError(f"exempt_planes must give one count per plane ({planes}), "
+                         f"got {len(counts)}")
+    return counts
 
 
 def _accumulate(kernel_sets, rgb, vergence_dpt, lower, t, layers, planes_dpt, exempt_planes,

@@ -114,7 +114,7 @@ class Domain:
     t: np.ndarray
     layers: list
     planes: np.ndarray
-    exempt_planes: int
+    exempt_planes: int | tuple  #: one ``m`` for all planes, or one per plane
     margin: int
     boxes: dict
     pixels: list  #: :class:`PlanePixels` of the front surface, then of each behind layer
@@ -178,7 +178,8 @@ class Domain:
 
     def near_edge(self, j: int) -> float:
         """``p_{j+m}``: front surfaces at or nearer than this hide plane ``j``."""
-        k = j + self.exempt_planes
+        m = self.exempt_planes
+        k = j + (m if np.ndim(m) == 0 else m[j])  # one m for all planes, or one per plane
         return float(self.planes[k]) if k < self.planes.size else math.inf
 
     def spare(self, win, s: int) -> tuple[tuple[int, int], tuple[int, int]]:

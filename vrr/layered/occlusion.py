@@ -102,6 +102,7 @@ __all__ = [
     "SELF_OCCLUSION_DPT",
     "FILL_MARGIN_PX",
     "exempt_planes_for",
+    "lattice_counts",
     "separate_planes_for",
     "separate_planes_of",
     "BLOCKING_RULE",
@@ -130,9 +131,42 @@ BLOCKING_RULE = "optics"
 _ROUND_OFF_DPT = 1e-9
 
 
-def exempt_planes_for(step_dpt: float) -> int:
-    """``m = max(1, round(SELF_OCCLUSION_DPT / step_dpt))`` (see the module notes)."""
-    return max(1, round(SELF_OCCLUSION_DPT / step_dpt))
+def exempt_planes_for(step_dpt: float, planes_dpt: npt.ArrayLike | None = None,
+                      sharp_dpt: float = 0.0) -> int | tuple[int, ...]:
+    """``m = max(1, round(SELF_OCCLUSION_DPT / step_dpt))`` (see the module notes); on a
+    lattice finer near the focus (``planes_dpt`` not ``step_dpt`` apart throughout), one ``m_k``
+    per plane counted on the ``step_dpt`` lattice (:func:`lattice_counts`)."""
+    m = max(1, round(SELF_OCCLUSION_DPT / step_dpt))
+    if planes_dpt is not None and uneven(planes_dpt):
+        return lattice_counts(planes_dpt, sharp_dpt, step_dpt, m)
+    return m
+
+
+def uneven(planes_dpt: npt.ArrayLike) -> bool:
+    """Whether the planes between the two ends are not equally spaced (the ends, 0 D and
+    ``max_dpt``, may lie closer to their neighbours on any lattice)."""
+    inner = np.diff(np.asarray(planes_dpt, dtype=np.float64))[1:-1]
+    return inner.size > 0 and float(inner.max() - inner.min()) > _ROUND_OFF_DPT
+
+
+def lattice_counts(planes_dpt: npt.ArrayLike, sharp_dpt: float, step_dpt: float,
+                   count: int) -> tuple[int, ...]:
+    """Per plane ``k`` of a lattice finer near the focus, the planes from ``k`` to the plane
+    that ``count`` steps of the ``step_dpt`` lattice put above ``k``'s.
+
+    The coarse planes are the two ends and ``sharp_dpt + i · step_dpt``; a finer plane counts
+    from the coarse plane below it. So every coarse plane is blocked by exactly the surfaces
+    that block it on the uniform lattice, and a finer plane between two coarse ones from the
+    lower one's (``P − k`` where the count runs past the nearest plane: nothing blocks).
+    """
+    planes = np.asarray(planes_dpt, dtype=np.float64)
+    steps = (planes - sharp_dpt) / step_dpt
+    on_lattice = np.abs(steps - np.round(steps)) < _ROUND_OFF_DPT / step_dpt
+    on_lattice[[0, -1]] = True
+    coarse = np.flatnonzero(on_lattice)
+    below = np.searchsorted(planes[coarse], planes + _ROUND_OFF_DPT, side="right") - 1
+    return tuple(int(coarse[c + count]) - k if c + count < coarse.size else planes.size - k
+                 for k, c in enumerate(below))
 
 
 def separate_planes_for(step_dpt: float) -> int:
@@ -160,7 +194,8 @@ def separate_planes_of(planes_dpt: npt.ArrayLike, sharp_dpt: float, *,
     pupil_diameter_mm, pitch_arcmin : float
         Pupil diameter (mm) and pixel pitch (arcmin): a pixel of parallax, ``δ``.
     step_dpt : float
-        The plane step, D (the 2 D rule's count).
+        The plane step, D (the 2 D rule's count; on a lattice finer near the focus the 2 D
+        rule's count is per plane, :func:`lattice_counts`).
 
     Returns
     -------
@@ -168,20 +203,23 @@ def separate_planes_of(planes_dpt: npt.ArrayLike, sharp_dpt: float, *,
         ``N_k`` for each plane (``P`` of them), or one ``N`` for all with the 2 D rule. The
         canvas raises each to at least the self-occlusion count ``m``.
     """
-    two = separate_planes_for(step_dpt)
+    planes = np.asarray(planes_dpt, dtype=np.float64)
+    per_plane = uneven(planes)
+    two = lattice_counts(planes, sharp_dpt, step_dpt, separate_planes_for(step_dpt)) \
+        if per_plane else separate_planes_for(step_dpt)
     if BLOCKING_RULE == "2D":
         return two
-    planes = np.asarray(planes_dpt, dtype=np.float64)
+    twos = two if per_plane else (two,) * planes.size
     # the vergence difference whose parallax across the pupil radius is one pixel
     pixel_dpt = pitch_arcmin * ARCMIN_RAD / (0.5 * blur_angle_rad(pupil_diameter_mm, 1.0))
     out = []
     for k, p_k in enumerate(planes):
         if p_k < sharp_dpt - _ROUND_OFF_DPT:
-            out.append(two)
+            out.append(twos[k])
             continue
         apart = np.flatnonzero(planes[k + 1:] - p_k >= max(p_k - sharp_dpt, pixel_dpt)
                                - _ROUND_OFF_DPT)
-        out.append(min(two, int(apart[0]) + 1) if apart.size else two)
+        out.append(min(twos[k], int(apart[0]) + 1) if apart.size else twos[k])
     return tuple(out)
 
 

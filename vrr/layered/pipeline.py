@@ -32,7 +32,7 @@ from vrr.layered.compositing import (
 )
 from vrr.layered.level_choice import SET_WAVELENGTHS, plane_levels
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_of
-from vrr.layered.planes import jnd_step_dpt, plane_vergences, vergence_from_depth
+from vrr.layered.planes import auto_steps_dpt, plane_vergences, vergence_from_depth
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, MAX_LEVEL
 from vrr.layered.scatter import eye_glare, scatter_light
 from vrr.optics.eye import Eye
@@ -56,8 +56,9 @@ def planes_for(
     eye: Eye, focus_distance_m: float, *, step_dpt: float | str = 0.25, max_dpt: float = 10.0
 ) -> npt.NDArray[np.float64]:
     """The plane vergences :func:`simulate` uses for this eye and focus, D, ascending."""
-    step = _step(step_dpt, eye)
-    return plane_vergences(sharp_vergence_dpt(eye, focus_distance_m), step, max_dpt)
+    step, finest = plane_steps_dpt(step_dpt, eye.pupil_diameter_mm)
+    return plane_vergences(sharp_vergence_dpt(eye, focus_distance_m), step, max_dpt,
+                           finest_dpt=finest)
 
 
 def nearest_vergence_dpt(vergences: Sequence[np.ndarray], step_dpt: float) -> float:
@@ -67,12 +68,22 @@ def nearest_vergence_dpt(vergences: Sequence[np.ndarray], step_dpt: float) -> fl
     return nearest if nearest > 0.0 else float(step_dpt)
 
 
-def _step(step_dpt, eye: Eye) -> float:
+def plane_steps_dpt(step_dpt: float | str, pupil_diameter_mm: float, *,
+                    name: str = "step_dpt") -> tuple[float, float | None]:
+    """``(step_dpt, finest_dpt)`` of :func:`vrr.layered.planes.plane_vergences` for
+    :func:`simulate`'s ``step_dpt``: a number is a uniform lattice (``finest_dpt`` None),
+    ``"auto"`` the lattice finer near the focus of :func:`vrr.layered.planes.auto_steps_dpt`.
+
+    Raises
+    ------
+    ValueError
+        For anything but a number > 0 or ``"auto"``, naming ``name``.
+    """
     if isinstance(step_dpt, str):
         if step_dpt != "auto":
-            raise ValueError(f"step_dpt must be a number > 0 or 'auto', got {step_dpt!r}")
-        return jnd_step_dpt(eye.pupil_diameter_mm)
-    return positive(step_dpt, "step_dpt")
+            raise ValueError(f"{name} must be a number > 0 or 'auto', got {step_dpt!r}")
+        return auto_steps_dpt(pupil_diameter_mm)
+    return positive(step_dpt, name), None
 
 
 def simulate(
@@ -273,7 +284,7 @@ def _prepare(
     if auto_max and max_dpt != "auto":
         raise ValueError(f"max_dpt must be a number > 0 or 'auto', got {max_dpt!r}")
     max_v = math.inf if auto_max else positive(max_dpt, "max_dpt")
-    step = _step(step_dpt, eye)
+    step, finest = plane_steps_dpt(step_dpt, eye.pupil_diameter_mm)
     one_of(compositing, "compositing", COMPOSITING_MODES)
     one_of(method, "method", METHODS)
     one_of(psf_pitch, "psf_pitch", PSF_PITCHES)
@@ -297,7 +308,7 @@ def _prepare(
         max_v = nearest_vergence_dpt([vergence] + [v for _, v in layers], step)
 
     sharp = sharp_vergence_dpt(eye, focus)
-    planes = plane_vergences(sharp, step, max_v)
+    planes = plane_vergences(sharp, step, max_v, finest_dpt=finest)
 
     def defocus_of(j: int) -> float:
         return plane_defocus_dpt(planes, sharp, j)
@@ -339,7 +350,8 @@ def _prepare(
         rgb=image, vergence_dpt=vergence, planes_dpt=planes, kernel_of_plane=kernel_of_plane,
         kernels_of_planes=None if kernels is not None else kernels_of_planes,
         levels_of_planes=levels_of_planes if kernels is None and psf_pitch == "level" else None,
-        compositing=compositing, behind=layers, exempt_planes=exempt_planes_for(step),
+        compositing=compositing, behind=layers,
+        exempt_planes=exempt_planes_for(step, planes, sharp),
         separate_planes=separate_planes_of(planes, sharp, pupil_diameter_mm=eye.pupil_diameter_mm,
                                            pitch_arcmin=pitch, step_dpt=step),
     )

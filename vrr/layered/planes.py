@@ -18,6 +18,27 @@ and every plane's defocus is a whole number of steps (the PSF cache is shared ac
 distances). The range ``[0, max_dpt]`` is closed by planes at exactly 0 D and ``max_dpt``.
 Focused at infinity with ``step = 0.25`` and ``max_dpt = 10`` this is exactly RAYS's 41 planes.
 
+A lattice finer near the focus
+------------------------------
+A uniform step is set by the largest blur error it may cause, ``p · step / 2``; but a pixel
+between two planes gets a *blend* of their PSFs, and how far that blend is from the PSF at its
+own vergence depends on how much the two PSFs differ relative to their size: for blur growing
+as ``p · |v − v_s|``, about ``step / |v − v_s|`` (Weber's fraction of the blur). Far from the
+focus a 0.25 D step is a small relative change; next to it a sharp PSF is blended with one
+0.25 D out, a blur whose shape is not the midway one's (on the report corpus this was
+s2026-006's error: interior ``1 − SSIM`` 0.034 at a uniform 0.25 D step, 0.007 at 0.125 D).
+:func:`plane_vergences` with ``finest_dpt`` keeps the relative step at most
+:data:`WEBER_FRACTION` ``= 1/2`` (the uniform 0.25 D lattice's own value two steps from the
+focus), down to a floor ``finest_dpt`` next to the focus: each finer step ``s`` (halving from
+``step_dpt`` down to ``finest_dpt``) adds its lattice points within ``|v − v_s| ≤ 2 s /``
+:data:`WEBER_FRACTION` of the focus. The steps nest (``s`` a power-of-two fraction of
+``step_dpt``), every plane's defocus is a whole number of ``finest_dpt`` (the PSF cache still
+holds across focus distances), and beyond ``2 step_dpt /`` :data:`WEBER_FRACTION` the lattice is
+the uniform one. :func:`auto_steps_dpt` gives ``step_dpt="auto"``'s pair: RAYS's 0.25 D away
+from the focus (or the pupil's :func:`jnd_step_dpt` if coarser) and, next to it, the pupil's
+:func:`jnd_step_dpt`, at most half RAYS's step. 0.25 D with a 0.125 D floor adds four planes
+(``v_s ± 0.125`` and ``v_s ± 0.375`` D), a 0.0625 D floor eight.
+
 Weights
 -------
 A pixel at vergence ``v`` between planes ``p_i ≤ v < p_{i+1}`` gives weight
@@ -41,6 +62,9 @@ __all__ = [
     "JND_ANGLE_ARCMIN",
     "RAYS_PUPIL_MM",
     "jnd_step_dpt",
+    "auto_steps_dpt",
+    "RAYS_STEP_DPT",
+    "WEBER_FRACTION",
     "plane_vergences",
     "vergence_from_depth",
     "split",
@@ -80,12 +104,38 @@ def jnd_step_dpt(pupil_diameter_mm: float, *, angle_arcmin: float = JND_ANGLE_AR
     return float(2.0 ** round(math.log2(exact)))
 
 
+#: RAYS's plane step, D (their §5.5; :func:`jnd_step_dpt` of :data:`RAYS_PUPIL_MM`).
+RAYS_STEP_DPT = 0.25
+#: Largest step between neighbouring planes relative to their defocus ``|v − v_s|`` on a
+#: lattice with ``finest_dpt`` (:func:`plane_vergences`): the uniform 0.25 D lattice's own value
+#: two steps from the focus, where its blur changes by a half between planes.
+WEBER_FRACTION = 0.5
+
+
+def auto_steps_dpt(pupil_diameter_mm: float) -> tuple[float, float]:
+    """``step_dpt="auto"``'s ``(step_dpt, finest_dpt)`` for a pupil, D (the module notes).
+
+    Away from the focus RAYS's :data:`RAYS_STEP_DPT`, or the pupil's :func:`jnd_step_dpt` where
+    that is coarser (a pupil under ~1.7 mm); next to it the pupil's :func:`jnd_step_dpt`, at most
+    half of that step. 3 mm → (0.25, 0.125), 5 mm → (0.25, 0.125), 7 mm → (0.25, 0.0625).
+
+    Raises
+    ------
+    ValueError
+        For a pupil that is not a finite number > 0.
+    """
+    jnd = jnd_step_dpt(pupil_diameter_mm)
+    step = max(RAYS_STEP_DPT, jnd)
+    return step, min(jnd, 0.5 * step)
+
+
 #: Most dioptric planes a simulation may use: 0.01 D over 10 D, six times finer than the finest
 #: ``jnd_step_dpt`` (0.0625 D); more is a typo (``--step 1e-6``), not a finer simulation.
 MAX_PLANES = 1002
 
 
-def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float) -> npt.NDArray[np.float64]:
+def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float, *,
+                    finest_dpt: float | None = None) -> npt.NDArray[np.float64]:
     """Vergences of the dioptric planes, ascending (far to near), D.
 
     Parameters
@@ -94,22 +144,30 @@ def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float) -> npt.ND
         Vergence that is in focus, D (may lie outside ``[0, max_dpt]``, e.g. a hyperope
         focused at infinity has it below 0).
     step_dpt : float
-        Plane spacing, D (> 0).
+        Plane spacing, D (> 0); with ``finest_dpt``, the spacing away from the focus.
     max_dpt : float
         Nearest vergence represented, D (> 0).
+    finest_dpt : float, optional
+        The spacing next to the focus, D: ``step_dpt / 2**n``; each finer step ``s`` adds its
+        lattice points within ``2 s /`` :data:`WEBER_FRACTION` of ``sharp_dpt`` (the module
+        notes). None (or ``step_dpt``): a uniform lattice.
 
     Raises
     ------
     ValueError
-        For more than :data:`MAX_PLANES` planes.
+        For more than :data:`MAX_PLANES` planes, or a ``finest_dpt`` that is not ``step_dpt``
+        over a power of two.
 
     Returns
     -------
     ndarray
-        ``0``, the lattice points ``sharp_dpt + k · step_dpt`` strictly inside ``(0, max_dpt)``,
-        and ``max_dpt``; consecutive planes are at most ``step_dpt`` apart.
+        ``0``, the lattice points strictly inside ``(0, max_dpt)``, and ``max_dpt``;
+        consecutive planes are at most ``step_dpt`` apart, and every plane but the two ends is
+        a whole number of ``finest_dpt`` (or ``step_dpt``) from ``sharp_dpt``.
     """
-    planes = math.floor(max_dpt / step_dpt) + 2
+    levels = _finer_levels(step_dpt, finest_dpt)
+    # each finer level adds at most 2 * (2 / WEBER_FRACTION) points
+    planes = math.floor(max_dpt / step_dpt) + 2 + levels * (4 * round(1 / WEBER_FRACTION) + 1)
     if planes > MAX_PLANES:  # refused before anything is allocated (a PSF and a blur each)
         raise ValueError(
             f"step_dpt {step_dpt:g} D over max_dpt {max_dpt:g} D makes about {planes} dioptric "
@@ -118,11 +176,29 @@ def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float) -> npt.ND
         )
     k_lo = math.ceil((0.0 - sharp_dpt) / step_dpt - 1e-9)
     k_hi = math.floor((max_dpt - sharp_dpt) / step_dpt + 1e-9)
-    lattice = sharp_dpt + step_dpt * np.arange(k_lo, k_hi + 1, dtype=np.float64)
+    # offsets from the focus in whole finest steps, so that equal defocus is equal exactly
+    unit = step_dpt / 2**levels
+    offsets = [2**levels * np.arange(k_lo, k_hi + 1)]
+    for n in range(1, levels + 1):  # the step s = step_dpt / 2**n, within 2 s / w of the focus
+        reach = round(2.0 / WEBER_FRACTION)
+        offsets.append(2 ** (levels - n) * np.arange(-reach, reach + 1))
+    lattice = sharp_dpt + unit * np.unique(np.concatenate(offsets)).astype(np.float64)
     # snap lattice points within round-off of the ends onto them
     tol = 1e-9 * max(1.0, max_dpt)
     inner = lattice[(lattice > tol) & (lattice < max_dpt - tol)]
     return np.concatenate(([0.0], inner, [float(max_dpt)]))
+
+
+def _finer_levels(step_dpt: float, finest_dpt: float | None) -> int:
+    """``n`` with ``finest_dpt = step_dpt / 2**n`` (0 for None)."""
+    if finest_dpt is None:
+        return 0
+    ratio = step_dpt / positive(finest_dpt, "finest_dpt")
+    n = round(math.log2(ratio)) if ratio >= 1.0 else -1
+    if n < 0 or abs(ratio - 2.0**n) > 1e-9 * ratio:
+        raise ValueError(f"finest_dpt must be step_dpt ({step_dpt:g} D) over a power of two, "
+                         f"got {finest_dpt!r}")
+    return n
 
 
 def vergence_from_depth(
