@@ -118,14 +118,18 @@ def test_on_a_lattice_finer_near_the_focus_coarse_planes_are_blocked_as_on_the_u
 
 def test_a_uniform_colour_stays_uniform_on_a_lattice_finer_near_the_focus(rng):
     # the per-plane counts must keep the normalised composite exact for one colour over any
-    # depth map (geometric disks' defocus from a clear 5 mm eye)
+    # depth map (box PSFs growing with the defocus, a 5 mm pupil's lattice)
     from vrr import Eye, Wavefront, simulate
+
+    def boxes(defocus_dpt):
+        n = 2 * round(8 * abs(defocus_dpt)) + 1
+        return np.full((3, n, n), 1.0 / n**2)
 
     depth = np.exp(rng.uniform(np.log(0.4), np.log(4.0), (40, 40))).astype(np.float32)
     depth[:, :20] = np.sort(depth[:, :20], axis=0)  # a slanted part and a noisy part
     eye = Eye(Wavefront({}, 5.0), chromatic=False)
     out = simulate(np.full((40, 40, 3), 0.3, np.float32), depth, eye, focus_distance_m=1.0,
-                   step_dpt="auto", method="geometric", progress=False, subapertures=1)
+                   step_dpt="auto", kernels=boxes, progress=False, subapertures=1)
     np.testing.assert_allclose(out, 0.3, rtol=1e-5)
 
 
