@@ -27,9 +27,17 @@ def clear_eye():
 
 
 class TestStratify:
-    def test_rays_default_is_41_planes_0_to_10_dpt(self, clear_eye):
-        planes = planes_for(clear_eye, math.inf)
+    def test_rays_step_is_41_planes_0_to_10_dpt(self, clear_eye):
+        planes = planes_for(clear_eye, math.inf, step_dpt=0.25)
         np.testing.assert_allclose(planes, np.arange(41) * 0.25, atol=1e-12)
+
+    def test_the_default_is_rays_lattice_with_the_finer_planes_next_to_the_focus(self,
+                                                                                 clear_eye):
+        finest = auto_steps_dpt(clear_eye.pupil_diameter_mm)[1]
+        planes = planes_for(clear_eye, 1.0)
+        np.testing.assert_allclose(planes, plane_vergences(1.0, 0.25, 10.0, finest_dpt=finest))
+        # each finer step s adds its odd multiples within 2 s / w = 4 s: ±s and ±3s
+        assert planes.size == 41 + 4 * round(math.log2(0.25 / finest))
 
     def test_jnd_step_reproduces_rays_and_scales_with_pupil(self):
         # RAYS: 1' over a 2.4 mm pupil is 0.12 D; twice that, rounded, is their 0.25 D

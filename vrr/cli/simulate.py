@@ -55,8 +55,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "adapting luminance (--adapting, else the frame's mean of an EXR in cd/m^2, as "
         "night-road's) and the eye's age (default: the eye's; at most its measured pupil)"))
     parser.add_argument("--step", type=options.number_or_auto("a number of dioptres"),
-                        default=0.25, metavar="D",
-                        help="dioptric plane spacing, D, or 'auto' for the pupil (default 0.25)")
+                        default="auto", metavar="D",
+                        help="dioptric plane spacing, D (uniform), or 'auto': the pupil's "
+                             "just-noticeable step next to the focus, 0.25 D from 1 D out "
+                             "(default auto)")
     parser.add_argument("--max-dpt", type=float, default=None, metavar="D",
                         help="nearest vergence represented, D; nearer pixels are clamped "
                              "(default: the nearest depth in the input, nothing clamped)")

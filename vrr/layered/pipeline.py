@@ -18,6 +18,7 @@ this module turns depth, an eye and a focus into its arguments.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -31,7 +32,7 @@ from vrr.layered.compositing import (
     composite,
 )
 from vrr.layered.level_choice import SET_WAVELENGTHS, plane_levels
-from vrr.layered.occlusion import exempt_planes_for, separate_planes_of
+from vrr.layered.occlusion import exempt_planes_for, separate_planes_of, uneven
 from vrr.layered.planes import auto_steps_dpt, plane_vergences, vergence_from_depth
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, MAX_LEVEL
 from vrr.layered.scatter import eye_glare, scatter_light
@@ -44,6 +45,8 @@ _CALLER_OF_SIMULATE = 4
 #: Where vrr's own PSFs are computed (:func:`simulate`'s ``psf_pitch``).
 PSF_PITCHES = ("level", "frame")
 
+CORRECTION_ON_UNIFORM = True
+
 KernelProvider = Callable[[float], npt.NDArray[np.float64]]
 
 
@@ -53,7 +56,7 @@ def sharp_vergence_dpt(eye: Eye, focus_distance_m: float) -> float:
 
 
 def planes_for(
-    eye: Eye, focus_distance_m: float, *, step_dpt: float | str = 0.25, max_dpt: float = 10.0
+    eye: Eye, focus_distance_m: float, *, step_dpt: float | str = "auto", max_dpt: float = 10.0
 ) -> npt.NDArray[np.float64]:
     """The plane vergences :func:`simulate` uses for this eye and focus, D, ascending."""
     step, finest = plane_steps_dpt(step_dpt, eye.pupil_diameter_mm)
@@ -93,7 +96,7 @@ def simulate(
     *,
     focus_distance_m: float,
     pitch_arcmin: float = 0.5,
-    step_dpt: float | str = 0.25,
+    step_dpt: float | str = "auto",
     max_dpt: float | str = "auto",
     compositing: str = "occlusion",
     method: str = "auto",
@@ -124,10 +127,14 @@ def simulate(
         :data:`vrr.checks.NEAREST_FOCUS_M`; ``inf`` for infinity).
     pitch_arcmin : float, default 0.5
         Angular size of a pixel, arcmin (RAYS: 0.5′, the 60 c/deg retinal limit).
-    step_dpt : float or "auto", default 0.25
-        Spacing of the dioptric planes, D. 0.25 is RAYS's choice for a 2.4 mm pupil;
-        ``"auto"`` derives it for the eye's pupil the same way
-        (:func:`vrr.layered.planes.jnd_step_dpt`).
+    step_dpt : float or "auto", default "auto"
+        Spacing of the dioptric planes, D: a number is a uniform lattice (0.25 is RAYS's
+        choice for a 2.4 mm pupil). ``"auto"``: finer next to the focus, where a pixel between
+        two planes would blend a sharp PSF with a blurred one: the pupil's just-noticeable
+        step (:func:`vrr.layered.planes.jnd_step_dpt`, at most 0.125 D), growing by at most
+        half the defocus to 0.25 D from 1 D out (:func:`vrr.layered.planes.plane_vergences`;
+        four planes more for most pupils). On the issue-22 report corpus it lifts the minimum
+        from 39.06 to 40.54 dB and s2026-006 by 4.3 dB (docs/guide/occlusion-accuracy.md).
     max_dpt : float or "auto", default "auto"
         Nearest vergence represented, D. ``"auto"``: the nearest depth present (in ``depth_m``
         and the ``behind`` layers), so nothing is clamped and planes lie only where the scene
@@ -212,25 +219,34 @@ def simulate(
     if len(shape) == 2 and 2 * margin >= min(shape):
         raise ValueError(f"overscan_px must leave a frame inside the {shape[1]}x{shape[0]} "
                          f"input, got {overscan_px!r}")
-    prepared = _prepare(
-        rgb, depth_m, eye, focus_distance_m=focus_distance_m, pitch_arcmin=pitch_arcmin,
-        step_dpt=step_dpt, max_dpt=max_dpt, compositing=compositing, method=method,
-        behind=behind, kernels=kernels, psf_pitch=psf_pitch,
-    )
+    arguments = dict(focus_distance_m=focus_distance_m, pitch_arcmin=pitch_arcmin,
+                     max_dpt=max_dpt, compositing=compositing, method=method, behind=behind,
+                     kernels=kernels, psf_pitch=psf_pitch)
+    prepared = _prepare(rgb, depth_m, eye, step_dpt=step_dpt, **arguments)
+    # "auto" sub-apertures' occlusion correction on the uniform lattice of the coarse step
+    # (its crops and cells as with that step; the finer planes' blend is the full pupil's)
+    uniform = prepared
+    if CORRECTION_ON_UNIFORM and uneven(prepared["planes_dpt"]):
+        with warnings.catch_warnings():  # (any clamping was warned of above)
+            warnings.simplefilter("ignore")
+            uniform = _prepare(rgb, depth_m, eye, step_dpt=plane_steps_dpt(
+                step_dpt, eye.pupil_diameter_mm)[0], **arguments)
     glare = eye_glare(eye, scatter)
-    grid, crops = _grid(subapertures, eye, prepared, focus_distance_m, pitch_arcmin)
+    grid, crops = _grid(subapertures, eye, uniform, focus_distance_m, pitch_arcmin)
     options = dict(progress=progress, on_plane=on_plane,
                    level_tolerance=at_least(level_tolerance, "level_tolerance", 0.0),
                    overscan_px=margin, edge=edge, stacklevel=3)
     if grid > 1:
         from vrr.layered.subapertures import AUTO_LEVEL, composite_subapertures
 
-        sharp, planes = sharp_vergence_dpt(eye, focus_distance_m), prepared["planes_dpt"]
+        base = prepared if crops is None else uniform
+        sharp, planes = sharp_vergence_dpt(eye, focus_distance_m), base["planes_dpt"]
         geometric = method == "geometric" and kernels is None and eye.chromatic == "none"
         result = composite_subapertures(
-            composite, prepared, eye, grid, lambda j: plane_defocus_dpt(planes, sharp, j),
+            composite, base, eye, grid, lambda j: plane_defocus_dpt(planes, sharp, j),
             pitch_arcmin, geometric=geometric, crops=crops,
-            level=0 if crops is None else AUTO_LEVEL, **options)
+            level=0 if crops is None else AUTO_LEVEL,
+            full=None if base is prepared else composite(**prepared, **options), **options)
     else:
         result = composite(**prepared, **options)
     if glare is not None:
@@ -270,7 +286,7 @@ def _grid(subapertures, eye: Eye, prepared: dict, focus_distance_m: float,
 
 
 def _prepare(
-    rgb, depth_m, eye, *, focus_distance_m, pitch_arcmin=0.5, step_dpt=0.25, max_dpt="auto",
+    rgb, depth_m, eye, *, focus_distance_m, pitch_arcmin=0.5, step_dpt="auto", max_dpt="auto",
     compositing="occlusion", method="auto", behind=None, kernels=None, psf_pitch="level",
 ) -> dict:
     """Validate :func:`simulate`'s arguments and return :func:`composite`'s."""

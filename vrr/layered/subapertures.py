@@ -146,7 +146,7 @@ def _cell_psfs(eye, defocus_dpt: float, grid: int, size_px: int,
 def composite_subapertures(composite, prepared: dict, eye, grid: int,
                            defocus_of: Callable[[int], float], pitch_arcmin: float, *,
                            geometric: bool, crops: Sequence | None = None, level: int = 0,
-                           **options) -> np.ndarray:
+                           full: np.ndarray | None = None, **options) -> np.ndarray:
     """The composite with ``grid × grid`` sub-apertures (module notes).
 
     ``composite`` is :func:`vrr.layered.compositing.composite` and ``prepared`` its arguments
@@ -157,12 +157,14 @@ def composite_subapertures(composite, prepared: dict, eye, grid: int,
     the correction is computed on each context and kept on its interior only (zero elsewhere),
     for any PSFs, on pyramid level ``level`` (the context box-averaged by ``2**level``, the
     cells' PSFs at that pitch, the correction interpolated back); None: over the whole frame.
+    ``full``: the full-pupil composite the correction is added to, when computed already (of
+    ``prepared``'s input on another plane lattice: :func:`vrr.simulate`'s finer one).
     """
     if geometric and crops is None:
         cells, weights = _cells(eye, grid, defocus_of, pitch_arcmin)
         split = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None)
         return composite(**split, aperture_weights=weights, **options)
-    full = composite(**prepared, **options)
+    full = composite(**prepared, **options) if full is None else full
     if crops is None:
         # with nothing to occlude the cells' composite is the full one of Σ π_a G_a, exactly:
         # the difference is what the cells change at occlusions, added to the given PSFs'
