@@ -45,8 +45,6 @@ _CALLER_OF_SIMULATE = 4
 #: Where vrr's own PSFs are computed (:func:`simulate`'s ``psf_pitch``).
 PSF_PITCHES = ("level", "frame")
 
-CORRECTION_ON_UNIFORM = True
-
 KernelProvider = Callable[[float], npt.NDArray[np.float64]]
 
 
@@ -134,7 +132,7 @@ def simulate(
         step (:func:`vrr.layered.planes.jnd_step_dpt`, at most 0.125 D), growing by at most
         half the defocus to 0.25 D from 1 D out (:func:`vrr.layered.planes.plane_vergences`;
         four planes more for most pupils). On the issue-22 report corpus it lifts the minimum
-        from 39.06 to 40.54 dB and s2026-006 by 4.3 dB (docs/guide/occlusion-accuracy.md).
+        from 39.06 to 40.34 dB and s2026-006 by 4.3 dB (docs/guide/occlusion-accuracy.md).
     max_dpt : float or "auto", default "auto"
         Nearest vergence represented, D. ``"auto"``: the nearest depth present (in ``depth_m``
         and the ``behind`` layers), so nothing is clamped and planes lie only where the scene
@@ -223,10 +221,11 @@ def simulate(
                      max_dpt=max_dpt, compositing=compositing, method=method, behind=behind,
                      kernels=kernels, psf_pitch=psf_pitch)
     prepared = _prepare(rgb, depth_m, eye, step_dpt=step_dpt, **arguments)
-    # "auto" sub-apertures' occlusion correction on the uniform lattice of the coarse step
-    # (its crops and cells as with that step; the finer planes' blend is the full pupil's)
+    # "auto" sub-apertures' occlusion correction on the uniform lattice of the coarse step: its
+    # crops and cells as with that step, the finer planes' blend the full pupil's (on the finer
+    # lattice too it cost a report scene 0.16 dB, docs/guide/occlusion-accuracy.md)
     uniform = prepared
-    if CORRECTION_ON_UNIFORM and uneven(prepared["planes_dpt"]):
+    if subapertures == "auto" and uneven(prepared["planes_dpt"]):
         with warnings.catch_warnings():  # (any clamping was warned of above)
             warnings.simplefilter("ignore")
             uniform = _prepare(rgb, depth_m, eye, step_dpt=plane_steps_dpt(
