@@ -40,7 +40,7 @@ __all__ = ["SIMULATE_SETTINGS", "PNG_SETTINGS", "SceneInput", "FrameResult", "re
 
 #: :func:`vrr.simulate` options of every sweep frame (part of each frame's content key;
 #: ``scatter``: the eye's own intraocular scatter, on for an eye with an age or a log s).
-SIMULATE_SETTINGS = {"step_dpt": 0.25, "max_dpt": "auto", "compositing": "occlusion",
+SIMULATE_SETTINGS = {"step_dpt": "auto", "max_dpt": "auto", "compositing": "occlusion",
                      "method": "auto", "layers": "all", "scatter": "eye"}
 #: :func:`vrr.io.png.write_png` options of PNG frames (part of the key).
 PNG_SETTINGS = {"exposure_ev": 0.0, "tone": "clip", "bits": 8}
