@@ -7,18 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from tests.helpers import PUPIL_MM
+from tests.helpers import PUPIL_MM, disk_kernels
 from vrr import Eye, Wavefront
 from vrr.layered import jnd_step_dpt, planes_for, simulate
 from vrr.layered.planes import (
     RAYS_STEP_DPT,
     WEBER_FRACTION,
     auto_steps_dpt,
-    blur_angle_rad,
     plane_vergences,
     split,
 )
-from vrr.units import ARCMIN_RAD
 
 
 @pytest.fixture
@@ -184,15 +182,8 @@ class TestFinerNearTheFocus:
     def test_blend_error_near_the_focus_shrinks(self, defocus):
         # a textured surface between two planes gets a blend of their PSFs; against the PSF at
         # its own vergence (disks of the geometric blur, RAYS §6.1) the finer lattice errs less
-        pitch = 0.5
-
         def disk(defocus_dpt):
-            radius = 0.5 * blur_angle_rad(5.0, defocus_dpt) / (pitch * ARCMIN_RAD)
-            n = 2 * math.ceil(radius) + 3
-            y, x = np.mgrid[: n, : n] - n // 2
-            k = np.clip(radius + 0.5 - np.hypot(x, y), 0.0, 1.0) if radius > 0.5 else \
-                (np.hypot(x, y) == 0).astype(float)
-            return np.repeat((k / k.sum())[None], 3, axis=0)
+            return disk_kernels(defocus_dpt, 5.0)
 
         rng = np.random.default_rng(5)
         rgb = rng.uniform(0.2, 0.8, (64, 64, 3)).astype(np.float32)
@@ -204,3 +195,31 @@ class TestFinerNearTheFocus:
                                                   **view) - exact)[12:-12, 12:-12] ** 2)))
                   for step in (0.25, "auto")]
         assert errors[1] < BLEND_RATIO * errors[0]
+
+
+def test_auto_subapertures_add_their_correction_to_the_finer_lattices_composite():
+    # a wall 0.125 D behind the focus (a plane of the finer lattice only) seen past a card 1 D
+    # nearer, an eye with coma and astigmatism: "auto" takes the cells at the card's edge
+    # (their correction on the 0.25 D lattice) and is elsewhere the finer lattice's one-aperture
+    # frame to the bit, not the 0.25 D lattice's
+    rng = np.random.default_rng(22)
+    height, width, card_columns = 48, 192, 24
+    wall = (0.1 + 0.8 * np.kron(rng.random((height // 4, width // 4, 3)),
+                                np.ones((4, 4, 1)))).astype(np.float32)
+    on_card = np.zeros((height, width), dtype=bool)
+    on_card[:, :card_columns] = True
+    front = np.where(on_card[..., None], np.float32(0.5), wall)
+    depth = np.where(on_card, 0.5, 1.0).astype(np.float32)
+    behind = [(np.where(on_card[..., None], wall, 0).astype(np.float32),
+               np.where(on_card, 1.0, np.inf).astype(np.float32))]
+    eye = Eye(Wavefront({7: 0.6, 3: 0.3}, PUPIL_MM), chromatic=False)
+    view = dict(focus_distance_m=1.0 / (1.0 - 0.125), behind=behind, kernels=disk_kernels,
+                progress=False)
+    auto = simulate(front, depth, eye, subapertures="auto", **view)
+    one = simulate(front, depth, eye, subapertures=1, **view)
+    coarse = simulate(front, depth, eye, subapertures=1, step_dpt=0.25, **view)
+    far = slice(width - 24, None)  # beyond the card's crop (its blur, 10 px, in whole tiles)
+    near = np.abs(auto - one)[:, :card_columns + 10]
+    assert near.max() > 1e-3  # the cells' correction at the card's edge
+    np.testing.assert_array_equal(auto[:, far], one[:, far])
+    assert np.abs(one - coarse)[:, far].max() > 1e-3  # the wall is on a finer plane
