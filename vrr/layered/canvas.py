@@ -156,9 +156,11 @@ class Canvas:
         self.states = (Occluders(coarse, exempt_planes, channels), Occluders(coarse, 1, channels),
                        Occluders(coarse, separate, channels)) if occlusion else ()
 
-    def refine(self, level: int, region: tuple[int, int, int, int] | None = None) -> None:
+    def refine(self, level: int, region: tuple[int, int, int, int] | None = None, *,
+               states: bool = True) -> None:
         """Interpolate everything onto the finer ``level`` (no-op if not finer), the blocking
-        states exactly inside ``region`` (fine pixels; default all): what later planes read."""
+        states exactly inside ``region`` (fine pixels; default all): what later planes read
+        (``states=False``: no plane follows, the states are dropped)."""
         if level >= self.level:
             return
         ratio = 2 ** (self.level - level)
@@ -171,8 +173,10 @@ class Canvas:
         self.colour = np.zeros((3, *shape), dtype=np.float32)
         if self.coverage is not None:
             self.coverage = np.zeros((self.coverage.shape[0], *shape), dtype=np.float32)
-        for state in self.states:
+        for state in self.states if states else ():
             state.refine(ratio, box)
+        if not states:
+            self.states = ()
         self.level = level
 
     def totals(self, box: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray | None]:

@@ -325,7 +325,7 @@ def _accumulate(kernel_sets, rgb, vergence_dpt, lower, t, layers, planes_dpt, ex
 
     out = []
     for canvas in canvases:
-        canvas.refine(0, frame)
+        canvas.refine(0, frame, states=False)  # (no plane reads the blocking states now)
         out.append(canvas.totals((domain.margin, domain.margin + height, domain.margin,
                                   domain.margin + width)))
     return out
