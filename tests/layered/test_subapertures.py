@@ -22,7 +22,14 @@ from tests.layered.test_occlusion import (  # noqa: F401
 from vrr import Eye, Wavefront
 from vrr.layered import simulate, subapertures
 from vrr.layered.pipeline import planes_for, sharp_vergence_dpt
-from vrr.layered.subapertures import AUTO_GRID, VARYING_PX, auto_grid, cell_spread_px
+from vrr.layered.reference import ray_gather
+from vrr.layered.subapertures import (
+    AUTO_GRID,
+    VARYING_PX,
+    auto_grid,
+    cell_spread_px,
+    correction_levels,
+)
 
 #: Composites of values <= 1 summed in float32 (9 cells): a few float32 ulps of 1.
 FLOAT32_ATOL = 1e-5
@@ -36,6 +43,17 @@ GEOMETRIC_ATOL = 2e-3
 #: wave 32.6 -> 34.7 dB, luminance 30.4 -> 31.5 (geometric 34.9 -> 40.5). No correction, or
 #: one of the wrong sign, gains nothing or loses.
 WAVE_GAIN_DB = 0.5
+#: The coarse pupil grid's samples in a cell reach 0.86-0.92 of the cell's own extent (their
+#: centres lie half a sample inside it), so a plane's level is checked this far either side of
+#: where the analytic cell PSF's radius is one level-pixel.
+LEVEL_MARGIN = 1.25
+#: With spherical aberration whose cells' centroids spread 0.76 px, focused on a wall of 2-px
+#: texture behind a card 1 D nearer, "auto" must gain at least this over one aperture in the
+#: band against the aberrated ray gather (512 rays): measured +4.8 dB (+4.9 with the whole
+#: correction at full resolution). With a 1 px spread threshold (before) "auto" took no cells
+#: and gained nothing; with the wall on a level twice as coarse because the full pupil blurs
+#: it over 6 px (a cell under 2), +1.7 dB (1024 rays).
+ABERRATED_GAIN_DB = 3.0
 
 
 def _eye(**kw):
@@ -133,3 +151,67 @@ def test_cells_share_one_plane_loop_to_the_bit(scene, monkeypatch):  # noqa: F81
     monkeypatch.setattr(compositing, "_shape_of", lambda blurs: next(apart))
     for view, image in zip(views, shared, strict=True):
         np.testing.assert_array_equal(simulate(front, depth, coma, **view), image)
+
+
+def test_the_correction_keeps_planes_a_cell_blurs_less_than_a_coarse_pixel_on_their_level():
+    # aberration-free pupil of radius R: the centre cell of 3 x 3 is a square of side 2R/3,
+    # whose rays land over a square of side 2R/3 |D| (rad): radius sqrt(2) R/3 |D|. A plane
+    # blurred over less than one pixel of level L (2**L px) keeps the level its MTF allows
+    pitch = PITCH_ARCMIN * np.pi / 10800
+    radius_px_per_dpt = np.sqrt(2.0) * PUPIL_MM / 2 * 1e-3 / 3 / pitch
+    for level in (1, 2):
+        edge_dpt = 2**level / radius_px_per_dpt
+        defocus = [0.0, edge_dpt / LEVEL_MARGIN, LEVEL_MARGIN * edge_dpt, -LEVEL_MARGIN * edge_dpt]
+        assert list(correction_levels(_eye(), defocus, level, pitch_arcmin=PITCH_ARCMIN)) == \
+            [0, 0, level, level]
+    # spherical aberration near its focus: the full pupil's PSF is 6 px across the radius but
+    # a cell's is under 2 px, so the sharp wall is not convolved on a coarser level
+    aberrated = Eye(Wavefront({12: 0.05}, PUPIL_MM), chromatic=False)
+    assert cell_spread_px(aberrated, 0.0, pitch_arcmin=PITCH_ARCMIN)[1] > 2 * 2
+    assert list(correction_levels(aberrated, [0.0, 1.0], 1, pitch_arcmin=PITCH_ARCMIN)) == [0, 1]
+
+
+def _ray_angles(eye):
+    """``ray_gather``'s ``ray_angles`` for ``eye``: its wavefront's slopes at each pupil point
+    with the layer's defocus, signed as the thin lens's ``u · defocus``."""
+    from vrr.pointspread.polynomial import TensorPolynomial
+    from vrr.pointspread.request import PSFRequest
+
+    def slopes(points_m, defocus_dpt):
+        poly = TensorPolynomial(PSFRequest.from_optics(
+            eye, defocus_dpt=defocus_dpt, pitch_arcmin=PITCH_ARCMIN, method="geometric").wavefront)
+        return np.stack(poly.point_slopes(points_m[:, 0] * 1e3, points_m[:, 1] * 1e3), axis=-1)
+
+    probe = np.array([[1e-3, 0.0]])
+    sign = np.sign((slopes(probe, 1.0) - slopes(probe, 0.0))[0, 0])  # per D, vs u = 1 mm
+    return lambda points_m, defocus_dpt: sign * slopes(points_m, defocus_dpt)
+
+
+def test_auto_takes_the_cells_for_a_sharp_surface_an_aberrated_pupil_sees_partly():
+    # a card 1 D in front of a finely textured wall, focused on the wall, through a pupil with
+    # a little spherical aberration (its cells see the wall 0.76 px apart, rotationally
+    # symmetric, so the pupil's axes need no convention): the truth is the ray gather with the
+    # eye's own ray slopes
+    height, width = 64, 96
+    rng = np.random.default_rng(20261222)
+    wall = (0.1 + 0.8 * np.kron(rng.random((height // 2, width // 2, 3)),
+                                np.ones((2, 2, 1)))).astype(np.float32)
+    card = (0.4 + 0.5 * np.kron(rng.random((height // 8, width // 8, 3)),
+                                np.ones((8, 8, 1)))).astype(np.float32)
+    coverage = np.zeros((height, width))
+    coverage[:, : width // 2] = 1.0
+    on_card = coverage[..., None] > 0
+    front = np.where(on_card, card, wall)
+    depth = np.where(coverage > 0, CARD_M, WALL_M).astype(np.float32)
+    behind = [(np.where(on_card, wall, 0).astype(np.float32),
+               np.where(coverage > 0, WALL_M, np.inf).astype(np.float32))]
+    eye = Eye(Wavefront({12: 0.05}, PUPIL_MM), chromatic=False)
+    assert VARYING_PX <= cell_spread_px(eye, 0.0, pitch_arcmin=PITCH_ARCMIN)[0] < 1.0
+    truth = ray_gather([(CARD_M, card, coverage), (WALL_M, wall, np.ones_like(coverage))],
+                       pupil_diameter_mm=PUPIL_MM, sharp_dpt=1 / WALL_M,
+                       pitch_arcmin=PITCH_ARCMIN, samples=512, ray_angles=_ray_angles(eye))
+    band = (slice(16, height - 16), slice(width // 2 - 16, width // 2 + 16))
+    view = dict(focus_distance_m=WALL_M, method="geometric", behind=behind, progress=False)
+    scores = {grid: psnr(simulate(front, depth, eye, subapertures=grid, **view)[band],
+                         truth[band]) for grid in (1, "auto")}
+    assert scores["auto"] > scores[1] + ABERRATED_GAIN_DB, scores

@@ -12,7 +12,7 @@ eye (``v_s`` the sharp vergence), so a point's light spreads over a disk of angu
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -64,8 +64,10 @@ def ray_gather(
     sharp_dpt: float,
     pitch_arcmin: float,
     samples: int = 1024,
+    ray_angles: Callable[[np.ndarray, float], np.ndarray] | None = None,
 ) -> npt.NDArray[np.float32]:
-    """Ray-traced view of fronto-parallel textured layers through an aberration-free eye.
+    """Ray-traced view of fronto-parallel textured layers through an aberration-free eye, or
+    through the eye whose rays ``ray_angles`` gives.
 
     Parameters
     ----------
@@ -77,6 +79,11 @@ def ray_gather(
         Eye pupil, in-focus vergence (D) and pixel pitch.
     samples : int
         Pupil rays per pixel.
+    ray_angles : callable, optional
+        ``ray_angles(points_m, defocus_dpt) -> (samples, 2)``: the angle (rad, pupil x and y)
+        by which the ray through each pupil point (:func:`pupil_samples`, metres) misses a
+        layer at ``defocus_dpt`` from the sharp vergence, for an aberrated eye (its wavefront's
+        slopes); default the thin lens's ``u · defocus``.
 
     Returns
     -------
@@ -87,15 +94,20 @@ def ray_gather(
     rows, cols = np.mgrid[0:h, 0:w].astype(np.float64)
     pitch = pitch_arcmin * ARCMIN_RAD
     total = np.zeros((h, w, 3))
-    for ux, uy in pupil_samples(samples, pupil_diameter_mm):
+    points = pupil_samples(samples, pupil_diameter_mm)
+    angles = []
+    for distance, _, _ in layers:
+        delta = (0.0 if math.isinf(distance) else 1.0 / distance) - sharp_dpt
+        angles.append(points * delta if ray_angles is None else
+                      np.asarray(ray_angles(points, delta), dtype=np.float64))
+    for k in range(samples):
         transmitted = np.ones((h, w))
         colour = np.zeros((h, w, 3))
-        for distance, rgb, coverage in layers:
-            delta = (0.0 if math.isinf(distance) else 1.0 / distance) - sharp_dpt
+        for (_, rgb, coverage), angle in zip(layers, angles, strict=True):
             # pupil x (patient's left) and y (up) -> image columns (patient's right) and rows
             # (down);
             # the sign is irrelevant for a symmetric pupil but kept consistent
-            dc, dr = -ux * delta / pitch, -uy * delta / pitch
+            dc, dr = -angle[k, 0] / pitch, -angle[k, 1] / pitch
             alpha = _bilinear(coverage, rows + dr, cols + dc)
             colour += (transmitted * alpha)[..., None] * _bilinear(rgb, rows + dr, cols + dc)
             transmitted *= 1.0 - alpha

@@ -25,10 +25,17 @@ Sub-apertures for any PSF
     ``subapertures="auto"`` computes the bracket only where it can differ from zero: on crops
     around the occluding edges that hide a varying surface (:mod:`vrr.layered.crops`; to
     float32 round-off the whole frame's bracket there, and zero elsewhere, so the image there
-    is the one-aperture one to the bit), and on pyramid level :data:`AUTO_LEVEL` (the crop
-    box-averaged by 2, the cells' PSFs at twice the pitch, the bracket interpolated back). The
-    full-pupil composite ``C(K)`` is the one-aperture image, for geometric PSFs too. Cost: one
-    composite of the frame and ``g² + 1`` of the crops at a quarter of their pixels.
+    is the one-aperture one to the bit), with every plane blurred over at least a pixel of
+    pyramid level :data:`AUTO_LEVEL` convolved on that level or coarser and the sharper ones on
+    the level their MTF allows (:func:`correction_levels`). The full-pupil composite ``C(K)``
+    is the one-aperture image, for geometric PSFs too. Cost: one composite of the frame and
+    ``g² + 1`` of the crops, most of their planes at a quarter of their pixels.
+
+    The level is chosen per plane, not per crop: box-averaging the crop's input instead (as
+    before) mixes the vergences of the two sides of every occluding edge into surfaces that
+    are not there, and the sharp planes' detail with them. On the development corpus that
+    took ``"auto"`` 0.36 dB below one aperture (s22-004) and kept 0.1-1.2 dB less of the
+    cells' gain than the planes' own levels do, at 80-90 % of their time.
 
 When sub-apertures are needed
     Blocking the blurred planes behind by the blurred coverage of what is nearer treats the
@@ -82,7 +89,7 @@ from vrr.layered.edges import SELF_OCCLUSION_DPT, occluding_edges
 
 __all__ = ["AUTO_GRID", "AUTO_MIN_FRACTION", "BLURRED_PX", "VARYING_PX", "cell_kernels",
            "composite_subapertures", "cell_spread_px", "plane_spreads_px", "hidden_reach_px",
-           "needed_share", "auto_grid", "auto_crops", "AUTO_LEVEL"]
+           "needed_share", "auto_grid", "auto_crops", "AUTO_LEVEL", "correction_levels"]
 
 #: Cells per side ``subapertures="auto"`` uses where they are needed (K = 9).
 AUTO_GRID = 3
@@ -91,12 +98,13 @@ AUTO_MIN_FRACTION = 0.002
 #: A nearer surface whose geometric blur radius is below this (px) occludes as a sharp edge.
 BLURRED_PX = 1.5
 #: A hidden surface whose cells' centroids spread less than this (px) is seen alike through
-#: every cell.
-VARYING_PX = 1.0
-#: Pyramid level on which ``"auto"`` computes the cells' correction (its crops box-averaged by
-#: ``2**AUTO_LEVEL``). On the development corpus (seed 22, scenes 0-5) level 1 kept 0.0-0.6 dB
-#: less of the cells' gain than level 0 on four scenes, 1.4 dB less on one and 0.6 dB more on
-#: one, at 40-95 % of its time; level 2 lost up to 4 dB.
+#: every cell: half a pixel, below which the cells' images of it round to the same samples.
+#: At 1 px the presbyope-60 eye (0.71-0.77 px at 4.3-4.5 mm) took no cells, and 3 × 3 cells
+#: gain 2.0 dB on development scene s22-001 (``"auto"`` at 0.5 px: +1.65 dB).
+VARYING_PX = 0.5
+#: Finest pyramid level of the blurred planes in ``"auto"``'s correction
+#: (:func:`correction_levels`). On the development corpus (seed 22, scenes 0-5) it kept all but
+#: 0.0-0.4 dB of level 0's gain and never fell below one aperture, at 50-70 % of its time.
 AUTO_LEVEL = 1
 #: Pupil samples per side for the slope estimates of :func:`cell_spread_px`.
 _SLOPE_SAMPLES = 36
@@ -127,11 +135,9 @@ _CELLS_HELD_BYTES = 256 * 2**20
 def _cell_psfs(eye, defocus_dpt: float, grid: int, size_px: int,
                pitch_arcmin: float) -> tuple[np.ndarray, np.ndarray]:
     """:func:`vrr.pointspread.subaperture.subaperture_psfs`, memoised under the request's key."""
-    from vrr.pointspread.request import PSFRequest
     from vrr.pointspread.subaperture import subaperture_psfs
 
-    key = (PSFRequest.from_optics(eye, defocus_dpt=defocus_dpt, pitch_arcmin=pitch_arcmin,
-                                  method="geometric", size_px=size_px).key, grid)
+    key = _cell_key(eye, defocus_dpt, grid, pitch_arcmin, size_px)
     held = _CELLS.get(key)
     if held is None:
         held = subaperture_psfs(eye, defocus_dpt=defocus_dpt, grid=grid, size_px=size_px,
@@ -155,8 +161,8 @@ def composite_subapertures(composite, prepared: dict, eye, grid: int,
     geometric correction is added to the full-pupil composite of the given PSFs.
     ``crops``: ``[(context, interior), ...]`` boxes (:func:`vrr.layered.crops.bracket_crops`):
     the correction is computed on each context and kept on its interior only (zero elsewhere),
-    for any PSFs, on pyramid level ``level`` (the context box-averaged by ``2**level``, the
-    cells' PSFs at that pitch, the correction interpolated back); None: over the whole frame.
+    for any PSFs, with the blurred planes on pyramid level ``level`` or coarser
+    (:func:`correction_levels`); None: over the whole frame.
     """
     if geometric and crops is None:
         cells, weights = _cells(eye, grid, defocus_of, pitch_arcmin)
@@ -186,6 +192,15 @@ def composite_subapertures(composite, prepared: dict, eye, grid: int,
     return np.maximum(full + correction, 0.0)
 
 
+def _cell_key(eye, defocus_dpt: float, grid: int, pitch_arcmin: float,
+              size_px: int | None = None) -> tuple[str, int]:
+    """The cells' PSFs' cache key: their geometric request's and the grid."""
+    from vrr.pointspread.request import PSFRequest
+
+    return (PSFRequest.from_optics(eye, defocus_dpt=defocus_dpt, pitch_arcmin=pitch_arcmin,
+                                   method="geometric", size_px=size_px).key, grid)
+
+
 def _cells(eye, grid: int, defocus_of: Callable[[int], float], pitch_arcmin: float):
     """Plane -> cells' PSFs and their shares (at ``pitch_arcmin``)."""
     from vrr.pointspread import psf
@@ -199,38 +214,90 @@ def _cells(eye, grid: int, defocus_of: Callable[[int], float], pitch_arcmin: flo
 
 def _correction(composite, prepared: dict, eye, grid: int, defocus_of, pitch_arcmin: float,
                 level: int, options: dict) -> np.ndarray:
-    """``C_cells(G_a) − C(Σ_a π_a G_a)`` of ``prepared``'s input, computed on pyramid level
-    ``level`` and interpolated back to its pixels."""
-    s = 2**level
-    cells, weights = _cells(eye, grid, defocus_of, pitch_arcmin * s)
-    coarse = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None)
-    if s > 1:
-        chosen = prepared.get("levels_of_planes")
-        coarse.update(rgb=_box_mean(prepared["rgb"], s),
-                      vergence_dpt=_box_mean(prepared["vergence_dpt"], s),
-                      behind=[(_box_mean(b, s), _box_mean(v, s)) for b, v in prepared["behind"]],
-                      levels_of_planes=None if chosen is None else
-                      lambda js, tolerance: [None if c is None else (max(c[0] - level, 0), c[1])
-                                             for c in chosen(js, tolerance)])
+    """``C_cells(G_a) − C(Σ_a π_a G_a)`` of ``prepared``'s input, each blurred plane convolved
+    on pyramid level ``level`` or coarser (:func:`correction_levels`; module notes)."""
+    cells, weights = _cells(eye, grid, defocus_of, pitch_arcmin)
+    split = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None, levels_of_planes=None)
+    if level > 0:
+        planes = np.asarray(prepared["planes_dpt"])
+        least = correction_levels(eye, [defocus_of(j) for j in range(planes.size)], level,
+                                  grid=grid, pitch_arcmin=pitch_arcmin)
+        split.update(_at_levels(eye, grid, defocus_of, pitch_arcmin, least))
     # the cells' and their summed PSFs' composites from one plane loop (compositing.composite)
-    cells_image, summed = composite(**coarse, aperture_weights=weights, with_summed=True,
+    cells_image, summed = composite(**split, aperture_weights=weights, with_summed=True,
                                     **options)
-    difference = cells_image - summed
-    if s == 1:
-        return difference
-    from vrr.layered.pyramid import upsample
-
-    shape = prepared["vergence_dpt"].shape
-    return np.moveaxis(upsample(np.moveaxis(difference, -1, 0), s, shape), 0, -1)
+    return cells_image - summed
 
 
-def _box_mean(image: np.ndarray, s: int) -> np.ndarray:
-    """``(H, W, ...)`` averaged over ``s × s`` blocks (the last ones edge-extended)."""
-    h, w = image.shape[:2]
-    hc, wc = -(-h // s), -(-w // s)
-    pad = ((0, hc * s - h), (0, wc * s - w)) + ((0, 0),) * (image.ndim - 2)
-    grown = np.pad(image, pad, mode="edge")
-    return grown.reshape(hc, s, wc, s, *image.shape[2:]).mean(axis=(1, 3)).astype(image.dtype)
+#: Pyramid levels of the cells' PSFs chosen so far (a pure function of the request)
+_CELL_LEVELS: dict[tuple, tuple[int, float]] = {}
+_CELL_LEVELS_HELD = 4096
+
+
+def _at_levels(eye, grid: int, defocus_of, pitch_arcmin: float, least: np.ndarray) -> dict:
+    """:func:`~vrr.layered.compositing.composite`'s ``kernels_of_planes`` and
+    ``levels_of_planes`` for the cells: plane ``j`` with ``least[j] = L > 0`` on level ``L``
+    or the coarser one its cells' MTF at that level's pitch allows (each cell's and their
+    sum's, the finest), its PSFs integrated at that level's pitch (as a level-0 frame of a
+    pitch ``2**L`` times coarser would have them); planes with ``L = 0`` as the frame's."""
+    from vrr.layered.pyramid import _mtf, level_of_spectrum
+
+    def kernels_of_planes(js, done, *, levels):
+        out = []
+        for j, lv in zip(js, levels, strict=True):
+            out.append(_cells(eye, grid, defocus_of, pitch_arcmin * 2**lv)[0](j))
+            done()
+        return out
+
+    def levels_of_planes(js, tolerance):
+        chosen = []
+        for j in js:
+            if least[j] == 0:
+                chosen.append(None)  # (the frame's pitch, the level from the MTF)
+                continue
+            pitch = pitch_arcmin * 2 ** int(least[j])
+            key = (_cell_key(eye, defocus_of(j), grid, pitch), float(tolerance))
+            if key not in _CELL_LEVELS:
+                kernels, weights = _cells(eye, grid, defocus_of, pitch)
+                cells = kernels(j)[:, 0]
+                sets = [*cells, np.tensordot(weights, cells, axes=1)]
+                if len(_CELL_LEVELS) >= _CELL_LEVELS_HELD:
+                    del _CELL_LEVELS[next(iter(_CELL_LEVELS))]  # the oldest
+                _CELL_LEVELS[key] = min(
+                    (level_of_spectrum(*_mtf(k[None]), k.shape[-1], tolerance, at_level=True)
+                     for k in sets), key=lambda c: c[0])
+            extra, bound = _CELL_LEVELS[key]
+            chosen.append((int(least[j]) + extra, bound))
+        return chosen
+
+    return dict(kernels_of_planes=kernels_of_planes, levels_of_planes=levels_of_planes)
+
+
+def correction_levels(eye, defocus_dpt: npt.ArrayLike, level: int, *, grid: int = AUTO_GRID,
+                      pitch_arcmin: float = 0.5) -> npt.NDArray[np.int64]:
+    """``(P,)``: the finest pyramid level on which the cells' correction convolves each plane:
+    ``level`` where each of its ``grid × grid`` cells' geometric PSFs has a radius (its rays'
+    largest distance from their centroid) of at least that level's pixel, ``2**level`` frame
+    pixels, else 0 (then the level the PSFs' MTF allows).
+
+    The correction convolves each plane with the cells' PSFs, which are narrower than the full
+    pupil's: a fifth to a half of its radius for defocus, and near the focus of an eye with
+    spherical aberration a small part of it. A plane that one cell blurs over less than a
+    coarse pixel holds detail there that the level's box average and resampled PSFs would
+    lose; one blurred over more holds none finer than the level keeps, and its MTF may put it
+    coarser still (:func:`vrr.layered.pyramid.choose_level`).
+    """
+    pitch = pitch_arcmin * math.pi / (180.0 * 60.0)
+    gx0, gy0, inside, unit = _slopes(eye, 0.0)
+    gx1, gy1 = _slopes(eye, 1.0)[:2]
+    cells = _cells_of(inside, unit, grid)
+    out = []
+    for d in np.ravel(np.asarray(defocus_dpt, dtype=np.float64)):
+        gx, gy = gx0 + d * (gx1 - gx0), gy0 + d * (gy1 - gy0)  # (linear in the defocus)
+        sharpest = min(float(np.max(np.hypot(gx[keep] - gx[keep].mean(),
+                                             gy[keep] - gy[keep].mean()))) for keep in cells)
+        out.append(int(level) if sharpest / pitch >= 2**level else 0)
+    return np.asarray(out, dtype=np.int64)
 
 
 def _quiet(composite):
@@ -300,14 +367,18 @@ def _spread_and_radius(gx, gy, inside, unit, grid: int, pitch_arcmin: float) -> 
     x, y = ux[inside], uy[inside]
     beta = float(np.sum((gx[inside] - cx) * x + (gy[inside] - cy) * y) / np.sum(x * x + y * y))
     rx, ry = gx - cx - beta * ux, gy - cy - beta * uy
+    spread = max(math.hypot(rx[keep].mean(), ry[keep].mean()) for keep in _cells_of(inside, unit,
+                                                                                  grid))
+    return spread / pitch, radius
+
+
+def _cells_of(inside: np.ndarray, unit: np.ndarray, grid: int) -> list[np.ndarray]:
+    """The coarse pupil grid's samples in each of the ``grid × grid`` cells (masks; the empty
+    corner cells of a small grid left out)."""
     cell = np.minimum(((unit + 1.0) / 2.0 * grid).astype(int), grid - 1)
     label = cell[:, None] * grid + cell[None, :]
-    spread = 0.0
-    for a in range(grid * grid):
-        keep = inside & (label == a)
-        if keep.any():
-            spread = max(spread, math.hypot(rx[keep].mean(), ry[keep].mean()) / pitch)
-    return spread, radius
+    masks = [inside & (label == a) for a in range(grid * grid)]
+    return [keep for keep in masks if keep.any()]
 
 
 def plane_spreads_px(eye, planes_dpt: npt.ArrayLike, sharp_dpt: float, *,
