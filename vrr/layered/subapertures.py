@@ -217,7 +217,7 @@ def _correction(composite, prepared: dict, eye, grid: int, defocus_of, pitch_arc
     """``C_cells(G_a) − C(Σ_a π_a G_a)`` of ``prepared``'s input, each blurred plane convolved
     on pyramid level ``level`` or coarser (:func:`correction_levels`; module notes)."""
     cells, weights = _cells(eye, grid, defocus_of, pitch_arcmin)
-    split = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None, levels_of_planes=None)
+    split = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None)
     if level > 0:
         planes = np.asarray(prepared["planes_dpt"])
         least = correction_levels(eye, [defocus_of(j) for j in range(planes.size)], level,
