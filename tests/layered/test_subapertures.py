@@ -29,6 +29,7 @@ from vrr.layered.subapertures import (
     auto_grid,
     cell_spread_px,
     correction_levels,
+    hideable_planes,
 )
 
 #: Composites of values <= 1 summed in float32 (9 cells): a few float32 ulps of 1.
@@ -215,3 +216,16 @@ def test_auto_takes_the_cells_for_a_sharp_surface_an_aberrated_pupil_sees_partly
     scores = {grid: psnr(simulate(front, depth, eye, subapertures=grid, **view)[band],
                          truth[band]) for grid in (1, "auto")}
     assert scores["auto"] > scores[1] + ABERRATED_GAIN_DB, scores
+
+
+def test_only_what_a_blurred_edge_can_hide_needs_the_correction_at_full_resolution(scene):  # noqa: F811
+    # the card (2 D) over the wall (1 D): the wall's planes lie 1 D behind the card's edge; the
+    # card's own plane and those within 0.5 D of it do not. A sharp card hides nothing blurred
+    _, depth, _, _ = scene
+    vergence = 1.0 / depth.astype(np.float64)
+    planes = np.arange(0.0, 2.51, 0.25)
+    blurred = np.full(planes.size, 10.0)
+    expected = planes <= 1.0 / CARD_M - 0.5
+    np.testing.assert_array_equal(hideable_planes(vergence, planes, blurred), expected)
+    sharp = np.where(planes >= 1.0 / CARD_M, 1.0, 10.0)
+    assert not hideable_planes(vergence, planes, sharp).any()

@@ -89,7 +89,8 @@ from vrr.layered.edges import SELF_OCCLUSION_DPT, occluding_edges
 
 __all__ = ["AUTO_GRID", "AUTO_MIN_FRACTION", "BLURRED_PX", "VARYING_PX", "cell_kernels",
            "composite_subapertures", "cell_spread_px", "plane_spreads_px", "hidden_reach_px",
-           "needed_share", "auto_grid", "auto_crops", "AUTO_LEVEL", "correction_levels"]
+           "needed_share", "auto_grid", "auto_crops", "AUTO_LEVEL", "correction_levels",
+           "hideable_planes"]
 
 #: Cells per side ``subapertures="auto"`` uses where they are needed (K = 9).
 AUTO_GRID = 3
@@ -220,8 +221,15 @@ def _correction(composite, prepared: dict, eye, grid: int, defocus_of, pitch_arc
     split = dict(prepared, kernel_of_plane=cells, kernels_of_planes=None)
     if level > 0:
         planes = np.asarray(prepared["planes_dpt"])
-        least = correction_levels(eye, [defocus_of(j) for j in range(planes.size)], level,
-                                  grid=grid, pitch_arcmin=pitch_arcmin)
+        defocus = [defocus_of(j) for j in range(planes.size)]
+        least = correction_levels(eye, defocus, level, grid=grid, pitch_arcmin=pitch_arcmin)
+        # the correction carries the light of what blurred edges partly hide: a sharp plane
+        # nothing hides (a sharp occluder in front) changes it only through its blocking,
+        # alike for the cells and their sum, and goes on the coarse level too (on s22-007 this
+        # cost 0.11 dB and saved 40 % of the time)
+        radius = plane_spreads_px(eye, defocus, 0.0, pitch_arcmin=pitch_arcmin)[1]
+        least = np.where(hideable_planes(prepared["vergence_dpt"], planes, radius), least,
+                         level)
         split.update(_at_levels(eye, grid, defocus_of, pitch_arcmin, least))
     # the cells' and their summed PSFs' composites from one plane loop (compositing.composite)
     cells_image, summed = composite(**split, aperture_weights=weights, with_summed=True,
@@ -271,6 +279,20 @@ def _at_levels(eye, grid: int, defocus_of, pitch_arcmin: float, least: np.ndarra
         return chosen
 
     return dict(kernels_of_planes=kernels_of_planes, levels_of_planes=levels_of_planes)
+
+
+def hideable_planes(vergence_dpt: np.ndarray, planes_dpt: np.ndarray,
+                    radius_px: np.ndarray) -> npt.NDArray[np.bool_]:
+    """``(P,)``: the planes that a blurred occluding edge of the frame can partly hide, those at
+    least ``SELF_OCCLUSION_DPT`` farther than the nearest plane holding such an edge (radius at
+    least :data:`BLURRED_PX`); the only ones whose light the cells' correction carries."""
+    planes = np.asarray(planes_dpt, dtype=np.float64)
+    edge = occluding_edges(vergence_dpt)
+    at = np.clip(np.searchsorted(planes, np.asarray(vergence_dpt)[edge]), 0, planes.size - 1)
+    blurred = at[np.asarray(radius_px)[at] >= BLURRED_PX]
+    if blurred.size == 0:
+        return np.zeros(planes.size, dtype=bool)
+    return planes <= planes[blurred.max()] - SELF_OCCLUSION_DPT
 
 
 def correction_levels(eye, defocus_dpt: npt.ArrayLike, level: int, *, grid: int = AUTO_GRID,
