@@ -157,11 +157,12 @@ def simulate(
         (:mod:`vrr.layered.subapertures`). ``"auto"``: ``g = 3`` where a surface is
         partly hidden by a nearer blurred one and its PSF varies across the pupil
         (:func:`vrr.layered.subapertures.auto_grid`), the cells' change computed only on crops
-        around those edges and on a coarser pyramid level (:mod:`vrr.layered.crops`); else
-        exactly the one-aperture image. On the issue-22 report corpus it raises the minimum
-        from 36.0 to 39.1 dB and the median from 43.2 to 45.1 dB at 3.5× one aperture's warm
-        time; the bundled road (emmetrope) takes no cells (same frame, same time), an
-        aberrated eye on the full road costs ~3× (docs/guide/occlusion-accuracy.md). ``1``
+        around those edges, the blurred planes on a coarser pyramid level
+        (:mod:`vrr.layered.crops`); else exactly the one-aperture image. On the issue-22 report
+        corpus it raises the minimum from 36.0 to 39.2 dB and the median from 43.2 to 45.3 dB,
+        never below one aperture, at 4.3× its warm time; the bundled road (emmetrope) takes no
+        cells (same frame, same time), an
+        aberrated eye on the full road costs ~3.7× (docs/guide/occlusion-accuracy.md). ``1``
         is the one-aperture composite.
     scatter : bool, optional
         The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over

@@ -25,17 +25,22 @@ Sub-apertures for any PSF
     ``subapertures="auto"`` computes the bracket only where it can differ from zero: on crops
     around the occluding edges that hide a varying surface (:mod:`vrr.layered.crops`; to
     float32 round-off the whole frame's bracket there, and zero elsewhere, so the image there
-    is the one-aperture one to the bit), with every plane blurred over at least a pixel of
-    pyramid level :data:`AUTO_LEVEL` convolved on that level or coarser and the sharper ones on
-    the level their MTF allows (:func:`correction_levels`). The full-pupil composite ``C(K)``
-    is the one-aperture image, for geometric PSFs too. Cost: one composite of the frame and
-    ``g² + 1`` of the crops, most of their planes at a quarter of their pixels.
+    is the one-aperture one to the bit). Each plane that every cell blurs over at least a
+    pixel of pyramid level :data:`AUTO_LEVEL`, or that no blurred edge can hide, is convolved
+    on that level or a coarser one its cells' MTF allows, with the cells' PSFs integrated at
+    that level's pitch; the others, near-focus surfaces partly hidden by blurred edges, whose
+    texture the bracket carries, on the level their MTF allows (:func:`correction_levels`,
+    :func:`hideable_planes`). The full-pupil composite ``C(K)`` is the one-aperture image, for
+    geometric PSFs too. Cost: one composite of the frame and ``g² + 1`` of the crops, most of
+    their planes at a quarter of their pixels or fewer.
 
     The level is chosen per plane, not per crop: box-averaging the crop's input instead (as
     before) mixes the vergences of the two sides of every occluding edge into surfaces that
-    are not there, and the sharp planes' detail with them. On the development corpus that
-    took ``"auto"`` 0.36 dB below one aperture (s22-004) and kept 0.1-1.2 dB less of the
-    cells' gain than the planes' own levels do, at 80-90 % of their time.
+    are not there, and loses the hidden near-focus planes' detail. That took ``"auto"`` below
+    one aperture on development scene s22-004 (−0.36 dB) and report scene s2026-008
+    (−0.70 dB); with the planes' own levels it is above on every scene of both seeds
+    (s22-000 to -008: +0.08 dB at worst, at 1.06× the box-averaged crop's time; the report
+    seed: +0.33 dB at worst, at 1.17×; docs/guide/occlusion-accuracy.md).
 
 When sub-apertures are needed
     Blocking the blurred planes behind by the blurred coverage of what is nearer treats the
@@ -105,7 +110,8 @@ BLURRED_PX = 1.5
 VARYING_PX = 0.5
 #: Finest pyramid level of the blurred planes in ``"auto"``'s correction
 #: (:func:`correction_levels`). On the development corpus (seed 22, scenes 0-5) it kept all but
-#: 0.0-0.4 dB of level 0's gain and never fell below one aperture, at 50-70 % of its time.
+#: 0.0-0.4 dB of level 0's gain and never fell below one aperture, at 40-60 % of its time on
+#: four scenes (90-100 % on two whose hidden planes are near the focus).
 AUTO_LEVEL = 1
 #: Pupil samples per side for the slope estimates of :func:`cell_spread_px`.
 _SLOPE_SAMPLES = 36
