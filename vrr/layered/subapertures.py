@@ -37,9 +37,10 @@ Sub-apertures for any PSF
     The level is chosen per plane, not per crop: box-averaging the crop's input instead (as
     before) mixes the vergences of the two sides of every occluding edge into surfaces that
     are not there, and loses the hidden near-focus planes' detail. That took ``"auto"`` below
-    one aperture on development scene s22-004 (−0.36 dB) and report scene s2026-008
-    (−0.70 dB); with the planes' own levels it is above on every scene of both seeds
-    (s22-000 to -008: +0.08 dB at worst, at 1.06× the box-averaged crop's time; the report
+    one aperture on development scenes s22-004 and -010 (−0.36, −0.44 dB) and on report
+    scene s2026-008 (−0.70 dB); with the planes' own levels it is above on every scene of
+    both seeds
+    (s22-000 to -011: +0.05 dB at worst, at 1.10× the box-averaged crop's time; the report
     seed: +0.33 dB at worst, at 1.17×; docs/guide/occlusion-accuracy.md).
 
 When sub-apertures are needed
