@@ -162,7 +162,7 @@ def simulate(
         corpus it raises the minimum from 36.0 to 39.2 dB and the median from 43.2 to 45.3 dB,
         never below one aperture, at 4.3× its warm time; the bundled road (emmetrope) takes no
         cells (same frame, same time), an
-        aberrated eye on the full road costs ~3.7× (docs/guide/occlusion-accuracy.md). ``1``
+        aberrated eye on the full road costs ~3.6× (docs/guide/occlusion-accuracy.md). ``1``
         is the one-aperture composite.
     scatter : bool, optional
         The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over
