@@ -39,9 +39,8 @@ Sub-apertures for any PSF
     are not there, and loses the hidden near-focus planes' detail. That took ``"auto"`` below
     one aperture on development scenes s22-004 and -010 (−0.36, −0.44 dB) and on report
     scene s2026-008 (−0.70 dB); with the planes' own levels it is above on every scene of
-    both seeds
-    (s22-000 to -011: +0.05 dB at worst, at 1.10× the box-averaged crop's time; the report
-    seed: +0.33 dB at worst, at 1.17×; docs/guide/occlusion-accuracy.md).
+    both seeds (s22-000 to -011: +0.05 dB at worst, at 1.10× the box-averaged crop's time;
+    the report seed: +0.33 dB at worst, at 1.17×; docs/guide/occlusion-accuracy.md).
 
 When sub-apertures are needed
     Blocking the blurred planes behind by the blurred coverage of what is nearer treats the
@@ -396,8 +395,8 @@ def _spread_and_radius(gx, gy, inside, unit, grid: int, pitch_arcmin: float) -> 
     x, y = ux[inside], uy[inside]
     beta = float(np.sum((gx[inside] - cx) * x + (gy[inside] - cy) * y) / np.sum(x * x + y * y))
     rx, ry = gx - cx - beta * ux, gy - cy - beta * uy
-    spread = max(math.hypot(rx[keep].mean(), ry[keep].mean()) for keep in _cells_of(inside, unit,
-                                                                                  grid))
+    cells = _cells_of(inside, unit, grid)
+    spread = max(math.hypot(rx[keep].mean(), ry[keep].mean()) for keep in cells)
     return spread / pitch, radius
 
 
