@@ -20,7 +20,7 @@ from vrr.pointspread import psf
 ARCMIN = math.pi / (180 * 60)
 #: Expected tilt shift: slope 2 c / R = 2/3 mrad at 0.5′ per pixel.
 TILT_SHIFT_PX = (2.0 / 3.0 * 1e-3) / (0.5 * ARCMIN)
-#: Geometric centroid: the bilinear splat keeps each ray's first moment exactly; only round-off.
+#: Geometric centroid: the ray deposit keeps each ray's first moment exactly; only round-off.
 GEOMETRIC_CENTROID_TOL_PX = 1e-6
 #: Wave centroid: box-integrated pixels sampled below the OTF's cut-off alias, which biases the
 #: discrete centroid by a few hundredths of a pixel (0.04 px measured at 6 mm); a wrong sign or
@@ -73,8 +73,10 @@ def _third_moment(image: np.ndarray, axis: int) -> float:
 def test_geometric_coma_skew_matches_the_pupil_integral(j: int, axis: int) -> None:
     """Third central moment of the ray histogram = pupil mean of (slope - mean)³, sign flipped.
 
-    Bilinear splatting adds a symmetric tent (no third cumulant), so the moment is kept; the
-    flip is the patient's view (column = centre - s_x/pitch, row = centre - s_y/pitch).
+    The Keys deposit keeps moments up to the second exactly; its third-moment error per ray,
+    ``Σ_t w_t (t − f)³``, is odd about ``f = 1/2`` (the kernel is symmetric), so it averages
+    out over the rays' sub-pixel positions, and the moment is kept; the flip is the patient's
+    view (column = centre - s_x/pitch, row = centre - s_y/pitch).
     """
     wf = vrr.Wavefront({j: 0.5}, 6.0)
     image = psf(wf, method="geometric")

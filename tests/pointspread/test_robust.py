@@ -1,5 +1,5 @@
-"""Hard cases give finite, non-negative, normalised, centred PSFs with bounded memory; bad input
-is refused with a clear ValueError."""
+"""Hard cases give finite, normalised, centred PSFs (non-negative, but for the ray deposit's
+bounded lobes) with bounded memory; bad input is refused with a clear ValueError."""
 
 from __future__ import annotations
 
@@ -10,16 +10,20 @@ import pytest
 
 import vrr
 from vrr.pointspread import psf
+from vrr.pointspread.geometric import DEPOSIT_NEGATIVE_MAX
 
 #: A PSF sums to 1 to round-off.
 SUM_TOL = 1e-12
 
 
-def _check(image: np.ndarray) -> None:
+def _check(image: np.ndarray, method: str = "wave") -> None:
     assert image.dtype == np.float64
     assert image.ndim == 2 and image.shape[0] == image.shape[1] and image.shape[0] % 2 == 1
     assert np.all(np.isfinite(image))
-    assert np.all(image >= 0.0)
+    if method == "wave":
+        assert np.all(image >= 0.0)
+    else:  # the Keys deposit's lobes (vrr.pointspread.geometric, "The deposit")
+        assert -image[image < 0.0].sum() <= DEPOSIT_NEGATIVE_MAX
     assert image.sum() == pytest.approx(1.0, abs=SUM_TOL)
 
 
@@ -28,7 +32,7 @@ def _check(image: np.ndarray) -> None:
 @pytest.mark.parametrize("method", ["auto", "wave", "geometric"])
 def test_zero_aberration_small_pupils(diameter: float, method: str) -> None:
     image, info = psf(vrr.Wavefront({}, diameter), method=method, return_info=True)
-    _check(image)
+    _check(image, info.method)
     if info.method == "wave":
         assert info.energy_outside <= info.tolerance
         # diffraction-limited: the peak is the middle pixel
@@ -41,7 +45,7 @@ def test_zero_aberration_small_pupils(diameter: float, method: str) -> None:
 def test_ten_dioptres_at_seven_mm_fits(method: str) -> None:
     """The 240′ blur disk (7 mm × 10 D = 70 mrad) must fit: at least 481 px at 0.5′."""
     image, info = psf(vrr.Wavefront({}, 7.0), defocus_dpt=10.0, method=method, return_info=True)
-    _check(image)
+    _check(image, info.method)
     assert info.size_px >= 481
     assert info.energy_outside <= info.tolerance
     assert info.geometric_radius_arcmin == pytest.approx(120.3, abs=0.1)
@@ -55,7 +59,7 @@ def test_order_twenty_wavefront(method: str, rng: np.random.Generator) -> None:
     wf = vrr.Wavefront(coefficients, 6.0)
     assert wf.max_order == 20
     image = psf(wf, method=method, n_rays=200_000 if method == "geometric" else None)
-    _check(image)
+    _check(image, method)
 
 
 @pytest.mark.parametrize("wavelength_nm", [400.0, 700.0])
@@ -80,8 +84,8 @@ def test_spherical_aberration_with_plus_minus_three_dioptres(method: str) -> Non
     wf = vrr.Wavefront({12: 0.5}, 6.0)
     plus = psf(wf, defocus_dpt=3.0, method=method)
     minus = psf(wf, defocus_dpt=-3.0, method=method, size_px=plus.shape[0])
-    _check(plus)
-    _check(minus)
+    _check(plus, method)
+    _check(minus, method)
     # the caustic ring moves between inside and edge: well apart (L1 of 0..2)
     assert np.abs(plus - minus).sum() > 0.3
 

@@ -1,8 +1,10 @@
 """The PSF engine: object-space point-spread functions of an eye at the image's pixel pitch.
 
 :func:`psf` gives one PSF (one wavelength); :func:`psf_rgb` one per sRGB channel. Both return
-float64 arrays, odd-sized and square, centred on the middle pixel, non-negative and summing to 1,
-in the patient's-view orientation. Underneath, one frozen :class:`PSFRequest` describes each
+float64 arrays, odd-sized and square, centred on the middle pixel, summing to 1, in the
+patient's-view orientation; non-negative, but for the small negative lobes of the geometric and
+hybrid methods' ray deposit (at most :data:`~vrr.pointspread.geometric.DEPOSIT_NEGATIVE_MAX` of
+the light; :mod:`vrr.pointspread.geometric`, "The deposit"). Underneath, one frozen :class:`PSFRequest` describes each
 PSF completely; it is the engine's input and its cache key (:func:`compute_psf`).
 
 Modules: :mod:`~vrr.pointspread.api` (the public functions), :mod:`~vrr.pointspread.request`
@@ -43,7 +45,8 @@ Methods
 ``"wave"``
     ``|F{A exp(i 2π W/λ)}|²``, sampled and pixel-integrated as in :mod:`vrr.pointspread.wave`.
 ``"geometric"``
-    The RAYS ray-slope histogram over ≥ 10⁶ stratified pupil samples,
+    The RAYS ray-slope histogram over ≥ 10⁶ stratified pupil samples, each ray deposited with
+    the Keys cubic (the kernel for a pixel image, no added blur),
     :mod:`vrr.pointspread.geometric`. It has no diffraction: no Airy core and no halo.
 ``"hybrid"``
     The ray histogram convolved with the clear pupil's diffraction pattern,

@@ -163,8 +163,9 @@ def psf(
     Returns
     -------
     ndarray, shape (n, n), float64
-        Odd ``n``, centred on pixel ``(n // 2, n // 2)``, non-negative, summing to 1; columns
-        increase to the patient's right, rows downward. With ``return_info``, ``(psf, info)``.
+        Odd ``n``, centred on pixel ``(n // 2, n // 2)``, summing to 1, non-negative (but for
+        a ray deposit's lobes, :mod:`vrr.pointspread`); columns increase to the patient's
+        right, rows downward. With ``return_info``, ``(psf, info)``.
 
     Raises
     ------
@@ -235,7 +236,8 @@ def psf_rgb(
     Returns
     -------
     ndarray, shape (3, n, n), float64
-        Each channel odd, centred, non-negative and summing to 1, in the patient's view. With
+        Each channel odd, centred and summing to 1 (non-negative but for a ray deposit's
+        lobes), in the patient's view. With
         ``return_info``, also ``infos[channel][k]`` for each wavelength.
     """
     options = (("pitch_arcmin", pitch_arcmin), ("method", method), ("size_px", size_px),

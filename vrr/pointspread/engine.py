@@ -20,7 +20,12 @@ import numpy as np
 
 from vrr.memory import require
 from vrr.pointspread import hybrid
-from vrr.pointspread.geometric import geometric_intensity, grid_size, rays_for_blur
+from vrr.pointspread.geometric import (
+    DEPOSIT_REACH_PX,
+    geometric_intensity,
+    grid_size,
+    rays_for_blur,
+)
 from vrr.pointspread.polynomial import TensorPolynomial, tensor_polynomial
 from vrr.pointspread.request import (
     DEFAULT_TOLERANCE,
@@ -129,8 +134,8 @@ def _auto_field_px(
     """The automatic field (pixels) of one PSF, before any growth to meet the tolerance."""
     pitch_rad = request.pitch_arcmin * ARCMIN_RAD
     if method == "geometric":
-        # one pixel margin: the bilinear splat spreads a ray over its 4 neighbours
-        return _field_px(max_slope, 1.5 * pitch_rad, pitch_rad)
+        # the deposit's reach (a ray touches the pixels within DEPOSIT_REACH_PX) and half a pixel
+        return _field_px(max_slope, (DEPOSIT_REACH_PX + 0.5) * pitch_rad, pitch_rad)
     return _field_px(*_wave_field_parts(request, poly), pitch_rad)
 
 
@@ -290,8 +295,12 @@ def evaluate(request: PSFRequest) -> tuple[np.ndarray, PSFInfo]:
     # OSA-ordered [s_y, s_x] -> patient's view (OSA +x left, +y up): flip both axes
     image = image[::-1, ::-1]
     total = float(np.sum(image))
-    negative = float(-np.sum(image[image < 0.0]))
-    image = np.maximum(image, 0.0)
+    negative = 0.0
+    if chosen == "wave":
+        # a wave PSF's negatives are FFT round-off; a ray kernel's are its deposit's lobes
+        # (vrr.pointspread.geometric, "The deposit"), which it needs to stay sharp
+        negative = float(-np.sum(image[image < 0.0]))
+        image = np.maximum(image, 0.0)
     positive = float(np.sum(image))
     if not (positive > 0.0 and math.isfinite(positive)):
         raise ValueError(

@@ -6,10 +6,34 @@ sign chain is stated in :mod:`vrr.pointspread`), weighted by the apodisation's i
 cell gets one sample, jittered by a random offset per column (x) and per row (y). That keeps
 the samples on a (jittered) tensor grid, so the slopes are two small matrix products
 (:class:`vrr.pointspread.polynomial.TensorPolynomial`) rather than a per-ray Zernike sum, while the
-jitter breaks the moiré a regular lattice makes against the pixel grid. Rays are splatted
-bilinearly (each ray's weight shared among the four nearest pixel centres) with
-:func:`numpy.bincount`. Cells whose jittered sample falls outside the pupil are dropped
-(Barsky 2004, "Vision-realistic rendering", sec. 5.3, the object-space PSF).
+jitter breaks the moiré a regular lattice makes against the pixel grid. Cells whose jittered
+sample falls outside the pupil are dropped (Barsky 2004, "Vision-realistic rendering",
+sec. 5.3, the object-space PSF).
+
+The deposit
+-----------
+The PSF is a kernel for pixel images: vrr blurs an image whose pixels are box averages of the
+scene, ``I[j] = (S ⊗ box)(j)``, by the discrete sum ``V[i] = Σ_j I[j] K[i − j]``, while the
+eye's image is ``(S ⊗ box ⊗ P)(i)`` with ``P`` the continuous PSF. Reconstruct ``S ⊗ box``
+between the pixel centres with an interpolating kernel ``φ``, ``(S ⊗ box)(y) ≈ Σ_j I[j] φ(y − j)``;
+then ``(S ⊗ box ⊗ P)(i) ≈ Σ_j I[j] (φ ⊗ P)(i − j)``, so ``K[m] = (φ ⊗ P)(m)``, and for rays
+``P = Σ_r w_r δ(s − s_r)`` that is each ray's weight deposited as ``w_r φ(m − s_r)``. The
+deposit *is* the reconstruction of the input: a bilinear deposit interpolates the input
+linearly, whose transfer ``sinc²(f)`` blurs a sharp texture (an added variance of 1/6 px² per
+axis); nearest-pixel deposit is a box reconstruction (``sinc(f)``, and a blur narrower than a
+pixel snaps to the grid). :func:`splat` deposits with the Keys cubic convolution kernel
+(``a = −1/2``; Keys 1981, IEEE TASSP 29(6), 1153-1160): interpolating (``φ(0) = 1``,
+``φ(±1) = φ(±2) = 0``, so a ray on a pixel centre, the in-focus delta, stays exact), a
+partition of unity that reproduces quadratics (each ray's weight, centroid and second moment
+are kept exactly: the deposit adds no blur), separable, symmetric, four pixels wide per axis
+(:data:`DEPOSIT_REACH_PX`). Its transfer is flat to third order, so ``K`` approaches what an
+ideal (sinc) reconstruction gives. The price is small negative lobes (``φ`` dips to −0.074 at
+``|x| = 4/3``): ``K`` is negative next to a sharp rim or around a sub-pixel blur (−1 % to −16 %
+of the light, the most for a ray midway between pixels), which are the interpolation's
+sharpening, not light, and stay in the kernel. Against an independent reference (a disk PSF
+convolved with box-filtered text and 1/f noise at 16× resolution, then box-averaged; disk radii
+0-5 px) the Keys deposit gains 1.5-6 dB PSNR over the bilinear one on every case
+(docs/guide/psf-accuracy.md, "The ray deposit").
 """
 
 from __future__ import annotations
@@ -22,9 +46,17 @@ from vrr.optics.pupil import stiles_crawford_amplitude
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import MAX_RAYS
 
-__all__ = ["geometric_intensity", "grid_size", "jittered_axes", "ray_histogram", "rays_for_blur",
-           "splat"]
+__all__ = ["DEPOSIT_NEGATIVE_MAX", "DEPOSIT_REACH_PX", "deposit_weights", "geometric_intensity",
+           "grid_size", "jittered_axes", "ray_histogram", "rays_for_blur", "splat"]
 
+#: How far a ray's deposit reaches, px: the Keys kernel is non-zero for ``|x| < 2``, so a ray
+#: at ``s`` touches the pixels within 2 of it along each axis (a field needs this margin).
+DEPOSIT_REACH_PX = 2
+#: The most negative mass one ray's deposit carries, over its weight: 9/32, for a ray midway
+#: between pixels on both axes (per axis the lobes are ``−f(1 − f)/2 = −1/8`` and the main taps
+#: ``9/8`` at ``f = 1/2``; the 2 D deposit is their product, negative where one factor is:
+#: ``2 · 9/8 · 1/8``). A sum of rays' deposits is at most this negative over its sum.
+DEPOSIT_NEGATIVE_MAX = 9.0 / 32.0
 #: Rows of the sample grid processed at once (bounds the working memory to ~100 MB).
 _ROWS_PER_CHUNK = 512
 
@@ -122,32 +154,47 @@ def rays_for_blur(max_slope_rad: float, pitch_rad: float, *, minimum: int, per_p
     return int(min(MAX_RAYS, max(minimum, per_pixel * disk_px)))
 
 
+def deposit_weights(frac: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Keys cubic (``a = −1/2``) weights of the pixels ``k − 1, k, k + 1, k + 2`` for a ray at
+    ``k + frac`` (``0 <= frac < 1``): ``φ(1 + f), φ(f), φ(1 − f), φ(2 − f)``.
+
+    They sum to 1 and reproduce ``x`` and ``x²`` (``Σ_t w_t (t − f)^p = 0`` for ``p = 1, 2``);
+    at ``frac = 0`` they are ``(0, 1, 0, 0)``.
+    """
+    f = frac
+    g = 1.0 - f
+    return -0.5 * f * g * g, 1.0 + f * f * (1.5 * f - 2.5), f * (0.5 + f * (2.0 - 1.5 * f)), \
+        -0.5 * f * f * g
+
+
 def splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray, n: int) -> None:
-    """Add ``weight`` bilinearly at fractional pixel positions into the flat ``n × n`` ``out``.
+    """Deposit ``weight`` at fractional pixel positions into the flat ``n × n`` ``out``.
 
+    Each ray's weight goes to the 4 × 4 pixels around it with the separable Keys cubic
+    weights :func:`deposit_weights` (why this kernel: the module docstring, "The deposit").
     Hand-written on purpose: scipy and scikit-image interpolate *from* a grid
-    (``map_coordinates``), none scatters weighted samples *onto* one bilinearly. Four
-    :func:`numpy.bincount` calls on flat indices do it in about 10 ms per 10⁶ rays
-    (``np.add.at`` is as fast in numpy 2, slower in numpy 1).
+    (``map_coordinates``), none scatters weighted samples *onto* one. Sixteen
+    :func:`numpy.bincount` calls on flat indices do it (about 4× a bilinear splat's four).
 
-    Splats into a histogram padded by one pixel on each side (so the four neighbours of any ray
-    in the field are valid indices without per-corner masks), then drops the padding: a ray
-    within a pixel of the field's edge gives the part of its weight that falls outside away.
+    Deposits into a histogram padded by three pixels on each side (so every tap of a ray whose
+    deposit reaches the field is a valid index without per-tap masks), then drops the padding:
+    a ray near the field's edge gives the part of its deposit that falls outside away.
     """
     r0 = np.floor(row)
     c0 = np.floor(col)
-    fr = row - r0
-    fc = col - c0
-    keep = (r0 >= -1) & (r0 < n) & (c0 >= -1) & (c0 < n)
+    pad = DEPOSIT_REACH_PX + 1
+    keep = (r0 >= -pad + 1) & (r0 < n + pad - 2) & (c0 >= -pad + 1) & (c0 < n + pad - 2)
     if not keep.all():
-        r0, c0, fr, fc, weight = r0[keep], c0[keep], fr[keep], fc[keep], weight[keep]
-    width = n + 2
-    index = (r0.astype(np.int64) + 1) * width + (c0.astype(np.int64) + 1)
-    size = width * width + width + 2
-    wr1 = weight * fr
-    wr0 = weight - wr1
-    padded = np.bincount(index, wr0 * (1.0 - fc), minlength=size)
-    padded += np.bincount(index + 1, wr0 * fc, minlength=size)
-    padded += np.bincount(index + width, wr1 * (1.0 - fc), minlength=size)
-    padded += np.bincount(index + width + 1, wr1 * fc, minlength=size)
-    out += padded[: width * width].reshape(width, width)[1:-1, 1:-1].ravel()
+        r0, c0, row, col, weight = r0[keep], c0[keep], row[keep], col[keep], weight[keep]
+    width = n + 2 * pad
+    # index of the tap (k - 1, k - 1): padded row r0 - 1 + pad
+    base = (r0.astype(np.int64) + pad - 1) * width + (c0.astype(np.int64) + pad - 1)
+    wr = deposit_weights(row - r0)
+    wc = deposit_weights(col - c0)
+    size = width * width
+    padded = np.zeros(size)
+    for i, w_row in enumerate(wr):
+        w = weight * w_row
+        for j, w_col in enumerate(wc):
+            padded += np.bincount(base + (i * width + j), w * w_col, minlength=size)
+    out += padded.reshape(width, width)[pad:-pad, pad:-pad].ravel()
