@@ -57,6 +57,9 @@ DEPOSIT_REACH_PX = 2
 #: ``9/8`` at ``f = 1/2``; the 2 D deposit is their product, negative where one factor is:
 #: ``2 · 9/8 · 1/8``). A sum of rays' deposits is at most this negative over its sum.
 DEPOSIT_NEGATIVE_MAX = 9.0 / 32.0
+#: Rays deposited at once: the sixteen taps' temporaries stay small and are reused (a fresh
+#: 8 MB temporary per operation on 10⁶ rays made the deposit twice as slow, measured).
+_RAYS_PER_DEPOSIT = 1 << 15
 #: Rows of the sample grid processed at once (bounds the working memory to ~100 MB).
 _ROWS_PER_CHUNK = 512
 
@@ -174,27 +177,29 @@ def splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray,
     weights :func:`deposit_weights` (why this kernel: the module docstring, "The deposit").
     Hand-written on purpose: scipy and scikit-image interpolate *from* a grid
     (``map_coordinates``), none scatters weighted samples *onto* one. Sixteen
-    :func:`numpy.bincount` calls on flat indices do it (about 4× a bilinear splat's four).
+    :func:`numpy.bincount` calls on flat indices per chunk of :data:`_RAYS_PER_DEPOSIT` rays do
+    it, about as fast as the bilinear splat's four on whole arrays.
 
     Deposits into a histogram padded by three pixels on each side (so every tap of a ray whose
     deposit reaches the field is a valid index without per-tap masks), then drops the padding:
     a ray near the field's edge gives the part of its deposit that falls outside away.
     """
-    r0 = np.floor(row)
-    c0 = np.floor(col)
     pad = DEPOSIT_REACH_PX + 1
-    keep = (r0 >= -pad + 1) & (r0 < n + pad - 2) & (c0 >= -pad + 1) & (c0 < n + pad - 2)
-    if not keep.all():
-        r0, c0, row, col, weight = r0[keep], c0[keep], row[keep], col[keep], weight[keep]
     width = n + 2 * pad
-    # index of the tap (k - 1, k - 1): padded row r0 - 1 + pad
-    base = (r0.astype(np.int64) + pad - 1) * width + (c0.astype(np.int64) + pad - 1)
-    wr = deposit_weights(row - r0)
-    wc = deposit_weights(col - c0)
     size = width * width
     padded = np.zeros(size)
-    for i, w_row in enumerate(wr):
-        w = weight * w_row
-        for j, w_col in enumerate(wc):
-            padded += np.bincount(base + (i * width + j), w * w_col, minlength=size)
+    for start in range(0, row.size, _RAYS_PER_DEPOSIT):
+        rows, cols = row[start : start + _RAYS_PER_DEPOSIT], col[start : start + _RAYS_PER_DEPOSIT]
+        w = weight[start : start + _RAYS_PER_DEPOSIT]
+        r0, c0 = np.floor(rows), np.floor(cols)
+        keep = (r0 > -pad) & (r0 < n + pad - 2) & (c0 > -pad) & (c0 < n + pad - 2)
+        if not keep.all():
+            r0, c0, rows, cols, w = r0[keep], c0[keep], rows[keep], cols[keep], w[keep]
+        # flat index of the tap (k - 1, k - 1) of a ray at (k + f) along each axis
+        base = (r0.astype(np.int64) + pad - 1) * width + (c0.astype(np.int64) + pad - 1)
+        along_cols = deposit_weights(cols - c0)
+        for i, w_row in enumerate(deposit_weights(rows - r0)):
+            w_row = w_row * w
+            for j, w_col in enumerate(along_cols):
+                padded += np.bincount(base + (i * width + j), w_row * w_col, minlength=size)
     out += padded.reshape(width, width)[pad:-pad, pad:-pad].ravel()
