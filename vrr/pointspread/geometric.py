@@ -177,8 +177,9 @@ def splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray,
     weights :func:`deposit_weights` (why this kernel: the module docstring, "The deposit").
     Hand-written on purpose: scipy and scikit-image interpolate *from* a grid
     (``map_coordinates``), none scatters weighted samples *onto* one. Sixteen
-    :func:`numpy.bincount` calls on flat indices per chunk of :data:`_RAYS_PER_DEPOSIT` rays do
-    it, about as fast as the bilinear splat's four on whole arrays.
+    :func:`numpy.bincount` calls on flat indices per chunk of rays (:data:`_RAYS_PER_DEPOSIT`, or
+    the padded field's pixel count if larger) do it, about as fast as the bilinear splat's four
+    on whole arrays.
 
     Deposits into a histogram padded by three pixels on each side (so every tap of a ray whose
     deposit reaches the field is a valid index without per-tap masks), then drops the padding:
@@ -188,9 +189,12 @@ def splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray,
     width = n + 2 * pad
     size = width * width
     padded = np.zeros(size)
-    for start in range(0, row.size, _RAYS_PER_DEPOSIT):
-        rows, cols = row[start : start + _RAYS_PER_DEPOSIT], col[start : start + _RAYS_PER_DEPOSIT]
-        w = weight[start : start + _RAYS_PER_DEPOSIT]
+    # at least as many rays per chunk as the padded field has pixels: the sixteen passes over
+    # the field then never cost more than those over the rays
+    chunk = max(_RAYS_PER_DEPOSIT, size)
+    for start in range(0, row.size, chunk):
+        rows, cols = row[start : start + chunk], col[start : start + chunk]
+        w = weight[start : start + chunk]
         r0, c0 = np.floor(rows), np.floor(cols)
         keep = (r0 > -pad) & (r0 < n + pad - 2) & (c0 > -pad) & (c0 < n + pad - 2)
         if not keep.all():
