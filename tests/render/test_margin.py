@@ -53,9 +53,9 @@ def _plan(scene_dict: dict, width: int, height: int, pitch: float, **kwargs):
 class TestMarginPx:
     def test_the_issue_case(self):
         # 6 mm pupil, 9 D: blur radius 3 mm · 9 D = 27 mrad = 92.8′ = 185.6 px at 0.5′, so
-        # 186 px hold it, plus the ray deposit's reach of 2 px
-        assert margin_px(9.0, 6.0, 0.5) == 188
-        assert margin_px(9.0, 6.0, 1.0) == 95  # 92.8 px at 1′
+        # 186 px hold it, plus one for the bilinear splat
+        assert margin_px(9.0, 6.0, 0.5) == 187
+        assert margin_px(9.0, 6.0, 1.0) == 94  # 92.8 px at 1′
         assert margin_px(0.0, 8.0, 0.5) == 0
 
     def test_bad_values(self):
@@ -99,17 +99,16 @@ class TestAutoMargin:
         # the eye 1 cm above a ground plane that meets a wall at 0.12 m (8.33 D): the wall
         # fills the view above 4.76° below the axis, the ground below it comes nearer. A frame
         # 300 rows of 1′ high below the centre shows ground down to tan θ = 300 tan 1′, 8.73 D;
-        # that blur (120.0 px, margin 123) reaches rows whose ground is nearer than 0.1 m, so the
-        # probe of frame + margin finds the 10 D bound and the margin holds 10 D (137.5 px at 1′,
-        # margin 140)
+        # that blur (122 px) reaches rows whose ground is nearer than 0.1 m, so the probe of
+        # frame + margin finds the 10 D bound and the margin holds 10 D (139 px at 1′)
         h, pitch = 0.01, 1.0
         scene = _scene(_rectangle(0.5, 1.0, y=-h, ground=True), _rectangle(0.12, 1.0))
         plan = _plan(scene, 40, 600, pitch)
         frame_only = (300 * math.tan(pitch * math.pi / 10800)) / h
         assert plan.far_dpt == pytest.approx(1 / 0.12, rel=1e-4)
-        assert margin_px(frame_only, DEFAULT_MAX_PUPIL_MM, pitch) == 123
+        assert margin_px(frame_only, DEFAULT_MAX_PUPIL_MM, pitch) == 122
         assert plan.near_dpt == MAX_DPT
-        assert plan.overscan_px == margin_px(MAX_DPT, DEFAULT_MAX_PUPIL_MM, pitch) == 140
+        assert plan.overscan_px == margin_px(MAX_DPT, DEFAULT_MAX_PUPIL_MM, pitch) == 139
 
     def test_capped_by_the_memory_budget_with_a_warning(self, variant, monkeypatch):
         from vrr.layered import estimate_memory_bytes

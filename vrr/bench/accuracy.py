@@ -101,10 +101,10 @@ def margin_px(scene: CorpusScene, eye) -> int:
     """Overscan the input needs for this scene's focus: the radius of its largest PSF, px.
 
     The largest blur is at the nearest or the farthest surface; its radius is that of the
-    geometric PSF :func:`vrr.simulate` uses there (the PSF's half-size, which holds the ray
-    deposit's reach, :data:`vrr.pointspread.geometric.DEPOSIT_REACH_PX`). ``overscan_px="auto"``
-    would size the margin for any focus in 0-10 D, several times the pixels to render at 4096
-    spp.
+    geometric PSF :func:`vrr.simulate` uses there (the PSF's half-size, plus one pixel: the ray
+    deposit reaches 2 px beyond a ray, :data:`vrr.pointspread.geometric.DEPOSIT_REACH_PX`).
+    ``overscan_px="auto"`` would size the margin for any focus in 0-10 D, several times the
+    pixels to render at 4096 spp.
     """
     from vrr.layered.pipeline import sharp_vergence_dpt
     from vrr.pointspread import psf
@@ -114,7 +114,7 @@ def margin_px(scene: CorpusScene, eye) -> int:
     sizes = [psf(eye, defocus_dpt=round(1.0 / d - sharp, 9), method="geometric",
                  pitch_arcmin=scene.pitch_arcmin).shape[-1]
              for d in (nearest, scene.backdrop.depth_m)]
-    return max(sizes) // 2
+    return max(sizes) // 2 + 1
 
 
 def method_psnr_db(psnr: float, noise_db: float) -> float:

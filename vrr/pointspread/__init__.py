@@ -4,8 +4,8 @@
 float64 arrays, odd-sized and square, centred on the middle pixel, summing to 1, in the
 patient's-view orientation; non-negative, but for the small negative lobes of the geometric and
 hybrid methods' ray deposit (at most :data:`~vrr.pointspread.geometric.DEPOSIT_NEGATIVE_MAX` of
-the light; :mod:`vrr.pointspread.geometric`, "The deposit"). Underneath, one frozen :class:`PSFRequest` describes each
-PSF completely; it is the engine's input and its cache key (:func:`compute_psf`).
+the light; :mod:`vrr.pointspread.geometric`, "The deposit"). Underneath, one frozen
+:class:`PSFRequest` describes each PSF completely; it is the engine's input and its cache key (:func:`compute_psf`).
 
 Modules: :mod:`~vrr.pointspread.api` (the public functions), :mod:`~vrr.pointspread.request`
 (:class:`PSFRequest`, :class:`PSFInfo`), :mod:`~vrr.pointspread.engine` (method, field, memory,

@@ -21,7 +21,7 @@ import numpy as np
 from vrr.memory import require
 from vrr.pointspread import hybrid
 from vrr.pointspread.geometric import (
-    DEPOSIT_REACH_PX,
+    FIELD_MARGIN_PX,
     geometric_intensity,
     grid_size,
     rays_for_blur,
@@ -134,8 +134,8 @@ def _auto_field_px(
     """The automatic field (pixels) of one PSF, before any growth to meet the tolerance."""
     pitch_rad = request.pitch_arcmin * ARCMIN_RAD
     if method == "geometric":
-        # the deposit's reach (a ray touches the pixels within DEPOSIT_REACH_PX) and half a pixel
-        return _field_px(max_slope, (DEPOSIT_REACH_PX + 0.5) * pitch_rad, pitch_rad)
+        # the deposit's taps beyond the outermost ray (vrr.pointspread.geometric.FIELD_MARGIN_PX)
+        return _field_px(max_slope, FIELD_MARGIN_PX * pitch_rad, pitch_rad)
     return _field_px(*_wave_field_parts(request, poly), pitch_rad)
 
 

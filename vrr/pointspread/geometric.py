@@ -26,7 +26,8 @@ pixel snaps to the grid). :func:`splat` deposits with the Keys cubic convolution
 ``φ(±1) = φ(±2) = 0``, so a ray on a pixel centre, the in-focus delta, stays exact), a
 partition of unity that reproduces quadratics (each ray's weight, centroid and second moment
 are kept exactly: the deposit adds no blur), separable, symmetric, four pixels wide per axis
-(:data:`DEPOSIT_REACH_PX`). Its transfer is flat to third order, so ``K`` approaches what an
+(:data:`DEPOSIT_REACH_PX`; the automatic field keeps the taps within
+:data:`FIELD_MARGIN_PX`). Its transfer is flat to third order, so ``K`` approaches what an
 ideal (sinc) reconstruction gives. The price is small negative lobes (``φ`` dips to −0.074 at
 ``|x| = 4/3``): ``K`` is negative next to a sharp rim or around a sub-pixel blur (−1 % to −16 %
 of the light, the most for a ray midway between pixels), which are the interpolation's
@@ -46,12 +47,20 @@ from vrr.optics.pupil import stiles_crawford_amplitude
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import MAX_RAYS
 
-__all__ = ["DEPOSIT_NEGATIVE_MAX", "DEPOSIT_REACH_PX", "deposit_weights", "geometric_intensity",
-           "grid_size", "jittered_axes", "ray_histogram", "rays_for_blur", "splat"]
+__all__ = ["DEPOSIT_NEGATIVE_MAX", "DEPOSIT_REACH_PX", "FIELD_MARGIN_PX", "deposit_weights",
+           "geometric_intensity", "grid_size", "jittered_axes", "ray_histogram", "rays_for_blur",
+           "splat"]
 
 #: How far a ray's deposit reaches, px: the Keys kernel is non-zero for ``|x| < 2``, so a ray
 #: at ``s`` touches the pixels within 2 of it along each axis (a field needs this margin).
 DEPOSIT_REACH_PX = 2
+#: The automatic field's margin beyond the outermost ray, px. It holds every tap of weight
+#: ``|φ| > 1/16`` (``|φ(1.5)| = 1/16``); the taps 1.5-2 px out, all negative lobes, fall outside
+#: for rays at the rim and are given away (a rim sliver's lobes). A field wide enough for them
+#: (2.5 px) moves the coarse pyramid grid of a plane convolved on a coarse level by one fine
+#: pixel, which alone cost the bundled card 0.7 dB with the bilinear deposit (measured:
+#: 51.07 -> 50.35 dB), so the field stays as it was.
+FIELD_MARGIN_PX = 1.5
 #: The most negative mass one ray's deposit carries, over its weight: 9/32, for a ray midway
 #: between pixels on both axes (per axis the lobes are ``−f(1 − f)/2 = −1/8`` and the main taps
 #: ``9/8`` at ``f = 1/2``; the 2 D deposit is their product, negative where one factor is:

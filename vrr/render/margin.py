@@ -17,8 +17,8 @@ that puts it there), so the largest defocus is ``max(v_near, max_dpt − v_far)`
 A scene at one distance (a chart) still gets the margin a blurred view of it needs. The probe covers
 the frame plus the margin
 found so far, and is repeated until the margin stops growing, so a ground plane that comes
-nearer below the frame is seen as it is. ``margin = ceil(radius / pitch) + 2`` px (the reach of
-the geometric PSF's ray deposit, :data:`vrr.pointspread.geometric.DEPOSIT_REACH_PX`).
+nearer below the frame is seen as it is. ``margin = ceil(radius / pitch) + 1`` px (one pixel for
+the bilinear splat of the geometric PSF).
 
 The margin is capped where simulating the rendered EXR at that blur would exceed vrr's memory
 budget (:func:`vrr.layered.estimate_memory_bytes` against :func:`vrr.memory.budget_bytes`), with
@@ -41,7 +41,6 @@ from vrr.checks import positive
 from vrr.layered import estimate_memory_bytes
 from vrr.layered.planes import blur_angle_rad
 from vrr.memory import budget_bytes
-from vrr.pointspread.geometric import DEPOSIT_REACH_PX
 from vrr.units import ARCMIN_RAD
 
 __all__ = [
@@ -90,13 +89,13 @@ class Margin:
 def margin_px(max_defocus_dpt: float, max_pupil_diameter_mm: float, pitch_arcmin: float) -> int:
     """Margin holding the blur radius of ``max_defocus_dpt`` through a pupil, px.
 
-    ``ceil(blur_angle_rad(p, Δ) / 2 / pitch) + 2`` (see the module notes); 0 for a blur radius
+    ``ceil(blur_angle_rad(p, Δ) / 2 / pitch) + 1`` (see the module notes); 0 for a blur radius
     under half a pixel.
 
     Examples
     --------
     >>> margin_px(9.0, 6.0, 0.5)  # the issue's 6 mm pupil 9 D out of focus: 186 px of blur
-    188
+    187
     """
     pitch = positive(pitch_arcmin, "pitch_arcmin")
     radius_rad = 0.5 * blur_angle_rad(positive(max_pupil_diameter_mm, "max_pupil_diameter_mm"),
@@ -104,7 +103,7 @@ def margin_px(max_defocus_dpt: float, max_pupil_diameter_mm: float, pitch_arcmin
     radius_px = radius_rad / (pitch * ARCMIN_RAD)
     if radius_px < 0.5:  # the blur stays inside its own pixel (and float32 depths' round-off)
         return 0
-    return math.ceil(radius_px - 1e-9) + DEPOSIT_REACH_PX
+    return math.ceil(radius_px - 1e-9) + 1
 
 
 def fitting_margin_px(frame_w: int, frame_h: int, needed_px: int, budget: float) -> int:
