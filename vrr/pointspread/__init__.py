@@ -2,10 +2,11 @@
 
 :func:`psf` gives one PSF (one wavelength); :func:`psf_rgb` one per sRGB channel. Both return
 float64 arrays, odd-sized and square, centred on the middle pixel, summing to 1, in the
-patient's-view orientation; non-negative, but for the small negative lobes of the geometric and
-hybrid methods' ray deposit (at most :data:`~vrr.pointspread.geometric.DEPOSIT_NEGATIVE_MAX` of
+patient's-view orientation; non-negative, but for the small negative lobes of the geometric
+method's ray deposit (at most :data:`~vrr.pointspread.geometric.DEPOSIT_NEGATIVE_MAX` of
 the light; :mod:`vrr.pointspread.geometric`, "The deposit"). Underneath, one frozen
-:class:`PSFRequest` describes each PSF completely; it is the engine's input and its cache key (:func:`compute_psf`).
+:class:`PSFRequest` describes each PSF completely; it is the engine's input and its cache key
+(:func:`compute_psf`).
 
 Modules: :mod:`~vrr.pointspread.api` (the public functions), :mod:`~vrr.pointspread.request`
 (:class:`PSFRequest`, :class:`PSFInfo`), :mod:`~vrr.pointspread.engine` (method, field, memory,
