@@ -101,9 +101,10 @@ def margin_px(scene: CorpusScene, eye) -> int:
     """Overscan the input needs for this scene's focus: the radius of its largest PSF, px.
 
     The largest blur is at the nearest or the farthest surface; its radius is that of the
-    geometric PSF :func:`vrr.simulate` uses there (the PSF's half-size, plus one pixel for the
-    bilinear splat). ``overscan_px="auto"`` would size the margin for any focus in 0-10 D,
-    several times the pixels to render at 4096 spp.
+    geometric PSF :func:`vrr.simulate` uses there (the PSF's half-size, plus one pixel: the ray
+    deposit reaches 2 px beyond a ray, :data:`vrr.pointspread.geometric.DEPOSIT_REACH_PX`).
+    ``overscan_px="auto"`` would size the margin for any focus in 0-10 D, several times the
+    pixels to render at 4096 spp.
     """
     from vrr.layered.pipeline import sharp_vergence_dpt
     from vrr.pointspread import psf
