@@ -15,10 +15,10 @@ from scipy.special import j1
 
 import vrr
 from vrr.pointspread import psf
-from vrr.pointspread.geometric import DEPOSIT_NEGATIVE_MAX, deposit_weights, splat
+from vrr.pointspread.geometric import DEPOSIT_NEGATIVE_MAX, deposit_weights, fine_factor, splat
 from vrr.units import ARCMIN_RAD
 
-#: Moments of the deposit against the rays', relative: float64 round-off over ~1e4 rays.
+#: Moments of the deposit against the moved rays', relative: float64 round-off over ~1e4 rays.
 MOMENT_TOL = 1e-10
 #: Kernel transfer vs the disk's OTF for ν <= 0.2 cycles/px. A box-filtered grating
 #: ``cos(2πνx)`` blurred by the kernel ``K`` is ``K̂(ν)`` times itself (the discrete convolution
@@ -38,20 +38,50 @@ def _moments(image: np.ndarray) -> np.ndarray:
     return np.array([(image * q).sum() for q in (1.0, r, c, r * r, c * c, r * c)])
 
 
-def test_deposit_keeps_weight_centroid_and_second_moment(rng: np.random.Generator) -> None:
-    """A bilinear splat would add ``f(1 − f)`` px² per ray and axis to the second moment."""
-    n = 24
+def _ray_moments(row: np.ndarray, col: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    return np.array([(weight * q).sum() for q in (1.0, row, col, row * row, col * col, row * col)])
+
+
+#: Fields whose deposit uses each fine factor (5, 3, 1: vrr.pointspread.geometric.fine_factor).
+FIELDS_PX = (24, 420, 700)
+
+
+@pytest.mark.parametrize("n", FIELDS_PX)
+def test_deposit_is_keys_at_the_fine_cell_centres(n: int, rng: np.random.Generator) -> None:
+    """The Keys cubic keeps the weight, centroid and second moment of each ray moved to its fine
+    cell's centre exactly; a bilinear splat would add ``f(1 − f)`` px² per ray and axis."""
+    factor = fine_factor(n)
     row, col = rng.uniform(3.0, n - 4.0, (2, 10_000))
     weight = rng.uniform(0.5, 1.5, row.size)
     out = np.zeros(n * n)
     splat(out, row, col, weight, n)
-    rays = np.array([(weight * q).sum()
-                     for q in (1.0, row, col, row * row, col * col, row * col)])
-    np.testing.assert_allclose(_moments(out.reshape(n, n)), rays, rtol=MOMENT_TOL)
+    moved = [np.rint(q * factor) / factor for q in (row, col)]
+    np.testing.assert_allclose(_moments(out.reshape(n, n)), _ray_moments(*moved, weight),
+                               rtol=MOMENT_TOL)
 
 
-def test_ray_on_a_pixel_centre_is_a_delta() -> None:
-    n = 7
+def test_deposit_moves_the_moments_by_the_quantisation(rng: np.random.Generator) -> None:
+    """Against the rays themselves: the weight is exact; the centroid moves by at most half a fine
+    cell, ``1 / (2F)`` px; the variance grows by the quantisation's ``1 / (12 F²)`` px² (offsets
+    uniform over a cell, independent of the ray) up to its sampling spread, four standard
+    deviations of ``2 cov(x, e)``: ``4 · 2 σ_x σ_e / √N``."""
+    n = FIELDS_PX[0]
+    factor = fine_factor(n)
+    row, col = rng.uniform(3.0, n - 4.0, (2, 10_000))
+    weight = np.ones(row.size)
+    out = np.zeros(n * n)
+    splat(out, row, col, weight, n)
+    m = _moments(out.reshape(n, n)) / row.size
+    sigma_e = 1.0 / (factor * math.sqrt(12.0))
+    assert m[0] == pytest.approx(1.0, rel=MOMENT_TOL)
+    for mean, square, q in ((m[1], m[3], row), (m[2], m[4], col)):
+        assert abs(mean - q.mean()) <= 0.5 / factor
+        spread = 8.0 * q.std() * sigma_e / math.sqrt(q.size)
+        assert square - mean**2 - q.var() == pytest.approx(sigma_e**2, abs=spread)
+
+
+@pytest.mark.parametrize("n", FIELDS_PX)
+def test_ray_on_a_pixel_centre_is_a_delta(n: int) -> None:
     out = np.zeros(n * n)
     splat(out, np.array([3.0, 1.0]), np.array([3.0, 5.0]), np.array([2.0, 0.5]), n)
     expected = np.zeros((n, n))

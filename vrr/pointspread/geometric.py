@@ -47,7 +47,8 @@ from vrr.optics.pupil import stiles_crawford_amplitude
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import MAX_RAYS
 
-__all__ = ["DEPOSIT_NEGATIVE_MAX", "DEPOSIT_REACH_PX", "FIELD_MARGIN_PX", "deposit_weights",
+__all__ = ["DEPOSIT_NEGATIVE_MAX", "DEPOSIT_REACH_PX", "FIELD_MARGIN_PX", "FINE_CELLS_MAX",
+           "deposit_weights", "fine_bin", "fine_factor", "fine_histogram", "fine_reduce",
            "geometric_intensity", "grid_size", "jittered_axes", "ray_histogram", "rays_for_blur",
            "splat"]
 
@@ -67,9 +68,9 @@ FIELD_MARGIN_PX = 1.5
 #: ``9/8`` at ``f = 1/2``; the 2 D deposit is their product, negative where one factor is:
 #: ``2 · 9/8 · 1/8``). A sum of rays' deposits is at most this negative over its sum.
 DEPOSIT_NEGATIVE_MAX = 9.0 / 32.0
-#: Rays deposited at once: the sixteen taps' temporaries stay small and are reused (a fresh
-#: 8 MB temporary per operation on 10⁶ rays made the deposit twice as slow, measured).
-_RAYS_PER_DEPOSIT = 1 << 15
+#: The most cells of the deposit's fine histogram (:func:`fine_factor`): 32 MB of float64,
+#: and the filter's work stays below the bincount's over 10⁶ rays.
+FINE_CELLS_MAX = 1 << 22
 #: Rows of the sample grid processed at once (bounds the working memory to ~100 MB).
 _ROWS_PER_CHUNK = 512
 
@@ -132,7 +133,7 @@ def ray_histogram(
     intensity. Returns the ``[s_y, s_x]`` histogram, the total weight traced and the ray count.
     """
     radius = poly.radius_mm
-    histogram = np.zeros(n_px * n_px, dtype=np.float64)
+    fine = fine_histogram(n_px)
     centre = n_px // 2
     total = 0.0
     rays = 0
@@ -153,9 +154,9 @@ def ray_histogram(
             weight = np.ones(int(inside.sum()))
         rays += weight.size
         total += float(weight.sum())
-        splat(histogram, centre + gy[inside] / pitch_rad, centre + gx[inside] / pitch_rad,
-              weight, n_px)
-    return histogram.reshape(n_px, n_px), total, rays
+        fine_bin(fine, centre + gy[inside] / pitch_rad, centre + gx[inside] / pitch_rad,
+                 weight, n_px)
+    return fine_reduce(fine, n_px), total, rays
 
 
 def rays_for_blur(max_slope_rad: float, pitch_rad: float, *, minimum: int, per_pixel: float) -> int:
@@ -180,40 +181,76 @@ def deposit_weights(frac: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
         -0.5 * f * f * g
 
 
+def fine_factor(n: int) -> int:
+    """Fine cells per pixel and axis of the deposit's histogram for an ``n × n`` field (odd).
+
+    The largest of 5, 3, 1 whose fine field, ``((n + 3) F)²`` cells, holds at most
+    :data:`FINE_CELLS_MAX`: 5 up to 406 px fields, 3 up to 679 px, then 1 (a nearest-pixel
+    deposit, whose added 1/12 px² is still half the bilinear one's, under a PSF that wide).
+    """
+    for factor in (5, 3):
+        if ((n + 3) * factor) ** 2 <= FINE_CELLS_MAX:
+            return factor
+    return 1
+
+
+def fine_histogram(n: int) -> np.ndarray:
+    """An empty fine histogram for an ``n × n`` field (:func:`fine_bin`, :func:`fine_reduce`)."""
+    side = (n + 3) * fine_factor(n)
+    return np.zeros(side * side)
+
+
+def fine_bin(fine: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray,
+             n: int) -> None:
+    """Add each ray's weight to its nearest fine cell of ``fine`` (one :func:`numpy.bincount`).
+
+    Fine cell ``i`` along an axis is centred at pixel position ``(i − 2F) / F``; cells from
+    2 px before the field to 2 px past it are kept (a ray farther out deposits nothing on it).
+    """
+    factor = fine_factor(n)
+    side = (n + 3) * factor
+    r = np.rint(row * factor) + 2 * factor
+    c = np.rint(col * factor) + 2 * factor
+    keep = (r >= 0) & (r < side) & (c >= 0) & (c < side)
+    if not keep.all():
+        r, c, weight = r[keep], c[keep], weight[keep]
+    fine += np.bincount(r.astype(np.int64) * side + c.astype(np.int64), weight,
+                        minlength=side * side)
+
+
+def _reduce_rows(fine: np.ndarray, n: int, factor: int) -> np.ndarray:
+    # a fine cell ``b`` of block ``k + 2`` is a ray at pixel position ``k + b / F``: its Keys
+    # taps go to pixels k - 1 .. k + 2 (deposit_weights), so pixel m gathers tap t of block
+    # m + 3 - t
+    blocks = fine.reshape(n + 3, factor, fine.shape[1])
+    taps = np.array(deposit_weights(np.arange(factor) / factor))  # (4, F)
+    gathered = np.tensordot(taps, blocks, axes=([1], [1]))  # (4, n + 3, columns)
+    return sum(gathered[t, 3 - t : 3 - t + n] for t in range(4))
+
+
+def fine_reduce(fine: np.ndarray, n: int) -> np.ndarray:
+    """The ``n × n`` deposit of a fine histogram: the separable Keys filter at the fine cells'
+    offsets, along rows then columns."""
+    factor = fine_factor(n)
+    side = (n + 3) * factor
+    rows = _reduce_rows(fine.reshape(side, side), n, factor)
+    return np.ascontiguousarray(_reduce_rows(rows.T, n, factor).T)
+
+
 def splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray, n: int) -> None:
     """Deposit ``weight`` at fractional pixel positions into the flat ``n × n`` ``out``.
 
-    Each ray's weight goes to the 4 × 4 pixels around it with the separable Keys cubic
-    weights :func:`deposit_weights` (why this kernel: the module docstring, "The deposit").
+    Each ray goes to the nearest cell of a field :func:`fine_factor` ``F`` times finer
+    (:func:`fine_bin`), then the fine histogram is filtered onto the pixels with the separable
+    Keys cubic weights :func:`deposit_weights` at the fine cells' offsets (:func:`fine_reduce`;
+    why this kernel: the module docstring, "The deposit"). That is the Keys deposit of each ray
+    moved to its fine cell's centre, by at most ``1 / (2F)`` px per axis: one bincount over
+    the rays and ``4 F`` taps per pixel and axis, instead of sixteen bincounts over the rays.
     Hand-written on purpose: scipy and scikit-image interpolate *from* a grid
-    (``map_coordinates``), none scatters weighted samples *onto* one. Sixteen
-    :func:`numpy.bincount` calls on flat indices per chunk of rays (:data:`_RAYS_PER_DEPOSIT`, or
-    the padded field's pixel count if larger) do it, about as fast as the bilinear splat's four
-    on whole arrays.
+    (``map_coordinates``), none scatters weighted samples *onto* one.
 
-    Deposits into a histogram padded by three pixels on each side (so every tap of a ray whose
-    deposit reaches the field is a valid index without per-tap masks), then drops the padding:
-    a ray near the field's edge gives the part of its deposit that falls outside away.
+    A ray near the field's edge gives the part of its deposit that falls outside away.
     """
-    pad = DEPOSIT_REACH_PX + 1
-    width = n + 2 * pad
-    size = width * width
-    padded = np.zeros(size)
-    # at least as many rays per chunk as the padded field has pixels: the sixteen passes over
-    # the field then never cost more than those over the rays
-    chunk = max(_RAYS_PER_DEPOSIT, size)
-    for start in range(0, row.size, chunk):
-        rows, cols = row[start : start + chunk], col[start : start + chunk]
-        w = weight[start : start + chunk]
-        r0, c0 = np.floor(rows), np.floor(cols)
-        keep = (r0 > -pad) & (r0 < n + pad - 2) & (c0 > -pad) & (c0 < n + pad - 2)
-        if not keep.all():
-            r0, c0, rows, cols, w = r0[keep], c0[keep], rows[keep], cols[keep], w[keep]
-        # flat index of the tap (k - 1, k - 1) of a ray at (k + f) along each axis
-        base = (r0.astype(np.int64) + pad - 1) * width + (c0.astype(np.int64) + pad - 1)
-        along_cols = deposit_weights(cols - c0)
-        for i, w_row in enumerate(deposit_weights(rows - r0)):
-            w_row = w_row * w
-            for j, w_col in enumerate(along_cols):
-                padded += np.bincount(base + (i * width + j), w_row * w_col, minlength=size)
-    out += padded.reshape(width, width)[pad:-pad, pad:-pad].ravel()
+    fine = fine_histogram(n)
+    fine_bin(fine, row, col, weight, n)
+    out += fine_reduce(fine, n).ravel()
