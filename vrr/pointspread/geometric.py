@@ -35,6 +35,14 @@ sharpening, not light, and stay in the kernel. Against an independent reference 
 convolved with box-filtered text and 1/f noise at 16× resolution, then box-averaged; disk radii
 0-5 px) the Keys deposit gains 1.5-6 dB PSNR over the bilinear one on every case
 (docs/guide/psf-accuracy.md, "The ray deposit").
+
+To cost one :func:`numpy.bincount` over the rays rather than sixteen, each ray is first moved
+to the nearest cell of a field ``F`` times finer (:func:`fine_factor`: 5, 3 or 1, odd so that
+every pixel centre is a cell centre and the delta stays exact), and the fine histogram is
+filtered onto the pixels with the Keys weights at the cells' offsets (:func:`fine_reduce`).
+The weight stays exact; a ray moves by at most ``1 / (2F)`` px per axis, which adds
+``1 / (12 F²)`` px² of variance (0.0033 at ``F = 5``, against the bilinear deposit's 1/6); the
+deposit then costs less than the bilinear one (four bincounts) on every field size.
 """
 
 from __future__ import annotations
