@@ -6,10 +6,43 @@ sign chain is stated in :mod:`vrr.pointspread`), weighted by the apodisation's i
 cell gets one sample, jittered by a random offset per column (x) and per row (y). That keeps
 the samples on a (jittered) tensor grid, so the slopes are two small matrix products
 (:class:`vrr.pointspread.polynomial.TensorPolynomial`) rather than a per-ray Zernike sum, while the
-jitter breaks the moiré a regular lattice makes against the pixel grid. Rays are splatted
-bilinearly (each ray's weight shared among the four nearest pixel centres) with
-:func:`numpy.bincount`. Cells whose jittered sample falls outside the pupil are dropped
-(Barsky 2004, "Vision-realistic rendering", sec. 5.3, the object-space PSF).
+jitter breaks the moiré a regular lattice makes against the pixel grid. Cells whose jittered
+sample falls outside the pupil are dropped (Barsky 2004, "Vision-realistic rendering",
+sec. 5.3, the object-space PSF).
+
+The deposit
+-----------
+The PSF is a kernel for pixel images: vrr blurs an image whose pixels are box averages of the
+scene, ``I[j] = (S ⊗ box)(j)``, by the discrete sum ``V[i] = Σ_j I[j] K[i − j]``, while the
+eye's image is ``(S ⊗ box ⊗ P)(i)`` with ``P`` the continuous PSF. Reconstruct ``S ⊗ box``
+between the pixel centres with an interpolating kernel ``φ``, ``(S ⊗ box)(y) ≈ Σ_j I[j] φ(y − j)``;
+then ``(S ⊗ box ⊗ P)(i) ≈ Σ_j I[j] (φ ⊗ P)(i − j)``, so ``K[m] = (φ ⊗ P)(m)``, and for rays
+``P = Σ_r w_r δ(s − s_r)`` that is each ray's weight deposited as ``w_r φ(m − s_r)``. The
+deposit *is* the reconstruction of the input: a bilinear deposit interpolates the input
+linearly, whose transfer ``sinc²(f)`` blurs a sharp texture (an added variance of 1/6 px² per
+axis); nearest-pixel deposit is a box reconstruction (``sinc(f)``, and a blur narrower than a
+pixel snaps to the grid). :func:`splat` deposits with the Keys cubic convolution kernel
+(``a = −1/2``; Keys 1981, IEEE TASSP 29(6), 1153-1160): interpolating (``φ(0) = 1``,
+``φ(±1) = φ(±2) = 0``, so a ray on a pixel centre, the in-focus delta, stays exact), a
+partition of unity that reproduces quadratics (each ray's weight, centroid and second moment
+are kept exactly: the deposit adds no blur), separable, symmetric, four pixels wide per axis
+(:data:`DEPOSIT_REACH_PX`; the automatic field keeps the taps within
+:data:`FIELD_MARGIN_PX`). Its transfer is flat to third order, so ``K`` approaches what an
+ideal (sinc) reconstruction gives. The price is small negative lobes (``φ`` dips to −0.074 at
+``|x| = 4/3``): ``K`` is negative next to a sharp rim or around a sub-pixel blur (−1 % to −16 %
+of the light, the most for a ray midway between pixels), which are the interpolation's
+sharpening, not light, and stay in the kernel. Against an independent reference (a disk PSF
+convolved with box-filtered text and 1/f noise at 16× resolution, then box-averaged; disk radii
+0-5 px) the Keys deposit gains 1.5-6 dB PSNR over the bilinear one on every case
+(docs/guide/psf-accuracy.md, "The ray deposit").
+
+To cost one :func:`numpy.bincount` over the rays rather than sixteen, each ray is first moved
+to the nearest cell of a field ``F`` times finer (:func:`fine_factor`: 5, 3 or 1, odd so that
+every pixel centre is a cell centre and the delta stays exact), and the fine histogram is
+filtered onto the pixels with the Keys weights at the cells' offsets (:func:`fine_reduce`).
+The weight stays exact; a ray moves by at most ``1 / (2F)`` px per axis, which adds
+``1 / (12 F²)`` px² of variance (0.0033 at ``F = 5``, against the bilinear deposit's 1/6); the
+deposit then costs less than the bilinear one (four bincounts) on every field size.
 """
 
 from __future__ import annotations
@@ -22,9 +55,30 @@ from vrr.optics.pupil import stiles_crawford_amplitude
 from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import MAX_RAYS
 
-__all__ = ["geometric_intensity", "grid_size", "jittered_axes", "ray_histogram", "rays_for_blur",
+__all__ = ["DEPOSIT_NEGATIVE_MAX", "DEPOSIT_REACH_PX", "FIELD_MARGIN_PX", "FINE_CELLS_MAX",
+           "deposit_weights", "fine_bin", "fine_factor", "fine_histogram", "fine_reduce",
+           "geometric_intensity", "grid_size", "jittered_axes", "ray_histogram", "rays_for_blur",
            "splat"]
 
+#: How far a ray's deposit reaches, px: the Keys kernel is non-zero for ``|x| < 2``, so a ray
+#: at ``s`` touches the pixels within 2 of it along each axis (the splat pads by one more; the
+#: automatic field is narrower, :data:`FIELD_MARGIN_PX`).
+DEPOSIT_REACH_PX = 2
+#: The automatic field's margin beyond the outermost ray, px. It holds every tap of weight
+#: ``|φ| > 1/16`` (``|φ(1.5)| = 1/16``); the taps 1.5-2 px out, all negative lobes, fall outside
+#: for rays at the rim and are given away (a rim sliver's lobes). A field wide enough for them
+#: (2.5 px) moves the coarse pyramid grid of a plane convolved on a coarse level by one fine
+#: pixel, which alone cost the bundled card 0.7 dB with the bilinear deposit (measured:
+#: 51.07 -> 50.35 dB), so the field stays as it was.
+FIELD_MARGIN_PX = 1.5
+#: The most negative mass one ray's deposit carries, over its weight: 9/32, for a ray midway
+#: between pixels on both axes (per axis the lobes are ``−f(1 − f)/2 = −1/8`` and the main taps
+#: ``9/8`` at ``f = 1/2``; the 2 D deposit is their product, negative where one factor is:
+#: ``2 · 9/8 · 1/8``). A sum of rays' deposits is at most this negative over its sum.
+DEPOSIT_NEGATIVE_MAX = 9.0 / 32.0
+#: The most cells of the deposit's fine histogram (:func:`fine_factor`): 32 MB of float64,
+#: and the filter's work stays below the bincount's over 10⁶ rays.
+FINE_CELLS_MAX = 1 << 22
 #: Rows of the sample grid processed at once (bounds the working memory to ~100 MB).
 _ROWS_PER_CHUNK = 512
 
@@ -87,7 +141,7 @@ def ray_histogram(
     intensity. Returns the ``[s_y, s_x]`` histogram, the total weight traced and the ray count.
     """
     radius = poly.radius_mm
-    histogram = np.zeros(n_px * n_px, dtype=np.float64)
+    fine = fine_histogram(n_px)
     centre = n_px // 2
     total = 0.0
     rays = 0
@@ -108,9 +162,9 @@ def ray_histogram(
             weight = np.ones(int(inside.sum()))
         rays += weight.size
         total += float(weight.sum())
-        splat(histogram, centre + gy[inside] / pitch_rad, centre + gx[inside] / pitch_rad,
-              weight, n_px)
-    return histogram.reshape(n_px, n_px), total, rays
+        fine_bin(fine, centre + gy[inside] / pitch_rad, centre + gx[inside] / pitch_rad,
+                 weight, n_px)
+    return fine_reduce(fine, n_px), total, rays
 
 
 def rays_for_blur(max_slope_rad: float, pitch_rad: float, *, minimum: int, per_pixel: float) -> int:
@@ -122,32 +176,89 @@ def rays_for_blur(max_slope_rad: float, pitch_rad: float, *, minimum: int, per_p
     return int(min(MAX_RAYS, max(minimum, per_pixel * disk_px)))
 
 
-def splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray, n: int) -> None:
-    """Add ``weight`` bilinearly at fractional pixel positions into the flat ``n × n`` ``out``.
+def deposit_weights(frac: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Keys cubic (``a = −1/2``) weights of the pixels ``k − 1, k, k + 1, k + 2`` for a ray at
+    ``k + frac`` (``0 <= frac < 1``): ``φ(1 + f), φ(f), φ(1 − f), φ(2 − f)``.
 
-    Hand-written on purpose: scipy and scikit-image interpolate *from* a grid
-    (``map_coordinates``), none scatters weighted samples *onto* one bilinearly. Four
-    :func:`numpy.bincount` calls on flat indices do it in about 10 ms per 10⁶ rays
-    (``np.add.at`` is as fast in numpy 2, slower in numpy 1).
-
-    Splats into a histogram padded by one pixel on each side (so the four neighbours of any ray
-    in the field are valid indices without per-corner masks), then drops the padding: a ray
-    within a pixel of the field's edge gives the part of its weight that falls outside away.
+    They sum to 1 and reproduce ``x`` and ``x²`` (``Σ_t w_t (t − f)^p = 0`` for ``p = 1, 2``);
+    at ``frac = 0`` they are ``(0, 1, 0, 0)``.
     """
-    r0 = np.floor(row)
-    c0 = np.floor(col)
-    fr = row - r0
-    fc = col - c0
-    keep = (r0 >= -1) & (r0 < n) & (c0 >= -1) & (c0 < n)
+    f = frac
+    g = 1.0 - f
+    return -0.5 * f * g * g, 1.0 + f * f * (1.5 * f - 2.5), f * (0.5 + f * (2.0 - 1.5 * f)), \
+        -0.5 * f * f * g
+
+
+def fine_factor(n: int) -> int:
+    """Fine cells per pixel and axis of the deposit's histogram for an ``n × n`` field (odd).
+
+    The largest of 5, 3, 1 whose fine field, ``((n + 3) F)²`` cells, holds at most
+    :data:`FINE_CELLS_MAX`: 5 up to 406 px fields, 3 up to 679 px, then 1 (a nearest-pixel
+    deposit, whose added 1/12 px² is still half the bilinear one's, under a PSF that wide).
+    """
+    for factor in (5, 3):
+        if ((n + 3) * factor) ** 2 <= FINE_CELLS_MAX:
+            return factor
+    return 1
+
+
+def fine_histogram(n: int) -> np.ndarray:
+    """An empty fine histogram for an ``n × n`` field (:func:`fine_bin`, :func:`fine_reduce`)."""
+    side = (n + 3) * fine_factor(n)
+    return np.zeros(side * side)
+
+
+def fine_bin(fine: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray,
+             n: int) -> None:
+    """Add each ray's weight to its nearest fine cell of ``fine`` (one :func:`numpy.bincount`).
+
+    Fine cell ``i`` along an axis is centred at pixel position ``(i − 2F) / F``; cells from
+    2 px before the field to 2 px past it are kept (a ray farther out deposits nothing on it).
+    """
+    factor = fine_factor(n)
+    side = (n + 3) * factor
+    r = np.rint(row * factor) + 2 * factor
+    c = np.rint(col * factor) + 2 * factor
+    keep = (r >= 0) & (r < side) & (c >= 0) & (c < side)
     if not keep.all():
-        r0, c0, fr, fc, weight = r0[keep], c0[keep], fr[keep], fc[keep], weight[keep]
-    width = n + 2
-    index = (r0.astype(np.int64) + 1) * width + (c0.astype(np.int64) + 1)
-    size = width * width + width + 2
-    wr1 = weight * fr
-    wr0 = weight - wr1
-    padded = np.bincount(index, wr0 * (1.0 - fc), minlength=size)
-    padded += np.bincount(index + 1, wr0 * fc, minlength=size)
-    padded += np.bincount(index + width, wr1 * (1.0 - fc), minlength=size)
-    padded += np.bincount(index + width + 1, wr1 * fc, minlength=size)
-    out += padded[: width * width].reshape(width, width)[1:-1, 1:-1].ravel()
+        r, c, weight = r[keep], c[keep], weight[keep]
+    fine += np.bincount(r.astype(np.int64) * side + c.astype(np.int64), weight,
+                        minlength=side * side)
+
+
+def _reduce_rows(fine: np.ndarray, n: int, factor: int) -> np.ndarray:
+    # a fine cell ``b`` of block ``k + 2`` is a ray at pixel position ``k + b / F``: its Keys
+    # taps go to pixels k - 1 .. k + 2 (deposit_weights), so pixel m gathers tap t of block
+    # m + 3 - t
+    blocks = fine.reshape(n + 3, factor, fine.shape[1])
+    taps = np.array(deposit_weights(np.arange(factor) / factor))  # (4, F)
+    gathered = np.tensordot(taps, blocks, axes=([1], [1]))  # (4, n + 3, columns)
+    return sum(gathered[t, 3 - t : 3 - t + n] for t in range(4))
+
+
+def fine_reduce(fine: np.ndarray, n: int) -> np.ndarray:
+    """The ``n × n`` deposit of a fine histogram: the separable Keys filter at the fine cells'
+    offsets, along rows then columns."""
+    factor = fine_factor(n)
+    side = (n + 3) * factor
+    rows = _reduce_rows(fine.reshape(side, side), n, factor)
+    return np.ascontiguousarray(_reduce_rows(rows.T, n, factor).T)
+
+
+def splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray, n: int) -> None:
+    """Deposit ``weight`` at fractional pixel positions into the flat ``n × n`` ``out``.
+
+    Each ray goes to the nearest cell of a field :func:`fine_factor` ``F`` times finer
+    (:func:`fine_bin`), then the fine histogram is filtered onto the pixels with the separable
+    Keys cubic weights :func:`deposit_weights` at the fine cells' offsets (:func:`fine_reduce`;
+    why this kernel: the module docstring, "The deposit"). That is the Keys deposit of each ray
+    moved to its fine cell's centre, by at most ``1 / (2F)`` px per axis: one bincount over
+    the rays and ``4 F`` taps per pixel and axis, instead of sixteen bincounts over the rays.
+    Hand-written on purpose: scipy and scikit-image interpolate *from* a grid
+    (``map_coordinates``), none scatters weighted samples *onto* one.
+
+    A ray near the field's edge gives the part of its deposit that falls outside away.
+    """
+    fine = fine_histogram(n)
+    fine_bin(fine, row, col, weight, n)
+    out += fine_reduce(fine, n).ravel()
