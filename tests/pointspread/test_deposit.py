@@ -15,7 +15,13 @@ from scipy.special import j1
 
 import vrr
 from vrr.pointspread import psf
-from vrr.pointspread.geometric import DEPOSIT_NEGATIVE_MAX, deposit_weights, fine_factor, splat
+from vrr.pointspread.geometric import (
+    DEPOSIT_NEGATIVE_MAX,
+    deposit_weights,
+    fine_cells,
+    fine_factor,
+    splat,
+)
 from vrr.units import ARCMIN_RAD
 
 #: Moments of the deposit against the moved rays', relative: float64 round-off over ~1e4 rays.
@@ -49,22 +55,24 @@ FIELDS_PX = (24, 420, 700)
 @pytest.mark.parametrize("n", FIELDS_PX)
 def test_deposit_is_keys_at_the_fine_cell_centres(n: int, rng: np.random.Generator) -> None:
     """The Keys cubic keeps the weight, centroid and second moment of each ray moved to its fine
-    cell's centre exactly; a bilinear splat would add ``f(1 − f)`` px² per ray and axis."""
+    cell's centre (:func:`fine_cells`) exactly; a bilinear splat would add ``f(1 − f)`` px² per
+    ray and axis."""
     factor = fine_factor(n)
     row, col = rng.uniform(3.0, n - 4.0, (2, 10_000))
     weight = rng.uniform(0.5, 1.5, row.size)
     out = np.zeros(n * n)
     splat(out, row, col, weight, n)
-    moved = [np.rint(q * factor) / factor for q in (row, col)]
+    moved = [fine_cells(q, factor, axis) / factor for axis, q in enumerate((row, col))]
     np.testing.assert_allclose(_moments(out.reshape(n, n)), _ray_moments(*moved, weight),
                                rtol=MOMENT_TOL)
 
 
-def test_deposit_moves_the_moments_by_the_quantisation(rng: np.random.Generator) -> None:
-    """Against the rays themselves: the weight is exact; the centroid moves by at most half a fine
-    cell, ``1 / (2F)`` px; the variance grows by the quantisation's ``1 / (12 F²)`` px² (offsets
-    uniform over a cell, independent of the ray) up to its sampling spread, four standard
-    deviations of ``2 cov(x, e)``: ``4 · 2 σ_x σ_e / √N``."""
+def test_deposit_keeps_the_moments_of_the_rays_on_average(rng: np.random.Generator) -> None:
+    """Against the rays themselves: the weight is exact; the dithered rounding's error
+    ``e = ⌊yF + u⌋ / F − y`` has mean 0 and mean square ``1 / (6F²)`` over offsets uniform in a
+    cell, so the centroid and the variance agree up to its sampling spread (four standard
+    deviations over ``N`` rays: ``4 σ_e / √N``; for the variance ``2 cov(y, e)`` and the spread
+    of ``e²`` too)."""
     n = FIELDS_PX[0]
     factor = fine_factor(n)
     row, col = rng.uniform(3.0, n - 4.0, (2, 10_000))
@@ -72,12 +80,29 @@ def test_deposit_moves_the_moments_by_the_quantisation(rng: np.random.Generator)
     out = np.zeros(n * n)
     splat(out, row, col, weight, n)
     m = _moments(out.reshape(n, n)) / row.size
-    sigma_e = 1.0 / (factor * math.sqrt(12.0))
+    sigma_e = 1.0 / (factor * math.sqrt(6.0))
+    root_n = math.sqrt(row.size)
     assert m[0] == pytest.approx(1.0, rel=MOMENT_TOL)
     for mean, square, q in ((m[1], m[3], row), (m[2], m[4], col)):
-        assert abs(mean - q.mean()) <= 0.5 / factor
-        spread = 8.0 * q.std() * sigma_e / math.sqrt(q.size)
+        assert mean == pytest.approx(q.mean(), abs=4.0 * sigma_e / root_n)
+        spread = 4.0 * (2.0 * q.std() * sigma_e + sigma_e**2) / root_n
         assert square - mean**2 - q.var() == pytest.approx(sigma_e**2, abs=spread)
+
+
+@pytest.mark.parametrize("n", FIELDS_PX)
+def test_a_pure_shift_keeps_its_centroid(n: int) -> None:
+    """Every ray at one position (a tilted, in-focus eye: 2.29 and 4.58 px off centre): the
+    dither keeps the centroid to its discrepancy, where rounding to the nearest cell moved it
+    with every ray (2.29 → 2.20 px at ``F = 5``)."""
+    centre = n // 2
+    rays = 100_000
+    row = np.full(rays, centre + 2.29)
+    col = np.full(rays, centre - 4.58)
+    out = np.zeros(n * n)
+    splat(out, row, col, np.ones(rays), n)
+    m = _moments(out.reshape(n, n)) / rays
+    assert m[1] == pytest.approx(centre + 2.29, abs=1e-3)
+    assert m[2] == pytest.approx(centre - 4.58, abs=1e-3)
 
 
 @pytest.mark.parametrize("n", FIELDS_PX)

@@ -16,15 +16,14 @@ from scipy.ndimage import gaussian_filter
 
 import vrr
 from vrr.pointspread import psf
-from vrr.pointspread.geometric import fine_factor
 
 ARCMIN = math.pi / (180 * 60)
 #: Expected tilt shift: slope 2 c / R = 2/3 mrad at 0.5′ per pixel.
 TILT_SHIFT_PX = (2.0 / 3.0 * 1e-3) / (0.5 * ARCMIN)
-#: Geometric centroid: the ray deposit keeps the first moment of each ray moved to its fine
-#: cell's centre exactly, and a pure tilt moves every ray alike, so the centroid is off by that
-#: move, at most half a fine cell (vrr.pointspread.geometric.fine_factor), plus round-off.
-GEOMETRIC_CENTROID_ROUNDOFF_PX = 1e-6
+#: Geometric centroid: the ray deposit rounds each ray to a fine cell with a dither, unbiased
+#: over the rays (vrr.pointspread.geometric.fine_cells); a pure tilt puts every ray at one
+#: position, and the dither's discrepancy over ~10⁶ rays leaves well under 1e-3 px.
+GEOMETRIC_CENTROID_TOL_PX = 1e-3
 #: Wave centroid: box-integrated pixels sampled below the OTF's cut-off alias, which biases the
 #: discrete centroid by a few hundredths of a pixel (0.04 px measured at 6 mm); a wrong sign or
 #: a wrong scale would be off by whole pixels.
@@ -50,9 +49,7 @@ def _centroid(image: np.ndarray) -> tuple[float, float]:
 def test_x_tilt_moves_the_point_to_the_patients_left(method: str) -> None:
     image = psf(vrr.Wavefront({2: 1.0}, 6.0), method=method)
     dx, dy = _centroid(image)
-    tol = WAVE_CENTROID_TOL_PX
-    if method == "geometric":
-        tol = 0.5 / fine_factor(image.shape[0]) + GEOMETRIC_CENTROID_ROUNDOFF_PX
+    tol = WAVE_CENTROID_TOL_PX if method == "wave" else GEOMETRIC_CENTROID_TOL_PX
     assert dx == pytest.approx(-TILT_SHIFT_PX, abs=tol)
     assert TILT_SHIFT_PX == pytest.approx(4.58, abs=0.01)
     assert dy == pytest.approx(0.0, abs=CROSS_CENTROID_TOL_PX)
@@ -62,9 +59,7 @@ def test_x_tilt_moves_the_point_to_the_patients_left(method: str) -> None:
 def test_y_tilt_moves_the_point_up(method: str) -> None:
     image = psf(vrr.Wavefront({1: 1.0}, 6.0), method=method)
     dx, dy = _centroid(image)
-    tol = WAVE_CENTROID_TOL_PX
-    if method == "geometric":
-        tol = 0.5 / fine_factor(image.shape[0]) + GEOMETRIC_CENTROID_ROUNDOFF_PX
+    tol = WAVE_CENTROID_TOL_PX if method == "wave" else GEOMETRIC_CENTROID_TOL_PX
     assert dy == pytest.approx(-TILT_SHIFT_PX, abs=tol)
     assert dx == pytest.approx(0.0, abs=CROSS_CENTROID_TOL_PX)
 

@@ -37,12 +37,17 @@ convolved with box-filtered text and 1/f noise at 16× resolution, then box-aver
 (docs/guide/psf-accuracy.md, "The ray deposit").
 
 To cost one :func:`numpy.bincount` over the rays rather than sixteen, each ray is first moved
-to the nearest cell of a field ``F`` times finer (:func:`fine_factor`: 5, 3 or 1, odd so that
-every pixel centre is a cell centre and the delta stays exact), and the fine histogram is
-filtered onto the pixels with the Keys weights at the cells' offsets (:func:`fine_reduce`).
-The weight stays exact; a ray moves by at most ``1 / (2F)`` px per axis, which adds
-``1 / (12 F²)`` px² of variance (0.0033 at ``F = 5``, against the bilinear deposit's 1/6); the
-deposit then costs less than the bilinear one (four bincounts) on every field size.
+to a cell of a field ``F`` times finer (:func:`fine_factor`: 5, 3 or 1, odd so that every pixel
+centre is a cell centre and the delta stays exact), and the fine histogram is filtered onto the
+pixels with the Keys weights at the cells' offsets (:func:`fine_reduce`). The move rounds with a
+dither (:func:`fine_cells`): ray ``i`` at fine position ``y`` goes to cell ``⌊y + u_i⌋``, with
+``u_i`` a low-discrepancy sequence over ``[0, 1)``, so over the rays it is unbiased. Rounding to
+the nearest cell instead moved a pure tilt's centroid with every ray, by up to ``1 / (2F)`` px
+(2.29 → 2.20 px at ``F = 5``, against the ray-traced eye's 2.29). The weight stays exact, the
+centroid is kept to the sequence's discrepancy (``O(log N / N)``), and each ray's variance grows
+by ``f (1 − f) / F²`` (``f`` its fraction of a cell; ``1 / (6 F²)`` = 0.0067 px² on average at
+``F = 5``, against the bilinear deposit's 1/6); the deposit then costs less than the bilinear
+one (four bincounts) on every field size.
 """
 
 from __future__ import annotations
@@ -56,9 +61,9 @@ from vrr.pointspread.polynomial import TensorPolynomial
 from vrr.pointspread.request import MAX_RAYS
 
 __all__ = ["DEPOSIT_NEGATIVE_MAX", "DEPOSIT_REACH_PX", "FIELD_MARGIN_PX", "FINE_CELLS_MAX",
-           "deposit_weights", "fine_bin", "fine_factor", "fine_histogram", "fine_reduce",
-           "geometric_intensity", "grid_size", "jittered_axes", "ray_histogram", "rays_for_blur",
-           "splat"]
+           "deposit_weights", "fine_bin", "fine_cells", "fine_factor", "fine_histogram",
+           "fine_reduce", "geometric_intensity", "grid_size", "jittered_axes", "ray_histogram",
+           "rays_for_blur", "splat"]
 
 #: How far a ray's deposit reaches, px: the Keys kernel is non-zero for ``|x| < 2``, so a ray
 #: at ``s`` touches the pixels within 2 of it along each axis (the splat pads by one more; the
@@ -79,6 +84,9 @@ DEPOSIT_NEGATIVE_MAX = 9.0 / 32.0
 #: The most cells of the deposit's fine histogram (:func:`fine_factor`): 32 MB of float64,
 #: and the filter's work stays below the bincount's over 10⁶ rays.
 FINE_CELLS_MAX = 1 << 22
+#: The R2 sequence's steps ``1/g, 1/g²`` (``g`` the plastic number, the real root of
+#: ``g³ = g + 1``): the rows' and the columns' dither (:func:`fine_cells`).
+_DITHER_STEPS = (0.7548776662466927, 0.5698402909980532)
 #: Rows of the sample grid processed at once (bounds the working memory to ~100 MB).
 _ROWS_PER_CHUNK = 512
 
@@ -208,17 +216,30 @@ def fine_histogram(n: int) -> np.ndarray:
     return np.zeros(side * side)
 
 
+def fine_cells(position: np.ndarray, factor: int, sequence: int) -> np.ndarray:
+    """Fine cell index of each ray along one axis: ``⌊position · F + u_i⌋`` for ray ``i``.
+
+    ``u_i = frac(1/2 + i α)``, with ``α`` the R2 sequence's step for this axis (``sequence`` 0
+    or 1; Roberts 2018, "The unreasonable effectiveness of quasirandom sequences"): a dither
+    whose mean over ``N`` rays is ``1/2`` to ``O(log N / N)``, so a cell's index is the position
+    on average, while a ray on a cell centre (an integer ``position · F``) stays on it.
+    """
+    u = np.modf(0.5 + _DITHER_STEPS[sequence] * np.arange(position.size, dtype=np.float64))[0]
+    return np.floor(position * factor + u)
+
+
 def fine_bin(fine: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray,
              n: int) -> None:
-    """Add each ray's weight to its nearest fine cell of ``fine`` (one :func:`numpy.bincount`).
+    """Add each ray's weight to its dithered fine cell of ``fine`` (:func:`fine_cells`; one
+    :func:`numpy.bincount`).
 
     Fine cell ``i`` along an axis is centred at pixel position ``(i − 2F) / F``; cells from
     2 px before the field to 2 px past it are kept (a ray farther out deposits nothing on it).
     """
     factor = fine_factor(n)
     side = (n + 3) * factor
-    r = np.rint(row * factor) + 2 * factor
-    c = np.rint(col * factor) + 2 * factor
+    r = fine_cells(row, factor, 0) + 2 * factor
+    c = fine_cells(col, factor, 1) + 2 * factor
     keep = (r >= 0) & (r < side) & (c >= 0) & (c < side)
     if not keep.all():
         r, c, weight = r[keep], c[keep], weight[keep]
@@ -248,12 +269,13 @@ def fine_reduce(fine: np.ndarray, n: int) -> np.ndarray:
 def splat(out: np.ndarray, row: np.ndarray, col: np.ndarray, weight: np.ndarray, n: int) -> None:
     """Deposit ``weight`` at fractional pixel positions into the flat ``n × n`` ``out``.
 
-    Each ray goes to the nearest cell of a field :func:`fine_factor` ``F`` times finer
-    (:func:`fine_bin`), then the fine histogram is filtered onto the pixels with the separable
-    Keys cubic weights :func:`deposit_weights` at the fine cells' offsets (:func:`fine_reduce`;
-    why this kernel: the module docstring, "The deposit"). That is the Keys deposit of each ray
-    moved to its fine cell's centre, by at most ``1 / (2F)`` px per axis: one bincount over
-    the rays and ``4 F`` taps per pixel and axis, instead of sixteen bincounts over the rays.
+    Each ray goes to a cell of a field :func:`fine_factor` ``F`` times finer, rounded with a
+    dither (:func:`fine_bin`), then the fine histogram is filtered onto the pixels with the
+    separable Keys cubic weights :func:`deposit_weights` at the fine cells' offsets
+    (:func:`fine_reduce`; why this kernel and this rounding: the module docstring, "The
+    deposit"). That is the Keys deposit of each ray moved to its fine cell's centre, by less than
+    ``1 / F`` px per axis and unbiased over the rays: one bincount over the rays and ``4 F`` taps
+    per pixel and axis, instead of sixteen bincounts over the rays.
     Hand-written on purpose: scipy and scikit-image interpolate *from* a grid
     (``map_coordinates``), none scatters weighted samples *onto* one.
 
