@@ -15,8 +15,9 @@ import vrr
 from tests.helpers import texture, write_text
 
 ROOT = Path(__file__).resolve().parents[2]
-#: Frames enough that the sweep is still running when the first has arrived.
-FOCUS = [round(0.3 + 0.05 * k, 2) for k in range(40)]
+#: Frames enough that the sweep is still running when the first has arrived (80 frames were
+#: all made before the interrupt once, in a full run on a loaded machine; 400 now).
+FOCUS = [round(0.3 + 0.01 * k, 2) for k in range(200)]
 #: How long the test waits for the first frame, and for the command to stop, s.
 START_TIMEOUT_S = 240
 STOP_TIMEOUT_S = 60
