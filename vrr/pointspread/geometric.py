@@ -66,8 +66,8 @@ __all__ = ["DEPOSIT_NEGATIVE_MAX", "DEPOSIT_REACH_PX", "FIELD_MARGIN_PX", "FINE_
            "rays_for_blur", "splat"]
 
 #: How far a ray's deposit reaches, px: the Keys kernel is non-zero for ``|x| < 2``, so a ray
-#: at ``s`` touches the pixels within 2 of it along each axis (the splat pads by one more; the
-#: automatic field is narrower, :data:`FIELD_MARGIN_PX`).
+#: at ``s`` touches the pixels within 2 of it along each axis (:func:`fine_bin` keeps the rays
+#: up to this far outside the field; the automatic field is narrower, :data:`FIELD_MARGIN_PX`).
 DEPOSIT_REACH_PX = 2
 #: The automatic field's margin beyond the outermost ray, px. It holds every tap of weight
 #: ``|φ| > 1/16`` (``|φ(1.5)| = 1/16``); the taps 1.5-2 px out, all negative lobes, fall outside
