@@ -65,13 +65,14 @@ def _bound(spectrum, fy, fx, s: int, power: int = 5) -> float:
     return float(max(np.max(np.where(band, inside, 0.0)), np.max(np.where(band, 0.0, spectrum))))
 
 
-def choose_level(kernels: npt.ArrayLike, tolerance: float) -> tuple[int, float]:
+def choose_level(kernels: npt.ArrayLike, tolerance: float, *,
+                 at_level: bool = False) -> tuple[int, float]:
     """Coarsest level whose error bound is ``≤ tolerance``, and that bound (``(0, 0.0)`` if
-    none)."""
+    none); ``at_level`` as :func:`level_of_spectrum`'s."""
     k = np.asarray(kernels, dtype=np.float64)
     if tolerance <= 0.0 or k.shape[-1] < 2 * _MIN_COARSE_PX:
         return 0, 0.0
-    return level_of_spectrum(*_mtf(k), k.shape[-1], tolerance)
+    return level_of_spectrum(*_mtf(k), k.shape[-1], tolerance, at_level=at_level)
 
 
 def level_of_spectrum(spectrum: np.ndarray, fy: np.ndarray, fx: np.ndarray, n_px: int,

@@ -256,7 +256,7 @@ def _at_levels(eye, grid: int, defocus_of, pitch_arcmin: float, least: np.ndarra
     or the coarser one its cells' MTF at that level's pitch allows (each cell's and their
     sum's, the finest), its PSFs integrated at that level's pitch (as a level-0 frame of a
     pitch ``2**L`` times coarser would have them); planes with ``L = 0`` as the frame's."""
-    from vrr.layered.pyramid import _mtf, level_of_spectrum
+    from vrr.layered.pyramid import choose_level
 
     def kernels_of_planes(js, done, *, levels):
         out = []
@@ -280,8 +280,8 @@ def _at_levels(eye, grid: int, defocus_of, pitch_arcmin: float, least: np.ndarra
                 if len(_CELL_LEVELS) >= _CELL_LEVELS_HELD:
                     del _CELL_LEVELS[next(iter(_CELL_LEVELS))]  # the oldest
                 _CELL_LEVELS[key] = min(
-                    (level_of_spectrum(*_mtf(k[None]), k.shape[-1], tolerance, at_level=True)
-                     for k in sets), key=lambda c: c[0])
+                    (choose_level(k[None], tolerance, at_level=True) for k in sets),
+                    key=lambda c: c[0])
             extra, bound = _CELL_LEVELS[key]
             chosen.append((int(least[j]) + extra, bound))
         return chosen
