@@ -39,6 +39,7 @@ _LAZY = {
     "read_layers": ("vrr.io", "read_layers"),
     "write_exr": ("vrr.io", "write_exr"),
     "simulate": ("vrr.layered", "simulate"),
+    "line_of_sight_arcmin": ("vrr.optics.line_of_sight", "line_of_sight_arcmin"),
     "sweep": ("vrr.sweeps", "sweep"),
     "zernike": ("vrr.optics.zernike", None),
     "optics": ("vrr.optics", None),

@@ -11,7 +11,8 @@ For each scene of the seeded corpus (:mod:`vrr.bench.corpus`; ``--seed``: the re
   mean σ²/2, the difference 2σ²), reported as the truth's own PSNR (target ≥ 50 dB);
 * the input as a user makes it (``vrr render --layers 2``, with the overscan this scene's
   largest blur needs, :func:`margin_px`) at ``--input-spp`` (≥ 4096: its noise is not the
-  method's error);
+  method's error); with ``--line-of-sight eye`` rendered along the eye's line of sight
+  (``vrr render --line-of-sight``, :mod:`vrr.optics.line_of_sight`) and simulated with it;
 
 then runs ``vrr.simulate`` with geometric PSFs (the truth's physics; chromatic aberration off,
 the corpus eyes have none) and the behind layer, once to warm the PSFs and once timed (the warm
@@ -43,10 +44,12 @@ from vrr.quality import display_scores
 DESCRIPTION = "occlusion accuracy on a seeded random-scene corpus against the ray-traced eye"
 
 FIELDS = ("scene", "setting", "psnr_db", "method_psnr_db", "ssim", "method_ssim", "warm_s",
-          "cold_s", "planes",
+          "cold_s", "planes", "view_shift_arcmin",
           "truth_noise_db", "truth_spp", "input_spp", "margin_px", "description")
 #: The truth's own PSNR the issue asks for, dB.
 TRUTH_TARGET_DB = 50.0
+#: How the input is rendered: through the eye's line of sight, or a plain pinhole.
+LINE_OF_SIGHT_MODES = ("eye", "none")
 #: Amplification of the difference images.
 DIFFERENCE_GAIN = 4.0
 
@@ -70,6 +73,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cache", default=None,
                         help="folder of cached renders (default: <out>/cache)")
     parser.add_argument("--variant", default="auto", help="Mitsuba variant (default auto)")
+    parser.add_argument("--line-of-sight", choices=LINE_OF_SIGHT_MODES, default="none",
+                        help="'none' (default): a plain pinhole input, the eye's whole image "
+                             "shift left to its PSFs; 'eye': the input rendered with its view "
+                             "shifted by the eye's line of sight and simulated with it "
+                             "(vrr render --line-of-sight)")
 
 
 def _settings(text: str) -> list[str]:
@@ -159,10 +167,22 @@ def scene_renders(scene: CorpusScene, args) -> dict:
                             seed=seed, eye=eye, focus_distance_m=scene.focus_distance_m,
                             sampler="sobol", scatter=False, **frame)
               for seed in (1, 2)]
+    shift = view_shift_of(eye, args.line_of_sight)
     source = cached_render(folder, f"{scene.name}-input-{args.input_spp}spp", path,
                            spp=args.input_spp, layers=2, overscan_px=margin_px(scene, eye),
-                           **frame)
-    return dict(eye=eye, halves=halves, source=source)
+                           **frame, **({} if shift is None else {"view_shift_arcmin": shift}))
+    return dict(eye=eye, halves=halves, source=source, view_shift_arcmin=shift)
+
+
+def view_shift_of(eye, mode: str) -> tuple[float, float] | None:
+    """The input's view shift for ``--line-of-sight``: the eye's line of sight, or none."""
+    from vrr.optics.line_of_sight import line_of_sight_arcmin
+
+    return line_of_sight_arcmin(eye) if mode == "eye" else None
+
+
+def _shift_text(shift: tuple[float, float] | None) -> str:
+    return "none" if shift is None else f"{shift[0]:+.3f},{shift[1]:+.3f}'"
 
 
 def _bench_scene(scene: CorpusScene, args, settings: list[str], rows: list[dict],
@@ -177,15 +197,17 @@ def _bench_scene(scene: CorpusScene, args, settings: list[str], rows: list[dict]
     (front, depth), behind = renders["source"].layers[0], renders["source"].layers[1:]
     margin = (front.shape[0] - scene.height) // 2
     flag = "" if noise >= TRUTH_TARGET_DB else f" (below the {TRUTH_TARGET_DB:g} dB target)"
+    shift = renders["view_shift_arcmin"]
     print(f"  truth {args.truth_spp} spp: its own noise {noise:.1f} dB{flag}; input "
-          f"{args.input_spp} spp, margin {margin} px; renders "
+          f"{args.input_spp} spp, margin {margin} px, view shift {_shift_text(shift)}; renders "
           f"{sum(h.seconds for h in renders['halves']):.0f} s + "
           f"{renders['source'].seconds:.0f} s", flush=True)
     for setting in settings:
         # the ray-traced truth has no intraocular scatter: vrr.simulate adds it by default for
         # an eye that states its age (presbyope-60), which alone cost s2026-016 16 dB
         view = dict(focus_distance_m=scene.focus_distance_m, behind=behind, method="geometric",
-                    overscan_px=margin, progress=False, scatter=False, **_options(setting))
+                    overscan_px=margin, progress=False, scatter=False,
+                    view_shift_arcmin=shift, **_options(setting))
         start = time.perf_counter()
         vrr.simulate(front, depth, renders["eye"], **view)
         cold = time.perf_counter() - start
@@ -199,7 +221,8 @@ def _bench_scene(scene: CorpusScene, args, settings: list[str], rows: list[dict]
                          method_psnr_db=round(method_psnr_db(psnr, noise), 2),
                          ssim=round(ssim, 4), method_ssim=round(clean_ssim, 4),
                          warm_s=round(warm, 3), cold_s=round(cold, 3),
-                         planes=len(record), truth_noise_db=round(noise, 1),
+                         planes=len(record), view_shift_arcmin=_shift_text(shift),
+                         truth_noise_db=round(noise, 1),
                          truth_spp=args.truth_spp, input_spp=args.input_spp, margin_px=margin,
                          description=scene.describe()))
         print(f"  subapertures {setting:8s} {psnr:6.2f} dB (noiseless truth: "

@@ -33,6 +33,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
             "vrr render chart -o chart.exr -D distance_m=0.4 -D letter_mm=1.164",
             "vrr render cubes -o cubes2.exr --layers 2 --overscan 32",
             "vrr render road -o seen.exr --eye astigmatic --focus 20/160",
+            "vrr render cubes -o cubes.exr --layers 2 --eye lasik-night --pupil 3.8 "
+            "--line-of-sight",
             "vrr render road --targets",
             "vrr render my_scene.xml -o mine.exr",
             "vrr render --list",
@@ -91,6 +93,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                      help="Stiles-Crawford rho, mm^-2 (default: the eye's, or 0)")
     eye.add_argument("--no-chromatic", dest="chromatic_mode", action="store_const", const="none",
                      help="ignore the eye's chromatic aberration (the same as --chromatic none)")
+    eye.add_argument("--line-of-sight", action="store_true",
+                     help="without --focus: a pinhole render whose view is shifted by --eye's "
+                          "line of sight at --pupil (its PSF's centroid: coma viewed over a "
+                          "smaller pupil than measured moves the image by part of a pixel, "
+                          "which a blur kernel cannot do exactly); recorded in the EXR, and vrr "
+                          "simulate takes it back out of the PSFs")
     eye.add_argument("--no-scatter", dest="scatter", action="store_false", default=None,
                      help="leave out the eye's intraocular scatter (CIE 146 glare spread; "
                           "sampled for an eye with an age or a straylight log s, as vrr "
@@ -161,25 +169,44 @@ def _run(args: argparse.Namespace) -> int:
     if args.focus is not None:
         named = targets(args.scene, variant=args.variant, **params)
         focus = parse_focus(args.focus, named)
+        if args.line_of_sight:
+            raise ValueError("--line-of-sight is for a pinhole render: through the eye (--focus) "
+                             "the image already lies on the eye's line of sight")
+    elif args.line_of_sight:
+        if args.eye is None:
+            raise ValueError("--line-of-sight needs --eye: the eye whose line of sight to render")
+        if args.chromatic_mode is not None or args.scatter is not None:
+            raise ValueError("--chromatic/--no-scatter are for the ray-traced eye (--focus); "
+                             "--line-of-sight takes --eye and --pupil only")
     elif (args.eye is not None or args.pupil is not None or args.chromatic_mode is not None
           or args.scatter is not None):
         raise ValueError("--eye/--pupil/--chromatic/--no-scatter need --focus (metres, a "
-                         "target, or inf)")
+                         "target, or inf), or --line-of-sight for a pinhole render")
     if args.adapting is not None and args.pupil != "auto":
         raise ValueError("--adapting sets --pupil auto's adapting luminance; add --pupil auto")
     pupil = _auto_pupil(args, params) if args.pupil == "auto" else args.pupil
     if args.max_pupil is not None and args.overscan != "auto":
         raise ValueError("--max-pupil sizes --overscan auto; drop it or use --overscan auto")
     margin = {} if args.max_pupil is None else {"max_pupil_diameter_mm": args.max_pupil}
+    shift = {}
+    if args.line_of_sight:
+        from vrr.optics.eyefile import load_eye
+        from vrr.optics.line_of_sight import line_of_sight_arcmin
+
+        sight = line_of_sight_arcmin(load_eye(args.eye, pupil_diameter_mm=pupil))
+        shift = {"view_shift_arcmin": sight}
+        print(f"line of sight of {args.eye}: {sight[0]:+.3f}' right, {sight[1]:+.3f}' down "
+              f"({sight[0] / args.pitch:+.2f}, {sight[1] / args.pitch:+.2f} px)", file=sys.stderr)
+        pupil = None  # the eye's pupil is for the line of sight only: the render is a pinhole
     check_work(args)
     with options.warnings_as_lines():  # a capped automatic margin says so in one line
         result = render_scene(
             args.scene, output, width=args.width, height=args.height, pitch_arcmin=args.pitch,
             spp=args.spp, variant=args.variant, layers=args.layers, overscan_px=args.overscan,
-            eye=args.eye, pupil_diameter_mm=pupil, focus_distance_m=focus,
+            eye=None if shift else args.eye, pupil_diameter_mm=pupil, focus_distance_m=focus,
             stiles_crawford_rho=args.stiles_crawford, chromatic=args.chromatic_mode, seed=args.seed,
             sampler=args.sampler, noise_db=args.noise, max_spp=args.max_spp,
-            scatter=args.scatter, denoise=args.denoise, **margin, **params,
+            scatter=args.scatter, denoise=args.denoise, **shift, **margin, **params,
         )
     height, width = result.rgb.shape[:2]
     how = result.attributes.get("vrr.overscan", f"{result.overscan_px} px")

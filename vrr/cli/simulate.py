@@ -132,7 +132,13 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from vrr.io.exr import read_exr_plan, read_layers, write_exr
+    from vrr.io.exr import (
+        VIEW_SHIFT_ATTRIBUTE,
+        parse_view_shift,
+        read_exr_plan,
+        read_layers,
+        write_exr,
+    )
     from vrr.io.png import write_png
     from vrr.layered.exr_frame import simulate_frame
 
@@ -165,6 +171,11 @@ def _run(args: argparse.Namespace) -> int:
     kernels = None if args.tolerance is None else _kernels(
         eye, pitch, args.method, positive(args.tolerance, "--tolerance"))
     print(f"vrr simulate: {source}: {plan.describe()}, pitch {pitch:g} arcmin", file=sys.stderr)
+    shift = parse_view_shift(plan.attributes.get(VIEW_SHIFT_ATTRIBUTE, ""))
+    if shift is not None:
+        print(f"vrr simulate: the input's view is shifted {shift[0]:+.3f}' right, "
+              f"{shift[1]:+.3f}' down ({VIEW_SHIFT_ATTRIBUTE}, vrr render --line-of-sight): the "
+              f"PSFs are moved back by it", file=sys.stderr)
 
     layers, window = read_layers(
         source, args.depth_channel, layer=args.layer, depth_kind=args.depth_kind,
@@ -177,7 +188,7 @@ def _run(args: argparse.Namespace) -> int:
         focus_distance_m=focus, pitch_arcmin=pitch, step_dpt=step,
         max_dpt="auto" if args.max_dpt is None else args.max_dpt, compositing=args.compositing,
         method=args.method, kernels=kernels, progress=None,
-        scatter=args.scatter, subapertures=args.subapertures,
+        scatter=args.scatter, subapertures=args.subapertures, view_shift_arcmin=shift,
     )
     if png:
         tone, adapting = _tone(args, plan, window.crop(rgb))

@@ -52,6 +52,7 @@ __all__ = [
     "read_exr", "read_layers", "write_exr", "read_exr_window", "read_exr_targets",
     "read_exr_attributes", "read_exr_plan", "ExrPlan", "ExrWindow", "DEPTH_CHANNELS",
     "UNCOVERED_MODES", "format_targets", "parse_targets", "file_pitch_arcmin",
+    "VIEW_SHIFT_ATTRIBUTE", "format_view_shift", "parse_view_shift",
 ]
 
 #: What to do with frame pixels outside the data window: refuse the file, or fill them.
@@ -85,6 +86,31 @@ def parse_targets(text: str) -> dict[str, float]:
             raise ValueError(f"malformed vrr.targets entry {part!r}; expected NAME=METRES")
         out[name] = distance
     return out
+
+
+# --------------------------------------------------------------------------- view shift
+#: The attribute of a render whose view was shifted by an eye's line of sight
+#: (:mod:`vrr.optics.line_of_sight`): ``"RIGHT,DOWN"`` arcmin.
+VIEW_SHIFT_ATTRIBUTE = "vrr.view_shift_arcmin"
+
+
+def format_view_shift(shift: tuple[float, float]) -> str:
+    """``(0.0, 0.223)`` -> ``"0.0,0.223"`` (arcmin to the right, down)."""
+    return ",".join(repr(float(value)) for value in shift)
+
+
+def parse_view_shift(text: str) -> tuple[float, float] | None:
+    """Inverse of :func:`format_view_shift`; ``None`` for an empty attribute (not shifted)."""
+    if not text.strip():
+        return None
+    parts = text.split(",")
+    try:
+        values = tuple(float(part) for part in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 2 or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"malformed {VIEW_SHIFT_ATTRIBUTE} {text!r}; expected RIGHT,DOWN arcmin")
+    return values[0], values[1]
 
 
 # --------------------------------------------------------------------------- reading

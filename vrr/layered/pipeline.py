@@ -37,6 +37,7 @@ from vrr.layered.planes import auto_steps_dpt, plane_vergences, vergence_from_de
 from vrr.layered.pyramid import DEFAULT_LEVEL_TOLERANCE, MAX_LEVEL
 from vrr.layered.scatter import eye_glare, scatter_light
 from vrr.optics.eye import Eye
+from vrr.optics.line_of_sight import eye_for_shifted_view
 from vrr.pointspread import METHODS, psf_rgb_planes
 
 __all__ = ["simulate", "planes_for", "sharp_vergence_dpt"]
@@ -108,6 +109,7 @@ def simulate(
     subapertures: int | str = "auto",
     scatter: bool | None = None,
     psf_pitch: str = "level",
+    view_shift_arcmin: tuple[float, float] | None = None,
 ) -> npt.NDArray[np.float32]:
     """What ``eye`` sees of a colour + depth image while focusing at ``focus_distance_m``.
 
@@ -191,6 +193,17 @@ def simulate(
         level's pitch (``pitch_arcmin × 2**level``) and convolved as they are. ``"frame"``:
         every PSF at the frame's pitch, the level chosen from its MTF and the PSF resampled
         onto it (the way before; kept for comparison, ``vrr bench simulate``).
+    view_shift_arcmin : (right, down), optional
+        The input was rendered with its view shifted this far (arcmin; ``vrr.render_scene
+        (view_shift_arcmin=)``, an EXR's ``vrr.view_shift_arcmin`` attribute): the eye's PSFs
+        are moved back by it, so the image lands where the eye puts it
+        (:func:`vrr.optics.line_of_sight.eye_for_shifted_view`). Rendering with the eye's
+        line of sight (``vrr.line_of_sight_arcmin(eye)``) leaves its PSFs centred and makes
+        the sub-pixel part of the shift exact (the renderer's, not a kernel's): on corpus
+        seed 31 it lifts s31-002 (``lasik-night`` at 3.8 mm, 0.45 px over sharp text) from
+        37.16 to 40.58 dB, but moves the other scenes by −1.29 to +1.46 dB there and by
+        −2.26 to +0.28 dB on the report seed (docs/guide/occlusion-accuracy.md, "Rendering
+        along the eye's line of sight"), so it is opt-in.
 
     Returns
     -------
@@ -214,6 +227,8 @@ def simulate(
         (:func:`vrr.layered.border.approximate_border_px`).
     """
     margin = integer(overscan_px, "overscan_px", minimum=0)
+    if view_shift_arcmin is not None:
+        eye = eye_for_shifted_view(eye, view_shift_arcmin)
     shape = np.shape(rgb)[:2]
     if len(shape) == 2 and 2 * margin >= min(shape):
         raise ValueError(f"overscan_px must leave a frame inside the {shape[1]}x{shape[0]} "

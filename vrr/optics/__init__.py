@@ -10,12 +10,15 @@ pupil, focusing, chromatic aberration), :mod:`~vrr.optics.chromatic` (Thibos's c
 :mod:`~vrr.optics.eyefile` (TOML/CSV eye files and the presets) and
 :mod:`~vrr.optics.population` (virtual eyes sampled from Thibos et al. 2002's statistics) and
 :mod:`~vrr.optics.scatter` (intraocular scatter: the CIE 146 glare spread function) and
-:mod:`~vrr.optics.pupil_size` (the pupil from the adapting luminance, Watson & Yellott 2012).
+:mod:`~vrr.optics.pupil_size` (the pupil from the adapting luminance, Watson & Yellott 2012) and
+:mod:`~vrr.optics.line_of_sight` (where the eye's aberrations move the image, and the eye for
+an input rendered along that line).
 """
 
 from vrr.optics.chromatic import chromatic_difference_dpt, chromatic_refraction_dpt
 from vrr.optics.eye import Eye, hofstetter_amplitude_dpt
 from vrr.optics.eyefile import eye_to_toml, load_eye, preset_names, read_eye_file, write_eye_file
+from vrr.optics.line_of_sight import eye_for_shifted_view, line_of_sight_arcmin
 from vrr.optics.pupil import disk_quadrature, stiles_crawford_amplitude
 from vrr.optics.scatter import GlareSpread
 from vrr.optics.strehl import marechal_strehl, strehl_ratio
@@ -39,4 +42,6 @@ __all__ = [
     "strehl_ratio",
     "marechal_strehl",
     "GlareSpread",
+    "line_of_sight_arcmin",
+    "eye_for_shifted_view",
 ]

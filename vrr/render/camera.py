@@ -11,7 +11,8 @@ import numpy as np
 
 from vrr.units import ARCMIN_RAD
 
-__all__ = ["pose", "fov_x_for_pitch_deg", "pitch_arcmin_for_fov_x", "estimate_render_bytes",
+__all__ = ["pose", "shifted_view_pose", "fov_x_for_pitch_deg", "pitch_arcmin_for_fov_x",
+           "estimate_render_bytes",
            "samples_per_call", "MAX_SAMPLES_PER_CALL", "sensor_dict", "load_quietly", "pixel_rays",
            "depth_layers", "render_colour", "chunk_sizes", "exact_count", "SAMPLES_PER_CHUNK",
            "DEFAULT_NEAR_CLIP_M"]
@@ -48,6 +49,26 @@ def pose(scene) -> tuple[np.ndarray, tuple[int, int], float]:
     # Mitsuba's sensors have a near_clip() method; a Python plugin (vrr_eye) a float attribute
     near = float(near() if callable(near) else near)
     return matrix, (int(size[0]), int(size[1])), min(near, DEFAULT_NEAR_CLIP_M)
+
+
+def shifted_view_pose(matrix: np.ndarray, view_shift_arcmin: tuple[float, float]) -> np.ndarray:
+    """The camera-to-world pose whose image is ``matrix``'s moved ``(right, down)`` arcmin.
+
+    The content moves to the patient's right when the view turns to the left, which is the
+    camera's +x (:mod:`vrr.render`: camera +x is the image's left), and down when it turns up
+    (+y): a turn by ``right`` about the camera's y axis, then by ``down`` about its x axis
+    (``R_y(a) ẑ = (sin a, 0, cos a)``, ``R_x(−b) ẑ = (0, sin b, cos b)``). A pixel at angle
+    ``θ`` from the axis moves by ``shift · (1 + tan²θ)`` in ``tan``, that is by the shift to
+    within ``tan²θ`` of it (3.5e-4 at the edge of a 256-px frame at 0.5′).
+    """
+    right, down = (value * ARCMIN_RAD for value in view_shift_arcmin)
+    about_y = np.array([[math.cos(right), 0.0, math.sin(right)], [0.0, 1.0, 0.0],
+                        [-math.sin(right), 0.0, math.cos(right)]])
+    about_x = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(down), math.sin(down)],
+                        [0.0, -math.sin(down), math.cos(down)]])
+    turn = np.eye(4)
+    turn[:3, :3] = about_y @ about_x
+    return np.asarray(matrix, dtype=np.float64) @ turn
 
 
 def fov_x_for_pitch_deg(width_px: int, pitch_arcmin: float) -> float:

@@ -26,7 +26,8 @@ import numpy.typing as npt
 
 from vrr.checks import integer, non_negative, positive
 from vrr.io.atomic import check_output
-from vrr.io.exr import format_targets, write_exr
+from vrr.io.exr import VIEW_SHIFT_ATTRIBUTE, format_targets, format_view_shift, write_exr
+from vrr.optics.line_of_sight import view_shift_pair
 from vrr.render import camera
 from vrr.render.margin import DEFAULT_MAX_PUPIL_MM, auto_margin
 from vrr.render.noise import NoiseEstimate, spp_for_noise
@@ -409,6 +410,7 @@ def render_scene(
     max_spp: int = 1024,
     scatter: bool | None = None,
     denoise: bool = False,
+    view_shift_arcmin: tuple[float, float] | None = None,
     **scene_params: Any,
 ) -> RenderResult:
     """Render colour + exact depth (+ peeled layers) of a Mitsuba scene and write one EXR.
@@ -470,6 +472,12 @@ def render_scene(
         ``pyoidn``), for figures: a pinhole render of one layer only, never depth or a render
         through the eye (a truth). Recorded in the ``vrr.denoised`` attribute; ``noise`` stays
         the estimate before denoising.
+    view_shift_arcmin : (right, down), optional
+        Turn a pinhole render's view so that its image moves this far to the patient's right
+        and down, arcmin: an eye's line of sight (``vrr.line_of_sight_arcmin(eye)``), which
+        :func:`vrr.simulate` then takes back out of the eye's PSFs
+        (:mod:`vrr.optics.line_of_sight`). Recorded in the ``vrr.view_shift_arcmin``
+        attribute. Not through the ray-traced eye, which has its line of sight already.
     **scene_params
         Values for the scene's ``<default>`` parameters (e.g. ``distance_m=2``).
 
@@ -491,6 +499,7 @@ def render_scene(
     if out is not None:
         check_output(out, (".exr",))
     pitch = positive(pitch_arcmin, "pitch_arcmin")
+    view_shift = None if view_shift_arcmin is None else view_shift_pair(view_shift_arcmin)
     if spp is None and noise_db is None:
         noise_db = DEFAULT_NOISE_DB
     if noise_db is not None:
@@ -537,6 +546,11 @@ def render_scene(
 
     denoiser = denoise_note(denoise, through_eye=eye_options is not None, layers=layers)
     pose, (film_w, film_h), near_clip = camera.pose(loaded)
+    if view_shift is not None:
+        if eye_options is not None:
+            raise ValueError("view_shift_arcmin is for a pinhole render; the ray-traced eye "
+                             "has its own line of sight")
+        pose = camera.shifted_view_pose(pose, view_shift)
     frame_w = integer(film_w if width is None else width, "width", minimum=1)
     frame_h = integer(film_h if height is None else height, "height", minimum=1)
     margin_note = None
@@ -599,6 +613,8 @@ def render_scene(
     }
     if margin_note is not None:
         attributes["vrr.overscan"] = margin_note
+    if view_shift is not None:
+        attributes[VIEW_SHIFT_ATTRIBUTE] = format_view_shift(view_shift)
     if denoiser is not None:
         attributes["vrr.denoised"] = denoiser
     glare = getattr(sensor, "glare", None)  # the ray-traced eye's sampled scatter

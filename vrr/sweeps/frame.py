@@ -58,6 +58,8 @@ class SceneInput:
     targets: dict[str, float]
     pitch_arcmin: float
     units: str = ""  #: what the colour is in (``vrr.units``: ``cd/m^2`` for the night road)
+    #: the input's view shift (``vrr.view_shift_arcmin``, ``vrr render --line-of-sight``)
+    view_shift_arcmin: tuple[float, float] | None = None
 
     @property
     def nbytes(self) -> int:
@@ -87,13 +89,20 @@ def file_digest(path: str | Path) -> str:
 
 def read_scene(path: str | Path) -> SceneInput:
     """Read an input EXR (every layer, the frame window, targets and pitch) and hash it."""
-    from vrr.io.exr import read_exr_attributes, read_exr_targets, read_layers
+    from vrr.io.exr import (
+        VIEW_SHIFT_ATTRIBUTE,
+        parse_view_shift,
+        read_exr_attributes,
+        read_exr_targets,
+        read_layers,
+    )
 
     layers, window = read_layers(path, with_window=True)
     attributes = read_exr_attributes(path)
     return SceneInput(str(path), file_digest(path), layers, window, read_exr_targets(path),
                       float(attributes.get("vrr.pitch_arcmin", 0.5)),
-                      attributes.get("vrr.units", ""))
+                      attributes.get("vrr.units", ""),
+                      parse_view_shift(attributes.get(VIEW_SHIFT_ATTRIBUTE, "")))
 
 
 def render_frame(scene: SceneInput, task: FrameTask) -> FrameResult:
@@ -110,7 +119,7 @@ def render_frame(scene: SceneInput, task: FrameTask) -> FrameResult:
                 pitch_arcmin=scene.pitch_arcmin, step_dpt=SIMULATE_SETTINGS["step_dpt"],
                 max_dpt=SIMULATE_SETTINGS["max_dpt"],
                 compositing=SIMULATE_SETTINGS["compositing"], method=SIMULATE_SETTINGS["method"],
-                progress=False,
+                progress=False, view_shift_arcmin=scene.view_shift_arcmin,
             )
             rgb = scene.layers[0][0]
             psnr, ssim = display_scores(frame, scene.window.crop(rgb))

@@ -40,6 +40,8 @@ class Source:
     behind: list = field(default_factory=list)  #: [(rgb, depth_m), ...] behind the first
     targets: dict = field(default_factory=dict)  #: named focus targets, m
     note: str = ""  #: how it was obtained (rendered, from the cache, read)
+    #: the EXR's view shift (``vrr.view_shift_arcmin``, ``vrr render --line-of-sight``)
+    view_shift_arcmin: tuple[float, float] | None = None
     _preview: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -138,7 +140,13 @@ def load_source(scene_or_exr: str, *, width: int = 512, height: int = 384,
 
 def _read_exr(path: Path, say: Callable[[str], None]) -> Source:
     import vrr
-    from vrr.io.exr import file_pitch_arcmin, read_exr_attributes, read_exr_targets
+    from vrr.io.exr import (
+        VIEW_SHIFT_ATTRIBUTE,
+        file_pitch_arcmin,
+        parse_view_shift,
+        read_exr_attributes,
+        read_exr_targets,
+    )
 
     attributes = read_exr_attributes(path)
     pitch = file_pitch_arcmin(attributes, str(path))
@@ -159,7 +167,8 @@ def _read_exr(path: Path, say: Callable[[str], None]) -> Source:
         say(f"vrr view: {note}")
     return Source(label=f"{path.name} ({rgb.shape[1]}x{rgb.shape[0]})", rgb=rgb, depth_m=depth,
                   pitch_arcmin=pitch, behind=list(layers[1:]), targets=read_exr_targets(path),
-                  note=note)
+                  note=note,
+                  view_shift_arcmin=parse_view_shift(attributes.get(VIEW_SHIFT_ATTRIBUTE, "")))
 
 
 def _bundled(name: str, width: int, height: int, say: Callable[[str], None]) -> Source:

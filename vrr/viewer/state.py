@@ -240,6 +240,10 @@ class Viewer:
         from vrr.layered.border import ApproximateBorderWarning
 
         eye = self.eye_of(request)
+        if self.source.view_shift_arcmin is not None:  # vrr render --line-of-sight
+            from vrr.optics.line_of_sight import eye_for_shifted_view
+
+            eye = eye_for_shifted_view(eye, self.source.view_shift_arcmin)
         if request.quality == "preview":
             factor, rgb, depth = self.source.preview()
             pitch, step, compositing, behind = (self.source.pitch_arcmin * factor,
