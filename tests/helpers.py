@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,8 @@ import numpy as np
 from vrr.layered.reference import disk_psf
 from vrr.quality import psnr_db
 
-__all__ = ["PUPIL_MM", "PITCH_ARCMIN", "ROUND_OFF", "disk_kernels", "texture", "psnr", "write_text"]
+__all__ = ["PUPIL_MM", "PITCH_ARCMIN", "ROUND_OFF", "disk_kernels", "texture", "psnr", "write_text",
+           "dot_scene"]
 
 #: The aberration-free test eye's pupil, mm, and the image pitch, arcmin.
 PUPIL_MM = 3.0
@@ -40,3 +42,15 @@ def write_text(folder: Path, text: str, name: str) -> Path:
     path = folder / name
     path.write_text(text, encoding="utf-8")
     return path
+
+
+def dot_scene(size_px: int, distance_m: float, radius_px: float, pitch_arcmin: float = 0.5) -> dict:
+    """A Mitsuba scene dict: a white emitting sphere ``radius_px`` pixels wide on the axis."""
+    radius = radius_px * math.tan(math.radians(pitch_arcmin / 60.0)) * distance_m
+    return {
+        "type": "scene",
+        "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": size_px,
+                                                    "height": size_px}},
+        "dot": {"type": "sphere", "center": [0.0, 0.0, distance_m], "radius": radius,
+                "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [1, 1, 1]}}},
+    }

@@ -8,6 +8,7 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
+from tests.helpers import dot_scene
 from vrr.optics.pupil import stiles_crawford_radius2
 from vrr.optics.wavefront import Wavefront
 from vrr.pointspread import psf
@@ -40,17 +41,6 @@ def _eye_file(tmp_path, coefficients, pupil_mm, rho=0.0):
     path = tmp_path / "eye.toml"
     path.write_text(text + "\n")
     return path
-
-
-def _dot_scene(size_px, distance_m, radius_px, pitch_arcmin=0.5):
-    radius = radius_px * math.tan(pitch_arcmin * ARCMIN) * distance_m
-    return {
-        "type": "scene",
-        "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": size_px,
-                                                    "height": size_px}},
-        "dot": {"type": "sphere", "center": [0.0, 0.0, distance_m], "radius": radius,
-                "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [1, 1, 1]}}},
-    }
 
 
 def _moments(image):
@@ -112,7 +102,7 @@ def test_tilt_moves_a_point_where_the_psf_engine_says(variant, tmp_path):
     # c(1,1) = +1 µm, c(1,-1) = +0.5 µm over 6 mm: slopes (2/3, 1/3) mrad -> the point moves
     # 4.58 px toward the patient's left (image left) and 2.29 px up at 0.5' per pixel
     coefficients = {1: 0.5, 2: 1.0}
-    scene = _dot_scene(48, 1.0, radius_px=2.0)
+    scene = dot_scene(48, 1.0, radius_px=2.0)
     plain = render_scene(scene, width=48, height=48, spp=256, variant=variant,
                          focus_distance_m=1.0, pupil_diameter_mm=6.0)
     tilted = render_scene(scene, width=48, height=48, spp=256, variant=variant,
@@ -136,7 +126,7 @@ def test_defocus_and_coma_blur_match_the_geometric_psf(variant, tmp_path):
     coefficients = {7: 0.25}
     pupil, dot_radius_px = 3.0, 1.5
     eye_path = _eye_file(tmp_path, coefficients, pupil)
-    image = render_scene(_dot_scene(64, 1.0, radius_px=dot_radius_px), width=64, height=64,
+    image = render_scene(dot_scene(64, 1.0, radius_px=dot_radius_px), width=64, height=64,
                          spp=1024, variant=variant, focus_distance_m=0.5, eye=eye_path).rgb
     r0, c0, var_r, var_c = _moments(image)
     wavefront = Wavefront(coefficients, pupil).with_defocus(1.0 - 1.0 / 0.5)
@@ -153,7 +143,7 @@ def test_stiles_crawford_narrows_defocus_blur_by_the_analytic_factor(variant):
     # pure defocus: light from pupil radius r lands at blur radius ∝ r, so the blur's second
     # moment scales with <r^2>, which Stiles-Crawford weighting 10^(-ρ r^2) reduces
     rho, pupil = 0.15, 6.0
-    scene = _dot_scene(64, 1.0, radius_px=1.5)
+    scene = dot_scene(64, 1.0, radius_px=1.5)
     kwargs = dict(width=64, height=64, spp=512, variant=variant, focus_distance_m=0.7,
                   pupil_diameter_mm=pupil)
     *_, var_r0, var_c0 = _moments(render_scene(scene, **kwargs).rgb)
@@ -173,7 +163,7 @@ def test_eye_sensor_rejects_bad_properties(variant):
     with pytest.raises(RuntimeError, match="focus_distance_m must be > 0"):
         mi.load_dict({**base, "focus_distance_m": -1.0})
     with pytest.raises(ValueError, match="unknown|preset|eye"):
-        render_scene(_dot_scene(8, 1.0, 1.0), variant=variant, eye="no-such-eye",
+        render_scene(dot_scene(8, 1.0, 1.0), variant=variant, eye="no-such-eye",
                      focus_distance_m=1.0)
 
 
@@ -193,7 +183,7 @@ def test_chromatic_blur_per_channel_matches_the_eyes_chromatic_defocus(variant, 
     eye = load_eye(eye_path)
     size, dot_px = 96, 3.0
     kwargs = dict(width=size, height=size, spp=1536, variant=variant, focus_distance_m=1.0)
-    scene = _dot_scene(size, 1.0, radius_px=dot_px)
+    scene = dot_scene(size, 1.0, radius_px=dot_px)
     image = render_scene(scene, eye=eye_path, **kwargs).rgb
     reference = render_scene(scene, pupil_diameter_mm=6.0, **kwargs).rgb
     wavelengths, _ = channel_wavelengths(CHROMATIC_NODES)
@@ -243,7 +233,7 @@ def test_luminance_mode_blurs_by_v_lambda_and_keeps_grey_grey(variant, tmp_path)
     eye = load_eye(eye_path)
     size, dot_px = 96, 3.0
     kwargs = dict(width=size, height=size, spp=1024, variant=variant, focus_distance_m=1.0)
-    image = render_scene(_dot_scene(size, 1.0, radius_px=dot_px), eye=eye_path, **kwargs).rgb
+    image = render_scene(dot_scene(size, 1.0, radius_px=dot_px), eye=eye_path, **kwargs).rgb
     np.testing.assert_array_equal(image[..., 0], image[..., 1])
     np.testing.assert_array_equal(image[..., 0], image[..., 2])
     wavelengths, _ = luminance_wavelengths(CHROMATIC_NODES)

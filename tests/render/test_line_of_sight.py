@@ -7,29 +7,18 @@ import math
 import numpy as np
 import pytest
 
+from tests.helpers import dot_scene
 from vrr.io.exr import VIEW_SHIFT_ATTRIBUTE, parse_view_shift, read_exr_attributes
 from vrr.optics.eye import Eye
 from vrr.optics.line_of_sight import line_of_sight_arcmin
 from vrr.optics.wavefront import Wavefront
 from vrr.render import render_scene
 
-ARCMIN = math.radians(1.0 / 60.0)
 #: Centroid of a box-filtered pinhole dot: exact but for the sampler (64 spp, a 2 px disc).
 PINHOLE_CENTROID_TOL_PX = 0.02
 #: Centroid of the ray-traced eye's coma-blurred dot (about 1.5 px RMS) from ~10^4 hits per
 #: axis: ~0.02 px of noise; 0.1 px still tells the 1.94 px line of sight from none.
 EYE_CENTROID_TOL_PX = 0.1
-
-
-def _dot_scene(size_px, distance_m, radius_px, pitch_arcmin=0.5):
-    radius = radius_px * math.tan(pitch_arcmin * ARCMIN) * distance_m
-    return {
-        "type": "scene",
-        "sensor": {"type": "perspective", "film": {"type": "hdrfilm", "width": size_px,
-                                                    "height": size_px}},
-        "dot": {"type": "sphere", "center": [0.0, 0.0, distance_m], "radius": radius,
-                "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [1, 1, 1]}}},
-    }
 
 
 def _centroid(image):
@@ -41,7 +30,7 @@ def _centroid(image):
 
 
 def test_a_view_shift_moves_colour_and_depth_and_is_recorded(variant, tmp_path):
-    scene = _dot_scene(40, 1.0, radius_px=2.0)
+    scene = dot_scene(40, 1.0, radius_px=2.0)
     out = tmp_path / "shifted.exr"
     plain = render_scene(scene, width=40, height=40, spp=64, variant=variant)
     # 1' right and 0.5' up at 0.5' per pixel: 2 columns right, 1 row up
@@ -64,7 +53,7 @@ def test_the_line_of_sight_is_where_the_ray_traced_eye_puts_a_point(variant, tmp
     path = tmp_path / "coma.toml"
     path.write_text('[wavefront]\npupil_diameter_mm = 4.0\ncoefficients_um = { "8" = 0.2 }\n'
                     '[eye]\nchromatic = "none"\n')
-    scene = _dot_scene(48, 1.0, radius_px=2.0)
+    scene = dot_scene(48, 1.0, radius_px=2.0)
     seen = render_scene(scene, width=48, height=48, spp=1024, variant=variant,
                         focus_distance_m=1.0, eye=path, sampler="sobol")
     along = render_scene(scene, width=48, height=48, spp=64, variant=variant,
@@ -75,7 +64,7 @@ def test_the_line_of_sight_is_where_the_ray_traced_eye_puts_a_point(variant, tmp
 
 
 def test_a_view_shift_is_refused_through_the_eye_and_when_malformed(variant):
-    scene = _dot_scene(16, 1.0, radius_px=2.0)
+    scene = dot_scene(16, 1.0, radius_px=2.0)
     with pytest.raises(ValueError, match="pinhole"):
         render_scene(scene, width=16, height=16, spp=1, variant=variant, focus_distance_m=1.0,
                      view_shift_arcmin=(0.1, 0.0))
