@@ -31,6 +31,7 @@ from vrr.layered.compositing import (
     PlaneRecord,
     composite,
 )
+from vrr.layered.escaped import continue_escaped
 from vrr.layered.level_choice import SET_WAVELENGTHS, plane_levels
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_of, uneven
 from vrr.layered.planes import auto_steps_dpt, plane_vergences, vergence_from_depth
@@ -39,6 +40,7 @@ from vrr.layered.scatter import eye_glare, scatter_light
 from vrr.optics.eye import Eye
 from vrr.optics.line_of_sight import eye_for_shifted_view
 from vrr.pointspread import METHODS, psf_rgb_planes
+from vrr.units import ARCMIN_RAD
 
 __all__ = ["simulate", "planes_for", "sharp_vergence_dpt"]
 
@@ -319,7 +321,7 @@ def _prepare(
     one_of(compositing, "compositing", COMPOSITING_MODES)
     one_of(method, "method", METHODS)
     one_of(psf_pitch, "psf_pitch", PSF_PITCHES)
-    layers = []
+    layers, peeled = [], []
     for i, item in enumerate(behind or ()):
         try:
             b_rgb, b_depth = item
@@ -331,6 +333,11 @@ def _prepare(
                 f"behind[{i}] rgb must have the image's shape {image.shape}, got {b_image.shape}"
             )
         b_depth = _depth(b_depth, image.shape[:2], f"behind[{i}] depth_m")
+        # (the layer in front as given: the previous behind layer, or the visible surface)
+        over_rgb, over_depth = (image, depth) if i == 0 else peeled[-1]
+        b_image, b_depth = continue_escaped(over_rgb, over_depth, b_image, b_depth,
+                                            _blur_reach_px(eye, focus, depth, pitch))
+        peeled.append((b_image, b_depth))
         layers.append((b_image, vergence_from_depth(
             b_depth, max_v, name=f"behind[{i}] depth_m", stacklevel=_CALLER_OF_SIMULATE
         )))
@@ -386,6 +393,25 @@ def _prepare(
         separate_planes=separate_planes_of(planes, sharp, pupil_diameter_mm=eye.pupil_diameter_mm,
                                            pitch_arcmin=pitch, step_dpt=step),
     )
+
+def _blur_reach_px(eye: Eye, focus_m: float, depth: np.ndarray, pitch_arcmin: float) -> float:
+    """How far this frame's largest blur reaches, px: the defocus radius ``|Δ| D / 2`` at the
+    nearest depth or at infinity, plus the largest slope of the eye's own aberrations, plus
+    the ray deposit's reach."""
+    from vrr.pointspread.geometric import DEPOSIT_REACH_PX
+
+    finite = depth[np.isfinite(depth)]
+    nearest = float(finite.min()) if finite.size else math.inf
+    defocus = max(abs(eye.defocus_dpt(nearest, focus_m)), abs(eye.defocus_dpt(math.inf, focus_m)))
+    wavefront = eye.wavefront_at(0.0)
+    radius = wavefront.pupil_radius_mm
+    grid = np.linspace(-radius, radius, 33)
+    x, y = np.meshgrid(grid, grid)
+    inside = x * x + y * y <= radius * radius
+    gx, gy = wavefront.slopes(x[inside], y[inside])
+    spread = 0.5 * defocus * eye.pupil_diameter_mm * 1e-3 + float(np.hypot(gx, gy).max())
+    return spread / (pitch_arcmin * ARCMIN_RAD) + DEPOSIT_REACH_PX
+
 
 def _image(rgb, name: str) -> np.ndarray:
     array = np.asarray(rgb)

@@ -1,0 +1,61 @@
+"""Peeled layers that found nothing: what leaks from behind the farthest surface is its own light.
+
+A depth-peeled layer (``vrr render --layers 2``) holds, at each pixel, the next surface behind
+the one in front of it; where the peeling ray finds none it leaves the environment, at
+infinite depth (black in the corpus, the sky map on the road). The composite shows a behind
+layer where a nearer surface's blur uncovers it, and near a blurred edge it lets a little of
+the layer behind the farthest surface through too (its blurred coverage falls off there):
+the environment behind an opaque backdrop, which no ray of the eye can see.
+
+The sky seen past a blurred object is real, though: a tree's pixel in front of the sky has the
+sky behind it. The difference is whether the environment is visible near the pixel. So where
+a behind layer escaped behind a finite surface and the layer in front shows no environment
+(infinite depth) within ``reach_px`` (the largest blur's reach), the escaped pixel takes the
+colour of the surface in front; its depth stays infinite, so the planes are the same and only
+what leaks changes: the surface's own light instead of the environment's. Elsewhere the
+environment stays. Copying the depth too (the surface continued behind itself) gained as much
+on most scenes but removed the environment's plane, which cost s31-007 1.55 dB through the
+sub-apertures' correction (docs/guide/occlusion-accuracy.md, "Nothing behind the backdrop").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["continue_escaped"]
+
+
+def continue_escaped(
+    front_rgb: npt.NDArray[np.float32], front_depth_m: npt.NDArray[np.float32],
+    behind_rgb: npt.NDArray[np.float32], behind_depth_m: npt.NDArray[np.float32],
+    reach_px: float,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+    """The behind layer with its escaped pixels far from any visible environment given the
+    colour of the surface in front (module notes).
+
+    Parameters
+    ----------
+    front_rgb, front_depth_m : (H, W, 3), (H, W)
+        The layer in front (colour, depth in metres; ``inf`` where the environment is seen).
+    behind_rgb, behind_depth_m : (H, W, 3), (H, W)
+        The layer behind it, as peeled.
+    reach_px : float
+        How far a blur reaches, px: an escaped pixel within this distance of an environment
+        pixel of the front layer keeps the environment.
+
+    Returns
+    -------
+    (rgb, depth_m)
+        The colour a new array (the inputs are not changed); the depth is ``behind_depth_m``.
+    """
+    escaped = ~np.isfinite(behind_depth_m) & np.isfinite(front_depth_m)
+    if not escaped.any():
+        return behind_rgb, behind_depth_m
+    sky = ~np.isfinite(front_depth_m)
+    if sky.any():
+        from scipy.ndimage import distance_transform_edt
+
+        escaped &= distance_transform_edt(~sky) > reach_px
+    rgb = np.where(escaped[..., None], front_rgb, behind_rgb).astype(np.float32)
+    return rgb, behind_depth_m
