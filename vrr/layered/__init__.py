@@ -12,7 +12,8 @@ sum), :mod:`~vrr.layered.fill` invents the background hidden behind foreground e
 :mod:`~vrr.layered.border` extends the image beyond the frame's edges (and says how wide a border
 that leaves approximate), and
 :mod:`~vrr.layered.compositing` runs the plane loop and :mod:`~vrr.layered.pipeline` turns depth,
-an eye and a focus into its input; :mod:`~vrr.layered.scatter` adds the eye's intraocular
+an eye and a focus into its input (:mod:`~vrr.layered.escaped` colours what a peeled layer
+found behind the farthest surface); :mod:`~vrr.layered.scatter` adds the eye's intraocular
 scatter (CIE 146 glare spread) to the composited image; :mod:`~vrr.layered.subapertures`
 composites by pupil cells where a surface is partly hidden by a nearer blurred one
 (``subapertures="auto"`` or ``g``; ``"auto"`` only on the crops of

@@ -134,8 +134,9 @@ def auto_steps_dpt(pupil_diameter_mm: float) -> tuple[float, float]:
 #: A lattice point nearer than this fraction of the finest step to an end plane (0 D or
 #: ``max_dpt``) is dropped (:func:`plane_vergences`). Focused on the nearest object, the focus
 #: plane lay 2·10⁻⁷ D from ``max_dpt`` (the float32 depth's rounding), and a depth change of a
-#: few parts in 10⁶ (a view turned by 0.6 px) moved that object's pixels between the two planes
-#: and made them occlude each other: s31-001 0.71 dB lower (docs/guide/occlusion-accuracy.md).
+#: few parts in 10⁶ (a view turned by 0.6 px) moved that object's pixels between the two planes,
+#: which occlude each other: s31-001 moved 0.28 dB with a 4e-6 slope (docs/guide/
+#: occlusion-accuracy.md, "Two fixes the line of sight exposed").
 #: At 10⁻³ of a 0.03 D step a dropped plane's blur differs from the end's by 0.01 px at 7 mm.
 END_MERGE_FRACTION = 1e-3
 #: Most dioptric planes a simulation may use: 0.01 D over 10 D, six times finer than the finest
