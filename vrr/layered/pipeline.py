@@ -149,7 +149,10 @@ def simulate(
     behind : list of (rgb, depth_m), optional
         Surfaces behind the first visible one, front to back, as from
         ``vrr.read_layers(path)[1:]``; used by ``"occlusion"`` to reveal the true background
-        behind blurred foreground edges (else it is filled by pull-push).
+        behind blurred foreground edges (else it is filled by pull-push). Where a layer found
+        nothing behind a surface (infinite depth) and no environment is visible in the layer in
+        front within the blur's reach, it takes that surface's colour, so no environment
+        leaks from behind an opaque backdrop (:mod:`vrr.layered.escaped`).
     kernels : callable, optional
         ``kernels(defocus_dpt) -> (3, n, n)`` PSFs replacing ``vrr.psf_rgb`` (for custom or
         analytic PSFs), at the frame's pitch: on a coarse pyramid level they are resampled
