@@ -15,7 +15,7 @@ colour of the surface in front; its depth stays infinite, so the planes are the 
 what leaks changes: the surface's own light instead of the environment's. Elsewhere the
 environment stays. Copying the depth too (the surface continued behind itself) gained as much
 on most scenes but removed the environment's plane, which cost s31-007 1.55 dB through the
-sub-apertures' correction (docs/guide/occlusion-accuracy.md, "Two fixes the line of sight
+sub-apertures' correction (docs/guide/occlusion-accuracy.md, "What the line of sight
 exposed"; there too: s31-009 +0.98 dB, s2026-002 +1.72 dB, the road +0.35 dB).
 """
 

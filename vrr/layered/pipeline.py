@@ -206,9 +206,10 @@ def simulate(
         line of sight (``vrr.line_of_sight_arcmin(eye)``) leaves its PSFs centred and makes
         the sub-pixel part of the shift exact (the renderer's, not a kernel's): on corpus
         seed 31 it lifts s31-002 (``lasik-night`` at 3.8 mm, 0.45 px over sharp text) from
-        37.16 to 40.58 dB, but moves the other scenes by −0.63 to +0.53 dB there and by
-        −2.26 to +0.28 dB on the report seed (docs/guide/occlusion-accuracy.md, "Rendering
-        along the eye's line of sight"), so it is opt-in.
+        37.16 to 40.58 dB, but moves the other scenes by −0.92 to +0.53 dB there, by
+        −2.26 to +0.28 dB on the report seed and by −4.28 to +0.36 dB on seed 47
+        (docs/guide/occlusion-accuracy.md, "Rendering along the eye's line of sight"), so it
+        is opt-in.
 
     Returns
     -------

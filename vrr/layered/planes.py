@@ -15,9 +15,7 @@ so a finer step holds every plane of a coarser one.
 vrr places the planes on the lattice ``v_s + k · step`` anchored at the vergence ``v_s`` that is
 actually sharp (:func:`plane_vergences`), so the plane the eye focuses on is rendered exactly
 and every plane's defocus is a whole number of steps (the PSF cache is shared across focus
-distances). The range ``[0, max_dpt]`` is closed by planes at exactly 0 D and ``max_dpt``; a
-lattice point within :data:`END_MERGE_FRACTION` of a step of either end is left out (the end
-plane stands for it; a focus on the nearest object then renders on the ``max_dpt`` plane).
+distances). The range ``[0, max_dpt]`` is closed by planes at exactly 0 D and ``max_dpt``.
 Focused at infinity with ``step = 0.25`` and ``max_dpt = 10`` this is exactly RAYS's 41 planes.
 
 A lattice finer near the focus
@@ -131,14 +129,6 @@ def auto_steps_dpt(pupil_diameter_mm: float) -> tuple[float, float]:
     return step, min(jnd, 0.5 * step)
 
 
-#: A lattice point nearer than this fraction of the finest step to an end plane (0 D or
-#: ``max_dpt``) is dropped (:func:`plane_vergences`). Focused on the nearest object, the focus
-#: plane lay 2·10⁻⁷ D from ``max_dpt`` (the float32 depth's rounding), and a depth change of a
-#: few parts in 10⁶ (a view turned by 0.6 px) moved that object's pixels between the two planes,
-#: which occlude each other: s31-001 moved 0.28 dB with a 4e-6 slope (docs/guide/
-#: occlusion-accuracy.md, "Two fixes the line of sight exposed").
-#: At 10⁻³ of a 0.03 D step a dropped plane's blur differs from the end's by 0.01 px at 7 mm.
-END_MERGE_FRACTION = 1e-3
 #: Most dioptric planes a simulation may use: 0.01 D over 10 D, six times finer than the finest
 #: ``jnd_step_dpt`` (0.0625 D); more is a typo (``--step 1e-6``), not a finer simulation.
 MAX_PLANES = 1002
@@ -193,10 +183,8 @@ def plane_vergences(sharp_dpt: float, step_dpt: float, max_dpt: float, *,
         reach = round(2.0 / WEBER_FRACTION)
         offsets.append(2 ** (levels - n) * np.arange(-reach, reach + 1))
     lattice = sharp_dpt + unit * np.unique(np.concatenate(offsets)).astype(np.float64)
-    # a lattice point next to an end is dropped: a plane a sliver from another splits the
-    # surfaces between them by depth differences of parts in 10⁶ (float32 depth, a view turned
-    # by an eye's line of sight), and the halves then occlude each other (module notes)
-    tol = max(1e-9 * max(1.0, max_dpt), END_MERGE_FRACTION * unit)
+    # snap lattice points within round-off of the ends onto them
+    tol = 1e-9 * max(1.0, max_dpt)
     inner = lattice[(lattice > tol) & (lattice < max_dpt - tol)]
     return np.concatenate(([0.0], inner, [float(max_dpt)]))
 
