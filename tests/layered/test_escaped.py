@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import vrr
-from vrr.layered.escaped import continue_escaped
+from vrr.layered.escaped import colour_escaped
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
 
@@ -31,7 +31,7 @@ def _scene(rng, size=96):
 def test_an_escaped_layer_takes_the_surfaces_colour_unless_the_sky_is_near(rng):
     front, depth, b_rgb, b_depth = _scene(rng)
     before = b_rgb.copy()
-    rgb, out = continue_escaped(front, depth, b_rgb, b_depth, reach_px=10.0)
+    rgb, out = colour_escaped(front, depth, b_rgb, b_depth, reach_px=10.0)
     escaped = ~np.isfinite(b_depth)
     assert np.array_equal(rgb[escaped], front[escaped])
     assert np.array_equal(rgb[~escaped], b_rgb[~escaped])  # the peeled surfaces are kept
@@ -40,7 +40,7 @@ def test_an_escaped_layer_takes_the_surfaces_colour_unless_the_sky_is_near(rng):
     # colour (black here), those farther take the surface's
     depth[:, :6] = np.inf
     b_depth[:, :6] = np.inf
-    rgb, _ = continue_escaped(front, depth, b_rgb, b_depth, reach_px=10.0)
+    rgb, _ = colour_escaped(front, depth, b_rgb, b_depth, reach_px=10.0)
     rows = slice(0, 30)  # above the card: the backdrop in front, nothing behind it
     assert (rgb[rows, 6:16] == 0).all() and np.array_equal(rgb[rows, 17:28], front[rows, 17:28])
     assert (rgb[:, :6] == 0).all()  # behind the sky itself there is nothing to colour

@@ -134,7 +134,7 @@ def _run(args: argparse.Namespace) -> int:
 
     from vrr.io.exr import (
         VIEW_SHIFT_ATTRIBUTE,
-        parse_view_shift,
+        file_view_shift_arcmin,
         read_exr_plan,
         read_layers,
         write_exr,
@@ -171,7 +171,7 @@ def _run(args: argparse.Namespace) -> int:
     kernels = None if args.tolerance is None else _kernels(
         eye, pitch, args.method, positive(args.tolerance, "--tolerance"))
     print(f"vrr simulate: {source}: {plan.describe()}, pitch {pitch:g} arcmin", file=sys.stderr)
-    shift = parse_view_shift(plan.attributes.get(VIEW_SHIFT_ATTRIBUTE, ""))
+    shift = file_view_shift_arcmin(plan.attributes)
     if shift is not None:
         print(f"vrr simulate: the input's view is shifted {shift[0]:+.3f}' right, "
               f"{shift[1]:+.3f}' down ({VIEW_SHIFT_ATTRIBUTE}, vrr render --line-of-sight): the "

@@ -52,7 +52,7 @@ __all__ = [
     "read_exr", "read_layers", "write_exr", "read_exr_window", "read_exr_targets",
     "read_exr_attributes", "read_exr_plan", "ExrPlan", "ExrWindow", "DEPTH_CHANNELS",
     "UNCOVERED_MODES", "format_targets", "parse_targets", "file_pitch_arcmin",
-    "VIEW_SHIFT_ATTRIBUTE", "format_view_shift", "parse_view_shift",
+    "VIEW_SHIFT_ATTRIBUTE", "format_view_shift", "parse_view_shift", "file_view_shift_arcmin",
 ]
 
 #: What to do with frame pixels outside the data window: refuse the file, or fill them.
@@ -111,6 +111,11 @@ def parse_view_shift(text: str) -> tuple[float, float] | None:
     if len(values) != 2 or not all(math.isfinite(v) for v in values):
         raise ValueError(f"malformed {VIEW_SHIFT_ATTRIBUTE} {text!r}; expected RIGHT,DOWN arcmin")
     return values[0], values[1]
+
+
+def file_view_shift_arcmin(attributes: Mapping[str, str]) -> tuple[float, float] | None:
+    """The view shift a file's attributes record (``vrr render --line-of-sight``), or None."""
+    return parse_view_shift(attributes.get(VIEW_SHIFT_ATTRIBUTE, ""))
 
 
 # --------------------------------------------------------------------------- reading

@@ -24,10 +24,10 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["continue_escaped"]
+__all__ = ["colour_escaped"]
 
 
-def continue_escaped(
+def colour_escaped(
     front_rgb: npt.NDArray[np.float32], front_depth_m: npt.NDArray[np.float32],
     behind_rgb: npt.NDArray[np.float32], behind_depth_m: npt.NDArray[np.float32],
     reach_px: float,

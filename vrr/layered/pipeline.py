@@ -31,7 +31,7 @@ from vrr.layered.compositing import (
     PlaneRecord,
     composite,
 )
-from vrr.layered.escaped import continue_escaped
+from vrr.layered.escaped import colour_escaped
 from vrr.layered.level_choice import SET_WAVELENGTHS, plane_levels
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_of, uneven
 from vrr.layered.planes import auto_steps_dpt, plane_vergences, vergence_from_depth
@@ -326,6 +326,7 @@ def _prepare(
     one_of(method, "method", METHODS)
     one_of(psf_pitch, "psf_pitch", PSF_PITCHES)
     layers, peeled = [], []
+    reach = None  # the blur's reach, for escaped peeled pixels (once, and only with layers)
     for i, item in enumerate(behind or ()):
         try:
             b_rgb, b_depth = item
@@ -339,8 +340,8 @@ def _prepare(
         b_depth = _depth(b_depth, image.shape[:2], f"behind[{i}] depth_m")
         # (the layer in front as given: the previous behind layer, or the visible surface)
         over_rgb, over_depth = (image, depth) if i == 0 else peeled[-1]
-        b_image, b_depth = continue_escaped(over_rgb, over_depth, b_image, b_depth,
-                                            _blur_reach_px(eye, focus, depth, pitch))
+        reach = _blur_reach_px(eye, focus, depth, pitch) if reach is None else reach
+        b_image, b_depth = colour_escaped(over_rgb, over_depth, b_image, b_depth, reach)
         peeled.append((b_image, b_depth))
         layers.append((b_image, vergence_from_depth(
             b_depth, max_v, name=f"behind[{i}] depth_m", stacklevel=_CALLER_OF_SIMULATE
@@ -399,22 +400,16 @@ def _prepare(
     )
 
 def _blur_reach_px(eye: Eye, focus_m: float, depth: np.ndarray, pitch_arcmin: float) -> float:
-    """How far this frame's largest blur reaches, px: the defocus radius ``|Δ| D / 2`` at the
-    nearest depth or at infinity, plus the largest slope of the eye's own aberrations, plus
-    the ray deposit's reach."""
+    """How far this frame's largest blur reaches, px: the eye's largest wavefront slope at the
+    nearest depth's defocus or at infinity's, plus the ray deposit's reach."""
     from vrr.pointspread.geometric import DEPOSIT_REACH_PX
+    from vrr.pointspread.polynomial import tensor_polynomial
 
     finite = depth[np.isfinite(depth)]
-    nearest = float(finite.min()) if finite.size else math.inf
-    defocus = max(abs(eye.defocus_dpt(nearest, focus_m)), abs(eye.defocus_dpt(math.inf, focus_m)))
-    wavefront = eye.wavefront_at(0.0)
-    radius = wavefront.pupil_radius_mm
-    grid = np.linspace(-radius, radius, 33)
-    x, y = np.meshgrid(grid, grid)
-    inside = x * x + y * y <= radius * radius
-    gx, gy = wavefront.slopes(x[inside], y[inside])
-    spread = 0.5 * defocus * eye.pupil_diameter_mm * 1e-3 + float(np.hypot(gx, gy).max())
-    return spread / (pitch_arcmin * ARCMIN_RAD) + DEPOSIT_REACH_PX
+    extremes = (math.inf,) if not finite.size else (float(finite.min()), math.inf)
+    slope = max(tensor_polynomial(eye.wavefront_at(eye.defocus_dpt(d, focus_m))).max_slope_rad()
+                for d in extremes)
+    return slope / (pitch_arcmin * ARCMIN_RAD) + DEPOSIT_REACH_PX
 
 
 def _image(rgb, name: str) -> np.ndarray:

@@ -90,8 +90,7 @@ def file_digest(path: str | Path) -> str:
 def read_scene(path: str | Path) -> SceneInput:
     """Read an input EXR (every layer, the frame window, targets and pitch) and hash it."""
     from vrr.io.exr import (
-        VIEW_SHIFT_ATTRIBUTE,
-        parse_view_shift,
+        file_view_shift_arcmin,
         read_exr_attributes,
         read_exr_targets,
         read_layers,
@@ -102,7 +101,7 @@ def read_scene(path: str | Path) -> SceneInput:
     return SceneInput(str(path), file_digest(path), layers, window, read_exr_targets(path),
                       float(attributes.get("vrr.pitch_arcmin", 0.5)),
                       attributes.get("vrr.units", ""),
-                      parse_view_shift(attributes.get(VIEW_SHIFT_ATTRIBUTE, "")))
+                      file_view_shift_arcmin(attributes))
 
 
 def render_frame(scene: SceneInput, task: FrameTask) -> FrameResult:

@@ -141,9 +141,8 @@ def load_source(scene_or_exr: str, *, width: int = 512, height: int = 384,
 def _read_exr(path: Path, say: Callable[[str], None]) -> Source:
     import vrr
     from vrr.io.exr import (
-        VIEW_SHIFT_ATTRIBUTE,
         file_pitch_arcmin,
-        parse_view_shift,
+        file_view_shift_arcmin,
         read_exr_attributes,
         read_exr_targets,
     )
@@ -167,8 +166,7 @@ def _read_exr(path: Path, say: Callable[[str], None]) -> Source:
         say(f"vrr view: {note}")
     return Source(label=f"{path.name} ({rgb.shape[1]}x{rgb.shape[0]})", rgb=rgb, depth_m=depth,
                   pitch_arcmin=pitch, behind=list(layers[1:]), targets=read_exr_targets(path),
-                  note=note,
-                  view_shift_arcmin=parse_view_shift(attributes.get(VIEW_SHIFT_ATTRIBUTE, "")))
+                  note=note, view_shift_arcmin=file_view_shift_arcmin(attributes))
 
 
 def _bundled(name: str, width: int, height: int, say: Callable[[str], None]) -> Source:
