@@ -31,16 +31,16 @@ def _scene(rng, size=96):
 def test_an_escaped_layer_takes_the_surfaces_colour_unless_the_sky_is_near(rng):
     front, depth, b_rgb, b_depth = _scene(rng)
     before = b_rgb.copy()
-    rgb, out = colour_escaped(front, depth, b_rgb, b_depth, reach_px=10.0)
+    rgb = colour_escaped(front, depth, b_rgb, b_depth, reach_px=10.0)
     escaped = ~np.isfinite(b_depth)
     assert np.array_equal(rgb[escaped], front[escaped])
     assert np.array_equal(rgb[~escaped], b_rgb[~escaped])  # the peeled surfaces are kept
-    assert out is b_depth and np.array_equal(b_rgb, before)  # depth as given, input unchanged
+    assert np.array_equal(b_rgb, before)  # the input is not changed
     # a strip of sky in the front layer: escaped pixels within reach of it keep the sky's
     # colour (black here), those farther take the surface's
     depth[:, :6] = np.inf
     b_depth[:, :6] = np.inf
-    rgb, _ = colour_escaped(front, depth, b_rgb, b_depth, reach_px=10.0)
+    rgb = colour_escaped(front, depth, b_rgb, b_depth, reach_px=10.0)
     rows = slice(0, 30)  # above the card: the backdrop in front, nothing behind it
     assert (rgb[rows, 6:16] == 0).all() and np.array_equal(rgb[rows, 17:28], front[rows, 17:28])
     assert (rgb[:, :6] == 0).all()  # behind the sky itself there is nothing to colour

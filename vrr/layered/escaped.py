@@ -31,9 +31,9 @@ def colour_escaped(
     front_rgb: npt.NDArray[np.float32], front_depth_m: npt.NDArray[np.float32],
     behind_rgb: npt.NDArray[np.float32], behind_depth_m: npt.NDArray[np.float32],
     reach_px: float,
-) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
-    """The behind layer with its escaped pixels far from any visible environment given the
-    colour of the surface in front (module notes).
+) -> npt.NDArray[np.float32]:
+    """The behind layer's colour, its escaped pixels far from any visible environment given the
+    colour of the surface in front (module notes); its depth stays as it is.
 
     Parameters
     ----------
@@ -47,16 +47,16 @@ def colour_escaped(
 
     Returns
     -------
-    (rgb, depth_m)
-        The colour a new array (the inputs are not changed); the depth is ``behind_depth_m``.
+    (H, W, 3) float32
+        The colour (``behind_rgb`` itself where nothing escaped; else a new array: the inputs
+        are not changed).
     """
     escaped = ~np.isfinite(behind_depth_m) & np.isfinite(front_depth_m)
     if not escaped.any():
-        return behind_rgb, behind_depth_m
+        return behind_rgb
     sky = ~np.isfinite(front_depth_m)
     if sky.any():
         from scipy.ndimage import distance_transform_edt
 
         escaped &= distance_transform_edt(~sky) > reach_px
-    rgb = np.where(escaped[..., None], front_rgb, behind_rgb).astype(np.float32)
-    return rgb, behind_depth_m
+    return np.where(escaped[..., None], front_rgb, behind_rgb).astype(np.float32)
