@@ -72,3 +72,18 @@ def test_method_ssim_recovers_the_score_against_the_noiseless_truth(rng):
     estimate = method_ssim(test, a, b)
     assert exact - measured > 0.005  # the truth's noise matters here
     assert estimate == pytest.approx(exact, abs=0.1 * (exact - measured))
+
+
+@pytest.mark.parametrize("layers", [0, 9])
+def test_input_layers_are_checked_before_anything_is_rendered(tmp_path, layers):
+    import argparse
+
+    from vrr.bench.accuracy import add_arguments, run
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    parser.add_argument("--out", default=str(tmp_path / "out"))
+    args = parser.parse_args(["--layers", str(layers), "--scenes", "1"])
+    with pytest.raises(ValueError, match="--layers"):
+        run(args)
+    assert not (tmp_path / "out").exists()

@@ -79,7 +79,7 @@ def test_the_correction_on_crops_is_the_whole_frames(strip, monkeypatch):
     assert inside[:, CARD_COLUMNS - 1].all() and inside[:, CARD_COLUMNS].all()
     assert not inside[:, -1].any()
     local = simulate(front, depth, eye, subapertures="auto", **view)
-    whole = simulate(front, depth, eye, subapertures=3, **view)
+    whole = simulate(front, depth, eye, subapertures=subapertures.AUTO_GRID, **view)
     one = simulate(front, depth, eye, subapertures=1, **view)
     assert np.max(np.abs(whole - one)) > 100 * FLOAT32_ATOL  # (the cells change the edge)
     np.testing.assert_allclose(local, whole, atol=FLOAT32_ATOL)

@@ -156,20 +156,22 @@ def test_cells_share_one_plane_loop_to_the_bit(scene, monkeypatch):  # noqa: F81
 
 def test_the_correction_keeps_planes_a_cell_blurs_less_than_a_coarse_pixel_on_their_level():
     # aberration-free pupil of radius R: the centre cell of 3 x 3 is a square of side 2R/3,
-    # whose rays land over a square of side 2R/3 |D| (rad): radius sqrt(2) R/3 |D|. A plane
+    # whose rays land over a square of side 2R/3 |D| (rad): radius sqrt(2) R/3 |D|, and no
+    # cell of 3 x 3 is sharper (on finer grids the cells the pupil's rim cuts are). A plane
     # blurred over less than one pixel of level L (2**L px) keeps the level its MTF allows
     pitch = PITCH_ARCMIN * np.pi / 10800
     radius_px_per_dpt = np.sqrt(2.0) * PUPIL_MM / 2 * 1e-3 / 3 / pitch
     for level in (1, 2):
         edge_dpt = 2**level / radius_px_per_dpt
         defocus = [0.0, edge_dpt / LEVEL_MARGIN, LEVEL_MARGIN * edge_dpt, -LEVEL_MARGIN * edge_dpt]
-        assert list(correction_levels(_eye(), defocus, level, pitch_arcmin=PITCH_ARCMIN)) == \
-            [0, 0, level, level]
+        assert list(correction_levels(_eye(), defocus, level, grid=3,
+                                      pitch_arcmin=PITCH_ARCMIN)) == [0, 0, level, level]
     # spherical aberration near its focus: the full pupil's PSF is 6 px across the radius but
     # a cell's is under 2 px, so the sharp wall is not convolved on a coarser level
     aberrated = Eye(Wavefront({12: 0.05}, PUPIL_MM), chromatic=False)
-    assert cell_spread_px(aberrated, 0.0, pitch_arcmin=PITCH_ARCMIN)[1] > 2 * 2
-    assert list(correction_levels(aberrated, [0.0, 1.0], 1, pitch_arcmin=PITCH_ARCMIN)) == [0, 1]
+    assert cell_spread_px(aberrated, 0.0, grid=3, pitch_arcmin=PITCH_ARCMIN)[1] > 2 * 2
+    assert list(correction_levels(aberrated, [0.0, 1.0], 1, grid=3,
+                                  pitch_arcmin=PITCH_ARCMIN)) == [0, 1]
 
 
 def _ray_angles(eye):
@@ -190,7 +192,7 @@ def _ray_angles(eye):
 
 def test_auto_takes_the_cells_for_a_sharp_surface_an_aberrated_pupil_sees_partly():
     # a card 1 D in front of a finely textured wall, focused on the wall, through a pupil with
-    # a little spherical aberration (its cells see the wall 0.76 px apart, rotationally
+    # a little spherical aberration (3 x 3 cells see the wall 0.76 px apart, rotationally
     # symmetric, so the pupil's axes need no convention): the truth is the ray gather with the
     # eye's own ray slopes
     height, width = 64, 96
@@ -207,7 +209,9 @@ def test_auto_takes_the_cells_for_a_sharp_surface_an_aberrated_pupil_sees_partly
     behind = [(np.where(on_card, wall, 0).astype(np.float32),
                np.where(coverage > 0, WALL_M, np.inf).astype(np.float32))]
     eye = Eye(Wavefront({12: 0.05}, PUPIL_MM), chromatic=False)
-    assert VARYING_PX <= cell_spread_px(eye, 0.0, pitch_arcmin=PITCH_ARCMIN)[0] < 1.0
+    # (a little: 3 x 3 cells see the wall under a pixel apart, the default grid's more)
+    assert VARYING_PX <= cell_spread_px(eye, 0.0, grid=3, pitch_arcmin=PITCH_ARCMIN)[0] < 1.0
+    assert cell_spread_px(eye, 0.0, pitch_arcmin=PITCH_ARCMIN)[0] >= VARYING_PX
     truth = ray_gather([(CARD_M, card, coverage), (WALL_M, wall, np.ones_like(coverage))],
                        pupil_diameter_mm=PUPIL_MM, sharp_dpt=1 / WALL_M,
                        pitch_arcmin=PITCH_ARCMIN, samples=512, ray_angles=_ray_angles(eye))

@@ -9,10 +9,11 @@ For each scene of the seeded corpus (:mod:`vrr.bench.corpus`; ``--seed``: the re
   (seeds 1 and 2) whose mean is the truth and whose difference is its noise: with ``a``, ``b``
   the halves, the mean's squared error is ``mean((a − b)²) / 4`` (each half has variance σ², the
   mean σ²/2, the difference 2σ²), reported as the truth's own PSNR (target ≥ 50 dB);
-* the input as a user makes it (``vrr render --layers 2``, with the overscan this scene's
-  largest blur needs, :func:`margin_px`) at ``--input-spp`` (≥ 4096: its noise is not the
-  method's error); with ``--line-of-sight eye`` rendered along the eye's line of sight
-  (``vrr render --line-of-sight``, :mod:`vrr.optics.line_of_sight`) and simulated with it;
+* the input as a user makes it (``vrr render --layers 2``, or ``--layers``: the front surface
+  and that many minus one peeled layers behind it, with the overscan this scene's largest blur
+  needs, :func:`margin_px`) at ``--input-spp`` (≥ 4096: its noise is not the method's
+  error); with ``--line-of-sight eye`` rendered along the eye's line of sight (``vrr render
+  --line-of-sight``, :mod:`vrr.optics.line_of_sight`) and simulated with it;
 
 then runs ``vrr.simulate`` with geometric PSFs (the truth's physics; chromatic aberration off,
 the corpus eyes have none) and the behind layer, once to warm the PSFs and once timed (the warm
@@ -45,7 +46,10 @@ DESCRIPTION = "occlusion accuracy on a seeded random-scene corpus against the ra
 
 FIELDS = ("scene", "setting", "psnr_db", "method_psnr_db", "ssim", "method_ssim", "warm_s",
           "cold_s", "planes", "view_shift_arcmin",
-          "truth_noise_db", "truth_spp", "input_spp", "margin_px", "description")
+          "truth_noise_db", "truth_spp", "input_spp", "layers", "margin_px", "description")
+#: Depth-peeled layers of the input by default: the front surface and one behind it, as the
+#: issue's user renders it (``vrr render --layers 2``).
+INPUT_LAYERS = 2
 #: The truth's own PSNR the issue asks for, dB.
 TRUTH_TARGET_DB = 50.0
 #: How the input is rendered: through the eye's line of sight, or a plain pinhole.
@@ -66,6 +70,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="truth samples per pixel, rendered as two halves (default 16384)")
     parser.add_argument("--input-spp", type=int, default=4096,
                         help="samples per pixel of the pinhole input (default 4096)")
+    parser.add_argument("--layers", type=int, default=INPUT_LAYERS,
+                        help=f"depth-peeled layers of the input (default {INPUT_LAYERS}: the "
+                             "front surface and the first one behind it; 3 adds the next, "
+                             "which the blur reveals where near objects overlap)")
     parser.add_argument("--subapertures", default="1,auto",
                         help="comma list of vrr.simulate subapertures settings to compare "
                              "(integers, 'auto', or 'default' for simulate's default; default "
@@ -169,7 +177,8 @@ def scene_renders(scene: CorpusScene, args) -> dict:
               for seed in (1, 2)]
     shift = view_shift_of(eye, args.line_of_sight)
     source = cached_render(folder, f"{scene.name}-input-{args.input_spp}spp", path,
-                           spp=args.input_spp, layers=2, overscan_px=margin_px(scene, eye),
+                           spp=args.input_spp, layers=args.layers,
+                           overscan_px=margin_px(scene, eye),
                            **frame, **({} if shift is None else {"view_shift_arcmin": shift}))
     return dict(eye=eye, halves=halves, source=source, view_shift_arcmin=shift)
 
@@ -199,7 +208,8 @@ def _bench_scene(scene: CorpusScene, args, settings: list[str], rows: list[dict]
     flag = "" if noise >= TRUTH_TARGET_DB else f" (below the {TRUTH_TARGET_DB:g} dB target)"
     shift = renders["view_shift_arcmin"]
     print(f"  truth {args.truth_spp} spp: its own noise {noise:.1f} dB{flag}; input "
-          f"{args.input_spp} spp, margin {margin} px, view shift {_shift_text(shift)}; renders "
+          f"{args.input_spp} spp, {len(renders['source'].layers)} layers, margin {margin} px, "
+          f"view shift {_shift_text(shift)}; renders "
           f"{sum(h.seconds for h in renders['halves']):.0f} s + "
           f"{renders['source'].seconds:.0f} s", flush=True)
     for setting in settings:
@@ -223,7 +233,8 @@ def _bench_scene(scene: CorpusScene, args, settings: list[str], rows: list[dict]
                          warm_s=round(warm, 3), cold_s=round(cold, 3),
                          planes=len(record), view_shift_arcmin=_shift_text(shift),
                          truth_noise_db=round(noise, 1),
-                         truth_spp=args.truth_spp, input_spp=args.input_spp, margin_px=margin,
+                         truth_spp=args.truth_spp, input_spp=args.input_spp,
+                         layers=len(renders["source"].layers), margin_px=margin,
                          description=scene.describe()))
         print(f"  subapertures {setting:8s} {psnr:6.2f} dB (noiseless truth: "
               f"{method_psnr_db(psnr, noise):6.2f} dB)  SSIM {ssim:.4f} (noiseless truth: "
@@ -270,9 +281,11 @@ def _write_worst(out: Path, images: dict) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from vrr.checks import MAX_LAYERS, integer
     from vrr.io.atomic import atomic_path
 
     settings = _settings(args.subapertures)
+    integer(args.layers, "--layers", minimum=1, maximum=MAX_LAYERS)
     for flag, value, least in (("--scenes", args.scenes, 1), ("--first", args.first, 0),
                                ("--truth-spp", args.truth_spp, 2),
                                ("--input-spp", args.input_spp, 1),

@@ -177,7 +177,7 @@ def simulate(
         occlusion at a blurred edge then follows where in the pupil each ray passes (the cost
         grows with the number of cells). With wave PSFs, chromatic aberration or ``kernels``,
         the cells' change at occlusions is added to the full pupil's composite
-        (:mod:`vrr.layered.subapertures`). ``"auto"``: ``g = 3`` where a surface is
+        (:mod:`vrr.layered.subapertures`). ``"auto"``: ``g = 4`` where a surface is
         partly hidden by a nearer blurred one and its PSF varies across the pupil
         (:func:`vrr.layered.subapertures.auto_grid`), the cells' change computed only on crops
         around those edges, the blurred planes on a coarser pyramid level

@@ -97,8 +97,14 @@ __all__ = ["AUTO_GRID", "AUTO_MIN_FRACTION", "BLURRED_PX", "VARYING_PX", "cell_k
            "needed_share", "auto_grid", "auto_crops", "AUTO_LEVEL", "correction_levels",
            "hideable_planes"]
 
-#: Cells per side ``subapertures="auto"`` uses where they are needed (K = 9).
-AUTO_GRID = 3
+#: Cells per side ``subapertures="auto"`` uses where they are needed (K = 16). The cells would
+#: be fine enough once each is seen alike through all its parts, but the spread of a cell's
+#: own 3 × 3 parts' centroids stays above :data:`VARYING_PX` on every grid that is affordable
+#: (the seed-47 eyes, worst hidden surface: 2.1-35 px at g = 3, 2.0-31 at 4, 1.9-28 at 5: the
+#: pupil's rim), so the grid is set by cost. Against 3 × 3 on the same renders, 4 × 4 gains
+#: a median 0.57 dB on the report corpus (−0.08 to +1.93 dB) at 1.6× the warm time, 5 × 5
+#: 0.9 dB at 3× (docs/guide/occlusion-accuracy.md, "Four cells a side").
+AUTO_GRID = 4
 #: Share of the frame that must be partly hidden and varying before sub-apertures are used.
 AUTO_MIN_FRACTION = 0.002
 #: A nearer surface whose geometric blur radius is below this (px) occludes as a sharp edge.
