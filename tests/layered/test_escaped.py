@@ -60,3 +60,21 @@ def test_what_lies_behind_an_opaque_backdrop_does_not_show(rng, focus_m, subaper
     continued = [(np.where(np.isinf(b_depth)[..., None], front, b_rgb), b_depth)]
     same = vrr.simulate(front, depth, eye, behind=continued, **options)
     assert np.abs(black - same).max() < SAME_TOL * float(same.mean())
+
+
+def test_a_deeper_layer_tells_the_sky_by_the_visible_layer(rng):
+    # a third layer: the card at 0.5 m, the backdrop found behind it, and nothing behind the
+    # backdrop. The second behind layer escaped everywhere behind the backdrop; with no sky in
+    # view it takes the first behind layer's colour there, though that layer is itself
+    # infinite (escaped) all around the card
+    front, depth, b_rgb, b_depth = _scene(rng)
+    deeper_rgb = np.zeros_like(b_rgb)
+    deeper_depth = np.full(depth.shape, np.inf, dtype=np.float32)
+    reach = 30.0  # more than half the card's side
+    rgb = colour_escaped(b_rgb, b_depth, deeper_rgb, deeper_depth, reach_px=reach,
+                         seen_depth_m=depth)
+    under = np.isfinite(b_depth)
+    assert np.array_equal(rgb[under], b_rgb[under])
+    # judged by the layer in front of it, its infinite pixels all around look like sky
+    alone = colour_escaped(b_rgb, b_depth, deeper_rgb, deeper_depth, reach_px=reach)
+    assert (alone[under] == 0).all()

@@ -9,14 +9,20 @@ the environment behind an opaque backdrop, which no ray of the eye can see.
 
 The sky seen past a blurred object is real, though: a tree's pixel in front of the sky has the
 sky behind it. The difference is whether the environment is visible near the pixel. So where
-a behind layer escaped behind a finite surface and the layer in front shows no environment
-(infinite depth) within ``reach_px`` (the largest blur's reach), the escaped pixel takes the
-colour of the surface in front; its depth stays infinite, so the planes are the same and only
-what leaks changes: the surface's own light instead of the environment's. Elsewhere the
-environment stays. Copying the depth too (the surface continued behind itself) gained as much
-on most scenes but removed the environment's plane, which cost s31-007 1.55 dB through the
-sub-apertures' correction (docs/guide/occlusion-accuracy.md, "What the line of sight
-exposed"; there too: s31-009 +0.98 dB, s2026-002 +1.72 dB, the road +0.35 dB).
+a behind layer escaped behind a finite surface and the eye sees no environment (infinite
+depth in the visible layer) within ``reach_px`` (the largest blur's reach), the escaped pixel
+takes the colour of the surface in front; its depth stays infinite, so the planes are the
+same and only what leaks changes: the surface's own light instead of the environment's.
+Elsewhere the environment stays. Copying the depth too (the surface continued behind itself)
+gained as much on most scenes but removed the environment's plane, which cost s31-007 1.55 dB
+through the sub-apertures' correction (docs/guide/occlusion-accuracy.md, "What the line of
+sight exposed"; there too: s31-009 +0.98 dB, s2026-002 +1.72 dB, the road +0.35 dB).
+
+The environment that decides is the one the eye sees, also for a deeper peeled layer. Testing
+the layer in front of it instead (a behind layer, infinite wherever it escaped behind the
+backdrop) left a third layer's escaped pixels black, which darkened the edges of the objects
+in front of the backdrop: s31-009 scored 47.71 dB with three layers against 50.65 with two,
+and 52.17 with the visible layer's test.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ __all__ = ["colour_escaped"]
 def colour_escaped(
     front_rgb: npt.NDArray[np.float32], front_depth_m: npt.NDArray[np.float32],
     behind_rgb: npt.NDArray[np.float32], behind_depth_m: npt.NDArray[np.float32],
-    reach_px: float,
+    reach_px: float, *, seen_depth_m: npt.NDArray[np.float32] | None = None,
 ) -> npt.NDArray[np.float32]:
     """The behind layer's colour, its escaped pixels far from any visible environment given the
     colour of the surface in front (module notes); its depth stays as it is.
@@ -43,7 +49,12 @@ def colour_escaped(
         The layer behind it, as peeled.
     reach_px : float
         How far a blur reaches, px: an escaped pixel within this distance of an environment
-        pixel of the front layer keeps the environment.
+        pixel the eye sees keeps the environment.
+    seen_depth_m : (H, W), optional
+        The visible layer's depth, whose infinite pixels are the environment the eye sees
+        (default ``front_depth_m``: for the first behind layer the layer in front is the
+        visible one; for a deeper one it is a behind layer, whose infinite pixels are mostly
+        what escaped behind the backdrop, not sky).
 
     Returns
     -------
@@ -54,7 +65,7 @@ def colour_escaped(
     escaped = ~np.isfinite(behind_depth_m) & np.isfinite(front_depth_m)
     if not escaped.any():
         return behind_rgb
-    sky = ~np.isfinite(front_depth_m)
+    sky = ~np.isfinite(front_depth_m if seen_depth_m is None else seen_depth_m)
     if sky.any():
         from scipy.ndimage import distance_transform_edt
 

@@ -341,7 +341,8 @@ def _prepare(
         # (the layer in front as given: the previous behind layer, or the visible surface)
         over_rgb, over_depth = (image, depth) if i == 0 else peeled[-1]
         reach = _blur_reach_px(eye, focus, depth, pitch) if reach is None else reach
-        b_image = colour_escaped(over_rgb, over_depth, b_image, b_depth, reach)
+        b_image = colour_escaped(over_rgb, over_depth, b_image, b_depth, reach,
+                                 seen_depth_m=depth)
         peeled.append((b_image, b_depth))
         layers.append((b_image, vergence_from_depth(
             b_depth, max_v, name=f"behind[{i}] depth_m", stacklevel=_CALLER_OF_SIMULATE
