@@ -182,10 +182,10 @@ def simulate(
         (:func:`vrr.layered.subapertures.auto_grid`), the cells' change computed only on crops
         around those edges, the blurred planes on a coarser pyramid level
         (:mod:`vrr.layered.crops`); else exactly the one-aperture image. On the issue-22 report
-        corpus (16384-spp truths, with the other defaults) the minimum is 40.94 dB against one
-        aperture's 36.14 and the median 47.48 against 44.06, at 4.3× its warm time; the
-        bundled road (emmetrope) takes no cells (same frame, same time), an aberrated eye on
-        the full road costs ~3.6× (docs/guide/occlusion-accuracy.md). ``1`` is the
+        corpus (16384-spp truths, with the other defaults) the minimum is 41.48 dB against one
+        aperture's 36.14 and the median 48.23 against 44.06, at 6.8× its warm time; the
+        bundled road (emmetrope) takes no cells (same frame, same time), a keratoconic eye on
+        the full road costs ~3.9× (docs/guide/occlusion-accuracy.md). ``1`` is the
         one-aperture composite.
     scatter : bool, optional
         The eye's intraocular scatter (CIE 146 glare spread, :mod:`vrr.layered.scatter`) over
