@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import vrr
-from vrr.layered.escaped import colour_escaped
+from vrr.layered.escaped import colour_escaped, near_environment
 from vrr.optics.eye import Eye
 from vrr.optics.wavefront import Wavefront
 
@@ -31,7 +31,7 @@ def _scene(rng, size=96):
 def test_an_escaped_layer_takes_the_surfaces_colour_unless_the_sky_is_near(rng):
     front, depth, b_rgb, b_depth = _scene(rng)
     before = b_rgb.copy()
-    rgb = colour_escaped(front, depth, b_rgb, b_depth, reach_px=10.0)
+    rgb = colour_escaped(front, depth, b_rgb, b_depth, near_environment(depth, 10.0))
     escaped = ~np.isfinite(b_depth)
     assert np.array_equal(rgb[escaped], front[escaped])
     assert np.array_equal(rgb[~escaped], b_rgb[~escaped])  # the peeled surfaces are kept
@@ -40,7 +40,7 @@ def test_an_escaped_layer_takes_the_surfaces_colour_unless_the_sky_is_near(rng):
     # colour (black here), those farther take the surface's
     depth[:, :6] = np.inf
     b_depth[:, :6] = np.inf
-    rgb = colour_escaped(front, depth, b_rgb, b_depth, reach_px=10.0)
+    rgb = colour_escaped(front, depth, b_rgb, b_depth, near_environment(depth, 10.0))
     rows = slice(0, 30)  # above the card: the backdrop in front, nothing behind it
     assert (rgb[rows, 6:16] == 0).all() and np.array_equal(rgb[rows, 17:28], front[rows, 17:28])
     assert (rgb[:, :6] == 0).all()  # behind the sky itself there is nothing to colour
@@ -71,10 +71,11 @@ def test_a_deeper_layer_tells_the_sky_by_the_visible_layer(rng):
     deeper_rgb = np.zeros_like(b_rgb)
     deeper_depth = np.full(depth.shape, np.inf, dtype=np.float32)
     reach = 30.0  # more than half the card's side
-    rgb = colour_escaped(b_rgb, b_depth, deeper_rgb, deeper_depth, reach_px=reach,
-                         seen_depth_m=depth)
+    rgb = colour_escaped(b_rgb, b_depth, deeper_rgb, deeper_depth,
+                         near_environment(depth, reach))
     under = np.isfinite(b_depth)
     assert np.array_equal(rgb[under], b_rgb[under])
     # judged by the layer in front of it, its infinite pixels all around look like sky
-    alone = colour_escaped(b_rgb, b_depth, deeper_rgb, deeper_depth, reach_px=reach)
+    alone = colour_escaped(b_rgb, b_depth, deeper_rgb, deeper_depth,
+                           near_environment(b_depth, reach))
     assert (alone[under] == 0).all()

@@ -30,31 +30,40 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["colour_escaped"]
+__all__ = ["near_environment", "colour_escaped"]
+
+
+def near_environment(seen_depth_m: npt.NDArray[np.float32],
+                     reach_px: float) -> npt.NDArray[np.bool_] | None:
+    """``(H, W)``: the pixels within ``reach_px`` of the environment the eye sees (infinite
+    depth in the visible layer), where an escaped pixel keeps the environment; None where the
+    eye sees none. One mask for the frame, whichever behind layer it is applied to (module
+    notes: a behind layer's own infinite pixels are mostly what escaped behind the backdrop,
+    not sky)."""
+    sky = ~np.isfinite(seen_depth_m)
+    if not sky.any():
+        return None
+    from scipy.ndimage import distance_transform_edt
+
+    return distance_transform_edt(~sky) <= reach_px
 
 
 def colour_escaped(
     front_rgb: npt.NDArray[np.float32], front_depth_m: npt.NDArray[np.float32],
     behind_rgb: npt.NDArray[np.float32], behind_depth_m: npt.NDArray[np.float32],
-    reach_px: float, *, seen_depth_m: npt.NDArray[np.float32] | None = None,
+    near_sky: npt.NDArray[np.bool_] | None = None,
 ) -> npt.NDArray[np.float32]:
-    """The behind layer's colour, its escaped pixels far from any visible environment given the
-    colour of the surface in front (module notes); its depth stays as it is.
+    """The behind layer's colour, its escaped pixels away from any visible environment given
+    the colour of the surface in front (module notes); its depth stays as it is.
 
     Parameters
     ----------
     front_rgb, front_depth_m : (H, W, 3), (H, W)
-        The layer in front (colour, depth in metres; ``inf`` where the environment is seen).
+        The layer in front (colour, depth in metres; ``inf`` where it found nothing).
     behind_rgb, behind_depth_m : (H, W, 3), (H, W)
         The layer behind it, as peeled.
-    reach_px : float
-        How far a blur reaches, px: an escaped pixel within this distance of an environment
-        pixel the eye sees keeps the environment.
-    seen_depth_m : (H, W), optional
-        The visible layer's depth, whose infinite pixels are the environment the eye sees
-        (default ``front_depth_m``: for the first behind layer the layer in front is the
-        visible one; for a deeper one it is a behind layer, whose infinite pixels are mostly
-        what escaped behind the backdrop, not sky).
+    near_sky : (H, W) bool, optional
+        Where an escaped pixel keeps the environment (:func:`near_environment`); None: nowhere.
 
     Returns
     -------
@@ -63,11 +72,8 @@ def colour_escaped(
         are not changed).
     """
     escaped = ~np.isfinite(behind_depth_m) & np.isfinite(front_depth_m)
+    if near_sky is not None:
+        escaped &= ~near_sky
     if not escaped.any():
         return behind_rgb
-    sky = ~np.isfinite(front_depth_m if seen_depth_m is None else seen_depth_m)
-    if sky.any():
-        from scipy.ndimage import distance_transform_edt
-
-        escaped &= distance_transform_edt(~sky) > reach_px
     return np.where(escaped[..., None], front_rgb, behind_rgb).astype(np.float32)

@@ -31,7 +31,7 @@ from vrr.layered.compositing import (
     PlaneRecord,
     composite,
 )
-from vrr.layered.escaped import colour_escaped
+from vrr.layered.escaped import colour_escaped, near_environment
 from vrr.layered.level_choice import SET_WAVELENGTHS, plane_levels
 from vrr.layered.occlusion import exempt_planes_for, separate_planes_of, uneven
 from vrr.layered.planes import auto_steps_dpt, plane_vergences, vergence_from_depth
@@ -150,9 +150,9 @@ def simulate(
         Surfaces behind the first visible one, front to back, as from
         ``vrr.read_layers(path)[1:]``; used by ``"occlusion"`` to reveal the true background
         behind blurred foreground edges (else it is filled by pull-push). Where a layer found
-        nothing behind a surface (infinite depth) and no environment is visible in the layer in
-        front within the blur's reach, it takes that surface's colour, so no environment
-        leaks from behind an opaque backdrop (:mod:`vrr.layered.escaped`).
+        nothing behind a surface (infinite depth) and the eye sees no environment (in the
+        visible layer) within the blur's reach, it takes that surface's colour, so no
+        environment leaks from behind an opaque backdrop (:mod:`vrr.layered.escaped`).
     kernels : callable, optional
         ``kernels(defocus_dpt) -> (3, n, n)`` PSFs replacing ``vrr.psf_rgb`` (for custom or
         analytic PSFs), at the frame's pitch: on a coarse pyramid level they are resampled
@@ -325,8 +325,9 @@ def _prepare(
     one_of(compositing, "compositing", COMPOSITING_MODES)
     one_of(method, "method", METHODS)
     one_of(psf_pitch, "psf_pitch", PSF_PITCHES)
-    layers, peeled = [], []
-    reach = None  # the blur's reach, for escaped peeled pixels (once, and only with layers)
+    layers = []
+    over_rgb, over_depth = image, depth  # the layer in front of the next behind layer
+    near_sky = None  # where escaped peeled pixels keep the environment (once, with layers)
     for i, item in enumerate(behind or ()):
         try:
             b_rgb, b_depth = item
@@ -338,12 +339,10 @@ def _prepare(
                 f"behind[{i}] rgb must have the image's shape {image.shape}, got {b_image.shape}"
             )
         b_depth = _depth(b_depth, image.shape[:2], f"behind[{i}] depth_m")
-        # (the layer in front as given: the previous behind layer, or the visible surface)
-        over_rgb, over_depth = (image, depth) if i == 0 else peeled[-1]
-        reach = _blur_reach_px(eye, focus, depth, pitch) if reach is None else reach
-        b_image = colour_escaped(over_rgb, over_depth, b_image, b_depth, reach,
-                                 seen_depth_m=depth)
-        peeled.append((b_image, b_depth))
+        if i == 0:
+            near_sky = near_environment(depth, _blur_reach_px(eye, focus, depth, pitch))
+        b_image = colour_escaped(over_rgb, over_depth, b_image, b_depth, near_sky)
+        over_rgb, over_depth = b_image, b_depth
         layers.append((b_image, vergence_from_depth(
             b_depth, max_v, name=f"behind[{i}] depth_m", stacklevel=_CALLER_OF_SIMULATE
         )))
