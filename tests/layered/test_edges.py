@@ -15,7 +15,13 @@ from scipy.signal import fftconvolve
 from tests.helpers import PUPIL_MM, texture
 from vrr import Eye, Wavefront
 from vrr.layered import simulate
-from vrr.layered.edges import EDGE_BLOCK_PX, SELF_OCCLUSION_DPT, edge_distance_px, occluding_edges
+from vrr.layered.edges import (
+    EDGE_BLOCK_PX,
+    SELF_OCCLUSION_DPT,
+    OpenDistance,
+    edge_distance_px,
+    occluding_edges,
+)
 from vrr.layered.pipeline import planes_for, sharp_vergence_dpt
 from vrr.layered.planes import split
 from vrr.pointspread import psf
@@ -49,6 +55,20 @@ def test_edge_distance_is_a_lower_bound_of_the_euclidean_distance():
     assert np.all(np.isinf(edge_distance_px(np.ones((9, 9)))))
 
 
+def test_open_distance_is_a_lower_bound_of_the_euclidean_distance():
+    rng = np.random.default_rng(11)
+    v = rng.uniform(2.0, 4.0, (61, 83))
+    v[rng.random(v.shape) < 0.004] = 0.5  # a few far pixels, where the front hides nothing
+    opening = OpenDistance(v)
+    for hiding in (1.0, 3.0):
+        exact = distance_transform_edt(~(v < hiding))
+        blocks = opening.blocks(hiding)
+        bound = np.repeat(np.repeat(blocks, EDGE_BLOCK_PX, 0), EDGE_BLOCK_PX, 1)[:61, :83]
+        assert np.all(bound <= exact)
+        assert np.all(exact - bound <= 2.0 * EDGE_BLOCK_PX * np.sqrt(2.0))
+    assert np.all(np.isinf(opening.blocks(0.1)))  # nothing lies farther than 0.1 D
+
+
 def test_nothing_behind_a_continuous_ground_is_seen():
     # a ground spanning 1 .. 5 D from the top row to the bottom (0.06 D per row, like the
     # bundled road's), focused at 2 m, with "sky" behind it (the depth-peeled second layer)
@@ -73,6 +93,35 @@ def test_nothing_behind_a_continuous_ground_is_seen():
     for k in (1, 3):
         np.testing.assert_allclose(images[k, 0.0][inner], truth[inner], atol=GROUND_ATOL,
                                    err_msg=f"K = {k}")
+
+
+def test_nothing_behind_a_ground_is_seen_past_the_edge_of_a_card_standing_on_it():
+    # the ground above with a card nearer than all of it by more than the self-occlusion
+    # tolerance: the card's edges are occluding edges, but of the card, and no ray passes the
+    # ground to the sky behind it there (vrr.layered.edges: the ground hides it everywhere)
+    rows, cols = 64, 48
+    vergence = np.linspace(1.0, 5.0, rows)[:, None] * np.ones((1, cols))
+    card = np.s_[20:34, 14:30]
+    ground_v = vergence.copy()
+    vergence[card] = ground_v.max() + 2.0 * SELF_OCCLUSION_DPT
+    depth = (1.0 / vergence).astype(np.float32)
+    rng = np.random.default_rng(5)
+    front = texture(rng, (rows, cols)).astype(np.float32)
+    ground = texture(rng, (rows, cols)).astype(np.float32)
+    eye = Eye(Wavefront({}, PUPIL_MM), chromatic=False)
+    view = dict(focus_distance_m=0.5, method="geometric", progress=False)
+    assert occluding_edges(vergence).any()
+    for k in (1, 3):
+        images = []
+        for sky in (0.0, 1.0):
+            # behind the card its ground, behind the ground the sky
+            behind_rgb = np.full((rows, cols, 3), sky, dtype=np.float32)
+            behind_rgb[card] = ground[card]
+            behind_depth = np.full((rows, cols), 1e3, dtype=np.float32)
+            behind_depth[card] = (1.0 / ground_v[card]).astype(np.float32)
+            behind = [(behind_rgb, behind_depth)]
+            images.append(simulate(front, depth, eye, subapertures=k, behind=behind, **view))
+        np.testing.assert_array_equal(images[0], images[1], err_msg=f"K = {k}")
 
 
 def _linear_blur(rgb, vergence, eye, focus_m, pad=40):

@@ -12,12 +12,12 @@ whole frame.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from vrr.layered.border import EDGE_MODE, extend_frame
-from vrr.layered.edges import edge_distance_px
+from vrr.layered.edges import OpenDistance, edge_distance_px
 from vrr.layered.plane_pixels import PlanePixels, bin_values
 from vrr.layered.planes import split
 from vrr.layered.pyramid import downsample
@@ -94,14 +94,12 @@ def used_planes(splits, n_planes: int) -> np.ndarray:
     return np.flatnonzero(used)
 
 
-def _slack(distance, lower, t, reach_px) -> np.ndarray:
-    """A pixel's distance to the front's nearest occluding edge less the blur radius of its
-    planes, px (:mod:`vrr.layered.edges`; ``reach_px`` ``(P + 1,)`` each plane's radius)."""
+def _own_reach(lower, t, reach_px) -> np.ndarray:
+    """``(H, W)`` the blur radius of the planes each front pixel has weight on, px
+    (``reach_px`` ``(P + 1,)`` each plane's radius; a plane without a PSF holds none)."""
     reach = np.asarray(reach_px, dtype=np.float32)
-    # the radius of the planes the front pixel has weight on (a plane without a PSF holds none)
-    own = np.maximum(np.where(t < 1.0, reach[lower], 0.0),
-                     np.where(t > 0.0, reach[np.minimum(lower + 1, reach.size - 1)], 0.0))
-    return distance - own
+    return np.maximum(np.where(t < 1.0, reach[lower], 0.0),
+                      np.where(t > 0.0, reach[np.minimum(lower + 1, reach.size - 1)], 0.0))
 
 
 @dataclass
@@ -120,13 +118,17 @@ class Domain:
     pixels: list  #: :class:`PlanePixels` of the front surface, then of each behind layer
     farthest: np.ndarray  #: (H, W) the farthest vergence of any layer at each pixel
     frame: tuple  #: ``(r0, r1, c0, c1)`` of the frame returned (the input less its overscan)
-    #: (H, W) a pixel's distance to the front's nearest occluding edge less its own blur radius,
-    #: px, and ``(P + 1,)`` each plane's blur radius: what plane ``j`` holds behind the front at
-    #: a pixel can be seen only where ``slack <= reach[j]`` (:mod:`vrr.layered.edges`)
-    slack: np.ndarray | None = None
+    #: (H, W) the blur radius of the front's planes at each pixel, px, and ``(P + 1,)`` each
+    #: plane's: what plane ``j`` holds behind the front is seen only near where the front stops
+    #: hiding it (:meth:`seen_behind`, :mod:`vrr.layered.edges`)
+    own_reach: np.ndarray | None = None
     reach: np.ndarray | None = None
     #: (H, W) a lower bound of each pixel's distance to the front's nearest occluding edge, px
     edge_px: np.ndarray | None = None
+    #: the front's distances to where it lies farther than a vergence (:meth:`seen_behind`)
+    opening: OpenDistance | None = None
+    #: :meth:`_open_blocks`'s last map, by the vergence it was measured from
+    _open: dict = field(default_factory=dict, repr=False)
 
     @classmethod
     def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin, block=1,
@@ -164,13 +166,14 @@ class Domain:
         farthest = vergence_p
         for _, _, _, bv in layers_p:
             farthest = np.minimum(farthest, bv)
-        distance = slack = None
+        distance = own_reach = None
         if reach_px is not None:
             distance = edge_distance_px(vergence_p)
-            slack = _slack(distance, lower_p, t_p, reach_px)
+            own_reach = _own_reach(lower_p, t_p, reach_px)
         return cls(rgb_p, vergence_p, lower_p, t_p, layers_p, planes, exempt_planes, margin,
-                   _plane_boxes(pixels, planes.size), pixels, farthest, frame, slack,
-                   None if reach_px is None else np.asarray(reach_px), distance)
+                   _plane_boxes(pixels, planes.size), pixels, farthest, frame, own_reach,
+                   None if reach_px is None else np.asarray(reach_px), distance,
+                   None if reach_px is None else OpenDistance(vergence_p))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -201,11 +204,11 @@ class Domain:
         """What plane ``j`` holds behind its occluders, on ``win`` box-averaged by ``s``.
 
         Its hidden pixels are those whose front surface lies at or nearer than
-        :meth:`near_edge`; at each, the first behind surface beyond that edge tells what the
-        plane holds there (its colour, ``w`` and ``w⁺`` on the plane; ``upper=False`` leaves
-        ``w⁺`` out). Returns ``(fill (5, h, w) or None, unknown (h, w) or None)``, ``unknown``
-        the share of each block hidden but told by no layer (``None`` where neither has
-        anything).
+        :meth:`near_edge` (and near enough where it does not to be seen, :meth:`seen_behind`);
+        at each, the first behind surface beyond that edge tells what the plane holds there
+        (its colour, ``w`` and ``w⁺`` on the plane; ``upper=False`` leaves ``w⁺`` out).
+        Returns ``(fill (5, h, w) or None, unknown (h, w) or None)``, ``unknown`` the share of
+        each block hidden but told by no layer (``None`` where neither has anything).
         """
         edge = self.near_edge(j)
         fill = None
@@ -213,10 +216,10 @@ class Domain:
         for k, (b_rgb, _, _, bv) in enumerate(self.layers):
             flat, weight, up, cell, hc, wc = self.pixels[k + 1].within(j, win, s)
             # hidden by the front and by every layer before this one, this one behind, and
-            # near enough an occluding edge of the front to be seen past it
+            # near enough where the front stops hiding it to be seen past it
             take = (front_v[flat] >= edge) & (bv.ravel()[flat] < edge)
-            if self.slack is not None:
-                take &= self.slack.ravel()[flat] <= self.reach[j]
+            if self.opening is not None:
+                take &= self.seen_behind(j, flat)
             for b_earlier in self.layers[:k]:
                 take &= b_earlier[3].ravel()[flat] >= edge
             if not take.any():
@@ -225,6 +228,34 @@ class Domain:
                              cell[take], (hc, wc), s)
             fill = binned if fill is None else fill + binned
         return fill, self._unknown(j, edge, win, s)
+
+    def seen_behind(self, j: int, flat: np.ndarray) -> np.ndarray:
+        """Whether what plane ``j`` holds behind the front at the pixels ``flat`` (indices into
+        the flattened domain) can be seen: where the front stops hiding it (lies farther than
+        :meth:`near_edge`) lies within the blur radii of the front's planes and plane ``j``'s
+        (:mod:`vrr.layered.edges`). Needs ``reach_px``."""
+        rows, cols = np.divmod(flat, self.shape[1])
+        block = self.opening.block
+        distance = self._open_blocks(j)[rows // block, cols // block]
+        return distance - self.own_reach.ravel()[flat] <= self.reach[j]
+
+    def _seen_window(self, j: int, win) -> np.ndarray:
+        """:meth:`seen_behind` for every pixel of the window ``win``."""
+        block = self.opening.block
+        (a, b, _), (c, d, _) = (w.indices(n) for w, n in zip(win, self.shape, strict=True))
+        coarse = self._open_blocks(j)[a // block : -(-b // block), c // block : -(-d // block)]
+        fine = np.repeat(np.repeat(coarse, block, axis=0), block, axis=1)
+        distance = fine[a % block : a % block + b - a, c % block : c % block + d - c]
+        return distance - self.own_reach[a:b, c:d] <= self.reach[j]
+
+    def _open_blocks(self, j: int) -> np.ndarray:
+        """:meth:`vrr.layered.edges.OpenDistance.blocks` for plane ``j``'s hiding vergence."""
+        edge = self.near_edge(j)
+        held = self._open.get(edge)
+        if held is None:
+            self._open.clear()  # (the planes ask in turn, each for its own)
+            held = self._open[edge] = self.opening.blocks(edge)
+        return held
 
     def edge_free(self, j: int, win, s: int) -> np.ndarray | None:
         """``(h, w)`` on ``win`` in blocks of ``s``: where plane ``j`` can be blocked by nothing,
@@ -242,8 +273,8 @@ class Domain:
 
     def _unknown(self, j: int, edge: float, win, s: int) -> np.ndarray | None:
         mask = self.farthest[win] >= edge
-        if self.slack is not None:
-            mask &= self.slack[win] <= self.reach[j]
+        if self.opening is not None:
+            mask &= self._seen_window(j, win)
         box = bounding_box(mask)
         if box is None:
             return None

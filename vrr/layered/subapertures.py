@@ -60,11 +60,12 @@ When sub-apertures are needed
       (astigmatism, coma, spherical aberration) show the hidden surface differently through
       each part of the pupil.
 
-    The parallax of defocus alone is left out on the evidence, not from the optics: sub-
-    apertures help an aberration-free eye focused between a card and a wall (the ray
-    gather's band: 34.9 → 40.5 dB, tests/layered/test_occlusion.py), but the issue-22 bench
-    measured the road (an aberration-free 4 mm eye) 6 dB worse with ``K = 3`` and they cost
-    ``g²`` composites. ``subapertures=3`` forces them.
+    The parallax of defocus alone is left out on cost, not from the optics: sub-apertures help
+    an aberration-free eye focused between a card and a wall (the ray gather's band: 34.9 →
+    40.5 dB, tests/layered/test_occlusion.py) and the bundled road (an aberration-free 4 mm
+    eye: 43.59 → 44.95 dB with ``K = 3`` over the whole frame), but counting it made
+    ``"auto"`` take cells on the road for 43.18 dB at 6.5× the time (its crops and coarse
+    levels do not keep the whole frame's gain there). ``subapertures=3`` forces them.
 
     Why ``K = 3`` lost 6 dB on the road (fixed): through one cell, neighbouring planes of one
     surface are displaced apart by the difference of their parallax (``Δv · u``: 0.25 D and a
@@ -72,11 +73,12 @@ When sub-apertures are needed
     their blurred coverages overlap and part in bands. The sky that the depth-peeled second
     layer puts behind the ground leaked through the bands, and the ground's farther planes
     were blocked by its nearer ones. Neither can happen in the eye: no pupil ray meets a
-    continuous surface twice, and what lies behind it shows only past an occluding edge within
-    the two surfaces' parallax (:mod:`vrr.layered.edges`). With both rules, on a crop of the
-    road's ground ``K = 3`` and ``K = 1`` agree to 43.3 dB (30.9 before). Against the ray-traced
-    eye on the 512 × 384 road, ``K = 3`` loses 3.6 dB to ``K = 1`` (5.9 before); the rest is
-    not yet explained.
+    continuous surface twice, and what lies behind a surface shows only near where it stops
+    hiding it, within the two surfaces' parallax (:mod:`vrr.layered.edges`). Counting any
+    occluding edge for the latter (as first done) still kept the sky behind the ground near the
+    signs' edges; with the rule as stated, against the ray-traced eye on the 512 × 384 road,
+    ``K = 3`` gains 1.36 dB over ``K = 1`` (44.95 against 43.59 dB; it lost 5.9 dB at first,
+    then 3.6, then 0.49; docs/guide/occlusion-accuracy.md).
 
     Both are estimates from the wavefront's slopes on a coarse pupil grid and the vergence map
     at a quarter of its resolution: a few milliseconds, before any PSF is computed.
