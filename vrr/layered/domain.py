@@ -127,8 +127,8 @@ class Domain:
     edge_px: np.ndarray | None = None
     #: the front's distances to where it lies farther than a vergence (:meth:`seen_behind`)
     opening: OpenDistance | None = None
-    #: :meth:`_open_blocks`'s last map, by the vergence it was measured from
-    _open: dict = field(default_factory=dict, repr=False)
+    #: :meth:`_open_blocks`'s last map, with the vergence it was measured from
+    _open: tuple | None = field(default=None, repr=False)
 
     @classmethod
     def padded(cls, rgb, vergence, lower, t, layers, planes, exempt_planes, *, margin, block=1,
@@ -219,7 +219,7 @@ class Domain:
             # near enough where the front stops hiding it to be seen past it
             take = (front_v[flat] >= edge) & (bv.ravel()[flat] < edge)
             if self.opening is not None:
-                take &= self.seen_behind(j, flat)
+                take &= self.seen_behind(j, *np.divmod(flat, self.shape[1]))
             for b_earlier in self.layers[:k]:
                 take &= b_earlier[3].ravel()[flat] >= edge
             if not take.any():
@@ -229,33 +229,22 @@ class Domain:
             fill = binned if fill is None else fill + binned
         return fill, self._unknown(j, edge, win, s)
 
-    def seen_behind(self, j: int, flat: np.ndarray) -> np.ndarray:
-        """Whether what plane ``j`` holds behind the front at the pixels ``flat`` (indices into
-        the flattened domain) can be seen: where the front stops hiding it (lies farther than
-        :meth:`near_edge`) lies within the blur radii of the front's planes and plane ``j``'s
-        (:mod:`vrr.layered.edges`). Needs ``reach_px``."""
-        rows, cols = np.divmod(flat, self.shape[1])
+    def seen_behind(self, j: int, rows, cols) -> np.ndarray:
+        """Whether what plane ``j`` holds behind the front at the pixels ``(rows, cols)``
+        (index arrays of the domain, broadcast together) can be seen: where the front stops
+        hiding it (lies farther than :meth:`near_edge`) lies within the blur radii of the
+        front's planes and plane ``j``'s (:mod:`vrr.layered.edges`). Needs ``reach_px``."""
         block = self.opening.block
         distance = self._open_blocks(j)[rows // block, cols // block]
-        return distance - self.own_reach.ravel()[flat] <= self.reach[j]
-
-    def _seen_window(self, j: int, win) -> np.ndarray:
-        """:meth:`seen_behind` for every pixel of the window ``win``."""
-        block = self.opening.block
-        (a, b, _), (c, d, _) = (w.indices(n) for w, n in zip(win, self.shape, strict=True))
-        coarse = self._open_blocks(j)[a // block : -(-b // block), c // block : -(-d // block)]
-        fine = np.repeat(np.repeat(coarse, block, axis=0), block, axis=1)
-        distance = fine[a % block : a % block + b - a, c % block : c % block + d - c]
-        return distance - self.own_reach[a:b, c:d] <= self.reach[j]
+        return distance - self.own_reach[rows, cols] <= self.reach[j]
 
     def _open_blocks(self, j: int) -> np.ndarray:
         """:meth:`vrr.layered.edges.OpenDistance.blocks` for plane ``j``'s hiding vergence."""
         edge = self.near_edge(j)
-        held = self._open.get(edge)
-        if held is None:
-            self._open.clear()  # (the planes ask in turn, each for its own)
-            held = self._open[edge] = self.opening.blocks(edge)
-        return held
+        held = self._open
+        if held is None or held[0] != edge:  # (the planes ask in turn, each for its own)
+            held = self._open = (edge, self.opening.blocks(edge))
+        return held[1]
 
     def edge_free(self, j: int, win, s: int) -> np.ndarray | None:
         """``(h, w)`` on ``win`` in blocks of ``s``: where plane ``j`` can be blocked by nothing,
@@ -274,7 +263,8 @@ class Domain:
     def _unknown(self, j: int, edge: float, win, s: int) -> np.ndarray | None:
         mask = self.farthest[win] >= edge
         if self.opening is not None:
-            mask &= self._seen_window(j, win)
+            (r0, r1, _), (c0, c1, _) = (w.indices(n) for w, n in zip(win, self.shape, strict=True))
+            mask &= self.seen_behind(j, np.arange(r0, r1)[:, None], np.arange(c0, c1)[None, :])
         box = bounding_box(mask)
         if box is None:
             return None

@@ -110,7 +110,7 @@ def _block_distance(mask: np.ndarray, block: int) -> npt.NDArray[np.float32]:
     return np.repeat(np.repeat(bound, block, axis=0), block, axis=1)[:height, :width]
 
 
-def _block_bound(near: np.ndarray, block: int = EDGE_BLOCK_PX) -> npt.NDArray[np.float32]:
+def _block_bound(near: np.ndarray, block: int) -> npt.NDArray[np.float32]:
     """Per block, a lower bound of the distance (px) of its pixels to those of the blocks
     ``near`` holds: ``(n − 1) · block + 1`` for ``n ≥ 1`` chessboard steps, 0 at 0, ``inf``
     where ``near`` is empty."""
